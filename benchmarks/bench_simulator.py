@@ -1,0 +1,43 @@
+"""Robot-steps per second of the kinematic simulator with a fixed tripod gait.
+
+Usage: python benchmarks/bench_simulator.py [--steps N] [--batches 1,64,1024]
+
+Prints one line per batch size and the per-robot speed-up of each batch over B = 1.
+Measures the simulator and controller loop only (no trace recording).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from gaitsynth.controllers import FixedGaitController
+from gaitsynth.runner import run
+from gaitsynth.simulator import Simulator
+
+
+def robot_steps_per_second(batch: int, steps: int, repeats: int = 3) -> float:
+    sim = Simulator()
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run(sim, FixedGaitController("tripod"), steps, batch=batch, record=False)
+        best = min(best, time.perf_counter() - t0)
+    return batch * steps / best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=500)
+    ap.add_argument("--batches", default="1,64,1024")
+    args = ap.parse_args()
+    batches = [int(b) for b in args.batches.split(",")]
+    rates = {b: robot_steps_per_second(b, args.steps) for b in batches}
+    base = rates.get(1)
+    for b, r in rates.items():
+        gain = f"  x{r / base:6.1f} per robot vs B=1" if base else ""
+        print(f"B={b:5d}: {r:12.0f} robot-steps/s{gain}")
+
+
+if __name__ == "__main__":
+    main()

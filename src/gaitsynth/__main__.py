@@ -1,0 +1,7 @@
+"""``python -m gaitsynth``: the command line."""
+
+import sys
+
+from gaitsynth.cli import main
+
+sys.exit(main())

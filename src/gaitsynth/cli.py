@@ -1,0 +1,227 @@
+"""The ``gaitsynth`` command line.
+
+Every bad input (unknown leg, negative steps, malformed terrain file, invalid robot
+configuration, unknown option) ends with one line ``error: ...`` on stderr and
+exit code 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from gaitsynth.config import RobotConfig, SimulatorConfig, load_robot_config
+from gaitsynth.errors import ConfigError, GaitsynthError
+from gaitsynth.simulator import LegEvent, Simulator
+from gaitsynth.terrain import Terrain, atomic_write_text, flat_terrain, generate_rough_terrain
+
+#: click's ClickException, wherever this typer version keeps click
+_CLICK_ERROR: type[Exception] = next(
+    c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException"
+)
+
+app = typer.Typer(
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+    no_args_is_help=True,
+    help="gaitsynth: learning gait control of multi-legged robots (Karalarli 2003).",
+)
+
+FIXED = ("tripod", "tetrapod", "wave")
+
+
+def _terrain(spec: str, seed: int) -> Terrain:
+    if seed < 0:
+        raise ConfigError(f"--terrain-seed must be >= 0, got {seed}")
+    if spec == "flat":
+        return flat_terrain()
+    if spec == "rough":
+        return generate_rough_terrain(seed)
+    return Terrain.load(spec)
+
+
+def _progress() -> bool:
+    return sys.stderr.isatty()
+
+
+def _dump(obj: Any) -> str:
+    return json.dumps(obj, indent=2, default=float)
+
+
+@app.command("run")
+def run_cmd(
+    controller: Annotated[
+        str, typer.Option(metavar="NAME", help="gait controller: tripod, tetrapod or wave")
+    ] = "tripod",
+    terrain: Annotated[
+        str,
+        typer.Option(
+            metavar="flat|rough|PATH",
+            help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
+        ),
+    ] = "flat",
+    terrain_seed: Annotated[int, typer.Option(metavar="N", help="seed of the rough terrain")] = 0,
+    steps: Annotated[int, typer.Option(metavar="N", help="number of time steps")] = 2000,
+    seed: Annotated[
+        int, typer.Option(metavar="N", help="seed of the run (controller randomness)")
+    ] = 0,
+    disable_leg: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="LEG[@STEP]",
+            help="leg lost from the start, or from a step: LEG or LEG@STEP; repeatable",
+        ),
+    ] = None,
+    manipulator: Annotated[
+        str | None,
+        typer.Option(
+            metavar="LEG[@STEP]", help="leg held in a swing pose as a manipulator: LEG[@STEP]"
+        ),
+    ] = None,
+    posture: Annotated[
+        str | None,
+        typer.Option(
+            metavar="normal|lowered", help="normal or lowered (default: lowered off flat ground)"
+        ),
+    ] = None,
+    robot: Annotated[
+        Path | None,
+        typer.Option(metavar="FILE", help="robot configuration JSON (default: built-in hexapod)"),
+    ] = None,
+    out: Annotated[
+        Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")
+    ] = Path("out"),
+    plots: Annotated[bool, typer.Option(help="write the plots (PNG and SVG)")] = True,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
+    ] = False,
+) -> None:
+    """Walk a robot with a fixed gait; write trace.npz, summary.json and plots into OUT."""
+    from gaitsynth.analysis import summarise
+    from gaitsynth.controllers import FixedGaitController
+    from gaitsynth.runner import run
+
+    if steps < 0:
+        raise ConfigError(f"--steps must be >= 0, got {steps}")
+    if controller not in FIXED:
+        raise ConfigError(f"unknown controller {controller!r} (expected one of {', '.join(FIXED)})")
+    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
+    if manipulator:
+        events.append(LegEvent.parse(manipulator, "manipulator"))
+    for ev in events:
+        robot_cfg.leg_index(ev.leg)
+    if posture is not None and posture not in ("normal", "lowered"):
+        raise ConfigError(f"unknown posture {posture!r} (expected normal or lowered)")
+    ground = _terrain(terrain, terrain_seed)
+    pose = posture or ("normal" if terrain == "flat" else "lowered")
+    sim = Simulator(
+        robot=robot_cfg,
+        config=SimulatorConfig(posture=pose),  # type: ignore[arg-type]
+        terrain=ground,
+        events=tuple(events),
+    )
+    extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
+    result = run(
+        sim,
+        FixedGaitController(controller),
+        steps,
+        seed=seed,
+        progress=_progress(),
+        extra_config=extra,
+    )
+    trace = result.traces[0]
+    out.mkdir(parents=True, exist_ok=True)
+    trace.save(out / "trace.npz")
+    summary = summarise(trace)
+    summary.update({"controller": controller, "terrain": terrain, "terrain_seed": terrain_seed})
+    atomic_write_text(out / "summary.json", _dump(summary) + "\n")
+    if plots and steps > 0:
+        from gaitsynth.plots import save_run_plots
+
+        save_run_plots(trace, out)
+    if as_json:
+        print(json.dumps(summary, default=float))
+    else:
+        g = summary["gait"]
+        print(
+            f"{controller} on {terrain}: {summary['steps']} steps, "
+            f"distance {summary['distance']:.3f} m, mean speed {summary['mean_speed']:.4f} m/s, "
+            f"gait {g['name']}, stalled {summary['stalled_steps']} steps, "
+            f"stability violations {summary['stability_violations']}"
+        )
+        print(f"wrote {out}/trace.npz, summary.json" + (" and plots" if plots else ""))
+
+
+@app.command("terrain")
+def terrain_cmd(
+    seed: Annotated[
+        int, typer.Option(metavar="N", help="generator seed (same seed, same course)")
+    ] = 0,
+    out: Annotated[Path, typer.Option(metavar="FILE", help="terrain file to write (TOML)")] = Path(
+        "terrain.toml"
+    ),
+    plot: Annotated[
+        Path | None, typer.Option(metavar="PNG", help="also draw the course into this PNG")
+    ] = None,
+) -> None:
+    """Generate a seeded rough course and write it as a hand-editable TOML file."""
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    ground = generate_rough_terrain(seed)
+    ground.save(out)
+    msg = f"wrote {out}: {len(ground.segments)} segments, course {ground.length:.1f} m"
+    if plot is not None:
+        from gaitsynth.plots import save_figure, terrain_plot
+
+        save_figure(terrain_plot(ground), plot)
+        msg += f", plot {plot}"
+    print(msg)
+
+
+@app.command("demo")
+def demo_cmd(
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("demo-out"),
+    terrains: Annotated[int, typer.Option(metavar="N", help="number of rough courses")] = 10,
+    steps: Annotated[int, typer.Option(metavar="N", help="steps per flat-ground run")] = 2000,
+) -> None:
+    """The main job: walk the robot on flat and rough ground and with a lost leg; write a
+    report with figures into OUT."""
+    from gaitsynth.demo import run_demo
+
+    if terrains < 1:
+        raise ConfigError(f"--terrains must be >= 1, got {terrains}")
+    if steps < 100:
+        raise ConfigError(f"--steps must be >= 100, got {steps}")
+    r = run_demo(out, terrains=terrains, steps=steps, progress=_progress())
+    print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the app, turning every input error into one line and exit 2."""
+    cmd = typer.main.get_command(app)
+    try:
+        rv = cmd.main(args=argv, prog_name="gaitsynth", standalone_mode=False)
+    except typer.Abort:
+        print("error: aborted", file=sys.stderr)
+        return 130
+    except _CLICK_ERROR as exc:
+        if type(exc).__name__.startswith("NoArgsIsHelp"):
+            print(exc.format_message())  # type: ignore[attr-defined]
+            return 0
+        msg = exc.format_message().strip().splitlines()  # type: ignore[attr-defined]
+        print(f"error: {msg[0] if msg else type(exc).__name__}", file=sys.stderr)
+        return 2
+    except GaitsynthError as exc:
+        print(f"error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
+    return int(rv) if isinstance(rv, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

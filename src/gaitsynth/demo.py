@@ -1,0 +1,139 @@
+"""``gaitsynth demo``: the walking robot end to end, with figures and a short report.
+
+Today it shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and
+the fixed-tripod baseline of section 5.3): the gaits on flat ground, a set of seeded
+rough courses, and a leg lost mid-walk.  The learning gait synthesizer joins it in
+later issues.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+from tqdm.auto import tqdm
+
+from gaitsynth.analysis import predicted_speed, summarise, velocity_law_check
+from gaitsynth.config import SimulatorConfig
+from gaitsynth.controllers import FixedGaitController
+from gaitsynth.plots import save_run_plots
+from gaitsynth.runner import run
+from gaitsynth.simulator import LegEvent, Simulator
+from gaitsynth.terrain import atomic_write_text, generate_rough_terrain
+
+GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
+
+
+def run_demo(out: Path, terrains: int = 10, steps: int = 2000, progress: bool = False) -> dict:
+    """Run the demo into ``out``; returns the figures it reports."""
+    t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {"flat": {}, "rough": {}, "lost_leg": {}}
+    bar = tqdm(total=3 + 2 * terrains + 3, disable=not progress, desc="demo", unit="run")
+    flat = Simulator()
+    for gait in ("tripod", "tetrapod", "wave"):
+        tr = run(flat, FixedGaitController(gait), steps).traces[0]
+        s = summarise(tr)
+        s["predicted_speed"] = predicted_speed(tr, GROUP_SIZE[gait])
+        s["velocity_law"] = velocity_law_check(tr)
+        results["flat"][gait] = s
+        if gait == "tripod":
+            save_run_plots(tr, out / "flat_tripod", formats=("png",))
+        bar.update()
+    shown = False
+    rough_steps = 3 * steps  # long enough for the tetrapod to cross an 18 m course
+    for seed in range(terrains):
+        ground = generate_rough_terrain(seed)
+        sim = Simulator(terrain=ground, config=SimulatorConfig(posture="lowered"))
+        for gait in ("tripod", "tetrapod"):
+            tr = run(sim, FixedGaitController(gait), rough_steps).traces[0]
+            s = summarise(tr)
+            results["rough"].setdefault(gait, []).append(
+                {
+                    "terrain_seed": seed,
+                    "reached_goal": s["reached_goal"],
+                    "stuck_from": s["stuck_from"],
+                    "time_to_goal": s["time_to_goal"],
+                    "distance": min(s["distance"], ground.length),
+                    "stalled_steps": s["stalled_steps"],
+                    "stability_violations": s["stability_violations"],
+                }
+            )
+            if gait == "tripod" and not s["reached_goal"] and not shown:
+                save_run_plots(tr, out / f"rough_tripod_seed{seed}", formats=("png",))
+                shown = True
+            bar.update()
+    for gait in ("tripod", "tetrapod", "wave"):
+        sim = Simulator(events=(LegEvent(leg="R1", step=steps // 4),))
+        tr = run(sim, FixedGaitController(gait), steps).traces[0]
+        s = summarise(tr)
+        results["lost_leg"][gait] = {
+            "distance": s["distance"],
+            "stalled_steps": s["stalled_steps"],
+            "stability_violations": s["stability_violations"],
+            "gait": s["gait"]["name"],
+        }
+        if gait == "tripod":
+            save_run_plots(tr, out / "lost_R1_tripod", formats=("png",))
+        bar.update()
+    bar.close()
+    results["wall_time_s"] = time.perf_counter() - t0
+    atomic_write_text(out / "report.md", _report(results, steps, terrains))
+    return results
+
+
+def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
+    lines = [
+        "# gaitsynth demo: the walking robot and the fixed gaits",
+        "",
+        f"Flat ground, {steps} steps, one robot per gait (deterministic).",
+        "",
+        "| gait | named | duty factors | mean speed (m/s) | predicted (m/s) | "
+        "eq. 3.39 max residual | stability violations |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for g, s in r["flat"].items():
+        duty = ", ".join(f"{v:.3f}" for v in s["gait"]["duty_factor"].values())
+        lines.append(
+            f"| {g} | {s['gait']['name']} | {duty} | {s['mean_speed']:.4f} | "
+            f"{s['predicted_speed']:.4f} | {s['velocity_law']['max_residual']:.1e} | "
+            f"{s['stability_violations']} |"
+        )
+    lines += [
+        "",
+        f"Rough courses (seeds 0..{terrains - 1}, lowered posture, up to {3 * steps} steps): "
+        "how many the fixed gaits cross, and how many leave them stuck for good.",
+        "",
+        "| gait | crossed | stuck for good | mean time to cross (s) "
+        "| mean distance, capped at the goal (m) |",
+        "|---|---|---|---|---|",
+    ]
+    for g, runs in r["rough"].items():
+        n = len(runs)
+        done = [x for x in runs if x["reached_goal"]]
+        stuck = sum(x["stuck_from"] is not None for x in runs)
+        dist = sum(x["distance"] for x in runs) / n
+        ttc = f"{sum(x['time_to_goal'] for x in done) / len(done):.1f}" if done else "-"
+        lines.append(f"| {g} | {len(done)}/{n} | {stuck}/{n} | {ttc} | {dist:.2f} |")
+    lines += [
+        "",
+        f"Leg R1 lost at step {steps // 4} on flat ground:",
+        "",
+        "| gait | distance (m) | stalled steps | gait after | stability violations |",
+        "|---|---|---|---|---|",
+    ]
+    for g, s in r["lost_leg"].items():
+        lines.append(
+            f"| {g} | {s['distance']:.2f} | {s['stalled_steps']} | {s['gait']} | "
+            f"{s['stability_violations']} |"
+        )
+    lines += [
+        "",
+        "Figures: `flat_tripod/`, `rough_tripod_seed*/` (a course the fixed tripod does not "
+        "cross: a foot lowered into a hole deeper than it reaches), `lost_R1_tripod/`.",
+        "",
+        f"Wall time: {r['wall_time_s']:.1f} s.",
+        "",
+    ]
+    return "\n".join(lines)

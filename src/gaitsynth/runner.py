@@ -1,0 +1,70 @@
+"""Run controllers on the simulator, optionally recording traces."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from gaitsynth.controllers.base import Controller
+from gaitsynth.errors import ConfigError
+from gaitsynth.simulator import HexapodState, Simulator
+from gaitsynth.trace import Recorder, Trace
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The final state of the batch, and one trace per robot when recorded."""
+
+    final: HexapodState
+    traces: tuple[Trace, ...]
+
+
+def run(
+    sim: Simulator,
+    controller: Controller,
+    steps: int,
+    *,
+    batch: int = 1,
+    seed: int = 0,
+    record: bool = True,
+    progress: bool = False,
+    extra_config: dict[str, Any] | None = None,
+) -> RunResult:
+    """Run ``batch`` robots for ``steps`` steps from the controller's initial positions.
+
+    Deterministic: the same arguments give the same traces, bit for bit.
+    """
+    if steps < 0:
+        raise ConfigError(f"steps must be >= 0, got {steps}")
+    if batch < 1:
+        raise ConfigError(f"batch must be >= 1, got {batch}")
+    rng = np.random.default_rng(seed)
+    state = sim.reset(controller.initial_tip_x(sim, batch, rng))
+    controller.reset(sim, state)
+    rec = Recorder(state, steps) if record else None
+    it = range(steps)
+    if progress:
+        it = tqdm(it, desc=f"{controller.name}", unit="step", leave=False)
+    for _ in it:
+        action = controller.act(state)
+        state = sim.step(state, action.modes)
+        if rec is not None:
+            rec.record(state, action.task_share)
+    traces: tuple[Trace, ...] = ()
+    if rec is not None:
+        config = {
+            "robot": sim.robot.model_dump(mode="json"),
+            "simulator": sim.config.model_dump(mode="json"),
+            "controller": controller.name,
+            "events": [e.model_dump(mode="json") for e in sim.events],
+            "seed": seed,
+            "steps": steps,
+            **(extra_config or {}),
+        }
+        traces = tuple(
+            rec.trace(b, sim.robot, sim.config.dt, sim.terrain, config) for b in range(batch)
+        )
+    return RunResult(final=state, traces=traces)

@@ -1,0 +1,144 @@
+"""Static stability measures of a walking robot (thesis section 2.2.3, terms 8-12).
+
+All functions are vectorised over a leading batch axis of robots: foot positions
+``feet`` (B, n, 2) are horizontal projections in the body frame (CoG at the
+origin, x along the motion) and ``support`` (B, n) marks the feet that carry the
+body.  Distances are metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class SupportGeometry:
+    """Margins of the support polygon around the CoG, each of shape (B,), m.
+
+    ``stability_margin`` (Sm) is the signed shortest distance from the CoG
+    projection to the polygon boundary: > 0 inside, <= 0 outside or on it, -inf
+    with fewer than three supporting feet.  ``front_margin`` / ``rear_margin`` are
+    the distances along +x / -x from the CoG to the front / rear boundary while
+    the CoG is inside, and equal Sm otherwise.
+    """
+
+    stability_margin: np.ndarray
+    front_margin: np.ndarray
+    rear_margin: np.ndarray
+    n_feet: np.ndarray
+
+    @property
+    def stable(self) -> np.ndarray:
+        return self.stability_margin > 0
+
+
+@lru_cache(maxsize=16)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    i, j = np.nonzero(~np.eye(n, dtype=bool))
+    return i, j
+
+
+def support_geometry(
+    feet: np.ndarray, support: np.ndarray, cog: np.ndarray | None = None
+) -> SupportGeometry:
+    """Stability, front and rear margins of the support polygon (convex hull of the feet).
+
+    The hull edges are the ordered foot pairs (i, j) with every other supporting foot
+    on their left (counter-clockwise hull); the CoG is inside when it lies strictly left
+    of every hull edge.
+    """
+    feet = np.asarray(feet, dtype=float)
+    support = np.asarray(support, dtype=bool)
+    b, n, _ = feet.shape
+    p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
+    i, j = _pairs(n)
+    pi, pj = p[:, i], p[:, j]  # (B, P, 2)
+    d = pj - pi
+    length = np.hypot(d[..., 0], d[..., 1])
+    rel = p[:, None, :, :] - pi[:, :, None, :]  # (B, P, n, 2)
+    cross = d[..., None, 0] * rel[..., 1] - d[..., None, 1] * rel[..., 0]  # (B, P, n)
+    tol = 1e-9 * np.maximum(length, _EPS)[..., None]
+    left_ok = (cross >= -tol) | ~support[:, None, :]
+    edge = support[:, i] & support[:, j] & (length > _EPS) & left_ok.all(axis=2)
+    safe_len = np.where(length > _EPS, length, 1.0)
+    # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
+    s = (d[..., 0] * (-pi[..., 1]) - d[..., 1] * (-pi[..., 0])) / safe_len
+    big = np.inf
+    s_edges = np.where(edge, s, big)
+    s_min = s_edges.min(axis=1)
+    n_feet = support.sum(axis=1)
+    inside = (n_feet >= 3) & edge.any(axis=1) & (s_min > 0)
+    # outside: minus the distance to the nearest hull segment
+    t = np.clip(-(pi[..., 0] * d[..., 0] + pi[..., 1] * d[..., 1]) / safe_len**2, 0.0, 1.0)
+    near = pi + t[..., None] * d
+    dist = np.where(edge, np.hypot(near[..., 0], near[..., 1]), big).min(axis=1)
+    sm = np.where(inside, s_min, -dist)
+    sm = np.where(n_feet >= 3, sm, -np.inf)
+    # along-axis margins: outward normal n = (dy, -dx)/|d|; exit distance s / n_x
+    nx = d[..., 1] / safe_len
+    front = np.where(edge & (nx > _EPS), s / np.where(nx > _EPS, nx, 1.0), big).min(axis=1)
+    rear = np.where(edge & (nx < -_EPS), s / np.where(nx < -_EPS, -nx, 1.0), big).min(axis=1)
+    front = np.where(inside, front, sm)
+    rear = np.where(inside, rear, sm)
+    return SupportGeometry(sm, front, rear, n_feet)
+
+
+def kinematic_margins(tip_x: np.ndarray, pep: float) -> np.ndarray:
+    """Kinematic margin of each leg, x - PEP (B, n), m: travel left before the PEP."""
+    return np.asarray(tip_x, dtype=float) - pep
+
+
+def critical_margin(
+    front_margin: np.ndarray, tip_x: np.ndarray, limited: np.ndarray, pep: float
+) -> np.ndarray:
+    """Cm = min(front stability margin, kinematic margins of the ``limited`` legs), (B,), m.
+
+    Not clipped: Cm <= 0 means the body cannot move.  The thesis's legs that limit the
+    travel are the stance legs; the simulator adds legs whose swing is blocked.
+    """
+    km = np.where(limited, kinematic_margins(tip_x, pep), np.inf).min(axis=1)
+    return np.minimum(front_margin, km)
+
+
+def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 0.0) -> np.ndarray:
+    """Brute-force check (B,) bool: the CoG (origin) lies inside some triangle of three
+    supporting feet, i.e. inside their convex hull (Caratheodory, in the plane).
+
+    With ``tol`` = 0 the test is strict; with ``tol`` > 0 (m) a CoG on the boundary or
+    within about ``tol`` outside it passes.  Independent of :func:`support_geometry`;
+    used to audit traces and in tests.
+    """
+    feet = np.asarray(feet, dtype=float)
+    support = np.asarray(support, dtype=bool)
+    b, n, _ = feet.shape
+    out = np.zeros(b, dtype=bool)
+    for a in range(n):
+        for c in range(a + 1, n):
+            for e in range(c + 1, n):
+                ok = support[:, a] & support[:, c] & support[:, e]
+                pa, pc, pe = feet[:, a], feet[:, c], feet[:, e]
+                d1 = _cross(pc - pa, -pa)
+                d2 = _cross(pe - pc, -pc)
+                d3 = _cross(pa - pe, -pe)
+                area = _cross(pc - pa, pe - pa)
+                sign = np.sign(area)
+                if tol > 0:
+                    e1 = tol * np.hypot(*(pc - pa).T)
+                    e2 = tol * np.hypot(*(pe - pc).T)
+                    e3 = tol * np.hypot(*(pa - pe).T)
+                    inside = (
+                        (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
+                    )
+                else:
+                    inside = (sign != 0) & (d1 * sign > 0) & (d2 * sign > 0) & (d3 * sign > 0)
+                out |= ok & inside
+    return out
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]

@@ -1,0 +1,237 @@
+"""Traces: a run recorded to one compressed ``.npz`` (the thesis's simvars.bsd, made
+for other programs to read).
+
+Arrays (T steps, n legs, leg order in ``legs``), row k describing step k:
+
+==================  ============  =====================================================
+key                 shape         meaning
+==================  ============  =====================================================
+legs                (n,) str      leg names, the order of every per-leg axis
+dt                  ()            time step, s
+t                   (T,)          time at the end of each step, s
+body_x              (T,)          body (CoG) world x at the end of the step, m
+speed               (T,)          body speed v_B during the step, m/s
+cm                  (T,)          critical margin that limited the step (>= 0), m
+sm                  (T,)          signed stability margin of the step's support, m
+modes               (T, n) int8   operation modes in force during the step (0: out)
+contact             (T, n) bool   ground contact at the end of the step
+tip                 (T, n, 3)     tip positions in leg frames at the end of the step, m
+tip_velocity        (T, n, 3)     tip velocities relative to the body, m/s
+joint               (T, n, 3)     joint angles (coxa yaw, femur, tibia pitch), rad
+disabled            (T, n) bool   leg out of the gait (lost or manipulator)
+blocked             (T, n) bool   swinging tip held by an obstacle
+task_share          (T, n)        controller's task share M (NaN for fixed gaits)
+tip_initial         (n, 3)        tip positions before the first step, m
+mode_initial        (n,) int8     modes before the first step
+body_x_initial      ()            body x before the first step, m
+terrain             () str        the terrain as JSON
+config              () str        robot, simulator, controller, events, seeds as JSON
+format              () str        "gaitsynth-trace/1"
+==================  ============  =====================================================
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.config import RobotConfig, SimulatorConfig
+from gaitsynth.errors import FileFormatError
+from gaitsynth.kinematics import inverse_kinematics
+from gaitsynth.simulator import HexapodState, LegEvent
+from gaitsynth.terrain import Terrain, atomic_write_bytes
+
+FORMAT = "gaitsynth-trace/1"
+
+
+@dataclass(frozen=True)
+class Trace:
+    """One robot's run.  ``config`` holds robot, simulator, controller, events, seeds."""
+
+    legs: tuple[str, ...]
+    dt: float
+    t: np.ndarray
+    body_x: np.ndarray
+    speed: np.ndarray
+    cm: np.ndarray
+    sm: np.ndarray
+    modes: np.ndarray
+    contact: np.ndarray
+    tip: np.ndarray
+    tip_velocity: np.ndarray
+    joint: np.ndarray
+    disabled: np.ndarray
+    blocked: np.ndarray
+    task_share: np.ndarray
+    tip_initial: np.ndarray
+    mode_initial: np.ndarray
+    body_x_initial: float
+    terrain: Terrain
+    config: dict[str, Any]
+
+    @property
+    def steps(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def robot(self) -> RobotConfig:
+        return RobotConfig.model_validate(self.config["robot"])
+
+    @property
+    def simulator(self) -> SimulatorConfig:
+        return SimulatorConfig.model_validate(self.config["simulator"])
+
+    @property
+    def events(self) -> tuple[LegEvent, ...]:
+        return tuple(LegEvent.model_validate(e) for e in self.config.get("events", ()))
+
+    def save(self, path: str | Path) -> Path:
+        """Write the trace as one compressed .npz, atomically."""
+        arrays: dict[str, np.ndarray] = {}
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "terrain":
+                arrays["terrain"] = np.array(v.model_dump_json())
+            elif f.name == "config":
+                arrays["config"] = np.array(json.dumps(v))
+            elif f.name == "legs":
+                arrays["legs"] = np.array(list(v))
+            else:
+                arrays[f.name] = np.asarray(v)
+        arrays["format"] = np.array(FORMAT)
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        return atomic_write_bytes(Path(path), buf.getvalue())
+
+    @classmethod
+    def load(cls, path: str | Path) -> Trace:
+        """Read a trace; FileFormatError (one line) if missing, truncated or foreign."""
+        p = Path(path)
+        if not p.exists():
+            raise FileFormatError(f"trace {p}: no such file")
+        try:
+            with np.load(p, allow_pickle=False) as data:
+                raw = {k: data[k] for k in data.files}
+        except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+            raise FileFormatError(f"trace {p}: not a readable .npz file ({exc})") from None
+        fmt = str(raw.get("format", ""))
+        if fmt != FORMAT:
+            raise FileFormatError(f"trace {p}: format must be {FORMAT!r}, got {fmt!r}")
+        names = [f.name for f in fields(cls)]
+        missing = [k for k in names if k not in raw]
+        if missing:
+            raise FileFormatError(f"trace {p}: missing arrays {', '.join(missing)}")
+        kw: dict[str, Any] = {}
+        try:
+            for k in names:
+                v = raw[k]
+                if k == "terrain":
+                    kw[k] = Terrain.model_validate_json(str(v))
+                elif k == "config":
+                    kw[k] = json.loads(str(v))
+                elif k == "legs":
+                    kw[k] = tuple(str(s) for s in v)
+                elif k in ("dt", "body_x_initial"):
+                    kw[k] = float(v)
+                else:
+                    kw[k] = v
+        except ValueError as exc:
+            raise FileFormatError(f"trace {p}: bad content ({exc})") from None
+        tr = cls(**kw)
+        tr._check_shapes(str(p))
+        return tr
+
+    def _check_shapes(self, source: str) -> None:
+        t, n = self.steps, len(self.legs)
+        expect = {
+            "body_x": (t,),
+            "speed": (t,),
+            "cm": (t,),
+            "sm": (t,),
+            "modes": (t, n),
+            "contact": (t, n),
+            "tip": (t, n, 3),
+            "tip_velocity": (t, n, 3),
+            "joint": (t, n, 3),
+            "disabled": (t, n),
+            "blocked": (t, n),
+            "task_share": (t, n),
+            "tip_initial": (n, 3),
+            "mode_initial": (n,),
+        }
+        for k, shape in expect.items():
+            got = np.shape(getattr(self, k))
+            if got != shape:
+                raise FileFormatError(
+                    f"trace {source}: array {k} has shape {got}, expected {shape}"
+                )
+
+
+class Recorder:
+    """Collects the states of a batch run; ``trace(b)`` gives robot b's Trace."""
+
+    def __init__(self, initial: HexapodState, steps: int) -> None:
+        b, n = initial.mode.shape
+        self._k = 0
+        self._initial = initial
+        self.body_x = np.empty((steps, b))
+        self.speed = np.empty((steps, b))
+        self.cm = np.empty((steps, b))
+        self.sm = np.empty((steps, b))
+        self.modes = np.empty((steps, b, n), dtype=np.int8)
+        self.contact = np.empty((steps, b, n), dtype=bool)
+        self.tip = np.empty((steps, b, n, 3))
+        self.tip_velocity = np.empty((steps, b, n, 3))
+        self.disabled = np.empty((steps, b, n), dtype=bool)
+        self.blocked = np.empty((steps, b, n), dtype=bool)
+        self.task_share = np.full((steps, b, n), np.nan)
+
+    def record(self, state: HexapodState, task_share: np.ndarray | None = None) -> None:
+        k = self._k
+        self.body_x[k] = state.body_x
+        self.speed[k] = state.speed
+        self.cm[k] = state.cm
+        self.sm[k] = state.sm
+        self.modes[k] = state.mode
+        self.contact[k] = state.contact
+        self.tip[k] = state.tip
+        self.tip_velocity[k] = state.tip_velocity
+        self.disabled[k] = state.disabled
+        self.blocked[k] = state.blocked
+        if task_share is not None:
+            self.task_share[k] = task_share
+        self._k += 1
+
+    def trace(
+        self, b: int, robot: RobotConfig, dt: float, terrain: Terrain, config: dict[str, Any]
+    ) -> Trace:
+        k = self._k
+        tip = self.tip[:k, b].copy()
+        return Trace(
+            legs=robot.leg_names,
+            dt=dt,
+            t=(np.arange(k) + 1) * dt,
+            body_x=self.body_x[:k, b].copy(),
+            speed=self.speed[:k, b].copy(),
+            cm=self.cm[:k, b].copy(),
+            sm=self.sm[:k, b].copy(),
+            modes=self.modes[:k, b].copy(),
+            contact=self.contact[:k, b].copy(),
+            tip=tip,
+            tip_velocity=self.tip_velocity[:k, b].copy(),
+            joint=inverse_kinematics(robot, tip, check=False),
+            disabled=self.disabled[:k, b].copy(),
+            blocked=self.blocked[:k, b].copy(),
+            task_share=self.task_share[:k, b].copy(),
+            tip_initial=self._initial.tip[b].copy(),
+            mode_initial=self._initial.mode[b].copy(),
+            body_x_initial=float(self._initial.body_x[b]),
+            terrain=terrain,
+            config=config,
+        )

@@ -1,0 +1,137 @@
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gaitsynth.cli import main
+from gaitsynth.config import RobotConfig
+from gaitsynth.terrain import Terrain
+from gaitsynth.trace import Trace
+
+KEYS = {
+    "steps",
+    "distance",
+    "mean_speed",
+    "stalled_steps",
+    "min_cm",
+    "mean_cm",
+    "stability_violations",
+    "gait",
+}
+
+
+def _run_json(capsys, *args: str) -> dict:
+    assert main(["run", *args, "--json"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    return json.loads(last)
+
+
+def test_run_writes_trace_plots_and_json(tmp_path, capsys):
+    out = tmp_path / "o"
+    s = _run_json(capsys, "--controller", "tetrapod", "--steps", "600", "--out", str(out))
+    assert KEYS <= set(s)
+    assert s["steps"] == 600 and s["gait"]["name"] == "tetrapod"
+    assert set(s["gait"]["duty_factor"]) == {"R1", "R2", "R3", "L1", "L2", "L3"}
+    names = {p.name for p in out.iterdir()}
+    assert {"trace.npz", "summary.json", "gait.png", "gait.svg", "tip_xz.png"} <= names
+    tr = Trace.load(out / "trace.npz")
+    assert tr.steps == 600 and tr.config["controller"] == "tetrapod"
+    assert json.loads((out / "summary.json").read_text())["distance"] == s["distance"]
+
+
+def test_run_with_lost_leg_and_manipulator(tmp_path, capsys):
+    s = _run_json(
+        capsys,
+        "--controller",
+        "wave",
+        "--steps",
+        "300",
+        "--disable-leg",
+        "L3@100",
+        "--manipulator",
+        "R1",
+        "--out",
+        str(tmp_path),
+        "--no-plots",
+    )
+    assert s["gait"]["duty_factor"]["R1"] is None and s["gait"]["duty_factor"]["L3"] is None
+    tr = Trace.load(tmp_path / "trace.npz")
+    assert np.all(tr.modes[100:, tr.legs.index("L3")] == 0)
+    assert [e["kind"] for e in tr.config["events"]] == ["disable", "manipulator"]
+
+
+def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
+    f = tmp_path / "t.toml"
+    assert main(["terrain", "--seed", "4", "--out", str(f), "--plot", str(tmp_path / "t.png")]) == 0
+    assert Terrain.load(f).seed == 4 and (tmp_path / "t.png").stat().st_size > 1000
+    a = _run_json(
+        capsys, "--terrain", str(f), "--steps", "300", "--out", str(tmp_path / "a"), "--no-plots"
+    )
+    b = _run_json(
+        capsys,
+        "--terrain",
+        "rough",
+        "--terrain-seed",
+        "4",
+        "--steps",
+        "300",
+        "--out",
+        str(tmp_path / "b"),
+        "--no-plots",
+    )
+    assert a["distance"] == b["distance"]  # the file is the seeded course
+
+
+@pytest.mark.parametrize(
+    ("args", "match"),
+    [
+        (["run", "--disable-leg", "R7"], "unknown leg name 'R7'"),
+        (["run", "--manipulator", "X1@3"], "unknown leg name 'X1'"),
+        (["run", "--disable-leg", "R1@-4"], "step must be >= 0"),
+        (["run", "--steps", "-5"], "--steps must be >= 0"),
+        (["run", "--controller", "gallop"], "unknown controller 'gallop'"),
+        (["run", "--steps", "many"], "Invalid value for '--steps'"),
+        (["run", "--bogus"], "No such option"),
+        (["terrain", "--seed", "-1"], "--seed must be >= 0"),
+    ],
+)
+def test_bad_input_one_line_exit_2(tmp_path, capsys, args, match):
+    assert main([*args, "--out", str(tmp_path / "x")] if args[0] == "run" else args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and match in err[0]
+    assert not (tmp_path / "x").exists()  # nothing half-written
+
+
+def test_malformed_terrain_and_overlapping_robot_files(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('format = "gaitsynth-terrain/1"\n[[segment]]\nkind = "pit"\n')
+    assert main(["run", "--terrain", str(bad), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "terrain file" in err[0]
+    d = RobotConfig().model_dump(mode="json")
+    d["legs"][1]["x"] = 0.3  # R2 too close to R1
+    robot = tmp_path / "robot.json"
+    robot.write_text(json.dumps(d))
+    assert main(["run", "--robot", str(robot), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "working spaces of legs" in err[0] and "overlap" in err[0]
+    assert not (tmp_path / "x").exists()
+
+
+def test_installed_entry_point_gives_no_traceback(tmp_path):
+    exe = [sys.executable, "-m", "gaitsynth", "run", "--disable-leg", "Q9", "--out", str(tmp_path)]
+    p = subprocess.run(exe, capture_output=True, text=True, check=False)
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines() == [
+        "error: unknown leg name 'Q9' (expected one of R1, R2, R3, L1, L2, L3)"
+    ]
+    assert "Traceback" not in p.stderr
+    h = subprocess.run(
+        [sys.executable, "-m", "gaitsynth", "run", "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert h.returncode == 0 and "--disable-leg" in h.stdout

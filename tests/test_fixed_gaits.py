@@ -1,0 +1,110 @@
+"""Acceptance of the walking robot: fixed gaits on flat ground, rough ground, lost legs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitsynth.analysis import (
+    analyse_gait,
+    predicted_speed,
+    stability_violations,
+    summarise,
+    velocity_law_check,
+)
+from gaitsynth.config import SimulatorConfig
+from gaitsynth.controllers import FixedGaitController
+from gaitsynth.runner import run
+from gaitsynth.simulator import LegEvent, Simulator
+from gaitsynth.terrain import Segment, Terrain
+
+EXPECTED = {"tripod": (0.5, 3), "tetrapod": (2 / 3, 2), "wave": (5 / 6, 1)}
+
+
+@pytest.mark.parametrize("gait", list(EXPECTED))
+def test_flat_ground_gait_name_and_duty_factor(flat_traces, gait):
+    duty, _ = EXPECTED[gait]
+    rep = analyse_gait(flat_traces[gait])
+    assert rep.name == gait
+    assert rep.periodic
+    for leg, d in rep.duty_factor.items():
+        assert d is not None and abs(d - duty) <= 0.03, leg
+    assert stability_violations(flat_traces[gait]) == 0
+
+
+@pytest.mark.parametrize("gait", list(EXPECTED))
+def test_velocity_law_eq_3_39_at_every_step(flat_traces, gait):
+    chk = velocity_law_check(flat_traces[gait])
+    assert chk["steps_checked"] > 1000  # every step with swinging legs moving at rho
+    assert chk["max_residual"] < 1e-9
+    tr = flat_traces[gait]
+    _, k = EXPECTED[gait]
+    rho = tr.robot.swing_speed
+    moving = tr.speed > 0
+    # while k legs swing at rho and 6 - k support: v_B = k rho / (6 - k)
+    np.testing.assert_allclose(tr.speed[moving], k * rho / (6 - k), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("gait", list(EXPECTED))
+def test_mean_speed_matches_cycle_timing(flat_traces, gait):
+    tr = flat_traces[gait]
+    _, k = EXPECTED[gait]
+    pred = predicted_speed(tr, k)
+    rep = analyse_gait(tr)
+    # over whole cycles the body travel per cycle over the cycle time is the prediction
+    assert rep.stride_length / rep.cycle_time == pytest.approx(pred, rel=1e-9)
+    s = summarise(tr)
+    assert s["mean_speed"] == pytest.approx(pred, rel=0.02)
+    assert s["stalled_steps"] == 0
+
+
+def _landing_x(tr, leg: str, nth: int) -> float:
+    """World x of a leg's nth touchdown in a trace."""
+    i = tr.legs.index(leg)
+    lands = np.flatnonzero(tr.contact[1:, i] & ~tr.contact[:-1, i]) + 1
+    k = lands[nth]
+    off = tr.robot.foot_xy_offset()[i, 0]
+    return float(tr.body_x[k] + off + tr.tip[k, i, 0])
+
+
+def test_fixed_tripod_stalls_for_good_over_a_pit_and_never_on_flat(flat_traces):
+    flat = flat_traces["tripod"]
+    assert summarise(flat)["stalled_steps"] == 0
+    x = _landing_x(flat, "L1", 4)
+    pit = Segment(kind="pit", x=x - 0.05, length=0.1, height=-1.0, side="left")
+    ground = Terrain(name="pit-under-L1", length=20.0, segments=(pit,))
+    sim = Simulator(terrain=ground, config=SimulatorConfig(posture="lowered"))
+    tr = run(sim, FixedGaitController("tripod"), 2000).traces[0]
+    s = summarise(tr)
+    stuck_at = int(np.flatnonzero(tr.speed > 0)[-1]) + 1
+    assert stuck_at < 1000
+    assert np.all(tr.body_x[stuck_at:] == tr.body_x[stuck_at])  # stuck for good
+    i = tr.legs.index("L1")
+    assert not tr.contact[-1, i] and tr.tip[-1, i, 2] == tr.robot.z_bottom  # L1 in the pit
+    assert s["stalled_steps"] > 1000
+    assert s["distance"] < x
+    # the fixed tetrapod on the same ground: its feet land elsewhere; reported in the note
+    tet = summarise(run(sim, FixedGaitController("tetrapod"), 2000).traces[0])
+    assert tet["steps"] == 2000
+
+
+def test_fixed_tripod_cannot_keep_its_pattern_without_R1():
+    sim = Simulator(events=(LegEvent(leg="R1"),))
+    tr = run(sim, FixedGaitController("tripod"), 2000).traces[0]
+    s = summarise(tr)
+    assert s["gait"]["name"] != "tripod"
+    assert s["gait"]["duty_factor"]["R1"] is None
+    assert s["stalled_steps"] > 1500
+    assert s["stability_violations"] == 0
+
+
+def test_manipulator_leg_is_held_in_a_swing_pose():
+    sim = Simulator(events=(LegEvent(leg="R1", kind="manipulator", step=100),))
+    tr = run(sim, FixedGaitController("wave"), 600).traces[0]
+    i = tr.legs.index("R1")
+    assert np.all(tr.modes[100:, i] == 0) and np.all(tr.modes[:100, i] != 0)
+    np.testing.assert_allclose(tr.tip[-1, i], [tr.robot.aep, 0.0, tr.robot.z_top])
+    assert not tr.contact[100:, i].any()
+    # the wave gait goes on with five legs
+    assert tr.body_x[-1] > tr.body_x[150]
+    assert stability_violations(tr) == 0

@@ -1,0 +1,97 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.spatial import ConvexHull, QhullError
+
+from gaitsynth.stability import cog_in_support, critical_margin, support_geometry
+
+coord = st.floats(-1.0, 1.0, allow_nan=False, width=64).map(lambda v: round(v, 3))
+feet_st = arrays(np.float64, (6, 2), elements=coord)
+mask_st = arrays(np.bool_, (6,), elements=st.booleans())
+
+
+def _brute_margin(feet: np.ndarray, mask: np.ndarray) -> float | None:
+    """Signed distance of the origin to the hull boundary by scipy's Qhull; None if the
+    supporting feet span no area."""
+    pts = feet[mask]
+    if len(pts) < 3:
+        return None
+    try:
+        hull = ConvexHull(pts)
+    except QhullError:
+        return None  # collinear or coincident
+    # equations: n . p + c <= 0 inside, n unit outward normals
+    signed = hull.equations[:, :2] @ np.zeros(2) + hull.equations[:, 2]
+    if np.all(signed < 0):
+        return float(-signed.max())
+    # outside: distance to the nearest hull edge segment
+    best = np.inf
+    v = pts[hull.vertices]
+    for a, b in zip(v, np.roll(v, -1, axis=0), strict=True):
+        d = b - a
+        t = np.clip(-(a @ d) / (d @ d), 0, 1)
+        best = min(best, float(np.hypot(*(a + t * d))))
+    return -best
+
+
+@settings(max_examples=400, deadline=None)
+@given(feet_st, mask_st)
+def test_stability_margin_agrees_with_qhull_and_point_in_polygon(feet, mask):
+    g = support_geometry(feet[None], mask[None])
+    sm = float(g.stability_margin[0])
+    ref = _brute_margin(feet, mask)
+    inside = bool(cog_in_support(feet[None], mask[None])[0])
+    if mask.sum() < 3:
+        assert sm == -np.inf and not inside
+        return
+    if ref is None:  # degenerate polygon: never strictly inside
+        assert sm <= 1e-9 and not inside
+        return
+    assert abs(sm - ref) < 1e-9
+    if abs(ref) > 1e-9:
+        assert inside == (ref > 0) == (sm > 0)
+
+
+@settings(max_examples=300, deadline=None)
+@given(feet_st, mask_st)
+def test_front_and_rear_margins_agree_with_a_ray_march(feet, mask):
+    g = support_geometry(feet[None], mask[None])
+    if not g.stable[0] or g.stability_margin[0] < 1e-6:
+        assert g.front_margin[0] == g.stability_margin[0]
+        return
+    # march along +x / -x with the brute-force inside test; the boundary is where it fails
+    ts = np.linspace(0, 3.0, 30001)
+    for sign, margin in ((1, g.front_margin[0]), (-1, g.rear_margin[0])):
+        shifted = feet[None] - np.stack([sign * ts, np.zeros_like(ts)], axis=1)[:, None, :]
+        inside = cog_in_support(shifted, np.broadcast_to(mask, (len(ts), 6)))
+        exit_t = ts[np.argmin(inside)]
+        assert abs(exit_t - margin) <= 2e-4
+
+
+def test_tripod_margins_closed_form():
+    # default hexapod tripod {R1, L2, R3} with every tip at leg-frame x
+    for x in (-0.2, 0.0, 0.2):
+        feet = np.array([[0.45 + x, -0.45], [x, 0.45], [-0.45 + x, -0.45]])
+        g = support_geometry(feet[None], np.ones((1, 3), bool))
+        assert abs(g.front_margin[0] - (0.225 + x)) < 1e-12
+        assert abs(g.rear_margin[0] - (0.225 - x)) < 1e-12
+
+
+def test_batch_axis_is_independent():
+    rng = np.random.default_rng(0)
+    feet = rng.uniform(-1, 1, (50, 6, 2))
+    mask = rng.random((50, 6)) < 0.7
+    g = support_geometry(feet, mask)
+    for b in range(50):
+        gb = support_geometry(feet[b : b + 1], mask[b : b + 1])
+        assert gb.stability_margin[0] == g.stability_margin[b]
+        assert gb.front_margin[0] == g.front_margin[b]
+
+
+def test_critical_margin_is_the_minimum_of_front_and_kinematic_margins():
+    front = np.array([0.3, 0.05])
+    tip_x = np.array([[0.1, -0.1, 0.2], [0.2, 0.2, 0.2]])
+    stance = np.array([[True, True, False], [True, False, True]])
+    cm = critical_margin(front, tip_x, stance, pep=-0.2)
+    np.testing.assert_allclose(cm, [0.1, 0.05])
