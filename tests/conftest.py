@@ -2,12 +2,20 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
+from hypothesis import settings
 
 from gaitsynth.controllers import FixedGaitController
 from gaitsynth.runner import run
 from gaitsynth.simulator import Simulator
 from gaitsynth.trace import Trace
+
+# Same examples on every run (CI included); explore more with HYPOTHESIS_PROFILE=explore.
+settings.register_profile("default", derandomize=True, deadline=None)
+settings.register_profile("explore", derandomize=False, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 
 
 @pytest.fixture(scope="session")

@@ -68,12 +68,14 @@ def _landing_x(tr, leg: str, nth: int) -> float:
 
 
 def test_fixed_tripod_stalls_for_good_over_a_pit_and_never_on_flat(flat_traces):
-    flat = flat_traces["tripod"]
+    assert summarise(flat_traces["tripod"])["stalled_steps"] == 0
+    lowered = SimulatorConfig(posture="lowered")
+    flat = run(Simulator(config=lowered), FixedGaitController("tripod"), 2000).traces[0]
     assert summarise(flat)["stalled_steps"] == 0
-    x = _landing_x(flat, "L1", 4)
+    x = _landing_x(flat, "L1", 4)  # where L1's fifth step lands on flat ground
     pit = Segment(kind="pit", x=x - 0.05, length=0.1, height=-1.0, side="left")
     ground = Terrain(name="pit-under-L1", length=20.0, segments=(pit,))
-    sim = Simulator(terrain=ground, config=SimulatorConfig(posture="lowered"))
+    sim = Simulator(terrain=ground, config=lowered)
     tr = run(sim, FixedGaitController("tripod"), 2000).traces[0]
     s = summarise(tr)
     stuck_at = int(np.flatnonzero(tr.speed > 0)[-1]) + 1

@@ -61,7 +61,8 @@ def test_front_and_rear_margins_agree_with_a_ray_march(feet, mask):
         assert g.front_margin[0] == g.stability_margin[0]
         return
     # march along +x / -x with the brute-force inside test; the boundary is where it fails
-    ts = np.linspace(0, 3.0, 30001)
+    # (start just off the CoG: a foot standing exactly under it makes t = 0 degenerate)
+    ts = np.linspace(1e-4, 3.0, 30000)
     for sign, margin in ((1, g.front_margin[0]), (-1, g.rear_margin[0])):
         shifted = feet[None] - np.stack([sign * ts, np.zeros_like(ts)], axis=1)[:, None, :]
         inside = cog_in_support(shifted, np.broadcast_to(mask, (len(ts), 6)))
