@@ -45,12 +45,14 @@ def test_stability_margin_agrees_with_qhull_and_point_in_polygon(feet, mask):
     if mask.sum() < 3:
         assert sm == -np.inf and not inside
         return
-    if ref is None:  # degenerate polygon: never strictly inside
-        assert sm <= 1e-9 and not inside
+    if ref is None:  # degenerate polygon (collinear feet): no interior
+        assert sm <= 1e-9
         return
     assert abs(sm - ref) < 1e-9
     if abs(ref) > 1e-9:
         assert inside == (ref > 0) == (sm > 0)
+    if ref < -1e-9:
+        assert not cog_in_support(feet[None], mask[None], tol=1e-12)[0]
 
 
 @settings(max_examples=300, deadline=None)

@@ -100,17 +100,42 @@ def run_cmd(
     as_json: Annotated[
         bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
     ] = False,
+    model: Annotated[
+        Path | None,
+        typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
+    ] = None,
+    member: Annotated[
+        int, typer.Option(metavar="K", help="which robot of a multi-seed checkpoint")
+    ] = 0,
+    learn: Annotated[
+        bool, typer.Option(help="keep learning while walking (--controller synth)")
+    ] = True,
 ) -> None:
-    """Walk a robot with a fixed gait; write trace.npz, summary.json and plots into OUT."""
+    """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
+    summary.json and plots into OUT."""
     from gaitsynth.analysis import summarise
     from gaitsynth.controllers import FixedGaitController
     from gaitsynth.runner import run
 
     if steps < 0:
         raise ConfigError(f"--steps must be >= 0, got {steps}")
-    if controller not in FIXED:
-        raise ConfigError(f"unknown controller {controller!r} (expected one of {', '.join(FIXED)})")
-    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    if controller not in (*FIXED, "synth"):
+        raise ConfigError(
+            f"unknown controller {controller!r} (expected one of {', '.join(FIXED)}, synth)"
+        )
+    ctrl: Any
+    if controller == "synth":
+        from gaitsynth.training import load_checkpoint
+
+        if model is None:
+            raise ConfigError("--controller synth needs --model CKPT (see gaitsynth train)")
+        if robot is not None:
+            raise ConfigError("--robot does not apply to --controller synth: the model has one")
+        ctrl = load_checkpoint(model, learn=learn, member=member)
+        robot_cfg = ctrl.robot
+    else:
+        ctrl = FixedGaitController(controller)
+        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:
         events.append(LegEvent.parse(manipulator, "manipulator"))
@@ -127,14 +152,7 @@ def run_cmd(
         events=tuple(events),
     )
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
-    result = run(
-        sim,
-        FixedGaitController(controller),
-        steps,
-        seed=seed,
-        progress=_progress(),
-        extra_config=extra,
-    )
+    result = run(sim, ctrl, steps, seed=seed, progress=_progress(), extra_config=extra)
     trace = result.traces[0]
     out.mkdir(parents=True, exist_ok=True)
     trace.save(out / "trace.npz")
@@ -200,6 +218,131 @@ def demo_cmd(
         raise ConfigError(f"--steps must be >= 100, got {steps}")
     r = run_demo(out, terrains=terrains, steps=steps, progress=_progress())
     print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
+
+
+@app.command("rules")
+def rules_cmd(
+    robot: Annotated[
+        Path | None, typer.Option(metavar="FILE", help="robot configuration JSON")
+    ] = None,
+) -> None:
+    """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
+    from gaitsynth.rules import build_rule_base, rule_table
+
+    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    print(rule_table(build_rule_base(robot_cfg), robot_cfg))
+
+
+@app.command("train")
+def train_cmd(
+    reward: Annotated[
+        str, typer.Option(metavar="NAME", help="speed, margin or speed-margin")
+    ] = "speed",
+    sessions: Annotated[int, typer.Option(metavar="N", help="training sessions")] = 3,
+    steps: Annotated[int, typer.Option(metavar="N", help="steps per session")] = 2000,
+    seed: Annotated[int, typer.Option(metavar="N", help="seed of the first robot")] = 0,
+    seeds: Annotated[
+        int, typer.Option(metavar="K", help="independent robots, trained as one batch")
+    ] = 1,
+    alpha: Annotated[float, typer.Option(metavar="A", help="exploration scale alpha")] = 0.15,
+    swing_threshold: Annotated[float, typer.Option(metavar="T", help="T(2,1)")] = 0.1,
+    stance_threshold: Annotated[float, typer.Option(metavar="T", help="T(-2,-1)")] = -0.1,
+    cm_bound: Annotated[
+        float, typer.Option(metavar="M", help="Cm bound of the speed-margin reward, m")
+    ] = 0.05,
+    learning: Annotated[
+        bool, typer.Option(help="learn (--no-learning: every learning rate is zero)")
+    ] = True,
+    window: Annotated[
+        int, typer.Option(metavar="N", help="steps at the end of a session whose gait is named")
+    ] = 500,
+    start: Annotated[
+        str,
+        typer.Option(metavar="random|tripod|tetrapod", help="initial tip positions per session"),
+    ] = "random",
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
+    traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="print the results as one JSON line, last on stdout")
+    ] = False,
+) -> None:
+    """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
+    results.json into OUT."""
+    from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
+    from gaitsynth.garic.agent import GaricConfig
+    from gaitsynth.training import save_checkpoint, train
+
+    for name, v in (
+        ("--sessions", sessions),
+        ("--steps", steps),
+        ("--seeds", seeds),
+        ("--window", window),
+    ):
+        if v < 1:
+            raise ConfigError(f"{name} must be >= 1, got {v}")
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    if alpha < 0:
+        raise ConfigError(f"--alpha must be >= 0, got {alpha}")
+    if stance_threshold >= swing_threshold:
+        raise ConfigError("--stance-threshold must be below --swing-threshold")
+    if reward not in ("speed", "margin", "speed-margin"):
+        raise ConfigError(f"unknown reward {reward!r} (expected speed, margin or speed-margin)")
+    if cm_bound <= 0:
+        raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")
+    base = GaricConfig(alpha=alpha)
+    if not learning:
+        base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    cfg = SynthesizerConfig(
+        garic=base,
+        swing_threshold=swing_threshold,
+        stance_threshold=stance_threshold,
+        reward=reward,
+        cm_bound=cm_bound,
+    )
+    from gaitsynth.patterns import PATTERNS
+
+    if start != "random" and start not in PATTERNS:
+        raise ConfigError(f"unknown --start {start!r} (expected random, tripod, tetrapod, wave)")
+    synth = GaitSynthesizer(
+        RobotConfig(), cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
+    )
+    results = train(synth, sessions, steps, window=window, progress=_progress())
+    out.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(synth, out / "model.npz")
+    per_seed = []
+    for runs in results:
+        if traces:
+            for r in runs:
+                r.trace.save(out / f"seed{r.seed}" / f"session{r.session}.npz")
+        per_seed.append(
+            {
+                "seed": runs[0].seed,
+                "sessions": [
+                    {"gait": r.gait, "mean_speed": r.mean_speed, "mean_cm": r.mean_cm} for r in runs
+                ],
+            }
+        )
+    report = {
+        "reward": reward,
+        "alpha": alpha,
+        "swing_threshold": swing_threshold,
+        "stance_threshold": stance_threshold,
+        "learning": learning,
+        "sessions": sessions,
+        "steps": steps,
+        "window": window,
+        "start": start,
+        "seeds": per_seed,
+    }
+    atomic_write_text(out / "results.json", _dump(report) + "\n")
+    if as_json:
+        print(json.dumps(report, default=float))
+    else:
+        last = [s["sessions"][-1]["gait"] for s in per_seed]
+        counts = {g: last.count(g) for g in sorted(set(last))}
+        print(f"trained {seeds} robot(s), {sessions} x {steps} steps; last-session gaits {counts}")
+        print(f"wrote {out}/model.npz, results.json" + (" and traces" if traces else ""))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -52,7 +52,7 @@ def run(
         action = controller.act(state)
         state = sim.step(state, action.modes)
         if rec is not None:
-            rec.record(state, action.task_share)
+            rec.record(state, action.task_share, action.extras)
     traces: tuple[Trace, ...] = ()
     if rec is not None:
         config = {

@@ -105,13 +105,14 @@ def critical_margin(
     return np.minimum(front_margin, km)
 
 
-def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 0.0) -> np.ndarray:
-    """Brute-force check (B,) bool: the CoG (origin) lies inside some triangle of three
-    supporting feet, i.e. inside their convex hull (Caratheodory, in the plane).
+def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """Brute-force check (B,) bool: the CoG (origin) lies in some triangle of three
+    supporting feet, i.e. in their convex hull (Caratheodory, in the plane), counting
+    points within about ``tol`` (m) of a triangle as in it.
 
-    With ``tol`` = 0 the test is strict; with ``tol`` > 0 (m) a CoG on the boundary or
-    within about ``tol`` outside it passes.  Independent of :func:`support_geometry`;
-    used to audit traces and in tests.
+    A CoG strictly inside the hull may lie on an edge of every such triangle (the
+    centre of a square), so the test is not strict.  Independent of
+    :func:`support_geometry`; used to audit traces and in tests.
     """
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
@@ -127,15 +128,12 @@ def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 0.0) -> n
                 d3 = _cross(pa - pe, -pe)
                 area = _cross(pc - pa, pe - pa)
                 sign = np.sign(area)
-                if tol > 0:
-                    e1 = tol * np.hypot(*(pc - pa).T)
-                    e2 = tol * np.hypot(*(pe - pc).T)
-                    e3 = tol * np.hypot(*(pa - pe).T)
-                    inside = (
-                        (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
-                    )
-                else:
-                    inside = (sign != 0) & (d1 * sign > 0) & (d2 * sign > 0) & (d3 * sign > 0)
+                e1 = tol * np.hypot(*(pc - pa).T)
+                e2 = tol * np.hypot(*(pe - pc).T)
+                e3 = tol * np.hypot(*(pa - pe).T)
+                inside = (
+                    (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
+                )
                 out |= ok & inside
     return out
 

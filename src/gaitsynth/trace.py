@@ -24,6 +24,7 @@ task_share          (T, n)        controller's task share M (NaN for fixed gaits
 tip_initial         (n, 3)        tip positions before the first step, m
 mode_initial        (n,) int8     modes before the first step
 body_x_initial      ()            body x before the first step, m
+extra_<name>        (T,)          controller signals, e.g. extra_reward, extra_r_hat (optional)
 terrain             () str        the terrain as JSON
 config              () str        robot, simulator, controller, events, seeds as JSON
 format              () str        "gaitsynth-trace/1"
@@ -35,7 +36,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -74,6 +75,7 @@ class Trace:
     body_x_initial: float
     terrain: Terrain
     config: dict[str, Any]
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def steps(self) -> int:
@@ -102,6 +104,8 @@ class Trace:
                 arrays["config"] = np.array(json.dumps(v))
             elif f.name == "legs":
                 arrays["legs"] = np.array(list(v))
+            elif f.name == "extras":
+                arrays.update({f"extra_{k}": np.asarray(a) for k, a in v.items()})
             else:
                 arrays[f.name] = np.asarray(v)
         arrays["format"] = np.array(FORMAT)
@@ -123,7 +127,7 @@ class Trace:
         fmt = str(raw.get("format", ""))
         if fmt != FORMAT:
             raise FileFormatError(f"trace {p}: format must be {FORMAT!r}, got {fmt!r}")
-        names = [f.name for f in fields(cls)]
+        names = [f.name for f in fields(cls) if f.name != "extras"]
         missing = [k for k in names if k not in raw]
         if missing:
             raise FileFormatError(f"trace {p}: missing arrays {', '.join(missing)}")
@@ -143,6 +147,9 @@ class Trace:
                     kw[k] = v
         except ValueError as exc:
             raise FileFormatError(f"trace {p}: bad content ({exc})") from None
+        kw["extras"] = {
+            k.removeprefix("extra_"): v for k, v in raw.items() if k.startswith("extra_")
+        }
         tr = cls(**kw)
         tr._check_shapes(str(p))
         return tr
@@ -165,8 +172,9 @@ class Trace:
             "tip_initial": (n, 3),
             "mode_initial": (n,),
         }
+        expect.update({f"extra_{k}": (t,) for k in self.extras})
         for k, shape in expect.items():
-            got = np.shape(getattr(self, k))
+            got = np.shape(self.extras[k[6:]] if k.startswith("extra_") else getattr(self, k))
             if got != shape:
                 raise FileFormatError(
                     f"trace {source}: array {k} has shape {got}, expected {shape}"
@@ -191,9 +199,20 @@ class Recorder:
         self.disabled = np.empty((steps, b, n), dtype=bool)
         self.blocked = np.empty((steps, b, n), dtype=bool)
         self.task_share = np.full((steps, b, n), np.nan)
+        self.extras: dict[str, np.ndarray] = {}
+        self._steps = steps
 
-    def record(self, state: HexapodState, task_share: np.ndarray | None = None) -> None:
+    def record(
+        self,
+        state: HexapodState,
+        task_share: np.ndarray | None = None,
+        extras: dict[str, np.ndarray] | None = None,
+    ) -> None:
         k = self._k
+        for name, value in (extras or {}).items():
+            if name not in self.extras:
+                self.extras[name] = np.full((self._steps, state.batch), np.nan)
+            self.extras[name][k] = value
         self.body_x[k] = state.body_x
         self.speed[k] = state.speed
         self.cm[k] = state.cm
@@ -234,4 +253,5 @@ class Recorder:
             body_x_initial=float(self._initial.body_x[b]),
             terrain=terrain,
             config=config,
+            extras={name: a[:k, b].copy() for name, a in self.extras.items()},
         )

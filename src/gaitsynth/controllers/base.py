@@ -8,7 +8,7 @@ produced it.  The simulator's physical checks then have the last word.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -18,10 +18,12 @@ from gaitsynth.simulator import HexapodState, Simulator
 
 @dataclass(frozen=True)
 class Action:
-    """Desired operation modes (B, n) int8, and the task shares M (B, n) if any."""
+    """Desired operation modes (B, n) int8, the task shares M (B, n) if any, and
+    per-robot signals (B,) worth recording (e.g. reward, r_hat)."""
 
     modes: np.ndarray
     task_share: np.ndarray | None = None
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 @runtime_checkable

@@ -1,0 +1,70 @@
+"""Action evaluation network (GARIC's AEN; the thesis's GEM), batch-first.
+
+A two-layer feed-forward net with direct input-output links predicts the
+reinforcement v of a state (eqs. 2.1-2.3) and learns from the internal
+reinforcement r_hat (eq. 2.4 / 3.42) by the updates of eqs. 2.5-2.7.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def sigmoid(s: np.ndarray) -> np.ndarray:
+    """g(s) = 1 / (1 + e^-s) (eq. 2.3)."""
+    return 0.5 * (1.0 + np.tanh(0.5 * np.asarray(s, dtype=float)))
+
+
+class ActionEvaluationNetwork:
+    """Weights per robot: A (B, h, n) input->hidden, B (B, n) input->output, C (B, h)."""
+
+    def __init__(
+        self, n_inputs: int, n_hidden: int, rngs: list[np.random.Generator], scale: float = 0.1
+    ) -> None:
+        if n_inputs < 1 or n_hidden < 0:
+            raise ValueError("need n_inputs >= 1 and n_hidden >= 0")
+        self.a = np.stack([g.uniform(-scale, scale, (n_hidden, n_inputs)) for g in rngs])
+        self.b = np.stack([g.uniform(-scale, scale, n_inputs) for g in rngs])
+        self.c = np.stack([g.uniform(-scale, scale, n_hidden) for g in rngs])
+
+    @property
+    def batch(self) -> int:
+        return self.b.shape[0]
+
+    def hidden(self, x: np.ndarray) -> np.ndarray:
+        """y_j = g(sum_i a_ji x_i) (eq. 2.1), (B, h)."""
+        return sigmoid(np.einsum("bhn,bn->bh", self.a, x))
+
+    def value(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """v = sum_i b_i x_i + sum_j c_j y_j (eq. 2.2); returns (v (B,), y (B, h))."""
+        y = self.hidden(x)
+        v = np.einsum("bn,bn->b", self.b, x) + np.einsum("bh,bh->b", self.c, y)
+        return v, y
+
+    def update(
+        self, r_hat: np.ndarray, x_prev: np.ndarray, y_prev: np.ndarray, beta: float, beta_h: float
+    ) -> None:
+        """Eqs. 2.5-2.7 with the internal reinforcement r_hat (B,) and the previous
+        state's inputs x_prev (B, n) and hidden outputs y_prev (B, h)."""
+        r = np.asarray(r_hat, dtype=float)[:, None]
+        sgn = np.sign(self.c)
+        self.b = self.b + beta * r * x_prev
+        c_old = self.c
+        self.c = c_old + beta * r * y_prev
+        grad_a = (r * y_prev * (1.0 - y_prev) * sgn)[:, :, None] * x_prev[:, None, :]
+        self.a = self.a + beta_h * grad_a
+
+
+def internal_reinforcement(
+    r: np.ndarray,
+    v_now: np.ndarray,
+    v_prev: np.ndarray,
+    gamma: float,
+    start: np.ndarray,
+    failure: np.ndarray,
+) -> np.ndarray:
+    """r_hat (eq. 2.4): 0 at a start state; r - v(t-1) at a failure state;
+    r + gamma v(t) - v(t-1) otherwise.  All arrays (B,)."""
+    r_hat = r + gamma * v_now - v_prev
+    r_hat = np.where(failure, r - v_prev, r_hat)
+    return np.where(start, 0.0, r_hat)

@@ -1,0 +1,185 @@
+"""GARIC's three networks run together, one control step at a time, batch-first.
+
+Per step (the thesis's control cycle, section 3.2.5, Fig. 3.8):
+
+1. the AEN evaluates the new state, v(t), and forms r_hat(t) (eq. 2.4);
+2. with learning on, r_hat(t) updates the AEN (eqs. 2.5-2.7) and, through the
+   gradient estimate of the last modification (eq. 3.43), the ASN's consequent
+   parameters (eq. 3.41);
+3. the ASN recommends F(t) (eqs. 2.8-2.11); the SAM applies F'(t) ~ N(F, sigma)
+   with sigma = alpha exp(-r_hat(t)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
+from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase
+from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
+
+
+class GaricConfig(BaseModel):
+    """Learning and exploration settings of GARIC (defaults in docs/decisions.md)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    alpha: float = Field(0.15, ge=0, description="exploration scale of sigma = alpha e^-r_hat")
+    gamma: float = Field(0.9, ge=0, le=1, description="discount rate of eq. 2.4")
+    beta: float = Field(0.002, ge=0, description="AEN output-layer learning rate (eqs. 2.5-2.6)")
+    beta_h: float = Field(0.0005, ge=0, description="AEN hidden-layer learning rate (eq. 2.7)")
+    eta: float = Field(0.002, ge=0, description="ASN consequent learning rate (eq. 3.41)")
+    hidden: int = Field(10, ge=0, description="AEN hidden units")
+    softmin_k: float = Field(30.0, gt=0, description="softmin hardness k (eq. 2.9)")
+    init_scale: float = Field(0.1, ge=0, description="AEN initial weights ~ U(-s, s)")
+    gate_floor: float = Field(
+        0.0, ge=0, le=1, description="output gating floor (1: no gating, plain eq. 2.11)"
+    )
+
+
+@dataclass(frozen=True)
+class GaricStep:
+    """What one step produced, per robot: F (B, n_out), F' (B, n_out), sigma (B,),
+    r_hat (B,), v (B,), rule strengths w (B, R)."""
+
+    recommended: np.ndarray
+    modified: np.ndarray
+    sigma: np.ndarray
+    r_hat: np.ndarray
+    value: np.ndarray
+    w: np.ndarray
+
+
+@dataclass
+class _Memory:
+    x: np.ndarray
+    y: np.ndarray
+    v: np.ndarray
+    recommended: np.ndarray
+    modified: np.ndarray
+    sigma: np.ndarray
+    grad: np.ndarray
+    counts: np.ndarray
+
+
+Counts = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class Garic:
+    """A batch of independent GARIC learners, robot b seeded by ``seeds[b]``."""
+
+    def __init__(
+        self, rules: RuleBase, n_eval_inputs: int, config: GaricConfig, seeds: list[int]
+    ) -> None:
+        self.rules = rules
+        self.config = config
+        self.seeds = list(seeds)
+        streams = [np.random.SeedSequence(s).spawn(2) for s in self.seeds]
+        init_rngs = [np.random.default_rng(s[0]) for s in streams]
+        self.rngs = [np.random.default_rng(s[1]) for s in streams]
+        self.asn = ActionSelectionNetwork(
+            rules, len(self.seeds), k=config.softmin_k, gate_floor=config.gate_floor
+        )
+        self.aen = ActionEvaluationNetwork(
+            n_eval_inputs, config.hidden, init_rngs, config.init_scale
+        )
+        self._mem: _Memory | None = None
+
+    @property
+    def batch(self) -> int:
+        return len(self.seeds)
+
+    def begin(self) -> None:
+        """The next step is a start state: r_hat = 0, nothing to learn from."""
+        self._mem = None
+
+    def step(
+        self,
+        mu: np.ndarray,
+        x_eval: np.ndarray,
+        reward: np.ndarray,
+        failure: np.ndarray,
+        counts: Counts | None = None,
+        learn: bool = True,
+        explore: bool = True,
+        mu_gate: np.ndarray | None = None,
+    ) -> GaricStep:
+        """One control step: evaluate, learn, recommend, perturb.
+
+        ``mu`` (B, n_in, L_a) antecedent memberships of the state; ``x_eval`` (B, n_eval)
+        the AEN's state vector; ``reward`` (B,) and ``failure`` (B,) bool the external
+        reinforcement of the step that led here.  ``counts(F, F')`` marks which outputs'
+        perturbations mattered (default: all).
+        """
+        cfg = self.config
+        v, y = self.aen.value(x_eval)
+        mem = self._mem
+        if mem is None:
+            r_hat = np.zeros(self.batch)
+        else:
+            r_hat = internal_reinforcement(
+                np.asarray(reward, float),
+                v,
+                mem.v,
+                cfg.gamma,
+                start=np.zeros(self.batch, bool),
+                failure=np.asarray(failure, bool),
+            )
+            if learn:
+                self.aen.update(r_hat, mem.x, mem.y, cfg.beta, cfg.beta_h)
+                dp = gradient_estimate(
+                    r_hat, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                )
+                self.asn.update(cfg.eta * dp)
+                v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
+        sel = self.asn.forward(mu, mu_gate)
+        sigma = exploration_sigma(cfg.alpha, r_hat) if explore else np.zeros(self.batch)
+        modified = perturb(sel.output, sigma, self.rngs) if explore else sel.output.copy()
+        mask = (
+            np.ones(modified.shape, bool)
+            if counts is None
+            else np.asarray(counts(sel.output, modified), bool)
+        )
+        self._mem = _Memory(
+            x=np.asarray(x_eval, float),
+            y=y,
+            v=v,
+            recommended=sel.output,
+            modified=modified,
+            sigma=sigma,
+            grad=sel.grad,
+            counts=mask,
+        )
+        return GaricStep(
+            recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
+        )
+
+    # ----- parameters -----------------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """All learned parameters, batch axis first."""
+        return {
+            "consequents": self.asn.params.copy(),
+            "aen_a": self.aen.a.copy(),
+            "aen_b": self.aen.b.copy(),
+            "aen_c": self.aen.c.copy(),
+        }
+
+    def load_state_dict(self, d: dict[str, np.ndarray]) -> None:
+        for key, cur in (
+            ("consequents", self.asn.params),
+            ("aen_a", self.aen.a),
+            ("aen_b", self.aen.b),
+            ("aen_c", self.aen.c),
+        ):
+            if np.shape(d[key]) != cur.shape:
+                raise ValueError(
+                    f"parameter {key} has shape {np.shape(d[key])}, expected {cur.shape}"
+                )
+        self.asn.params = np.array(d["consequents"], dtype=float)
+        self.aen.a = np.array(d["aen_a"], dtype=float)
+        self.aen.b = np.array(d["aen_b"], dtype=float)
+        self.aen.c = np.array(d["aen_c"], dtype=float)

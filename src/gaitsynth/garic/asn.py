@@ -1,0 +1,172 @@
+"""Action selection network (GARIC's ASN; the thesis's GSM), batch-first.
+
+A five-layer fuzzy network: (1) inputs, (2) antecedent memberships, (3) rules by
+softmin, (4) consequent labels with per-rule defuzzification, (5) a weighted
+average per output (eqs. 2.8-2.11, 3.40).  It knows nothing of legs: the rule base
+is data, and layer 2 comes from an *encoder* that maps a plant's observation to
+memberships mu (B, n_inputs, n_antecedent_labels).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitsynth.garic.fuzzy import softmin
+
+
+@dataclass(frozen=True)
+class RuleBase:
+    """Fuzzy rules as index tables.
+
+    ``antecedents`` (R, n_inputs): the antecedent label each rule asks of each input
+    (-1: the rule does not care about that input).  ``consequents`` (R, n_outputs):
+    the consequent label each rule recommends for each output.  ``consequent_init``
+    (n_consequent_labels, 3): initial (c, sL, sR) of each consequent label, shared by
+    every output.  Names are for printing only.
+
+    ``output_gate`` (n_outputs,), optional: output o listens to rule r only as much as
+    input ``output_gate[o]`` matches rule r's antecedent for it (weight w_r mu_{r,o}
+    instead of w_r in eq. 2.11; -1: no gate).  For gaits, leg o's task share comes from
+    the rules that describe leg o's own phase and position.
+    """
+
+    antecedents: np.ndarray
+    consequents: np.ndarray
+    consequent_init: np.ndarray
+    antecedent_names: tuple[str, ...] = ()
+    consequent_names: tuple[str, ...] = ()
+    rule_sources: tuple[str, ...] = ()
+    output_gate: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        a, c = np.asarray(self.antecedents), np.asarray(self.consequents)
+        if a.ndim != 2 or c.ndim != 2 or a.shape[0] != c.shape[0]:
+            raise ValueError("antecedents and consequents must be (R, n) tables of equal R")
+        if a.shape[0] == 0:
+            raise ValueError("a rule base needs at least one rule")
+        init = np.asarray(self.consequent_init, dtype=float)
+        if init.ndim != 2 or init.shape[1] != 3:
+            raise ValueError("consequent_init must be (n_labels, 3) = (c, sL, sR)")
+        if c.min() < 0 or c.max() >= init.shape[0]:
+            raise ValueError("consequent label index out of range")
+        if np.any(init[:, 1:] <= 0):
+            raise ValueError("consequent spreads must be > 0")
+        if self.output_gate is not None and (
+            len(self.output_gate) != c.shape[1] or max(self.output_gate) >= a.shape[1]
+        ):
+            raise ValueError("output_gate needs one input index (or -1) per output")
+
+    @property
+    def n_rules(self) -> int:
+        return int(np.shape(self.antecedents)[0])
+
+    @property
+    def n_inputs(self) -> int:
+        return int(np.shape(self.antecedents)[1])
+
+    @property
+    def n_outputs(self) -> int:
+        return int(np.shape(self.consequents)[1])
+
+    @property
+    def n_consequent_labels(self) -> int:
+        return int(np.shape(self.consequent_init)[0])
+
+
+@dataclass(frozen=True)
+class SelectionOutput:
+    """One forward pass: firing strengths w (B, R), outputs F (B, n_out), and the
+    gradient dF/dp (B, n_out, L, 3) of each output with respect to its own consequent
+    labels' (c, sL, sR)."""
+
+    w: np.ndarray
+    output: np.ndarray
+    grad: np.ndarray
+
+
+class ActionSelectionNetwork:
+    """GARIC's ASN over a batch: learnable consequent parameters (B, n_out, L, 3)."""
+
+    def __init__(
+        self,
+        rules: RuleBase,
+        batch: int,
+        k: float = 10.0,
+        fallback: float = 0.0,
+        gate_floor: float = 0.0,
+    ) -> None:
+        if not k > 0:
+            raise ValueError(f"softmin hardness k must be > 0, got {k}")
+        self.rules = rules
+        self.k = float(k)
+        self.fallback = float(fallback)
+        self.gate_floor = float(gate_floor)
+        self.gate_floor = float(gate_floor)
+        init = np.asarray(rules.consequent_init, dtype=float)
+        self.params = np.broadcast_to(init, (batch, rules.n_outputs, *init.shape)).copy()
+        ant = np.asarray(rules.antecedents)
+        self._ant = np.where(ant < 0, 0, ant)
+        self._care = ant >= 0
+        cons = np.asarray(rules.consequents)
+        self._onehot = np.zeros((rules.n_rules, rules.n_outputs, rules.n_consequent_labels))
+        r_idx, o_idx = np.indices(cons.shape)
+        self._onehot[r_idx, o_idx, cons] = 1.0
+        self._cons = cons
+        gate = rules.output_gate
+        self._gate = None if gate is None else np.asarray(gate, dtype=np.int64)
+
+    @property
+    def batch(self) -> int:
+        return self.params.shape[0]
+
+    def _per_rule(self, mu: np.ndarray) -> np.ndarray:
+        mu = np.asarray(mu, dtype=float)
+        b, n_in, _ = mu.shape
+        if n_in != self.rules.n_inputs:
+            raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {n_in}")
+        inputs = np.arange(n_in)[None, :]
+        per_rule = mu[:, inputs, self._ant]  # (B, R, n_in)
+        return np.where(self._care[None], per_rule, 1.0)
+
+    def firing(self, mu: np.ndarray) -> np.ndarray:
+        """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
+        return softmin(self._per_rule(mu), self.k, axis=-1)
+
+    def forward(self, mu: np.ndarray, mu_gate: np.ndarray | None = None) -> SelectionOutput:
+        """Recommended outputs F (B, n_out) (eqs. 2.10, 2.11 / 3.40) and dF/dp.
+
+        ``mu_gate`` (like ``mu``), optional: the memberships the output gate reads
+        (default ``mu``)."""
+        per_rule = self._per_rule(mu)
+        gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
+        w = softmin(per_rule, self.k, axis=-1)  # (B, R)
+        p = self.params  # (B, n_out, L, 3)
+        o_idx = np.arange(self.rules.n_outputs)[None, :]
+        c = p[:, o_idx, self._cons, 0]  # (B, R, n_out)
+        sl = p[:, o_idx, self._cons, 1]
+        sr = p[:, o_idx, self._cons, 2]
+        one_minus = (1.0 - w)[..., None]
+        inv = c + 0.5 * (sr - sl) * one_minus  # (B, R, n_out)
+        weight = np.broadcast_to(w[..., None], inv.shape)  # (B, R, n_out)
+        if self._gate is not None:
+            g = np.where(self._gate >= 0, self._gate, 0)
+            gate = np.where(self._gate >= 0, gate_rule[:, :, g], 1.0)
+            gate = self.gate_floor + (1.0 - self.gate_floor) * gate
+            weight = weight * gate
+        total = weight.sum(axis=1)  # (B, n_out)
+        ok = total > 1e-12
+        safe = np.where(ok, total, 1.0)
+        out = (weight * inv).sum(axis=1) / safe
+        out = np.where(ok, out, self.fallback)
+        gc = np.einsum("bro,rol->bol", weight, self._onehot) / safe[..., None]
+        gs = np.einsum("bro,rol->bol", weight * (0.5 * one_minus), self._onehot) / safe[..., None]
+        grad = np.stack([gc, -gs, gs], axis=-1)
+        grad = np.where(ok[..., None, None], grad, 0.0)
+        return SelectionOutput(w=w, output=out, grad=grad)
+
+    def update(self, delta: np.ndarray, min_spread: float = 1e-3) -> None:
+        """Add delta (B, n_out, L, 3) to the consequent parameters; spreads stay >= min."""
+        self.params = self.params + delta
+        self.params[..., 1:] = np.maximum(self.params[..., 1:], min_spread)

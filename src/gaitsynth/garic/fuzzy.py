@@ -1,0 +1,59 @@
+"""Fuzzy building blocks of GARIC (thesis section 2.3.2), plain vectorised functions.
+
+Every function broadcasts over leading axes and raises ValueError on bad input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _check_spreads(s_left: np.ndarray, s_right: np.ndarray) -> None:
+    if np.any(np.asarray(s_left) <= 0) or np.any(np.asarray(s_right) <= 0):
+        raise ValueError("triangular membership spreads must be > 0")
+
+
+def triangular(x: np.ndarray, c: np.ndarray, s_left: np.ndarray, s_right: np.ndarray) -> np.ndarray:
+    """Triangular membership mu_V(x), V = (c, sL, sR) (eq. 2.8).
+
+    1 - |x - c| / sL on [c - sL, c], 1 - |x - c| / sR on [c, c + sR], 0 elsewhere.
+    """
+    x = np.asarray(x, dtype=float)
+    c = np.asarray(c, dtype=float)
+    s_left = np.asarray(s_left, dtype=float)
+    s_right = np.asarray(s_right, dtype=float)
+    _check_spreads(s_left, s_right)
+    d = x - c
+    mu = np.where(d < 0, 1.0 + d / s_left, 1.0 - d / s_right)
+    return np.clip(mu, 0.0, 1.0)
+
+
+def triangular_inverse(
+    w: np.ndarray, c: np.ndarray, s_left: np.ndarray, s_right: np.ndarray
+) -> np.ndarray:
+    """Per-rule defuzzification mu^-1_Y(w) = c + 0.5 (sR - sL)(1 - w) (eq. 2.10)."""
+    w = np.asarray(w, dtype=float)
+    if np.any((w < 0) | (w > 1)):
+        raise ValueError("firing strengths must lie in [0, 1]")
+    return np.asarray(c) + 0.5 * (np.asarray(s_right) - np.asarray(s_left)) * (1.0 - w)
+
+
+def softmin(mu: np.ndarray, k: float, axis: int = -1) -> np.ndarray:
+    """Differentiable conjunction sum(mu e^{-k mu}) / sum(e^{-k mu}) (eq. 2.9, with the
+    sign of the exponent corrected so that k -> infinity gives min)."""
+    if not k > 0:
+        raise ValueError(f"softmin hardness k must be > 0, got {k}")
+    mu = np.asarray(mu, dtype=float)
+    lo = mu.min(axis=axis, keepdims=True)
+    e = np.exp(-k * (mu - lo))  # shifted for stability; the ratio is unchanged
+    return (mu * e).sum(axis=axis) / e.sum(axis=axis)
+
+
+def softmin_grad(mu: np.ndarray, k: float, axis: int = -1) -> np.ndarray:
+    """d softmin / d mu_i = e_i (1 - k (mu_i - w)) / sum(e), same shape as mu."""
+    mu = np.asarray(mu, dtype=float)
+    lo = mu.min(axis=axis, keepdims=True)
+    e = np.exp(-k * (mu - lo))
+    s = e.sum(axis=axis, keepdims=True)
+    w = (mu * e).sum(axis=axis, keepdims=True) / s
+    return e * (1.0 - k * (mu - w)) / s

@@ -1,0 +1,81 @@
+"""Reinforcement signals for the gait synthesizer (thesis sections 3.2.3 and 5.2).
+
+Each is a plug-in ``reward(state, robot) -> (r, failure)`` over the batch.  Common to
+all: r = -1 (a failure) when Cm = 0 or v_B = 0, except while a swinging leg waits at
+its AEP (it is descending onto a foothold).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from gaitsynth.config import RobotConfig
+from gaitsynth.errors import ConfigError
+from gaitsynth.simulator import HexapodState
+
+
+class Reward(Protocol):
+    name: str
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        """(r (B,), failure (B,) bool) for the step that led to ``state``."""
+        ...
+
+
+def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    """(B,) some swinging leg waits at its AEP: it is descending there (mode 1, tip moving
+    down) towards a foothold.  A tip that rests (at the top, or at the bottom of a hole
+    it cannot reach through) is not waiting: standing still then is a failure."""
+    descending = (state.mode == 1) & (state.tip_velocity[..., 2] < 0)
+    return np.any(descending & (state.tip[..., 0] >= robot.aep - 1e-12), axis=1)
+
+
+def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
+
+
+class SpeedReward:
+    """r = v_B / rho (eq. 5.1): the tripod's speed earns 1."""
+
+    name = "speed"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+
+
+class MarginReward:
+    """r = Cm / Cm_max, Cm_max = Sd (section 5.2)."""
+
+    name = "margin"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        return np.where(bad, -1.0, state.cm / robot.cm_max), bad
+
+
+class SpeedMarginReward:
+    """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
+
+    name = "speed-margin"
+
+    def __init__(self, bound: float = 0.05) -> None:
+        if not bound > 0:
+            raise ConfigError(f"the Cm bound must be > 0, got {bound}")
+        self.bound = bound
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot) | (state.cm < self.bound)
+        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+
+
+def make_reward(name: str, cm_bound: float = 0.05) -> Reward:
+    if name == "speed":
+        return SpeedReward()
+    if name == "margin":
+        return MarginReward()
+    if name == "speed-margin":
+        return SpeedMarginReward(cm_bound)
+    raise ConfigError(f"unknown reward {name!r} (expected speed, margin or speed-margin)")
