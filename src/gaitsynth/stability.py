@@ -131,9 +131,7 @@ def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) ->
                 e1 = tol * np.hypot(*(pc - pa).T)
                 e2 = tol * np.hypot(*(pe - pc).T)
                 e3 = tol * np.hypot(*(pa - pe).T)
-                inside = (
-                    (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
-                )
+                inside = (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
                 out |= ok & inside
     return out
 

@@ -89,6 +89,9 @@ def save_checkpoint(synth: GaitSynthesizer, path: str | Path) -> Path:
         "robot": synth.robot.model_dump(mode="json"),
         "synthesizer": synth.config.model_dump(mode="json"),
         "seeds": synth.seeds,
+        # generator states, so that a loaded model continues exactly where it stopped
+        "rng_explore": [g.bit_generator.state for g in synth.garic.rngs],
+        "rng_start": [g.bit_generator.state for g in synth._start_rngs],
     }
     arrays = dict(synth.garic.state_dict())
     arrays["antecedents"] = np.asarray(synth.rule_base.rules.antecedents)
@@ -126,6 +129,8 @@ def load_checkpoint(
         config = SynthesizerConfig.model_validate(meta["synthesizer"])
         seeds = [int(s) for s in meta["seeds"]]
         params = {k: raw[k] for k in ("consequents", "aen_a", "aen_b", "aen_c")}
+        rng_explore = list(meta["rng_explore"])
+        rng_start = list(meta["rng_start"])
     except (KeyError, ValueError) as exc:
         raise FileFormatError(f"checkpoint {p}: incomplete ({exc})") from None
     if member is not None:
@@ -133,6 +138,8 @@ def load_checkpoint(
             raise ConfigError(f"--member must be in 0..{len(seeds) - 1}, got {member}")
         seeds = [seeds[member]]
         params = {k: v[member : member + 1] for k, v in params.items()}
+        rng_explore = rng_explore[member : member + 1]
+        rng_start = rng_start[member : member + 1]
     synth = GaitSynthesizer(robot, config, seeds, learn=learn, explore=explore)
     rules = synth.rule_base.rules
     if (
@@ -143,6 +150,10 @@ def load_checkpoint(
         raise FileFormatError(f"checkpoint {p}: its rule base differs from this version's")
     try:
         synth.garic.load_state_dict(params)
-    except ValueError as exc:
+        for g, st in zip(synth.garic.rngs, rng_explore, strict=True):
+            g.bit_generator.state = st
+        for g, st in zip(synth._start_rngs, rng_start, strict=True):
+            g.bit_generator.state = st
+    except (ValueError, TypeError, KeyError) as exc:
         raise FileFormatError(f"checkpoint {p}: {exc}") from None
     return synth

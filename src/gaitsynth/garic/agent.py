@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -36,6 +37,14 @@ class GaricConfig(BaseModel):
     hidden: int = Field(10, ge=0, description="AEN hidden units")
     softmin_k: float = Field(30.0, gt=0, description="softmin hardness k (eq. 2.9)")
     init_scale: float = Field(0.1, ge=0, description="AEN initial weights ~ U(-s, s)")
+    failure_runs: Literal["hold", "bootstrap"] = Field(
+        "hold",
+        description="in a run of failure steps: hold r_hat against the evaluation before the "
+        "run and learn nothing (hold), or apply eq. 2.4 at every step (bootstrap)",
+    )
+    failure_patience: int = Field(
+        1, ge=0, description="failure steps in a row before a run is held, steps"
+    )
     gate_floor: float = Field(
         0.0, ge=0, le=1, description="output gating floor (1: no gating, plain eq. 2.11)"
     )
@@ -64,6 +73,8 @@ class _Memory:
     sigma: np.ndarray
     grad: np.ndarray
     counts: np.ndarray
+    run_len: np.ndarray
+    v_ref: np.ndarray
 
 
 Counts = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -118,8 +129,12 @@ class Garic:
         cfg = self.config
         v, y = self.aen.value(x_eval)
         mem = self._mem
+        fail = np.asarray(failure, bool)
         if mem is None:
             r_hat = np.zeros(self.batch)
+            in_run = np.zeros(self.batch, bool)
+            run_len = np.zeros(self.batch, dtype=np.int64)
+            v_ref = v
         else:
             r_hat = internal_reinforcement(
                 np.asarray(reward, float),
@@ -127,12 +142,23 @@ class Garic:
                 mem.v,
                 cfg.gamma,
                 start=np.zeros(self.batch, bool),
-                failure=np.asarray(failure, bool),
+                failure=fail,
             )
+            # A run of failures (the robot stands still): eq. 2.4's failure case keeps
+            # judging against the evaluation before the run began, and nothing is learnt
+            # inside the run, so exploration stays wide until the robot moves again --
+            # the counterpart of GARIC's restart after a failure.
+            run_len = np.where(fail, mem.run_len + 1, 0)
+            in_run = run_len > cfg.failure_patience
+            if cfg.failure_runs != "hold":
+                in_run[:] = False
+            v_ref = np.where(run_len > 1, mem.v_ref, mem.v)
+            r_hat = np.where(in_run, np.asarray(reward, float) - v_ref, r_hat)
             if learn:
-                self.aen.update(r_hat, mem.x, mem.y, cfg.beta, cfg.beta_h)
+                r_learn = np.where(in_run, 0.0, r_hat)
+                self.aen.update(r_learn, mem.x, mem.y, cfg.beta, cfg.beta_h)
                 dp = gradient_estimate(
-                    r_hat, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                    r_learn, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
                 )
                 self.asn.update(cfg.eta * dp)
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
@@ -153,6 +179,8 @@ class Garic:
             sigma=sigma,
             grad=sel.grad,
             counts=mask,
+            run_len=run_len,
+            v_ref=v_ref,
         )
         return GaricStep(
             recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w

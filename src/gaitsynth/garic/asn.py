@@ -46,6 +46,8 @@ class RuleBase:
             raise ValueError("antecedents and consequents must be (R, n) tables of equal R")
         if a.shape[0] == 0:
             raise ValueError("a rule base needs at least one rule")
+        if np.any((a < 0).all(axis=1)):
+            raise ValueError("every rule needs at least one antecedent (not all -1)")
         init = np.asarray(self.consequent_init, dtype=float)
         if init.ndim != 2 or init.shape[1] != 3:
             raise ValueError("consequent_init must be (n_labels, 3) = (c, sL, sR)")
@@ -128,11 +130,11 @@ class ActionSelectionNetwork:
             raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {n_in}")
         inputs = np.arange(n_in)[None, :]
         per_rule = mu[:, inputs, self._ant]  # (B, R, n_in)
-        return np.where(self._care[None], per_rule, 1.0)
+        return np.where(self._care[None], per_rule, 1.0)  # don't-care: 1 (ignored by softmin)
 
     def firing(self, mu: np.ndarray) -> np.ndarray:
         """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
-        return softmin(self._per_rule(mu), self.k, axis=-1)
+        return softmin(self._per_rule(mu), self.k, axis=-1, mask=self._care[None])
 
     def forward(self, mu: np.ndarray, mu_gate: np.ndarray | None = None) -> SelectionOutput:
         """Recommended outputs F (B, n_out) (eqs. 2.10, 2.11 / 3.40) and dF/dp.
@@ -141,7 +143,7 @@ class ActionSelectionNetwork:
         (default ``mu``)."""
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
-        w = softmin(per_rule, self.k, axis=-1)  # (B, R)
+        w = softmin(per_rule, self.k, axis=-1, mask=self._care[None])  # (B, R)
         p = self.params  # (B, n_out, L, 3)
         o_idx = np.arange(self.rules.n_outputs)[None, :]
         c = p[:, o_idx, self._cons, 0]  # (B, R, n_out)

@@ -38,14 +38,22 @@ def triangular_inverse(
     return np.asarray(c) + 0.5 * (np.asarray(s_right) - np.asarray(s_left)) * (1.0 - w)
 
 
-def softmin(mu: np.ndarray, k: float, axis: int = -1) -> np.ndarray:
+def softmin(mu: np.ndarray, k: float, axis: int = -1, mask: np.ndarray | None = None) -> np.ndarray:
     """Differentiable conjunction sum(mu e^{-k mu}) / sum(e^{-k mu}) (eq. 2.9, with the
-    sign of the exponent corrected so that k -> infinity gives min)."""
+    sign of the exponent corrected so that k -> infinity gives min).  Entries where
+    ``mask`` is False take no part (a rule's don't-care inputs)."""
     if not k > 0:
         raise ValueError(f"softmin hardness k must be > 0, got {k}")
     mu = np.asarray(mu, dtype=float)
-    lo = mu.min(axis=axis, keepdims=True)
-    e = np.exp(-k * (mu - lo))  # shifted for stability; the ratio is unchanged
+    if mask is not None:
+        mask = np.broadcast_to(np.asarray(mask, dtype=bool), mu.shape)
+        if not np.all(mask.any(axis=axis)):
+            raise ValueError("softmin needs at least one entry along the axis")
+        lo = np.where(mask, mu, np.inf).min(axis=axis, keepdims=True)
+        e = np.where(mask, np.exp(-k * (np.where(mask, mu, lo) - lo)), 0.0)
+    else:
+        lo = mu.min(axis=axis, keepdims=True)
+        e = np.exp(-k * (mu - lo))  # shifted for stability; the ratio is unchanged
     return (mu * e).sum(axis=axis) / e.sum(axis=axis)
 
 

@@ -1,0 +1,165 @@
+"""The gait synthesizer on the robot: modes from task shares, rewards, determinism,
+checkpoints, and training through the command line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitsynth.cli import main
+from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
+from gaitsynth.errors import FileFormatError
+from gaitsynth.patterns import TRIPOD
+from gaitsynth.rewards import MarginReward, SpeedMarginReward, SpeedReward, waiting_at_aep
+from gaitsynth.runner import run
+from gaitsynth.simulator import Simulator
+from gaitsynth.training import load_checkpoint, save_checkpoint, train
+
+
+def test_modes_from_task_shares_section_3_2_2():
+    mode = np.array([[-2, -2, -1, 2, 2, 1]])
+    share = np.array([[-0.5, 0.0, -0.2, 0.5, 0.05, 0.2]])
+    np.testing.assert_array_equal(modes_from_share(mode, share, 0.1, -0.1), [[-2, -1, -2, 2, 1, 2]])
+
+
+def test_rewards_and_the_aep_exception():
+    sim = Simulator()
+    state = sim.reset(TRIPOD.initial_tip_x(sim.robot)[None])
+    r, fail = SpeedReward()(state, sim.robot)
+    assert r[0] == -1 and fail[0]  # standing still
+    moving = run(sim, GaitSynthesizer(sim.robot, SynthesizerConfig(), [0], start=TRIPOD), 30)
+    tr = moving.traces[0]
+    assert np.nanmax(tr.extras["reward"]) == pytest.approx(1.0)  # tripod speed = rho
+    st = moving.final
+    rm, _ = MarginReward()(st, sim.robot)
+    rs, _ = SpeedMarginReward(bound=10.0)(st, sim.robot)
+    assert rs[0] == -1  # Cm is always below a 10 m bound
+    assert -1 <= rm[0] <= 1
+    assert not waiting_at_aep(state, sim.robot)[0]
+
+
+def _synth(seeds, **kw):
+    sim = Simulator()
+    return sim, GaitSynthesizer(sim.robot, SynthesizerConfig(**kw), seeds)
+
+
+def test_same_seed_same_training_bit_for_bit():
+    a = train(_synth([3, 4])[1], sessions=2, steps=150)
+    b = train(_synth([3, 4])[1], sessions=2, steps=150)
+    for ra, rb in zip(a, b, strict=True):
+        for sa, sb in zip(ra, rb, strict=True):
+            assert sa.trace.modes.tobytes() == sb.trace.modes.tobytes()
+            assert sa.trace.task_share.tobytes() == sb.trace.task_share.tobytes()
+            assert sa.trace.body_x.tobytes() == sb.trace.body_x.tobytes()
+
+
+def test_learning_changes_parameters_only_when_on():
+    sim, s_on = _synth([0, 1])
+    before = s_on.garic.state_dict()
+    train(s_on, sessions=1, steps=200)
+    after = s_on.garic.state_dict()
+    assert any(not np.array_equal(before[k], after[k]) for k in before)
+    sim, s_off = _synth([0, 1])
+    s_off.learn = False
+    before = s_off.garic.state_dict()
+    train(s_off, sessions=1, steps=200)
+    assert all(np.array_equal(before[k], s_off.garic.state_dict()[k]) for k in before)
+
+
+def test_checkpoint_round_trip_gives_the_same_actions(tmp_path):
+    sim, synth = _synth([5, 6, 7])
+    train(synth, sessions=1, steps=200)
+    path = save_checkpoint(synth, tmp_path / "m.npz")
+    loaded = load_checkpoint(path)
+    # the original continues (learning, exploring) exactly as the loaded copy does
+    a = run(sim, synth, 200, batch=3).traces
+    b = run(sim, loaded, 200, batch=3).traces
+    for ta, tb in zip(a, b, strict=True):
+        assert ta.modes.tobytes() == tb.modes.tobytes()
+        assert ta.task_share.tobytes() == tb.task_share.tobytes()
+    # one member of a batch, loaded alone, walks as it did inside the batch
+    member = load_checkpoint(path, member=1, learn=False, explore=False)
+    whole = load_checkpoint(path, learn=False, explore=False)
+    alone = run(sim, member, 150).traces[0]
+    inside = run(sim, whole, 150, batch=3).traces[1]
+    assert alone.modes.tobytes() == inside.modes.tobytes()
+    np.testing.assert_allclose(alone.task_share, inside.task_share, rtol=0, atol=1e-12)
+
+
+def test_bad_checkpoints_give_one_line_errors(tmp_path):
+    sim, synth = _synth([0])
+    path = save_checkpoint(synth, tmp_path / "m.npz")
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(path.read_bytes()[:300])
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, x=np.zeros(2))
+    trace_file = run(sim, synth, 5).traces[0].save(tmp_path / "trace.npz")
+    for bad, match in (
+        (cut, "not a readable"),
+        (foreign, "not a gaitsynth checkpoint"),
+        (trace_file, "not a gaitsynth checkpoint"),
+        (tmp_path / "none.npz", "no such file"),
+    ):
+        with pytest.raises(FileFormatError, match=match) as info:
+            load_checkpoint(bad)
+        assert "\n" not in str(info.value)
+    assert (
+        main(["run", "--controller", "synth", "--model", str(cut), "--out", str(tmp_path / "x")])
+        == 2
+    )
+
+
+def test_train_and_run_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "t"
+    assert (
+        main(
+            [
+                "train",
+                "--seeds",
+                "2",
+                "--sessions",
+                "2",
+                "--steps",
+                "300",
+                "--seed",
+                "7",
+                "--out",
+                str(out),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [s["seed"] for s in res["seeds"]] == [7, 8]
+    assert all(len(s["sessions"]) == 2 for s in res["seeds"])
+    assert {"gait", "mean_speed", "mean_cm"} <= set(res["seeds"][0]["sessions"][0])
+    assert (out / "model.npz").exists() and (out / "seed8" / "session1.npz").exists()
+    assert (
+        main(
+            [
+                "run",
+                "--controller",
+                "synth",
+                "--model",
+                str(out / "model.npz"),
+                "--member",
+                "1",
+                "--no-learn",
+                "--steps",
+                "200",
+                "--out",
+                str(tmp_path / "r"),
+                "--no-plots",
+                "--json",
+            ]
+        )
+        == 0
+    )
+    s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert s["steps"] == 200
+    assert main(["train", "--reward", "fast", "--out", str(tmp_path / "u")]) == 2
+    assert "unknown reward 'fast'" in capsys.readouterr().err
+    assert main(["run", "--controller", "synth", "--out", str(tmp_path / "u")]) == 2
