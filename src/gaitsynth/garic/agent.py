@@ -38,7 +38,7 @@ class GaricConfig(BaseModel):
     softmin_k: float = Field(30.0, gt=0, description="softmin hardness k (eq. 2.9)")
     init_scale: float = Field(0.1, ge=0, description="AEN initial weights ~ U(-s, s)")
     failure_runs: Literal["hold", "bootstrap"] = Field(
-        "hold",
+        "bootstrap",
         description="in a run of failure steps: hold r_hat against the evaluation before the "
         "run and learn nothing (hold), or apply eq. 2.4 at every step (bootstrap)",
     )
