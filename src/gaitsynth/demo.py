@@ -18,9 +18,12 @@ from gaitsynth.analysis import predicted_speed, summarise, velocity_law_check
 from gaitsynth.config import SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
 from gaitsynth.plots import save_run_plots
+from gaitsynth.render.video import render_video
+from gaitsynth.render.web import render_html
 from gaitsynth.runner import run
 from gaitsynth.simulator import LegEvent, Simulator
 from gaitsynth.terrain import atomic_write_text, generate_rough_terrain
+from gaitsynth.trace import Trace
 
 GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
 
@@ -62,6 +65,7 @@ def run_demo(out: Path, terrains: int = 10, steps: int = 2000, progress: bool = 
             )
             if gait == "tripod" and not s["reached_goal"] and not shown:
                 save_run_plots(tr, out / f"rough_tripod_seed{seed}", formats=("png",))
+                _replays(tr, out / f"rough_tripod_seed{seed}")
                 shown = True
             bar.update()
     for gait in ("tripod", "tetrapod", "wave"):
@@ -74,13 +78,20 @@ def run_demo(out: Path, terrains: int = 10, steps: int = 2000, progress: bool = 
             "stability_violations": s["stability_violations"],
             "gait": s["gait"]["name"],
         }
-        if gait == "tripod":
-            save_run_plots(tr, out / "lost_R1_tripod", formats=("png",))
+        if gait == "wave":
+            save_run_plots(tr, out / "lost_R1_wave", formats=("png",))
+            _replays(tr, out / "lost_R1_wave")
         bar.update()
     bar.close()
     results["wall_time_s"] = time.perf_counter() - t0
     atomic_write_text(out / "report.md", _report(results, steps, terrains))
     return results
+
+
+def _replays(tr: Trace, folder: Path) -> None:
+    """An interactive page and a GIF of a run, next to its figures."""
+    render_html(tr, folder / "replay.html", stride=10)
+    render_video(tr, folder / "replay.gif", stride=20, size=(640, 480))
 
 
 def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
@@ -131,7 +142,10 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
     lines += [
         "",
         "Figures: `flat_tripod/`, `rough_tripod_seed*/` (a course the fixed tripod does not "
-        "cross: a foot lowered into a hole deeper than it reaches), `lost_R1_tripod/`.",
+        "cross: a foot lowered into a hole deeper than it reaches), `lost_R1_wave/` (the wave "
+        "gait walks on after R1 is lost). The rough run and the lost leg each have a "
+        "`replay.html` (open it in a browser: play, pause, speed, time slider) and a "
+        "`replay.gif`.",
         "",
         f"Wall time: {r['wall_time_s']:.1f} s.",
         "",

@@ -1,0 +1,47 @@
+"""Render time of a 2000-step trace at stride 10 (200 frames) for each format.
+
+Usage: python benchmarks/bench_render.py [--steps 2000] [--stride 10]
+
+Issue 5 asks for under a minute per format on the 2-core machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+from gaitsynth.config import SimulatorConfig
+from gaitsynth.controllers import FixedGaitController
+from gaitsynth.render.video import render_video
+from gaitsynth.render.web import render_html
+from gaitsynth.runner import run
+from gaitsynth.simulator import Simulator
+from gaitsynth.terrain import generate_rough_terrain
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--stride", type=int, default=10)
+    args = ap.parse_args()
+    sim = Simulator(terrain=generate_rough_terrain(3), config=SimulatorConfig(posture="lowered"))
+    trace = run(sim, FixedGaitController("tripod"), args.steps).traces[0]
+    with tempfile.TemporaryDirectory() as d:
+        for suffix in (".gif", ".mp4", ".html"):
+            out = Path(d) / f"replay{suffix}"
+            t0 = time.perf_counter()
+            if suffix == ".html":
+                render_html(trace, out, stride=args.stride)
+            else:
+                render_video(trace, out, stride=args.stride)
+            dt = time.perf_counter() - t0
+            mb = out.stat().st_size / 1e6
+            print(
+                f"{suffix[1:]:>4}: {dt:6.1f} s  ({args.steps // args.stride} frames, {mb:.1f} MB)"
+            )
+
+
+if __name__ == "__main__":
+    main()
