@@ -403,6 +403,65 @@ def render_cmd(
     print(f"wrote {output}")
 
 
+@app.command("sweep")
+def sweep_cmd(
+    grid: Annotated[
+        str, typer.Option(metavar="FILE", help="grid file (TOML), or fig5_1 for the built-in one")
+    ],
+    seeds: Annotated[int, typer.Option(metavar="N", help="seeds 0..N-1 per point")] = 20,
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
+        "sweep-out"
+    ),
+    scheduler: Annotated[
+        str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
+    ] = None,
+    local_cluster: Annotated[
+        int | None, typer.Option(metavar="N", help="start a Dask LocalCluster of N workers")
+    ] = None,
+    workers: Annotated[int, typer.Option(metavar="N", help="local processes (default)")] = 2,
+) -> None:
+    """Train the synthesizer at every grid point for every seed, one row per run, into
+    OUT/results.csv; a rerun skips the rows already done."""
+    from importlib.resources import files
+
+    from gaitsynth.sweep import load_grid, sweep
+
+    if seeds < 1:
+        raise ConfigError(f"--seeds must be >= 1, got {seeds}")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if scheduler and local_cluster:
+        raise ConfigError("give --scheduler or --local-cluster, not both")
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster must be >= 1, got {local_cluster}")
+    path = Path(grid)
+    if grid == "fig5_1":
+        path = Path(str(files("gaitsynth") / "data" / "fig5_1.toml"))
+    points = load_grid(path)
+    executor, n = "processes", workers
+    if local_cluster:
+        executor, n = "local-cluster", local_cluster
+    elif scheduler:
+        executor = "dask"
+    bar = None
+    if _progress():
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(points) * seeds, desc="sweep", unit="run")
+
+    def tick(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    rows = sweep(
+        points, range(seeds), out, executor=executor, workers=n, scheduler=scheduler, progress=tick
+    )
+    if bar is not None:
+        bar.close()
+    print(f"{len(rows)} rows ({len(points)} points x {seeds} seeds) in {out / 'results.csv'}")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app, turning every input error into one line and exit 2."""
     cmd = typer.main.get_command(app)
