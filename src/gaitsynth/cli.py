@@ -16,8 +16,9 @@ import typer
 
 from gaitsynth.config import RobotConfig, SimulatorConfig, load_robot_config
 from gaitsynth.errors import ConfigError, GaitsynthError
+from gaitsynth.fileio import atomic_write_text
 from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.terrain import Terrain, atomic_write_text, flat_terrain, generate_rough_terrain
+from gaitsynth.terrain import Terrain, flat_terrain, generate_rough_terrain
 
 #: click's ClickException, wherever this typer version keeps click
 _CLICK_ERROR: type[Exception] = next(

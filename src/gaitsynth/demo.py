@@ -17,12 +17,13 @@ from tqdm.auto import tqdm
 from gaitsynth.analysis import predicted_speed, summarise, velocity_law_check
 from gaitsynth.config import SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
+from gaitsynth.fileio import atomic_write_text
 from gaitsynth.plots import save_run_plots
 from gaitsynth.render.video import render_video
 from gaitsynth.render.web import render_html
 from gaitsynth.runner import run
 from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.terrain import atomic_write_text, generate_rough_terrain
+from gaitsynth.terrain import generate_rough_terrain
 from gaitsynth.trace import Trace
 
 GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}

@@ -31,7 +31,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from gaitsynth.terrain import Terrain, atomic_write_bytes
+from gaitsynth.fileio import atomic_write_bytes
+from gaitsynth.terrain import Terrain
 from gaitsynth.trace import Trace
 
 #: File name stems written by :func:`save_run_plots`, in order.

@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitsynth.errors import ConfigError, FileFormatError
-from gaitsynth.terrain import atomic_write_text
+from gaitsynth.fileio import atomic_write_text
 
 PARAMS: dict[str, type] = {
     "alpha": float,

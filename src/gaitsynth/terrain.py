@@ -37,8 +37,6 @@ File format (TOML, written by hand or by ``gaitsynth terrain``)::
 
 from __future__ import annotations
 
-import os
-import tempfile
 import tomllib
 from functools import lru_cache
 from pathlib import Path
@@ -49,6 +47,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from gaitsynth.config import format_validation_error
 from gaitsynth.errors import ConfigError, FileFormatError
+from gaitsynth.fileio import atomic_write_text
 
 FORMAT = "gaitsynth-terrain/1"
 SEGMENT_KINDS: tuple[str, ...] = (
@@ -210,25 +209,6 @@ def _profile(segments: tuple[Segment, ...], side: str) -> tuple[np.ndarray, np.n
 
 def _toml_str(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
-
-
-def atomic_write_text(path: Path, text: str) -> Path:
-    """Write text to path through a temporary file in the same folder and a rename."""
-    return atomic_write_bytes(path, text.encode())
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
 
 
 def flat_terrain(length: float = 20.0) -> Terrain:

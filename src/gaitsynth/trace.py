@@ -33,9 +33,7 @@ format              () str        "gaitsynth-trace/1"
 
 from __future__ import annotations
 
-import io
 import json
-import zipfile
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -44,9 +42,10 @@ import numpy as np
 
 from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.errors import FileFormatError
+from gaitsynth.fileio import read_npz, save_npz
 from gaitsynth.kinematics import inverse_kinematics
 from gaitsynth.simulator import HexapodState, LegEvent
-from gaitsynth.terrain import Terrain, atomic_write_bytes
+from gaitsynth.terrain import Terrain
 
 FORMAT = "gaitsynth-trace/1"
 
@@ -109,21 +108,13 @@ class Trace:
             else:
                 arrays[f.name] = np.asarray(v)
         arrays["format"] = np.array(FORMAT)
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        return atomic_write_bytes(Path(path), buf.getvalue())
+        return save_npz(path, arrays)
 
     @classmethod
     def load(cls, path: str | Path) -> Trace:
         """Read a trace; FileFormatError (one line) if missing, truncated or foreign."""
         p = Path(path)
-        if not p.exists():
-            raise FileFormatError(f"trace {p}: no such file")
-        try:
-            with np.load(p, allow_pickle=False) as data:
-                raw = {k: data[k] for k in data.files}
-        except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
-            raise FileFormatError(f"trace {p}: not a readable .npz file ({exc})") from None
+        raw = read_npz(p, "trace")
         fmt = str(raw.get("format", ""))
         if fmt != FORMAT:
             raise FileFormatError(f"trace {p}: format must be {FORMAT!r}, got {fmt!r}")

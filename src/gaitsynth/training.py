@@ -7,9 +7,7 @@ and runs ``steps`` steps; the learned parameters carry over from session to sess
 
 from __future__ import annotations
 
-import io
 import json
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,9 +19,10 @@ from gaitsynth.analysis import analyse_gait
 from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.errors import ConfigError, FileFormatError
+from gaitsynth.fileio import read_npz, save_npz
 from gaitsynth.runner import run
 from gaitsynth.simulator import Simulator
-from gaitsynth.terrain import Terrain, atomic_write_bytes, flat_terrain
+from gaitsynth.terrain import Terrain, flat_terrain
 from gaitsynth.trace import Trace
 
 CHECKPOINT_FORMAT = "gaitsynth-synthesizer/1"
@@ -97,9 +96,7 @@ def save_checkpoint(synth: GaitSynthesizer, path: str | Path) -> Path:
     arrays["antecedents"] = np.asarray(synth.rule_base.rules.antecedents)
     arrays["consequent_labels"] = np.asarray(synth.rule_base.rules.consequents)
     arrays["meta"] = np.array(json.dumps(meta))
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    return atomic_write_bytes(Path(path), buf.getvalue())
+    return save_npz(path, arrays)
 
 
 def load_checkpoint(
@@ -109,13 +106,7 @@ def load_checkpoint(
 
     FileFormatError (one line) for a missing, truncated or foreign file."""
     p = Path(path)
-    if not p.exists():
-        raise FileFormatError(f"checkpoint {p}: no such file")
-    try:
-        with np.load(p, allow_pickle=False) as data:
-            raw = {k: data[k] for k in data.files}
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
-        raise FileFormatError(f"checkpoint {p}: not a readable .npz file ({exc})") from None
+    raw = read_npz(p, "checkpoint")
     try:
         meta: dict[str, Any] = json.loads(str(raw["meta"]))
     except (KeyError, ValueError):

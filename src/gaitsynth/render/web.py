@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitsynth.fileio import atomic_write_text
 from gaitsynth.render.scene import (
     BODY_COLOR,
     COG_COLOR,
@@ -24,7 +25,6 @@ from gaitsynth.render.scene import (
     Scene,
     frame_indices,
 )
-from gaitsynth.terrain import atomic_write_text
 from gaitsynth.trace import Trace
 
 _JUMP_JS = """

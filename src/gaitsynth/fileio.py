@@ -1,0 +1,54 @@
+"""Files written atomically (temp file in the same folder, then a rename) and .npz
+files read with one-line errors."""
+
+from __future__ import annotations
+
+import io
+import os
+import tempfile
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from gaitsynth.errors import FileFormatError
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> Path:
+    """Write data to path through a temporary file in the same folder and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """Write text (UTF-8) to path atomically."""
+    return atomic_write_bytes(path, text.encode())
+
+
+def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
+    """A compressed .npz, written atomically."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return atomic_write_bytes(Path(path), buf.getvalue())
+
+
+def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
+    """Every array of an .npz file (no pickles); FileFormatError naming ``what`` and the
+    file when it is missing, truncated or not an .npz."""
+    p = Path(path)
+    if not p.exists():
+        raise FileFormatError(f"{what} {p}: no such file")
+    try:
+        with np.load(p, allow_pickle=False) as data:
+            return {k: data[k] for k in data.files}
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+        raise FileFormatError(f"{what} {p}: not a readable .npz file ({exc})") from None
