@@ -29,8 +29,14 @@ def main() -> None:
     ap.add_argument("--terrains", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--steps", type=int, default=4000)
+    ap.add_argument("--failure-growth", type=float, default=None,
+                    help="override GaricConfig.failure_growth")
     args = ap.parse_args()
-    trained = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), list(range(args.seeds)))
+    cfg = SynthesizerConfig()
+    if args.failure_growth is not None:
+        cfg = SynthesizerConfig(garic=cfg.garic.model_copy(
+            update={"failure_growth": args.failure_growth}))
+    trained = GaitSynthesizer(RobotConfig(), cfg, list(range(args.seeds)))
     train(trained, 3, 2000)
     lowered = SimulatorConfig(posture="lowered")
     syn_done, syn_stuck, syn_t, fix_done, fix_stuck, fix_t = [], [], [], [], [], []

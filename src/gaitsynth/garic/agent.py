@@ -45,6 +45,9 @@ class GaricConfig(BaseModel):
     failure_patience: int = Field(
         1, ge=0, description="failure steps in a row before a run is held, steps"
     )
+    failure_growth: float = Field(
+        20.0, ge=0, description="sigma x (1 + failures in a row / this); 0: off"
+    )
     gate_floor: float = Field(
         0.0, ge=0, le=1, description="output gating floor (1: no gating, plain eq. 2.11)"
     )
@@ -164,6 +167,9 @@ class Garic:
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
         sel = self.asn.forward(mu, mu_gate)
         sigma = exploration_sigma(cfg.alpha, r_hat) if explore else np.zeros(self.batch)
+        if cfg.failure_growth > 0:
+            # exploration widens the longer a run of failures lasts (steps / growth)
+            sigma = sigma * (1.0 + run_len / cfg.failure_growth)
         modified = perturb(sel.output, sigma, self.rngs) if explore else sel.output.copy()
         mask = (
             np.ones(modified.shape, bool)
