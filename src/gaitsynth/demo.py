@@ -1,9 +1,9 @@
 """``gaitsynth demo``: the walking robot end to end, with figures and a short report.
 
-Today it shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and
-the fixed-tripod baseline of section 5.3): the gaits on flat ground, a set of seeded
-rough courses, and a leg lost mid-walk.  The learning gait synthesizer joins it in
-later issues.
+It shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and the
+fixed-tripod baseline of section 5.3) on flat ground, on seeded rough courses and with
+a leg lost mid-walk; then gait synthesizers trained on flat ground, walked over rough
+courses and with a lost leg.  Every figure is over all robots it ran.
 """
 
 from __future__ import annotations
@@ -12,11 +12,13 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from tqdm.auto import tqdm
 
-from gaitsynth.analysis import predicted_speed, summarise, velocity_law_check
-from gaitsynth.config import SimulatorConfig
+from gaitsynth.analysis import predicted_speed, stability_violations, summarise, velocity_law_check
+from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
+from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.plots import save_run_plots
 from gaitsynth.render.video import render_video
@@ -25,11 +27,14 @@ from gaitsynth.runner import run
 from gaitsynth.simulator import LegEvent, Simulator
 from gaitsynth.terrain import generate_rough_terrain
 from gaitsynth.trace import Trace
+from gaitsynth.training import train
 
 GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
 
 
-def run_demo(out: Path, terrains: int = 10, steps: int = 2000, progress: bool = False) -> dict:
+def run_demo(
+    out: Path, terrains: int = 10, steps: int = 2000, progress: bool = False, synth_seeds: int = 10
+) -> dict:
     """Run the demo into ``out``; returns the figures it reports."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
@@ -84,9 +89,51 @@ def run_demo(out: Path, terrains: int = 10, steps: int = 2000, progress: bool = 
             _replays(tr, out / "lost_R1_wave")
         bar.update()
     bar.close()
+    results["synth"] = _synthesizer(out, seeds=synth_seeds, steps=steps, progress=progress)
     results["wall_time_s"] = time.perf_counter() - t0
     atomic_write_text(out / "report.md", _report(results, steps, terrains))
     return results
+
+
+def _synthesizer(out: Path, seeds: int, steps: int, progress: bool) -> dict[str, Any]:
+    """Train synthesizers on flat ground, walk them over rough courses and lose R1."""
+    import copy
+
+    robot = RobotConfig()
+    trained = GaitSynthesizer(robot, SynthesizerConfig(), list(range(seeds)))
+    sessions = train(trained, 3, steps, progress=progress)
+    gaits = [runs[-1].gait for runs in sessions]
+    res: dict[str, Any] = {"seeds": seeds, "flat_gaits": {g: gaits.count(g) for g in set(gaits)}}
+    rough = []
+    lowered = SimulatorConfig(posture="lowered")
+    for k in range(3):
+        sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
+        walkers = copy.deepcopy(trained)
+        trs = run(sim, walkers, 3 * steps, batch=seeds).traces
+        ss = [summarise(t) for t in trs]
+        rough.append(
+            {
+                "terrain_seed": k,
+                "crossed": sum(x["reached_goal"] for x in ss),
+                "stuck": sum(x["stuck_from"] is not None for x in ss),
+            }
+        )
+        if k == 0:
+            _replays(trs[0], out / "rough_synth_seed0")
+    res["rough"] = rough
+    lost = LegEvent(leg="R1", step=steps // 4)
+    sim = Simulator(events=(lost,))
+    walkers = copy.deepcopy(trained)
+    trs = run(sim, walkers, steps // 4 + 1000, batch=seeds).traces
+    after = [float(np.mean(t.speed[steps // 4 :])) for t in trs]
+    res["lost_R1"] = {
+        "step": steps // 4,
+        "moving_after": sum(v > 0 for v in after),
+        "mean_speed_after": float(np.mean(after)),
+        "violations": sum(stability_violations(t) for t in trs),
+    }
+    _replays(trs[0], out / "lost_R1_synth")
+    return res
 
 
 def _replays(tr: Trace, folder: Path) -> None:
@@ -97,7 +144,7 @@ def _replays(tr: Trace, folder: Path) -> None:
 
 def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
     lines = [
-        "# gaitsynth demo: the walking robot and the fixed gaits",
+        "# gaitsynth demo: the walking robot, the fixed gaits and the gait synthesizer",
         "",
         f"Flat ground, {steps} steps, one robot per gait (deterministic).",
         "",
@@ -140,6 +187,30 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
             f"| {g} | {s['distance']:.2f} | {s['stalled_steps']} | {s['gait']} | "
             f"{s['stability_violations']} |"
         )
+    sy = r["synth"]
+    n = sy["seeds"]
+    lines += [
+        "",
+        f"## The gait synthesizer ({n} seeds, trained on flat ground: speed reward, "
+        f"3 x {steps} steps from random starts)",
+        "",
+        f"- gaits over the last 500 steps of the last session: {sy['flat_gaits']}",
+        "- rough courses 0..2, learning on, from the flat-trained weights, "
+        f"{3 * steps} steps: "
+        + "; ".join(
+            f"course {x['terrain_seed']}: crossed {x['crossed']}/{n}, stuck for good "
+            f"{x['stuck']}/{n}"
+            for x in sy["rough"]
+        ),
+        f"- R1 lost at step {sy['lost_R1']['step']}: still moving over the next 1000 steps "
+        f"{sy['lost_R1']['moving_after']}/{n}, mean speed "
+        f"{sy['lost_R1']['mean_speed_after']:.3f} m/s, stability violations "
+        f"{sy['lost_R1']['violations']}",
+        "",
+        "These are honest, unpicked figures: the synthesizer does not yet reproduce the "
+        "thesis's claims (see docs/results/issue3-synthesizer-study.md). Replays: "
+        "`rough_synth_seed0/`, `lost_R1_synth/`.",
+    ]
     lines += [
         "",
         "Figures: `flat_tripod/`, `rough_tripod_seed*/` (a course the fixed tripod does not "
