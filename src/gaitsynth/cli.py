@@ -463,6 +463,34 @@ def sweep_cmd(
     print(f"{len(rows)} rows ({len(points)} points x {seeds} seeds) in {out / 'results.csv'}")
 
 
+@app.command("experiment")
+def experiment_cmd(
+    name: Annotated[
+        str, typer.Argument(metavar="NAME", help="fig5_1, fig5_2, fig5_3, fig5_6, fig5_12 or all")
+    ],
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(
+        "experiments-out"
+    ),
+    seeds: Annotated[int, typer.Option(metavar="N", help="synthesizer seeds")] = 10,
+    terrains: Annotated[int, typer.Option(metavar="N", help="rough courses (fig5_6)")] = 5,
+) -> None:
+    """Rerun a thesis figure group over many seeds: figures, results.json and report.md."""
+    from gaitsynth.experiments import EXPERIMENTS, TITLES, run_experiment
+
+    names = list(EXPERIMENTS) if name == "all" else [name]
+    if name != "all" and name not in EXPERIMENTS:
+        raise ConfigError(f"unknown experiment {name!r} (expected {', '.join(EXPERIMENTS)}, all)")
+    if seeds < 1 or terrains < 1:
+        raise ConfigError("--seeds and --terrains must be >= 1")
+    index = ["# gaitsynth experiments", ""]
+    for n in names:
+        r = run_experiment(n, out, seeds=seeds, terrains=terrains)
+        print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}")
+        index += [f"- [{TITLES[n]}]({n}/report.md)"]
+    if name == "all":
+        atomic_write_text(out / "report.md", "\n".join(index) + "\n")
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point: run the app, turning every input error into one line and exit 2."""
     cmd = typer.main.get_command(app)

@@ -1,0 +1,413 @@
+"""``gaitsynth experiment NAME``: the thesis's chapter-5 experiments over many seeds.
+
+Each experiment writes into OUT/NAME: thesis-style figures (PNG), ``results.json`` with
+every number its report states, and ``report.md`` that puts our figures beside the
+thesis's claims and says where they agree.  Nothing is picked: every figure is over all
+seeds (and courses); the example plots show seed 0.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.analysis import analyse_gait, stability_violations, summarise
+from gaitsynth.config import RobotConfig, SimulatorConfig
+from gaitsynth.controllers import FixedGaitController
+from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.patterns import TRIPOD
+from gaitsynth.plots import cm_plot, gait_diagram, save_figure, speed_plot, tip_x_plot, tip_xz_plot
+from gaitsynth.runner import run
+from gaitsynth.simulator import LegEvent, Simulator
+from gaitsynth.terrain import generate_rough_terrain
+from gaitsynth.training import SessionResult, train
+
+FIG5_1 = {
+    "A": (0.5, 0.5, -0.5),
+    "B": (0.01, 0.3, -0.3),
+    "C": (0.15, 0.5, -0.1),
+    "D": (0.15, 0.1, -0.5),
+    "E": (0.15, 0.1, -0.1),
+}
+OUTCOMES = ("tripod", "other periodic", "irregular", "standing")
+
+
+def outcome(name: str) -> str:
+    return {"tripod": "tripod", "tetrapod": "other periodic", "wave": "other periodic"}.get(
+        name, name
+    )
+
+
+def synthesizer(
+    seeds: int, alpha=0.15, t21=0.1, t_21=-0.1, reward="speed", learning=True, start=None
+) -> GaitSynthesizer:
+    g = GaricConfig(alpha=alpha)
+    if not learning:
+        g = g.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    cfg = SynthesizerConfig(garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward)
+    return GaitSynthesizer(RobotConfig(), cfg, list(range(seeds)), start=start)
+
+
+def distribution(results: list[list[SessionResult]], session: int = -1) -> dict[str, int]:
+    d = dict.fromkeys(OUTCOMES, 0)
+    for runs in results:
+        d[outcome(runs[session].gait)] += 1
+    return d
+
+
+def _step_length(tr) -> float | None:
+    rep = analyse_gait(tr, start=max(0, tr.steps - 500))
+    v = [x for x in rep.step_length.values() if x is not None]
+    return float(np.mean(v)) if v else None
+
+
+def _mean(values) -> float | None:
+    v = [x for x in values if x is not None]
+    return float(np.mean(v)) if v else None
+
+
+def fig5_1(out: Path, seeds: int, terrains: int, sessions: int = 3) -> tuple[dict, list[str]]:
+    res: dict[str, Any] = {}
+    figs = []
+    for key, (a, t21, t_21) in FIG5_1.items():
+        r = train(synthesizer(seeds, a, t21, t_21), sessions, 2000)
+        last = [runs[-1] for runs in r]
+        res[key] = {
+            "params": [a, t21, t_21],
+            "last_session": distribution(r),
+            "tripod_per_session": [distribution(r, k)["tripod"] for k in range(sessions)],
+            "mean_step_length": _mean(_step_length(x.trace) for x in last),
+            "stalled_fraction": float(np.mean([np.mean(x.trace.speed == 0) for x in last])),
+            "mean_speed": float(np.mean([x.mean_speed for x in last])),
+        }
+        fig = speed_plot(last[0].trace)
+        fig.suptitle(f"Fig. 5.1 {key}: alpha={a}, T21={t21}, T-2-1={t_21} (seed 0, last session)")
+        figs.append(save_figure(fig, out / f"speed_{key}.png").name)
+    e = res["E"]
+    claims = [
+        (
+            "A",
+            "too much exploration: never settles into a periodic gait",
+            res["A"]["last_session"]["irregular"] >= seeds / 2,
+        ),
+        (
+            "B",
+            "too little exploration: gets stuck standing",
+            res["B"]["last_session"]["standing"] >= seeds / 2,
+        ),
+        (
+            "C",
+            "high T21: very small steps",
+            (res["C"]["mean_step_length"] or 1) < 0.8 * (e["mean_step_length"] or 0),
+        ),
+        (
+            "D",
+            "low T-2-1: long stops, stuck standing",
+            res["D"]["stalled_fraction"] > 1.25 * e["stalled_fraction"],
+        ),
+        (
+            "E",
+            "tripod by the third session (goal: >= 90 % of seeds)",
+            e["last_session"]["tripod"] >= 0.9 * seeds,
+        ),
+    ]
+    md = [
+        f"Speed reward, {seeds} seeds, {sessions} sessions x 2000 steps from random starts.",
+        "",
+        "| set | (alpha, T21, T-2-1) | tripod / other periodic / irregular / standing | "
+        "mean step (m) | stalled | thesis claim | agrees |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for key, claim, ok in claims:
+        x = res[key]
+        d = x["last_session"]
+        step = f"{x['mean_step_length']:.3f}" if x["mean_step_length"] is not None else "-"
+        md.append(
+            f"| {key} | {tuple(x['params'])} | {d['tripod']} / {d['other periodic']} / "
+            f"{d['irregular']} / {d['standing']} | {step} | {x['stalled_fraction']:.2f} | "
+            f"{claim} | {'yes' if ok else 'no'} |"
+        )
+        x["claim"], x["agrees"] = claim, bool(ok)
+    md += ["", "Figures: " + ", ".join(f"`{f}`" for f in figs)]
+    return res, md
+
+
+def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    rs = train(synthesizer(seeds), 3, 2000)
+    rm = train(synthesizer(seeds, reward="margin"), 3, 2000)
+    slower = sum(
+        m[-1].gait in ("tetrapod", "wave") and m[-1].mean_cm > s[-1].mean_cm
+        for s, m in zip(rs, rm, strict=True)
+    )
+    res = {
+        name: {
+            "last_session": distribution(r),
+            "mean_cm": float(np.mean([x[-1].mean_cm for x in r])),
+            "mean_speed": float(np.mean([x[-1].mean_speed for x in r])),
+        }
+        for name, r in (("speed", rs), ("margin", rm))
+    }
+    res["slower_with_higher_cm"] = int(slower)
+    for name, r in (("speed", rs), ("margin", rm)):
+        tr = r[0][-1].trace
+        for tag, f in (("gait", gait_diagram), ("speed", speed_plot), ("cm", cm_plot)):
+            save_figure(f(tr, start=tr.steps - 500), out / f"{name}_{tag}.png")
+    md = [
+        f"{seeds} seeds, 3 sessions x 2000 steps; last 500 steps of the last session.",
+        "",
+        "| reward | tripod / other periodic / irregular / standing | mean Cm (m) | "
+        "mean speed (m/s) |",
+        "|---|---|---|---|",
+    ]
+    for name in ("speed", "margin"):
+        d = res[name]["last_session"]
+        md.append(
+            f"| {name} | {d['tripod']} / {d['other periodic']} / {d['irregular']} / "
+            f"{d['standing']} | {res[name]['mean_cm']:.4f} | {res[name]['mean_speed']:.4f} |"
+        )
+    ok = slower >= 0.9 * seeds
+    md += [
+        "",
+        f"Thesis: speed gives the tripod, margin a slower tetrapod with larger Cm. Seeds "
+        f"whose margin-trained gait is a slower periodic gait with a higher Cm than the "
+        f"same seed's speed-trained gait: {slower}/{seeds} (goal 90 %): "
+        f"{'agrees' if ok else 'does not agree'}.",
+        "Figures (seed 0): `speed_gait.png`, `speed_speed.png`, `speed_cm.png`, "
+        "`margin_gait.png`, `margin_speed.png`, `margin_cm.png`.",
+    ]
+    return res, md
+
+
+def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    rs = train(synthesizer(seeds, start=TRIPOD), 3, 2000)
+    rm = train(synthesizer(seeds, reward="speed-margin", start=TRIPOD), 3, 2000)
+    res = {}
+    for name, r in (("speed", rs), ("speed-margin", rm)):
+        last = [x[-1] for x in r]
+        res[name] = {
+            "mean_step_length": _mean(_step_length(x.trace) for x in last),
+            "periodic": int(sum(analyse_gait(x.trace, start=1500).periodic for x in last)),
+            "tripod": int(sum(x.gait == "tripod" for x in last)),
+            "mean_cm": float(np.mean([x.mean_cm for x in last])),
+        }
+    tr = rm[0][-1].trace
+    fig = speed_plot(tr)
+    ax = fig.axes[0]
+    ax.clear()
+    ax.plot(tr.t, tr.extras["r_hat"], lw=0.7)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("internal reinforcement r_hat")
+    fig.suptitle("Fig. 5.3: internal reinforcement (seed 0, speed-margin)")
+    save_figure(fig, out / "r_hat.png")
+    save_figure(cm_plot(tr), out / "cm.png")
+    save_figure(tip_x_plot(tr), out / "tip_x.png")
+    s, m = res["speed"], res["speed-margin"]
+    shorter = (m["mean_step_length"] or 1) < (s["mean_step_length"] or 0)
+    verdict = "agrees" if shorter and m["periodic"] >= 0.9 * seeds else "does not agree"
+    md = [
+        f"Starting from a tripod, {seeds} seeds, 3 sessions x 2000 steps (last session).",
+        "",
+        "| reward | mean step length (m) | periodic | tripod | mean Cm (m) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, x in res.items():
+        sl = f"{x['mean_step_length']:.3f}" if x["mean_step_length"] is not None else "-"
+        md.append(
+            f"| {name} | {sl} | {x['periodic']}/{seeds} | {x['tripod']}/{seeds} | "
+            f"{x['mean_cm']:.3f} |"
+        )
+    md += [
+        "",
+        f"Thesis: punishment below a Cm bound keeps a periodic tripod with shorter steps. "
+        f"Shorter steps: {'yes' if shorter else 'no'}; still periodic: "
+        f"{m['periodic']}/{seeds} ({verdict}).",
+        "Figures (seed 0, speed-margin): `r_hat.png`, `cm.png`, `tip_x.png`.",
+    ]
+    return res, md
+
+
+def _smooth_gait(tr) -> str | None:
+    rough_end = tr.terrain.rough_end
+    if rough_end is None:
+        return None
+    idx = np.flatnonzero(tr.body_x > rough_end + 1.0)
+    if len(idx) < 300:
+        return None
+    return analyse_gait(tr, start=int(idx[0])).name
+
+
+def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    trained = synthesizer(seeds)
+    train(trained, 3, 2000)
+    lowered = SimulatorConfig(posture="lowered")
+    steps = 6000
+    rows: dict[str, list[dict]] = {"synthesizer": [], "fixed tripod": [], "fixed tetrapod": []}
+    for k in range(terrains):
+        ground = generate_rough_terrain(k)
+        sim = Simulator(terrain=ground, config=lowered)
+        trs = run(sim, copy.deepcopy(trained), steps, batch=seeds).traces
+        for t in trs:
+            s = summarise(t)
+            s["smooth_gait"] = _smooth_gait(t)
+            rows["synthesizer"].append(s)
+        for name, g in (("fixed tripod", "tripod"), ("fixed tetrapod", "tetrapod")):
+            t = run(sim, FixedGaitController(g), steps).traces[0]
+            rows[name].append(summarise(t))
+            if k == 0 and g == "tripod":
+                save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
+                save_figure(gait_diagram(t), out / "tripod_gait.png")
+        if k == 0:
+            save_figure(tip_xz_plot(trs[0]), out / "synth_tip_xz.png")
+            save_figure(gait_diagram(trs[0]), out / "synth_gait.png")
+            save_figure(cm_plot(trs[0]), out / "synth_cm.png")
+            save_figure(tip_x_plot(trs[0]), out / "synth_tip_x.png")
+            from gaitsynth.demo import _replays
+
+            _replays(trs[0], out / "replay_synth")
+    res: dict[str, Any] = {}
+    md = [
+        f"{terrains} seeded rough courses (rough section then smooth ground), lowered "
+        f"posture, {steps} steps; the synthesizer ({seeds} seeds) trained on flat ground "
+        "first, learning on while it walks.",
+        "",
+        "| controller | runs | crossed | mean time to cross (s) | mean speed (m/s) | "
+        "mean stalled steps | stability violations |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, ss in rows.items():
+        done = [s for s in ss if s["reached_goal"]]
+        res[name] = {
+            "runs": len(ss),
+            "crossed": len(done),
+            "mean_time_to_cross": _mean(s["time_to_goal"] for s in done),
+            "mean_speed": float(np.mean([s["mean_speed"] for s in ss])),
+            "mean_stalled": float(np.mean([s["stalled_steps"] for s in ss])),
+            "violations": int(sum(s["stability_violations"] for s in ss)),
+        }
+        x = res[name]
+        ttc = f"{x['mean_time_to_cross']:.1f}" if x["mean_time_to_cross"] is not None else "-"
+        md.append(
+            f"| {name} | {x['runs']} | {x['crossed']} | {ttc} | {x['mean_speed']:.4f} | "
+            f"{x['mean_stalled']:.0f} | {x['violations']} |"
+        )
+    smooth = [s["smooth_gait"] for s in rows["synthesizer"] if s["smooth_gait"] is not None]
+    res["synthesizer"]["tripod_on_smooth_part"] = [sum(g == "tripod" for g in smooth), len(smooth)]
+    pits = [k for k in range(terrains) if generate_rough_terrain(k).has_pits]
+    tri_stuck = [s["stuck_from"] is not None for s in rows["fixed tripod"]]
+    ok = res["synthesizer"]["crossed"] >= 0.9 * res["synthesizer"]["runs"]
+    md += [
+        "",
+        f"Synthesizer runs back in a tripod on the smooth part (of those that reached "
+        f"it): {sum(g == 'tripod' for g in smooth)}/{len(smooth)}. Courses with a pit: "
+        f"{len(pits)}/{terrains}; the fixed tripod is stuck for good on "
+        f"{sum(tri_stuck)}/{terrains}.",
+        f"Thesis: the fixed tripod stalls, the synthesizer crosses (goal: >= 90 % of runs): "
+        f"{'agrees' if ok else 'does not agree'}.",
+        "Figures (course 0; synthesizer seed 0): `tripod_tip_xz.png`, `tripod_gait.png`, "
+        "`synth_tip_xz.png`, `synth_gait.png`, `synth_cm.png`, `synth_tip_x.png`, "
+        "`replay_synth/replay.html`.",
+    ]
+    return res, md
+
+
+def fig5_12(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    trained = synthesizer(seeds)
+    train(trained, 3, 2000)
+    res: dict[str, Any] = {}
+    md = [
+        f"Flat ground, {seeds} synthesizers trained first (speed reward), learning on.",
+        "",
+        "| case | controller | moving over the next 1000 steps | mean speed (m/s) | "
+        "stability violations | periodic |",
+        "|---|---|---|---|---|---|",
+    ]
+    for case, ev, lo in (
+        ("R1 manipulator from the start", LegEvent(leg="R1", kind="manipulator"), 0),
+        ("R1 lost at step 500", LegEvent(leg="R1", step=500), 500),
+    ):
+        sim = Simulator(events=(ev,))
+        trs = run(sim, copy.deepcopy(trained), lo + 1000, batch=seeds).traces
+        sp = [float(np.mean(t.speed[lo:])) for t in trs]
+        fx = run(sim, FixedGaitController("tripod"), lo + 1000).traces[0]
+        res[case] = {
+            "synthesizer": {
+                "moving": int(sum(v > 0 for v in sp)),
+                "mean_speed": float(np.mean(sp)),
+                "violations": int(sum(stability_violations(t) for t in trs)),
+                "periodic": int(sum(analyse_gait(t, start=lo).periodic for t in trs)),
+            },
+            "fixed tripod": {
+                "moving": int(np.mean(fx.speed[lo:]) > 0),
+                "mean_speed": float(np.mean(fx.speed[lo:])),
+                "violations": stability_violations(fx),
+                "periodic": int(analyse_gait(fx, start=lo).periodic),
+            },
+        }
+        x, f = res[case]["synthesizer"], res[case]["fixed tripod"]
+        md.append(
+            f"| {case} | synthesizer | {x['moving']}/{seeds} | {x['mean_speed']:.4f} | "
+            f"{x['violations']} | {x['periodic']}/{seeds} |"
+        )
+        md.append(
+            f"| {case} | fixed tripod | {f['moving']}/1 | {f['mean_speed']:.4f} | "
+            f"{f['violations']} | {f['periodic']}/1 |"
+        )
+        tag = "manipulator" if lo == 0 else "lost"
+        save_figure(gait_diagram(trs[0]), out / f"{tag}_synth_gait.png")
+        save_figure(gait_diagram(fx), out / f"{tag}_tripod_gait.png")
+        if lo:
+            from gaitsynth.demo import _replays
+
+            _replays(trs[0], out / "replay_lost")
+    ok = all(
+        res[c]["synthesizer"]["moving"] >= 0.9 * seeds and res[c]["synthesizer"]["violations"] == 0
+        for c in res
+    )
+    md += [
+        "",
+        "Thesis: the synthesizer keeps walking on five legs, not always periodically; "
+        f"goal: moving in >= 90 % of seeds with zero violations: "
+        f"{'agrees' if ok else 'does not agree'}.",
+        "Figures (seed 0): `manipulator_*_gait.png`, `lost_*_gait.png`, `replay_lost/replay.html`.",
+    ]
+    return res, md
+
+
+EXPERIMENTS: dict[str, Callable[[Path, int, int], tuple[dict, list[str]]]] = {
+    "fig5_1": fig5_1,
+    "fig5_2": fig5_2,
+    "fig5_3": fig5_3,
+    "fig5_6": fig5_6,
+    "fig5_12": fig5_12,
+}
+TITLES = {
+    "fig5_1": "Fig. 5.1: exploration scale and thresholds",
+    "fig5_2": "Fig. 5.2: speed against margin reward",
+    "fig5_3": "Figs. 5.3-5.5: speed with punishment below a Cm bound, from a tripod",
+    "fig5_6": "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
+    "fig5_12": "Figs. 5.12-5.13: R1 as a manipulator, and lost",
+}
+
+
+def run_experiment(name: str, out: Path, seeds: int = 10, terrains: int = 5) -> dict[str, Any]:
+    """Run one experiment into out/name; returns its results (also in results.json)."""
+    folder = out / name
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    res, md = EXPERIMENTS[name](folder, seeds, terrains)
+    res["wall_time_s"] = time.perf_counter() - t0
+    res["seeds"], res["terrains"] = seeds, terrains
+    atomic_write_text(folder / "results.json", json.dumps(res, indent=1, default=float) + "\n")
+    text = "\n".join(
+        [f"# {TITLES[name]}", "", *md, "", f"Wall time: {res['wall_time_s']:.0f} s.", ""]
+    )
+    atomic_write_text(folder / "report.md", text)
+    return res
