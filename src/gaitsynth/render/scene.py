@@ -100,6 +100,21 @@ class Scene:
             out.append((gx, np.maximum(gz, -PIT_DRAW_DEPTH)))
         return out
 
+    def ground_quads(self, x0: float, x1: float) -> list[list[tuple[float, float, float]]]:
+        """The ground over [x0, x1] as quads (4 corners, m): the floor of each piece of
+        both foot tracks and a vertical wall at every change of height."""
+        quads: list[list[tuple[float, float, float]]] = []
+        for (gx, gz), yc in zip(self.ground_strips(x0, x1), self.track_y(), strict=True):
+            y0, y1 = yc - TRACK_WIDTH / 2, yc + TRACK_WIDTH / 2
+            for a, b, z in zip(gx[:-1:2], gx[1::2], gz[::2], strict=True):
+                quads.append([(a, y0, z), (b, y0, z), (b, y1, z), (a, y1, z)])
+            for k in range(1, len(gx) - 1, 2):
+                za, zb = gz[k - 1], gz[k + 1]
+                if za != zb:
+                    x = gx[k]
+                    quads.append([(x, y0, za), (x, y1, za), (x, y1, zb), (x, y0, zb)])
+        return quads
+
     def track_y(self) -> tuple[float, float]:
         """Lateral world y (m) of the left and right foot tracks."""
         off = self.robot.foot_xy_offset()

@@ -25,7 +25,6 @@ from gaitsynth.render.scene import (
     STANCE_COLOR,
     SUPPORT_COLOR,
     SWING_COLOR,
-    TRACK_WIDTH,
     Scene,
     frame_indices,
 )
@@ -71,27 +70,12 @@ class VideoRenderer:
         self.title = self.ax.text2D(0.02, 0.96, "", transform=self.ax.transAxes, fontsize=10)
 
     def _draw_ground(self, x0: float, x1: float) -> None:
-        y_left, y_right = self.scene.track_y()
-        polys = []
-        for (gx, gz), yc in zip(self.scene.ground_strips(x0, x1), (y_left, y_right), strict=True):
-            for a, b, z in zip(gx[:-1:2], gx[1::2], gz[::2], strict=True):
-                y0, y1 = yc - TRACK_WIDTH / 2, yc + TRACK_WIDTH / 2
-                polys.append([(a, y0, z), (b, y0, z), (b, y1, z), (a, y1, z)])
-            # vertical walls at every change of height
-            for k in range(1, len(gx) - 1, 2):
-                za, zb = gz[k - 1], gz[k + 1] if k + 1 < len(gz) else gz[k]
-                if za != zb:
-                    x = gx[k]
-                    polys.append(
-                        [
-                            (x, yc - TRACK_WIDTH / 2, za),
-                            (x, yc + TRACK_WIDTH / 2, za),
-                            (x, yc + TRACK_WIDTH / 2, zb),
-                            (x, yc - TRACK_WIDTH / 2, zb),
-                        ]
-                    )
         coll = Poly3DCollection(
-            polys, facecolor=GROUND_COLOR, edgecolor="#9a8a6a", lw=0.3, alpha=0.9
+            self.scene.ground_quads(x0, x1),
+            facecolor=GROUND_COLOR,
+            edgecolor="#9a8a6a",
+            lw=0.3,
+            alpha=0.9,
         )
         self.ax.add_collection3d(coll)
 

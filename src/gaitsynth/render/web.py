@@ -21,7 +21,6 @@ from gaitsynth.render.scene import (
     STANCE_COLOR,
     SUPPORT_COLOR,
     SWING_COLOR,
-    TRACK_WIDTH,
     Scene,
     frame_indices,
 )
@@ -138,26 +137,15 @@ def _frame_traces(scene: Scene, k: int) -> list[dict]:
 
 def _ground_mesh(scene: Scene, x0: float, x1: float) -> dict:
     xs, ys, zs, ii, jj, kk = [], [], [], [], [], []
-    y_left, y_right = scene.track_y()
-    for (gx, gz), yc in zip(scene.ground_strips(x0, x1), (y_left, y_right), strict=True):
-        y0, y1 = yc - TRACK_WIDTH / 2, yc + TRACK_WIDTH / 2
-        quads = [
-            [(a, y0, z), (b, y0, z), (b, y1, z), (a, y1, z)]
-            for a, b, z in zip(gx[:-1:2], gx[1::2], gz[::2], strict=True)
-        ]
-        for k in range(1, len(gx) - 1, 2):
-            za, zb = gz[k - 1], gz[k + 1]
-            if za != zb:
-                quads.append([(gx[k], y0, za), (gx[k], y1, za), (gx[k], y1, zb), (gx[k], y0, zb)])
-        for q in quads:
-            n = len(xs)
-            for p in q:
-                xs.append(p[0])
-                ys.append(p[1])
-                zs.append(p[2])
-            ii += [n, n]
-            jj += [n + 1, n + 2]
-            kk += [n + 2, n + 3]
+    for q in scene.ground_quads(x0, x1):
+        n = len(xs)
+        for p in q:
+            xs.append(p[0])
+            ys.append(p[1])
+            zs.append(p[2])
+        ii += [n, n]
+        jj += [n + 1, n + 2]
+        kk += [n + 2, n + 3]
     return dict(
         type="mesh3d",
         x=xs,
