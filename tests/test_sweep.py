@@ -83,20 +83,9 @@ def test_sweep_rows_resume_and_dask_agree(tmp_path):
 def test_killed_sweep_resumes_with_every_row_once(tmp_path):
     grid = _grid(tmp_path, GRID.replace("steps = 120", "steps = 400"))
     out = tmp_path / "s"
-    cmd = [
-        sys.executable,
-        "-m",
-        "gaitsynth",
-        "sweep",
-        "--grid",
-        str(grid),
-        "--seeds",
-        "4",
-        "--out",
-        str(out),
-        "--local-cluster",
-        "2",
-    ]
+    args = ["sweep", "--grid", str(grid), "--seeds", "4", "--out", str(out)]
+    args += ["--local-cluster", "2"]
+    cmd = [sys.executable, "-m", "gaitsynth", *args]
     proc = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
@@ -111,22 +100,7 @@ def test_killed_sweep_resumes_with_every_row_once(tmp_path):
     before = {f.name: f.read_text() for f in rows_dir.glob("*.json")}
     assert 3 <= len(before) < 20
     assert not list(rows_dir.glob("*.tmp"))  # no half-written row is visible as a row
-    assert (
-        main(
-            [
-                "sweep",
-                "--grid",
-                str(grid),
-                "--seeds",
-                "4",
-                "--out",
-                str(out),
-                "--local-cluster",
-                "2",
-            ]
-        )
-        == 0
-    )
+    assert main(args) == 0
     after = {f.name: f.read_text() for f in rows_dir.glob("*.json")}
     assert len(after) == 20
     assert all(after[k] == v for k, v in before.items())  # finished rows kept as they were

@@ -378,27 +378,23 @@ def render_cmd(
             raise ConfigError(f"bad --size {size!r}: expected WxH, e.g. 800x600") from None
         dims = (w, h)
     tr = Trace.load(trace)
+    opts = {
+        "start": start,
+        "stop": stop,
+        "stride": stride,
+        "camera": camera,
+        "size": dims,
+        "fps": fps,
+    }
     try:
         if suffix == ".html":
             from gaitsynth.render.web import render_html
 
-            render_html(
-                tr, output, start=start, stop=stop, stride=stride, camera=camera, size=dims, fps=fps
-            )
+            render_html(tr, output, **opts)
         else:
             from gaitsynth.render.video import render_video
 
-            render_video(
-                tr,
-                output,
-                start=start,
-                stop=stop,
-                stride=stride,
-                camera=camera,
-                size=dims,
-                fps=fps,
-                progress=_progress(),
-            )
+            render_video(tr, output, progress=_progress(), **opts)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     print(f"wrote {output}")
