@@ -95,6 +95,8 @@ def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
         (["run", "--steps", "many"], "Invalid value for '--steps'"),
         (["run", "--bogus"], "No such option"),
         (["terrain", "--seed", "-1"], "--seed must be >= 0"),
+        (["rules", "--tripod-strokes", "4,9"], "--tripod-strokes must be distinct values in 1..4"),
+        (["rules", "--tripod-strokes", "four"], "--tripod-strokes must be integers"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, match):

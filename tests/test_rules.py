@@ -1,12 +1,15 @@
 """The rule base generated from wave-gait patterns (thesis 3.2.1)."""
 
 import numpy as np
+import pytest
 
 from gaitsynth.config import RobotConfig
+from gaitsynth.errors import ConfigError
 from gaitsynth.patterns import TETRAPOD, TRIPOD
 from gaitsynth.rules import (
     CONSEQUENT_NAMES,
     THESIS_ORDER,
+    TRIPOD_STROKES,
     build_rule_base,
     is_statically_stable,
     leg_memberships,
@@ -20,12 +23,12 @@ from gaitsynth.rules import (
 ROBOT = RobotConfig()
 
 
-def _coded(pattern):
+def _coded(pattern, stroke=4):
     """A pattern's rules as the thesis prints them: labels in (R3, R2, R1, L3, L2, L1)."""
     order = [ROBOT.leg_index(n) for n in THESIS_ORDER]
     return [
         (tuple(names[i] for i in order), tuple(CONSEQUENT_NAMES[c[i]] for i in order))
-        for names, c in pattern_rules(pattern, ROBOT)
+        for names, c in pattern_rules(pattern, ROBOT, stroke)
     ]
 
 
@@ -68,13 +71,39 @@ def test_family_is_filtered_by_static_stability():
     assert "tripod R1R3L2|R2L1L3" in kept  # the alternating tripod
     assert "tripod R1R2R3|L1L2L3" not in kept  # one side at a time cannot stand
     assert any(set(p.groups) == set(TETRAPOD.groups) for p in grb.patterns)
-    for p in grb.patterns:
-        assert is_statically_stable(p, ROBOT)
+    by_name = {p.name: p for p in grb.patterns + grb.dropped}
+    for name, stroke in grb.variants:
+        assert is_statically_stable(by_name[name], ROBOT, stroke=stroke)
     for p in grb.dropped:
-        assert not is_statically_stable(p, ROBOT)
-    assert grb.rules.n_rules == 10 * sum(
-        p.name.startswith("tripod") for p in grb.patterns
-    ) + 9 * sum(p.name.startswith("tetrapod") for p in grb.patterns)
+        strokes = TRIPOD_STROKES if len(p.groups) == 2 else (4,)
+        assert not any(is_statically_stable(p, ROBOT, stroke=k) for k in strokes)
+    # the alternating tripod at every stroke, each tetrapod at the full stroke only
+    assert [k for n, k in grb.variants if n == "tripod R1R3L2|R2L1L3"] == [4, 3, 2, 1]
+    assert all(k == 4 for n, k in grb.variants if n.startswith("tetrapod"))
+    # a stroke of s quarters gives 2 (s + 1) tripod rules, a tetrapod 9 (no duplicates)
+    assert grb.rules.n_rules == sum(
+        2 * (k + 1) if n.startswith("tripod") else 9 for n, k in grb.variants
+    )
+
+
+def test_shorter_tripod_strokes_end_at_the_aep_and_lift_when_the_other_group_lands():
+    for stroke, last_stance in ((3, "D"), (2, "C"), (1, "B")):
+        rules = _coded(TRIPOD, stroke)
+        assert len(rules) == 2 * (stroke + 1)
+        first, last = rules[0][0], rules[stroke][0]
+        assert first == tuple("FGHIJ"[4 - stroke] + "A") * 3  # swing starts short of F
+        assert last == tuple("J" + last_stance) * 3
+        assert rules[stroke][1] == ("Tr",) * 6  # both groups change over together
+        assert all("Tr" not in c for _, c in rules[:stroke])
+
+
+def test_bad_strokes_are_refused():
+    with pytest.raises(ConfigError, match="stroke must be 1..4"):
+        pattern_rules(TRIPOD, ROBOT, 5)
+    with pytest.raises(ConfigError, match="only for two-group gaits"):
+        pattern_rules(TETRAPOD, ROBOT, 2)
+    with pytest.raises(ConfigError, match="distinct"):
+        build_rule_base(ROBOT, tripod_strokes=(4, 4))
 
 
 def test_rule_table_lists_every_rule_with_its_pattern():

@@ -163,3 +163,34 @@ def test_train_and_run_from_the_command_line(tmp_path, capsys):
     assert main(["train", "--reward", "fast", "--out", str(tmp_path / "u")]) == 2
     assert "unknown reward 'fast'" in capsys.readouterr().err
     assert main(["run", "--controller", "synth", "--out", str(tmp_path / "u")]) == 2
+
+
+def test_short_tripod_strokes_lift_a_stance_group_when_the_other_lands_short_of_the_pep():
+    """The decision behind the shorter strokes (docs/decisions.md): with the legs drifted
+    forward, group A stands at x = 0 (label C) while group B lands at the AEP.  The
+    full-stroke rules keep A supporting (it is not at its PEP), so nothing swings and the
+    body cannot move; the stroke-2/4 rules say A lifts now."""
+    from dataclasses import replace
+
+    sim = Simulator()
+    robot = sim.robot
+    a = np.zeros(6, bool)
+    a[TRIPOD.group_indices(robot)[0]] = True
+    state = sim.reset(np.where(a, 0.0, robot.aep)[None])
+    state = replace(state, mode=np.where(a, -2, 1).astype(np.int8)[None])
+    modes = {}
+    for strokes in ((4,), (4, 3, 2, 1)):
+        cfg = SynthesizerConfig(tripod_strokes=strokes)
+        synth = GaitSynthesizer(robot, cfg, [0], learn=False, explore=False)
+        synth.reset(sim, state)
+        act = synth.act(state)
+        modes[strokes] = act.modes[0]
+        assert np.all(act.modes[0][~a] == 1)  # B keeps landing either way
+    assert np.all(modes[(4,)][a] == -2)
+    assert np.all(modes[(4, 3, 2, 1)][a] == -1)
+
+
+def test_bad_tripod_strokes_are_refused():
+    for bad in ((), (4, 4), (0, 4), (5,)):
+        with pytest.raises(ValueError, match="tripod_strokes"):
+            SynthesizerConfig(tripod_strokes=bad)

@@ -226,12 +226,27 @@ def rules_cmd(
     robot: Annotated[
         Path | None, typer.Option(metavar="FILE", help="robot configuration JSON")
     ] = None,
+    tripod_strokes: Annotated[
+        str, typer.Option(metavar="K,K,...", help="tripod strokes, quarters of Sd (1..4)")
+    ] = "4,3,2,1",
 ) -> None:
     """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
     from gaitsynth.rules import build_rule_base, rule_table
 
     robot_cfg = load_robot_config(robot) if robot else RobotConfig()
-    print(rule_table(build_rule_base(robot_cfg), robot_cfg))
+    strokes = _strokes(tripod_strokes)
+    print(rule_table(build_rule_base(robot_cfg, tripod_strokes=strokes), robot_cfg))
+
+
+def _strokes(text: str) -> tuple[int, ...]:
+    """'4,3,2' -> (4, 3, 2), each 1..4 and distinct."""
+    try:
+        out = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise ConfigError(f"--tripod-strokes must be integers like 4,3,2,1, got {text!r}") from None
+    if any(not 1 <= k <= 4 for k in out) or len(set(out)) != len(out):
+        raise ConfigError(f"--tripod-strokes must be distinct values in 1..4, got {text!r}")
+    return out
 
 
 @app.command("train")
@@ -261,6 +276,9 @@ def train_cmd(
         str,
         typer.Option(metavar="random|tripod|tetrapod", help="initial tip positions per session"),
     ] = "random",
+    tripod_strokes: Annotated[
+        str, typer.Option(metavar="K,K,...", help="tripod strokes in the rule base, Sd/4")
+    ] = "4,3,2,1",
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
     traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
     as_json: Annotated[
@@ -300,6 +318,7 @@ def train_cmd(
         stance_threshold=stance_threshold,
         reward=reward,
         cm_bound=cm_bound,
+        tripod_strokes=_strokes(tripod_strokes),
     )
     from gaitsynth.patterns import PATTERNS
 

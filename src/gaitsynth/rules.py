@@ -12,6 +12,15 @@ pattern does -- Stance while it keeps supporting, Swing while it keeps swinging,
 Transition at the end of either (at the AEP for a swing leg, at the PEP for a stance
 leg).  A tripod gives 2 x 5 = 10 rules, a tetrapod 3 x 3 = 9.
 
+Tripods are also generated with shorter strokes that end at the AEP (the "changing
+overlapping areas" of section 3.2.1): a stroke of s quarters of Sd runs the stance
+legs from A down to the s-th stance label and the swing legs over the last s + 1
+swing labels, giving 2 (s + 1) rules whose Transition says "lift when the other
+group reaches the AEP" wherever the stance group is.  Under the velocity law the
+mean tip x of the legs never decreases (the stance legs give back exactly what the
+swing legs take, and lose less when Cm stops the body), so a robot whose legs have
+drifted forward can only walk a stroke that ends at the AEP; docs/decisions.md.
+
 The family: every split of the six legs into two triples (tripods) and into three
 left-right pairs in either cyclic order (tetrapods); kept only if the support
 polygon of the stance legs holds the CoG strictly inside at every phase of the
@@ -62,6 +71,9 @@ def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
 
 
 _SWING_GRID = {2: "FGHIJ", 3: "KLM"}  # groups in the pattern -> its swing labels
+FULL_STROKE = 4  #: strokes are counted in quarters of Sd (the stance label spacing)
+#: tripod strokes in the default rule base: every stroke the quarter grid can express
+TRIPOD_STROKES = (4, 3, 2, 1)
 
 
 def tripod_family() -> list[GaitPattern]:
@@ -85,27 +97,44 @@ def tetrapod_family() -> list[GaitPattern]:
     return out
 
 
-def cycle_positions(pattern: GaitPattern, robot: RobotConfig, q: int, phi: float) -> np.ndarray:
-    """(n,) nominal tip x of every leg while group q swings, at swing fraction phi."""
+def _check_stroke(pattern: GaitPattern, stroke: int) -> None:
+    if not 1 <= stroke <= FULL_STROKE:
+        raise ConfigError(f"stroke must be 1..{FULL_STROKE} quarters of Sd, got {stroke}")
+    if len(pattern.groups) != 2 and stroke != FULL_STROKE:
+        raise ConfigError(
+            f"pattern {pattern.name!r}: shorter strokes exist only for two-group gaits "
+            "(the tetrapod's swing grid K, L, M has no quarter steps)"
+        )
+
+
+def cycle_positions(
+    pattern: GaitPattern, robot: RobotConfig, q: int, phi: float, stroke: int = FULL_STROKE
+) -> np.ndarray:
+    """(n,) nominal tip x of every leg while group q swings, at swing fraction phi, for a
+    stroke of ``stroke`` quarters of Sd that ends at the AEP."""
+    _check_stroke(pattern, stroke)
     groups = pattern.group_indices(robot)
     g_count = len(groups)
+    length = robot.stroke * stroke / FULL_STROKE
     x = np.empty(robot.n_legs)
     for p, idx in enumerate(groups):
         if p == q:
-            x[idx] = robot.pep + phi * robot.stroke
+            x[idx] = robot.aep - length + phi * length
         else:
             age = (q - p) % g_count - 1  # whole swings since this group landed
-            x[idx] = robot.aep - (age + phi) * robot.stroke / (g_count - 1)
+            x[idx] = robot.aep - (age + phi) * length / (g_count - 1)
     return x
 
 
-def is_statically_stable(pattern: GaitPattern, robot: RobotConfig, samples: int = 41) -> bool:
+def is_statically_stable(
+    pattern: GaitPattern, robot: RobotConfig, samples: int = 41, stroke: int = FULL_STROKE
+) -> bool:
     """Whether the stance legs alone keep the CoG strictly inside at every phase."""
     groups = pattern.group_indices(robot)
     off = robot.foot_xy_offset()
     for q in range(len(groups)):
         for phi in np.linspace(0.0, 1.0, samples):
-            x = cycle_positions(pattern, robot, q, phi)
+            x = cycle_positions(pattern, robot, q, phi, stroke)
             support = np.ones(robot.n_legs, bool)
             support[groups[q]] = False
             feet = off + np.stack([x, np.zeros_like(x)], axis=1)
@@ -122,22 +151,30 @@ class GaitRuleBase:
     labels: tuple[PositionLabel, ...]
     patterns: tuple[GaitPattern, ...]
     dropped: tuple[GaitPattern, ...]
+    #: (pattern name, stroke in quarters of Sd) of every stable variant that gave rules
+    variants: tuple[tuple[str, int], ...] = ()
 
 
-def pattern_rules(pattern: GaitPattern, robot: RobotConfig) -> list[tuple[list[str], list[int]]]:
-    """(antecedent label names per leg, consequents per leg) of one pattern's samples."""
+def pattern_rules(
+    pattern: GaitPattern, robot: RobotConfig, stroke: int = FULL_STROKE
+) -> list[tuple[list[str], list[int]]]:
+    """(antecedent label names per leg, consequents per leg) of one pattern's samples,
+    for a stroke of ``stroke`` quarters of Sd ending at the AEP (two-group gaits)."""
     groups = pattern.group_indices(robot)
     g_count = len(groups)
     if g_count not in _SWING_GRID:
         raise ConfigError(f"pattern {pattern.name!r}: no label grid for {g_count} groups")
+    _check_stroke(pattern, stroke)
     grid = _SWING_GRID[g_count]
+    if g_count == 2:
+        grid = grid[FULL_STROKE - stroke :]  # the last stroke + 1 swing labels
     m = len(grid)
     quarter = robot.stroke / 4
     out = []
     for q in range(g_count):
         for s in range(m):
             phi = s / (m - 1)
-            x = cycle_positions(pattern, robot, q, phi)
+            x = cycle_positions(pattern, robot, q, phi, stroke)
             names, cons = [], []
             for i in range(robot.n_legs):
                 if i in groups[q]:
@@ -146,20 +183,30 @@ def pattern_rules(pattern: GaitPattern, robot: RobotConfig) -> list[tuple[list[s
                 else:
                     j = int(round((robot.aep - x[i]) / quarter))
                     names.append("ABCDE"[j])
-                    cons.append(TRANSITION if j == 4 else STANCE)
+                    cons.append(TRANSITION if j == stroke else STANCE)
             out.append((names, cons))
     return out
 
 
 def build_rule_base(
-    robot: RobotConfig | None = None, patterns: list[GaitPattern] | None = None
+    robot: RobotConfig | None = None,
+    patterns: list[GaitPattern] | None = None,
+    tripod_strokes: tuple[int, ...] = TRIPOD_STROKES,
 ) -> GaitRuleBase:
-    """The GSM rule base from the wave-gait family (or the given patterns)."""
+    """The GSM rule base from the wave-gait family (or the given patterns): every
+    statically stable (pattern, stroke) variant, tripods at ``tripod_strokes`` quarters
+    of Sd, tetrapods at the full stroke."""
     robot = robot or RobotConfig()
     if robot.leg_names != ("R1", "R2", "R3", "L1", "L2", "L3"):
         raise ConfigError("the wave-gait rule base is defined for the six legs R1..L3")
+    if not tripod_strokes or len(set(tripod_strokes)) != len(tripod_strokes):
+        raise ConfigError(f"tripod strokes must be distinct and not empty, got {tripod_strokes}")
     family = patterns if patterns is not None else tripod_family() + tetrapod_family()
-    kept = [p for p in family if is_statically_stable(p, robot)]
+    variants: list[tuple[GaitPattern, int]] = []
+    for p in family:
+        strokes = tripod_strokes if len(p.groups) == 2 else (FULL_STROKE,)
+        variants += [(p, k) for k in strokes if is_statically_stable(p, robot, stroke=k)]
+    kept = [p for p in family if any(v[0] is p for v in variants)]
     dropped = [p for p in family if p not in kept]
     if not kept:
         raise ConfigError("no statically stable gait pattern for this robot")
@@ -167,15 +214,16 @@ def build_rule_base(
     index = {lab.name: k for k, lab in enumerate(labels)}
     ants, conss, sources = [], [], []
     seen: set[tuple] = set()
-    for p in kept:
-        for names, cons in pattern_rules(p, robot):
+    for p, k in variants:
+        source = p.name if k == FULL_STROKE else f"{p.name} (stroke {k}/{FULL_STROKE})"
+        for names, cons in pattern_rules(p, robot, k):
             key = (tuple(names), tuple(cons))
             if key in seen:
                 continue
             seen.add(key)
             ants.append([index[n] for n in names])
             conss.append(cons)
-            sources.append(p.name)
+            sources.append(source)
     rules = RuleBase(
         antecedents=np.array(ants, dtype=np.int64),
         consequents=np.array(conss, dtype=np.int64),
@@ -185,7 +233,13 @@ def build_rule_base(
         rule_sources=tuple(sources),
         output_gate=tuple(range(robot.n_legs)),
     )
-    return GaitRuleBase(rules=rules, labels=labels, patterns=tuple(kept), dropped=tuple(dropped))
+    return GaitRuleBase(
+        rules=rules,
+        labels=labels,
+        patterns=tuple(kept),
+        dropped=tuple(dropped),
+        variants=tuple((p.name, k) for p, k in variants),
+    )
 
 
 def leg_memberships(
@@ -232,6 +286,7 @@ def rule_table(grb: GaitRuleBase, robot: RobotConfig | None = None) -> str:
     lines.append("")
     lines.append(
         f"{r.n_rules} rules from {len(grb.patterns)} statically stable patterns "
+        f"({len(grb.variants)} pattern-stroke variants) "
         f"({sum(p.name.startswith('tripod') for p in grb.patterns)} tripod, "
         f"{sum(p.name.startswith('tetrapod') for p in grb.patterns)} tetrapod); "
         f"dropped as unstable: {len(grb.dropped)}"

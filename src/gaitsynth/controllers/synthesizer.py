@@ -19,7 +19,7 @@ from gaitsynth.controllers.base import Action
 from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.patterns import GaitPattern
 from gaitsynth.rewards import make_reward
-from gaitsynth.rules import GaitRuleBase, build_rule_base, leg_memberships
+from gaitsynth.rules import TRIPOD_STROKES, GaitRuleBase, build_rule_base, leg_memberships
 from gaitsynth.simulator import HexapodState, Simulator
 
 
@@ -33,10 +33,18 @@ class SynthesizerConfig(BaseModel):
     stance_threshold: float = Field(-0.1, description="T(-2,-1): a stance leg stays -2 if M < it")
     reward: str = Field("speed", description="speed, margin or speed-margin")
     cm_bound: float = Field(0.05, gt=0, description="Cm bound of the speed-margin reward, m")
+    tripod_strokes: tuple[int, ...] = Field(
+        TRIPOD_STROKES, description="tripod strokes in the rule base, quarters of Sd (1..4)"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> SynthesizerConfig:
         make_reward(self.reward, self.cm_bound)  # raises on an unknown name
+        strokes = self.tripod_strokes
+        if not strokes or len(set(strokes)) != len(strokes):
+            raise ValueError(f"tripod_strokes must be distinct and not empty, got {strokes}")
+        if any(not 1 <= k <= 4 for k in strokes):
+            raise ValueError(f"tripod_strokes must be 1..4 quarters of Sd, got {strokes}")
         return self
 
 
@@ -85,7 +93,9 @@ class GaitSynthesizer:
         self.start = start
         self.config = config
         self.seeds = list(seeds)
-        self.rule_base = rule_base or build_rule_base(robot)
+        self.rule_base = rule_base or build_rule_base(
+            robot, tripod_strokes=tuple(config.tripod_strokes)
+        )
         self.reward = make_reward(config.reward, config.cm_bound)
         n_eval = N_EVAL_PER_LEG * robot.n_legs + 1
         self.garic = Garic(self.rule_base.rules, n_eval, config.garic, self.seeds)
@@ -115,9 +125,6 @@ class GaitSynthesizer:
         mu = leg_memberships(self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled)
         mu_pos = leg_memberships(
             self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled, phase_gated=False
-        )
-        mu_pos = leg_memberships(
-            self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled, False
         )
         x_eval = evaluation_inputs(state, robot)
         mode = state.mode
