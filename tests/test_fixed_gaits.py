@@ -7,6 +7,7 @@ import pytest
 
 from gaitsynth.analysis import (
     analyse_gait,
+    hung_in_hole,
     predicted_speed,
     stability_violations,
     summarise,
@@ -85,6 +86,7 @@ def test_fixed_tripod_stalls_for_good_over_a_pit_and_never_on_flat(flat_traces):
     assert not tr.contact[-1, i] and tr.tip[-1, i, 2] == tr.robot.z_bottom  # L1 in the pit
     assert s["stalled_steps"] > 1000
     assert s["distance"] < x
+    assert hung_in_hole(tr) and not hung_in_hole(flat)
     # the fixed tetrapod on the same ground: its feet land elsewhere; reported in the note
     tet = summarise(run(sim, FixedGaitController("tetrapod"), 2000).traces[0])
     assert tet["steps"] == 2000

@@ -98,3 +98,20 @@ def test_same_inputs_same_states_bit_for_bit():
         assert s.tip.tobytes() == t.tip.tobytes()
         assert s.body_x.tobytes() == t.body_x.tobytes()
         assert s.mode.tobytes() == t.mode.tobytes()
+
+
+def test_elevator_reflex_lifts_a_descending_tip_blocked_by_higher_ground():
+    """A descending tip that ran into a wall (the far side of a hole, a bump) rises over
+    it; without the reflex it keeps pressing down against the wall."""
+    from dataclasses import replace
+
+    for reflex, expect in ((True, 2), (False, 1)):
+        sim = Simulator(config=SimulatorConfig(elevator_reflex=reflex))
+        state = sim.reset(np.full((1, 6), 0.1))
+        mode = np.array([[1, 1, -2, -2, -2, -2]], dtype=np.int8)
+        contact = np.array([[False, False, True, True, True, True]])
+        blocked = np.array([[True, False, False, False, False, False]])
+        state = replace(state, mode=mode, contact=contact, blocked=blocked)
+        new = sim.switch_modes(state, np.array([[1, 1, -2, -2, -2, -2]]))
+        assert new[0, 0] == expect  # the blocked one
+        assert new[0, 1] == 1  # an unblocked descending tip goes on descending

@@ -228,6 +228,19 @@ def stuck_from(trace: Trace, min_steps: int = 100) -> int | None:
     return int(moving[-1] + 1) if len(moving) else 0
 
 
+def hung_in_hole(trace: Trace, min_steps: int = 20) -> bool:
+    """Whether some foot lowered into a hole deeper than reach: a tip descending (mode 1)
+    without contact at the bottom of its working space for ``min_steps`` steps in a row."""
+    bottom = trace.robot.z_bottom + 1e-9
+    hang = (trace.modes == 1) & ~trace.contact & (trace.tip[..., 2] <= bottom)  # (T, n)
+    run = np.zeros(hang.shape[1], dtype=np.int64)
+    for row in hang:
+        run = np.where(row, run + 1, 0)
+        if np.any(run >= min_steps):
+            return True
+    return False
+
+
 def velocity_law_check(trace: Trace) -> dict[str, float | int]:
     """Eq. 3.39 at every step: with k legs swinging forward at rho and the other enabled
     legs supporting, v_B = k rho / (n - k), unless the critical margin clipped it."""

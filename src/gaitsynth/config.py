@@ -220,6 +220,11 @@ class SimulatorConfig(BaseModel):
         ge=0,
         description="a -1 leg lifts only if the mode -2 legs alone give Sm > this, m",
     )
+    elevator_reflex: bool = Field(
+        True,
+        description="a descending tip blocked by higher ground (a hole's far wall, a "
+        "bump) rises over it instead of pressing on",
+    )
 
 
 def format_validation_error(err: ValidationError) -> str:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.analysis import analyse_gait, stability_violations, summarise
+from gaitsynth.analysis import analyse_gait, hung_in_hole, stability_violations, summarise
 from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
 from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
@@ -260,7 +260,7 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             rows["synthesizer"].append(s)
         for name, g in (("fixed tripod", "tripod"), ("fixed tetrapod", "tetrapod")):
             t = run(sim, FixedGaitController(g), steps).traces[0]
-            rows[name].append(summarise(t))
+            rows[name].append({**summarise(t), "hung_in_hole": hung_in_hole(t)})
             if k == 0 and g == "tripod":
                 save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
                 save_figure(gait_diagram(t), out / "tripod_gait.png")
@@ -302,13 +302,20 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res["synthesizer"]["tripod_on_smooth_part"] = [sum(g == "tripod" for g in smooth), len(smooth)]
     pits = [k for k in range(terrains) if generate_rough_terrain(k).has_pits]
     tri_stuck = [s["stuck_from"] is not None for s in rows["fixed tripod"]]
+    tri_hung = [s["hung_in_hole"] for s in rows["fixed tripod"]]
+    stuck_when_hung = sum(a and b for a, b in zip(tri_hung, tri_stuck, strict=True))
+    res["fixed tripod"]["courses_with_pit"] = len(pits)
+    res["fixed tripod"]["foot_in_hole"] = int(sum(tri_hung))
+    res["fixed tripod"]["stuck_when_foot_in_hole"] = int(stuck_when_hung)
+    res["fixed tripod"]["stuck_for_good"] = int(sum(tri_stuck))
     ok = res["synthesizer"]["crossed"] >= 0.9 * res["synthesizer"]["runs"]
     md += [
         "",
         f"Synthesizer runs back in a tripod on the smooth part (of those that reached "
         f"it): {sum(g == 'tripod' for g in smooth)}/{len(smooth)}. Courses with a pit: "
-        f"{len(pits)}/{terrains}; the fixed tripod is stuck for good on "
-        f"{sum(tri_stuck)}/{terrains}.",
+        f"{len(pits)}/{terrains}; a fixed-tripod foot lowered into a hole deeper than "
+        f"reach on {sum(tri_hung)}/{terrains}, and the fixed tripod is stuck for good on "
+        f"{stuck_when_hung} of those ({sum(tri_stuck)}/{terrains} courses in all).",
         f"Thesis: the fixed tripod stalls, the synthesizer crosses (goal: >= 90 % of runs): "
         f"{'agrees' if ok else 'does not agree'}.",
         "Figures (course 0; synthesizer seed 0): `tripod_tip_xz.png`, `tripod_gait.png`, "

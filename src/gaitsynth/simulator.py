@@ -188,7 +188,9 @@ class Simulator:
 
         A stance leg (-2/-1) becomes -2 if ``desired`` is -2, else -1; a swing leg (2/1)
         becomes 2 if ``desired`` is 2, else 1.  Then: 2 -> 1 at the AEP, 1 -> -2 on
-        contact, and every -1 leg -> 2 if the mode -2 legs alone keep static stability.
+        contact, 1 -> 2 while a descending tip is blocked by higher ground (the elevator
+        reflex, if on), and every -1 leg -> 2 if the mode -2 legs alone keep static
+        stability.
         """
         r = self.robot
         desired = np.asarray(desired)
@@ -199,6 +201,9 @@ class Simulator:
         new = np.where(swing, np.where(desired == RECOVER, RECOVER, DESCEND), new)
         new = np.where((new == RECOVER) & (state.tip[..., 0] >= r.aep - _EPS), DESCEND, new)
         new = np.where((new == DESCEND) & state.contact, SUPPORT, new)
+        if self.config.elevator_reflex:
+            # a descending tip that ran into higher ground last step rises over it
+            new = np.where((new == DESCEND) & state.blocked & ~state.contact, RECOVER, new)
         new = np.where(state.disabled, OFF, new).astype(np.int8)
         cand = new == CANDIDATE
         if cand.any():
