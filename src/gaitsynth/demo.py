@@ -207,9 +207,11 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
         f"{sy['lost_R1']['mean_speed_after']:.3f} m/s, stability violations "
         f"{sy['lost_R1']['violations']}",
         "",
-        "These are honest, unpicked figures: the synthesizer does not yet reproduce the "
-        "thesis's claims (see docs/results/issue3-synthesizer-study.md). Replays: "
-        "`rough_synth_seed0/`, `lost_R1_synth/`.",
+        "These are honest, unpicked figures. Over many seeds the synthesizer reaches the "
+        "tripod from random starts, but not every thesis claim holds: the margin reward "
+        "gives no tetrapod, and it crosses rough ground in well under 90 % of runs (see "
+        "docs/results/issue3-synthesizer-study.md and `gaitsynth experiment all`). "
+        "Replays: `rough_synth_seed0/`, `lost_R1_synth/`.",
     ]
     lines += [
         "",
