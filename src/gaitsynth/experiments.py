@@ -17,7 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.analysis import analyse_gait, hung_in_hole, stability_violations, summarise
+from gaitsynth.analysis import (
+    TRIPOD_GROUPS,
+    analyse_gait,
+    hung_in_hole,
+    stability_violations,
+    summarise,
+)
 from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
 from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
@@ -196,6 +202,7 @@ def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             "mean_step_length": _mean(_step_length(x.trace) for x in last),
             "periodic": int(sum(analyse_gait(x.trace, start=1500).periodic for x in last)),
             "tripod": int(sum(x.gait == "tripod" for x in last)),
+            "tripod_groups": int(sum(_tripod_groups(x.trace) for x in last)),
             "mean_cm": float(np.mean([x.mean_cm for x in last])),
         }
     tr = rm[0][-1].trace
@@ -215,23 +222,31 @@ def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     md = [
         f"Starting from a tripod, {seeds} seeds, 3 sessions x 2000 steps (last session).",
         "",
-        "| reward | mean step length (m) | periodic | tripod | mean Cm (m) |",
-        "|---|---|---|---|---|",
+        "| reward | mean step length (m) | periodic | tripod | tripod leg groups | mean Cm (m) |",
+        "|---|---|---|---|---|---|",
     ]
     for name, x in res.items():
         sl = f"{x['mean_step_length']:.3f}" if x["mean_step_length"] is not None else "-"
         md.append(
             f"| {name} | {sl} | {x['periodic']}/{seeds} | {x['tripod']}/{seeds} | "
-            f"{x['mean_cm']:.3f} |"
+            f"{x['tripod_groups']}/{seeds} | {x['mean_cm']:.3f} |"
         )
     md += [
         "",
         f"Thesis: punishment below a Cm bound keeps a periodic tripod with shorter steps. "
         f"Shorter steps: {'yes' if shorter else 'no'}; still periodic: "
-        f"{m['periodic']}/{seeds} ({verdict}).",
+        f"{m['periodic']}/{seeds} ({verdict}). 'Tripod leg groups': the legs still swing in "
+        "the two tripod groups, whether or not the cycle time is regular (periodic: cycle "
+        "time varying by at most 15 %).",
         "Figures (seed 0, speed-margin): `r_hat.png`, `cm.png`, `tip_x.png`.",
     ]
     return res, md
+
+
+def _tripod_groups(tr) -> bool:
+    """Whether the legs swing in the two tripod groups over the last 500 steps."""
+    groups = analyse_gait(tr, start=max(0, tr.steps - 500)).groups
+    return {frozenset(g) for g in groups} == set(TRIPOD_GROUPS)
 
 
 def _smooth_gait(tr) -> str | None:
