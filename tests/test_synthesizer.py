@@ -194,3 +194,25 @@ def test_bad_tripod_strokes_are_refused():
     for bad in ((), (4, 4), (0, 4), (5,)):
         with pytest.raises(ValueError, match="tripod_strokes"):
             SynthesizerConfig(tripod_strokes=bad)
+
+
+def test_checkpoint_from_before_the_stroke_setting_loads_with_full_strokes(tmp_path):
+    """Checkpoints written before ``tripod_strokes`` existed had the 64-rule base."""
+    from gaitsynth.fileio import read_npz, save_npz
+
+    sim = Simulator()
+    synth = GaitSynthesizer(sim.robot, SynthesizerConfig(tripod_strokes=(4,)), [0])
+    run(sim, synth, 50)
+    raw = read_npz(save_checkpoint(synth, tmp_path / "new.npz"), "checkpoint")
+    meta = json.loads(str(raw["meta"]))
+    del meta["synthesizer"]["tripod_strokes"]
+    old = save_npz(tmp_path / "old.npz", {**raw, "meta": np.array(json.dumps(meta))})
+    loaded = load_checkpoint(old)
+    assert loaded.config.tripod_strokes == (4,)
+    assert loaded.rule_base.rules.n_rules == 64
+    np.testing.assert_array_equal(loaded.garic.asn.params, synth.garic.asn.params)
+    # and a checkpoint of the default (86-rule) base is not mistaken for one
+    default = save_checkpoint(
+        GaitSynthesizer(sim.robot, SynthesizerConfig(), [0]), tmp_path / "d.npz"
+    )
+    assert load_checkpoint(default).rule_base.rules.n_rules == 86

@@ -117,7 +117,8 @@ def load_checkpoint(
         )
     try:
         robot = RobotConfig.model_validate(meta["robot"])
-        config = SynthesizerConfig.model_validate(meta["synthesizer"])
+        # checkpoints written before the shorter tripod strokes had full strokes only
+        config = SynthesizerConfig.model_validate({"tripod_strokes": (4,), **meta["synthesizer"]})
         seeds = [int(s) for s in meta["seeds"]]
         params = {k: raw[k] for k in ("consequents", "aen_a", "aen_b", "aen_c")}
         rng_explore = list(meta["rng_explore"])
