@@ -87,6 +87,12 @@ def test_fixed_tripod_stalls_for_good_over_a_pit_and_never_on_flat(flat_traces):
     assert s["stalled_steps"] > 1000
     assert s["distance"] < x
     assert hung_in_hole(tr) and not hung_in_hole(flat)
+    # the same pit with the search for ground: L1 is lifted, moved back, lowered behind
+    # the pit, and the tripod walks on (a search is what the fixed tripod lacks)
+    searched = run(sim, FixedGaitController("tripod", search_holes=True), 2000).traces[0]
+    ss = summarise(searched)
+    assert ss["stuck_from"] is None and ss["distance"] > x + 1.0
+    assert np.any(searched.tip[stuck_at:, i, 0] < tr.robot.aep - 0.05)  # L1 went back
     # the fixed tetrapod on the same ground: its feet land elsewhere; reported in the note
     tet = summarise(run(sim, FixedGaitController("tetrapod"), 2000).traces[0])
     assert tet["steps"] == 2000

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from gaitsynth.config import SimulatorConfig
@@ -27,7 +27,8 @@ def _rollout(seed: int, terrain_seed: int | None, events, lift_bias: float, step
     for _ in range(steps):
         p = np.array([1 - lift_bias, lift_bias / 2, lift_bias / 4, lift_bias / 4])
         desired = MODES[rng.choice(4, size=(b, 6), p=p / p.sum())]
-        state = sim.step(state, desired)
+        search = rng.random((b, 6)) < 0.5  # some legs search when their foot finds no ground
+        state = sim.step(state, desired, search)
         states.append(state)
     return sim, states
 
@@ -44,6 +45,8 @@ event_st = st.lists(
 
 
 @settings(max_examples=25, deadline=None)
+# found by hypothesis: a leg lost while its foot searched for ground must leave the gait
+@example(0, 1, (LegEvent(leg="R1", kind="disable", step=1),), 0.5)
 @given(
     st.integers(0, 10_000),
     st.one_of(st.none(), st.integers(0, 30)),

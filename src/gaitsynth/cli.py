@@ -111,6 +111,13 @@ def run_cmd(
     learn: Annotated[
         bool, typer.Option(help="keep learning while walking (--controller synth)")
     ] = True,
+    search_holes: Annotated[
+        bool,
+        typer.Option(
+            help="a fixed gait's foot that finds no ground searches behind the hole "
+            "(the synthesizer's is set in its model)"
+        ),
+    ] = False,
 ) -> None:
     """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
     summary.json and plots into OUT."""
@@ -135,7 +142,7 @@ def run_cmd(
         ctrl = load_checkpoint(model, learn=learn, member=member)
         robot_cfg = ctrl.robot
     else:
-        ctrl = FixedGaitController(controller)
+        ctrl = FixedGaitController(controller, search_holes=search_holes)
         robot_cfg = load_robot_config(robot) if robot else RobotConfig()
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:

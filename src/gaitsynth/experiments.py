@@ -264,7 +264,12 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     train(trained, 3, 2000)
     lowered = SimulatorConfig(posture="lowered")
     steps = 6000
-    rows: dict[str, list[dict]] = {"synthesizer": [], "fixed tripod": [], "fixed tetrapod": []}
+    rows: dict[str, list[dict]] = {
+        "synthesizer": [],
+        "fixed tripod": [],
+        "fixed tetrapod": [],
+        "fixed tripod + search": [],
+    }
     for k in range(terrains):
         ground = generate_rough_terrain(k)
         sim = Simulator(terrain=ground, config=lowered)
@@ -273,10 +278,14 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             s = summarise(t)
             s["smooth_gait"] = _smooth_gait(t)
             rows["synthesizer"].append(s)
-        for name, g in (("fixed tripod", "tripod"), ("fixed tetrapod", "tetrapod")):
-            t = run(sim, FixedGaitController(g), steps).traces[0]
+        for name, g, search in (
+            ("fixed tripod", "tripod", False),
+            ("fixed tetrapod", "tetrapod", False),
+            ("fixed tripod + search", "tripod", True),
+        ):
+            t = run(sim, FixedGaitController(g, search_holes=search), steps).traces[0]
             rows[name].append({**summarise(t), "hung_in_hole": hung_in_hole(t)})
-            if k == 0 and g == "tripod":
+            if k == 0 and name == "fixed tripod":
                 save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
                 save_figure(gait_diagram(t), out / "tripod_gait.png")
         if k == 0:
@@ -325,6 +334,11 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res["fixed tripod"]["stuck_for_good"] = int(sum(tri_stuck))
     ok = res["synthesizer"]["crossed"] >= 0.9 * res["synthesizer"]["runs"]
     md += [
+        "",
+        "A foot of the synthesizer that finds no ground searches: it is lifted, moved back "
+        "Sd/4 and lowered again (docs/decisions.md). 'fixed tripod + search' is the fixed "
+        "tripod with the same search, to show what the search alone buys; 'fixed tripod' "
+        "is the thesis's classical controller, which waits for good.",
         "",
         f"Synthesizer runs back in a tripod on the smooth part (of those that reached "
         f"it): {sum(g == 'tripod' for g in smooth)}/{len(smooth)}. Courses with a pit: "

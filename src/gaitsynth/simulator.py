@@ -80,6 +80,10 @@ class HexapodState:
     cm: np.ndarray  #: (B,) critical margin that limited the last step (>= 0), m
     sm: np.ndarray  #: (B,) signed stability margin of the last step's support, m
     step: int = 0
+    #: (B, n) int8 search phase of a foot that found no ground: 0 none, 1 rising,
+    #: 2 moving back, 3 lowering (None: no search under way)
+    search: np.ndarray | None = None
+    search_x: np.ndarray | None = None  #: (B, n) leg-frame x the search lowers the tip at
 
     @property
     def batch(self) -> int:
@@ -214,18 +218,26 @@ class Simulator:
         return new
 
     # ----- one step -------------------------------------------------------------------------
-    def step(self, state: HexapodState, desired: np.ndarray) -> HexapodState:
-        """Advance all robots one time step under the controller's desired modes (B, n)."""
+    def step(
+        self, state: HexapodState, desired: np.ndarray, search: np.ndarray | None = None
+    ) -> HexapodState:
+        """Advance all robots one time step under the controller's desired modes (B, n).
+
+        ``search`` (B, n) bool, optional: the legs whose controller asks for a search
+        when their foot finds no ground (see ``_search``)."""
         r = self.robot
         dt = self.config.dt
         rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
+        phase, search_to = self._search(state, search)
+        searching = phase > 0
         mode = self.switch_modes(state, desired)
+        mode = np.where(searching, DESCEND, mode).astype(np.int8)
         tip = state.tip
         x, z = tip[..., 0], tip[..., 2]
         bx = state.body_x
         support = ((mode == SUPPORT) | (mode == CANDIDATE)) & state.contact
-        swing = (mode == RECOVER) | (mode == DESCEND)
+        swing = ((mode == RECOVER) | (mode == DESCEND)) & ~searching
         n_st = support.sum(axis=1)
 
         # eq. 4.1: swing tips advance at rho until the AEP (last step cut at the AEP)
@@ -233,8 +245,13 @@ class Simulator:
         # eq. 4.2 (p_z corrected): mode 2 rises, mode 1 descends until contact
         z_new = np.where(mode == RECOVER, np.minimum(z + rho_z * dt, r.z_top), z)
         z_new = np.where(
-            (mode == DESCEND) & ~state.contact, np.maximum(z - rho_z * dt, r.z_bottom), z_new
+            (mode == DESCEND) & ~state.contact & (~searching | (phase == 3)),
+            np.maximum(z - rho_z * dt, r.z_bottom),
+            z_new,
         )
+        # a searching tip rises (1), moves back to its target (2), lowers (3)
+        z_new = np.where(phase == 1, np.minimum(z + rho_z * dt, r.z_top), z_new)
+        vx_search = np.where(phase == 2, -np.clip((x - search_to) / dt, 0.0, rho), 0.0)
         geo = support_geometry(self.feet_xy(tip), support)
         cm_support = critical_margin(geo.front_margin, x, support, r.pep)
 
@@ -248,7 +265,8 @@ class Simulator:
         v1 = body_speed(swing, cm_support)
         wx = self.world_x(x, bx)
         left = np.broadcast_to(self._left, wx.shape)
-        moves = swing & ((vx > 0) | (v1[:, None] > 0))
+        air = swing | (searching & (phase != 2))
+        moves = air & ((vx > 0) | (v1[:, None] > 0))
         blocked = np.zeros_like(swing)
         if moves.any():
             ahead = wx + (vx + v1[:, None]) * dt
@@ -266,13 +284,13 @@ class Simulator:
             v_b = v1
         dx_body = v_b * dt
         held = support | blocked
-        vx_eff = np.where(held, -v_b[:, None], np.where(swing, vx, 0.0))
+        vx_eff = np.where(held, -v_b[:, None], np.where(swing, vx, vx_search))
         x_new = np.clip(x + vx_eff * dt, r.pep, r.aep)
         new_bx = bx + dx_body
 
         # touchdown of descending tips
         g_new = self.ground_z(x_new, new_bx)
-        desc = (mode == DESCEND) & ~state.contact
+        desc = (mode == DESCEND) & ~state.contact & (~searching | (phase == 3))
         touch = desc & (z_new <= g_new + _EPS) & (g_new >= r.z_bottom - _EPS)
         z_new = np.where(touch, g_new, z_new)
         contact = np.where(support | touch | ((mode == DESCEND) & state.contact), True, False)
@@ -290,6 +308,10 @@ class Simulator:
             contact = contact & ~off
             vx_eff = np.where(off, (x_new - x) / dt, vx_eff)
 
+        # search phases advance: risen -> move back -> lower; touchdown ends it
+        phase = np.where((phase == 1) & (z_new >= r.z_top - _EPS), 2, phase)
+        phase = np.where((phase == 2) & (x_new <= search_to + _EPS), 3, phase)
+        phase = np.where(touch | off | (phase == 3) & (z_new <= r.z_bottom + _EPS), 0, phase)
         new_tip = np.stack([x_new, tip[..., 1], z_new], axis=-1)
         vel = np.stack([vx_eff, np.zeros_like(vx_eff), (z_new - z) / dt], axis=-1)
         nxt = HexapodState(
@@ -304,5 +326,28 @@ class Simulator:
             cm=np.maximum(cm, 0.0),
             sm=geo.stability_margin,
             step=state.step + 1,
+            search=phase.astype(np.int8) if np.any(phase) else None,
+            search_x=search_to if np.any(phase) else None,
         )
         return nxt
+
+    def _search(
+        self, state: HexapodState, request: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Search phases (B, n) and targets for this step.  A foot whose controller asks
+        for it and that hangs at the bottom of its working space without contact (over a
+        hole deeper than reach) is lifted, moved back by Sd/4 (not behind the PEP) and
+        lowered there; if that finds no ground either, the next request starts again."""
+        r = self.robot
+        shape = state.mode.shape
+        phase = np.zeros(shape, np.int8) if state.search is None else state.search.copy()
+        target = np.zeros(shape) if state.search_x is None else state.search_x.copy()
+        phase = np.where(state.disabled, 0, phase).astype(np.int8)  # a lost leg stops searching
+        if request is None:
+            return phase, target
+        x, z = state.tip[..., 0], state.tip[..., 2]
+        hang = (state.mode == DESCEND) & ~state.contact & (z <= r.z_bottom + _EPS)
+        start = np.asarray(request, bool) & hang & (phase == 0) & (x > r.pep + _EPS)
+        phase = np.where(start, 1, phase).astype(np.int8)
+        target = np.where(start, np.maximum(r.pep, x - r.stroke / 4), target)
+        return phase, target

@@ -18,12 +18,14 @@ from gaitsynth.simulator import HexapodState, Simulator
 
 @dataclass(frozen=True)
 class Action:
-    """Desired operation modes (B, n) int8, the task shares M (B, n) if any, and
-    per-robot signals (B,) worth recording (e.g. reward, r_hat)."""
+    """Desired operation modes (B, n) int8, the task shares M (B, n) if any,
+    per-robot signals (B,) worth recording (e.g. reward, r_hat), and optionally the legs
+    (B, n) bool that search for ground when their foot finds none (``Simulator.step``)."""
 
     modes: np.ndarray
     task_share: np.ndarray | None = None
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    search: np.ndarray | None = None
 
 
 @runtime_checkable

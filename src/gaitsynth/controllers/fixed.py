@@ -21,9 +21,12 @@ _LIFT, _SWING = 0, 1
 class FixedGaitController:
     """A fixed wave gait: tripod, tetrapod or one-leg wave (see ``gaitsynth.patterns``)."""
 
-    def __init__(self, pattern: GaitPattern | str) -> None:
+    def __init__(self, pattern: GaitPattern | str, search_holes: bool = False) -> None:
         self.pattern = PATTERNS[pattern] if isinstance(pattern, str) else pattern
         self.name = self.pattern.name
+        #: ask the simulator to search for ground when a foot finds none (off: the thesis's
+        #: classical controller, which waits for good)
+        self.search_holes = search_holes
         self._groups: list[np.ndarray] = []
         self._group: np.ndarray = np.zeros(0, dtype=int)
         self._phase: np.ndarray = np.zeros(0, dtype=int)
@@ -62,4 +65,5 @@ class FixedGaitController:
         stance = (mode == SUPPORT) | (mode == CANDIDATE)
         desired = np.where(stance, np.where(lift_now, CANDIDATE, SUPPORT), mode)
         # a landed tip of the swinging group stays in mode 1 so contact makes it -2
-        return Action(modes=desired.astype(np.int8))
+        search = np.ones(mode.shape, bool) if self.search_holes else None
+        return Action(modes=desired.astype(np.int8), search=search)

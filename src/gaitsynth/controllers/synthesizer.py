@@ -33,6 +33,9 @@ class SynthesizerConfig(BaseModel):
     stance_threshold: float = Field(-0.1, description="T(-2,-1): a stance leg stays -2 if M < it")
     reward: str = Field("speed", description="speed, margin or speed-margin")
     cm_bound: float = Field(0.05, gt=0, description="Cm bound of the speed-margin reward, m")
+    search_holes: bool = Field(
+        True, description="a foot that finds no ground is lifted, moved back Sd/4, lowered"
+    )
     tripod_strokes: tuple[int, ...] = Field(
         TRIPOD_STROKES, description="tripod strokes in the rule base, quarters of Sd (1..4)"
     )
@@ -139,4 +142,5 @@ class GaitSynthesizer:
         )
         modes = modes_from_share(mode, step.modified, cfg.swing_threshold, cfg.stance_threshold)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
-        return Action(modes=modes, task_share=step.modified, extras=dict(self.last))
+        search = np.ones(modes.shape, bool) if cfg.search_holes else None
+        return Action(modes=modes, task_share=step.modified, extras=dict(self.last), search=search)
