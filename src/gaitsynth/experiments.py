@@ -333,6 +333,7 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res["fixed tripod"]["stuck_when_foot_in_hole"] = int(stuck_when_hung)
     res["fixed tripod"]["stuck_for_good"] = int(sum(tri_stuck))
     ok = res["synthesizer"]["crossed"] >= 0.9 * res["synthesizer"]["runs"]
+    sy, fs = res["synthesizer"], res["fixed tripod + search"]
     md += [
         "",
         "A foot of the synthesizer that finds no ground searches: it is lifted, moved back "
@@ -347,6 +348,13 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         f"{stuck_when_hung} of those ({sum(tri_stuck)}/{terrains} courses in all).",
         f"Thesis: the fixed tripod stalls, the synthesizer crosses (goal: >= 90 % of runs): "
         f"{'agrees' if ok else 'does not agree'}.",
+        f"With the same search the fixed tripod crosses {fs['crossed']}/{fs['runs']} courses "
+        f"against the synthesizer's {sy['crossed']}/{sy['runs']} runs: "
+        + (
+            "the search, not the learning, is what gets the feet out of the holes here."
+            if fs["crossed"] / fs["runs"] >= sy["crossed"] / sy["runs"]
+            else "the synthesizer adds to what the search alone does."
+        ),
         "Figures (course 0; synthesizer seed 0): `tripod_tip_xz.png`, `tripod_gait.png`, "
         "`synth_tip_xz.png`, `synth_gait.png`, `synth_cm.png`, `synth_tip_x.png`, "
         "`replay_synth/replay.html`.",
