@@ -209,9 +209,10 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
         "",
         "These are honest, unpicked figures. Over many seeds the synthesizer reaches the "
         "tripod from random starts, but not every thesis claim holds: the margin reward "
-        "gives no tetrapod, and it crosses rough ground in well under 90 % of runs (see "
-        "docs/results/issue3-synthesizer-study.md and `gaitsynth experiment all`). "
-        "Replays: `rough_synth_seed0/`, `lost_R1_synth/`.",
+        "gives no tetrapod, and on rough ground its feet search for ground when they find "
+        "none, which the fixed tripod above does not; the fixed tripod with the same "
+        "search crosses too (see docs/results/issue3-synthesizer-study.md and "
+        "`gaitsynth experiment all`). Replays: `rough_synth_seed0/`, `lost_R1_synth/`.",
     ]
     lines += [
         "",
