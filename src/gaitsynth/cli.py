@@ -251,9 +251,9 @@ def _strokes(text: str) -> tuple[int, ...]:
         out = tuple(int(v) for v in text.split(","))
     except ValueError:
         raise ConfigError(f"--tripod-strokes must be integers like 4,3,2,1, got {text!r}") from None
-    if any(not 1 <= k <= 4 for k in out) or len(set(out)) != len(out):
-        raise ConfigError(f"--tripod-strokes must be distinct values in 1..4, got {text!r}")
-    return out
+    from gaitsynth.rules import check_tripod_strokes
+
+    return check_tripod_strokes(out, "--tripod-strokes")
 
 
 @app.command("train")

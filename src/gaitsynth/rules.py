@@ -97,6 +97,20 @@ def tetrapod_family() -> list[GaitPattern]:
     return out
 
 
+def check_tripod_strokes(strokes: tuple[int, ...], name: str = "tripod_strokes") -> tuple[int, ...]:
+    """``strokes`` if they are distinct and each 1..4 quarters of Sd, else ConfigError."""
+    strokes = tuple(strokes)
+    if (
+        not strokes
+        or len(set(strokes)) != len(strokes)
+        or any(not 1 <= k <= FULL_STROKE for k in strokes)
+    ):
+        raise ConfigError(
+            f"{name} must be distinct values in 1..{FULL_STROKE} (quarters of Sd), got {strokes}"
+        )
+    return strokes
+
+
 def _check_stroke(pattern: GaitPattern, stroke: int) -> None:
     if not 1 <= stroke <= FULL_STROKE:
         raise ConfigError(f"stroke must be 1..{FULL_STROKE} quarters of Sd, got {stroke}")
@@ -199,8 +213,7 @@ def build_rule_base(
     robot = robot or RobotConfig()
     if robot.leg_names != ("R1", "R2", "R3", "L1", "L2", "L3"):
         raise ConfigError("the wave-gait rule base is defined for the six legs R1..L3")
-    if not tripod_strokes or len(set(tripod_strokes)) != len(tripod_strokes):
-        raise ConfigError(f"tripod strokes must be distinct and not empty, got {tripod_strokes}")
+    tripod_strokes = check_tripod_strokes(tripod_strokes)
     family = patterns if patterns is not None else tripod_family() + tetrapod_family()
     variants: list[tuple[GaitPattern, int]] = []
     for p in family:

@@ -229,10 +229,12 @@ class Simulator:
         dt = self.config.dt
         rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
-        phase, search_to = self._search(state, search)
-        searching = phase > 0
+        phase, search_to = self._search(state, search)  # (None, None): no search under way
+        active = phase is not None
+        searching = phase > 0 if active else np.zeros(state.mode.shape, bool)
         mode = self.switch_modes(state, desired)
-        mode = np.where(searching, DESCEND, mode).astype(np.int8)
+        if active:
+            mode = np.where(searching, DESCEND, mode).astype(np.int8)
         tip = state.tip
         x, z = tip[..., 0], tip[..., 2]
         bx = state.body_x
@@ -244,14 +246,14 @@ class Simulator:
         vx = np.where(swing, np.clip((r.aep - x) / dt, 0.0, rho), 0.0)
         # eq. 4.2 (p_z corrected): mode 2 rises, mode 1 descends until contact
         z_new = np.where(mode == RECOVER, np.minimum(z + rho_z * dt, r.z_top), z)
-        z_new = np.where(
-            (mode == DESCEND) & ~state.contact & (~searching | (phase == 3)),
-            np.maximum(z - rho_z * dt, r.z_bottom),
-            z_new,
-        )
         # a searching tip rises (1), moves back to its target (2), lowers (3)
-        z_new = np.where(phase == 1, np.minimum(z + rho_z * dt, r.z_top), z_new)
-        vx_search = np.where(phase == 2, -np.clip((x - search_to) / dt, 0.0, rho), 0.0)
+        lowering = (mode == DESCEND) & ~state.contact
+        vx_search: np.ndarray | float = 0.0
+        if active:
+            lowering &= ~searching | (phase == 3)
+            z_new = np.where(phase == 1, np.minimum(z + rho_z * dt, r.z_top), z_new)
+            vx_search = np.where(phase == 2, -np.clip((x - search_to) / dt, 0.0, rho), 0.0)
+        z_new = np.where(lowering, np.maximum(z - rho_z * dt, r.z_bottom), z_new)
         geo = support_geometry(self.feet_xy(tip), support)
         cm_support = critical_margin(geo.front_margin, x, support, r.pep)
 
@@ -265,7 +267,7 @@ class Simulator:
         v1 = body_speed(swing, cm_support)
         wx = self.world_x(x, bx)
         left = np.broadcast_to(self._left, wx.shape)
-        air = swing | (searching & (phase != 2))
+        air = swing | (searching & (phase != 2)) if active else swing
         moves = air & ((vx > 0) | (v1[:, None] > 0))
         blocked = np.zeros_like(swing)
         if moves.any():
@@ -290,8 +292,7 @@ class Simulator:
 
         # touchdown of descending tips
         g_new = self.ground_z(x_new, new_bx)
-        desc = (mode == DESCEND) & ~state.contact & (~searching | (phase == 3))
-        touch = desc & (z_new <= g_new + _EPS) & (g_new >= r.z_bottom - _EPS)
+        touch = lowering & (z_new <= g_new + _EPS) & (g_new >= r.z_bottom - _EPS)
         z_new = np.where(touch, g_new, z_new)
         contact = np.where(support | touch | ((mode == DESCEND) & state.contact), True, False)
 
@@ -308,10 +309,13 @@ class Simulator:
             contact = contact & ~off
             vx_eff = np.where(off, (x_new - x) / dt, vx_eff)
 
-        # search phases advance: risen -> move back -> lower; touchdown ends it
-        phase = np.where((phase == 1) & (z_new >= r.z_top - _EPS), 2, phase)
-        phase = np.where((phase == 2) & (x_new <= search_to + _EPS), 3, phase)
-        phase = np.where(touch | off | (phase == 3) & (z_new <= r.z_bottom + _EPS), 0, phase)
+        if active:  # search phases advance: risen -> move back -> lower; touchdown ends it
+            phase = np.where((phase == 1) & (z_new >= r.z_top - _EPS), 2, phase)
+            phase = np.where((phase == 2) & (x_new <= search_to + _EPS), 3, phase)
+            done = touch | off | (phase == 3) & (z_new <= r.z_bottom + _EPS)
+            phase = np.where(done, 0, phase)
+            if not phase.any():
+                phase = search_to = None
         new_tip = np.stack([x_new, tip[..., 1], z_new], axis=-1)
         vel = np.stack([vx_eff, np.zeros_like(vx_eff), (z_new - z) / dt], axis=-1)
         nxt = HexapodState(
@@ -326,28 +330,34 @@ class Simulator:
             cm=np.maximum(cm, 0.0),
             sm=geo.stability_margin,
             step=state.step + 1,
-            search=phase.astype(np.int8) if np.any(phase) else None,
-            search_x=search_to if np.any(phase) else None,
+            search=None if phase is None else phase.astype(np.int8),
+            search_x=search_to,
         )
         return nxt
 
     def _search(
         self, state: HexapodState, request: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Search phases (B, n) and targets for this step.  A foot whose controller asks
-        for it and that hangs at the bottom of its working space without contact (over a
-        hole deeper than reach) is lifted, moved back by Sd/4 (not behind the PEP) and
-        lowered there; if that finds no ground either, the next request starts again."""
+    ) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
+        """Search phases (B, n) and targets for this step, (None, None) if there is none.
+
+        A foot whose controller asks for it and that hangs at the bottom of its working
+        space without contact (over a hole deeper than reach) is lifted, moved back by
+        Sd/4 (not behind the PEP) and lowered there; if that finds no ground either, the
+        next request starts again."""
         r = self.robot
+        x, z = state.tip[..., 0], state.tip[..., 2]
+        start = None
+        if request is not None:
+            hang = (state.mode == DESCEND) & ~state.contact & (z <= r.z_bottom + _EPS)
+            start = np.asarray(request, bool) & hang & (x > r.pep + _EPS)
+        if state.search is None and (start is None or not start.any()):
+            return None, None
         shape = state.mode.shape
         phase = np.zeros(shape, np.int8) if state.search is None else state.search.copy()
         target = np.zeros(shape) if state.search_x is None else state.search_x.copy()
         phase = np.where(state.disabled, 0, phase).astype(np.int8)  # a lost leg stops searching
-        if request is None:
-            return phase, target
-        x, z = state.tip[..., 0], state.tip[..., 2]
-        hang = (state.mode == DESCEND) & ~state.contact & (z <= r.z_bottom + _EPS)
-        start = np.asarray(request, bool) & hang & (phase == 0) & (x > r.pep + _EPS)
-        phase = np.where(start, 1, phase).astype(np.int8)
-        target = np.where(start, np.maximum(r.pep, x - r.stroke / 4), target)
+        if start is not None:
+            start &= phase == 0
+            phase = np.where(start, 1, phase).astype(np.int8)
+            target = np.where(start, np.maximum(r.pep, x - r.stroke / 4), target)
         return phase, target

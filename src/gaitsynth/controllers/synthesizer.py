@@ -19,7 +19,13 @@ from gaitsynth.controllers.base import Action
 from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.patterns import GaitPattern
 from gaitsynth.rewards import make_reward
-from gaitsynth.rules import TRIPOD_STROKES, GaitRuleBase, build_rule_base, leg_memberships
+from gaitsynth.rules import (
+    TRIPOD_STROKES,
+    GaitRuleBase,
+    build_rule_base,
+    check_tripod_strokes,
+    leg_memberships,
+)
 from gaitsynth.simulator import HexapodState, Simulator
 
 
@@ -43,11 +49,7 @@ class SynthesizerConfig(BaseModel):
     @model_validator(mode="after")
     def _check(self) -> SynthesizerConfig:
         make_reward(self.reward, self.cm_bound)  # raises on an unknown name
-        strokes = self.tripod_strokes
-        if not strokes or len(set(strokes)) != len(strokes):
-            raise ValueError(f"tripod_strokes must be distinct and not empty, got {strokes}")
-        if any(not 1 <= k <= 4 for k in strokes):
-            raise ValueError(f"tripod_strokes must be 1..4 quarters of Sd, got {strokes}")
+        check_tripod_strokes(self.tripod_strokes)
         return self
 
 
@@ -96,9 +98,7 @@ class GaitSynthesizer:
         self.start = start
         self.config = config
         self.seeds = list(seeds)
-        self.rule_base = rule_base or build_rule_base(
-            robot, tripod_strokes=tuple(config.tripod_strokes)
-        )
+        self.rule_base = rule_base or build_rule_base(robot, tripod_strokes=config.tripod_strokes)
         self.reward = make_reward(config.reward, config.cm_bound)
         n_eval = N_EVAL_PER_LEG * robot.n_legs + 1
         self.garic = Garic(self.rule_base.rules, n_eval, config.garic, self.seeds)
