@@ -3,7 +3,8 @@
 Usage: python benchmarks/bench_simulator.py [--steps N] [--batches 1,64,1024]
 
 Prints one line per batch size and the per-robot speed-up of each batch over B = 1.
-Measures the simulator and controller loop only (no trace recording).
+Measures the simulator and controller loop only (no trace recording), best of three
+after a 50-step warm-up.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from gaitsynth.simulator import Simulator
 
 def robot_steps_per_second(batch: int, steps: int, repeats: int = 3) -> float:
     sim = Simulator()
+    run(sim, FixedGaitController("tripod"), 50, batch=batch, record=False)  # warm-up
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()

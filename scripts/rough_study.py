@@ -29,13 +29,15 @@ def main() -> None:
     ap.add_argument("--terrains", type=int, default=10)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--steps", type=int, default=4000)
-    ap.add_argument("--failure-growth", type=float, default=None,
-                    help="override GaricConfig.failure_growth")
+    ap.add_argument(
+        "--failure-growth", type=float, default=None, help="override GaricConfig.failure_growth"
+    )
     args = ap.parse_args()
     cfg = SynthesizerConfig()
     if args.failure_growth is not None:
-        cfg = SynthesizerConfig(garic=cfg.garic.model_copy(
-            update={"failure_growth": args.failure_growth}))
+        cfg = SynthesizerConfig(
+            garic=cfg.garic.model_copy(update={"failure_growth": args.failure_growth})
+        )
     trained = GaitSynthesizer(RobotConfig(), cfg, list(range(args.seeds)))
     train(trained, 3, 2000)
     lowered = SimulatorConfig(posture="lowered")
@@ -56,12 +58,16 @@ def main() -> None:
         if f["reached_goal"]:
             fix_t.append(f["time_to_goal"])
     n = len(syn_done)
-    print(f"synthesizer: crossed {sum(syn_done)}/{n} runs ({args.seeds} seeds x {args.terrains} "
-          f"courses), stuck for good {sum(syn_stuck)}/{n}, mean time to cross "
-          f"{np.mean(syn_t) if syn_t else float('nan'):.1f} s")
-    print(f"fixed tripod: crossed {sum(fix_done)}/{args.terrains}, stuck for good "
-          f"{sum(fix_stuck)}/{args.terrains}, mean time to cross "
-          f"{np.mean(fix_t) if fix_t else float('nan'):.1f} s")
+    print(
+        f"synthesizer: crossed {sum(syn_done)}/{n} runs ({args.seeds} seeds x {args.terrains} "
+        f"courses), stuck for good {sum(syn_stuck)}/{n}, mean time to cross "
+        f"{np.mean(syn_t) if syn_t else float('nan'):.1f} s"
+    )
+    print(
+        f"fixed tripod: crossed {sum(fix_done)}/{args.terrains}, stuck for good "
+        f"{sum(fix_stuck)}/{args.terrains}, mean time to cross "
+        f"{np.mean(fix_t) if fix_t else float('nan'):.1f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -94,6 +94,11 @@ def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
         (["run", "--controller", "gallop"], "unknown controller 'gallop'"),
         (["run", "--steps", "many"], "Invalid value for '--steps'"),
         (["run", "--bogus"], "No such option"),
+        (["run", "--stroke", "0.5"], "stroke must be in (0, Sd = 0.4] m, got 0.5"),
+        (
+            ["run", "--controller", "synth", "--model", "m.npz", "--stroke", "0.1"],
+            "--stroke applies to fixed gaits",
+        ),
         (["terrain", "--seed", "-1"], "--seed must be >= 0"),
         (["rules", "--tripod-strokes", "4,9"], "--tripod-strokes must be distinct values in 1..4"),
         (["rules", "--tripod-strokes", "four"], "--tripod-strokes must be integers"),

@@ -15,6 +15,7 @@ from gaitsynth.analysis import (
 )
 from gaitsynth.config import SimulatorConfig
 from gaitsynth.controllers import FixedGaitController
+from gaitsynth.errors import ConfigError
 from gaitsynth.runner import run
 from gaitsynth.simulator import LegEvent, Simulator
 from gaitsynth.terrain import Segment, Terrain
@@ -31,6 +32,27 @@ def test_flat_ground_gait_name_and_duty_factor(flat_traces, gait):
     for leg, d in rep.duty_factor.items():
         assert d is not None and abs(d - duty) <= 0.03, leg
     assert stability_violations(flat_traces[gait]) == 0
+
+
+@pytest.mark.parametrize("gait", list(EXPECTED))
+@pytest.mark.parametrize("stroke", [0.3, 0.2, 0.1])
+def test_a_fixed_gait_keeps_the_stroke_it_starts_with(gait, stroke):
+    sim = Simulator()
+    sd = sim.robot.stroke
+    tr = run(sim, FixedGaitController(gait, stroke=stroke), 1500).traces[0]
+    rep = analyse_gait(tr, start=500)
+    assert rep.name == gait and rep.periodic
+    for leg, s in rep.step_length.items():
+        assert s is not None and abs(s - stroke) < 1e-6, leg
+    # the stroke ends at the AEP: the rearmost stance foot gets no nearer the PEP than
+    # Sd - stroke, which bounds the critical margin; the body still reaches it
+    assert tr.cm[500:].min() == pytest.approx(sd - stroke, abs=1e-9)
+    assert stability_violations(tr) == 0
+
+
+def test_stroke_outside_the_working_space_is_refused():
+    with pytest.raises(ConfigError, match=r"stroke must be in \(0, Sd = 0.4\] m, got 0.5"):
+        run(Simulator(), FixedGaitController("tripod", stroke=0.5), 10)
 
 
 @pytest.mark.parametrize("gait", list(EXPECTED))

@@ -94,6 +94,18 @@ def test_invariants_hold_under_random_controllers(seed, terrain_seed, events, li
             assert np.all(ok[rows])
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 10_000), st.floats(0.05, 0.9))
+def test_the_legs_mean_tip_x_never_falls_on_flat_ground(seed, lift_bias):
+    """Eq. 3.39: the stance tips give back what the swing tips take, less when Cm stops
+    the body, so the sum of the tips' x can rise but never fall (what sets the stroke a
+    robot can reach; fig5_2's report relies on it)."""
+    _, states = _rollout(seed, None, (), lift_bias)
+    sums = np.array([s.tip[..., 0].sum(axis=1) for s in states])  # (T + 1, B)
+    assert np.all(np.diff(sums, axis=0) >= -1e-12)
+    assert np.any(np.diff(sums, axis=0) > 1e-6)  # and it does rise: Cm stops the body
+
+
 def test_same_inputs_same_states_bit_for_bit():
     _, a = _rollout(3, 4, (), 0.4)
     _, b = _rollout(3, 4, (), 0.4)

@@ -12,7 +12,13 @@ from gaitsynth.cli import main
 from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
 from gaitsynth.errors import FileFormatError
 from gaitsynth.patterns import TRIPOD
-from gaitsynth.rewards import MarginReward, SpeedMarginReward, SpeedReward, waiting_at_aep
+from gaitsynth.rewards import (
+    MarginReward,
+    SpeedMarginReward,
+    SpeedReward,
+    StabilityReward,
+    waiting_at_aep,
+)
 from gaitsynth.runner import run
 from gaitsynth.simulator import Simulator
 from gaitsynth.training import load_checkpoint, save_checkpoint, train
@@ -37,6 +43,11 @@ def test_rewards_and_the_aep_exception():
     rs, _ = SpeedMarginReward(bound=10.0)(st, sim.robot)
     assert rs[0] == -1  # Cm is always below a 10 m bound
     assert -1 <= rm[0] <= 1
+    # stability: min(Sm, kinematic margins of the support legs) / Sd, by hand
+    rb, _ = StabilityReward()(st, sim.robot)
+    support = np.isin(st.mode, (-2, -1)) & st.contact
+    by_hand = min(st.sm[0], (st.tip[0, :, 0] - sim.robot.pep)[support[0]].min())
+    assert rb[0] == pytest.approx(max(by_hand, 0.0) / sim.robot.stroke)
     assert not waiting_at_aep(state, sim.robot)[0]
 
 

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.stability import cog_in_support
+from gaitsynth.stability import cog_in_support, critical_margin
 from gaitsynth.trace import Trace
 
 TRIPOD_GROUPS = (frozenset({"R1", "L2", "R3"}), frozenset({"L1", "R2", "L3"}))
@@ -175,6 +175,15 @@ def support_feet(trace: Trace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     end = off + tips[1:, :, :2]
     support = np.isin(trace.modes, (-2, -1)) & trace.contact
     return start, end, support
+
+
+def sm_margin(trace: Trace) -> np.ndarray:
+    """(T,) min(stability margin Sm, kinematic margins of the support legs), m, >= 0: Cm
+    with Sm in place of the front margin (the thesis's words in 5.2); what the
+    ``stability`` reward pays."""
+    support = np.isin(trace.modes, (-2, -1)) & trace.contact & ~trace.disabled
+    m = critical_margin(trace.sm, trace.tip[..., 0], support, trace.robot.pep)
+    return np.maximum(m, 0.0)
 
 
 def stability_violations(trace: Trace, tol: float = 1e-9) -> int:

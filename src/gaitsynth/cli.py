@@ -118,6 +118,13 @@ def run_cmd(
             "(the synthesizer's is set in its model)"
         ),
     ] = False,
+    stroke: Annotated[
+        float | None,
+        typer.Option(
+            metavar="M",
+            help="a fixed gait's stroke in m, ending at the AEP (default: the robot's Sd)",
+        ),
+    ] = None,
 ) -> None:
     """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
     summary.json and plots into OUT."""
@@ -139,11 +146,14 @@ def run_cmd(
             raise ConfigError("--controller synth needs --model CKPT (see gaitsynth train)")
         if robot is not None:
             raise ConfigError("--robot does not apply to --controller synth: the model has one")
+        if stroke is not None:
+            raise ConfigError("--stroke applies to fixed gaits; the synthesizer finds its own")
         ctrl = load_checkpoint(model, learn=learn, member=member)
         robot_cfg = ctrl.robot
     else:
-        ctrl = FixedGaitController(controller, search_holes=search_holes)
         robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+        ctrl = FixedGaitController(controller, search_holes=search_holes, stroke=stroke)
+        ctrl.pattern.initial_tip_x(robot_cfg, stroke)  # a bad --stroke fails before any work
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:
         events.append(LegEvent.parse(manipulator, "manipulator"))
@@ -259,7 +269,7 @@ def _strokes(text: str) -> tuple[int, ...]:
 @app.command("train")
 def train_cmd(
     reward: Annotated[
-        str, typer.Option(metavar="NAME", help="speed, margin or speed-margin")
+        str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
     ] = "speed",
     sessions: Annotated[int, typer.Option(metavar="N", help="training sessions")] = 3,
     steps: Annotated[int, typer.Option(metavar="N", help="steps per session")] = 2000,
@@ -312,10 +322,11 @@ def train_cmd(
         raise ConfigError(f"--alpha must be >= 0, got {alpha}")
     if stance_threshold >= swing_threshold:
         raise ConfigError("--stance-threshold must be below --swing-threshold")
-    if reward not in ("speed", "margin", "speed-margin"):
-        raise ConfigError(f"unknown reward {reward!r} (expected speed, margin or speed-margin)")
+    from gaitsynth.rewards import make_reward
+
     if cm_bound <= 0:
         raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")
+    make_reward(reward, cm_bound)  # an unknown name fails before any work
     base = GaricConfig(alpha=alpha)
     if not learning:
         base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})

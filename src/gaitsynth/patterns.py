@@ -44,16 +44,33 @@ class GaitPattern:
             )
         return [np.array([robot.leg_index(leg) for leg in g]) for g in self.groups]
 
-    def initial_tip_x(self, robot: RobotConfig) -> np.ndarray:
-        """(n,) leg-frame tip x at the start of a cycle: group 0 at the PEP about to lift,
-        group g at PEP + g Sd / (G - 1), the group that landed last at the AEP."""
+    def tip_x(
+        self, robot: RobotConfig, q: int, phi: float, stroke: float | None = None
+    ) -> np.ndarray:
+        """(n,) nominal leg-frame tip x while group q swings, at swing fraction phi in
+        [0, 1], for a stroke of ``stroke`` m (default Sd) that ends at the AEP: the
+        swinging group runs from AEP - stroke to the AEP, a group that landed k swings
+        ago is stroke (k + phi) / (G - 1) behind the AEP."""
+        length = robot.stroke if stroke is None else float(stroke)
+        if not 0 < length <= robot.stroke + 1e-12:
+            raise ConfigError(f"stroke must be in (0, Sd = {robot.stroke:g}] m, got {length:g}")
         groups = self.group_indices(robot)
-        x = np.empty(robot.n_legs)
         g_count = len(groups)
-        for g, idx in enumerate(groups):
-            frac = g / (g_count - 1) if g_count > 1 else 0.0
-            x[idx] = robot.pep + frac * robot.stroke
+        x = np.empty(robot.n_legs)
+        for p, idx in enumerate(groups):
+            if p == q or g_count == 1:
+                x[idx] = robot.aep - length + phi * length
+            else:
+                age = (q - p) % g_count - 1  # whole swings since this group landed
+                x[idx] = robot.aep - (age + phi) * length / (g_count - 1)
         return x
+
+    def initial_tip_x(self, robot: RobotConfig, stroke: float | None = None) -> np.ndarray:
+        """(n,) leg-frame tip x at the start of a cycle of stroke ``stroke`` m (default
+        Sd): group 0 at AEP - stroke about to lift, group g at AEP - stroke + g stroke /
+        (G - 1), the group that landed last at the AEP.  Under the velocity law (eq. 3.39)
+        a fixed gait keeps the stroke it starts with."""
+        return self.tip_x(robot, 0, 0.0, stroke)
 
 
 TRIPOD = GaitPattern("tripod", (("R1", "L2", "R3"), ("L1", "R2", "L3")))

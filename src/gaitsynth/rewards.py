@@ -14,6 +14,7 @@ import numpy as np
 from gaitsynth.config import RobotConfig
 from gaitsynth.errors import ConfigError
 from gaitsynth.simulator import HexapodState
+from gaitsynth.stability import critical_margin
 
 
 class Reward(Protocol):
@@ -56,6 +57,21 @@ class MarginReward:
         return np.where(bad, -1.0, state.cm / robot.cm_max), bad
 
 
+class StabilityReward:
+    """r = min(Sm, kinematic margins of the support legs) / Cm_max: Cm with the stability
+    margin Sm (distance to any edge of the support polygon) in place of the front margin,
+    the thesis's words for Cm in 5.2 ("the minimum of stability margin and kinematic
+    margin").  Unlike ``margin`` it also sees the side edges of the support polygon."""
+
+    name = "stability"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        support = np.isin(state.mode, (-2, -1)) & state.contact & ~state.disabled
+        m = np.maximum(critical_margin(state.sm, state.tip[..., 0], support, robot.pep), 0.0)
+        return np.where(bad, -1.0, m / robot.cm_max), bad
+
+
 class SpeedMarginReward:
     """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
 
@@ -78,4 +94,10 @@ def make_reward(name: str, cm_bound: float = 0.05) -> Reward:
         return MarginReward()
     if name == "speed-margin":
         return SpeedMarginReward(cm_bound)
-    raise ConfigError(f"unknown reward {name!r} (expected speed, margin or speed-margin)")
+    if name == "stability":
+        return StabilityReward()
+    raise ConfigError(f"unknown reward {name!r} (expected {', '.join(REWARD_NAMES)})")
+
+
+#: the reward plug-ins ``make_reward`` knows
+REWARD_NAMES = ("speed", "margin", "speed-margin", "stability")

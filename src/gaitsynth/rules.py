@@ -127,17 +127,7 @@ def cycle_positions(
     """(n,) nominal tip x of every leg while group q swings, at swing fraction phi, for a
     stroke of ``stroke`` quarters of Sd that ends at the AEP."""
     _check_stroke(pattern, stroke)
-    groups = pattern.group_indices(robot)
-    g_count = len(groups)
-    length = robot.stroke * stroke / FULL_STROKE
-    x = np.empty(robot.n_legs)
-    for p, idx in enumerate(groups):
-        if p == q:
-            x[idx] = robot.aep - length + phi * length
-        else:
-            age = (q - p) % g_count - 1  # whole swings since this group landed
-            x[idx] = robot.aep - (age + phi) * length / (g_count - 1)
-    return x
+    return pattern.tip_x(robot, q, phi, robot.stroke * stroke / FULL_STROKE)
 
 
 def is_statically_stable(

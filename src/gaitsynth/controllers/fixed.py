@@ -5,6 +5,10 @@ others alone are stable), swings to the AEP (mode 2 -> 1 there), and descends
 until contact; as soon as every leg of the group has touched down, the next group
 of the pattern lifts.  A tip that finds no ground keeps the pattern waiting: this
 is how the fixed tripod gets stuck over a hole deeper than its legs reach.
+
+The stroke is set by the starting tip positions (``stroke``, default Sd, ending at
+the AEP): under the velocity law the swing legs' forward travel is the stance legs'
+backward travel, so the gait keeps it.
 """
 
 from __future__ import annotations
@@ -21,9 +25,13 @@ _LIFT, _SWING = 0, 1
 class FixedGaitController:
     """A fixed wave gait: tripod, tetrapod or one-leg wave (see ``gaitsynth.patterns``)."""
 
-    def __init__(self, pattern: GaitPattern | str, search_holes: bool = False) -> None:
+    def __init__(
+        self, pattern: GaitPattern | str, search_holes: bool = False, stroke: float | None = None
+    ) -> None:
         self.pattern = PATTERNS[pattern] if isinstance(pattern, str) else pattern
         self.name = self.pattern.name
+        #: stroke of the gait, m (default: the robot's Sd); it ends at the AEP
+        self.stroke = stroke
         #: ask the simulator to search for ground when a foot finds none (off: the thesis's
         #: classical controller, which waits for good)
         self.search_holes = search_holes
@@ -32,7 +40,7 @@ class FixedGaitController:
         self._phase: np.ndarray = np.zeros(0, dtype=int)
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
-        return np.tile(self.pattern.initial_tip_x(sim.robot), (batch, 1))
+        return np.tile(self.pattern.initial_tip_x(sim.robot, self.stroke), (batch, 1))
 
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         n = sim.robot.n_legs

@@ -37,7 +37,7 @@ class SynthesizerConfig(BaseModel):
     garic: GaricConfig = Field(default_factory=GaricConfig)
     swing_threshold: float = Field(0.1, description="T(2,1): a swing leg stays 2 if M > it")
     stance_threshold: float = Field(-0.1, description="T(-2,-1): a stance leg stays -2 if M < it")
-    reward: str = Field("speed", description="speed, margin or speed-margin")
+    reward: str = Field("speed", description="speed, margin, speed-margin or stability")
     cm_bound: float = Field(0.05, gt=0, description="Cm bound of the speed-margin reward, m")
     search_holes: bool = Field(
         True, description="a foot that finds no ground is lifted, moved back Sd/4, lowered"
