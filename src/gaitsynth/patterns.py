@@ -62,7 +62,7 @@ class GaitPattern:
                 x[idx] = robot.aep - length + phi * length
             else:
                 age = (q - p) % g_count - 1  # whole swings since this group landed
-                x[idx] = robot.aep - (age + phi) * length / (g_count - 1)
+                x[idx] = robot.aep - length + (g_count - 1 - age - phi) / (g_count - 1) * length
         return x
 
     def initial_tip_x(self, robot: RobotConfig, stroke: float | None = None) -> np.ndarray:
