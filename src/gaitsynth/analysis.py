@@ -13,7 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.stability import cog_in_support, critical_margin
+from gaitsynth import stability
+from gaitsynth.stability import cog_in_support
 from gaitsynth.trace import Trace
 
 TRIPOD_GROUPS = (frozenset({"R1", "L2", "R3"}), frozenset({"L1", "R2", "L3"}))
@@ -178,12 +179,10 @@ def support_feet(trace: Trace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def sm_margin(trace: Trace) -> np.ndarray:
-    """(T,) min(stability margin Sm, kinematic margins of the support legs), m, >= 0: Cm
-    with Sm in place of the front margin (the thesis's words in 5.2); what the
-    ``stability`` reward pays."""
-    support = np.isin(trace.modes, (-2, -1)) & trace.contact & ~trace.disabled
-    m = critical_margin(trace.sm, trace.tip[..., 0], support, trace.robot.pep)
-    return np.maximum(m, 0.0)
+    """(T,) ``stability.sm_margin`` of each step, m: what the ``stability`` reward pays."""
+    return stability.sm_margin(
+        trace.sm, trace.tip[..., 0], trace.modes, trace.contact, trace.disabled, trace.robot.pep
+    )
 
 
 def stability_violations(trace: Trace, tol: float = 1e-9) -> int:

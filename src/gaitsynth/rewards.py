@@ -14,7 +14,7 @@ import numpy as np
 from gaitsynth.config import RobotConfig
 from gaitsynth.errors import ConfigError
 from gaitsynth.simulator import HexapodState
-from gaitsynth.stability import critical_margin
+from gaitsynth.stability import sm_margin
 
 
 class Reward(Protocol):
@@ -67,8 +67,9 @@ class StabilityReward:
 
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
         bad = _stopped(state, robot)
-        support = np.isin(state.mode, (-2, -1)) & state.contact & ~state.disabled
-        m = np.maximum(critical_margin(state.sm, state.tip[..., 0], support, robot.pep), 0.0)
+        m = sm_margin(
+            state.sm, state.tip[..., 0], state.mode, state.contact, state.disabled, robot.pep
+        )
         return np.where(bad, -1.0, m / robot.cm_max), bad
 
 

@@ -105,6 +105,22 @@ def critical_margin(
     return np.minimum(front_margin, km)
 
 
+def sm_margin(
+    sm: np.ndarray,
+    tip_x: np.ndarray,
+    mode: np.ndarray,
+    contact: np.ndarray,
+    disabled: np.ndarray,
+    pep: float,
+) -> np.ndarray:
+    """min(stability margin Sm, kinematic margins of the support legs), >= 0, m: Cm with
+    Sm in place of the front margin (the thesis's words in 5.2, "the minimum of stability
+    margin and kinematic margin").  Support legs: modes -2 / -1 in contact, in the gait.
+    Works on a state's (B, n) or a trace's (T, n) arrays."""
+    support = np.isin(mode, (-2, -1)) & contact & ~disabled
+    return np.maximum(critical_margin(sm, tip_x, support, pep), 0.0)
+
+
 def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) -> np.ndarray:
     """Brute-force check (B,) bool: the CoG (origin) lies in some triangle of three
     supporting feet, i.e. in their convex hull (Caratheodory, in the plane), counting
