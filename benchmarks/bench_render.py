@@ -12,13 +12,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.controllers import FixedGaitController
-from gaitsynth.render.video import render_video
-from gaitsynth.render.web import render_html
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
-from gaitsynth.simulator import Simulator
-from gaitsynth.terrain import generate_rough_terrain
+from gaitsynth.viz.render.video import render_video
+from gaitsynth.viz.render.web import render_html
 
 
 def main() -> None:

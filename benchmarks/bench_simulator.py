@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from gaitsynth.controllers import FixedGaitController
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
-from gaitsynth.simulator import Simulator
 
 
 def robot_steps_per_second(batch: int, steps: int, repeats: int = 3) -> float:

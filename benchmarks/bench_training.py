@@ -11,9 +11,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from gaitsynth.config import RobotConfig
-from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig
-from gaitsynth.training import train
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.training import train
 
 
 def main() -> None:

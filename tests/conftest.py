@@ -7,9 +7,9 @@ import os
 import pytest
 from hypothesis import settings
 
-from gaitsynth.controllers import FixedGaitController
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
-from gaitsynth.simulator import Simulator
 from gaitsynth.trace import Trace
 
 # Same examples on every run (CI included); explore more with HYPOTHESIS_PROFILE=explore.

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from gaitsynth.cli import main
-from gaitsynth.config import RobotConfig
-from gaitsynth.terrain import Terrain
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.terrain import Terrain
 from gaitsynth.trace import Trace
 
 KEYS = {

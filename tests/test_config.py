@@ -1,8 +1,8 @@
 import pytest
 from pydantic import ValidationError
 
-from gaitsynth.config import LegMount, RobotConfig, SimulatorConfig
 from gaitsynth.errors import ConfigError
+from gaitsynth.robot.config import LegMount, RobotConfig, SimulatorConfig
 
 
 def test_defaults_are_valid_and_match_the_thesis_plots():

@@ -57,3 +57,73 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys):
 def test_unknown_experiment(tmp_path, capsys):
     assert main(["experiment", "fig9_9", "--out", str(tmp_path)]) == 2
     assert "unknown experiment 'fig9_9'" in capsys.readouterr().err
+
+
+def test_the_studies_report_what_results_json_holds(tmp_path, monkeypatch):
+    """The three studies (once scripts/synthesizer_study.py) at a tiny scale: 2 seeds, 2
+    sessions of 300 steps, a few settings; every number of the report's tables is in
+    results.json."""
+    from gaitsynth.experiments import consequent_scan, learning_off, margin_settings, run_experiment
+    from gaitsynth.experiments import fig5_1 as f51
+
+    for module in (learning_off, margin_settings, consequent_scan):
+        monkeypatch.setattr(module, "STEPS", 300)
+    monkeypatch.setattr(learning_off, "SESSIONS", 2)
+    monkeypatch.setattr(learning_off, "FIG5_1", {k: f51.FIG5_1[k] for k in ("B", "E")})
+    monkeypatch.setattr(margin_settings, "LONG", 2)
+    monkeypatch.setattr(margin_settings, "VARIANTS", margin_settings.VARIANTS[:2])
+    monkeypatch.setattr(consequent_scan, "moves", lambda: [(None, None, None), (0, 0, -1.0)])
+
+    res = run_experiment("learning_off", tmp_path, seeds=2)
+    report = (tmp_path / "learning_off" / "report.md").read_text()
+    assert report.splitlines()[2].startswith(
+        "Regenerate: `gaitsynth experiment learning_off --seeds 2 --out OUT`"
+    )
+    for label in ("on", "off"):
+        for key in ("B", "E"):
+            x = res[label][key]
+            d = x["last_session"]
+            assert sum(d.values()) == 2 and len(x["tripod_per_session"]) == 2
+            assert f"| {d['tripod']} / {d['other periodic']} / {d['irregular']} / " in report
+    assert "Wall time" not in report  # the page is the same on every rerun
+
+    res = run_experiment("margin_settings", tmp_path, seeds=2)
+    report = (tmp_path / "margin_settings" / "report.md").read_text()
+    for label, x in res["variants"].items():
+        assert (
+            f"| {label} | {x['margin_cm_higher']}/2 | {x['mean_cm_margin']:.4f} / "
+            f"{x['mean_cm_speed']:.4f} |" in report
+        )
+    assert str(res["long_training_margin_cm_higher"]) in report
+
+    res = run_experiment("consequent_scan", tmp_path, seeds=2)
+    report = (tmp_path / "consequent_scan" / "report.md").read_text()
+    assert [(r["label"], r["parameter"]) for r in res["scan"]] == [("-", "start"), ("St", "c")]
+    for r in res["scan"]:
+        assert f"| {r['mean_cm']:.4f} | {r['mean_speed']:.4f} |" in report
+
+
+def test_every_results_page_names_the_command_that_writes_it():
+    """Each page in docs/results is a report as written: its title is the experiment's,
+    and its third line is the command (with options this CLI takes) that regenerates it."""
+    import re
+    from pathlib import Path
+
+    from gaitsynth.experiments import EXPERIMENTS, command
+
+    pages = sorted((Path(__file__).resolve().parents[1] / "docs" / "results").glob("*.md"))
+    assert pages
+    for page in pages:
+        lines = page.read_text().splitlines()
+        m = re.fullmatch(
+            r"Regenerate: `(gaitsynth experiment (\w+) --seeds (\d+)(?: --terrains (\d+))? "
+            r"--out OUT)` writes this page as OUT/(\w+)/report\.md\.",
+            lines[2],
+        )
+        assert m, f"{page.name}: third line names no command"
+        cmd, name, seeds, terrains, folder = m.groups()
+        assert name == folder and name in EXPERIMENTS, page.name
+        assert lines[0] == f"# {EXPERIMENTS[name].title}", page.name
+        assert cmd == command(name, int(seeds), int(terrains or 5)), page.name
+        assert "Wall time" not in page.read_text(), page.name
+

@@ -13,12 +13,12 @@ from gaitsynth.analysis import (
     summarise,
     velocity_law_check,
 )
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.controllers import FixedGaitController
 from gaitsynth.errors import ConfigError
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import Segment, Terrain
 from gaitsynth.runner import run
-from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.terrain import Segment, Terrain
 
 EXPECTED = {"tripod": (0.5, 3), "tetrapod": (2 / 3, 2), "wave": (5 / 6, 1)}
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from gaitsynth.config import RobotConfig
-from gaitsynth.kinematics import forward_kinematics, inverse_kinematics, joint_positions
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.kinematics import forward_kinematics, inverse_kinematics, joint_positions
 
 ROBOT = RobotConfig()
 

@@ -1,4 +1,4 @@
-"""Tests of gaitsynth.plots: the figures show the trace's data, files are written right."""
+"""Tests of gaitsynth.viz.plots: the figures show the trace's data, files are written right."""
 
 from __future__ import annotations
 
@@ -12,9 +12,13 @@ from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.controllers import FixedGaitController
-from gaitsynth.plots import (
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
+from gaitsynth.runner import run
+from gaitsynth.trace import Trace
+from gaitsynth.viz.plots import (
     cm_plot,
     gait_diagram,
     save_figure,
@@ -23,10 +27,6 @@ from gaitsynth.plots import (
     tip_x_plot,
     tip_xz_plot,
 )
-from gaitsynth.runner import run
-from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.terrain import generate_rough_terrain
-from gaitsynth.trace import Trace
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 LOST_LEG, LOST_STEP = "L2", 250

@@ -14,14 +14,14 @@ import pytest
 from PIL import Image
 
 from gaitsynth.cli import main
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.controllers import FixedGaitController
-from gaitsynth.render.scene import STANCE_COLOR, SWING_COLOR, Scene
-from gaitsynth.render.video import VideoRenderer, render_video
-from gaitsynth.render.web import render_html
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
-from gaitsynth.simulator import Simulator
-from gaitsynth.terrain import generate_rough_terrain
+from gaitsynth.viz.render.scene import STANCE_COLOR, SWING_COLOR, Scene
+from gaitsynth.viz.render.video import VideoRenderer, render_video
+from gaitsynth.viz.render.web import render_html
 
 SIZE = (320, 240)
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from gaitsynth.config import RobotConfig
 from gaitsynth.errors import ConfigError
-from gaitsynth.patterns import TETRAPOD, TRIPOD
-from gaitsynth.rules import (
+from gaitsynth.gaits.patterns import TETRAPOD, TRIPOD
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.synth.rules import (
     CONSEQUENT_NAMES,
     THESIS_ORDER,
     TRIPOD_STROKES,

@@ -6,10 +6,10 @@ import numpy as np
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.stability import cog_in_support, support_geometry
-from gaitsynth.terrain import flat_terrain, generate_rough_terrain
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.stability import cog_in_support, support_geometry
+from gaitsynth.robot.terrain import flat_terrain, generate_rough_terrain
 
 MODES = np.array([-2, -1, 1, 2], dtype=np.int8)
 

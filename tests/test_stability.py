@@ -4,7 +4,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull, QhullError
 
-from gaitsynth.stability import cog_in_support, critical_margin, support_geometry
+from gaitsynth.robot.stability import cog_in_support, critical_margin, support_geometry
 
 coord = st.floats(-1.0, 1.0, allow_nan=False, width=64).map(lambda v: round(v, 3))
 feet_st = arrays(np.float64, (6, 2), elements=coord)

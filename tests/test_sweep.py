@@ -15,7 +15,7 @@ import pytest
 
 from gaitsynth.cli import main
 from gaitsynth.errors import ConfigError, FileFormatError
-from gaitsynth.sweep import load_grid, row_id, sweep
+from gaitsynth.experiments.sweep import load_grid, row_id, sweep
 
 GRID = """
 sessions = 1

@@ -9,19 +9,20 @@ import numpy as np
 import pytest
 
 from gaitsynth.cli import main
-from gaitsynth.controllers.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
 from gaitsynth.errors import FileFormatError
-from gaitsynth.patterns import TRIPOD
-from gaitsynth.rewards import (
+from gaitsynth.gaits.patterns import TRIPOD
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.runner import run
+from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
+from gaitsynth.synth.rewards import (
     MarginReward,
     SpeedMarginReward,
     SpeedReward,
     StabilityReward,
     waiting_at_aep,
 )
-from gaitsynth.runner import run
-from gaitsynth.simulator import Simulator
-from gaitsynth.training import load_checkpoint, save_checkpoint, train
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
+from gaitsynth.synth.training import train
 
 
 def test_modes_from_task_shares_section_3_2_2():

@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from gaitsynth.errors import FileFormatError
-from gaitsynth.terrain import (
+from gaitsynth.robot.terrain import (
     PIT_DEPTH,
     SEGMENT_KINDS,
     Segment,

@@ -3,13 +3,13 @@ import zipfile
 import numpy as np
 import pytest
 
-from gaitsynth.config import SimulatorConfig
-from gaitsynth.controllers import FixedGaitController
 from gaitsynth.errors import FileFormatError
-from gaitsynth.kinematics import forward_kinematics
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.kinematics import forward_kinematics
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
-from gaitsynth.simulator import LegEvent, Simulator
-from gaitsynth.terrain import generate_rough_terrain
 from gaitsynth.trace import Trace
 
 ARRAYS = (

@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth import stability
-from gaitsynth.stability import cog_in_support
+from gaitsynth.robot import stability
+from gaitsynth.robot.stability import cog_in_support
 from gaitsynth.trace import Trace
 
 TRIPOD_GROUPS = (frozenset({"R1", "L2", "R3"}), frozenset({"L1", "R2", "L3"}))

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from gaitsynth.controllers.base import Controller
 from gaitsynth.errors import ConfigError
-from gaitsynth.simulator import HexapodState, Simulator
+from gaitsynth.robot.controller import Controller
+from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.trace import Recorder, Trace
 
 

@@ -40,12 +40,12 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.config import RobotConfig, SimulatorConfig
 from gaitsynth.errors import FileFormatError
 from gaitsynth.fileio import read_npz, save_npz
-from gaitsynth.kinematics import inverse_kinematics
-from gaitsynth.simulator import HexapodState, LegEvent
-from gaitsynth.terrain import Terrain
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.kinematics import inverse_kinematics
+from gaitsynth.robot.simulator import HexapodState, LegEvent
+from gaitsynth.robot.terrain import Terrain
 
 FORMAT = "gaitsynth-trace/1"
 

@@ -1,0 +1,44 @@
+"""The ``gaitsynth`` command line.
+
+Every bad input (unknown leg, negative steps, malformed terrain file, invalid robot
+configuration, unknown option) ends with one line ``error: ...`` on stderr and
+exit code 2, never a traceback.
+"""
+
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+from gaitsynth.cli import learn, replay, studies, walk  # noqa: F401  (each registers its commands)
+from gaitsynth.cli.common import CLICK_ERROR, app
+from gaitsynth.errors import GaitsynthError
+
+__all__ = ["app", "main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point: run the app, turning every input error into one line and exit 2."""
+    cmd = typer.main.get_command(app)
+    try:
+        rv = cmd.main(args=argv, prog_name="gaitsynth", standalone_mode=False)
+    except typer.Abort:
+        print("error: aborted", file=sys.stderr)
+        return 130
+    except CLICK_ERROR as exc:
+        if type(exc).__name__.startswith("NoArgsIsHelp"):
+            print(exc.format_message())  # type: ignore[attr-defined]
+            return 0
+        msg = exc.format_message().strip().splitlines()  # type: ignore[attr-defined]
+        print(f"error: {msg[0] if msg else type(exc).__name__}", file=sys.stderr)
+        return 2
+    except GaitsynthError as exc:
+        print(f"error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
+    return int(rv) if isinstance(rv, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,150 @@
+"""``gaitsynth rules`` and ``gaitsynth train``: the rule base and training."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from gaitsynth.cli.common import app, dump, progress, strokes
+from gaitsynth.errors import ConfigError
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.robot.config import RobotConfig, load_robot_config
+
+
+@app.command("rules")
+def rules_cmd(
+    robot: Annotated[
+        Path | None, typer.Option(metavar="FILE", help="robot configuration JSON")
+    ] = None,
+    tripod_strokes: Annotated[
+        str, typer.Option(metavar="K,K,...", help="tripod strokes, quarters of Sd (1..4)")
+    ] = "4,3,2,1",
+) -> None:
+    """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
+    from gaitsynth.synth.rules import build_rule_base, rule_table
+
+    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    quarters = strokes(tripod_strokes)
+    print(rule_table(build_rule_base(robot_cfg, tripod_strokes=quarters), robot_cfg))
+
+
+
+@app.command("train")
+def train_cmd(
+    reward: Annotated[
+        str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
+    ] = "speed",
+    sessions: Annotated[int, typer.Option(metavar="N", help="training sessions")] = 3,
+    steps: Annotated[int, typer.Option(metavar="N", help="steps per session")] = 2000,
+    seed: Annotated[int, typer.Option(metavar="N", help="seed of the first robot")] = 0,
+    seeds: Annotated[
+        int, typer.Option(metavar="K", help="independent robots, trained as one batch")
+    ] = 1,
+    alpha: Annotated[float, typer.Option(metavar="A", help="exploration scale alpha")] = 0.15,
+    swing_threshold: Annotated[float, typer.Option(metavar="T", help="T(2,1)")] = 0.1,
+    stance_threshold: Annotated[float, typer.Option(metavar="T", help="T(-2,-1)")] = -0.1,
+    cm_bound: Annotated[
+        float, typer.Option(metavar="M", help="Cm bound of the speed-margin reward, m")
+    ] = 0.05,
+    learning: Annotated[
+        bool, typer.Option(help="learn (--no-learning: every learning rate is zero)")
+    ] = True,
+    window: Annotated[
+        int, typer.Option(metavar="N", help="steps at the end of a session whose gait is named")
+    ] = 500,
+    start: Annotated[
+        str,
+        typer.Option(metavar="random|tripod|tetrapod", help="initial tip positions per session"),
+    ] = "random",
+    tripod_strokes: Annotated[
+        str, typer.Option(metavar="K,K,...", help="tripod strokes in the rule base, Sd/4")
+    ] = "4,3,2,1",
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
+    traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="print the results as one JSON line, last on stdout")
+    ] = False,
+) -> None:
+    """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
+    results.json into OUT."""
+    from gaitsynth.garic.agent import GaricConfig
+    from gaitsynth.synth.checkpoint import save_checkpoint
+    from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+    from gaitsynth.synth.training import train
+
+    for name, v in (
+        ("--sessions", sessions),
+        ("--steps", steps),
+        ("--seeds", seeds),
+        ("--window", window),
+    ):
+        if v < 1:
+            raise ConfigError(f"{name} must be >= 1, got {v}")
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    if alpha < 0:
+        raise ConfigError(f"--alpha must be >= 0, got {alpha}")
+    if stance_threshold >= swing_threshold:
+        raise ConfigError("--stance-threshold must be below --swing-threshold")
+    from gaitsynth.synth.rewards import make_reward
+
+    if cm_bound <= 0:
+        raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")
+    make_reward(reward, cm_bound)  # an unknown name fails before any work
+    base = GaricConfig(alpha=alpha)
+    if not learning:
+        base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    cfg = SynthesizerConfig(
+        garic=base,
+        swing_threshold=swing_threshold,
+        stance_threshold=stance_threshold,
+        reward=reward,
+        cm_bound=cm_bound,
+        tripod_strokes=strokes(tripod_strokes),
+    )
+    from gaitsynth.gaits.patterns import PATTERNS
+
+    if start != "random" and start not in PATTERNS:
+        raise ConfigError(f"unknown --start {start!r} (expected random, tripod, tetrapod, wave)")
+    synth = GaitSynthesizer(
+        RobotConfig(), cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
+    )
+    results = train(synth, sessions, steps, window=window, progress=progress())
+    out.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(synth, out / "model.npz")
+    per_seed = []
+    for runs in results:
+        if traces:
+            for r in runs:
+                r.trace.save(out / f"seed{r.seed}" / f"session{r.session}.npz")
+        per_seed.append(
+            {
+                "seed": runs[0].seed,
+                "sessions": [
+                    {"gait": r.gait, "mean_speed": r.mean_speed, "mean_cm": r.mean_cm} for r in runs
+                ],
+            }
+        )
+    report = {
+        "reward": reward,
+        "alpha": alpha,
+        "swing_threshold": swing_threshold,
+        "stance_threshold": stance_threshold,
+        "learning": learning,
+        "sessions": sessions,
+        "steps": steps,
+        "window": window,
+        "start": start,
+        "seeds": per_seed,
+    }
+    atomic_write_text(out / "results.json", dump(report) + "\n")
+    if as_json:
+        print(json.dumps(report, default=float))
+    else:
+        last = [s["sessions"][-1]["gait"] for s in per_seed]
+        counts = {g: last.count(g) for g in sorted(set(last))}
+        print(f"trained {seeds} robot(s), {sessions} x {steps} steps; last-session gaits {counts}")
+        print(f"wrote {out}/model.npz, results.json" + (" and traces" if traces else ""))

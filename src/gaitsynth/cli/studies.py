@@ -1,0 +1,125 @@
+"""``gaitsynth demo``, ``sweep`` and ``experiment``: the main job, sweeps and the thesis's
+experiments over many seeds."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from gaitsynth.cli.common import app, progress
+from gaitsynth.errors import ConfigError
+from gaitsynth.fileio import atomic_write_text
+
+
+@app.command("demo")
+def demo_cmd(
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("demo-out"),
+    terrains: Annotated[int, typer.Option(metavar="N", help="number of rough courses")] = 10,
+    steps: Annotated[int, typer.Option(metavar="N", help="steps per flat-ground run")] = 2000,
+) -> None:
+    """The main job: walk the robot on flat and rough ground and with a lost leg; write a
+    report with figures into OUT."""
+    from gaitsynth.experiments.demo import run_demo
+
+    if terrains < 1:
+        raise ConfigError(f"--terrains must be >= 1, got {terrains}")
+    if steps < 100:
+        raise ConfigError(f"--steps must be >= 100, got {steps}")
+    r = run_demo(out, terrains=terrains, steps=steps, progress=progress())
+    print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
+
+
+
+@app.command("sweep")
+def sweep_cmd(
+    grid: Annotated[
+        str, typer.Option(metavar="FILE", help="grid file (TOML), or fig5_1 for the built-in one")
+    ],
+    seeds: Annotated[int, typer.Option(metavar="N", help="seeds 0..N-1 per point")] = 20,
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
+        "sweep-out"
+    ),
+    scheduler: Annotated[
+        str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
+    ] = None,
+    local_cluster: Annotated[
+        int | None, typer.Option(metavar="N", help="start a Dask LocalCluster of N workers")
+    ] = None,
+    workers: Annotated[int, typer.Option(metavar="N", help="local processes (default)")] = 2,
+) -> None:
+    """Train the synthesizer at every grid point for every seed, one row per run, into
+    OUT/results.csv; a rerun skips the rows already done."""
+    from importlib.resources import files
+
+    from gaitsynth.experiments.sweep import load_grid, sweep
+
+    if seeds < 1:
+        raise ConfigError(f"--seeds must be >= 1, got {seeds}")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if scheduler and local_cluster:
+        raise ConfigError("give --scheduler or --local-cluster, not both")
+    if local_cluster is not None and local_cluster < 1:
+        raise ConfigError(f"--local-cluster must be >= 1, got {local_cluster}")
+    path = Path(grid)
+    if grid == "fig5_1":
+        path = Path(str(files("gaitsynth") / "data" / "fig5_1.toml"))
+    points = load_grid(path)
+    executor, n = "processes", workers
+    if local_cluster:
+        executor, n = "local-cluster", local_cluster
+    elif scheduler:
+        executor = "dask"
+    bar = None
+    if progress():
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(points) * seeds, desc="sweep", unit="run")
+
+    def tick(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    rows = sweep(
+        points, range(seeds), out, executor=executor, workers=n, scheduler=scheduler, progress=tick
+    )
+    if bar is not None:
+        bar.close()
+    print(f"{len(rows)} rows ({len(points)} points x {seeds} seeds) in {out / 'results.csv'}")
+
+
+@app.command("experiment")
+def experiment_cmd(
+    name: Annotated[
+        str,
+        typer.Argument(
+            metavar="NAME",
+            help="fig5_1, fig5_2, fig5_3, fig5_6, fig5_12, all (the five thesis groups), "
+            "or a study: learning_off, margin_settings, consequent_scan",
+        ),
+    ],
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(
+        "experiments-out"
+    ),
+    seeds: Annotated[int, typer.Option(metavar="N", help="synthesizer seeds")] = 10,
+    terrains: Annotated[int, typer.Option(metavar="N", help="rough courses (fig5_6)")] = 5,
+) -> None:
+    """Rerun a thesis figure group, or a study of one, over many seeds: figures,
+    results.json and report.md in OUT/NAME."""
+    from gaitsynth.experiments import EXPERIMENTS, THESIS, run_experiment
+
+    names = THESIS if name == "all" else [name]
+    if name != "all" and name not in EXPERIMENTS:
+        raise ConfigError(f"unknown experiment {name!r} (expected {', '.join(EXPERIMENTS)}, all)")
+    if seeds < 1 or terrains < 1:
+        raise ConfigError("--seeds and --terrains must be >= 1")
+    index = ["# gaitsynth experiments", ""]
+    for n in names:
+        r = run_experiment(n, out, seeds=seeds, terrains=terrains)
+        print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}")
+        index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)"]
+    if name == "all":
+        atomic_write_text(out / "report.md", "\n".join(index) + "\n")

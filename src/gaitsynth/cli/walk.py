@@ -1,0 +1,182 @@
+"""``gaitsynth run`` and ``gaitsynth terrain``: walk a robot, make a course."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+
+from gaitsynth.cli.common import FIXED, app, dump, progress, terrain_of
+from gaitsynth.errors import ConfigError
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig, load_robot_config
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
+
+
+@app.command("run")
+def run_cmd(
+    controller: Annotated[
+        str, typer.Option(metavar="NAME", help="gait controller: tripod, tetrapod or wave")
+    ] = "tripod",
+    terrain: Annotated[
+        str,
+        typer.Option(
+            metavar="flat|rough|PATH",
+            help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
+        ),
+    ] = "flat",
+    terrain_seed: Annotated[int, typer.Option(metavar="N", help="seed of the rough terrain")] = 0,
+    steps: Annotated[int, typer.Option(metavar="N", help="number of time steps")] = 2000,
+    seed: Annotated[
+        int, typer.Option(metavar="N", help="seed of the run (controller randomness)")
+    ] = 0,
+    disable_leg: Annotated[
+        list[str] | None,
+        typer.Option(
+            metavar="LEG[@STEP]",
+            help="leg lost from the start, or from a step: LEG or LEG@STEP; repeatable",
+        ),
+    ] = None,
+    manipulator: Annotated[
+        str | None,
+        typer.Option(
+            metavar="LEG[@STEP]", help="leg held in a swing pose as a manipulator: LEG[@STEP]"
+        ),
+    ] = None,
+    posture: Annotated[
+        str | None,
+        typer.Option(
+            metavar="normal|lowered", help="normal or lowered (default: lowered off flat ground)"
+        ),
+    ] = None,
+    robot: Annotated[
+        Path | None,
+        typer.Option(metavar="FILE", help="robot configuration JSON (default: built-in hexapod)"),
+    ] = None,
+    out: Annotated[
+        Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")
+    ] = Path("out"),
+    plots: Annotated[bool, typer.Option(help="write the plots (PNG and SVG)")] = True,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
+    ] = False,
+    model: Annotated[
+        Path | None,
+        typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
+    ] = None,
+    member: Annotated[
+        int, typer.Option(metavar="K", help="which robot of a multi-seed checkpoint")
+    ] = 0,
+    learn: Annotated[
+        bool, typer.Option(help="keep learning while walking (--controller synth)")
+    ] = True,
+    search_holes: Annotated[
+        bool,
+        typer.Option(
+            help="a fixed gait's foot that finds no ground searches behind the hole "
+            "(the synthesizer's is set in its model)"
+        ),
+    ] = False,
+    stroke: Annotated[
+        float | None,
+        typer.Option(
+            metavar="M",
+            help="a fixed gait's stroke in m, ending at the AEP (default: the robot's Sd)",
+        ),
+    ] = None,
+) -> None:
+    """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
+    summary.json and plots into OUT."""
+    from gaitsynth.analysis import summarise
+    from gaitsynth.gaits import FixedGaitController
+    from gaitsynth.runner import run
+
+    if steps < 0:
+        raise ConfigError(f"--steps must be >= 0, got {steps}")
+    if controller not in (*FIXED, "synth"):
+        raise ConfigError(
+            f"unknown controller {controller!r} (expected one of {', '.join(FIXED)}, synth)"
+        )
+    ctrl: Any
+    if controller == "synth":
+        from gaitsynth.synth.checkpoint import load_checkpoint
+
+        if model is None:
+            raise ConfigError("--controller synth needs --model CKPT (see gaitsynth train)")
+        if robot is not None:
+            raise ConfigError("--robot does not apply to --controller synth: the model has one")
+        if stroke is not None:
+            raise ConfigError("--stroke applies to fixed gaits; the synthesizer finds its own")
+        ctrl = load_checkpoint(model, learn=learn, member=member)
+        robot_cfg = ctrl.robot
+    else:
+        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+        ctrl = FixedGaitController(controller, search_holes=search_holes, stroke=stroke)
+        ctrl.pattern.initial_tip_x(robot_cfg, stroke)  # a bad --stroke fails before any work
+    events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
+    if manipulator:
+        events.append(LegEvent.parse(manipulator, "manipulator"))
+    for ev in events:
+        robot_cfg.leg_index(ev.leg)
+    if posture is not None and posture not in ("normal", "lowered"):
+        raise ConfigError(f"unknown posture {posture!r} (expected normal or lowered)")
+    ground = terrain_of(terrain, terrain_seed)
+    pose = posture or ("normal" if terrain == "flat" else "lowered")
+    sim = Simulator(
+        robot=robot_cfg,
+        config=SimulatorConfig(posture=pose),  # type: ignore[arg-type]
+        terrain=ground,
+        events=tuple(events),
+    )
+    extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
+    result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
+    trace = result.traces[0]
+    out.mkdir(parents=True, exist_ok=True)
+    trace.save(out / "trace.npz")
+    summary = summarise(trace)
+    summary.update({"controller": controller, "terrain": terrain, "terrain_seed": terrain_seed})
+    atomic_write_text(out / "summary.json", dump(summary) + "\n")
+    if plots and steps > 0:
+        from gaitsynth.viz.plots import save_run_plots
+
+        save_run_plots(trace, out)
+    if as_json:
+        print(json.dumps(summary, default=float))
+    else:
+        g = summary["gait"]
+        print(
+            f"{controller} on {terrain}: {summary['steps']} steps, "
+            f"distance {summary['distance']:.3f} m, mean speed {summary['mean_speed']:.4f} m/s, "
+            f"gait {g['name']}, stalled {summary['stalled_steps']} steps, "
+            f"stability violations {summary['stability_violations']}"
+        )
+        print(f"wrote {out}/trace.npz, summary.json" + (" and plots" if plots else ""))
+
+
+@app.command("terrain")
+def terrain_cmd(
+    seed: Annotated[
+        int, typer.Option(metavar="N", help="generator seed (same seed, same course)")
+    ] = 0,
+    out: Annotated[Path, typer.Option(metavar="FILE", help="terrain file to write (TOML)")] = Path(
+        "terrain.toml"
+    ),
+    plot: Annotated[
+        Path | None, typer.Option(metavar="PNG", help="also draw the course into this PNG")
+    ] = None,
+) -> None:
+    """Generate a seeded rough course and write it as a hand-editable TOML file."""
+    if seed < 0:
+        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    ground = generate_rough_terrain(seed)
+    ground.save(out)
+    msg = f"wrote {out}: {len(ground.segments)} segments, course {ground.length:.1f} m"
+    if plot is not None:
+        from gaitsynth.viz.plots import save_figure, terrain_plot
+
+        save_figure(terrain_plot(ground), plot)
+        msg += f", plot {plot}"
+    print(msg)

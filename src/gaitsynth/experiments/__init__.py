@@ -1,0 +1,98 @@
+"""``gaitsynth experiment NAME``: the thesis's chapter-5 experiments, and our studies of
+them, over many seeds.
+
+Each experiment is one module with one function ``(out, seeds, terrains) -> (results,
+report lines)``. :func:`run_experiment` writes into OUT/NAME: figures (PNG),
+``results.json`` with every number its report states, and ``report.md``, which puts our
+figures beside the thesis's claims and says where they agree. Nothing is picked: every
+figure is over all seeds (and courses); example plots show seed 0. A report names the
+command that regenerates it and holds nothing that changes between two runs of it (the
+wall time is in results.json), so a page copied into ``docs/results`` can be checked by
+rerunning that command.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from gaitsynth.experiments import (
+    consequent_scan,
+    fig5_1,
+    fig5_2,
+    fig5_3,
+    fig5_6,
+    fig5_12,
+    learning_off,
+    margin_settings,
+)
+from gaitsynth.fileio import atomic_write_text
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One figure group: its title, its function, and which options it reads."""
+
+    title: str
+    run: Callable[[Path, int, int], tuple[dict, list[str]]]
+    uses_terrains: bool = False
+    thesis: bool = True  # a thesis figure group: part of ``experiment all``
+
+
+EXPERIMENTS: dict[str, Experiment] = {
+    "fig5_1": Experiment("Fig. 5.1: exploration scale and thresholds", fig5_1.fig5_1),
+    "fig5_2": Experiment("Fig. 5.2: speed against margin reward", fig5_2.fig5_2),
+    "fig5_3": Experiment(
+        "Figs. 5.3-5.5: speed with punishment below a Cm bound, from a tripod", fig5_3.fig5_3
+    ),
+    "fig5_6": Experiment(
+        "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
+        fig5_6.fig5_6,
+        uses_terrains=True,
+    ),
+    "fig5_12": Experiment("Figs. 5.12-5.13: R1 as a manipulator, and lost", fig5_12.fig5_12),
+    "learning_off": Experiment(
+        "Study: the Fig. 5.1 settings over 10 sessions, learning on against learning off",
+        learning_off.learning_off,
+        thesis=False,
+    ),
+    "margin_settings": Experiment(
+        "Study: the margin reward under other learning settings and longer training",
+        margin_settings.margin_settings,
+        thesis=False,
+    ),
+    "consequent_scan": Experiment(
+        "Study: what the learnable consequents can reach, one parameter moved",
+        consequent_scan.consequent_scan,
+        thesis=False,
+    ),
+}
+THESIS = [name for name, e in EXPERIMENTS.items() if e.thesis]
+
+
+def command(name: str, seeds: int, terrains: int) -> str:
+    """The command line that reruns ``name`` with these options."""
+    opts = f" --seeds {seeds}"
+    if EXPERIMENTS[name].uses_terrains:
+        opts += f" --terrains {terrains}"
+    return f"gaitsynth experiment {name}{opts} --out OUT"
+
+
+def run_experiment(name: str, out: Path, seeds: int = 10, terrains: int = 5) -> dict[str, Any]:
+    """Run one experiment into out/name; returns its results (also in results.json)."""
+    exp = EXPERIMENTS[name]
+    folder = out / name
+    folder.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    res, md = exp.run(folder, seeds, terrains)
+    res["wall_time_s"] = time.perf_counter() - t0
+    res["seeds"], res["terrains"] = seeds, terrains
+    atomic_write_text(folder / "results.json", json.dumps(res, indent=1, default=float) + "\n")
+    cmd = command(name, seeds, terrains)
+    head = [f"# {exp.title}", "", f"Regenerate: `{cmd}` writes this page as OUT/{name}/report.md."]
+    atomic_write_text(folder / "report.md", "\n".join([*head, "", *md, ""]))
+    return res

@@ -1,0 +1,220 @@
+"""``gaitsynth demo``: the walking robot end to end, with figures and a short report.
+
+It shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and the
+fixed-tripod baseline of section 5.3) on flat ground, on seeded rough courses and with
+a leg lost mid-walk; then gait synthesizers trained on flat ground, walked over rough
+courses and with a lost leg.  Every figure is over all robots it ran.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from gaitsynth.analysis import predicted_speed, stability_violations, summarise, velocity_law_check
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
+from gaitsynth.runner import run
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.training import train
+from gaitsynth.viz.plots import save_run_plots
+from gaitsynth.viz.render import replays
+
+GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
+
+
+def run_demo(
+    out: Path, terrains: int = 10, steps: int = 2000, progress: bool = False, synth_seeds: int = 10
+) -> dict:
+    """Run the demo into ``out``; returns the figures it reports."""
+    t0 = time.perf_counter()
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {"flat": {}, "rough": {}, "lost_leg": {}}
+    bar = tqdm(total=3 + 2 * terrains + 3, disable=not progress, desc="demo", unit="run")
+    flat = Simulator()
+    for gait in ("tripod", "tetrapod", "wave"):
+        tr = run(flat, FixedGaitController(gait), steps).traces[0]
+        s = summarise(tr)
+        s["predicted_speed"] = predicted_speed(tr, GROUP_SIZE[gait])
+        s["velocity_law"] = velocity_law_check(tr)
+        results["flat"][gait] = s
+        if gait == "tripod":
+            save_run_plots(tr, out / "flat_tripod", formats=("png",))
+        bar.update()
+    shown = False
+    rough_steps = 3 * steps  # long enough for the tetrapod to cross an 18 m course
+    for seed in range(terrains):
+        ground = generate_rough_terrain(seed)
+        sim = Simulator(terrain=ground, config=SimulatorConfig(posture="lowered"))
+        for gait in ("tripod", "tetrapod"):
+            tr = run(sim, FixedGaitController(gait), rough_steps).traces[0]
+            s = summarise(tr)
+            results["rough"].setdefault(gait, []).append(
+                {
+                    "terrain_seed": seed,
+                    "reached_goal": s["reached_goal"],
+                    "stuck_from": s["stuck_from"],
+                    "time_to_goal": s["time_to_goal"],
+                    "distance": min(s["distance"], ground.length),
+                    "stalled_steps": s["stalled_steps"],
+                    "stability_violations": s["stability_violations"],
+                }
+            )
+            if gait == "tripod" and not s["reached_goal"] and not shown:
+                save_run_plots(tr, out / f"rough_tripod_seed{seed}", formats=("png",))
+                replays(tr, out / f"rough_tripod_seed{seed}")
+                shown = True
+            bar.update()
+    for gait in ("tripod", "tetrapod", "wave"):
+        sim = Simulator(events=(LegEvent(leg="R1", step=steps // 4),))
+        tr = run(sim, FixedGaitController(gait), steps).traces[0]
+        s = summarise(tr)
+        results["lost_leg"][gait] = {
+            "distance": s["distance"],
+            "stalled_steps": s["stalled_steps"],
+            "stability_violations": s["stability_violations"],
+            "gait": s["gait"]["name"],
+        }
+        if gait == "wave":
+            save_run_plots(tr, out / "lost_R1_wave", formats=("png",))
+            replays(tr, out / "lost_R1_wave")
+        bar.update()
+    bar.close()
+    results["synth"] = _synthesizer(out, seeds=synth_seeds, steps=steps, progress=progress)
+    results["wall_time_s"] = time.perf_counter() - t0
+    atomic_write_text(out / "report.md", _report(results, steps, terrains))
+    return results
+
+
+def _synthesizer(out: Path, seeds: int, steps: int, progress: bool) -> dict[str, Any]:
+    """Train synthesizers on flat ground, walk them over rough courses and lose R1."""
+    import copy
+
+    robot = RobotConfig()
+    trained = GaitSynthesizer(robot, SynthesizerConfig(), list(range(seeds)))
+    sessions = train(trained, 3, steps, progress=progress)
+    gaits = [runs[-1].gait for runs in sessions]
+    res: dict[str, Any] = {"seeds": seeds, "flat_gaits": {g: gaits.count(g) for g in set(gaits)}}
+    rough = []
+    lowered = SimulatorConfig(posture="lowered")
+    for k in range(3):
+        sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
+        walkers = copy.deepcopy(trained)
+        trs = run(sim, walkers, 3 * steps, batch=seeds).traces
+        ss = [summarise(t) for t in trs]
+        rough.append(
+            {
+                "terrain_seed": k,
+                "crossed": sum(x["reached_goal"] for x in ss),
+                "stuck": sum(x["stuck_from"] is not None for x in ss),
+            }
+        )
+        if k == 0:
+            replays(trs[0], out / "rough_synth_seed0")
+    res["rough"] = rough
+    lost = LegEvent(leg="R1", step=steps // 4)
+    sim = Simulator(events=(lost,))
+    walkers = copy.deepcopy(trained)
+    trs = run(sim, walkers, steps // 4 + 1000, batch=seeds).traces
+    after = [float(np.mean(t.speed[steps // 4 :])) for t in trs]
+    res["lost_R1"] = {
+        "step": steps // 4,
+        "moving_after": sum(v > 0 for v in after),
+        "mean_speed_after": float(np.mean(after)),
+        "violations": sum(stability_violations(t) for t in trs),
+    }
+    replays(trs[0], out / "lost_R1_synth")
+    return res
+
+
+def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
+    lines = [
+        "# gaitsynth demo: the walking robot, the fixed gaits and the gait synthesizer",
+        "",
+        f"Flat ground, {steps} steps, one robot per gait (deterministic).",
+        "",
+        "| gait | named | duty factors | mean speed (m/s) | predicted (m/s) | "
+        "eq. 3.39 max residual | stability violations |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for g, s in r["flat"].items():
+        duty = ", ".join(f"{v:.3f}" for v in s["gait"]["duty_factor"].values())
+        lines.append(
+            f"| {g} | {s['gait']['name']} | {duty} | {s['mean_speed']:.4f} | "
+            f"{s['predicted_speed']:.4f} | {s['velocity_law']['max_residual']:.1e} | "
+            f"{s['stability_violations']} |"
+        )
+    lines += [
+        "",
+        f"Rough courses (seeds 0..{terrains - 1}, lowered posture, up to {3 * steps} steps): "
+        "how many the fixed gaits cross, and how many leave them stuck for good.",
+        "",
+        "| gait | crossed | stuck for good | mean time to cross (s) "
+        "| mean distance, capped at the goal (m) |",
+        "|---|---|---|---|---|",
+    ]
+    for g, runs in r["rough"].items():
+        n = len(runs)
+        done = [x for x in runs if x["reached_goal"]]
+        stuck = sum(x["stuck_from"] is not None for x in runs)
+        dist = sum(x["distance"] for x in runs) / n
+        ttc = f"{sum(x['time_to_goal'] for x in done) / len(done):.1f}" if done else "-"
+        lines.append(f"| {g} | {len(done)}/{n} | {stuck}/{n} | {ttc} | {dist:.2f} |")
+    lines += [
+        "",
+        f"Leg R1 lost at step {steps // 4} on flat ground:",
+        "",
+        "| gait | distance (m) | stalled steps | gait after | stability violations |",
+        "|---|---|---|---|---|",
+    ]
+    for g, s in r["lost_leg"].items():
+        lines.append(
+            f"| {g} | {s['distance']:.2f} | {s['stalled_steps']} | {s['gait']} | "
+            f"{s['stability_violations']} |"
+        )
+    sy = r["synth"]
+    n = sy["seeds"]
+    lines += [
+        "",
+        f"## The gait synthesizer ({n} seeds, trained on flat ground: speed reward, "
+        f"3 x {steps} steps from random starts)",
+        "",
+        f"- gaits over the last 500 steps of the last session: {sy['flat_gaits']}",
+        "- rough courses 0..2, learning on, from the flat-trained weights, "
+        f"{3 * steps} steps: "
+        + "; ".join(
+            f"course {x['terrain_seed']}: crossed {x['crossed']}/{n}, stuck for good "
+            f"{x['stuck']}/{n}"
+            for x in sy["rough"]
+        ),
+        f"- R1 lost at step {sy['lost_R1']['step']}: still moving over the next 1000 steps "
+        f"{sy['lost_R1']['moving_after']}/{n}, mean speed "
+        f"{sy['lost_R1']['mean_speed_after']:.3f} m/s, stability violations "
+        f"{sy['lost_R1']['violations']}",
+        "",
+        "These are honest, unpicked figures. Over many seeds the synthesizer reaches the "
+        "tripod from random starts, but not every thesis claim holds: the margin reward "
+        "gives no tetrapod, and on rough ground its feet search for ground when they find "
+        "none, which the fixed tripod above does not; the fixed tripod with the same "
+        "search crosses too (see docs/results/issue3-synthesizer-study.md and "
+        "`gaitsynth experiment all`). Replays: `rough_synth_seed0/`, `lost_R1_synth/`.",
+    ]
+    lines += [
+        "",
+        "Figures: `flat_tripod/`, `rough_tripod_seed*/` (a course the fixed tripod does not "
+        "cross: a foot lowered into a hole deeper than it reaches), `lost_R1_wave/` (the wave "
+        "gait walks on after R1 is lost). The rough run and the lost leg each have a "
+        "`replay.html` (open it in a browser: play, pause, speed, time slider) and a "
+        "`replay.gif`.",
+        "",
+        f"Wall time: {r['wall_time_s']:.1f} s.",
+        "",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,47 @@
+"""The controller interface.
+
+A controller sees the robots' state (tip positions and velocities in leg frames,
+operation modes, contact: the thesis's sensors, section 4.2) and returns, per
+robot and leg, the desired operation mode and optionally the task share M that
+produced it.  The simulator's physical checks then have the last word.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from gaitsynth.robot.simulator import HexapodState, Simulator
+
+
+@dataclass(frozen=True)
+class Action:
+    """Desired operation modes (B, n) int8, the task shares M (B, n) if any,
+    per-robot signals (B,) worth recording (e.g. reward, r_hat), and optionally the legs
+    (B, n) bool that search for ground when their foot finds none (``Simulator.step``)."""
+
+    modes: np.ndarray
+    task_share: np.ndarray | None = None
+    extras: dict[str, np.ndarray] = field(default_factory=dict)
+    search: np.ndarray | None = None
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator loop needs from a gait controller."""
+
+    name: str
+
+    def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
+        """(B, n) leg-frame tip x to start from."""
+        ...
+
+    def reset(self, sim: Simulator, state: HexapodState) -> None:
+        """Prepare for a run that starts in ``state``."""
+        ...
+
+    def act(self, state: HexapodState) -> Action:
+        """Desired modes for the coming step."""
+        ...

@@ -1,0 +1,112 @@
+r"""Analytic inverse and forward kinematics of the three-link leg (thesis section 4.1).
+
+Angle conventions (every leg alike; arrays end in an axis of 3 = (q1, q2, q3))::
+
+    top view, left leg (a right leg is its mirror image)
+
+          +x (forward, walking direction)
+           ^
+           |      q1 > 0: tip ahead of the coxa (protraction)
+           |     /
+           |    /  q1
+      body |   /)
+     ======o--------------> outward (+y for a left leg, -y for a right leg)
+         coxa joint (yaw about the vertical axis)
+
+    side view along the leg (outward distance u, height z)
+
+                 knee
+        femur  __o
+             _/   \         q2: femur pitch above the horizontal (> 0 up)
+      coxa  /      \ tibia  q3: tibia pitch relative to the femur,
+     o----o/        \            in (-pi, 0): the knee-up branch, always used
+     coxa  femur     \
+     joint joint      * tip (point foot)
+
+Leg frame: origin at the centre of the leg's working space, axes parallel to the
+body frame (x forward, y left, z up).  The coxa joint sits at
+(0, -side * foot_spread, +hip_height) in it, side = +1 left, -1 right.  With the
+knee-up branch the solution is unique, and ``RobotConfig`` checks that every
+point of the working space lies strictly inside the annulus
+|femur - tibia| < d < femur + tibia, so IK exists everywhere and never flips.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gaitsynth.robot.config import RobotConfig
+
+
+def _coxa_relative(robot: RobotConfig, tip: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, ...]:
+    x = tip[..., 0]
+    u = side * tip[..., 1] + robot.foot_spread  # outward distance from the coxa joint
+    z = tip[..., 2] - robot.hip_height
+    return x, u, z
+
+
+def inverse_kinematics(
+    robot: RobotConfig, tip: np.ndarray, side: np.ndarray | None = None, *, check: bool = True
+) -> np.ndarray:
+    """Joint angles (..., n, 3) in radians of leg-frame tip positions (..., n, 3) in m.
+
+    ``side`` is +1/-1 per leg (defaults to the robot's legs).  Unreachable targets
+    raise ValueError when ``check``; otherwise their angles are NaN.
+    """
+    tip = np.asarray(tip, dtype=float)
+    if tip.shape[-1] != 3:
+        raise ValueError(f"tip positions need a last axis of 3, got shape {tip.shape}")
+    if side is None:
+        side = robot.sides().astype(float)
+    x, u, z = _coxa_relative(robot, tip, np.asarray(side, dtype=float))
+    l1, l2, l3 = robot.coxa, robot.femur, robot.tibia
+    q1 = np.arctan2(x, u)
+    r = np.hypot(x, u) - l1  # horizontal distance femur joint -> tip
+    d2 = r * r + z * z
+    cos_q3 = (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+    ok = (np.abs(cos_q3) < 1.0) & (r > 0) & (u > 0)
+    if check and not np.all(ok):
+        bad = np.argwhere(~ok)[0]
+        raise ValueError(f"tip position {tip[tuple(bad)].tolist()} is out of reach")
+    with np.errstate(invalid="ignore"):
+        q3 = -np.arccos(np.clip(cos_q3, -1.0, 1.0))
+    q2 = np.arctan2(z, r) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
+    q = np.stack([q1, q2, q3], axis=-1)
+    if not check:
+        q[~ok] = np.nan
+    return q
+
+
+def forward_kinematics(
+    robot: RobotConfig, joint: np.ndarray, side: np.ndarray | None = None
+) -> np.ndarray:
+    """Leg-frame tip positions (..., n, 3) in m of joint angles (..., n, 3) in radians."""
+    pts = joint_positions(robot, joint, side)
+    return pts[..., -1, :]
+
+
+def joint_positions(
+    robot: RobotConfig, joint: np.ndarray, side: np.ndarray | None = None
+) -> np.ndarray:
+    """Leg-frame positions (..., n, 4, 3) of coxa joint, femur joint, knee and tip, m.
+
+    Used by drawing code to put the three links of every leg on screen.
+    """
+    joint = np.asarray(joint, dtype=float)
+    if side is None:
+        side = robot.sides().astype(float)
+    side = np.asarray(side, dtype=float)
+    q1, q2, q3 = joint[..., 0], joint[..., 1], joint[..., 2]
+    l1, l2, l3 = robot.coxa, robot.femur, robot.tibia
+    s1, c1 = np.sin(q1), np.cos(q1)
+    reach = (0.0, l1, l1 + l2 * np.cos(q2), l1 + l2 * np.cos(q2) + l3 * np.cos(q2 + q3))
+    height = (0.0, 0.0, l2 * np.sin(q2), l2 * np.sin(q2) + l3 * np.sin(q2 + q3))
+    out = []
+    for r, h in zip(reach, height, strict=True):
+        r = np.broadcast_to(r, q1.shape)
+        h = np.broadcast_to(h, q1.shape)
+        x = s1 * r
+        u = c1 * r
+        y = side * (u - robot.foot_spread)
+        out.append(np.stack([x, y, h + robot.hip_height], axis=-1))
+    return np.stack(out, axis=-2)

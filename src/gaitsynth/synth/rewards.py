@@ -1,0 +1,104 @@
+"""Reinforcement signals for the gait synthesizer (thesis sections 3.2.3 and 5.2).
+
+Each is a plug-in ``reward(state, robot) -> (r, failure)`` over the batch.  Common to
+all: r = -1 (a failure) when Cm = 0 or v_B = 0, except while a swinging leg waits at
+its AEP (it is descending onto a foothold).
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from gaitsynth.errors import ConfigError
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator import HexapodState
+from gaitsynth.robot.stability import sm_margin
+
+
+class Reward(Protocol):
+    name: str
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        """(r (B,), failure (B,) bool) for the step that led to ``state``."""
+        ...
+
+
+def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    """(B,) some swinging leg waits at its AEP: it is descending there (mode 1, tip moving
+    down) towards a foothold.  A tip that rests (at the top, or at the bottom of a hole
+    it cannot reach through) is not waiting: standing still then is a failure."""
+    descending = (state.mode == 1) & (state.tip_velocity[..., 2] < 0)
+    return np.any(descending & (state.tip[..., 0] >= robot.aep - 1e-12), axis=1)
+
+
+def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
+
+
+class SpeedReward:
+    """r = v_B / rho (eq. 5.1): the tripod's speed earns 1."""
+
+    name = "speed"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+
+
+class MarginReward:
+    """r = Cm / Cm_max, Cm_max = Sd (section 5.2)."""
+
+    name = "margin"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        return np.where(bad, -1.0, state.cm / robot.cm_max), bad
+
+
+class StabilityReward:
+    """r = min(Sm, kinematic margins of the support legs) / Cm_max: Cm with the stability
+    margin Sm (distance to any edge of the support polygon) in place of the front margin,
+    the thesis's words for Cm in 5.2 ("the minimum of stability margin and kinematic
+    margin").  Unlike ``margin`` it also sees the side edges of the support polygon."""
+
+    name = "stability"
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot)
+        m = sm_margin(
+            state.sm, state.tip[..., 0], state.mode, state.contact, state.disabled, robot.pep
+        )
+        return np.where(bad, -1.0, m / robot.cm_max), bad
+
+
+class SpeedMarginReward:
+    """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
+
+    name = "speed-margin"
+
+    def __init__(self, bound: float = 0.05) -> None:
+        if not bound > 0:
+            raise ConfigError(f"the Cm bound must be > 0, got {bound}")
+        self.bound = bound
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        bad = _stopped(state, robot) | (state.cm < self.bound)
+        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+
+
+def make_reward(name: str, cm_bound: float = 0.05) -> Reward:
+    if name == "speed":
+        return SpeedReward()
+    if name == "margin":
+        return MarginReward()
+    if name == "speed-margin":
+        return SpeedMarginReward(cm_bound)
+    if name == "stability":
+        return StabilityReward()
+    raise ConfigError(f"unknown reward {name!r} (expected {', '.join(REWARD_NAMES)})")
+
+
+#: the reward plug-ins ``make_reward`` knows
+REWARD_NAMES = ("speed", "margin", "speed-margin", "stability")

@@ -1,0 +1,297 @@
+"""The gait synthesizer's rule base, generated from wave-gait patterns (thesis 3.2.1).
+
+The stroke is covered by fuzzy position labels (Fig. 3.5): stance labels A..E at
+x = AEP, AEP - Sd/4, ..., PEP, and for swing one grid per gait family, F..J at
+PEP, PEP + Sd/4, ..., AEP (tripod grid) and K, L, M at PEP, 0, AEP (tetrapod grid).
+A label matches only a leg in its own phase.
+
+Each pattern's cycle is sampled on that grid: while group q swings, its legs sit on
+the swing labels one after the other and every stance leg moves Sd/4 per sample.
+Each sample is a rule: IF each leg is in its label THEN each leg does next what the
+pattern does -- Stance while it keeps supporting, Swing while it keeps swinging,
+Transition at the end of either (at the AEP for a swing leg, at the PEP for a stance
+leg).  A tripod gives 2 x 5 = 10 rules, a tetrapod 3 x 3 = 9.
+
+Tripods are also generated with shorter strokes that end at the AEP (the "changing
+overlapping areas" of section 3.2.1): a stroke of s quarters of Sd runs the stance
+legs from A down to the s-th stance label and the swing legs over the last s + 1
+swing labels, giving 2 (s + 1) rules whose Transition says "lift when the other
+group reaches the AEP" wherever the stance group is.  Under the velocity law the
+mean tip x of the legs never decreases (the stance legs give back exactly what the
+swing legs take, and lose less when Cm stops the body), so a robot whose legs have
+drifted forward can only walk a stroke that ends at the AEP; docs/decisions.md.
+
+The family: every split of the six legs into two triples (tripods) and into three
+left-right pairs in either cyclic order (tetrapods); kept only if the support
+polygon of the stance legs holds the CoG strictly inside at every phase of the
+cycle for the configured robot.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitsynth.errors import ConfigError
+from gaitsynth.gaits.patterns import GaitPattern
+from gaitsynth.garic.asn import RuleBase
+from gaitsynth.garic.fuzzy import triangular
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.stability import support_geometry
+
+STANCE, TRANSITION, SWING = 0, 1, 2
+CONSEQUENT_NAMES = ("St", "Tr", "Sw")
+#: initial task-share labels on -2..2 (Fig. 3.6): (c, sL, sR)
+CONSEQUENT_INIT = np.array([[-2.0, 2.0, 2.0], [0.0, 2.0, 2.0], [2.0, 2.0, 2.0]])
+#: the thesis prints label vectors in this leg order
+THESIS_ORDER = ("R3", "R2", "R1", "L3", "L2", "L1")
+
+
+@dataclass(frozen=True)
+class PositionLabel:
+    """A fuzzy position label: phase (0 stance, 1 swing), centre and spreads (m)."""
+
+    name: str
+    phase: int
+    c: float
+    s_left: float
+    s_right: float
+
+
+def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
+    """A..E (stance), F..J (swing, tripod grid), K..M (swing, tetrapod grid)."""
+    sd, aep, pep = robot.stroke, robot.aep, robot.pep
+    q = sd / 4
+    labels = [PositionLabel(n, 0, aep - j * q, q, q) for j, n in enumerate("ABCDE")]
+    labels += [PositionLabel(n, 1, pep + j * q, q, q) for j, n in enumerate("FGHIJ")]
+    labels += [PositionLabel(n, 1, pep + j * sd / 2, sd / 2, sd / 2) for j, n in enumerate("KLM")]
+    return tuple(labels)
+
+
+_SWING_GRID = {2: "FGHIJ", 3: "KLM"}  # groups in the pattern -> its swing labels
+FULL_STROKE = 4  #: strokes are counted in quarters of Sd (the stance label spacing)
+#: tripod strokes in the default rule base: every stroke the quarter grid can express
+TRIPOD_STROKES = (4, 3, 2, 1)
+
+
+def tripod_family() -> list[GaitPattern]:
+    legs = ("R1", "R2", "R3", "L1", "L2", "L3")
+    out = []
+    for trio in itertools.combinations(legs, 3):
+        if "R1" not in trio:
+            continue  # each split once
+        rest = tuple(x for x in legs if x not in trio)
+        out.append(GaitPattern("tripod " + "".join(trio) + "|" + "".join(rest), (trio, rest)))
+    return out
+
+
+def tetrapod_family() -> list[GaitPattern]:
+    out = []
+    for perm in itertools.permutations(("L1", "L2", "L3")):
+        pairs = [("R1", perm[0]), ("R2", perm[1]), ("R3", perm[2])]
+        for order in ((0, 1, 2), (0, 2, 1)):
+            groups = tuple(pairs[i] for i in order)
+            out.append(GaitPattern("tetrapod " + ">".join("".join(g) for g in groups), groups))
+    return out
+
+
+def check_tripod_strokes(strokes: tuple[int, ...], name: str = "tripod_strokes") -> tuple[int, ...]:
+    """``strokes`` if they are distinct and each 1..4 quarters of Sd, else ConfigError."""
+    strokes = tuple(strokes)
+    if (
+        not strokes
+        or len(set(strokes)) != len(strokes)
+        or any(not 1 <= k <= FULL_STROKE for k in strokes)
+    ):
+        raise ConfigError(
+            f"{name} must be distinct values in 1..{FULL_STROKE} (quarters of Sd), got {strokes}"
+        )
+    return strokes
+
+
+def _check_stroke(pattern: GaitPattern, stroke: int) -> None:
+    if not 1 <= stroke <= FULL_STROKE:
+        raise ConfigError(f"stroke must be 1..{FULL_STROKE} quarters of Sd, got {stroke}")
+    if len(pattern.groups) != 2 and stroke != FULL_STROKE:
+        raise ConfigError(
+            f"pattern {pattern.name!r}: shorter strokes exist only for two-group gaits "
+            "(the tetrapod's swing grid K, L, M has no quarter steps)"
+        )
+
+
+def cycle_positions(
+    pattern: GaitPattern, robot: RobotConfig, q: int, phi: float, stroke: int = FULL_STROKE
+) -> np.ndarray:
+    """(n,) nominal tip x of every leg while group q swings, at swing fraction phi, for a
+    stroke of ``stroke`` quarters of Sd that ends at the AEP."""
+    _check_stroke(pattern, stroke)
+    return pattern.tip_x(robot, q, phi, robot.stroke * stroke / FULL_STROKE)
+
+
+def is_statically_stable(
+    pattern: GaitPattern, robot: RobotConfig, samples: int = 41, stroke: int = FULL_STROKE
+) -> bool:
+    """Whether the stance legs alone keep the CoG strictly inside at every phase."""
+    groups = pattern.group_indices(robot)
+    off = robot.foot_xy_offset()
+    for q in range(len(groups)):
+        for phi in np.linspace(0.0, 1.0, samples):
+            x = cycle_positions(pattern, robot, q, phi, stroke)
+            support = np.ones(robot.n_legs, bool)
+            support[groups[q]] = False
+            feet = off + np.stack([x, np.zeros_like(x)], axis=1)
+            if not support_geometry(feet[None], support[None]).stability_margin[0] > 1e-9:
+                return False
+    return True
+
+
+@dataclass(frozen=True)
+class GaitRuleBase:
+    """The rule base plus what it came from: labels, kept and dropped patterns."""
+
+    rules: RuleBase
+    labels: tuple[PositionLabel, ...]
+    patterns: tuple[GaitPattern, ...]
+    dropped: tuple[GaitPattern, ...]
+    #: (pattern name, stroke in quarters of Sd) of every stable variant that gave rules
+    variants: tuple[tuple[str, int], ...] = ()
+
+
+def pattern_rules(
+    pattern: GaitPattern, robot: RobotConfig, stroke: int = FULL_STROKE
+) -> list[tuple[list[str], list[int]]]:
+    """(antecedent label names per leg, consequents per leg) of one pattern's samples,
+    for a stroke of ``stroke`` quarters of Sd ending at the AEP (two-group gaits)."""
+    groups = pattern.group_indices(robot)
+    g_count = len(groups)
+    if g_count not in _SWING_GRID:
+        raise ConfigError(f"pattern {pattern.name!r}: no label grid for {g_count} groups")
+    _check_stroke(pattern, stroke)
+    grid = _SWING_GRID[g_count]
+    if g_count == 2:
+        grid = grid[FULL_STROKE - stroke :]  # the last stroke + 1 swing labels
+    m = len(grid)
+    quarter = robot.stroke / 4
+    out = []
+    for q in range(g_count):
+        for s in range(m):
+            phi = s / (m - 1)
+            x = cycle_positions(pattern, robot, q, phi, stroke)
+            names, cons = [], []
+            for i in range(robot.n_legs):
+                if i in groups[q]:
+                    names.append(grid[s])
+                    cons.append(TRANSITION if s == m - 1 else SWING)
+                else:
+                    j = int(round((robot.aep - x[i]) / quarter))
+                    names.append("ABCDE"[j])
+                    cons.append(TRANSITION if j == stroke else STANCE)
+            out.append((names, cons))
+    return out
+
+
+def build_rule_base(
+    robot: RobotConfig | None = None,
+    patterns: list[GaitPattern] | None = None,
+    tripod_strokes: tuple[int, ...] = TRIPOD_STROKES,
+) -> GaitRuleBase:
+    """The GSM rule base from the wave-gait family (or the given patterns): every
+    statically stable (pattern, stroke) variant, tripods at ``tripod_strokes`` quarters
+    of Sd, tetrapods at the full stroke."""
+    robot = robot or RobotConfig()
+    if robot.leg_names != ("R1", "R2", "R3", "L1", "L2", "L3"):
+        raise ConfigError("the wave-gait rule base is defined for the six legs R1..L3")
+    tripod_strokes = check_tripod_strokes(tripod_strokes)
+    family = patterns if patterns is not None else tripod_family() + tetrapod_family()
+    variants: list[tuple[GaitPattern, int]] = []
+    for p in family:
+        strokes = tripod_strokes if len(p.groups) == 2 else (FULL_STROKE,)
+        variants += [(p, k) for k in strokes if is_statically_stable(p, robot, stroke=k)]
+    kept = [p for p in family if any(v[0] is p for v in variants)]
+    dropped = [p for p in family if p not in kept]
+    if not kept:
+        raise ConfigError("no statically stable gait pattern for this robot")
+    labels = position_labels(robot)
+    index = {lab.name: k for k, lab in enumerate(labels)}
+    ants, conss, sources = [], [], []
+    seen: set[tuple] = set()
+    for p, k in variants:
+        source = p.name if k == FULL_STROKE else f"{p.name} (stroke {k}/{FULL_STROKE})"
+        for names, cons in pattern_rules(p, robot, k):
+            key = (tuple(names), tuple(cons))
+            if key in seen:
+                continue
+            seen.add(key)
+            ants.append([index[n] for n in names])
+            conss.append(cons)
+            sources.append(source)
+    rules = RuleBase(
+        antecedents=np.array(ants, dtype=np.int64),
+        consequents=np.array(conss, dtype=np.int64),
+        consequent_init=CONSEQUENT_INIT.copy(),
+        antecedent_names=tuple(lab.name for lab in labels),
+        consequent_names=CONSEQUENT_NAMES,
+        rule_sources=tuple(sources),
+        output_gate=tuple(range(robot.n_legs)),
+    )
+    return GaitRuleBase(
+        rules=rules,
+        labels=labels,
+        patterns=tuple(kept),
+        dropped=tuple(dropped),
+        variants=tuple((p.name, k) for p, k in variants),
+    )
+
+
+def leg_memberships(
+    labels: tuple[PositionLabel, ...],
+    tip_x: np.ndarray,
+    mode: np.ndarray,
+    disabled: np.ndarray,
+    phase_gated: bool = True,
+) -> np.ndarray:
+    """Antecedent memberships mu (B, n, L) of each leg to each position label.
+
+    A label matches only a leg in its phase: stance labels legs in modes -2, -1 and 1,
+    swing labels legs in modes 2, 1 and -1.  The transition modes (-1: about to
+    lift, 1: about to land) match both, so that a group caught half-way through its
+    switch (some legs landed, the others still descending) still fires the rule of
+    the next phase.  A leg out of the gait matches every label fully: it does not
+    constrain the rules.
+    """
+    c = np.array([lab.c for lab in labels])
+    sl = np.array([lab.s_left for lab in labels])
+    sr = np.array([lab.s_right for lab in labels])
+    swing_label = np.array([lab.phase == 1 for lab in labels])
+    mu = triangular(tip_x[..., None], c, sl, sr)  # (B, n, L)
+    in_stance = np.isin(mode, (-2, -1, 1))[..., None]
+    in_swing = np.isin(mode, (2, 1, -1))[..., None]
+    match = np.where(swing_label, in_swing, in_stance)
+    if phase_gated:
+        mu = np.where(match, mu, 0.0)
+    return np.where(disabled[..., None], 1.0, mu)
+
+
+def rule_table(grb: GaitRuleBase, robot: RobotConfig | None = None) -> str:
+    """The rule table as text, legs in the thesis's order (R3 R2 R1 L3 L2 L1)."""
+    robot = robot or RobotConfig()
+    order = [robot.leg_index(n) for n in THESIS_ORDER]
+    r = grb.rules
+    names = r.antecedent_names
+    head = f"{'#':>3}  {'antecedents':<18}  {'consequents':<24}  pattern"
+    lines = [f"legs: {' '.join(THESIS_ORDER)}", head, "-" * len(head)]
+    for k in range(r.n_rules):
+        ant = " ".join(names[r.antecedents[k, i]] for i in order)
+        con = " ".join(f"{CONSEQUENT_NAMES[r.consequents[k, i]]:<3}" for i in order)
+        lines.append(f"{k + 1:>3}  {ant:<18}  {con:<24}  {r.rule_sources[k]}")
+    lines.append("")
+    lines.append(
+        f"{r.n_rules} rules from {len(grb.patterns)} statically stable patterns "
+        f"({len(grb.variants)} pattern-stroke variants) "
+        f"({sum(p.name.startswith('tripod') for p in grb.patterns)} tripod, "
+        f"{sum(p.name.startswith('tetrapod') for p in grb.patterns)} tetrapod); "
+        f"dropped as unstable: {len(grb.dropped)}"
+    )
+    return "\n".join(lines)

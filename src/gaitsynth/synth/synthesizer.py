@@ -1,0 +1,146 @@
+"""The gait synthesizer as a controller (thesis section 3.2): GSM + GEM + GMM on the robot.
+
+Every step: the reinforcement of the last step and the legs' states come in; the GEM
+evaluates the state and forms r_hat; with learning on, the GEM and the GSM's
+consequent labels learn; the GSM recommends a task share M per leg from the rule
+base; the GMM perturbs it, sigma = alpha exp(-r_hat); thresholds turn M into modes
+(stance: -2 if M < T(-2,-1) else -1; swing: 2 if M > T(2,1) else 1); the simulator's
+physical checks have the last word.  Only perturbations that changed a leg's mode
+teach the GSM (the minimum deviation of section 3.2.4).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from gaitsynth.gaits.patterns import GaitPattern
+from gaitsynth.garic.agent import Garic, GaricConfig
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.controller import Action
+from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.synth.rewards import make_reward
+from gaitsynth.synth.rules import (
+    TRIPOD_STROKES,
+    GaitRuleBase,
+    build_rule_base,
+    check_tripod_strokes,
+    leg_memberships,
+)
+
+
+class SynthesizerConfig(BaseModel):
+    """Settings of the gait synthesizer (thesis defaults: alpha 0.15, T21 0.1, T-2-1 -0.1)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    garic: GaricConfig = Field(default_factory=GaricConfig)
+    swing_threshold: float = Field(0.1, description="T(2,1): a swing leg stays 2 if M > it")
+    stance_threshold: float = Field(-0.1, description="T(-2,-1): a stance leg stays -2 if M < it")
+    reward: str = Field("speed", description="speed, margin, speed-margin or stability")
+    cm_bound: float = Field(0.05, gt=0, description="Cm bound of the speed-margin reward, m")
+    search_holes: bool = Field(
+        True, description="a foot that finds no ground is lifted, moved back Sd/4, lowered"
+    )
+    tripod_strokes: tuple[int, ...] = Field(
+        TRIPOD_STROKES, description="tripod strokes in the rule base, quarters of Sd (1..4)"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> SynthesizerConfig:
+        make_reward(self.reward, self.cm_bound)  # raises on an unknown name
+        check_tripod_strokes(self.tripod_strokes)
+        return self
+
+
+N_EVAL_PER_LEG = 8  # x, z, vx, vz (normalised) and a one-hot of the four modes
+
+
+def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
+    tip, vel, mode = state.tip, state.tip_velocity, state.mode
+    feats = [
+        tip[..., 0] / robot.aep,
+        tip[..., 2] / robot.z_top,
+        vel[..., 0] / robot.swing_speed,
+        vel[..., 2] / robot.vertical_speed,
+    ] + [(mode == m).astype(float) for m in (-2, -1, 2, 1)]
+    x = np.stack(feats, axis=-1).reshape(state.batch, -1)
+    return np.concatenate([x, np.ones((state.batch, 1))], axis=1)
+
+
+def modes_from_share(mode: np.ndarray, share: np.ndarray, t21: float, t_21: float) -> np.ndarray:
+    """Operation modes wished for by task shares M (section 3.2.2, typos corrected)."""
+    stance = np.isin(mode, (-2, -1))
+    swing = np.isin(mode, (1, 2))
+    out = np.where(stance, np.where(share < t_21, -2, -1), mode)
+    out = np.where(swing, np.where(share > t21, 2, 1), out)
+    return out.astype(np.int8)
+
+
+class GaitSynthesizer:
+    """A batch of gait synthesizers, robot b seeded by ``seeds[b]`` (learning state kept
+    across runs: each ``run`` is one training session)."""
+
+    name = "synth"
+
+    def __init__(
+        self,
+        robot: RobotConfig,
+        config: SynthesizerConfig,
+        seeds: list[int],
+        rule_base: GaitRuleBase | None = None,
+        learn: bool = True,
+        explore: bool = True,
+        start: GaitPattern | None = None,
+    ) -> None:
+        self.robot = robot
+        self.start = start
+        self.config = config
+        self.seeds = list(seeds)
+        self.rule_base = rule_base or build_rule_base(robot, tripod_strokes=config.tripod_strokes)
+        self.reward = make_reward(config.reward, config.cm_bound)
+        n_eval = N_EVAL_PER_LEG * robot.n_legs + 1
+        self.garic = Garic(self.rule_base.rules, n_eval, config.garic, self.seeds)
+        self._start_rngs = [
+            np.random.default_rng(np.random.SeedSequence(s).spawn(3)[2]) for s in self.seeds
+        ]
+        self.learn = learn
+        self.explore = explore
+        self.last: dict[str, np.ndarray] = {}
+
+    def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
+        """Random tip positions in [PEP, AEP], each robot from its own seed (thesis 5.1),
+        or the phase positions of ``start`` (a pattern) when given."""
+        if batch != len(self.seeds):
+            raise ValueError(f"this synthesizer has {len(self.seeds)} robots, not {batch}")
+        r = sim.robot
+        if self.start is not None:
+            return np.tile(self.start.initial_tip_x(r), (batch, 1))
+        return np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
+
+    def reset(self, sim: Simulator, state: HexapodState) -> None:
+        self.garic.begin()
+
+    def act(self, state: HexapodState) -> Action:
+        cfg, robot = self.config, self.robot
+        r, failure = self.reward(state, robot)
+        mu = leg_memberships(self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled)
+        mu_pos = leg_memberships(
+            self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled, phase_gated=False
+        )
+        x_eval = evaluation_inputs(state, robot)
+        mode = state.mode
+
+        def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
+            a = modes_from_share(mode, rec, cfg.swing_threshold, cfg.stance_threshold)
+            b = modes_from_share(mode, mod, cfg.swing_threshold, cfg.stance_threshold)
+            return (a != b) & ~state.disabled
+
+        step = self.garic.step(
+            mu, x_eval, r, failure, counts, learn=self.learn, explore=self.explore, mu_gate=mu_pos
+        )
+        modes = modes_from_share(mode, step.modified, cfg.swing_threshold, cfg.stance_threshold)
+        self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
+        search = np.ones(modes.shape, bool) if cfg.search_holes else None
+        return Action(modes=modes, task_share=step.modified, extras=dict(self.last), search=search)

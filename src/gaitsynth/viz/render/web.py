@@ -1,0 +1,331 @@
+"""An offline, self-contained HTML replay of a trace (plotly; no hand-written WebGL).
+
+Left: the robot in 3-D over the ground (stance legs blue, swing legs pink, support
+polygon, CoG).  Right: the gait diagram and the body speed, each with a cursor at the
+current time.  Play, pause, speed (0.5x, 1x, 2x) and a time slider.  Opening the page
+with ``#frame=N`` in the address jumps the slider to frame N (used by the tests).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.trace import Trace
+from gaitsynth.viz.render.scene import (
+    BODY_COLOR,
+    COG_COLOR,
+    GROUND_COLOR,
+    OFF_COLOR,
+    STANCE_COLOR,
+    SUPPORT_COLOR,
+    SWING_COLOR,
+    Scene,
+    frame_indices,
+)
+
+_JUMP_JS = """
+(function () {
+  var gd = document.getElementById('{plot_id}');
+  function jump() {
+    var m = /frame=(\\d+)/.exec(window.location.hash);
+    if (!m) { return; }
+    var k = Math.min(parseInt(m[1], 10), gd._transitionData._frames.length - 1);
+    var name = gd._transitionData._frames[k].name;
+    Plotly.animate(gd, [name], {mode: 'immediate', frame: {duration: 0, redraw: true},
+                                transition: {duration: 0}});
+    Plotly.relayout(gd, {'sliders[0].active': k});
+  }
+  window.addEventListener('hashchange', jump);
+  jump();
+})();
+"""
+
+
+def _lines(segments: list[np.ndarray]) -> tuple[list, list, list]:
+    xs: list = []
+    ys: list = []
+    zs: list = []
+    for s in segments:
+        xs += list(s[:, 0]) + [None]
+        ys += list(s[:, 1]) + [None]
+        zs += list(s[:, 2]) + [None]
+    return xs, ys, zs
+
+
+def _frame_traces(scene: Scene, k: int) -> list[dict]:
+    f = scene.frame(k)
+    out = []
+    for cls, color in (("stance", STANCE_COLOR), ("swing", SWING_COLOR), ("off", OFF_COLOR)):
+        legs = [f.legs[i] for i, c in enumerate(f.leg_class) if c == cls]
+        x, y, z = _lines(legs) if legs else ([None], [None], [None])
+        out.append(
+            dict(
+                type="scatter3d",
+                mode="lines",
+                x=x,
+                y=y,
+                z=z,
+                line=dict(color=color, width=8),
+                name=f"{cls} legs",
+            )
+        )
+    out.append(
+        dict(
+            type="scatter3d",
+            mode="lines",
+            x=list(f.body[:, 0]),
+            y=list(f.body[:, 1]),
+            z=list(f.body[:, 2]),
+            line=dict(color=BODY_COLOR, width=6),
+            name="body",
+        )
+    )
+    sx, sy, sz = (list(f.support[:, i]) for i in range(3)) if len(f.support) else ([None],) * 3
+    out.append(
+        dict(
+            type="scatter3d",
+            mode="lines",
+            x=sx,
+            y=sy,
+            z=sz,
+            line=dict(color=SUPPORT_COLOR, width=4, dash="dash"),
+            name="support polygon",
+        )
+    )
+    out.append(
+        dict(
+            type="scatter3d",
+            mode="markers",
+            x=[f.cog[0]],
+            y=[f.cog[1]],
+            z=[f.cog[2]],
+            marker=dict(color=COG_COLOR, size=5),
+            name="CoG",
+        )
+    )
+    t = f.t
+    out.append(
+        dict(
+            type="scatter",
+            x=[t, t],
+            y=[-0.5, len(f.leg_class) - 0.5],
+            mode="lines",
+            line=dict(color="red", width=2),
+            showlegend=False,
+            xaxis="x",
+            yaxis="y",
+        )
+    )
+    vmax = float(max(scene.trace.speed.max(), 1e-3)) * 1.1
+    out.append(
+        dict(
+            type="scatter",
+            x=[t, t],
+            y=[0, vmax],
+            mode="lines",
+            line=dict(color="red", width=2),
+            showlegend=False,
+            xaxis="x2",
+            yaxis="y2",
+        )
+    )
+    return out
+
+
+def _ground_mesh(scene: Scene, x0: float, x1: float) -> dict:
+    xs, ys, zs, ii, jj, kk = [], [], [], [], [], []
+    for q in scene.ground_quads(x0, x1):
+        n = len(xs)
+        for p in q:
+            xs.append(p[0])
+            ys.append(p[1])
+            zs.append(p[2])
+        ii += [n, n]
+        jj += [n + 1, n + 2]
+        kk += [n + 2, n + 3]
+    return dict(
+        type="mesh3d",
+        x=xs,
+        y=ys,
+        z=zs,
+        i=ii,
+        j=jj,
+        k=kk,
+        color=GROUND_COLOR,
+        opacity=1.0,
+        flatshading=True,
+        name="ground",
+        hoverinfo="skip",
+    )
+
+
+def render_html(
+    trace: Trace,
+    path: str | Path,
+    *,
+    start: int = 0,
+    stop: int | None = None,
+    stride: int = 10,
+    camera: str = "follow",
+    size: tuple[int, int] = (1200, 650),
+    fps: int = 20,
+) -> Path:
+    """Write the interactive replay page (one self-contained HTML file), atomically."""
+    import plotly.graph_objects as go
+    from plotly.subplots import make_subplots
+
+    if camera not in ("follow", "fixed"):
+        raise ValueError(f"camera must be follow or fixed, got {camera!r}")
+    path = Path(path)
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise ValueError(f"page file {path}: suffix must be .html")
+    scene = Scene(trace)
+    frames_k = frame_indices(trace.steps, start, stop, stride)
+    x0, x1 = scene.x_range(int(frames_k[0]), int(frames_k[-1]) + 1)
+    fig = make_subplots(
+        rows=2,
+        cols=2,
+        column_widths=[0.6, 0.4],
+        row_heights=[0.55, 0.45],
+        specs=[[{"type": "scene", "rowspan": 2}, {"type": "xy"}], [None, {"type": "xy"}]],
+        subplot_titles=("", "gait diagram (swing)", "body speed (m/s)"),
+    )
+    fig.add_trace(_ground_mesh(scene, x0, x1), row=1, col=1)
+    first = _frame_traces(scene, int(frames_k[0]))
+    for tr in first[:6]:
+        fig.add_trace(tr, row=1, col=1)
+    # gait diagram: one row per leg, a bar where it swings
+    legs = list(trace.legs)
+    order = [legs.index(n) for n in ("R3", "R2", "R1", "L3", "L2", "L1") if n in legs]
+    swing = np.isin(trace.modes, (1, 2))
+    tt = trace.t
+    for row, i in enumerate(order):
+        s = swing[:, i]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], s.astype(int), [0]])))
+        xs: list = []
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            xs += [tt[a], tt[b - 1], None]
+        fig.add_trace(
+            go.Scatter(
+                x=xs,
+                y=[row if v is not None else None for v in xs],
+                mode="lines",
+                line=dict(color="black", width=10),
+                showlegend=False,
+                hoverinfo="skip",
+            ),
+            row=1,
+            col=2,
+        )
+    fig.add_trace(
+        go.Scatter(
+            x=tt, y=trace.speed, mode="lines", line=dict(color="#333", width=1), showlegend=False
+        ),
+        row=2,
+        col=2,
+    )
+    cursor_gait = fig.add_trace(first[6], row=1, col=2)
+    del cursor_gait
+    fig.add_trace(first[7], row=2, col=2)
+    n_static = 1
+    dyn = list(range(n_static, n_static + 6))
+    cursors = [len(fig.data) - 2, len(fig.data) - 1]
+    r = scene.robot
+    half = r.body_length / 2 + r.stroke / 2 + 0.3
+    y_half = max(abs(y) for y in scene.track_y()) + 0.2
+    frames = []
+    for k in frames_k:
+        ft = _frame_traces(scene, int(k))
+        layout = {}
+        if camera == "follow":
+            bx = float(trace.body_x[k])
+            layout = {"scene": {"xaxis": {"range": [bx - half, bx + half]}}}
+        frames.append(
+            go.Frame(name=str(int(k)), data=ft[:6] + ft[6:], traces=dyn + cursors, layout=layout)
+        )
+    fig.frames = frames
+    bx0 = float(trace.body_x[frames_k[0]])
+    xr = [bx0 - half, bx0 + half] if camera == "follow" else [x0, x1]
+    fig.update_scenes(
+        xaxis=dict(range=xr, title="x (m)"),
+        yaxis=dict(range=[-y_half, y_half], title="y (m)"),
+        zaxis=dict(range=[-0.3, scene.body_height + 0.2], title="z (m)"),
+        aspectmode="manual",
+        aspectratio=dict(x=(xr[1] - xr[0]) / (2 * y_half), y=1, z=0.45),
+        camera=dict(eye=dict(x=-0.9, y=-1.6, z=0.8)),
+    )
+    fig.update_yaxes(
+        tickvals=list(range(len(order))), ticktext=[legs[i] for i in order], row=1, col=2
+    )
+    fig.update_xaxes(title_text="time (s)", row=2, col=2)
+    ms = int(round(1000 / fps))
+
+    def play(mult: float) -> dict:
+        return dict(
+            frame=dict(duration=int(ms / mult), redraw=True),
+            fromcurrent=True,
+            transition=dict(duration=0),
+            mode="immediate",
+        )
+
+    fig.update_layout(
+        width=size[0],
+        height=size[1],
+        title=f"gaitsynth replay: {trace.config.get('controller', '')} on {trace.terrain.name}",
+        updatemenus=[
+            dict(
+                type="buttons",
+                direction="left",
+                x=0.0,
+                y=-0.02,
+                showactive=False,
+                buttons=[
+                    dict(label="play", method="animate", args=[None, play(1.0)]),
+                    dict(
+                        label="pause",
+                        method="animate",
+                        args=[[None], dict(mode="immediate", frame=dict(duration=0, redraw=False))],
+                    ),
+                    dict(label="0.5x", method="animate", args=[None, play(0.5)]),
+                    dict(label="2x", method="animate", args=[None, play(2.0)]),
+                ],
+            )
+        ],
+        sliders=[
+            dict(
+                active=0,
+                x=0.25,
+                len=0.7,
+                y=-0.02,
+                currentvalue=dict(prefix="t = ", suffix=" s"),
+                steps=[
+                    dict(
+                        method="animate",
+                        label=f"{trace.t[k]:.1f}",
+                        args=[
+                            [str(int(k))],
+                            dict(
+                                mode="immediate",
+                                frame=dict(duration=0, redraw=True),
+                                transition=dict(duration=0),
+                            ),
+                        ],
+                    )
+                    for k in frames_k
+                ],
+            )
+        ],
+        legend=dict(x=0.0, y=1.0),
+        margin=dict(l=10, r=10, t=50, b=60),
+    )
+    html = fig.to_html(
+        include_plotlyjs=True,
+        full_html=True,
+        div_id="gaitsynth-replay",
+        post_script=_JUMP_JS.replace("{plot_id}", "gaitsynth-replay"),
+        auto_play=False,
+    )
+    return atomic_write_text(path, html)
