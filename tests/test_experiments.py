@@ -127,3 +127,28 @@ def test_every_results_page_names_the_command_that_writes_it():
         assert cmd == command(name, int(seeds), int(terrains or 5)), page.name
         assert "Wall time" not in page.read_text(), page.name
 
+
+def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, monkeypatch):
+    """`experiment learning` at a tiny scale (2 seeds, 1 session of 300 steps): learning
+    on and off for every reward, scored with exploration off; counts and table agree."""
+    import numpy as np
+
+    from gaitsynth.experiments import learning, run_experiment
+    from gaitsynth.synth.rewards import REWARD_NAMES
+
+    monkeypatch.setattr(learning, "SESSIONS", 1)
+    monkeypatch.setattr(learning, "STEPS", 300)
+    monkeypatch.setattr(learning, "WARMUP", 100)
+    res = run_experiment("learning", tmp_path, seeds=2)
+    report = (tmp_path / "learning" / "report.md").read_text()
+    assert set(res["rewards"]) == set(REWARD_NAMES)
+    for name, x in res["rewards"].items():
+        on, off = x["on"]["reward"], x["off"]["reward"]
+        assert len(on) == len(off) == 2
+        assert x["learned_better"] == sum(a > b for a, b in zip(on, off, strict=True))
+        assert f"| {name} | {np.mean(on):.4f} / {np.mean(off):.4f} | " in report
+        if name != "speed":
+            assert 0 <= x["margin_above_speed"] <= 2
+    # learning off is the same robot with every rate zero: its parameters do not move
+    cfg = learning.learner_config(learning=False)
+    assert cfg.eta == cfg.beta == cfg.beta_h == 0.0

@@ -27,6 +27,7 @@ from gaitsynth.experiments import (
     fig5_3,
     fig5_6,
     fig5_12,
+    learning,
     learning_off,
     margin_settings,
 )
@@ -63,6 +64,11 @@ EXPERIMENTS: dict[str, Experiment] = {
     "margin_settings": Experiment(
         "Study: the margin reward under other learning settings and longer training",
         margin_settings.margin_settings,
+        thesis=False,
+    ),
+    "learning": Experiment(
+        "Study: learning on against learning off, paired over seeds, for every reward",
+        learning.learning,
         thesis=False,
     ),
     "consequent_scan": Experiment(

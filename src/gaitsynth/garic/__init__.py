@@ -7,12 +7,13 @@ See ``docs/garic.md`` for a page-long example on another plant.
 """
 
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement, sigmoid
-from gaitsynth.garic.agent import Garic, GaricConfig, GaricStep
+from gaitsynth.garic.agent import PRESETS, Garic, GaricConfig, GaricStep, preset
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
 from gaitsynth.garic.fuzzy import softmin, softmin_grad, triangular, triangular_inverse
 from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
 
 __all__ = [
+    "PRESETS",
     "ActionEvaluationNetwork",
     "ActionSelectionNetwork",
     "Garic",
@@ -24,6 +25,7 @@ __all__ = [
     "gradient_estimate",
     "internal_reinforcement",
     "perturb",
+    "preset",
     "sigmoid",
     "softmin",
     "softmin_grad",

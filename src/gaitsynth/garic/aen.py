@@ -54,6 +54,29 @@ class ActionEvaluationNetwork:
         grad_a = (r * y_prev * (1.0 - y_prev) * sgn)[:, :, None] * x_prev[:, None, :]
         self.a = self.a + beta_h * grad_a
 
+    def gradient(
+        self, x_prev: np.ndarray, y_prev: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The directions of eqs. 2.5-2.7 without r_hat: for A (B, h, n), B (B, n) and
+        C (B, h) (A's uses sign(c), as eq. 2.7 does)."""
+        g_a = (y_prev * (1.0 - y_prev) * np.sign(self.c))[:, :, None] * x_prev[:, None, :]
+        return g_a, np.array(x_prev, dtype=float), np.array(y_prev, dtype=float)
+
+    def step(
+        self,
+        r_hat: np.ndarray,
+        z_a: np.ndarray,
+        z_b: np.ndarray,
+        z_c: np.ndarray,
+        beta: float,
+        beta_h: float,
+    ) -> None:
+        """Weights += rate r_hat (B,) times the directions (or their traces) z_*."""
+        r = np.asarray(r_hat, dtype=float)
+        self.b = self.b + beta * r[:, None] * z_b
+        self.c = self.c + beta * r[:, None] * z_c
+        self.a = self.a + beta_h * r[:, None, None] * z_a
+
 
 def internal_reinforcement(
     r: np.ndarray,

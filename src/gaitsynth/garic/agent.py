@@ -51,6 +51,27 @@ class GaricConfig(BaseModel):
     gate_floor: float = Field(
         0.0, ge=0, le=1, description="output gating floor (1: no gating, plain eq. 2.11)"
     )
+    actor_trace: float = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        description="lambda of the ASN's eligibility trace of eq. 3.43's estimate, decaying "
+        "by gamma lambda per step (0: the thesis's one-step estimate)",
+    )
+    critic_trace: float = Field(
+        0.0,
+        ge=0,
+        lt=1,
+        description="lambda of the AEN's eligibility traces, TD(lambda) (0: eqs. 2.5-2.7)",
+    )
+    critic_step: Literal["plain", "normalised"] = Field(
+        "plain",
+        description="AEN step: beta as given (plain), or beta / |x|^2 (normalised, as in "
+        "normalised LMS), so that beta is a fraction of the error and not scale-bound",
+    )
+    exploration: Literal["r_hat", "constant"] = Field(
+        "r_hat", description="sigma = alpha e^-r_hat (eq. 2.12 / GMM) or sigma = alpha"
+    )
 
 
 @dataclass(frozen=True)
@@ -64,6 +85,35 @@ class GaricStep:
     r_hat: np.ndarray
     value: np.ndarray
     w: np.ndarray
+
+
+def _thesis(**overrides: object) -> GaricConfig:
+    return GaricConfig(**overrides)  # type: ignore[arg-type]
+
+
+def _traces(**overrides: object) -> GaricConfig:
+    cfg: dict[str, object] = {
+        "gamma": 0.99,
+        "actor_trace": 0.95,
+        "critic_trace": 0.8,
+        "critic_step": "normalised",
+        "exploration": "constant",
+    }
+    return GaricConfig(**{**cfg, **overrides})  # type: ignore[arg-type]
+
+
+#: named learners: ``thesis`` is eqs. 2.4-2.7 and 3.41-3.43 as the thesis gives them (the
+#: defaults of GaricConfig); ``traces`` adds eligibility traces to both networks, a
+#: normalised critic step, a longer horizon and a constant exploration scale
+#: (docs/garic.md says why)
+PRESETS = {"thesis": _thesis, "traces": _traces}
+
+
+def preset(name: str, **overrides: object) -> GaricConfig:
+    """The GaricConfig of a named learner (``PRESETS``), with ``overrides``."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown GARIC preset {name!r} (expected {', '.join(PRESETS)})")
+    return PRESETS[name](**overrides)
 
 
 @dataclass
@@ -102,6 +152,9 @@ class Garic:
             n_eval_inputs, config.hidden, init_rngs, config.init_scale
         )
         self._mem: _Memory | None = None
+        # eligibility traces (only with actor_trace / critic_trace > 0), batch first
+        self._z_asn = np.zeros_like(self.asn.params)
+        self._z_aen = [np.zeros_like(w) for w in (self.aen.a, self.aen.b, self.aen.c)]
 
     @property
     def batch(self) -> int:
@@ -110,6 +163,12 @@ class Garic:
     def begin(self) -> None:
         """The next step is a start state: r_hat = 0, nothing to learn from."""
         self._mem = None
+        self._clear_traces(np.ones(self.batch, bool))
+
+    def _clear_traces(self, which: np.ndarray) -> None:
+        self._z_asn[which] = 0.0
+        for z in self._z_aen:
+            z[which] = 0.0
 
     def step(
         self,
@@ -121,13 +180,16 @@ class Garic:
         learn: bool = True,
         explore: bool = True,
         mu_gate: np.ndarray | None = None,
+        start: np.ndarray | None = None,
     ) -> GaricStep:
         """One control step: evaluate, learn, recommend, perturb.
 
         ``mu`` (B, n_in, L_a) antecedent memberships of the state; ``x_eval`` (B, n_eval)
         the AEN's state vector; ``reward`` (B,) and ``failure`` (B,) bool the external
         reinforcement of the step that led here.  ``counts(F, F')`` marks which outputs'
-        perturbations mattered (default: all).
+        perturbations mattered (default: all). ``start`` (B,) bool, optional: robots
+        whose state is a start state (a new trial): r_hat = 0 and nothing is learnt for
+        them, as for every robot after :meth:`begin`.
         """
         cfg = self.config
         v, y = self.aen.value(x_eval)
@@ -157,16 +219,37 @@ class Garic:
                 in_run[:] = False
             v_ref = np.where(run_len > 1, mem.v_ref, mem.v)
             r_hat = np.where(in_run, np.asarray(reward, float) - v_ref, r_hat)
+            if start is not None:
+                st = np.asarray(start, bool)
+                r_hat = np.where(st, 0.0, r_hat)
+                in_run = in_run & ~st
+                run_len = np.where(st, 0, run_len)
+                v_ref = np.where(st, v, v_ref)
             if learn:
                 r_learn = np.where(in_run, 0.0, r_hat)
-                self.aen.update(r_learn, mem.x, mem.y, cfg.beta, cfg.beta_h)
-                dp = gradient_estimate(
-                    r_learn, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
-                )
+                self._learn_aen(r_learn, mem)
+                if cfg.actor_trace > 0:
+                    ones = np.ones(self.batch)
+                    inc = gradient_estimate(
+                        ones, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                    )
+                    self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
+                    dp = r_learn[:, None, None, None] * self._z_asn
+                else:
+                    dp = gradient_estimate(
+                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                    )
                 self.asn.update(cfg.eta * dp)
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
+            if start is not None:  # a new trial: no credit to the last one's actions
+                self._clear_traces(np.asarray(start, bool))
         sel = self.asn.forward(mu, mu_gate)
-        sigma = exploration_sigma(cfg.alpha, r_hat) if explore else np.zeros(self.batch)
+        if not explore:
+            sigma = np.zeros(self.batch)
+        elif cfg.exploration == "constant":
+            sigma = np.full(self.batch, cfg.alpha)
+        else:
+            sigma = exploration_sigma(cfg.alpha, r_hat)
         if cfg.failure_growth > 0:
             # exploration widens the longer a run of failures lasts (steps / growth)
             sigma = sigma * (1.0 + run_len / cfg.failure_growth)
@@ -191,6 +274,26 @@ class Garic:
         return GaricStep(
             recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
         )
+
+    def _learn_aen(self, r_learn: np.ndarray, mem: _Memory) -> None:
+        """The AEN's step from r_hat: eqs. 2.5-2.7 as given, or with TD(lambda) traces
+        and / or a normalised step (GaricConfig.critic_trace, critic_step)."""
+        cfg = self.config
+        if cfg.critic_trace == 0 and cfg.critic_step == "plain":
+            self.aen.update(r_learn, mem.x, mem.y, cfg.beta, cfg.beta_h)
+            return
+        g_a, g_b, g_c = self.aen.gradient(mem.x, mem.y)
+        if cfg.critic_trace > 0:
+            decay = cfg.gamma * cfg.critic_trace
+            self._z_aen = [decay * z + g for z, g in zip(self._z_aen, (g_a, g_b, g_c), strict=True)]
+            z_a, z_b, z_c = self._z_aen
+        else:
+            z_a, z_b, z_c = g_a, g_b, g_c
+        r = r_learn
+        if cfg.critic_step == "normalised":
+            norm = (mem.x**2).sum(axis=1) + (mem.y**2).sum(axis=1)
+            r = r / np.where(norm > 0, norm, 1.0)
+        self.aen.step(r, z_a, z_b, z_c, cfg.beta, cfg.beta_h)
 
     # ----- parameters -----------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
