@@ -152,3 +152,27 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     # learning off is the same robot with every rate zero: its parameters do not move
     cfg = learning.learner_config(learning=False)
     assert cfg.eta == cfg.beta == cfg.beta_h == 0.0
+
+
+def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path, monkeypatch):
+    """`experiment bound` at a tiny scale: CMA-ES (2 generations of 2) never reports a
+    bound below the untrained rule base it starts from, and one candidate scored alone
+    gives the same figure as in a batch (the same seeds and starts for every candidate)."""
+    pytest = __import__("pytest")
+    pytest.importorskip("cma")
+    from gaitsynth.experiments import bound, learning, run_experiment
+    from gaitsynth.synth.rules import CONSEQUENT_INIT
+
+    monkeypatch.setattr(learning, "STEPS", 300)
+    monkeypatch.setattr(learning, "WARMUP", 100)
+    monkeypatch.setattr(bound, "GENERATIONS", 2)
+    monkeypatch.setattr(bound, "POPSIZE", 2)
+    x0 = CONSEQUENT_INIT.reshape(-1)
+    other = x0 + 0.3
+    alone = bound.score([other], "speed", 2)
+    together = bound.score([x0, other], "speed", 2)
+    assert together[1] == alone[0]
+    res = run_experiment("bound", tmp_path, seeds=2)
+    for x in res["rewards"].values():
+        assert x["bound"] >= x["start"] and x["evaluations"] == 4
+    assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()

@@ -98,7 +98,7 @@ def experiment_cmd(
         typer.Argument(
             metavar="NAME",
             help="fig5_1, fig5_2, fig5_3, fig5_6, fig5_12, all (the five thesis groups), "
-            "or a study: learning, learning_off, margin_settings, consequent_scan",
+            "or a study: learning, bound, learning_off, margin_settings, consequent_scan",
         ),
     ],
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitsynth.experiments import (
+    bound,
     consequent_scan,
     fig5_1,
     fig5_2,
@@ -69,6 +70,11 @@ EXPERIMENTS: dict[str, Experiment] = {
     "learning": Experiment(
         "Study: learning on against learning off, paired over seeds, for every reward",
         learning.learning,
+        thesis=False,
+    ),
+    "bound": Experiment(
+        "Study: what the learnable consequents can reach, CMA-ES",
+        bound.bound,
         thesis=False,
     ),
     "consequent_scan": Experiment(

@@ -97,13 +97,13 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "seeds and starts with every learning rate at zero.",
         "",
         "| reward | mean reward on / off | learned better | p (Wilcoxon) | mean Cm on / off "
-        "(m) | mean Sm margin on / off (m) | speed on / off (m/s) | gaits on (tripod / "
+        "(m) | mean Sm margin on / off (m) | speed on / off (m/s) | gaits on; off (tripod / "
         "other periodic / irregular / standing) | margin above speed-trained |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for reward, x in res["rewards"].items():
         on, off = x["on"], x["off"]
-        d = on["gaits"]
+        d, e = on["gaits"], off["gaits"]
         p = f"{x['p_value']:.3g}" if x["p_value"] is not None else "-"
         above = f"{x['margin_above_speed']}/{seeds}" if "margin_above_speed" in x else "-"
         md.append(
@@ -112,9 +112,11 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             f"{np.mean(off['mean_cm']):.4f} | {np.mean(on['mean_sm_margin']):.4f} / "
             f"{np.mean(off['mean_sm_margin']):.4f} | {np.mean(on['speed']):.4f} / "
             f"{np.mean(off['speed']):.4f} | {d['tripod']} / {d['other periodic']} / "
-            f"{d['irregular']} / {d['standing']} | {above} |"
+            f"{d['irregular']} / {d['standing']}; {e['tripod']} / {e['other periodic']} / "
+            f"{e['irregular']} / {e['standing']} | {above} |"
         )
     slower = [r for r, x in res["rewards"].items() if x["on"]["gaits"]["other periodic"] > 0]
+    stand = [x[s]["gaits"]["standing"] for x in res["rewards"].values() for s in ("on", "off")]
     md += [
         "",
         "Goals: learned better in >= 90 % of seeds for every reward, and each margin "
@@ -122,6 +124,10 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "gaits (tetrapod, wave) after learning: "
         + (", ".join(f"{r} ({res['rewards'][r]['on']['gaits']['other periodic']})" for r in slower)
            or "none")
-        + ".",
+        + f". Standing through the evaluation: {min(stand)} to {max(stand)} of {seeds} robots "
+        "per reward and side; without exploration a robot whose legs all support and none "
+        "is near its PEP never starts (the body moves only while a leg swings, eq. 3.39), "
+        "or one stops for good, and two standing robots score alike, so they count for "
+        "neither side.",
     ]
     return res, md
