@@ -150,8 +150,10 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
         if name != "speed":
             assert 0 <= x["margin_above_speed"] <= 2
     # learning off is the same robot with every rate zero: its parameters do not move
-    cfg = learning.learner_config(learning=False)
-    assert cfg.eta == cfg.beta == cfg.beta_h == 0.0
+    from gaitsynth.experiments.common import synthesizer
+
+    off = synthesizer(2, learning=False, garic=learning.learner_overrides()).config.garic
+    assert off.eta == off.beta == off.beta_h == 0.0 and off.actor_trace == 0.95
 
 
 def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path, monkeypatch):

@@ -37,10 +37,8 @@ def score(candidates: list[np.ndarray], reward: str, seeds: int) -> list[float]:
     synth = GaitSynthesizer(
         robot, SynthesizerConfig(reward=reward), list(range(seeds)) * len(candidates)
     )
-    params = synth.garic.asn.params  # (B, legs, labels, 3)
-    for k, x in enumerate(candidates):
-        params[k * seeds : (k + 1) * seeds] = consequents(x)
-    synth.garic.asn.params = params
+    for k, x in enumerate(candidates):  # params (B, legs, labels, 3), a block per candidate
+        synth.garic.asn.params[k * seeds : (k + 1) * seeds] = consequents(x)
     r = np.asarray(scores(evaluate(synth))["reward"]).reshape(len(candidates), seeds)
     return [float(v) for v in r.mean(axis=1)]
 

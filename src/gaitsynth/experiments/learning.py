@@ -12,11 +12,10 @@ import numpy as np
 from scipy.stats import wilcoxon
 
 from gaitsynth.analysis import sm_margin
-from gaitsynth.experiments.common import distribution
-from gaitsynth.garic.agent import GaricConfig, preset
-from gaitsynth.robot.config import RobotConfig
+from gaitsynth.experiments.common import distribution, synthesizer
+from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
-from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
 
 SESSIONS = 3  # training sessions before the evaluation session
@@ -29,12 +28,10 @@ LEARNER = "traces"
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 
 
-def learner_config(name: str = LEARNER, learning: bool = True) -> GaricConfig:
-    """The GARIC settings of the synthesizer for learner ``name`` (thesis or traces)."""
-    cfg = preset("thesis") if name == "thesis" else preset(name, **TRACES)
-    if not learning:
-        cfg = cfg.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
-    return cfg
+def learner_overrides(name: str = LEARNER) -> dict[str, Any]:
+    """GARIC settings (over GaricConfig's defaults) of the synthesizer for learner ``name``
+    (a key of garic.PRESETS; the traces learner with this study's rates)."""
+    return {**PRESETS[name], **(TRACES if name != "thesis" else {})}
 
 
 def evaluate(synth: GaitSynthesizer) -> list[SessionResult]:
@@ -70,8 +67,7 @@ def run_reward(reward: str, seeds: int, name: str = LEARNER) -> dict[str, Any]:
     """Learning on and off for one reward; the evaluation scores and gaits of both."""
     out: dict[str, Any] = {}
     for side, learning in (("on", True), ("off", False)):
-        cfg = SynthesizerConfig(garic=learner_config(name, learning), reward=reward)
-        synth = GaitSynthesizer(RobotConfig(), cfg, list(range(seeds)))
+        synth = synthesizer(seeds, reward=reward, learning=learning, garic=learner_overrides(name))
         train(synth, SESSIONS, STEPS)
         ev = evaluate(synth)
         out[side] = {**scores(ev), "gaits": distribution([[r] for r in ev])}
@@ -82,7 +78,8 @@ def run_reward(reward: str, seeds: int, name: str = LEARNER) -> dict[str, Any]:
 
 
 def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    res: dict[str, Any] = {"learner": LEARNER, "settings": learner_config().model_dump()}
+    settings = GaricConfig(**learner_overrides()).model_dump()
+    res: dict[str, Any] = {"learner": LEARNER, "settings": settings}
     res["rewards"] = {r: run_reward(r, seeds) for r in REWARD_NAMES}
     speed_on = res["rewards"]["speed"]["on"]
     for reward, key in MARGIN_OF.items():

@@ -58,7 +58,9 @@ class ActionEvaluationNetwork:
         self, x_prev: np.ndarray, y_prev: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The directions of eqs. 2.5-2.7 without r_hat: for A (B, h, n), B (B, n) and
-        C (B, h) (A's uses sign(c), as eq. 2.7 does)."""
+        C (B, h) (A's uses sign(c), as eq. 2.7 does), for traces and :meth:`step`.
+        :meth:`update` applies the same directions with the thesis's order of arithmetic,
+        which the thesis preset keeps bit for bit."""
         g_a = (y_prev * (1.0 - y_prev) * np.sign(self.c))[:, :, None] * x_prev[:, None, :]
         return g_a, np.array(x_prev, dtype=float), np.array(y_prev, dtype=float)
 

@@ -70,7 +70,7 @@ class GaricConfig(BaseModel):
         "normalised LMS), so that beta is a fraction of the error and not scale-bound",
     )
     exploration: Literal["r_hat", "constant"] = Field(
-        "r_hat", description="sigma = alpha e^-r_hat (eq. 2.12 / GMM) or sigma = alpha"
+        "r_hat", description="sigma = alpha e^-r_hat (the thesis's GMM) or sigma = alpha"
     )
 
 
@@ -87,33 +87,27 @@ class GaricStep:
     w: np.ndarray
 
 
-def _thesis(**overrides: object) -> GaricConfig:
-    return GaricConfig(**overrides)  # type: ignore[arg-type]
-
-
-def _traces(**overrides: object) -> GaricConfig:
-    cfg: dict[str, object] = {
+#: named learners, as overrides of GaricConfig's defaults: ``thesis`` is eqs. 2.4-2.7 and
+#: 3.41-3.43 as the thesis gives them (the defaults themselves); ``traces`` adds
+#: eligibility traces to both networks, a normalised critic step, a longer horizon and a
+#: constant exploration scale (docs/garic.md says why)
+PRESETS: dict[str, dict[str, object]] = {
+    "thesis": {},
+    "traces": {
         "gamma": 0.99,
         "actor_trace": 0.95,
         "critic_trace": 0.8,
         "critic_step": "normalised",
         "exploration": "constant",
-    }
-    return GaricConfig(**{**cfg, **overrides})  # type: ignore[arg-type]
-
-
-#: named learners: ``thesis`` is eqs. 2.4-2.7 and 3.41-3.43 as the thesis gives them (the
-#: defaults of GaricConfig); ``traces`` adds eligibility traces to both networks, a
-#: normalised critic step, a longer horizon and a constant exploration scale
-#: (docs/garic.md says why)
-PRESETS = {"thesis": _thesis, "traces": _traces}
+    },
+}
 
 
 def preset(name: str, **overrides: object) -> GaricConfig:
     """The GaricConfig of a named learner (``PRESETS``), with ``overrides``."""
     if name not in PRESETS:
         raise ValueError(f"unknown GARIC preset {name!r} (expected {', '.join(PRESETS)})")
-    return PRESETS[name](**overrides)
+    return GaricConfig(**{**PRESETS[name], **overrides})  # type: ignore[arg-type]
 
 
 @dataclass
