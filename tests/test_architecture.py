@@ -20,7 +20,7 @@ BASE = {"errors", "fileio"}
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
     "fileio": {"errors"},
-    "garic": set(),  # the generic learner knows nothing of legs
+    "garic": {"errors"},  # the generic learner knows nothing of legs (errors: STRICT)
     "robot": BASE,
     "trace": BASE | {"robot"},
     "analysis": BASE | {"robot", "trace"},
@@ -28,12 +28,13 @@ ALLOWED: dict[str, set[str]] = {
     "gaits": BASE | {"robot"},
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
     "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
+    "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
     "experiments": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz"},
     "cli": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"},
     "__main__": {"cli"},
-    "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner"},
+    "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }
 
 

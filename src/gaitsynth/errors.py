@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pydantic import ConfigDict
+
 
 class GaitsynthError(ValueError):
     """Bad input (configuration, file, option): the message names the problem in one line."""
@@ -13,3 +15,14 @@ class ConfigError(GaitsynthError):
 
 class FileFormatError(GaitsynthError):
     """A file that is missing, truncated, malformed or of another format."""
+
+
+#: the largest counts that options and files may give: steps of a run or session, robots
+#: (seeds, sessions, courses), and a seed
+MAX_STEPS = 10**8
+MAX_ROBOTS = 10**5
+MAX_SEED = 2**63 - 1
+
+#: the model configuration of every validated settings object: immutable, no unknown
+#: fields, and no NaN or infinity in any number (each range is on its field)
+STRICT = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)

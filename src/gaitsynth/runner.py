@@ -41,6 +41,8 @@ def run(
         raise ConfigError(f"steps must be >= 0, got {steps}")
     if batch < 1:
         raise ConfigError(f"batch must be >= 1, got {batch}")
+    if record:
+        Recorder.check_memory(steps, batch, sim.robot.n_legs)
     rng = np.random.default_rng(seed)
     state = sim.reset(controller.initial_tip_x(sim, batch, rng))
     controller.reset(sim, state)

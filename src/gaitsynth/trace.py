@@ -34,13 +34,14 @@ format              () str        "gaitsynth-trace/1"
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gaitsynth.errors import FileFormatError
+from gaitsynth.errors import ConfigError, FileFormatError
 from gaitsynth.fileio import read_npz, save_npz
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.kinematics import inverse_kinematics
@@ -143,7 +144,26 @@ class Trace:
         }
         tr = cls(**kw)
         tr._check_shapes(str(p))
+        tr._check_finite(str(p))
         return tr
+
+    def _check_finite(self, source: str) -> None:
+        """Every state number finite; task shares and extras finite or NaN (not given);
+        Sm finite or -inf (fewer than three feet: no support polygon)."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            arrays = v.items() if f.name == "extras" else [(f.name, v)]
+            for k, a in arrays:
+                if not isinstance(a, np.ndarray) or a.dtype.kind != "f":
+                    continue
+                if f.name in ("task_share", "extras"):
+                    bad = np.isinf(a)
+                elif f.name == "sm":
+                    bad = np.isnan(a) | (a == np.inf)
+                else:
+                    bad = ~np.isfinite(a)
+                if bad.any():
+                    raise FileFormatError(f"trace {source}: array {k} has non-finite values")
 
     def _check_shapes(self, source: str) -> None:
         t, n = self.steps, len(self.legs)
@@ -192,6 +212,21 @@ class Recorder:
         self.task_share = np.full((steps, b, n), np.nan)
         self.extras: dict[str, np.ndarray] = {}
         self._steps = steps
+
+    @staticmethod
+    def check_memory(steps: int, batch: int, n_legs: int) -> None:
+        """ConfigError if recording would take more than half of this machine's memory."""
+        need = steps * batch * (4 * 8 + n_legs * (1 + 1 + 1 + 1 + 3 * 8 * 3 + 8) + 4 * 8)
+        try:
+            have = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        except (ValueError, OSError, AttributeError):  # pragma: no cover - non-POSIX
+            return
+        if need > have / 2:
+            raise ConfigError(
+                f"recording {steps} steps x {batch} robots needs about {need / 2**30:.1f} GiB, "
+                f"more than half of this machine's {have / 2**30:.1f} GiB; record fewer steps "
+                "or robots"
+            )
 
     def record(
         self,

@@ -5,16 +5,17 @@ configuration, unknown option) ends with one line ``error: ...`` on stderr and
 exit code 2, never a traceback.
 """
 
-
 from __future__ import annotations
 
 import sys
 
 import typer
+from pydantic import ValidationError
 
 from gaitsynth.cli import learn, replay, studies, walk  # noqa: F401  (each registers its commands)
 from gaitsynth.cli.common import CLICK_ERROR, app
 from gaitsynth.errors import GaitsynthError
+from gaitsynth.robot.config import format_validation_error
 
 __all__ = ["app", "main"]
 
@@ -36,6 +37,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except GaitsynthError as exc:
         print(f"error: {str(exc).splitlines()[0]}", file=sys.stderr)
+        return 2
+    except ValidationError as exc:  # a setting built from options: name the field
+        print(f"error: {format_validation_error(exc)}", file=sys.stderr)
         return 2
     return int(rv) if isinstance(rv, int) else 0
 

@@ -37,16 +37,13 @@ def terrain_of(spec: str, seed: int) -> Terrain:
     return Terrain.load(spec)
 
 
-
 def progress() -> bool:
     """Progress bars only on a terminal."""
     return sys.stderr.isatty()
 
 
-
 def dump(obj: Any) -> str:
     return json.dumps(obj, indent=2, default=float)
-
 
 
 def strokes(text: str) -> tuple[int, ...]:
@@ -58,4 +55,3 @@ def strokes(text: str) -> tuple[int, ...]:
     from gaitsynth.synth.rules import check_tripod_strokes
 
     return check_tripod_strokes(out, "--tripod-strokes")
-

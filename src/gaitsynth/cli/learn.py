@@ -9,7 +9,7 @@ from typing import Annotated
 import typer
 
 from gaitsynth.cli.common import app, dump, progress, strokes
-from gaitsynth.errors import ConfigError
+from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, load_robot_config
 
@@ -31,17 +31,23 @@ def rules_cmd(
     print(rule_table(build_rule_base(robot_cfg, tripod_strokes=quarters), robot_cfg))
 
 
-
 @app.command("train")
 def train_cmd(
     reward: Annotated[
         str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
     ] = "speed",
-    sessions: Annotated[int, typer.Option(metavar="N", help="training sessions")] = 3,
-    steps: Annotated[int, typer.Option(metavar="N", help="steps per session")] = 2000,
-    seed: Annotated[int, typer.Option(metavar="N", help="seed of the first robot")] = 0,
+    sessions: Annotated[
+        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="training sessions")
+    ] = 3,
+    steps: Annotated[
+        int, typer.Option(metavar="N", max=MAX_STEPS, help="steps per session")
+    ] = 2000,
+    seed: Annotated[
+        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the first robot")
+    ] = 0,
     seeds: Annotated[
-        int, typer.Option(metavar="K", help="independent robots, trained as one batch")
+        int,
+        typer.Option(metavar="K", max=MAX_ROBOTS, help="independent robots, trained as one batch"),
     ] = 1,
     alpha: Annotated[float, typer.Option(metavar="A", help="exploration scale alpha")] = 0.15,
     swing_threshold: Annotated[float, typer.Option(metavar="T", help="T(2,1)")] = 0.1,
@@ -53,7 +59,10 @@ def train_cmd(
         bool, typer.Option(help="learn (--no-learning: every learning rate is zero)")
     ] = True,
     window: Annotated[
-        int, typer.Option(metavar="N", help="steps at the end of a session whose gait is named")
+        int,
+        typer.Option(
+            metavar="N", max=MAX_STEPS, help="steps at the end of a session whose gait is named"
+        ),
     ] = 500,
     start: Annotated[
         str,

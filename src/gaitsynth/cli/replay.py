@@ -8,7 +8,7 @@ from typing import Annotated
 import typer
 
 from gaitsynth.cli.common import app, progress
-from gaitsynth.errors import ConfigError
+from gaitsynth.errors import MAX_STEPS, ConfigError
 
 
 @app.command("render")
@@ -17,14 +17,20 @@ def render_cmd(
     output: Annotated[
         Path, typer.Option("-o", "--output", metavar="FILE", help="FILE.gif, FILE.mp4 or FILE.html")
     ],
-    start: Annotated[int, typer.Option(metavar="N", help="first step to draw")] = 0,
-    stop: Annotated[int | None, typer.Option(metavar="N", help="step to stop before")] = None,
-    stride: Annotated[int, typer.Option(metavar="N", help="draw every N-th step")] = 10,
+    start: Annotated[int, typer.Option(metavar="N", max=MAX_STEPS, help="first step to draw")] = 0,
+    stop: Annotated[
+        int | None, typer.Option(metavar="N", max=MAX_STEPS, help="step to stop before")
+    ] = None,
+    stride: Annotated[
+        int, typer.Option(metavar="N", max=MAX_STEPS, help="draw every N-th step")
+    ] = 10,
     camera: Annotated[
         str, typer.Option(metavar="follow|fixed", help="follow the body or show the whole run")
     ] = "follow",
     size: Annotated[str, typer.Option(metavar="WxH", help="picture size in pixels")] = "",
-    fps: Annotated[int, typer.Option(metavar="N", help="frames per second when playing")] = 20,
+    fps: Annotated[
+        int, typer.Option(metavar="N", max=1000, help="frames per second when playing")
+    ] = 20,
 ) -> None:
     """Replay a trace in 3-D: a GIF or MP4 video, or an interactive offline HTML page."""
     from gaitsynth.trace import Trace
@@ -41,6 +47,8 @@ def render_cmd(
             w, h = (int(v) for v in size.lower().split("x"))
         except ValueError:
             raise ConfigError(f"bad --size {size!r}: expected WxH, e.g. 800x600") from None
+        if not (16 <= w <= 8192 and 16 <= h <= 8192):
+            raise ConfigError(f"bad --size {size!r}: width and height must be 16..8192 pixels")
         dims = (w, h)
     tr = Trace.load(trace)
     opts = {

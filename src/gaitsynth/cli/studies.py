@@ -9,15 +9,19 @@ from typing import Annotated
 import typer
 
 from gaitsynth.cli.common import app, progress
-from gaitsynth.errors import ConfigError
+from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 
 
 @app.command("demo")
 def demo_cmd(
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("demo-out"),
-    terrains: Annotated[int, typer.Option(metavar="N", help="number of rough courses")] = 10,
-    steps: Annotated[int, typer.Option(metavar="N", help="steps per flat-ground run")] = 2000,
+    terrains: Annotated[
+        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="number of rough courses")
+    ] = 10,
+    steps: Annotated[
+        int, typer.Option(metavar="N", max=MAX_STEPS, help="steps per flat-ground run")
+    ] = 2000,
 ) -> None:
     """The main job: walk the robot on flat and rough ground and with a lost leg; write a
     report with figures into OUT."""
@@ -31,13 +35,14 @@ def demo_cmd(
     print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
 
 
-
 @app.command("sweep")
 def sweep_cmd(
     grid: Annotated[
         str, typer.Option(metavar="FILE", help="grid file (TOML), or fig5_1 for the built-in one")
     ],
-    seeds: Annotated[int, typer.Option(metavar="N", help="seeds 0..N-1 per point")] = 20,
+    seeds: Annotated[
+        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="seeds 0..N-1 per point")
+    ] = 20,
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
         "sweep-out"
     ),
@@ -45,9 +50,12 @@ def sweep_cmd(
         str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
     ] = None,
     local_cluster: Annotated[
-        int | None, typer.Option(metavar="N", help="start a Dask LocalCluster of N workers")
+        int | None,
+        typer.Option(metavar="N", max=1024, help="start a Dask LocalCluster of N workers"),
     ] = None,
-    workers: Annotated[int, typer.Option(metavar="N", help="local processes (default)")] = 2,
+    workers: Annotated[
+        int, typer.Option(metavar="N", max=1024, help="local processes (default)")
+    ] = 2,
 ) -> None:
     """Train the synthesizer at every grid point for every seed, one row per run, into
     OUT/results.csv; a rerun skips the rows already done."""
@@ -104,8 +112,10 @@ def experiment_cmd(
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(
         "experiments-out"
     ),
-    seeds: Annotated[int, typer.Option(metavar="N", help="synthesizer seeds")] = 10,
-    terrains: Annotated[int, typer.Option(metavar="N", help="rough courses (fig5_6)")] = 5,
+    seeds: Annotated[int, typer.Option(metavar="N", max=MAX_ROBOTS, help="synthesizer seeds")] = 10,
+    terrains: Annotated[
+        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="rough courses (fig5_6)")
+    ] = 5,
 ) -> None:
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
     results.json and report.md in OUT/NAME."""

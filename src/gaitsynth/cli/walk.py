@@ -8,8 +8,14 @@ from typing import Annotated, Any
 
 import typer
 
-from gaitsynth.cli.common import FIXED, app, dump, progress, terrain_of
-from gaitsynth.errors import ConfigError
+from gaitsynth.cli.common import (
+    FIXED,
+    app,
+    dump,
+    progress,
+    terrain_of,
+)
+from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig, load_robot_config
 from gaitsynth.robot.simulator import LegEvent, Simulator
@@ -28,10 +34,14 @@ def run_cmd(
             help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
         ),
     ] = "flat",
-    terrain_seed: Annotated[int, typer.Option(metavar="N", help="seed of the rough terrain")] = 0,
-    steps: Annotated[int, typer.Option(metavar="N", help="number of time steps")] = 2000,
+    terrain_seed: Annotated[
+        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the rough terrain")
+    ] = 0,
+    steps: Annotated[
+        int, typer.Option(metavar="N", max=MAX_STEPS, help="number of time steps")
+    ] = 2000,
     seed: Annotated[
-        int, typer.Option(metavar="N", help="seed of the run (controller randomness)")
+        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the run (controller randomness)")
     ] = 0,
     disable_leg: Annotated[
         list[str] | None,
@@ -68,7 +78,8 @@ def run_cmd(
         typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
     ] = None,
     member: Annotated[
-        int, typer.Option(metavar="K", help="which robot of a multi-seed checkpoint")
+        int,
+        typer.Option(metavar="K", max=MAX_ROBOTS, help="which robot of a multi-seed checkpoint"),
     ] = 0,
     learn: Annotated[
         bool, typer.Option(help="keep learning while walking (--controller synth)")
@@ -159,7 +170,7 @@ def run_cmd(
 @app.command("terrain")
 def terrain_cmd(
     seed: Annotated[
-        int, typer.Option(metavar="N", help="generator seed (same seed, same course)")
+        int, typer.Option(metavar="N", max=MAX_SEED, help="generator seed (same seed, same course)")
     ] = 0,
     out: Annotated[Path, typer.Option(metavar="FILE", help="terrain file to write (TOML)")] = Path(
         "terrain.toml"

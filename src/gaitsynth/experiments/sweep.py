@@ -35,8 +35,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
-from gaitsynth.errors import ConfigError, FileFormatError
+from pydantic import ValidationError
+
+from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError, FileFormatError
 from gaitsynth.fileio import atomic_write_text
+from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.robot.config import format_validation_error
+from gaitsynth.synth.synthesizer import SynthesizerConfig
 
 PARAMS: dict[str, type] = {
     "alpha": float,
@@ -76,12 +81,21 @@ def _check(params: dict[str, Any], where: str) -> dict[str, Any]:
         out[k] = v
     if out["reward"] not in ("speed", "margin", "speed-margin"):
         raise ConfigError(f"{where}: unknown reward {out['reward']!r}")
-    if out["sessions"] < 1 or out["steps"] < 1:
-        raise ConfigError(f"{where}: sessions and steps must be >= 1")
+    if not (1 <= out["sessions"] <= MAX_ROBOTS and 1 <= out["steps"] <= MAX_STEPS):
+        raise ConfigError(
+            f"{where}: sessions must be in 1..{MAX_ROBOTS} and steps in 1..{MAX_STEPS}"
+        )
     if out["stance_threshold"] >= out["swing_threshold"]:
         raise ConfigError(f"{where}: stance_threshold must be below swing_threshold")
-    if out["alpha"] < 0:
-        raise ConfigError(f"{where}: alpha must be >= 0")
+    try:  # every number finite and in its range, as the configurations say
+        SynthesizerConfig(
+            garic=GaricConfig(alpha=out["alpha"]),
+            swing_threshold=out["swing_threshold"],
+            stance_threshold=out["stance_threshold"],
+            cm_bound=out["cm_bound"],
+        )
+    except ValidationError as exc:
+        raise ConfigError(f"{where}: {format_validation_error(exc)}") from None
     return out
 
 

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
+from gaitsynth.errors import STRICT
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase
 from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
@@ -27,26 +28,32 @@ from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
 class GaricConfig(BaseModel):
     """Learning and exploration settings of GARIC (defaults in docs/decisions.md)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
-    alpha: float = Field(0.15, ge=0, description="exploration scale of sigma = alpha e^-r_hat")
+    alpha: float = Field(
+        0.15, ge=0, le=100.0, description="exploration scale of sigma = alpha e^-r_hat"
+    )
     gamma: float = Field(0.9, ge=0, le=1, description="discount rate of eq. 2.4")
-    beta: float = Field(0.002, ge=0, description="AEN output-layer learning rate (eqs. 2.5-2.6)")
-    beta_h: float = Field(0.0005, ge=0, description="AEN hidden-layer learning rate (eq. 2.7)")
-    eta: float = Field(0.002, ge=0, description="ASN consequent learning rate (eq. 3.41)")
-    hidden: int = Field(10, ge=0, description="AEN hidden units")
-    softmin_k: float = Field(30.0, gt=0, description="softmin hardness k (eq. 2.9)")
-    init_scale: float = Field(0.1, ge=0, description="AEN initial weights ~ U(-s, s)")
+    beta: float = Field(
+        0.002, ge=0, le=10.0, description="AEN output-layer learning rate (eqs. 2.5-2.6)"
+    )
+    beta_h: float = Field(
+        0.0005, ge=0, le=10.0, description="AEN hidden-layer learning rate (eq. 2.7)"
+    )
+    eta: float = Field(0.002, ge=0, le=10.0, description="ASN consequent learning rate (eq. 3.41)")
+    hidden: int = Field(10, ge=0, le=1000, description="AEN hidden units")
+    softmin_k: float = Field(30.0, gt=0, le=1000, description="softmin hardness k (eq. 2.9)")
+    init_scale: float = Field(0.1, ge=0, le=10.0, description="AEN initial weights ~ U(-s, s)")
     failure_runs: Literal["hold", "bootstrap"] = Field(
         "bootstrap",
         description="in a run of failure steps: hold r_hat against the evaluation before the "
         "run and learn nothing (hold), or apply eq. 2.4 at every step (bootstrap)",
     )
     failure_patience: int = Field(
-        1, ge=0, description="failure steps in a row before a run is held, steps"
+        1, ge=0, le=10**9, description="failure steps in a row before a run is held, steps"
     )
     failure_growth: float = Field(
-        20.0, ge=0, description="sigma x (1 + failures in a row / this); 0: off"
+        20.0, ge=0, le=1e6, description="sigma x (1 + failures in a row / this); 0: off"
     )
     gate_floor: float = Field(
         0.0, ge=0, le=1, description="output gating floor (1: no gating, plain eq. 2.11)"

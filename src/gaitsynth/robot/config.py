@@ -17,9 +17,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
-from gaitsynth.errors import ConfigError, FileFormatError
+from gaitsynth.errors import STRICT, ConfigError, FileFormatError
 
 #: Leg names in the order used by every per-leg array of the package.
 LEG_NAMES: tuple[str, ...] = ("R1", "R2", "R3", "L1", "L2", "L3")
@@ -27,14 +27,22 @@ LEG_NAMES: tuple[str, ...] = ("R1", "R2", "R3", "L1", "L2", "L3")
 Posture = Literal["normal", "lowered"]
 
 
+#: the largest length (m) or speed (m/s) a robot setting may take
+MAX_SIZE = 10.0
+
+
 class LegMount(BaseModel):
     """Where a leg's coxa joint sits in the body frame CB (x forward, y left, z up)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     name: str = Field(min_length=1, description="leg label, e.g. R1 (right front)")
-    x: float = Field(description="coxa joint position along the body axis, m")
-    y: float = Field(description="coxa joint lateral position, m; < 0 right, > 0 left")
+    x: float = Field(
+        ge=-MAX_SIZE, le=MAX_SIZE, description="coxa joint position along the body axis, m"
+    )
+    y: float = Field(
+        ge=-MAX_SIZE, le=MAX_SIZE, description="coxa joint lateral position, m; < 0 right, > 0 left"
+    )
 
     @field_validator("y")
     @classmethod
@@ -66,30 +74,44 @@ class RobotConfig(BaseModel):
     centre.  Two postures set the body height above flat ground.
     """
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     legs: tuple[LegMount, ...] = Field(default_factory=_default_mounts)
-    coxa: float = Field(0.06, gt=0, description="coxa link length, m")
-    femur: float = Field(0.20, gt=0, description="femur link length, m")
-    tibia: float = Field(0.28, gt=0, description="tibia link length, m")
+    coxa: float = Field(0.06, gt=0, le=MAX_SIZE, description="coxa link length, m")
+    femur: float = Field(0.20, gt=0, le=MAX_SIZE, description="femur link length, m")
+    tibia: float = Field(0.28, gt=0, le=MAX_SIZE, description="tibia link length, m")
     foot_spread: float = Field(
-        0.30, gt=0, description="horizontal distance coxa joint -> working-space centre, m"
+        0.30,
+        gt=0,
+        le=MAX_SIZE,
+        description="horizontal distance coxa joint -> working-space centre, m",
     )
     hip_height: float = Field(
-        0.15, gt=0, description="height of the coxa joint above the working-space centre, m"
+        0.15,
+        gt=0,
+        le=MAX_SIZE,
+        description="height of the coxa joint above the working-space centre, m",
     )
-    stroke: float = Field(0.40, gt=0, description="stroke distance Sd = AEP - PEP, m")
-    lift_range: float = Field(0.20, gt=0, description="vertical working range Rz, m")
+    stroke: float = Field(0.40, gt=0, le=MAX_SIZE, description="stroke distance Sd = AEP - PEP, m")
+    lift_range: float = Field(0.20, gt=0, le=MAX_SIZE, description="vertical working range Rz, m")
     body_height: float = Field(
-        0.20, gt=0, description="coxa joint height above flat ground, normal posture, m"
+        0.20,
+        gt=0,
+        le=MAX_SIZE,
+        description="coxa joint height above flat ground, normal posture, m",
     )
     body_height_lowered: float = Field(
-        0.15, gt=0, description="coxa joint height above flat ground, lowered posture, m"
+        0.15,
+        gt=0,
+        le=MAX_SIZE,
+        description="coxa joint height above flat ground, lowered posture, m",
     )
-    body_length: float = Field(1.1, gt=0, description="body length (drawing only), m")
-    body_width: float = Field(0.3, gt=0, description="body width (drawing only), m")
-    swing_speed: float = Field(0.2, gt=0, description="rho: tip x speed in swing, m/s")
-    vertical_speed: float = Field(0.2, gt=0, description="rho_z: tip z speed in swing, m/s")
+    body_length: float = Field(1.1, gt=0, le=MAX_SIZE, description="body length (drawing only), m")
+    body_width: float = Field(0.3, gt=0, le=MAX_SIZE, description="body width (drawing only), m")
+    swing_speed: float = Field(0.2, gt=0, le=MAX_SIZE, description="rho: tip x speed in swing, m/s")
+    vertical_speed: float = Field(
+        0.2, gt=0, le=MAX_SIZE, description="rho_z: tip z speed in swing, m/s"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> RobotConfig:
@@ -211,13 +233,14 @@ class RobotConfig(BaseModel):
 class SimulatorConfig(BaseModel):
     """Settings of the kinematic simulator (thesis ch. 4)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
-    dt: float = Field(0.05, gt=0, description="time step, s")
+    dt: float = Field(0.05, gt=0, le=1.0, description="time step, s")
     posture: Posture = Field("normal", description="body height: normal or lowered")
     stability_threshold: float = Field(
         0.0,
         ge=0,
+        le=MAX_SIZE,
         description="a -1 leg lifts only if the mode -2 legs alone give Sm > this, m",
     )
     elevator_reflex: bool = Field(

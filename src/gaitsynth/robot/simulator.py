@@ -25,9 +25,9 @@ from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
-from gaitsynth.errors import ConfigError
+from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.stability import critical_margin, support_geometry
 from gaitsynth.robot.terrain import Terrain, flat_terrain
@@ -43,11 +43,11 @@ _EPS = 1e-12
 class LegEvent(BaseModel):
     """A leg taken out of the gait from ``step`` on: lost, or held as a manipulator."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     leg: str
     kind: Literal["disable", "manipulator"] = "disable"
-    step: int = Field(0, ge=0)
+    step: int = Field(0, ge=0, le=MAX_STEPS)
 
     @classmethod
     def parse(cls, text: str, kind: str) -> LegEvent:

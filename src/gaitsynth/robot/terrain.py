@@ -43,9 +43,9 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 
-from gaitsynth.errors import ConfigError, FileFormatError
+from gaitsynth.errors import STRICT, ConfigError, FileFormatError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import format_validation_error
 
@@ -62,30 +62,36 @@ SEGMENT_KINDS: tuple[str, ...] = (
 Side = Literal["left", "right", "both"]
 #: Ground height used for holes deeper than any leg reaches, m.
 PIT_DEPTH = -1.0
+#: the highest ground a segment may have, m
+MAX_HEIGHT = 1.0
+#: the longest course, m
+MAX_COURSE = 10_000.0
 
 
 class Segment(BaseModel):
     """One rectangular surface segment of a course."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     kind: Literal[
         "bump_low", "bump_high", "hole_shallow", "hole_deep", "pit", "step_up", "step_down"
     ]
-    x: float = Field(description="start of the segment, world x, m")
-    length: float = Field(gt=0, description="extent along x, m")
-    height: float = Field(description="ground height over the segment, m")
+    x: float = Field(ge=0, le=MAX_COURSE, description="start of the segment, world x, m")
+    length: float = Field(gt=0, le=MAX_COURSE, description="extent along x, m")
+    height: float = Field(
+        ge=PIT_DEPTH, le=MAX_HEIGHT, description="ground height over the segment, m"
+    )
     side: Side = "both"
 
 
 class Terrain(BaseModel):
     """A course: flat ground plus surface segments; immutable and vectorised look-ups."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     name: str = "flat"
     seed: int | None = None
-    length: float = Field(20.0, gt=0, description="course length (goal line), m")
+    length: float = Field(20.0, gt=0, le=MAX_COURSE, description="course length (goal line), m")
     rough_start: float | None = None
     rough_end: float | None = None
     segments: tuple[Segment, ...] = ()
@@ -97,6 +103,14 @@ class Terrain(BaseModel):
         if self.rough_start is not None and self.rough_end is not None:
             if not self.rough_start <= self.rough_end:
                 raise ValueError("rough_start must not exceed rough_end")
+            if self.rough_start < 0 or self.rough_end > self.length + 1e-9:
+                raise ValueError("the rough section must lie inside the course (0..length)")
+        for k, s in enumerate(self.segments):
+            if s.x + s.length > self.length + 1e-9:
+                raise ValueError(
+                    f"segment {k} ({s.kind} at x = {s.x:g} m, {s.length:g} m long) ends past "
+                    f"the course's length {self.length:g} m"
+                )
         return self
 
     # ----- profiles -----------------------------------------------------------------------
@@ -219,11 +233,20 @@ def flat_terrain(length: float = 20.0) -> Terrain:
 class KindSpec(BaseModel):
     """Generator ranges for one segment kind: height and length (m), and its weight."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     height: tuple[float, float]
     length: tuple[float, float]
-    weight: float = Field(1.0, ge=0)
+    weight: float = Field(1.0, ge=0, le=1e6)
+
+    @model_validator(mode="after")
+    def _check(self) -> KindSpec:
+        (h0, h1), (l0, l1) = self.height, self.length
+        if not PIT_DEPTH <= h0 <= h1 <= MAX_HEIGHT:
+            raise ValueError(f"height range must lie in [{PIT_DEPTH}, {MAX_HEIGHT}] m, low first")
+        if not 0 < l0 <= l1 <= 100.0:
+            raise ValueError("length range must lie in (0, 100] m, low first")
+        return self
 
 
 def _default_kinds() -> dict[str, KindSpec]:
@@ -241,17 +264,21 @@ def _default_kinds() -> dict[str, KindSpec]:
 class TerrainConfig(BaseModel):
     """Parameters of the rough-course generator (defaults suit the default robot)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
-    start_flat: float = Field(2.0, ge=0, description="smooth ground before the rough part, m")
-    rough_length: float = Field(8.0, gt=0, description="length of the rough section, m")
-    smooth_length: float = Field(8.0, ge=0, description="smooth ground after it, m")
-    density: float = Field(1.2, gt=0, description="segments per metre of rough section")
+    start_flat: float = Field(
+        2.0, ge=0, le=1000, description="smooth ground before the rough part, m"
+    )
+    rough_length: float = Field(8.0, gt=0, le=1000, description="length of the rough section, m")
+    smooth_length: float = Field(8.0, ge=0, le=1000, description="smooth ground after it, m")
+    density: float = Field(1.2, gt=0, le=100, description="segments per metre of rough section")
     side_weights: tuple[float, float, float] = Field(
         (0.4, 0.3, 0.3), description="probabilities of both / left / right"
     )
     kinds: dict[str, KindSpec] = Field(default_factory=_default_kinds)
-    gap: float = Field(0.05, ge=0, description="minimum free ground between segments on a track, m")
+    gap: float = Field(
+        0.05, ge=0, le=10, description="minimum free ground between segments on a track, m"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> TerrainConfig:

@@ -61,6 +61,9 @@ def load_checkpoint(
         rng_start = list(meta["rng_start"])
     except (KeyError, ValueError) as exc:
         raise FileFormatError(f"checkpoint {p}: incomplete ({exc})") from None
+    for k, v in params.items():
+        if not np.issubdtype(np.asarray(v).dtype, np.number) or not np.all(np.isfinite(v)):
+            raise FileFormatError(f"checkpoint {p}: parameter {k} has non-finite values")
     if member is not None:
         if not 0 <= member < len(seeds):
             raise ConfigError(f"--member must be in 0..{len(seeds) - 1}, got {member}")

@@ -12,8 +12,9 @@ teach the GSM (the minimum deviation of section 3.2.4).
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, Field, model_validator
 
+from gaitsynth.errors import STRICT
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
@@ -32,13 +33,17 @@ from gaitsynth.synth.rules import (
 class SynthesizerConfig(BaseModel):
     """Settings of the gait synthesizer (thesis defaults: alpha 0.15, T21 0.1, T-2-1 -0.1)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = STRICT
 
     garic: GaricConfig = Field(default_factory=GaricConfig)
-    swing_threshold: float = Field(0.1, description="T(2,1): a swing leg stays 2 if M > it")
-    stance_threshold: float = Field(-0.1, description="T(-2,-1): a stance leg stays -2 if M < it")
+    swing_threshold: float = Field(
+        0.1, ge=-2, le=2, description="T(2,1): a swing leg stays 2 if M > it"
+    )
+    stance_threshold: float = Field(
+        -0.1, ge=-2, le=2, description="T(-2,-1): a stance leg stays -2 if M < it"
+    )
     reward: str = Field("speed", description="speed, margin, speed-margin or stability")
-    cm_bound: float = Field(0.05, gt=0, description="Cm bound of the speed-margin reward, m")
+    cm_bound: float = Field(0.05, gt=0, le=10, description="Cm bound of the speed-margin reward, m")
     search_holes: bool = Field(
         True, description="a foot that finds no ground is lifted, moved back Sd/4, lowered"
     )
