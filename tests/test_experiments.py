@@ -177,4 +177,6 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     res = run_experiment("bound", tmp_path, seeds=2)
     for x in res["rewards"].values():
         assert x["bound"] >= x["start"] and x["evaluations"] == 4
+        assert 0 <= x["held_out_better"] <= 2
+        assert list(x["held_out"]) == ["untrained", "garic thesis", "garic traces", "bound"]
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()

@@ -2,7 +2,9 @@
 consequent parameters (c, sL, sR) of St, Tr and Sw, shared by the legs), each candidate
 scored as the learning study scores a robot: one session from random starts, learning
 and exploration off, the mean reward over steps WARMUP..STEPS, over a batch of seeds.
-The best candidate found is a lower bound on what the parameterisation holds."""
+The best candidate found is a lower bound on what the parameterisation holds for those
+starts; scored again on held-out seeds (HELD_OUT + 0..seeds-1, starts it never saw), it
+says how much of that carries over to a new start, which is what a learner faces."""
 
 from __future__ import annotations
 
@@ -11,16 +13,26 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.learning import STEPS, WARMUP, evaluate, scores
+from gaitsynth.experiments.learning import (
+    LEARNER,
+    SESSIONS,
+    STEPS,
+    WARMUP,
+    evaluate,
+    learner_scores,
+    scores,
+)
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.training import train
 
 GENERATIONS = 12
 POPSIZE = 8
 SIGMA0 = 0.5
 MIN_SPREAD = 0.05
+HELD_OUT = 1000  #: the held-out seeds are HELD_OUT, HELD_OUT + 1, ...
 
 
 def consequents(x: np.ndarray) -> np.ndarray:
@@ -30,17 +42,27 @@ def consequents(x: np.ndarray) -> np.ndarray:
     return p
 
 
-def score(candidates: list[np.ndarray], reward: str, seeds: int) -> list[float]:
-    """Mean evaluation reward of each candidate over seeds 0..seeds-1 (the same starts for
-    every candidate), all candidates in one batch."""
+def per_seed(
+    candidates: list[np.ndarray], reward: str, seeds: list[int], skip: int = 0
+) -> np.ndarray:
+    """(candidates, seeds) evaluation reward of each candidate on each seed (the same
+    starts for every candidate), all candidates in one batch; ``skip``: evaluate from each
+    seed's start after ``skip`` sessions' starts (as `experiment learning` does after its
+    training sessions)."""
     robot = RobotConfig()
-    synth = GaitSynthesizer(
-        robot, SynthesizerConfig(reward=reward), list(range(seeds)) * len(candidates)
-    )
+    synth = GaitSynthesizer(robot, SynthesizerConfig(reward=reward), seeds * len(candidates))
+    n = len(seeds)
     for k, x in enumerate(candidates):  # params (B, legs, labels, 3), a block per candidate
-        synth.garic.asn.params[k * seeds : (k + 1) * seeds] = consequents(x)
-    r = np.asarray(scores(evaluate(synth))["reward"]).reshape(len(candidates), seeds)
-    return [float(v) for v in r.mean(axis=1)]
+        synth.garic.asn.params[k * n : (k + 1) * n] = consequents(x)
+    if skip:
+        synth.learn, synth.explore = False, False
+        train(synth, skip, 1)  # one-step sessions: only their starts are drawn
+    return np.asarray(scores(evaluate(synth))["reward"]).reshape(len(candidates), n)
+
+
+def score(candidates: list[np.ndarray], reward: str, seeds: int) -> list[float]:
+    """Mean evaluation reward of each candidate over seeds 0..seeds-1."""
+    return [float(v) for v in per_seed(candidates, reward, list(range(seeds))).mean(axis=1)]
 
 
 def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
@@ -62,7 +84,16 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
         if f[k] > best:
             best_x, best = np.asarray(xs[k]), f[k]
         curve.append(best)
+    held_seeds = list(range(HELD_OUT, HELD_OUT + seeds))
+    held = per_seed([x0, best_x], reward, held_seeds, skip=SESSIONS)
+    learners = {n: learner_scores(reward, seeds, n, HELD_OUT) for n in ("thesis", LEARNER)}
     return {
+        "held_out": {
+            "untrained": float(held[0].mean()),
+            **{f"garic {n}": float(np.mean(v)) for n, v in learners.items()},
+            "bound": float(held[1].mean()),
+        },
+        "held_out_better": int((held[1] > held[0]).sum()),
         "start": start,
         "bound": best,
         "best_consequents": consequents(best_x).tolist(),
@@ -80,16 +111,19 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         f"exploration off, mean reward over steps {WARMUP}..{STEPS} (as "
         "`experiment learning` scores).",
         "",
-        "| reward | untrained rule base | bound (best found) | candidates scored | best "
-        "(c, sL, sR) of St / Tr / Sw |",
-        "|---|---|---|---|---|",
+        "| reward | untrained rule base | bound (best found) | held out: untrained / GARIC "
+        f"thesis / GARIC {LEARNER} / best found | held out: best found better | candidates "
+        "scored | best (c, sL, sR) of St / Tr / Sw |",
+        "|---|---|---|---|---|---|---|",
     ]
     for reward, x in res["rewards"].items():
         labels = " / ".join(
             "(" + ", ".join(f"{v:.2f}" for v in row) + ")" for row in x["best_consequents"]
         )
         md.append(
-            f"| {reward} | {x['start']:.4f} | {x['bound']:.4f} | {x['evaluations']} | {labels} |"
+            f"| {reward} | {x['start']:.4f} | {x['bound']:.4f} | "
+            + " / ".join(f"{v:.4f}" for v in x["held_out"].values())
+            + f" | {x['held_out_better']}/{seeds} | {x['evaluations']} | {labels} |"
         )
     gains = {r: x["bound"] - x["start"] for r, x in res["rewards"].items()}
     md += [
@@ -98,6 +132,11 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         + ", ".join(f"{r} {g:+.4f}" for r, g in gains.items())
         + ". The parameters hold at least this much more than the untrained rule base "
         "(a lower bound: CMA-ES may not have found the best, and it is scored on the seeds "
-        "it searched on); a learner that ends below it leaves that much unlearnt.",
+        "it searched on); a learner that ends below it leaves that much unlearnt. Held out: "
+        f"seeds {HELD_OUT}..{HELD_OUT + seeds - 1}, whose starts the search never saw, each "
+        "scored as `experiment learning` scores (from the start after its "
+        f"{SESSIONS} training sessions): the untrained labels, the two GARIC learners "
+        "trained there, and the best-found labels -- how much of the bound carries over to "
+        "a new start, which is what a learner faces.",
     ]
     return res, md

@@ -34,15 +34,17 @@ def synthesizer(
     start: GaitPattern | None = None,
     garic: dict[str, Any] | None = None,
     rule_base: GaitRuleBase | None = None,
+    first_seed: int = 0,
 ) -> GaitSynthesizer:
-    """``seeds`` gait synthesizers (seeds 0..seeds-1) with the thesis's settings unless
-    given; ``learning=False`` sets every learning rate to zero; ``garic`` overrides
-    GARIC settings."""
-    g = GaricConfig(alpha=alpha, **(garic or {}))
+    """``seeds`` gait synthesizers (seeds first_seed, first_seed + 1, ...) with the
+    thesis's settings unless given; ``learning=False`` sets every learning rate to zero;
+    ``garic`` overrides GARIC settings."""
+    g = GaricConfig(**{"alpha": alpha, **(garic or {})})
     if not learning:
         g = g.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
     cfg = SynthesizerConfig(garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward)
-    return GaitSynthesizer(RobotConfig(), cfg, list(range(seeds)), rule_base, start=start)
+    seed_list = list(range(first_seed, first_seed + seeds))
+    return GaitSynthesizer(RobotConfig(), cfg, seed_list, rule_base, start=start)
 
 
 def distribution(results: list[list[SessionResult]], session: int = -1) -> dict[str, int]:

@@ -55,6 +55,14 @@ def scores(results: list[SessionResult]) -> dict[str, list[float]]:
     return out
 
 
+def learner_scores(reward: str, seeds: int, name: str, first_seed: int = 0) -> list[float]:
+    """Evaluation reward per seed of learner ``name`` (a key of garic.PRESETS) trained and
+    scored as this study does, on seeds first_seed, first_seed + 1, ..."""
+    synth = synthesizer(seeds, reward=reward, garic=learner_overrides(name), first_seed=first_seed)
+    train(synth, SESSIONS, STEPS)
+    return scores(evaluate(synth))["reward"]
+
+
 def paired_p(on: list[float], off: list[float]) -> float | None:
     """Two-sided Wilcoxon signed-rank p-value of on against off (None if all equal)."""
     d = np.asarray(on) - np.asarray(off)
@@ -119,12 +127,16 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "Goals: learned better in >= 90 % of seeds for every reward, and each margin "
         "reward's own margin above the speed-trained robot's in >= 90 %. Slower periodic "
         "gaits (tetrapod, wave) after learning: "
-        + (", ".join(f"{r} ({res['rewards'][r]['on']['gaits']['other periodic']})" for r in slower)
-           or "none")
+        + (
+            ", ".join(f"{r} ({res['rewards'][r]['on']['gaits']['other periodic']})" for r in slower)
+            or "none"
+        )
         + f". Standing through the evaluation: {min(stand)} to {max(stand)} of {seeds} robots "
-        "per reward and side; without exploration a robot whose legs all support and none "
-        "is near its PEP never starts (the body moves only while a leg swings, eq. 3.39), "
-        "or one stops for good, and two standing robots score alike, so they count for "
-        "neither side.",
+        "per reward and side. Without exploration nothing breaks a deadlock: three or four "
+        "legs wish to lift (mode -1) while the mode -2 legs alone would not hold the CoG, "
+        "so none lifts (the physical check of section 3.2.1), the body does not move "
+        "(eq. 3.39) and the rules keep wishing the same; or a leg at its AEP lifts and "
+        "lands in place over and over. Two standing robots score alike (-1 a step), so "
+        "they count for neither side.",
     ]
     return res, md
