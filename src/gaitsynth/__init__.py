@@ -9,6 +9,8 @@ The names a user starts with; everything else lives in its package (see
     print(summarise(result.traces[0])["gait"]["name"])
 """
 
+from importlib.util import find_spec as _find_spec
+
 from gaitsynth.analysis import summarise
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot import LegEvent, RobotConfig, Simulator, SimulatorConfig, Terrain
@@ -17,6 +19,9 @@ from gaitsynth.synth import GaitSynthesizer, SynthesizerConfig, load_checkpoint,
 from gaitsynth.trace import Trace
 
 __version__ = "0.1.0"
+
+if _find_spec("gymnasium") is not None:  # the gym extra: register gaitsynth/Hexapod-v0
+    import gaitsynth.envs  # noqa: F401
 
 __all__ = [
     "FixedGaitController",

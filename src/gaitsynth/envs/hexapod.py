@@ -1,0 +1,297 @@
+"""The hexapod as Gymnasium environments: one robot (``HexapodGaitEnv``,
+``gaitsynth/Hexapod-v0``) and B robots in one NumPy step (``HexapodVectorEnv``).
+
+Action: the six task shares M in [-2, 2] (the synthesizer's output, section 3.2.2),
+turned into operation modes by the thesis's thresholds T(2,1), T(-2,-1); the
+simulator's physical checks have the last word, as for the synthesizer.  Observation
+(8 per leg, float32 in [-1, 1]): tip x scaled to the stroke ([PEP, AEP] -> [-1, 1]), tip z
+scaled to the vertical range, a one-hot of the four modes (-2, -1, 2, 1), foot contact,
+and the last task share / 2.  Reward: a ``synth.rewards`` plug-in (speed, margin,
+speed-margin, stability; -1 on a failure step).  An episode ends (terminated) when the
+body passes the course's end and is truncated after ``max_steps`` steps.  Each reset
+starts from random tip positions in [PEP, AEP], every leg supporting (thesis 5.1).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from pydantic import BaseModel, Field, model_validator
+
+from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.simulator import HexapodState, LegEvent, Simulator
+from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
+from gaitsynth.synth.rewards import make_reward
+from gaitsynth.synth.synthesizer import modes_from_share
+from gaitsynth.trace import Recorder
+
+OBS_PER_LEG = 8
+MODES = (-2, -1, 2, 1)
+
+
+def course(terrain: str | int | Terrain | Path) -> Terrain:
+    """A course from ``"flat"``, a rough-course seed (int), a TOML file or a Terrain."""
+    if isinstance(terrain, Terrain):
+        return terrain
+    if isinstance(terrain, bool):
+        raise ConfigError("terrain must be 'flat', a rough-course seed, a file or a Terrain")
+    if isinstance(terrain, int):
+        return generate_rough_terrain(terrain)
+    if str(terrain) == "flat":
+        return flat_terrain()
+    return Terrain.load(terrain)
+
+
+class HexapodEnvConfig(BaseModel):
+    """Settings of both environments (keyword arguments of the env classes and of
+    ``gymnasium.make``)."""
+
+    model_config = STRICT
+
+    reward: str = Field("speed", description="speed, margin, speed-margin or stability")
+    terrain: str | int | Terrain = Field(
+        "flat", description="'flat', a rough-course seed, a terrain file (TOML) or a Terrain"
+    )
+    events: tuple[LegEvent, ...] = Field((), description="legs lost or held as manipulators")
+    posture: str = Field("normal", description="body height: normal or lowered")
+    max_steps: int = Field(1000, ge=1, le=MAX_STEPS, description="episode length, steps")
+    robot: RobotConfig = Field(default_factory=RobotConfig)
+    swing_threshold: float = Field(0.1, ge=-2, le=2, description="T(2,1)")
+    stance_threshold: float = Field(-0.1, ge=-2, le=2, description="T(-2,-1)")
+
+    @model_validator(mode="after")
+    def _check(self) -> HexapodEnvConfig:
+        make_reward(self.reward)  # raises on an unknown name
+        if not self.stance_threshold < self.swing_threshold:
+            raise ValueError("stance_threshold must be below swing_threshold")
+        return self
+
+
+def env_config(config: HexapodEnvConfig | None, kwargs: dict[str, Any]) -> HexapodEnvConfig:
+    """``config``, or one built from keyword arguments; ConfigError naming the field."""
+    from pydantic import ValidationError
+
+    from gaitsynth.robot.config import format_validation_error
+
+    if config is not None and kwargs:
+        raise ConfigError("give either config or keyword settings, not both")
+    try:
+        return config or HexapodEnvConfig(**kwargs)
+    except ValidationError as exc:
+        raise ConfigError(format_validation_error(exc)) from None
+
+
+class _Core:
+    """What both environments share: the batched simulator, the reward, observations."""
+
+    def __init__(self, batch: int, cfg: HexapodEnvConfig) -> None:
+        self.config = cfg
+        self.robot = cfg.robot
+        self.sim = Simulator(
+            robot=self.robot,
+            config=SimulatorConfig(posture=cfg.posture),  # type: ignore[arg-type]
+            terrain=course(cfg.terrain),
+            events=cfg.events,
+        )
+        self.reward_name = cfg.reward
+        self.reward = make_reward(cfg.reward)
+        self.max_steps = cfg.max_steps
+        self.t21, self.t_21 = cfg.swing_threshold, cfg.stance_threshold
+        n = self.robot.n_legs
+        self.batch = batch
+        self.observation_space = spaces.Box(-1.0, 1.0, (OBS_PER_LEG * n,), np.float32)
+        self.action_space = spaces.Box(-2.0, 2.0, (n,), np.float32)
+        self.search = np.full((batch, n), self.sim.terrain.has_pits)
+
+    def start(self, rngs: list[np.random.Generator]) -> HexapodState:
+        r = self.robot
+        tip_x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in rngs])
+        return self.sim.reset(tip_x)
+
+    def observe(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
+        r = self.robot
+        x = (state.tip[..., 0] - (r.aep + r.pep) / 2) / (r.stroke / 2)
+        z = state.tip[..., 2] / r.z_top
+        onehot = [(state.mode == m).astype(float) for m in MODES]
+        feats = [x, z, *onehot, state.contact.astype(float), share / 2.0]
+        obs = np.stack(feats, axis=-1).reshape(state.batch, -1)
+        return np.clip(obs, -1.0, 1.0).astype(np.float32)
+
+    def advance(self, state: HexapodState, action: np.ndarray) -> tuple:
+        share = np.clip(np.asarray(action, dtype=float).reshape(self.batch, -1), -2.0, 2.0)
+        if not np.all(np.isfinite(share)):
+            raise ValueError("the action (task shares) must be finite")
+        modes = modes_from_share(state.mode, share, self.t21, self.t_21)
+        state = self.sim.step(state, modes, self.search)
+        r, failure = self.reward(state, self.robot)
+        done = state.body_x >= self.sim.terrain.length
+        return state, share, r, failure, done
+
+
+class HexapodGaitEnv(gym.Env):
+    """One hexapod walking straight ahead; the agent gives each leg's task share.
+
+    Settings: a ``HexapodEnvConfig`` or its fields as keyword arguments (reward,
+    terrain, events, posture, max_steps, robot, thresholds)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        config: HexapodEnvConfig | None = None,
+        render_mode: str | None = None,
+        **settings: Any,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.core = _Core(1, env_config(config, settings))
+        self.observation_space = self.core.observation_space
+        self.action_space = self.core.action_space
+        self.render_mode = render_mode
+        self._state: HexapodState | None = None
+        self._steps = 0
+        self._rec: Recorder | None = None
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._state = self.core.start([self.np_random])
+        self._steps = 0
+        share = np.zeros((1, self.core.robot.n_legs))
+        if self.render_mode == "rgb_array":
+            self._rec = Recorder(self._state, self.core.max_steps)
+        return self.core.observe(self._state, share)[0], self._info(self._state)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        state, share, r, failure, done = self.core.advance(self._state, action)
+        self._state = state
+        self._steps += 1
+        if self._rec is not None and self._steps <= self.core.max_steps:
+            self._rec.record(state, share)
+        info = {**self._info(state), "failure": bool(failure[0])}
+        truncated = self._steps >= self.core.max_steps and not bool(done[0])
+        return self.core.observe(state, share)[0], float(r[0]), bool(done[0]), truncated, info
+
+    @staticmethod
+    def _info(state: HexapodState) -> dict[str, Any]:
+        return {
+            "body_x": float(state.body_x[0]),
+            "speed": float(state.speed[0]),
+            "cm": float(state.cm[0]),
+        }
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """The robot now, drawn by the replay renderer (viz.render), as RGB (H, W, 3)."""
+        if self.render_mode != "rgb_array" or self._rec is None:
+            return None
+        from gaitsynth.viz.render.scene import Scene
+        from gaitsynth.viz.render.video import VideoRenderer
+
+        if self._rec._k == 0:
+            return np.zeros((480, 640, 3), np.uint8)
+        sim = self.core.sim
+        config = {
+            "robot": sim.robot.model_dump(mode="json"),
+            "simulator": sim.config.model_dump(mode="json"),
+            "controller": "env",
+        }
+        tr = self._rec.trace(0, sim.robot, sim.config.dt, sim.terrain, config)
+        renderer = VideoRenderer(Scene(tr), size=(640, 480))
+        return renderer.draw(tr.steps - 1)
+
+
+class HexapodVectorEnv(VectorEnv):
+    """B hexapods in one NumPy step of the batched simulator, each reset on its own
+    when its episode ends (next-step autoreset: the step after a done returns the new
+    start, with reward 0).  Robot b of ``reset(seed=s)`` is seeded by s + b."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self, num_envs: int = 8, config: HexapodEnvConfig | None = None, **settings: Any
+    ) -> None:
+        if not 1 <= num_envs <= 10**5:
+            raise ConfigError(f"num_envs must be in 1..100000, got {num_envs}")
+        cfg = env_config(config, settings)
+        if any(ev.step != 0 for ev in cfg.events):
+            raise ConfigError(
+                "the vector environment takes leg events from the start only (step 0): its "
+                "robots reset on their own, and a later event would strike them all at once"
+            )
+        self.core = _Core(num_envs, cfg)
+        self.num_envs = num_envs
+        self.single_observation_space = self.core.observation_space
+        self.single_action_space = self.core.action_space
+        self.observation_space = gym.vector.utils.batch_space(
+            self.single_observation_space, num_envs
+        )
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self._rngs = [np.random.default_rng(b) for b in range(num_envs)]
+        self._state: HexapodState | None = None
+        self._share = np.zeros((num_envs, self.core.robot.n_legs))
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._needs_reset = np.zeros(num_envs, bool)
+
+    def reset(
+        self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:
+            seeds = [seed + b for b in range(self.num_envs)] if isinstance(seed, int) else seed
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"need {self.num_envs} seeds, got {len(seeds)}")
+            self._rngs = [np.random.default_rng(s) for s in seeds]
+        self._state = self.core.start(self._rngs)
+        self._share[:] = 0.0
+        self._steps[:] = 0
+        self._needs_reset[:] = False
+        return self.core.observe(self._state, self._share), {}
+
+    def step(self, actions: np.ndarray) -> tuple:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        state, share, r, failure, done = self.core.advance(self._state, actions)
+        self._steps += 1
+        truncated = (self._steps >= self.core.max_steps) & ~done
+        r = np.asarray(r, dtype=float)
+        # robots whose last step ended their episode start again instead (next-step mode)
+        again = self._needs_reset
+        if again.any():
+            fresh = self.core.start([self._rngs[b] for b in np.flatnonzero(again)])
+            state = _replace_rows(state, again, fresh)
+            share = np.where(again[:, None], 0.0, share)
+            r = np.where(again, 0.0, r)
+            done = done & ~again
+            truncated = truncated & ~again
+            self._steps[again] = 0
+        self._state, self._share = state, share
+        self._needs_reset = done | truncated
+        info = {"speed": state.speed.copy(), "cm": state.cm.copy(), "failure": failure & ~again}
+        return self.core.observe(state, share), r, done, truncated, info
+
+
+def _replace_rows(state: HexapodState, rows: np.ndarray, fresh: HexapodState) -> HexapodState:
+    """``state`` with its robots ``rows`` replaced by the robots of ``fresh`` (in order);
+    a search under way (``search``, ``search_x``) is cleared for the replaced robots."""
+    from dataclasses import fields, replace
+
+    idx = np.flatnonzero(rows)
+    out: dict[str, Any] = {}
+    for f in fields(state):
+        a, b = getattr(state, f.name), getattr(fresh, f.name)
+        if f.name == "step" or a is None and b is None:
+            continue
+        if a is None:  # only the fresh robots search: none of the others does
+            a = np.zeros((state.batch, *b.shape[1:]), dtype=b.dtype)
+        a = a.copy()
+        a[idx] = 0 if b is None else b
+        out[f.name] = a
+    return replace(state, **out)
