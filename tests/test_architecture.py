@@ -29,10 +29,13 @@ ALLOWED: dict[str, set[str]] = {
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
     "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
     "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
+    "agents": BASE
+    | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
     "experiments": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz"},
     "cli": BASE
-    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"},
+    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
+    | {"agents"},
     "__main__": {"cli"},
     "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

@@ -115,3 +115,18 @@ def test_the_readme_gymnasium_example_runs(capsys):
     first, second = capsys.readouterr().out.strip().splitlines()
     assert float(first.split(" m,")[0]) > 0.5  # the alternating tripods walk
     assert second == "(64, 48) (64,)"
+
+
+def test_same_step_autoreset_returns_the_new_start_and_the_final_observation():
+    nxt = HexapodVectorEnv(num_envs=2, max_steps=4)
+    same = HexapodVectorEnv(num_envs=2, max_steps=4, autoreset_mode="SameStep")
+    acts = _actions(5, 6, 2)
+    nxt.reset(seed=1)
+    same.reset(seed=1)
+    for k in range(4):
+        o1, r1, _, t1, _ = nxt.step(acts[k])
+        o2, r2, _, t2, info = same.step(acts[k])
+        assert np.array_equal(r1, r2) and np.array_equal(t1, t2)
+    assert t2.all() and info["_final_obs"].all() and np.array_equal(info["final_obs"], o1)
+    o1, _, _, _, _ = nxt.step(acts[4])  # next-step: now the new start
+    assert np.array_equal(o1, o2)

@@ -133,3 +133,50 @@ def experiment_cmd(
         index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)"]
     if name == "all":
         atomic_write_text(out / "report.md", "\n".join(index) + "\n")
+
+
+@app.command("compare")
+def compare_cmd(
+    learners: Annotated[
+        str, typer.Option(metavar="A,B,...", help="garic-thesis, garic, cma, ppo")
+    ] = "garic-thesis,garic,cma,ppo",
+    reward: Annotated[
+        str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
+    ] = "speed",
+    budget: Annotated[
+        int, typer.Option(metavar="N", max=MAX_STEPS, help="robot-steps of training per run")
+    ] = 500_000,
+    seeds: Annotated[int, typer.Option(metavar="K", max=1000, help="runs per learner")] = 3,
+    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
+        "compare-out"
+    ),
+) -> None:
+    """Learners side by side on one reward: learning curves (PNG), results.json and
+    report.md in OUT; each finished run is kept in OUT/runs, so a rerun resumes."""
+    from gaitsynth.agents import LEARNERS
+    from gaitsynth.synth.rewards import make_reward
+
+    names = [n.strip() for n in learners.split(",") if n.strip()]
+    unknown = [n for n in names if n not in LEARNERS]
+    if not names or unknown:
+        raise ConfigError(
+            f"unknown --learners {unknown or learners!r} (expected {', '.join(LEARNERS)})"
+        )
+    make_reward(reward)
+    if budget < 1 or seeds < 1:
+        raise ConfigError("--budget and --seeds must be >= 1")
+    if "ppo" in names:
+        try:
+            import stable_baselines3  # noqa: F401
+            import torch  # noqa: F401
+        except ImportError:
+            raise ConfigError(
+                "learner ppo needs the rl extra: pip install 'gaitsynth[rl]'"
+            ) from None
+    from gaitsynth.agents.compare import compare
+
+    res = compare(names, reward, budget, seeds, out, progress=progress())
+    for name, x in res["learners"].items():
+        s90 = x["steps_to_90"]
+        print(f"{name:13s} final {x['final_reward']:+.4f}  to 90 %: {s90}  gait {x['gait']}")
+    print(f"wrote {out}/results.json, report.md, curves.png")

@@ -87,6 +87,18 @@ def env_config(config: HexapodEnvConfig | None, kwargs: dict[str, Any]) -> Hexap
         raise ConfigError(format_validation_error(exc)) from None
 
 
+def observation(state: HexapodState, share: np.ndarray, robot: RobotConfig) -> np.ndarray:
+    """(B, 8 n) float32 in [-1, 1]: tip x over the stroke, tip z over Rz, the modes
+    (-2, -1, 2, 1) one-hot, contact, and the last task shares / 2, leg by leg."""
+    r = robot
+    x = (state.tip[..., 0] - (r.aep + r.pep) / 2) / (r.stroke / 2)
+    z = state.tip[..., 2] / r.z_top
+    onehot = [(state.mode == m).astype(float) for m in MODES]
+    feats = [x, z, *onehot, state.contact.astype(float), share / 2.0]
+    obs = np.stack(feats, axis=-1).reshape(state.batch, -1)
+    return np.clip(obs, -1.0, 1.0).astype(np.float32)
+
+
 class _Core:
     """What both environments share: the batched simulator, the reward, observations."""
 
@@ -115,13 +127,7 @@ class _Core:
         return self.sim.reset(tip_x)
 
     def observe(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
-        r = self.robot
-        x = (state.tip[..., 0] - (r.aep + r.pep) / 2) / (r.stroke / 2)
-        z = state.tip[..., 2] / r.z_top
-        onehot = [(state.mode == m).astype(float) for m in MODES]
-        feats = [x, z, *onehot, state.contact.astype(float), share / 2.0]
-        obs = np.stack(feats, axis=-1).reshape(state.batch, -1)
-        return np.clip(obs, -1.0, 1.0).astype(np.float32)
+        return observation(state, share, self.robot)
 
     def advance(self, state: HexapodState, action: np.ndarray) -> tuple:
         share = np.clip(np.asarray(action, dtype=float).reshape(self.batch, -1), -2.0, 2.0)
@@ -211,16 +217,24 @@ class HexapodGaitEnv(gym.Env):
 
 class HexapodVectorEnv(VectorEnv):
     """B hexapods in one NumPy step of the batched simulator, each reset on its own
-    when its episode ends (next-step autoreset: the step after a done returns the new
-    start, with reward 0).  Robot b of ``reset(seed=s)`` is seeded by s + b."""
-
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+    when its episode ends: next-step autoreset (default; the step after a done returns
+    the new start, with reward 0) or same-step (the done step returns the new start;
+    ``info["final_obs"]`` holds the last observation, masked by ``info["_final_obs"]``).
+    Robot b of ``reset(seed=s)`` is seeded by s + b."""
 
     def __init__(
-        self, num_envs: int = 8, config: HexapodEnvConfig | None = None, **settings: Any
+        self,
+        num_envs: int = 8,
+        config: HexapodEnvConfig | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **settings: Any,
     ) -> None:
         if not 1 <= num_envs <= 10**5:
             raise ConfigError(f"num_envs must be in 1..100000, got {num_envs}")
+        mode = AutoresetMode(autoreset_mode)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ConfigError(f"autoreset_mode must be next-step or same-step, got {mode}")
+        self.metadata = {"autoreset_mode": mode}
         cfg = env_config(config, settings)
         if any(ev.step != 0 for ev in cfg.events):
             raise ConfigError(
@@ -272,10 +286,24 @@ class HexapodVectorEnv(VectorEnv):
             done = done & ~again
             truncated = truncated & ~again
             self._steps[again] = 0
+        info: dict[str, Any] = {
+            "speed": state.speed.copy(),
+            "cm": state.cm.copy(),
+            "failure": failure & ~again,
+        }
+        obs = self.core.observe(state, share)
+        ended = done | truncated
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP and ended.any():
+            info["final_obs"], info["_final_obs"] = obs, ended.copy()
+            fresh = self.core.start([self._rngs[b] for b in np.flatnonzero(ended)])
+            state = _replace_rows(state, ended, fresh)
+            share = np.where(ended[:, None], 0.0, share)
+            self._steps[ended] = 0
+            obs = self.core.observe(state, share)
+            ended = np.zeros_like(ended)
         self._state, self._share = state, share
-        self._needs_reset = done | truncated
-        info = {"speed": state.speed.copy(), "cm": state.cm.copy(), "failure": failure & ~again}
-        return self.core.observe(state, share), r, done, truncated, info
+        self._needs_reset = ended
+        return obs, r, done, truncated, info
 
 
 def _replace_rows(state: HexapodState, rows: np.ndarray, fresh: HexapodState) -> HexapodState:

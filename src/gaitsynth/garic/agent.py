@@ -76,6 +76,12 @@ class GaricConfig(BaseModel):
         description="AEN step: beta as given (plain), or beta / |x|^2 (normalised, as in "
         "normalised LMS), so that beta is a fraction of the error and not scale-bound",
     )
+    shared: bool = Field(
+        False,
+        description="one learner for the whole batch: after each learning step every "
+        "robot's parameters become the batch mean, so B robots give one rule base and one "
+        "critic B samples a step (False: B independent learners)",
+    )
     exploration: Literal["r_hat", "constant"] = Field(
         "r_hat", description="sigma = alpha e^-r_hat (the thesis's GMM) or sigma = alpha"
     )
@@ -241,6 +247,8 @@ class Garic:
                         r_learn, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
                     )
                 self.asn.update(cfg.eta * dp)
+                if cfg.shared:
+                    self._pool()
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
             if start is not None:  # a new trial: no credit to the last one's actions
                 self._clear_traces(np.asarray(start, bool))
@@ -275,6 +283,12 @@ class Garic:
         return GaricStep(
             recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
         )
+
+    def _pool(self) -> None:
+        """Every robot's parameters to the batch mean (``GaricConfig.shared``)."""
+        self.asn.params[:] = self.asn.params.mean(axis=0, keepdims=True)
+        for w in (self.aen.a, self.aen.b, self.aen.c):
+            w[:] = w.mean(axis=0, keepdims=True)
 
     def _learn_aen(self, r_learn: np.ndarray, mem: _Memory) -> None:
         """The AEN's step from r_hat: eqs. 2.5-2.7 as given, or with TD(lambda) traces

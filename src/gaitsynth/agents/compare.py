@@ -1,0 +1,123 @@
+"""``gaitsynth compare``: learners side by side on one reward, over seeds, each run a
+file (OUT/runs/LEARNER-seedK.json) so that a rerun resumes; learning curves (median and
+interquartile range over seeds) as PNG, results.json and report.md."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from tqdm.auto import tqdm
+
+from gaitsynth.agents import LEARNERS, LearnResult, learn
+from gaitsynth.agents.common import EVAL_ROBOTS, EVAL_SEED, gait_of, steps_to
+from gaitsynth.errors import ConfigError
+from gaitsynth.fileio import atomic_write_text
+from gaitsynth.viz.plots import save_figure
+
+
+def _run(out: Path, name: str, reward: str, budget: int, seed: int) -> dict[str, Any]:
+    path = out / "runs" / f"{name}-seed{seed}.json"
+    if path.exists():
+        d = json.loads(path.read_text())
+        if d.get("budget") == budget and d.get("reward") == reward:
+            return d
+    res: LearnResult = learn(name, reward, budget, seed)
+    d = {**asdict(res), "budget": budget, "final_reward": res.final_reward}
+    atomic_write_text(path, json.dumps(d, default=float) + "\n")
+    return d
+
+
+def summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
+    """Median and quartiles of the held-out reward at each curve point over seeds."""
+    steps = [n for n, _ in runs[0]["curve"]]
+    vals = np.array([[v for _, v in r["curve"]] for r in runs])  # (seeds, points)
+    q1, med, q3 = np.percentile(vals, [25, 50, 75], axis=0)
+    gaits: dict[str, int] = {}
+    for r in runs:
+        for g, c in r["gaits"].items():
+            gaits[g] = gaits.get(g, 0) + c
+    return {
+        "curve": [
+            {"robot_steps": int(n), "median": float(m), "q1": float(a), "q3": float(b)}
+            for n, m, a, b in zip(steps, med, q1, q3, strict=True)
+        ],
+        "final_reward": float(np.mean([r["final_reward"] for r in runs])),
+        "final_per_seed": [r["final_reward"] for r in runs],
+        "wall_s": float(np.mean([r["wall_s"] for r in runs])),
+        "gait": gait_of(gaits),
+        "gaits": gaits,
+        "settings": runs[0]["settings"],
+    }
+
+
+def compare(
+    learners: list[str], reward: str, budget: int, seeds: int, out: Path, progress: bool = False
+) -> dict[str, Any]:
+    unknown = [n for n in learners if n not in LEARNERS]
+    if unknown:
+        raise ConfigError(f"unknown learners {unknown} (expected {', '.join(LEARNERS)})")
+    jobs = [(n, s) for n in learners for s in range(seeds)]
+    runs: dict[str, list[dict[str, Any]]] = {n: [] for n in learners}
+    for n, s in tqdm(jobs, desc="compare", unit="run", disable=not progress):
+        runs[n].append(_run(out, n, reward, budget, s))
+    res: dict[str, Any] = {"reward": reward, "budget": budget, "seeds": seeds}
+    res["learners"] = {n: summary(r) for n, r in runs.items()}
+    best = max(x["final_reward"] for x in res["learners"].values())
+    target = best - 0.1 * abs(best)
+    for x in res["learners"].values():
+        curve = [(c["robot_steps"], c["median"]) for c in x["curve"]]
+        x["steps_to_90"] = steps_to(curve, target)
+    _plot(res, out / "curves.png")
+    atomic_write_text(out / "results.json", json.dumps(res, indent=2, default=float) + "\n")
+    atomic_write_text(out / "report.md", "\n".join(report(res, learners)) + "\n")
+    return res
+
+
+def _plot(res: dict[str, Any], path: Path) -> None:
+    fig = Figure(figsize=(7, 4.2))
+    ax = fig.add_subplot(111)
+    for name, x in res["learners"].items():
+        n = [c["robot_steps"] for c in x["curve"]]
+        ax.plot(n, [c["median"] for c in x["curve"]], marker="o", label=name)
+        ax.fill_between(n, [c["q1"] for c in x["curve"]], [c["q3"] for c in x["curve"]],
+                        alpha=0.2)  # fmt: skip
+    ax.set_xlabel("robot-steps of training")
+    ax.set_ylabel(f"held-out mean reward ({res['reward']})")
+    ax.set_title(f"median and interquartile range over {res['seeds']} seeds")
+    ax.legend()
+    fig.tight_layout()
+    save_figure(fig, path)
+
+
+def report(res: dict[str, Any], learners: list[str]) -> list[str]:
+    md = [
+        f"# Learners compared: {res['reward']} reward",
+        "",
+        f"Regenerate: `gaitsynth compare --learners {','.join(learners)} --reward "
+        f"{res['reward']} --budget {res['budget']} --seeds {res['seeds']} --out OUT`.",
+        "",
+        f"Each learner trains {res['seeds']} times (seeds 0..{res['seeds'] - 1}) for "
+        f"{res['budget']} robot-steps; its policy is then scored on {EVAL_ROBOTS} held-out "
+        f"robots (seeds {EVAL_SEED}.., new random starts, learning and exploration off, "
+        "mean reward over steps 500..2000, as `experiment learning` scores). "
+        "Robot-steps to 90 %: the first curve point whose median reaches 90 % of the best "
+        "learner's final reward. Wall time: training only, mean over seeds.",
+        "",
+        "| learner | final reward (mean over seeds) | per seed | robot-steps to 90 % | "
+        "wall s | gait of the evaluation robots |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, x in res["learners"].items():
+        per = ", ".join(f"{v:.3f}" for v in x["final_per_seed"])
+        gaits = ", ".join(f"{g} {c}" for g, c in sorted(x["gaits"].items()))
+        s90 = x["steps_to_90"] if x["steps_to_90"] is not None else "not reached"
+        md.append(
+            f"| {name} | {x['final_reward']:.4f} | {per} | {s90} | {x['wall_s']:.0f} | {gaits} |"
+        )
+    md += ["", "![curves](curves.png)"]
+    return md

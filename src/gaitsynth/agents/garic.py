@@ -1,0 +1,37 @@
+"""GARIC learners under a robot-step budget: ``garic-thesis`` (the thesis's preset) and
+``garic`` (the ``traces`` preset with the learning study's rates), each as ONE learner
+fed by a batch of robots (``GaricConfig.shared``), as PPO is fed by its environments."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
+from gaitsynth.experiments.common import synthesizer
+from gaitsynth.experiments.learning import learner_overrides
+from gaitsynth.synth.training import train
+
+ROBOTS = 16  #: robots feeding the one learner
+SESSION = 1000  #: steps per session (each from new random starts)
+
+
+def learn(preset: str, reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:
+    """Train one shared GARIC synthesizer on ROBOTS robots (seeds seed * ROBOTS, ...) for
+    ``budget`` robot-steps in sessions of SESSION steps; the curve scores its rule base on
+    the held-out robots at CURVE_POINTS budgets. ``wall_s``: training time only."""
+    garic = {**learner_overrides(preset), "shared": True}
+    synth = synthesizer(ROBOTS, reward=reward, garic=garic, first_seed=seed * ROBOTS)
+    out = LearnResult("garic-thesis" if preset == "thesis" else "garic", reward, seed)
+    out.settings = {"robots": ROBOTS, "session_steps": SESSION, **synth.config.garic.model_dump()}
+    done, wall = 0, 0.0
+    for target in checkpoints(budget, ROBOTS * SESSION):
+        t0 = time.perf_counter()
+        train(synth, (target - done) // (ROBOTS * SESSION), SESSION, progress=progress)
+        wall += time.perf_counter() - t0
+        done = target
+        out.final, out.gaits = evaluate_rule_base(synth.garic.asn.params[0], reward)
+        out.curve.append((done, float(np.mean(out.final))))
+    out.wall_s = wall
+    return out

@@ -1,0 +1,93 @@
+"""PPO (stable-baselines3, the ``rl`` extra) as a learner under a robot-step budget, on
+the vector environment through a small SB3 VecEnv adapter.
+
+Settings: SB3's PPO defaults (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs,
+an MLP of 64 x 64 for actor and critic, a state-independent Gaussian), except a rollout
+of 256 steps x 16 environments and minibatches of 256 (SB3's n_steps 2048 would give
+one update per 32,768 robot-steps), and torch on one thread (on 2 cores torch's default
+threading starves). The policy is the Gaussian's mean (deterministic)."""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_policy
+
+ENVS = 16
+SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256}
+
+
+def _vec_env(reward: str, seed: int, max_steps: int = 1000):
+    from stable_baselines3.common.vec_env import VecEnv
+
+    from gaitsynth.envs import HexapodVectorEnv
+
+    class HexapodSB3(VecEnv):
+        """SB3's VecEnv over HexapodVectorEnv (same-step autoreset, as SB3 expects)."""
+
+        def __init__(self) -> None:
+            self.venv = HexapodVectorEnv(
+                num_envs=ENVS, autoreset_mode="SameStep", reward=reward, max_steps=max_steps
+            )
+            super().__init__(ENVS, self.venv.single_observation_space,
+                             self.venv.single_action_space)  # fmt: skip
+            self._seed, self._actions = seed, np.zeros((ENVS, 6))
+
+        def reset(self) -> np.ndarray:
+            return self.venv.reset(seed=self._seed)[0]
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = actions
+
+        def step_wait(self) -> tuple:
+            obs, r, term, trunc, info = self.venv.step(self._actions)
+            done = term | trunc
+            infos: list[dict[str, Any]] = [{} for _ in range(ENVS)]
+            for b in np.flatnonzero(done):
+                infos[b]["terminal_observation"] = info["final_obs"][b]
+                infos[b]["TimeLimit.truncated"] = bool(trunc[b])
+            return obs, r.astype(np.float32), done, infos
+
+        def close(self) -> None:
+            pass
+
+        def get_attr(self, name: str, indices: Any = None) -> list:
+            return [getattr(self.venv, name)] * ENVS
+
+        def set_attr(self, name: str, value: Any, indices: Any = None) -> None:
+            pass
+
+        def env_method(self, *args: Any, **kwargs: Any) -> list:
+            return [None] * ENVS
+
+        def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list:
+            return [False] * ENVS
+
+    return HexapodSB3()
+
+
+def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:
+    """PPO for ``budget`` robot-steps (environments seeded 1000 * seed + b)."""
+    import torch
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)
+    env = _vec_env(reward, 1000 * seed)
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **SETTINGS)
+    out = LearnResult("ppo", reward, seed)
+    out.settings = {"envs": ENVS, **SETTINGS, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
+    policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    done, wall = 0, 0.0
+    for target in checkpoints(budget, ENVS * SETTINGS["n_steps"]):
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=target - done, reset_num_timesteps=False,
+                    progress_bar=False)  # fmt: skip
+        wall += time.perf_counter() - t0
+        done = int(model.num_timesteps)
+        out.final, out.gaits = evaluate_policy(policy, reward)
+        out.curve.append((done, float(np.mean(out.final))))
+    out.wall_s = wall
+    return out

@@ -1,0 +1,80 @@
+"""The learners behind one interface at tiny budgets, and `gaitsynth compare`: results,
+report, curves, and a rerun that resumes instead of training again."""
+
+import json
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium")
+
+from gaitsynth.agents import LEARNERS, common, learn  # noqa: E402
+from gaitsynth.cli import main  # noqa: E402
+
+
+@pytest.fixture
+def small(monkeypatch):
+    """Held-out evaluation on 3 robots x 300 steps, 2 curve points."""
+    from gaitsynth.experiments import learning
+
+    monkeypatch.setattr(common, "EVAL_ROBOTS", 3)
+    monkeypatch.setattr(common, "CURVE_POINTS", 2)
+    monkeypatch.setattr(common, "STEPS", 300)
+    monkeypatch.setattr(common, "WARMUP", 100)
+    monkeypatch.setattr(learning, "WARMUP", 100)
+
+
+@pytest.mark.parametrize("name", ["garic-thesis", "garic", "cma"])
+def test_rule_base_learners_give_a_curve_and_held_out_scores(small, name):
+    if name == "cma":
+        pytest.importorskip("cma")
+    r = learn(name, "speed", 40_000, seed=0)
+    assert r.learner == name and len(r.final) == 3 and r.curve
+    assert all(n > 0 for n, _ in r.curve) and r.curve[-1][1] == pytest.approx(r.final_reward)
+    assert np.all((np.array(r.final) >= -1) & (np.array(r.final) <= 1))
+    assert sum(r.gaits.values()) == 3 and r.wall_s > 0
+
+
+def test_ppo_learns_at_a_tiny_budget(small):
+    pytest.importorskip("stable_baselines3")
+    r = learn("ppo", "speed", 8192, seed=0)
+    assert r.learner == "ppo" and r.curve[-1][0] >= 8192 and len(r.final) == 3
+    again = learn("ppo", "speed", 8192, seed=0)
+    assert again.final == r.final  # same seed, same policy, same scores
+
+
+def test_held_out_starts_are_the_same_for_every_learner(small):
+    from gaitsynth.robot.config import RobotConfig
+    from gaitsynth.robot.simulator import Simulator
+    from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+    seeds = [common.EVAL_SEED + b for b in range(3)]
+    pc = common.PolicyController(lambda o: np.zeros((3, 6)), "speed", seeds)
+    synth = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), seeds)
+    rng = np.random.default_rng(0)
+    assert np.array_equal(
+        pc.initial_tip_x(Simulator(), 3, rng), synth.initial_tip_x(Simulator(), 3, rng)
+    )
+
+
+def test_compare_writes_results_and_resumes(small, tmp_path, capsys, monkeypatch):
+    out = tmp_path / "cmp"
+    args = ["compare", "--learners", "garic-thesis,cma", "--budget", "16000", "--seeds", "2",
+            "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert set(res["learners"]) == {"garic-thesis", "cma"}
+    for x in res["learners"].values():
+        assert len(x["final_per_seed"]) == 2 and x["curve"][0]["q1"] <= x["curve"][0]["q3"]
+    assert (out / "curves.png").stat().st_size > 0
+    assert "| garic-thesis |" in (out / "report.md").read_text()
+    import gaitsynth.agents.compare as cmp
+
+    monkeypatch.setattr(cmp, "learn", lambda *a, **k: pytest.fail("a finished run reran"))
+    assert main(args) == 0
+
+
+def test_compare_refuses_unknown_learners(capsys):
+    assert main(["compare", "--learners", "garic,sac"]) == 2
+    assert "sac" in capsys.readouterr().err
+    assert set(LEARNERS) == {"garic-thesis", "garic", "cma", "ppo"}
