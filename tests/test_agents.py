@@ -67,7 +67,9 @@ def test_compare_writes_results_and_resumes(small, tmp_path, capsys, monkeypatch
     for x in res["learners"].values():
         assert len(x["final_per_seed"]) == 2 and x["curve"][0]["q1"] <= x["curve"][0]["q3"]
     assert (out / "curves.png").stat().st_size > 0
-    assert "| garic-thesis |" in (out / "report.md").read_text()
+    report = (out / "report.md").read_text()
+    assert "| garic-thesis |" in report and "| untrained rule base" in report
+    assert -1 <= res["untrained"]["final_reward"] <= 1
     import gaitsynth.agents.compare as cmp
 
     monkeypatch.setattr(cmp, "learn", lambda *a, **k: pytest.fail("a finished run reran"))

@@ -14,9 +14,16 @@ from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
 from gaitsynth.agents import LEARNERS, LearnResult, learn
-from gaitsynth.agents.common import EVAL_ROBOTS, EVAL_SEED, gait_of, steps_to
+from gaitsynth.agents.common import (
+    EVAL_ROBOTS,
+    EVAL_SEED,
+    evaluate_rule_base,
+    gait_of,
+    steps_to,
+)
 from gaitsynth.errors import ConfigError
 from gaitsynth.fileio import atomic_write_text
+from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.viz.plots import save_figure
 
 
@@ -66,6 +73,8 @@ def compare(
     for n, s in tqdm(jobs, desc="compare", unit="run", disable=not progress):
         runs[n].append(_run(out, n, reward, budget, s))
     res: dict[str, Any] = {"reward": reward, "budget": budget, "seeds": seeds}
+    final, gaits = evaluate_rule_base(CONSEQUENT_INIT, reward)
+    res["untrained"] = {"final_reward": float(np.mean(final)), "gaits": gaits}
     res["learners"] = {n: summary(r) for n, r in runs.items()}
     best = max(x["final_reward"] for x in res["learners"].values())
     target = best - 0.1 * abs(best)
@@ -119,5 +128,10 @@ def report(res: dict[str, Any], learners: list[str]) -> list[str]:
         md.append(
             f"| {name} | {x['final_reward']:.4f} | {per} | {s90} | {x['wall_s']:.0f} | {gaits} |"
         )
+    u = res["untrained"]
+    gaits = ", ".join(f"{g} {c}" for g, c in sorted(u["gaits"].items()))
+    md.append(
+        f"| untrained rule base (no learning) | {u['final_reward']:.4f} | - | - | - | {gaits} |"
+    )
     md += ["", "![curves](curves.png)"]
     return md
