@@ -140,8 +140,9 @@ def soak(robot_steps: int, batch: int, episode_steps: int, seed: int, progress: 
     }
 
 
-def long_learning(steps: int, batch: int, seed: int, progress: bool) -> dict:
-    """``batch`` synthesizers learning for ``steps`` steps each, in sessions of 2000 steps."""
+def long_learning(steps: int, batch: int, seed: int, progress: bool, log=None) -> dict:
+    """``batch`` synthesizers learning for ``steps`` steps each, in sessions of 2000 steps;
+    ``log(dict)``, optional, gets each session's figures as they come."""
     session = min(2000, steps)
     synth = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), list(range(seed, seed + batch)))
     norms, r_hat_max, non_finite = [], [], 0
@@ -156,6 +157,9 @@ def long_learning(steps: int, batch: int, seed: int, progress: bool) -> dict:
         norms.append(
             {k: float(np.linalg.norm(v.reshape(batch, -1), axis=1).max()) for k, v in p.items()}
         )
+        if log is not None:
+            log({"session": len(norms), "max_abs_r_hat": r_hat_max[-1], "non_finite": non_finite,
+                 **norms[-1]})  # fmt: skip
     return {
         "steps_per_robot": session * len(norms),
         "batch": batch,
@@ -176,6 +180,7 @@ def main() -> None:
     ap.add_argument("--learn-steps", type=int, default=0, help="steps of the long learning run")
     ap.add_argument("--learn-batch", type=int, default=16)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--log", help="append each learning session's figures to this file")
     args = ap.parse_args()
     for name in ("robot_steps", "batch", "episode_steps"):
         if getattr(args, name) < 1:
@@ -183,7 +188,16 @@ def main() -> None:
     bars = sys.stderr.isatty()
     out = soak(args.robot_steps, args.batch, args.episode_steps, args.seed, bars)
     if args.learn_steps > 0:
-        out["long_learning"] = long_learning(args.learn_steps, args.learn_batch, args.seed, bars)
+        log = None
+        if args.log:
+
+            def log(d: dict) -> None:
+                with open(args.log, "a") as fh:
+                    fh.write(json.dumps(d) + "\n")
+
+        out["long_learning"] = long_learning(
+            args.learn_steps, args.learn_batch, args.seed, bars, log
+        )
     if args.json:
         print(json.dumps(out))
     else:
