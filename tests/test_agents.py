@@ -80,3 +80,48 @@ def test_compare_refuses_unknown_learners(capsys):
     assert main(["compare", "--learners", "garic,sac"]) == 2
     assert "sac" in capsys.readouterr().err
     assert set(LEARNERS) == {"garic-thesis", "garic", "cma", "ppo"}
+
+
+def test_compare_on_two_processes_gives_the_serial_results(small, tmp_path):
+    from gaitsynth.agents.compare import compare
+
+    a = compare(["garic-thesis", "cma"], "speed", 16000, 2, tmp_path / "a")
+    b = compare(["garic-thesis", "cma"], "speed", 16000, 2, tmp_path / "b", executor="processes",
+                workers=2)  # fmt: skip
+    for name in ("garic-thesis", "cma"):
+        assert a["learners"][name]["curve"] == b["learners"][name]["curve"]
+        assert a["learners"][name]["final_per_seed"] == b["learners"][name]["final_per_seed"]
+
+
+def test_compare_refuses_a_scheduler_with_a_local_cluster(capsys):
+    assert main(["compare", "--scheduler", "tcp://x:1", "--local-cluster", "2"]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
+def test_ppo_tuning_pass_writes_its_table_and_resumes(small, tmp_path, monkeypatch):
+    pytest.importorskip("stable_baselines3")
+    from gaitsynth.agents import ppo_tuning
+
+    monkeypatch.setattr(ppo_tuning, "CANDIDATES", {
+        "sb3-defaults": {}, "rollout-256": {"n_steps": 256, "batch_size": 256}})  # fmt: skip
+    res = ppo_tuning.tune(4096, 1, tmp_path)
+    assert set(res["candidates"]) == {"sb3-defaults", "rollout-256"}
+    assert res["chosen"] in res["candidates"]
+    best = max(res["candidates"].values(), key=lambda x: x["mean"])
+    assert res["candidates"][res["chosen"]]["mean"] == best["mean"]
+    assert "| rollout-256" in (tmp_path / "report.md").read_text()
+    monkeypatch.setattr(ppo_tuning, "run_one", lambda *a: pytest.fail("a finished run reran"))
+    assert ppo_tuning.tune(4096, 1, tmp_path)["chosen"] == res["chosen"]
+
+
+def test_compare_reruns_ppo_whose_settings_changed(small, tmp_path, monkeypatch):
+    import gaitsynth.agents.compare as cmp
+
+    stale = {"budget": 100, "reward": "speed", "settings": {"envs": 16, "n_steps": 2048}}
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "ppo-seed0.json").write_text(json.dumps(stale))
+    assert cmp._done(tmp_path, "ppo", "speed", 100, 0) is None
+    fresh = {**stale, "settings": {"envs": 16, **cmp.ppo.SETTINGS, "policy": "p",
+                                   "torch_threads": 1}}  # fmt: skip
+    (tmp_path / "runs" / "ppo-seed0.json").write_text(json.dumps(fresh))
+    assert cmp._done(tmp_path, "ppo", "speed", 100, 0) == fresh

@@ -14,14 +14,26 @@ import numpy as np
 from gaitsynth.errors import FileFormatError
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+#: read once at import: os.umask can only be read by setting it, which is not thread-safe
+UMASK = _umask()
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> Path:
-    """Write data to path through a temporary file in the same folder and a rename."""
+    """Write data to path through a temporary file in the same folder and a rename; the
+    file gets the permissions a plain open() would give (mkstemp's are 0600)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
+            os.fchmod(fh.fileno(), 0o666 & ~UMASK)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

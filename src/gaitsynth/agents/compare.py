@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
-from gaitsynth.agents import LEARNERS, LearnResult, learn
+from gaitsynth.agents import LEARNERS, LearnResult, learn, ppo
 from gaitsynth.agents.common import (
     EVAL_ROBOTS,
     EVAL_SEED,
@@ -22,21 +22,34 @@ from gaitsynth.agents.common import (
     steps_to,
 )
 from gaitsynth.errors import ConfigError
+from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.viz.plots import save_figure
 
 
-def _run(out: Path, name: str, reward: str, budget: int, seed: int) -> dict[str, Any]:
-    path = out / "runs" / f"{name}-seed{seed}.json"
+def _path(out: Path, name: str, seed: int) -> Path:
+    return out / "runs" / f"{name}-seed{seed}.json"
+
+
+def _done(out: Path, name: str, reward: str, budget: int, seed: int) -> dict[str, Any] | None:
+    """The finished run in OUT/runs, if it is there for this reward and budget (and, for
+    PPO, with today's settings: the tuning pass changed them once)."""
+    path = _path(out, name, seed)
     if path.exists():
         d = json.loads(path.read_text())
         if d.get("budget") == budget and d.get("reward") == reward:
-            return d
+            fixed = ("envs", "policy", "torch_threads")
+            tuned = {k: v for k, v in d["settings"].items() if k not in fixed}
+            if name != "ppo" or tuned == ppo.SETTINGS:
+                return d
+    return None
+
+
+def run_one(name: str, reward: str, budget: int, seed: int) -> dict[str, Any]:
+    """One learner run as the JSON-ready dict kept in OUT/runs (a task for any executor)."""
     res: LearnResult = learn(name, reward, budget, seed)
-    d = {**asdict(res), "budget": budget, "final_reward": res.final_reward}
-    atomic_write_text(path, json.dumps(d, default=float) + "\n")
-    return d
+    return {**asdict(res), "budget": budget, "final_reward": res.final_reward}
 
 
 def summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -63,15 +76,42 @@ def summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def compare(
-    learners: list[str], reward: str, budget: int, seeds: int, out: Path, progress: bool = False
+    learners: list[str],
+    reward: str,
+    budget: int,
+    seeds: int,
+    out: Path,
+    progress: bool = False,
+    *,
+    executor: str = "serial",
+    workers: int = 1,
+    scheduler: str | None = None,
 ) -> dict[str, Any]:
+    """Every (learner, seed) run not already in OUT/runs, on ``executor`` (serial, local
+    processes, a Dask LocalCluster or the Dask cluster at ``scheduler``), then the
+    summary, curves.png, results.json and report.md. A run's result depends on its
+    learner, reward, budget and seed only, so the executor does not change it."""
     unknown = [n for n in learners if n not in LEARNERS]
     if unknown:
         raise ConfigError(f"unknown learners {unknown} (expected {', '.join(LEARNERS)})")
     jobs = [(n, s) for n in learners for s in range(seeds)]
-    runs: dict[str, list[dict[str, Any]]] = {n: [] for n in learners}
-    for n, s in tqdm(jobs, desc="compare", unit="run", disable=not progress):
-        runs[n].append(_run(out, n, reward, budget, s))
+    found = {(n, s): _done(out, n, reward, budget, s) for n, s in jobs}
+    todo = [(n, reward, budget, s) for (n, s), d in found.items() if d is None]
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc="compare", unit="run",
+               disable=not progress)  # fmt: skip
+
+    def finish(task: tuple[Any, ...], d: dict[str, Any]) -> None:
+        n, _, _, s = task
+        atomic_write_text(_path(out, n, s), json.dumps(d, default=float) + "\n")
+        found[(n, s)] = d
+        bar.update(1)
+
+    run_tasks(run_one, todo, finish, executor=executor, workers=workers, scheduler=scheduler)
+    bar.close()
+    runs: dict[str, list[dict[str, Any]]] = {
+        n: [found[(n, s)] for s in range(seeds)]
+        for n in learners  # type: ignore[misc]
+    }
     res: dict[str, Any] = {"reward": reward, "budget": budget, "seeds": seeds}
     final, gaits = evaluate_rule_base(CONSEQUENT_INIT, reward)
     res["untrained"] = {"final_reward": float(np.mean(final)), "gaits": gaits}

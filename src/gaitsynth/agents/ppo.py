@@ -17,7 +17,17 @@ import numpy as np
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_policy
 
 ENVS = 16
+#: what differs from SB3's PPO defaults (n_steps 2048, batch 64, log_std_init 0, ...);
+#: docs/results/ppo-tuning.md has the tuning pass that chose it
 SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256}
+
+
+def _ppo_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
+    """PPO's keyword arguments from a settings dict (log_std_init goes to the policy)."""
+    kw = {k: v for k, v in settings.items() if k != "log_std_init"}
+    if "log_std_init" in settings:
+        kw["policy_kwargs"] = {"log_std_init": settings["log_std_init"]}
+    return kw
 
 
 def _vec_env(reward: str, seed: int, max_steps: int = 1000):
@@ -69,19 +79,29 @@ def _vec_env(reward: str, seed: int, max_steps: int = 1000):
     return HexapodSB3()
 
 
-def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:
-    """PPO for ``budget`` robot-steps (environments seeded 1000 * seed + b)."""
+def learn(
+    reward: str,
+    budget: int,
+    seed: int,
+    progress: bool = False,
+    settings: dict[str, Any] | None = None,
+) -> LearnResult:
+    """PPO for ``budget`` robot-steps (environments seeded 1000 * seed + b); ``settings``
+    replaces SETTINGS (the tuning pass)."""
     import torch
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
 
     torch.set_num_threads(1)
     env = _vec_env(reward, 1000 * seed)
-    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **SETTINGS)
+    settings = SETTINGS if settings is None else settings
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **_ppo_kwargs(settings))
+    model.set_logger(Logger(None, []))  # SB3's default logger makes a folder in /tmp per run
     out = LearnResult("ppo", reward, seed)
-    out.settings = {"envs": ENVS, **SETTINGS, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
+    out.settings = {"envs": ENVS, **settings, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
     policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     done, wall = 0, 0.0
-    for target in checkpoints(budget, ENVS * SETTINGS["n_steps"]):
+    for target in checkpoints(budget, ENVS * settings.get("n_steps", 2048)):
         t0 = time.perf_counter()
         model.learn(total_timesteps=target - done, reset_num_timesteps=False,
                     progress_bar=False)  # fmt: skip

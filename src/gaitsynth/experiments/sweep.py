@@ -31,13 +31,13 @@ import itertools
 import json
 import tomllib
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
 
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError, FileFormatError
+from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import format_validation_error
@@ -215,36 +215,8 @@ def sweep(
         if progress:
             progress(done, len(tasks))
 
-    if todo:
-        if executor == "processes":
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                futs = [pool.submit(run_one, p, s) for p, s in todo]
-                for f in as_completed(futs):
-                    finish(f.result())
-        elif executor in ("local-cluster", "dask"):
-            try:
-                from dask.distributed import Client, LocalCluster
-                from dask.distributed import as_completed as dask_completed
-            except ImportError:
-                raise ConfigError("Dask is not installed: pip install 'gaitsynth[scale]'") from None
-            cluster = None
-            if executor == "local-cluster":
-                cluster = LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                )
-                client = Client(cluster)
-            else:
-                client = Client(scheduler)
-            try:
-                futs = [client.submit(run_one, p, s, pure=False) for p, s in todo]
-                for f in dask_completed(futs):
-                    finish(f.result())
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
-        else:
-            raise ConfigError(f"unknown executor {executor!r}")
+    run_tasks(run_one, todo, lambda _t, row: finish(row), executor=executor, workers=workers,
+              scheduler=scheduler)  # fmt: skip
     rows = read_rows(out)
     wanted = {row_id(p, s) for p, s in tasks}
     rows = [r for r in rows if r["row_id"] in wanted]

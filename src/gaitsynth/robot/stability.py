@@ -117,7 +117,7 @@ def sm_margin(
     Sm in place of the front margin (the thesis's words in 5.2, "the minimum of stability
     margin and kinematic margin").  Support legs: modes -2 / -1 in contact, in the gait.
     Works on a state's (B, n) or a trace's (T, n) arrays."""
-    support = np.isin(mode, (-2, -1)) & contact & ~disabled
+    support = ((mode == -2) | (mode == -1)) & contact & ~disabled
     return np.maximum(critical_margin(sm, tip_x, support, pep), 0.0)
 
 

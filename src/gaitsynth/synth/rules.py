@@ -266,8 +266,8 @@ def leg_memberships(
     sr = np.array([lab.s_right for lab in labels])
     swing_label = np.array([lab.phase == 1 for lab in labels])
     mu = triangular(tip_x[..., None], c, sl, sr)  # (B, n, L)
-    in_stance = np.isin(mode, (-2, -1, 1))[..., None]
-    in_swing = np.isin(mode, (2, 1, -1))[..., None]
+    in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
+    in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
     match = np.where(swing_label, in_swing, in_stance)
     if phase_gated:
         mu = np.where(match, mu, 0.0)

@@ -76,8 +76,8 @@ def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
 
 def modes_from_share(mode: np.ndarray, share: np.ndarray, t21: float, t_21: float) -> np.ndarray:
     """Operation modes wished for by task shares M (section 3.2.2, typos corrected)."""
-    stance = np.isin(mode, (-2, -1))
-    swing = np.isin(mode, (1, 2))
+    stance = (mode == -2) | (mode == -1)  # np.isin costs 100x more here
+    swing = (mode == 1) | (mode == 2)
     out = np.where(stance, np.where(share < t_21, -2, -1), mode)
     out = np.where(swing, np.where(share > t21, 2, 1), out)
     return out.astype(np.int8)

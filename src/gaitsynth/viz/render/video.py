@@ -17,6 +17,7 @@ from mpl_toolkits.mplot3d import proj3d
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from tqdm.auto import tqdm
 
+from gaitsynth.fileio import UMASK
 from gaitsynth.trace import Trace
 from gaitsynth.viz.render.scene import (
     BODY_COLOR,
@@ -175,6 +176,7 @@ def render_video(
             ) as w:
                 for k in it:
                     w.append_data(renderer.draw(int(k)))
+        os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp's 0600 -> a plain file's permissions
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
