@@ -29,13 +29,14 @@ ALLOWED: dict[str, set[str]] = {
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
     "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
     "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
+    "physics": BASE | {"robot", "trace", "runner", "gaits"},  # MuJoCo; gaits: its checks
     "agents": BASE
     | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
     "experiments": BASE
-    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz"},
+    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "physics"},
     "cli": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"agents"},
+    | {"agents", "physics"},
     "__main__": {"cli"},
     "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

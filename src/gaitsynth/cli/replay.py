@@ -31,6 +31,11 @@ def render_cmd(
     fps: Annotated[
         int, typer.Option(metavar="N", max=1000, help="frames per second when playing")
     ] = 20,
+    engine: Annotated[
+        str,
+        typer.Option(metavar="matplotlib|mujoco", help="who draws a GIF or MP4 (mujoco: the "
+                     "physics extra, offscreen through EGL)"),
+    ] = "matplotlib",
 ) -> None:
     """Replay a trace in 3-D: a GIF or MP4 video, or an interactive offline HTML page."""
     from gaitsynth.trace import Trace
@@ -38,6 +43,10 @@ def render_cmd(
     suffix = output.suffix.lower()
     if suffix not in (".gif", ".mp4", ".html"):
         raise ConfigError(f"output {output}: suffix must be .gif, .mp4 or .html")
+    if engine not in ("matplotlib", "mujoco"):
+        raise ConfigError(f"unknown --engine {engine!r} (expected matplotlib or mujoco)")
+    if engine == "mujoco" and suffix == ".html":
+        raise ConfigError("--engine mujoco draws .gif or .mp4; the .html page is plotly's")
     if camera not in ("follow", "fixed"):
         raise ConfigError(f"unknown camera {camera!r} (expected follow or fixed)")
     default = (1200, 650) if suffix == ".html" else (800, 600)
@@ -64,6 +73,10 @@ def render_cmd(
             from gaitsynth.viz.render.web import render_html
 
             render_html(tr, output, **opts)
+        elif engine == "mujoco":
+            from gaitsynth.physics.render import render_mujoco
+
+            render_mujoco(tr, output, progress=progress(), **opts)
         else:
             from gaitsynth.viz.render.video import render_video
 

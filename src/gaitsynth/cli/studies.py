@@ -61,25 +61,16 @@ def sweep_cmd(
     OUT/results.csv; a rerun skips the rows already done."""
     from importlib.resources import files
 
+    from gaitsynth.experiments.parallel import executor_of
     from gaitsynth.experiments.sweep import load_grid, sweep
 
     if seeds < 1:
         raise ConfigError(f"--seeds must be >= 1, got {seeds}")
-    if workers < 1:
-        raise ConfigError(f"--workers must be >= 1, got {workers}")
-    if scheduler and local_cluster:
-        raise ConfigError("give --scheduler or --local-cluster, not both")
-    if local_cluster is not None and local_cluster < 1:
-        raise ConfigError(f"--local-cluster must be >= 1, got {local_cluster}")
+    executor, n = executor_of(workers, local_cluster, scheduler)
     path = Path(grid)
     if grid == "fig5_1":
         path = Path(str(files("gaitsynth") / "data" / "fig5_1.toml"))
     points = load_grid(path)
-    executor, n = "processes", workers
-    if local_cluster:
-        executor, n = "local-cluster", local_cluster
-    elif scheduler:
-        executor = "dask"
     bar = None
     if progress():
         from tqdm.auto import tqdm
@@ -106,7 +97,8 @@ def experiment_cmd(
         typer.Argument(
             metavar="NAME",
             help="fig5_1, fig5_2, fig5_3, fig5_6, fig5_12, all (the five thesis groups), "
-            "or a study: learning, bound, learning_off, margin_settings, consequent_scan",
+            "or a study: learning, bound, learning_off, margin_settings, consequent_scan, "
+            "physics",
         ),
     ],
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(
@@ -150,6 +142,16 @@ def compare_cmd(
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
         "compare-out"
     ),
+    workers: Annotated[
+        int, typer.Option(metavar="N", max=1024, help="local processes (1: in this process)")
+    ] = 1,
+    scheduler: Annotated[
+        str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
+    ] = None,
+    local_cluster: Annotated[
+        int | None,
+        typer.Option(metavar="N", max=1024, help="start a Dask LocalCluster of N workers"),
+    ] = None,
 ) -> None:
     """Learners side by side on one reward: learning curves (PNG), results.json and
     report.md in OUT; each finished run is kept in OUT/runs, so a rerun resumes."""
@@ -165,6 +167,9 @@ def compare_cmd(
     make_reward(reward)
     if budget < 1 or seeds < 1:
         raise ConfigError("--budget and --seeds must be >= 1")
+    from gaitsynth.experiments.parallel import executor_of
+
+    executor, n_workers = executor_of(workers, local_cluster, scheduler)
     if "ppo" in names:
         try:
             import stable_baselines3  # noqa: F401
@@ -175,7 +180,8 @@ def compare_cmd(
             ) from None
     from gaitsynth.agents.compare import compare
 
-    res = compare(names, reward, budget, seeds, out, progress=progress())
+    res = compare(names, reward, budget, seeds, out, progress=progress(), executor=executor,
+                  workers=n_workers, scheduler=scheduler)  # fmt: skip
     for name, x in res["learners"].items():
         s90 = x["steps_to_90"]
         print(f"{name:13s} final {x['final_reward']:+.4f}  to 90 %: {s90}  gait {x['gait']}")

@@ -22,91 +22,23 @@ from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 
 
-@app.command("run")
-def run_cmd(
-    controller: Annotated[
-        str, typer.Option(metavar="NAME", help="gait controller: tripod, tetrapod or wave")
-    ] = "tripod",
-    terrain: Annotated[
-        str,
-        typer.Option(
-            metavar="flat|rough|PATH",
-            help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
-        ),
-    ] = "flat",
-    terrain_seed: Annotated[
-        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the rough terrain")
-    ] = 0,
-    steps: Annotated[
-        int, typer.Option(metavar="N", max=MAX_STEPS, help="number of time steps")
-    ] = 2000,
-    seed: Annotated[
-        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the run (controller randomness)")
-    ] = 0,
-    disable_leg: Annotated[
-        list[str] | None,
-        typer.Option(
-            metavar="LEG[@STEP]",
-            help="leg lost from the start, or from a step: LEG or LEG@STEP; repeatable",
-        ),
-    ] = None,
-    manipulator: Annotated[
-        str | None,
-        typer.Option(
-            metavar="LEG[@STEP]", help="leg held in a swing pose as a manipulator: LEG[@STEP]"
-        ),
-    ] = None,
-    posture: Annotated[
-        str | None,
-        typer.Option(
-            metavar="normal|lowered", help="normal or lowered (default: lowered off flat ground)"
-        ),
-    ] = None,
-    robot: Annotated[
-        Path | None,
-        typer.Option(metavar="FILE", help="robot configuration JSON (default: built-in hexapod)"),
-    ] = None,
-    out: Annotated[
-        Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")
-    ] = Path("out"),
-    plots: Annotated[bool, typer.Option(help="write the plots (PNG and SVG)")] = True,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
-    ] = False,
-    model: Annotated[
-        Path | None,
-        typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
-    ] = None,
-    member: Annotated[
-        int,
-        typer.Option(metavar="K", max=MAX_ROBOTS, help="which robot of a multi-seed checkpoint"),
-    ] = 0,
-    learn: Annotated[
-        bool, typer.Option(help="keep learning while walking (--controller synth)")
-    ] = True,
-    search_holes: Annotated[
-        bool,
-        typer.Option(
-            help="a fixed gait's foot that finds no ground searches behind the hole "
-            "(the synthesizer's is set in its model)"
-        ),
-    ] = False,
-    stroke: Annotated[
-        float | None,
-        typer.Option(
-            metavar="M",
-            help="a fixed gait's stroke in m, ending at the AEP (default: the robot's Sd)",
-        ),
-    ] = None,
-) -> None:
-    """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
-    summary.json and plots into OUT."""
-    from gaitsynth.analysis import summarise
+def setup_walk(
+    controller: str,
+    terrain: str,
+    terrain_seed: int,
+    disable_leg: list[str] | None,
+    manipulator: str | None,
+    posture: str | None,
+    robot: Path | None,
+    model: Path | None,
+    member: int,
+    learn: bool,
+    search_holes: bool,
+    stroke: float | None,
+) -> tuple[Any, Simulator]:
+    """The controller and the simulator that `run` and `physics` walk, from their options."""
     from gaitsynth.gaits import FixedGaitController
-    from gaitsynth.runner import run
 
-    if steps < 0:
-        raise ConfigError(f"--steps must be >= 0, got {steps}")
     if controller not in (*FIXED, "synth"):
         raise ConfigError(
             f"unknown controller {controller!r} (expected one of {', '.join(FIXED)}, synth)"
@@ -142,6 +74,112 @@ def run_cmd(
         terrain=ground,
         events=tuple(events),
     )
+    return ctrl, sim
+
+
+#: options shared by `run` and `physics`
+ControllerOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="NAME", help="gait controller: tripod, tetrapod, wave, or synth (with --model)"
+    ),
+]
+TerrainOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="flat|rough|PATH",
+        help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
+    ),
+]
+TerrainSeedOpt = Annotated[
+    int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the rough terrain")
+]
+StepsOpt = Annotated[int, typer.Option(metavar="N", max=MAX_STEPS, help="number of time steps")]
+SeedOpt = Annotated[
+    int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the run (controller randomness)")
+]
+DisableLegOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        metavar="LEG[@STEP]",
+        help="leg lost from the start, or from a step: LEG or LEG@STEP; repeatable",
+    ),
+]
+ManipulatorOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="LEG[@STEP]", help="leg held in a swing pose as a manipulator: LEG[@STEP]"
+    ),
+]
+PostureOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="normal|lowered", help="normal or lowered (default: lowered off flat ground)"
+    ),
+]
+RobotOpt = Annotated[
+    Path | None,
+    typer.Option(metavar="FILE", help="robot configuration JSON (default: built-in hexapod)"),
+]
+OutOpt = Annotated[Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")]
+PlotsOpt = Annotated[bool, typer.Option(help="write the plots (PNG and SVG)")]
+AsJsonOpt = Annotated[
+    bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
+]
+ModelOpt = Annotated[
+    Path | None,
+    typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
+]
+MemberOpt = Annotated[
+    int,
+    typer.Option(metavar="K", max=MAX_ROBOTS, help="which robot of a multi-seed checkpoint"),
+]
+LearnOpt = Annotated[bool, typer.Option(help="keep learning while walking (--controller synth)")]
+SearchHolesOpt = Annotated[
+    bool,
+    typer.Option(
+        help="a fixed gait's foot that finds no ground searches behind the hole "
+        "(the synthesizer's is set in its model)"
+    ),
+]
+StrokeOpt = Annotated[
+    float | None,
+    typer.Option(
+        metavar="M",
+        help="a fixed gait's stroke in m, ending at the AEP (default: the robot's Sd)",
+    ),
+]
+
+
+@app.command("run")
+def run_cmd(
+    controller: ControllerOpt = "tripod",
+    terrain: TerrainOpt = "flat",
+    terrain_seed: TerrainSeedOpt = 0,
+    steps: StepsOpt = 2000,
+    seed: SeedOpt = 0,
+    disable_leg: DisableLegOpt = None,
+    manipulator: ManipulatorOpt = None,
+    posture: PostureOpt = None,
+    robot: RobotOpt = None,
+    out: OutOpt = Path("out"),
+    plots: PlotsOpt = True,
+    as_json: AsJsonOpt = False,
+    model: ModelOpt = None,
+    member: MemberOpt = 0,
+    learn: LearnOpt = True,
+    search_holes: SearchHolesOpt = False,
+    stroke: StrokeOpt = None,
+) -> None:
+    """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
+    summary.json and plots into OUT."""
+    from gaitsynth.analysis import summarise
+    from gaitsynth.runner import run
+
+    if steps < 0:
+        raise ConfigError(f"--steps must be >= 0, got {steps}")
+    ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
+                           robot, model, member, learn, search_holes, stroke)  # fmt: skip
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
     result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
     trace = result.traces[0]

@@ -31,6 +31,7 @@ from gaitsynth.experiments import (
     learning,
     learning_off,
     margin_settings,
+    physics,
 )
 from gaitsynth.fileio import atomic_write_text
 
@@ -75,6 +76,12 @@ EXPERIMENTS: dict[str, Experiment] = {
     "bound": Experiment(
         "Study: what the learnable consequents can reach, CMA-ES",
         bound.bound,
+        thesis=False,
+    ),
+    "physics": Experiment(
+        "Study: the kinematic model's promises on MuJoCo physics, flat and rough ground",
+        physics.physics_study,
+        uses_terrains=True,
         thesis=False,
     ),
     "consequent_scan": Experiment(

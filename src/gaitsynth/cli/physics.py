@@ -1,0 +1,157 @@
+"""``gaitsynth physics``: walk a controller on MuJoCo physics beside its kinematic plan."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from gaitsynth.cli.common import app, dump, progress
+from gaitsynth.cli.walk import (
+    AsJsonOpt,
+    ControllerOpt,
+    DisableLegOpt,
+    LearnOpt,
+    ManipulatorOpt,
+    MemberOpt,
+    ModelOpt,
+    PlotsOpt,
+    PostureOpt,
+    RobotOpt,
+    SearchHolesOpt,
+    SeedOpt,
+    StepsOpt,
+    StrokeOpt,
+    TerrainOpt,
+    TerrainSeedOpt,
+    setup_walk,
+)
+from gaitsynth.errors import ConfigError, FileFormatError
+from gaitsynth.fileio import atomic_write_text
+
+
+def load_physics_config(path: Path | None):  # noqa: ANN201 - PhysicsConfig, lazily imported
+    from pydantic import ValidationError
+
+    from gaitsynth.physics import PhysicsConfig
+    from gaitsynth.robot.config import format_validation_error
+
+    if path is None:
+        return PhysicsConfig()
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise FileFormatError(f"physics configuration {path}: no such file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, IsADirectoryError) as exc:
+        raise FileFormatError(f"physics configuration {path}: not valid JSON ({exc})") from None
+    try:
+        return PhysicsConfig.model_validate(data)
+    except ValidationError as exc:
+        msg = format_validation_error(exc)
+        raise ConfigError(f"physics configuration {path}: {msg}") from None
+
+
+@app.command("physics")
+def physics_cmd(
+    controller: ControllerOpt = "tripod",
+    terrain: TerrainOpt = "flat",
+    terrain_seed: TerrainSeedOpt = 0,
+    steps: StepsOpt = 2000,
+    seed: SeedOpt = 0,
+    disable_leg: DisableLegOpt = None,
+    manipulator: ManipulatorOpt = None,
+    posture: PostureOpt = None,
+    robot: RobotOpt = None,
+    out: Annotated[
+        Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")
+    ] = Path("physics-out"),
+    plots: PlotsOpt = True,
+    as_json: AsJsonOpt = False,
+    model: ModelOpt = None,
+    member: MemberOpt = 0,
+    learn: LearnOpt = False,
+    search_holes: SearchHolesOpt = False,
+    stroke: StrokeOpt = None,
+    physics: Annotated[
+        Path | None,
+        typer.Option(metavar="FILE", help="physics settings JSON (masses, friction, gains)"),
+    ] = None,
+) -> None:
+    """Walk a controller on MuJoCo physics: the kinematic plan's joint angles tracked by
+    position servos, the controller seeing MuJoCo's foot contacts. Prints the kinematic
+    and physical distances, falls, tilt, foot slip and contact agreement; writes the
+    physical trace (trace.npz, the usual format), summary.json and plots into OUT."""
+    from gaitsynth.analysis import summarise
+    from gaitsynth.physics.walk import mujoco_module, walk
+
+    if steps < 1:
+        raise ConfigError(f"--steps must be >= 1, got {steps}")
+    config = load_physics_config(physics)
+    mujoco_module()
+    options = (controller, terrain, terrain_seed, disable_leg, manipulator, posture, robot, model,
+               member, learn, search_holes, stroke)  # fmt: skip
+    ctrl, sim = setup_walk(*options)
+    extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed, "engine": "mujoco"}
+    reference, _ = setup_walk(*options)  # the same controller, for the kinematic run alone
+    res = walk(sim, ctrl, steps, config, seed=seed, progress=progress(), extra_config=extra,
+               reference=reference)  # fmt: skip
+    trace = res.trace
+    if trace is None:  # walk records by default
+        raise RuntimeError("the physics walk recorded no trace")
+    out.mkdir(parents=True, exist_ok=True)
+    trace.save(out / "trace.npz")
+    summary = {"controller": controller, "terrain": terrain, "terrain_seed": terrain_seed,
+               **res.summary()}  # fmt: skip
+    summary["gait"] = summarise(trace)["gait"]
+    atomic_write_text(out / "summary.json", dump(summary) + "\n")
+    if plots:
+        from gaitsynth.viz.plots import save_run_plots
+
+        save_run_plots(trace, out)
+    if as_json:
+        print(json.dumps(summary, default=float))
+    else:
+        print(
+            f"{controller} on {terrain} (physics): kinematic {res.kinematic_distance:.3f} m, "
+            f"physics {res.physics_distance:.3f} m (ratio {res.ratio:.3f}), "
+            f"fell {res.fell}, max tilt {res.max_tilt_deg:.1f} deg, "
+            f"foot slip {1000 * res.mean_foot_slip:.2f} mm/step, "
+            f"contact agreement {res.contact_agreement:.3f}"
+        )
+        print(f"wrote {out}/trace.npz, summary.json" + (" and plots" if plots else ""))
+
+
+@app.command("dynamics")
+def dynamics_cmd(
+    steps: Annotated[
+        int, typer.Option(metavar="N", min=50, max=100_000, help="control steps of the walk")
+    ] = 1200,
+    seconds: Annotated[
+        float, typer.Option(metavar="S", min=1.0, max=600.0, help="seconds of body tracking")
+    ] = 6.0,
+    as_json: AsJsonOpt = False,
+    physics: Annotated[
+        Path | None,
+        typer.Option(metavar="FILE", help="physics settings JSON (masses, friction, gains)"),
+    ] = None,
+) -> None:
+    """Check the section-3.1 dynamics against MuJoCo: predicted stance joint torques on a
+    slow tripod walk (torque_rel_rms) and a computed-torque controller tracking a body
+    sway on six feet (tracking_rms_m)."""
+    from gaitsynth.physics.walk import mujoco_module
+
+    config = load_physics_config(physics)
+    mujoco_module()
+    from gaitsynth.physics.validate import torque_check, tracking_check
+
+    res = {**torque_check(steps, config), **tracking_check(seconds, config)}
+    if as_json:
+        print(json.dumps(res))
+    else:
+        print(
+            f"stance torques: relative rms error {res['torque_rel_rms']:.3f} (internal forces "
+            f"alone {res['internal_rel_rms']:.3f}); body tracking: rms "
+            f"{1000 * res['tracking_rms_m']:.2f} mm"
+        )

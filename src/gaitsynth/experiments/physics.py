@@ -1,0 +1,166 @@
+"""Study: the kinematic model's promises against MuJoCo physics (issue 13).
+
+Flat ground: the fixed tripod, tetrapod and wave, and ``seeds`` synthesizers trained for
+speed (3 sessions x 2000 steps, then walking with learning off, exploration on); rough
+ground: ``terrains`` seeded courses, lowered posture, R1 lost at step 500, the fixed
+tripod and the synthesizers (member k on course k mod seeds). Each walk runs twice with
+the same controller settings and seed: on the kinematic simulator alone (the promise)
+and tracked on physics; the report sets distance, falls, tilt, foot slip and contact
+agreement side by side."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.experiments.common import synthesizer
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
+from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
+from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
+from gaitsynth.synth.training import train
+from gaitsynth.viz.plots import gait_diagram, save_figure
+
+STEPS = 2000
+LOST_AT = 500
+RATIO_BAND = (0.85, 1.15)
+
+
+def _row(name: str, r: PhysicsRun, **more: Any) -> dict[str, Any]:
+    return {"controller": name, **more, **r.summary(), "distance_ratio": r.ratio}
+
+
+def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    ratio = np.array([r["distance_ratio"] for r in rows], dtype=float)
+    return {
+        "runs": len(rows),
+        "kinematic_distance": float(np.mean([r["kinematic_distance"] for r in rows])),
+        "physics_distance": float(np.mean([r["physics_distance"] for r in rows])),
+        "ratio_median": float(np.nanmedian(ratio)),
+        "ratio_min": float(np.nanmin(ratio)),
+        "ratio_max": float(np.nanmax(ratio)),
+        "in_band": int(np.sum((ratio >= RATIO_BAND[0]) & (ratio <= RATIO_BAND[1]))),
+        "no_fall": int(sum(not r["fell"] for r in rows)),
+        "max_tilt_deg": float(max(r["max_tilt_deg"] for r in rows)),
+        "mean_foot_slip_mm": 1000 * float(np.mean([r["mean_foot_slip"] for r in rows])),
+        "contact_agreement": float(np.mean([r["contact_agreement"] for r in rows])),
+    }
+
+
+def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    mujoco_module()
+    trained = synthesizer(seeds)
+    train(trained, 3, 2000)
+    ckpt = save_checkpoint(trained, out / "synthesizers.npz")
+
+    def synth(k: int):
+        # as `gaitsynth run --controller synth --no-learn` walks it: the GMM's exploration
+        # on (without it most trained robots stand in deadlocks: docs/results/learning.md)
+        return load_checkpoint(ckpt, learn=False, explore=True, member=k % seeds)
+
+    flat: list[dict[str, Any]] = []
+    for gait in ("tripod", "tetrapod", "wave"):
+        r = walk(Simulator(), FixedGaitController(gait), STEPS, reference=FixedGaitController(gait))
+        flat.append(_row(gait, r))
+        if gait == "tripod":
+            save_figure(gait_diagram(r.trace), out / "tripod_physics_gait.png")
+    for k in range(seeds):
+        r = walk(Simulator(), synth(k), STEPS, reference=synth(k), seed=k)
+        flat.append(_row("synthesizer", r, member=k))
+        if k == 0:
+            save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
+    rough: list[dict[str, Any]] = []
+    lowered = SimulatorConfig(posture="lowered")
+    lost = (LegEvent(leg="R1", step=LOST_AT),)
+    for c in range(terrains):
+        sim = Simulator(terrain=generate_rough_terrain(c), config=lowered, events=lost)
+        r = walk(sim, FixedGaitController("tripod"), STEPS,
+                 reference=FixedGaitController("tripod"))  # fmt: skip
+        rough.append(_row("tripod", r, course=c))
+        r = walk(sim, synth(c), STEPS, reference=synth(c), seed=c)
+        rough.append(_row("synthesizer", r, course=c, member=c % seeds))
+    res: dict[str, Any] = {
+        "steps": STEPS,
+        "flat": flat,
+        "rough": rough,
+        "summary": {
+            "flat": {n: _group([r for r in flat if r["controller"] == n])
+                     for n in ("tripod", "tetrapod", "wave", "synthesizer")},
+            "rough": {n: _group([r for r in rough if r["controller"] == n])
+                      for n in ("tripod", "synthesizer")},
+        },
+    }  # fmt: skip
+    return res, report(res, seeds, terrains)
+
+
+def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
+    head = (
+        "| controller | runs | kinematic distance (m, mean) | physics distance (m, mean) | "
+        "physics / kinematic: median [min, max] | in [0.85, 1.15] | no fall | max tilt (deg) "
+        "| foot slip (mm/step) | contact agreement |"
+    )
+    md = [
+        f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
+        "and once tracked on MuJoCo (position servos on the joints; the controller sees "
+        'MuJoCo\'s foot contacts; settings in docs/decisions.md, "Physics"). '
+        f"Synthesizers: {seeds} seeds trained for speed (3 x 2000 steps), then walking with "
+        "learning off and the GMM's exploration on (as `gaitsynth run --controller synth "
+        "--no-learn` walks; the same noise sequence in both runs). A ratio is not "
+        "meaningful where the kinematic run itself stands (distance near 0).",
+        "",
+        "## Flat ground",
+        "",
+        head,
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+
+    def line(name: str, g: dict[str, Any]) -> str:
+        return (
+            f"| {name} | {g['runs']} | {g['kinematic_distance']:.2f} | "
+            f"{g['physics_distance']:.2f} | {g['ratio_median']:.3f} [{g['ratio_min']:.3f}, "
+            f"{g['ratio_max']:.3f}] | {g['in_band']}/{g['runs']} | {g['no_fall']}/{g['runs']} | "
+            f"{g['max_tilt_deg']:.1f} | {g['mean_foot_slip_mm']:.2f} | "
+            f"{g['contact_agreement']:.3f} |"
+        )
+
+    for n, g in res["summary"]["flat"].items():
+        md.append(line(n, g))
+    md += [
+        "",
+        f"## Rough ground: {terrains} courses, lowered posture, R1 lost at step {LOST_AT}",
+        "",
+        head,
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for n, g in res["summary"]["rough"].items():
+        md.append(line(n, g))
+    md += ["", "Per run (flat, synthesizers):", "",
+           "| member | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
+           "|---|---|---|---|---|---|"]  # fmt: skip
+    for r in res["flat"]:
+        if r["controller"] == "synthesizer":
+            fell = f"yes ({r['first_fall_step']})" if r["fell"] else "no"
+            md.append(f"| {r['member']} | {r['kinematic_distance']:.2f} | "
+                      f"{r['physics_distance']:.2f} | {r['distance_ratio']:.3f} | {fell} | "
+                      f"{r['max_tilt_deg']:.1f} |")  # fmt: skip
+    md += [
+        "",
+        "Per run (rough):",
+        "",
+        "| course | controller | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in res["rough"]:
+        fell = f"yes ({r['first_fall_step']})" if r["fell"] else "no"
+        md.append(
+            f"| {r['course']} | {r['controller']} | {r['kinematic_distance']:.2f} | "
+            f"{r['physics_distance']:.2f} | {r['distance_ratio']:.3f} | {fell} | "
+            f"{r['max_tilt_deg']:.1f} |"
+        )
+    md += ["", "![tripod on physics](tripod_physics_gait.png)",
+           "![synthesizer on physics](synth_physics_gait.png)"]  # fmt: skip
+    return md

@@ -1,0 +1,50 @@
+"""Physical parameters of the MuJoCo model (docs/decisions.md, "Physics", argues each).
+
+The thesis (section 3.1) derives the dynamics without numbers; these make a robot of
+the kinematic model's size (body 1.1 x 0.3 m, legs 0.06 + 0.20 + 0.28 m) that its
+position servos carry with small tracking errors."""
+
+from __future__ import annotations
+
+from pydantic import BaseModel, Field, model_validator
+
+from gaitsynth.errors import STRICT
+
+
+class PhysicsConfig(BaseModel):
+    """Masses (kg), friction, servo gains and the physics time step (s)."""
+
+    model_config = STRICT
+
+    body_mass: float = Field(8.0, gt=0, le=1000, description="body (trunk) mass, kg")
+    body_thickness: float = Field(0.08, gt=0, le=1, description="body box height, m")
+    coxa_mass: float = Field(0.10, gt=0, le=100, description="coxa link mass, kg")
+    femur_mass: float = Field(0.30, gt=0, le=100, description="femur link mass, kg")
+    tibia_mass: float = Field(0.20, gt=0, le=100, description="tibia link mass (with foot), kg")
+    link_radius: float = Field(0.02, gt=0, le=0.5, description="capsule radius of the links, m")
+    foot_radius: float = Field(0.02, gt=0, le=0.5, description="foot sphere radius, m")
+    friction: float = Field(1.0, gt=0, le=10, description="sliding friction foot-ground (mu)")
+    kp: float = Field(600.0, gt=0, le=1e6, description="position servo stiffness, N m / rad")
+    kv: float = Field(12.0, ge=0, le=1e5, description="position servo damping, N m s / rad")
+    max_torque: float = Field(60.0, gt=0, le=1e5, description="servo torque limit, N m")
+    joint_damping: float = Field(0.5, ge=0, le=1e4, description="passive joint damping")
+    contact_tolerance: float = Field(
+        0.005, ge=0, le=0.1,
+        description="a foot that comes within this of the ground touches it (a foot "
+        "switch's travel), m",
+    )  # fmt: skip
+    contact_release: float = Field(
+        0.015, ge=0, le=0.1,
+        description="a touching foot lets go only beyond this (the switch's hysteresis), m",
+    )  # fmt: skip
+    timestep: float = Field(0.002, gt=0, le=0.05, description="MuJoCo time step, s")
+    joint_margin_deg: float = Field(
+        15.0, ge=0, le=90, description="joint ranges: the working space's IK extent +- this, deg"
+    )
+    settle_s: float = Field(0.5, ge=0, le=10, description="time held in the start pose, s")
+
+    @model_validator(mode="after")
+    def _check(self) -> PhysicsConfig:
+        if self.contact_release < self.contact_tolerance:
+            raise ValueError("contact_release must be at least contact_tolerance")
+        return self

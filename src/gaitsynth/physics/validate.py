@@ -1,0 +1,207 @@
+"""``gaitsynth dynamics``: the section-3.1 code (``gaitsynth.physics.dynamics``) checked
+against MuJoCo.
+
+* ``torque_check``: a slow tripod walk on position servos; at every control step the
+  stance legs' joint torques predicted from the measured pose (joint angles, body
+  orientation, which feet touch) by the force distribution without internal forces
+  and the static leg balance, against the servos' forces in MuJoCo:
+  ``torque_rel_rms`` = rms(predicted - MuJoCo) / rms(MuJoCo) over those joints.
+* ``tracking_check``: torque actuators driven by the computed-torque law (eq. 3.38 with
+  eq. 3.36's PD-corrected body acceleration) at every physics step, all six feet on
+  flat ground, the body commanded along a slow sway in x and z, level:
+  ``tracking_rms_m`` = rms distance of the body from its command."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.config import PhysicsConfig
+from gaitsynth.physics.dynamics import (
+    G,
+    LinkMasses,
+    _point,
+    computed_torque,
+    distribute,
+    grasp_map,
+    joint_torques,
+    leg_gravity_torques,
+    leg_jacobian,
+)
+from gaitsynth.physics.walk import PhysicsWorld, stance_targets
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.kinematics import forward_kinematics
+from gaitsynth.robot.simulator import Simulator
+
+
+def _state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measured joint angles (n, 3), body rotation (3, 3), body position (3,)."""
+    d = world.data
+    q = d.qpos[world.qadr.ravel()].reshape(-1, 3)
+    return q, d.xmat[world.torso].reshape(3, 3).copy(), d.xpos[world.torso].copy()
+
+
+def _loaded(world: PhysicsWorld) -> np.ndarray:
+    """(n,) feet with an active MuJoCo contact (penetration), i.e. carrying load."""
+    on = np.zeros(len(world.foot), dtype=bool)
+    d = world.data
+    for c in d.contact[: d.ncon] if d.ncon else ():
+        for g in (int(c.geom1), int(c.geom2)):
+            hit = np.flatnonzero(world.foot == g)
+            if hit.size and c.dist < 0:
+                on[hit[0]] = True
+    return on
+
+
+def _feet_and_cog(
+    robot: RobotConfig,
+    q: np.ndarray,
+    rot: np.ndarray,
+    pos: np.ndarray,
+    links: LinkMasses,
+    p: PhysicsConfig,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Feet (n, 3) relative to the whole robot's CoG in world axes, that CoG, and the
+    total mass, from our kinematics and the measured pose."""
+    side = robot.sides().astype(float)
+    origin = np.concatenate(
+        [robot.foot_xy_offset(), np.full((robot.n_legs, 1), -robot.hip_height)], 1
+    )
+    tips_b = forward_kinematics(robot, q[None])[0] + origin
+    total, moment = p.body_mass, p.body_mass * pos
+    for (a1, a2, a3), m in zip(links.points, links.masses, strict=True):
+        pts, _ = _point(robot, q, side, a1, a2, a3)
+        world_pts = (pts + origin) @ rot.T + pos
+        total += m * robot.n_legs
+        moment = moment + m * world_pts.sum(axis=0)
+    cog = moment / total
+    return tips_b @ rot.T + pos - cog, cog, total
+
+
+def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None) -> dict[str, Any]:
+    """Predicted against MuJoCo's stance joint torques on a slow tripod walk (swing and
+    lift at 0.05 m/s). MuJoCo's servo torques are averaged over each 0.05 s control
+    step (a torque sensor read at the control rate); the instantaneous ones, at the
+    step's end, are reported beside. ``internal_rel_rms``: the part of the error that
+    internal forces make (MuJoCo's foot forces, recovered from its torques, less their
+    projection on G's row space), which no distribution without them can predict."""
+    import mujoco
+
+    p = physics or PhysicsConfig()
+    robot = RobotConfig(swing_speed=0.05, vertical_speed=0.05)
+    sim = Simulator(robot=robot)
+    world = PhysicsWorld(sim, p)
+    links = LinkMasses.of(robot, p)
+    ctrl = FixedGaitController("tripod")
+    plan = sim.reset(ctrl.initial_tip_x(sim, 1, np.random.default_rng(0)))
+    ctrl.reset(sim, plan)
+    world.place(plan.tip[0], 0.0)
+    world.advance(plan.tip[0], p.settle_s)
+    contact, _ = world.contacts()
+    pred, meas, inst, no_int, loads = [], [], [], [], []
+    for _ in range(steps):
+        seen = replace(plan, contact=contact[None] & ~plan.disabled)
+        plan = sim.step(seen, ctrl.act(seen).modes)
+        world.target = world.targets_of(stance_targets(sim, plan))
+        world.data.ctrl[:] = world.target.ravel()
+        mean_force = np.zeros(world.model.nu)
+        for _ in range(world.substeps):
+            mujoco.mj_step(world.model, world.data)
+            mean_force += world.data.actuator_force / world.substeps
+        contact, _ = world.contacts(contact)
+        q, rot, pos = _state(world)
+        loaded = _loaded(world)
+        if loaded.sum() < 3:
+            continue
+        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
+        forces = np.zeros((robot.n_legs, 3))
+        try:
+            forces[loaded] = distribute(feet[loaded], np.array([0, 0, mass * G, 0, 0, 0]))
+        except ValueError:  # the loaded feet in a line
+            continue
+        tau = joint_torques(robot, q, forces, links, rot)
+        act = mean_force.reshape(-1, 3)
+        # MuJoCo's foot forces from its torques, and their part without internal forces
+        jac, grav = leg_jacobian(robot, q), leg_gravity_torques(robot, q, links, rot)
+        f_meas = np.zeros((robot.n_legs, 3))
+        for i in np.flatnonzero(loaded):
+            f_meas[i] = rot @ np.linalg.solve(-jac[i].T, act[i] - grav[i])
+        g = grasp_map(feet[loaded])
+        f_wrench = (np.linalg.pinv(g) @ (g @ f_meas[loaded].ravel())).reshape(-1, 3)
+        f_proj = np.zeros_like(f_meas)
+        f_proj[loaded] = f_wrench
+        pred.append(tau[loaded])
+        meas.append(act[loaded])
+        inst.append(world.data.actuator_force.reshape(-1, 3)[loaded])
+        no_int.append(joint_torques(robot, q, f_proj, links, rot)[loaded])
+        loads.append(int(loaded.sum()))
+    pr, me, mi, ni = (np.concatenate(a) for a in (pred, meas, inst, no_int))
+
+    def rel(a: np.ndarray, b: np.ndarray) -> float:
+        return float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(b**2)))
+
+    return {
+        "torque_rel_rms": rel(pr, me),
+        "torque_rel_rms_per_joint": [rel(pr[:, j], me[:, j]) for j in range(3)],
+        "torque_rel_rms_instantaneous": rel(pr, mi),
+        "internal_rel_rms": rel(ni, me),
+        "torque_rms_nm": float(np.sqrt(np.mean(me**2))),
+        "torque_samples": int(pr.size),
+        "mean_loaded_feet": float(np.mean(loads)),
+    }
+
+
+def tracking_check(seconds: float = 6.0, physics: PhysicsConfig | None = None,
+                   amplitude: tuple[float, float] = (0.03, 0.02), period: float = 2.0,
+                   kp: float = 400.0, kv: float = 40.0) -> dict[str, Any]:  # fmt: skip
+    """The computed-torque law tracking a body sway on six feet (torque actuators)."""
+    import mujoco
+
+    p = physics or PhysicsConfig()
+    robot = RobotConfig()
+    sim = Simulator(robot=robot)
+    world = PhysicsWorld(sim, p, actuators="motor")
+    links = LinkMasses.of(robot, p)
+    tip = np.zeros((robot.n_legs, 3))
+    tip[:, 2] = sim.ground_z(np.zeros((1, robot.n_legs)), np.zeros(1))[0]
+    world.place(tip, 0.0)
+    m, d = world.model, world.data
+    h0 = robot.height("normal")
+    bl, bw, bt = robot.body_length, robot.body_width, p.body_thickness
+    mb = p.body_mass
+    inertia = mb / 12 * np.diag([bw**2 + bt**2, bl**2 + bt**2, bl**2 + bw**2])
+    w = 2 * np.pi / period
+    errs, start, xs = [], None, []
+    n = int(round(seconds / p.timestep))
+    for k in range(n):
+        t = k * p.timestep
+        x_d = np.array([amplitude[0] * np.sin(w * t), 0.0, h0 + amplitude[1] * np.sin(w * t)])
+        v_d = np.array([amplitude[0] * w * np.cos(w * t), 0.0, amplitude[1] * w * np.cos(w * t)])
+        a_d = -(w**2) * (x_d - [0.0, 0.0, h0])
+        q, rot, pos = _state(world)
+        vel = d.qvel[:3].copy()
+        omega = d.qvel[3:6].copy()  # free joint: angular velocity in the body frame
+        acc = a_d + kv * (v_d - vel) + kp * (x_d - pos)  # eq. 3.36
+        # level: the rotation error as the axis-angle of rot (small angles: vee(R - R^T)/2)
+        err_r = 0.5 * np.array(
+            [rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]]
+        )
+        ang = -kp * err_r - kv * (rot @ omega)
+        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
+        tau, _ = computed_torque(robot, q, feet, np.ones(robot.n_legs, bool), mass,
+                                 rot @ inertia @ rot.T, acc, ang, links, rot)  # fmt: skip
+        d.ctrl[:] = np.clip(tau.ravel(), -p.max_torque, p.max_torque)
+        mujoco.mj_step(m, d)
+        if t >= 0.5:
+            start = start or k
+            errs.append(np.linalg.norm(d.xpos[world.torso] - x_d))
+            xs.append(d.xpos[world.torso].copy())
+    e, xs_ = np.array(errs), np.array(xs)
+    travel = (xs_.max(axis=0) - xs_.min(axis=0))[[0, 2]]
+    return {"tracking_rms_m": float(np.sqrt(np.mean(e**2))), "tracking_max_m": float(e.max()),
+            "body_travel_xz_m": [float(v) for v in travel],
+            "tracking_seconds": seconds, "sway_amplitude_m": list(amplitude),
+            "sway_period_s": period}  # fmt: skip

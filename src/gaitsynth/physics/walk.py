@@ -1,0 +1,279 @@
+"""Walk any controller on MuJoCo physics: the kinematic simulator plans each step (the
+controller deciding modes from the *physical* foot contacts), inverse kinematics turns
+the planned tips into joint targets, position servos track them for ``dt`` of physics.
+
+The kinematic plan's promises against physics: distance walked, falls (body tilt over
+30 deg or the body touching the ground), foot slip and contact agreement."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from gaitsynth.errors import ConfigError
+from gaitsynth.physics.config import PhysicsConfig
+from gaitsynth.physics.mjcf import build_mjcf
+from gaitsynth.robot.controller import Controller
+from gaitsynth.robot.kinematics import inverse_kinematics
+from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.stability import support_geometry
+from gaitsynth.runner import run
+from gaitsynth.trace import Recorder, Trace
+
+FALL_TILT_DEG = 30.0
+
+
+def mujoco_module() -> Any:
+    """The mujoco package, or a ConfigError saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise ConfigError("physics needs MuJoCo: pip install 'gaitsynth[physics]'") from None
+    return mujoco
+
+
+@dataclass
+class PhysicsRun:
+    """Figures of one physics walk, and its trace (physical tips, contacts, body x)."""
+
+    kinematic_distance: float  #: the kinematic model alone (a separate run), else the plan
+    physics_distance: float
+    plan_distance: float  #: the kinematic plan tracked in physics (it waits for contacts)
+    fell: bool
+    max_tilt_deg: float
+    mean_foot_slip: float  #: m per step, feet in contact at both ends of the step
+    contact_agreement: float  #: share of active leg-steps, MuJoCo contact == planned
+    steps: int
+    wall_s: float
+    trace: Trace | None = None
+    first_fall_step: int | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ratio(self) -> float:
+        k = self.kinematic_distance
+        return self.physics_distance / k if abs(k) > 1e-9 else float("nan")
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "kinematic_distance": self.kinematic_distance,
+            "physics_distance": self.physics_distance,
+            "plan_distance": self.plan_distance,
+            "distance_ratio": self.ratio,
+            "fell": self.fell,
+            "first_fall_step": self.first_fall_step,
+            "max_tilt_deg": self.max_tilt_deg,
+            "mean_foot_slip": self.mean_foot_slip,
+            "contact_agreement": self.contact_agreement,
+            "steps": self.steps,
+            "wall_s": self.wall_s,
+        }
+
+
+class PhysicsWorld:
+    """One robot in MuJoCo: set joint targets, advance ``dt``, read the physical state."""
+
+    def __init__(self, sim: Simulator, physics: PhysicsConfig, actuators: str = "position") -> None:
+        mj = mujoco_module()
+        self.mj, self.sim, self.p = mj, sim, physics
+        r = sim.robot
+        self.xml = build_mjcf(r, sim.terrain, sim.config.posture, physics, actuators)
+        self.model = mj.MjModel.from_xml_string(self.xml)
+        self.data = mj.MjData(self.model)
+        self.substeps = max(1, round(sim.config.dt / physics.timestep))
+        if abs(self.substeps * physics.timestep - sim.config.dt) > 1e-9:
+            raise ConfigError(
+                f"the simulator's dt {sim.config.dt} s is not a multiple of the physics "
+                f"time step {physics.timestep} s"
+            )
+        self.foot = np.array([self.model.geom(f"{n}_foot").id for n in r.leg_names])
+        self.torso_geom = self.model.geom("torso").id
+        self.tip_site = np.array([self.model.site(f"{n}_tip").id for n in r.leg_names])
+        self.ground = self.model.geom_bodyid == 0
+        self.torso = self.model.body("torso").id
+        self.qadr = np.array([[self.model.joint(f"{n}_q{j}").qposadr[0] for j in (1, 2, 3)]
+                              for n in r.leg_names])  # fmt: skip
+        self.leg_origin = np.concatenate(
+            [r.foot_xy_offset(), np.full((r.n_legs, 1), -r.hip_height)], axis=1
+        )
+        self.target = np.zeros((r.n_legs, 3))
+
+    def targets_of(self, tip: np.ndarray) -> np.ndarray:
+        """Joint targets (n, 3) of planned leg-frame tips (n, 3); unreachable: kept."""
+        q = inverse_kinematics(self.sim.robot, tip[None], check=False)[0]
+        return np.where(np.isfinite(q), q, self.target)
+
+    def place(self, tip: np.ndarray, body_x: float) -> None:
+        """Put the robot in the planned pose (body level at its posture's height)."""
+        d = self.data
+        d.qpos[:3] = (body_x, 0.0, self.sim.robot.height(self.sim.config.posture))
+        d.qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+        self.target = self.targets_of(tip)
+        d.qpos[self.qadr.ravel()] = self.target.ravel()
+        d.ctrl[:] = self.target.ravel()
+        self.mj.mj_forward(self.model, d)
+
+    def advance(self, tip: np.ndarray, seconds: float | None = None) -> None:
+        self.target = self.targets_of(tip)
+        self.data.ctrl[:] = self.target.ravel()
+        n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
+        self.mj.mj_step(self.model, self.data, nstep=n)
+
+    def contacts(self, touching: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
+        """(n,) bool foot on the ground, and whether the body touches the ground. A foot
+        touches within ``contact_tolerance`` of the ground and, if it ``touching`` already,
+        until it is ``contact_release`` away (a foot switch with hysteresis)."""
+        d = self.data
+        # the sole's height over the ground under the foot centre (what a foot switch
+        # senses), or MuJoCo's contact distance where it reports one
+        feet = d.site_xpos[self.tip_site]
+        left = self.sim.robot.sides() > 0
+        dist = feet[:, 2] - self.sim.terrain.height(feet[:, 0], left)
+        body_down = False
+        for c in d.contact[: d.ncon] if d.ncon else ():
+            g1, g2 = int(c.geom1), int(c.geom2)
+            other = g2 if self.ground[g1] else g1 if self.ground[g2] else -1
+            if other < 0:
+                continue
+            if other == self.torso_geom:
+                body_down = True
+            hit = np.flatnonzero(self.foot == other)
+            if hit.size:
+                dist[hit[0]] = min(dist[hit[0]], float(c.dist))
+        on = dist <= self.p.contact_tolerance
+        if touching is not None:
+            on |= touching & (dist <= self.p.contact_release)
+        return on, body_down
+
+    def pose(self) -> tuple[float, float, np.ndarray, np.ndarray]:
+        """Body x (m), tilt (deg), feet in world (n, 3) and in leg frames (n, 3)."""
+        d = self.data
+        x = d.xpos[self.torso]
+        rot = d.xmat[self.torso].reshape(3, 3)
+        tilt = float(np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0))))
+        feet_w = d.site_xpos[self.tip_site].copy()
+        feet_b = (feet_w - x) @ rot  # body frame: R^T (p - x)
+        return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
+
+
+def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
+    """Tip targets (n, 3) of robot 0: the plan's tips, with each supporting foot pressed to
+    the ground under it (where reachable). A foot that touched down early (the servos'
+    sag, the foot switch's travel) is held in the plan at its touchdown height, and the
+    body would sink by that much every cycle; the kinematic model's stance feet are on
+    the ground, so are these."""
+    r = sim.robot
+    tip = plan.tip[0].copy()
+    stance = (((plan.mode == -2) | (plan.mode == -1)) & plan.contact)[0]
+    g = sim.ground_z(tip[None, :, 0], plan.body_x)[0]
+    press = stance & (g >= r.z_bottom) & (g <= r.z_top)
+    tip[press, 2] = g[press]
+    return tip
+
+
+def walk(
+    sim: Simulator,
+    controller: Controller,
+    steps: int,
+    physics: PhysicsConfig | None = None,
+    *,
+    seed: int = 0,
+    record: bool = True,
+    progress: bool = False,
+    extra_config: dict[str, Any] | None = None,
+    reference: Controller | None = None,
+) -> PhysicsRun:
+    """Walk one robot ``steps`` control steps on physics (module docstring).
+
+    ``reference``: a second controller, set up like ``controller``, that walks the
+    kinematic simulator alone for the same steps and seed: its distance is the
+    kinematic model's promise (``kinematic_distance``). Without it the plan's own
+    distance stands in, which hides a plan that stalls waiting for contacts."""
+    if steps < 1:
+        raise ConfigError(f"steps must be >= 1, got {steps}")
+    p = physics or PhysicsConfig()
+    t0 = time.perf_counter()
+    promised = None
+    if reference is not None:
+        alone = run(sim, reference, steps, seed=seed, record=False).final
+        promised = float(alone.body_x[0])
+    world = PhysicsWorld(sim, p)
+    rng = np.random.default_rng(seed)
+    plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
+    controller.reset(sim, plan)
+    world.place(plan.tip[0], float(plan.body_x[0]))
+    if p.settle_s > 0:
+        world.advance(plan.tip[0], p.settle_s)
+    x0, _, feet_w, tips = world.pose()
+    kin_x0 = float(plan.body_x[0])
+    contact, _ = world.contacts()
+    rec = Recorder(plan, steps) if record else None
+    agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
+    first_fall: int | None = None
+    it = range(steps)
+    if progress:
+        it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
+    for k in it:
+        seen = replace(plan, contact=contact[None] & ~plan.disabled)
+        action = controller.act(seen)
+        plan = sim.step(seen, action.modes, action.search)
+        world.advance(stance_targets(sim, plan))
+        x, tilt, new_feet_w, tips = world.pose()
+        new_contact, body_down = world.contacts(contact)
+        max_tilt = max(max_tilt, tilt)
+        if first_fall is None and (tilt > FALL_TILT_DEG or body_down):
+            first_fall = k
+        active = ~plan.disabled[0]
+        agree += int(np.sum((new_contact == plan.contact[0]) & active))
+        active_total += int(active.sum())
+        both = contact & new_contact
+        if both.any():
+            slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
+            slip_n += int(both.sum())
+        if rec is not None:
+            stance = ((plan.mode == -2) | (plan.mode == -1))[0] & new_contact
+            feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
+            sm = support_geometry(feet_xy, stance[None]).stability_margin
+            phys = replace(
+                plan, tip=tips[None], contact=new_contact[None], body_x=np.array([x]),
+                speed=np.array([(x - (rec.body_x[k - 1, 0] if k else x0)) / sim.config.dt]),
+                sm=sm,
+            )  # fmt: skip
+            err = np.abs(world.data.qpos[world.qadr.ravel()] - world.target.ravel()).max()
+            rec.record(phys, action.task_share, {
+                "kinematic_body_x": plan.body_x, "tilt_deg": np.array([tilt]),
+                "body_z": np.array([world.data.xpos[world.torso][2]]),
+                "tracking_error_rad": np.array([err]),
+            })  # fmt: skip
+        contact, feet_w = new_contact, new_feet_w
+    trace = None
+    if rec is not None:
+        config = {
+            "robot": sim.robot.model_dump(mode="json"),
+            "simulator": sim.config.model_dump(mode="json"),
+            "controller": controller.name,
+            "events": [e.model_dump(mode="json") for e in sim.events],
+            "seed": seed,
+            "steps": steps,
+            "physics": p.model_dump(mode="json"),
+            **(extra_config or {}),
+        }
+        trace = rec.trace(0, sim.robot, sim.config.dt, sim.terrain, config)
+    plan_distance = float(plan.body_x[0]) - kin_x0
+    return PhysicsRun(
+        kinematic_distance=plan_distance if promised is None else promised - kin_x0,
+        plan_distance=plan_distance,
+        physics_distance=world.pose()[0] - x0,
+        fell=first_fall is not None,
+        max_tilt_deg=max_tilt,
+        mean_foot_slip=slip / slip_n if slip_n else 0.0,
+        contact_agreement=agree / active_total if active_total else float("nan"),
+        steps=steps,
+        wall_s=time.perf_counter() - t0,
+        trace=trace,
+        first_fall_step=first_fall,
+    )

@@ -1,0 +1,195 @@
+"""MuJoCo physics: the model from the configuration, its kinematics equal to ours, and
+the fixed gaits walked on it within 15 % of the kinematic model's distance."""
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitsynth.physics import PhysicsConfig  # first: it sets MUJOCO_GL before mujoco loads
+
+mujoco = pytest.importorskip("mujoco")
+
+from gaitsynth.cli import main  # noqa: E402
+from gaitsynth.gaits import FixedGaitController  # noqa: E402
+from gaitsynth.physics.mjcf import build_mjcf, joint_ranges  # noqa: E402
+from gaitsynth.physics.walk import walk  # noqa: E402
+from gaitsynth.robot.config import LegMount, RobotConfig  # noqa: E402
+from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
+from gaitsynth.robot.simulator import LegEvent, Simulator  # noqa: E402
+from gaitsynth.robot.terrain import flat_terrain, generate_rough_terrain  # noqa: E402
+from gaitsynth.trace import Trace  # noqa: E402
+
+FIVE_LEGS = RobotConfig(legs=tuple(m for m in RobotConfig().legs if m.name != "R1"))
+
+
+@pytest.mark.parametrize(
+    "robot, terrain, posture",
+    [(RobotConfig(), flat_terrain(), "normal"),
+     (RobotConfig(), generate_rough_terrain(3), "lowered"),
+     (FIVE_LEGS, flat_terrain(), "normal")],
+)  # fmt: skip
+def test_the_model_compiles_with_a_servo_per_joint(robot, terrain, posture):
+    m = mujoco.MjModel.from_xml_string(build_mjcf(robot, terrain, posture))
+    assert m.nu == 3 * robot.n_legs and m.njnt == 1 + 3 * robot.n_legs
+    assert m.nq == 7 + 3 * robot.n_legs
+    assert np.all(m.jnt_limited[1:]) and np.all(m.actuator_forcelimited)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_mujoco_places_the_tips_where_our_forward_kinematics_does(seed):
+    """Data-driven: random joint angles within the joint ranges, every leg at once."""
+    robot = RobotConfig(legs=(*RobotConfig().legs[:5], LegMount(name="L3", x=-0.5, y=0.2)))
+    m = mujoco.MjModel.from_xml_string(build_mjcf(robot, flat_terrain()))
+    d = mujoco.MjData(m)
+    rng = joint_ranges(robot, 0.0)
+    q = np.random.default_rng(seed).uniform(rng[:, 0], rng[:, 1], (robot.n_legs, 3))
+    d.qpos[7:] = q.ravel()
+    mujoco.mj_kinematics(m, d)
+    got = np.array([d.site(f"{n}_tip").xpos for n in robot.leg_names])
+    want = forward_kinematics(robot, q[None])[0]
+    want[:, :2] += robot.foot_xy_offset()
+    want[:, 2] += robot.body_height - robot.hip_height  # leg frame -> world, body level
+    assert np.allclose(got, want, atol=1e-12)
+
+
+def test_joint_ranges_hold_every_tip_of_the_working_space():
+    rng = joint_ranges(RobotConfig(), 0.0)
+    assert np.all(rng[:, 0] < rng[:, 1])
+    wide = joint_ranges(RobotConfig(), 15.0)
+    assert np.allclose(wide - rng, np.radians([[-15, 15]] * 3))
+
+
+@pytest.mark.parametrize("gait", ["tripod", "tetrapod", "wave"])
+def test_fixed_gaits_walk_on_physics_as_far_as_the_kinematic_model_promises(gait):
+    run = walk(Simulator(), FixedGaitController(gait), 1000,
+               reference=FixedGaitController(gait))  # fmt: skip
+    assert run.kinematic_distance > 1.0
+    assert 0.85 <= run.ratio <= 1.15, run.summary()
+    assert not run.fell and run.max_tilt_deg < 10
+    assert run.contact_agreement > 0.9
+    tr = run.trace
+    assert tr is not None and tr.steps == 1000 and np.isfinite(tr.tip).all()
+    assert tr.body_x[-1] - tr.body_x[0] == pytest.approx(run.physics_distance, abs=0.05)
+
+
+def test_a_lost_leg_leaves_the_ground_and_the_walk_goes_on():
+    sim = Simulator(events=(LegEvent(leg="R1", step=100),))
+    run = walk(sim, FixedGaitController("wave"), 400, reference=FixedGaitController("wave"))
+    tr = run.trace
+    assert not tr.contact[150:, 0].any()  # R1 held up at its rest pose
+    assert tr.body_x[-1] - tr.body_x[150] > 0.1 and not run.fell
+
+
+def test_the_same_seed_gives_the_same_physics_bit_for_bit():
+    a = walk(Simulator(), FixedGaitController("tripod"), 200)
+    b = walk(Simulator(), FixedGaitController("tripod"), 200)
+    assert np.array_equal(a.trace.tip, b.trace.tip)
+    assert np.array_equal(a.trace.body_x, b.trace.body_x)
+
+
+def test_physics_command_writes_a_trace_that_loads_and_prints_json(tmp_path, capsys):
+    out = tmp_path / "p"
+    assert main(["physics", "--controller", "wave", "--steps", "200", "--out", str(out),
+                 "--json", "--no-plots"]) == 0  # fmt: skip
+    s = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    for key in ("kinematic_distance", "physics_distance", "fell", "max_tilt_deg",
+                "mean_foot_slip", "contact_agreement"):  # fmt: skip
+        assert key in s
+    tr = Trace.load(out / "trace.npz")
+    assert tr.steps == 200 and json.loads((out / "summary.json").read_text())["steps"] == 200
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [(["--physics", "nofile.json"], "no such file"),
+     (["--controller", "gallop"], "unknown controller"),
+     (["--steps", "0"], "--steps")],
+)  # fmt: skip
+def test_physics_command_refuses_bad_input_in_one_line(tmp_path, capsys, args, message):
+    assert main(["physics", "--out", str(tmp_path / "x"), *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0] and not (tmp_path / "x").exists()
+
+
+def test_physics_settings_are_validated():
+    with pytest.raises(ValueError):
+        PhysicsConfig(friction=float("nan"))
+    with pytest.raises(ValueError, match="contact_release"):
+        PhysicsConfig(contact_tolerance=0.02, contact_release=0.01)
+
+
+def test_mujoco_engine_replays_a_physics_trace(tmp_path, capsys):
+    out = tmp_path / "p"
+    assert main(["physics", "--steps", "60", "--out", str(out), "--no-plots"]) == 0
+    gif = tmp_path / "run.gif"
+    rc = main(["render", str(out / "trace.npz"), "-o", str(gif), "--engine", "mujoco",
+               "--stride", "20", "--size", "160x120"])  # fmt: skip
+    err = capsys.readouterr().err
+    if rc == 2 and "cannot render here" in err:
+        pytest.skip(f"no offscreen GL on this machine: {err.strip()}")
+    assert rc == 0
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.size == (160, 120) and im.n_frames == 3
+        assert len(set(im.convert("RGB").getdata())) > 10  # a picture, not a blank
+
+
+def test_mujoco_engine_refuses_html(tmp_path, capsys):
+    out = tmp_path / "p"
+    assert main(["physics", "--steps", "20", "--out", str(out), "--no-plots"]) == 0
+    assert main(["render", str(out / "trace.npz"), "-o", str(tmp_path / "x.html"),
+                 "--engine", "mujoco"]) == 2  # fmt: skip
+    assert "--engine mujoco" in capsys.readouterr().err
+
+
+def test_the_leg_jacobian_is_the_derivative_of_forward_kinematics():
+    from gaitsynth.physics.dynamics import leg_jacobian
+
+    robot = RobotConfig()
+    q = np.random.default_rng(5).uniform(joint_ranges(robot, 0)[:, 0],
+                                         joint_ranges(robot, 0)[:, 1], (6, 3))  # fmt: skip
+    num = np.zeros((6, 3, 3))
+    for j in range(3):
+        dq = np.zeros(3)
+        dq[j] = 1e-6
+        num[..., j] = (forward_kinematics(robot, (q + dq)[None])[0]
+                       - forward_kinematics(robot, (q - dq)[None])[0]) / 2e-6  # fmt: skip
+    assert np.allclose(leg_jacobian(robot, q), num, atol=1e-8)
+
+
+def test_foot_forces_balance_the_wrench_with_no_internal_part():
+    from gaitsynth.physics.dynamics import distribute, grasp_map
+
+    rng = np.random.default_rng(2)
+    feet = np.array([[0.45, 0.45, -0.2], [-0.45, 0.45, -0.2], [0.0, -0.45, -0.2],
+                     [0.4, -0.4, -0.21]])  # fmt: skip
+    w = rng.normal(size=6)
+    f = distribute(feet, w)
+    g = grasp_map(feet)
+    assert np.allclose(g @ f.ravel(), w)
+    null = np.linalg.svd(g)[2][6:]  # internal forces: the null space of G
+    assert np.allclose(null @ f.ravel(), 0, atol=1e-12)
+    # three feet holding the weight: forces in proportion to the lever arms, all upward
+    tri = distribute(feet[:3], np.array([0, 0, 98.1, 0, 0, 0]))
+    assert np.all(tri[:, 2] > 0) and tri[:, 2].sum() == pytest.approx(98.1)
+    with pytest.raises(ValueError, match="rank"):
+        distribute(feet[:2], w)
+
+
+def test_the_grasp_map_closed_form():
+    from gaitsynth.physics.dynamics import grasp_map, skew
+
+    p = np.array([[1.0, 2.0, 3.0]])
+    g = grasp_map(p)
+    f = np.array([0.5, -1.0, 2.0])
+    assert np.allclose(g @ f, np.concatenate([f, np.cross(p[0], f)]))
+    assert np.allclose(skew(p[0]) @ f, np.cross(p[0], f))
+
+
+def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
+    assert main(["dynamics", "--steps", "300", "--seconds", "2", "--json"]) == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert res["tracking_rms_m"] < 0.005 and min(res["body_travel_xz_m"]) > 0.02
+    assert res["torque_rel_rms"] < 0.2 and res["torque_samples"] > 1000
