@@ -1,11 +1,13 @@
 """PPO (stable-baselines3, the ``rl`` extra) as a learner under a robot-step budget, on
 the vector environment through a small SB3 VecEnv adapter.
 
-Settings: SB3's PPO defaults (lr 3e-4, gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs,
-an MLP of 64 x 64 for actor and critic, a state-independent Gaussian), except a rollout
-of 256 steps x 16 environments and minibatches of 256 (SB3's n_steps 2048 would give
-one update per 32,768 robot-steps), and torch on one thread (on 2 cores torch's default
-threading starves). The policy is the Gaussian's mean (deterministic)."""
+Settings: SB3's PPO defaults (gamma 0.99, GAE lambda 0.95, clip 0.2, 10 epochs, an MLP
+of 64 x 64 for actor and critic, a state-independent Gaussian), except a rollout of 256
+steps x 16 environments and minibatches of 256 (SB3's n_steps 2048 would give one update
+per 32,768 robot-steps) and a step size of 1e-3 instead of 3e-4, both chosen by the
+tuning pass (``gaitsynth.agents.ppo_tuning``, docs/results/ppo-tuning.md); torch on one
+thread (on 2 cores torch's default threading starves). The policy is the Gaussian's
+mean (deterministic)."""
 
 from __future__ import annotations
 
@@ -19,7 +21,7 @@ from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_policy
 ENVS = 16
 #: what differs from SB3's PPO defaults (n_steps 2048, batch 64, log_std_init 0, ...);
 #: docs/results/ppo-tuning.md has the tuning pass that chose it
-SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256}
+SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256, "learning_rate": 1e-3}
 
 
 def _ppo_kwargs(settings: dict[str, Any]) -> dict[str, Any]:

@@ -17,6 +17,7 @@ import numpy as np
 
 from gaitsynth.experiments.common import synthesizer
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
@@ -28,6 +29,9 @@ from gaitsynth.viz.plots import gait_diagram, save_figure
 STEPS = 2000
 LOST_AT = 500
 RATIO_BAND = (0.85, 1.15)
+#: the diagnosis: legs of 10 g a link, close to the thesis's model (leg mass lumped in
+#: the body at its centroid)
+LIGHT_LEGS = PhysicsConfig(coxa_mass=0.01, femur_mass=0.01, tibia_mass=0.01)
 
 
 def _row(name: str, r: PhysicsRun, **more: Any) -> dict[str, Any]:
@@ -40,6 +44,7 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "runs": len(rows),
         "kinematic_distance": float(np.mean([r["kinematic_distance"] for r in rows])),
         "physics_distance": float(np.mean([r["physics_distance"] for r in rows])),
+        "plan_distance": float(np.mean([r["plan_distance"] for r in rows])),
         "ratio_median": float(np.nanmedian(ratio)),
         "ratio_min": float(np.nanmin(ratio)),
         "ratio_max": float(np.nanmax(ratio)),
@@ -81,6 +86,9 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
         r = walk(sim, FixedGaitController("tripod"), STEPS,
                  reference=FixedGaitController("tripod"))  # fmt: skip
         rough.append(_row("tripod", r, course=c))
+        r = walk(sim, FixedGaitController("tripod"), STEPS, LIGHT_LEGS,
+                 reference=FixedGaitController("tripod"))  # fmt: skip
+        rough.append(_row("tripod, light legs", r, course=c))
         r = walk(sim, synth(c), STEPS, reference=synth(c), seed=c)
         rough.append(_row("synthesizer", r, course=c, member=c % seeds))
     res: dict[str, Any] = {
@@ -91,7 +99,7 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
             "flat": {n: _group([r for r in flat if r["controller"] == n])
                      for n in ("tripod", "tetrapod", "wave", "synthesizer")},
             "rough": {n: _group([r for r in rough if r["controller"] == n])
-                      for n in ("tripod", "synthesizer")},
+                      for n in ("tripod", "tripod, light legs", "synthesizer")},
         },
     }  # fmt: skip
     return res, report(res, seeds, terrains)
@@ -99,7 +107,8 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
 
 def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
     head = (
-        "| controller | runs | kinematic distance (m, mean) | physics distance (m, mean) | "
+        "| controller | runs | kinematic distance (m, mean) | plan tracked (m, mean) | "
+        "physics distance (m, mean) | "
         "physics / kinematic: median [min, max] | in [0.85, 1.15] | no fall | max tilt (deg) "
         "| foot slip (mm/step) | contact agreement |"
     )
@@ -110,17 +119,21 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         f"Synthesizers: {seeds} seeds trained for speed (3 x 2000 steps), then walking with "
         "learning off and the GMM's exploration on (as `gaitsynth run --controller synth "
         "--no-learn` walks; the same noise sequence in both runs). A ratio is not "
-        "meaningful where the kinematic run itself stands (distance near 0).",
+        "meaningful where the kinematic run itself stands (distance near 0). The plan "
+        "tracked is the kinematic plan as it ran beside physics: kinematic minus plan is "
+        "lost waiting for contacts (a foot that the model would have landed or kept "
+        "loaded), plan minus physics is lost to slip. *Light legs*: links of 10 g, near "
+        "the thesis's model, which lumps the legs' mass into the body at its centroid.",
         "",
         "## Flat ground",
         "",
         head,
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def line(name: str, g: dict[str, Any]) -> str:
         return (
-            f"| {name} | {g['runs']} | {g['kinematic_distance']:.2f} | "
+            f"| {name} | {g['runs']} | {g['kinematic_distance']:.2f} | {g['plan_distance']:.2f} | "
             f"{g['physics_distance']:.2f} | {g['ratio_median']:.3f} [{g['ratio_min']:.3f}, "
             f"{g['ratio_max']:.3f}] | {g['in_band']}/{g['runs']} | {g['no_fall']}/{g['runs']} | "
             f"{g['max_tilt_deg']:.1f} | {g['mean_foot_slip_mm']:.2f} | "
@@ -134,7 +147,7 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         f"## Rough ground: {terrains} courses, lowered posture, R1 lost at step {LOST_AT}",
         "",
         head,
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n, g in res["summary"]["rough"].items():
         md.append(line(n, g))
