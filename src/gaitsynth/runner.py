@@ -22,6 +22,23 @@ class RunResult:
     traces: tuple[Trace, ...]
 
 
+def run_config(
+    sim: Simulator, controller: Controller, seed: int, steps: int,
+    extra: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The configuration a trace of this run keeps (robot, simulator, controller, events,
+    seed, steps, and ``extra``)."""
+    return {
+        "robot": sim.robot.model_dump(mode="json"),
+        "simulator": sim.config.model_dump(mode="json"),
+        "controller": controller.name,
+        "events": [e.model_dump(mode="json") for e in sim.events],
+        "seed": seed,
+        "steps": steps,
+        **(extra or {}),
+    }
+
+
 def run(
     sim: Simulator,
     controller: Controller,
@@ -57,15 +74,7 @@ def run(
             rec.record(state, action.task_share, action.extras)
     traces: tuple[Trace, ...] = ()
     if rec is not None:
-        config = {
-            "robot": sim.robot.model_dump(mode="json"),
-            "simulator": sim.config.model_dump(mode="json"),
-            "controller": controller.name,
-            "events": [e.model_dump(mode="json") for e in sim.events],
-            "seed": seed,
-            "steps": steps,
-            **(extra_config or {}),
-        }
+        config = run_config(sim, controller, seed, steps, extra_config)
         traces = tuple(
             rec.trace(b, sim.robot, sim.config.dt, sim.terrain, config) for b in range(batch)
         )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import Any
+from typing import Annotated, Any
 
 import typer
 
@@ -25,6 +25,15 @@ app = typer.Typer(
 )
 
 FIXED = ("tripod", "tetrapod", "wave")
+
+#: where `sweep` and `compare` run their tasks (see gaitsynth.experiments.parallel)
+SchedulerOpt = Annotated[
+    str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
+]
+LocalClusterOpt = Annotated[
+    int | None,
+    typer.Option(metavar="N", max=1024, help="start a Dask LocalCluster of N workers"),
+]
 
 
 def terrain_of(spec: str, seed: int) -> Terrain:

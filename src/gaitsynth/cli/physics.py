@@ -31,6 +31,11 @@ from gaitsynth.cli.walk import (
 from gaitsynth.errors import ConfigError, FileFormatError
 from gaitsynth.fileio import atomic_write_text
 
+PhysicsOpt = Annotated[
+    Path | None,
+    typer.Option(metavar="FILE", help="physics settings JSON (masses, friction, gains)"),
+]
+
 
 def load_physics_config(path: Path | None):  # noqa: ANN201 - PhysicsConfig, lazily imported
     from pydantic import ValidationError
@@ -74,10 +79,7 @@ def physics_cmd(
     learn: LearnOpt = False,
     search_holes: SearchHolesOpt = False,
     stroke: StrokeOpt = None,
-    physics: Annotated[
-        Path | None,
-        typer.Option(metavar="FILE", help="physics settings JSON (masses, friction, gains)"),
-    ] = None,
+    physics: PhysicsOpt = None,
 ) -> None:
     """Walk a controller on MuJoCo physics: the kinematic plan's joint angles tracked by
     position servos, the controller seeing MuJoCo's foot contacts. Prints the kinematic
@@ -132,10 +134,7 @@ def dynamics_cmd(
         float, typer.Option(metavar="S", min=1.0, max=600.0, help="seconds of body tracking")
     ] = 6.0,
     as_json: AsJsonOpt = False,
-    physics: Annotated[
-        Path | None,
-        typer.Option(metavar="FILE", help="physics settings JSON (masses, friction, gains)"),
-    ] = None,
+    physics: PhysicsOpt = None,
 ) -> None:
     """Check the section-3.1 dynamics against MuJoCo: predicted stance joint torques on a
     slow tripod walk (torque_rel_rms) and a computed-torque controller tracking a body

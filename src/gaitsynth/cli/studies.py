@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import app, progress
+from gaitsynth.cli.common import LocalClusterOpt, SchedulerOpt, app, progress
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 
@@ -46,13 +46,8 @@ def sweep_cmd(
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
         "sweep-out"
     ),
-    scheduler: Annotated[
-        str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
-    ] = None,
-    local_cluster: Annotated[
-        int | None,
-        typer.Option(metavar="N", max=1024, help="start a Dask LocalCluster of N workers"),
-    ] = None,
+    scheduler: SchedulerOpt = None,
+    local_cluster: LocalClusterOpt = None,
     workers: Annotated[
         int, typer.Option(metavar="N", max=1024, help="local processes (default)")
     ] = 2,
@@ -145,13 +140,8 @@ def compare_cmd(
     workers: Annotated[
         int, typer.Option(metavar="N", max=1024, help="local processes (1: in this process)")
     ] = 1,
-    scheduler: Annotated[
-        str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")
-    ] = None,
-    local_cluster: Annotated[
-        int | None,
-        typer.Option(metavar="N", max=1024, help="start a Dask LocalCluster of N workers"),
-    ] = None,
+    scheduler: SchedulerOpt = None,
+    local_cluster: LocalClusterOpt = None,
 ) -> None:
     """Learners side by side on one reward: learning curves (PNG), results.json and
     report.md in OUT; each finished run is kept in OUT/runs, so a rerun resumes."""

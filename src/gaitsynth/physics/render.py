@@ -6,22 +6,15 @@ machines render through EGL (``MUJOCO_GL=egl``, the default set here) or OSMesa.
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.physics.mjcf import build_mjcf
 from gaitsynth.trace import Trace
-
-
-def _frames(steps: int, start: int, stop: int | None, stride: int) -> np.ndarray:
-    stop = steps if stop is None else min(stop, steps)
-    if stride < 1 or start < 0 or start >= stop:
-        raise ValueError(f"no frames: start {start}, stop {stop}, stride {stride}, {steps} steps")
-    return np.arange(start, stop, stride)
+from gaitsynth.viz.render.scene import frame_indices
+from gaitsynth.viz.render.video import write_video
 
 
 def render_mujoco(
@@ -44,12 +37,9 @@ def render_mujoco(
         msg = "--engine mujoco needs MuJoCo: pip install 'gaitsynth[physics]'"
         raise ConfigError(msg) from None
     path = Path(path)
-    fmt = path.suffix.lower()
-    if fmt not in (".gif", ".mp4"):
+    if path.suffix.lower() not in (".gif", ".mp4"):
         raise ValueError(f"video file {path}: suffix must be .gif or .mp4")
-    if fps < 1:
-        raise ValueError(f"fps must be >= 1, got {fps}")
-    frames = _frames(trace.steps, start, stop, stride)
+    frames = frame_indices(trace.steps, start, stop, stride)
     robot, posture = trace.robot, trace.simulator.posture
     model = mujoco.MjModel.from_xml_string(build_mjcf(robot, trace.terrain, posture))
     w, h = size
@@ -66,9 +56,6 @@ def render_mujoco(
     z = trace.extras.get("body_z")
     height = robot.height(posture)
     x_mid = 0.5 * (trace.body_x[frames[0]] + trace.body_x[frames[-1]])
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=fmt)
-    os.close(fd)
 
     def draw(k: int) -> np.ndarray:
         data.qpos[:3] = (trace.body_x[k], 0.0, height if z is None else z[k])
@@ -83,28 +70,6 @@ def render_mujoco(
         return renderer.render()
 
     try:
-        it = tqdm(frames, desc=f"render {path.name}", unit="frame", disable=not progress)
-        if fmt == ".gif":
-            from PIL import Image
-
-            images = [Image.fromarray(draw(int(k))) for k in it]
-            images[0].save(tmp, save_all=True, append_images=images[1:],
-                           duration=int(round(1000 / fps)), loop=0)  # fmt: skip
-        else:
-            import imageio.v2 as imageio
-
-            opts = {"format": "FFMPEG", "mode": "I", "fps": fps, "codec": "libx264",
-                    "macro_block_size": 1, "ffmpeg_log_level": "error"}  # fmt: skip
-            with imageio.get_writer(tmp, **opts) as wr:
-                for k in it:
-                    wr.append_data(draw(int(k)))
-        from gaitsynth.fileio import UMASK
-
-        os.chmod(tmp, 0o666 & ~UMASK)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+        return write_video(path, draw, frames, fps, progress)
     finally:
         renderer.close()
-    return path

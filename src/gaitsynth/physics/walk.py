@@ -21,7 +21,7 @@ from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import support_geometry
-from gaitsynth.runner import run
+from gaitsynth.runner import run, run_config
 from gaitsynth.trace import Recorder, Trace
 
 FALL_TILT_DEG = 30.0
@@ -252,16 +252,8 @@ def walk(
         contact, feet_w = new_contact, new_feet_w
     trace = None
     if rec is not None:
-        config = {
-            "robot": sim.robot.model_dump(mode="json"),
-            "simulator": sim.config.model_dump(mode="json"),
-            "controller": controller.name,
-            "events": [e.model_dump(mode="json") for e in sim.events],
-            "seed": seed,
-            "steps": steps,
-            "physics": p.model_dump(mode="json"),
-            **(extra_config or {}),
-        }
+        extra = {"physics": p.model_dump(mode="json"), **(extra_config or {})}
+        config = run_config(sim, controller, seed, steps, extra)
         trace = rec.trace(0, sim.robot, sim.config.dt, sim.terrain, config)
     plan_distance = float(plan.body_x[0]) - kin_x0
     return PhysicsRun(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -122,30 +123,20 @@ class VideoRenderer:
         return np.stack([disp[:, 0], h - disp[:, 1]], axis=1)
 
 
-def render_video(
-    trace: Trace,
-    path: str | Path,
-    *,
-    start: int = 0,
-    stop: int | None = None,
-    stride: int = 10,
-    camera: str = "follow",
-    size: tuple[int, int] = (800, 600),
-    fps: int = 20,
+def write_video(
+    path: Path,
+    draw: Callable[[int], np.ndarray],
+    frames: np.ndarray,
+    fps: int,
     progress: bool = False,
 ) -> Path:
-    """Write a GIF or MP4 replay (chosen by the suffix), atomically.  Returns the path."""
-    path = Path(path)
+    """Write ``draw(k)`` (H, W, 3 uint8) for every step k of ``frames`` as a GIF or MP4
+    (chosen by the suffix), atomically, with a plain file's permissions."""
     fmt = path.suffix.lower()
     if fmt not in (".gif", ".mp4"):
         raise ValueError(f"video file {path}: suffix must be .gif or .mp4")
     if fps < 1:
         raise ValueError(f"fps must be >= 1, got {fps}")
-    scene = Scene(trace)
-    frames = frame_indices(trace.steps, start, stop, stride)
-    renderer = VideoRenderer(
-        scene, size=size, camera=camera, x_range=scene.x_range(int(frames[0]), int(frames[-1]) + 1)
-    )
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=fmt)
     os.close(fd)
@@ -154,7 +145,7 @@ def render_video(
         if fmt == ".gif":
             from PIL import Image
 
-            images = [Image.fromarray(renderer.draw(int(k))) for k in it]
+            images = [Image.fromarray(draw(int(k))) for k in it]
             images[0].save(
                 tmp,
                 save_all=True,
@@ -175,10 +166,34 @@ def render_video(
                 ffmpeg_log_level="error",
             ) as w:
                 for k in it:
-                    w.append_data(renderer.draw(int(k)))
+                    w.append_data(draw(int(k)))
         os.chmod(tmp, 0o666 & ~UMASK)  # mkstemp's 0600 -> a plain file's permissions
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def render_video(
+    trace: Trace,
+    path: str | Path,
+    *,
+    start: int = 0,
+    stop: int | None = None,
+    stride: int = 10,
+    camera: str = "follow",
+    size: tuple[int, int] = (800, 600),
+    fps: int = 20,
+    progress: bool = False,
+) -> Path:
+    """Write a GIF or MP4 replay (chosen by the suffix), atomically.  Returns the path."""
+    path = Path(path)
+    if path.suffix.lower() not in (".gif", ".mp4"):
+        raise ValueError(f"video file {path}: suffix must be .gif or .mp4")
+    scene = Scene(trace)
+    frames = frame_indices(trace.steps, start, stop, stride)
+    renderer = VideoRenderer(
+        scene, size=size, camera=camera, x_range=scene.x_range(int(frames[0]), int(frames[-1]) + 1)
+    )
+    return write_video(path, renderer.draw, frames, fps, progress)
