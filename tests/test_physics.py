@@ -133,7 +133,8 @@ def test_mujoco_engine_replays_a_physics_trace(tmp_path, capsys):
 
     with Image.open(gif) as im:
         assert im.size == (160, 120) and im.n_frames == 3
-        assert len(set(im.convert("RGB").getdata())) > 10  # a picture, not a blank
+        colours = np.unique(np.asarray(im.convert("RGB")).reshape(-1, 3), axis=0)
+        assert len(colours) > 10  # a picture, not a blank
 
 
 def test_mujoco_engine_refuses_html(tmp_path, capsys):
