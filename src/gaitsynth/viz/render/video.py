@@ -145,7 +145,9 @@ def write_video(
         if fmt == ".gif":
             from PIL import Image
 
-            images = [Image.fromarray(draw(int(k))) for k in it]
+            # fast octree quantisation: PIL's default (median cut) took 3/4 of a GIF's time
+            fast = Image.Quantize.FASTOCTREE
+            images = [Image.fromarray(draw(int(k))).quantize(256, method=fast) for k in it]
             images[0].save(
                 tmp,
                 save_all=True,

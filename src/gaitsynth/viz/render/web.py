@@ -175,6 +175,7 @@ def render_html(
 ) -> Path:
     """Write the interactive replay page (one self-contained HTML file), atomically."""
     import plotly.graph_objects as go
+    import plotly.io as pio
     from plotly.subplots import make_subplots
 
     if camera not in ("follow", "fixed"):
@@ -243,10 +244,9 @@ def render_html(
         if camera == "follow":
             bx = float(trace.body_x[k])
             layout = {"scene": {"xaxis": {"range": [bx - half, bx + half]}}}
-        frames.append(
-            go.Frame(name=str(int(k)), data=ft[:6] + ft[6:], traces=dyn + cursors, layout=layout)
-        )
-    fig.frames = frames
+        # plain dicts: plotly's Frame objects validate every number, most of a page's time
+        frames.append({"name": str(int(k)), "data": ft, "traces": dyn + cursors,
+                       "layout": layout})  # fmt: skip
     bx0 = float(trace.body_x[frames_k[0]])
     xr = [bx0 - half, bx0 + half] if camera == "follow" else [x0, x1]
     fig.update_scenes(
@@ -321,7 +321,11 @@ def render_html(
         legend=dict(x=0.0, y=1.0),
         margin=dict(l=10, r=10, t=50, b=60),
     )
-    html = fig.to_html(
+    page = fig.to_dict()
+    page["frames"] = frames
+    html = pio.to_html(
+        page,
+        validate=False,
         include_plotlyjs=True,
         full_html=True,
         div_id="gaitsynth-replay",
