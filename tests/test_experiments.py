@@ -180,3 +180,17 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
         assert 0 <= x["held_out_better"] <= 2
         assert list(x["held_out"]) == ["untrained", "garic thesis", "garic traces", "bound"]
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()
+
+
+def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path):
+    from gaitsynth.experiments.demo import run_demo
+
+    a = run_demo(tmp_path / "a", terrains=1, steps=200, synth_seeds=2, workers=1)
+    b = run_demo(tmp_path / "b", terrains=1, steps=200, synth_seeds=2, workers=2)
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert json.dumps(a, sort_keys=True, default=float) == json.dumps(b, sort_keys=True,
+                                                                      default=float)  # fmt: skip
+    report = (tmp_path / "b" / "report.md").read_text()
+    assert "## The gait synthesizer (2 seeds" in report
+    assert (tmp_path / "b" / "lost_R1_synth").is_dir() and (tmp_path / "b" / "flat_tripod").is_dir()

@@ -31,11 +31,35 @@ GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
 
 
 def run_demo(
-    out: Path, terrains: int = 10, steps: int = 2000, progress: bool = False, synth_seeds: int = 10
+    out: Path,
+    terrains: int = 10,
+    steps: int = 2000,
+    progress: bool = False,
+    synth_seeds: int = 10,
+    workers: int = 2,
 ) -> dict:
-    """Run the demo into ``out``; returns the figures it reports."""
+    """Run the demo into ``out``; returns the figures it reports. Its two halves (the
+    fixed gaits; the synthesizers) are independent and run on two processes when
+    ``workers`` > 1: the figures are the same either way."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
+    if workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=2) as pool:
+            synth = pool.submit(_synthesizer, out, synth_seeds, steps, False)
+            results = _fixed_gaits(out, terrains, steps, progress)
+            results["synth"] = synth.result()
+    else:
+        results = _fixed_gaits(out, terrains, steps, progress)
+        results["synth"] = _synthesizer(out, seeds=synth_seeds, steps=steps, progress=progress)
+    results["wall_time_s"] = time.perf_counter() - t0
+    atomic_write_text(out / "report.md", _report(results, steps, terrains))
+    return results
+
+
+def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[str, Any]:
+    """The fixed gaits on flat ground, on rough courses, and with R1 lost."""
     results: dict[str, Any] = {"flat": {}, "rough": {}, "lost_leg": {}}
     bar = tqdm(total=3 + 2 * terrains + 3, disable=not progress, desc="demo", unit="run")
     flat = Simulator()
@@ -87,9 +111,6 @@ def run_demo(
             replays(tr, out / "lost_R1_wave")
         bar.update()
     bar.close()
-    results["synth"] = _synthesizer(out, seeds=synth_seeds, steps=steps, progress=progress)
-    results["wall_time_s"] = time.perf_counter() - t0
-    atomic_write_text(out / "report.md", _report(results, steps, terrains))
     return results
 
 

@@ -1,0 +1,63 @@
+"""Robot-steps per second of the whole control cycle, for the issue "Speed".
+
+Usage: python benchmarks/bench_cycle.py [--steps 300] [--batches 1,64,256,1024] [--json]
+
+Three loops, each best of three after a 20-step warm-up, no trace recording, one
+process: the fixed tripod on the simulator; the gait synthesizer learning (GSM + GEM +
+GMM + simulator, as `gaitsynth train` runs it); the synthesizer evaluating (learning
+and exploration off). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
+robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.runner import run
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+
+def _controller(kind: str, batch: int):
+    if kind == "tripod":
+        return FixedGaitController("tripod")
+    learn = kind == "synth-learning"
+    return GaitSynthesizer(RobotConfig(), SynthesizerConfig(), list(range(batch)),
+                           learn=learn, explore=learn)  # fmt: skip
+
+
+def rate(kind: str, batch: int, steps: int, repeats: int = 3) -> float:
+    sim = Simulator()
+    ctrl = _controller(kind, batch)
+    run(sim, ctrl, 20, batch=batch, record=False)  # warm-up
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run(sim, ctrl, steps, batch=batch, record=False)
+        best = min(best, time.perf_counter() - t0)
+    return batch * steps / best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=300)
+    ap.add_argument("--batches", default="1,64,256,1024")
+    ap.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    args = ap.parse_args()
+    batches = [int(b) for b in args.batches.split(",")]
+    out: dict[str, dict[int, float]] = {}
+    for kind in ("tripod", "synth-learning", "synth-evaluating"):
+        out[kind] = {}
+        for b in batches:
+            out[kind][b] = rate(kind, b, args.steps)
+            print(f"{kind:17s} B={b:5d}: {out[kind][b]:10.0f} robot-steps/s", flush=True)
+    if args.json:
+        print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
