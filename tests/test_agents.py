@@ -114,14 +114,26 @@ def test_ppo_tuning_pass_writes_its_table_and_resumes(small, tmp_path, monkeypat
     assert ppo_tuning.tune(4096, 1, tmp_path)["chosen"] == res["chosen"]
 
 
-def test_compare_reruns_ppo_whose_settings_changed(small, tmp_path, monkeypatch):
+@pytest.mark.parametrize("name", ["garic-thesis", "garic", "cma", "ppo"])
+def test_compare_rereads_a_run_only_with_todays_settings(tmp_path, name):
     import gaitsynth.agents.compare as cmp
+    from gaitsynth.agents import run_settings
 
-    stale = {"budget": 100, "reward": "speed", "settings": {"envs": 16, "n_steps": 2048}}
+    stale = {"budget": 100, "reward": "speed", "settings": {"n_steps": 2048}}
     (tmp_path / "runs").mkdir()
-    (tmp_path / "runs" / "ppo-seed0.json").write_text(json.dumps(stale))
-    assert cmp._done(tmp_path, "ppo", "speed", 100, 0) is None
-    fresh = {**stale, "settings": {"envs": 16, **cmp.ppo.SETTINGS, "policy": "p",
-                                   "torch_threads": 1}}  # fmt: skip
-    (tmp_path / "runs" / "ppo-seed0.json").write_text(json.dumps(fresh))
-    assert cmp._done(tmp_path, "ppo", "speed", 100, 0) == fresh
+    (tmp_path / "runs" / f"{name}-seed0.json").write_text(json.dumps(stale))
+    assert cmp._done(tmp_path, name, "speed", 100, 0) is None
+    fresh = {**stale, "settings": run_settings(name)}
+    (tmp_path / "runs" / f"{name}-seed0.json").write_text(json.dumps(fresh))
+    assert cmp._done(tmp_path, name, "speed", 100, 0) == fresh
+    assert cmp._done(tmp_path, name, "speed", 200, 0) is None  # another budget
+
+
+@pytest.mark.parametrize("name", ["garic-thesis", "cma"])
+def test_the_settings_a_run_records_are_those_compare_expects(small, name):
+    from gaitsynth.agents import run_settings
+
+    if name == "cma":
+        pytest.importorskip("cma")
+    r = learn(name, "speed", 16_000 if name != "cma" else 32_000, seed=0)
+    assert json.loads(json.dumps(r.settings, default=float)) == run_settings(name)

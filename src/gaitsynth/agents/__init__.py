@@ -10,7 +10,31 @@ from gaitsynth.agents.common import LearnResult
 
 LEARNERS = ("garic-thesis", "garic", "cma", "ppo")
 
-__all__ = ["LEARNERS", "LearnResult", "learn"]
+__all__ = ["LEARNERS", "LearnResult", "learn", "run_settings"]
+
+
+def run_settings(name: str) -> dict:
+    """The settings a run of learner ``name`` records today, as JSON reads them back
+    (``gaitsynth compare`` reuses a stored run only if they are the same)."""
+    import json
+
+    from gaitsynth.errors import ConfigError
+
+    if name in ("garic-thesis", "garic"):
+        from gaitsynth.agents import garic
+
+        d = garic.run_settings("thesis" if name == "garic-thesis" else "traces")
+    elif name == "cma":
+        from gaitsynth.agents import cma
+
+        d = cma.run_settings()
+    elif name == "ppo":
+        from gaitsynth.agents import ppo
+
+        d = ppo.run_settings()
+    else:
+        raise ConfigError(f"unknown learner {name!r} (expected {', '.join(LEARNERS)})")
+    return json.loads(json.dumps(d, default=float))
 
 
 def learn(name: str, reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:

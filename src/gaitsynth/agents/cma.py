@@ -33,6 +33,12 @@ def _score(xs: list[np.ndarray], reward: str, seeds: list[int]) -> list[float]:
     return [float(v) for v in r.reshape(len(xs), n).mean(axis=1)]
 
 
+def run_settings() -> dict:
+    """What a run records as its settings (and compare checks on resume)."""
+    return {"popsize": POPSIZE, "robots": ROBOTS, "episode": EPISODE, "sigma0": SIGMA0,
+            "min_spread": MIN_SPREAD}  # fmt: skip
+
+
 def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:
     """CMA-ES from the thesis's labels; each generation scores POPSIZE candidates on
     ROBOTS robots with new seeds (new starts) for EPISODE steps."""
@@ -43,8 +49,7 @@ def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnR
         CONSEQUENT_INIT.reshape(-1), SIGMA0, {"popsize": POPSIZE, "seed": seed + 1, "verbose": -9}
     )
     out = LearnResult("cma", reward, seed)
-    out.settings = {"popsize": POPSIZE, "robots": ROBOTS, "episode": EPISODE,
-                    "sigma0": SIGMA0, "min_spread": MIN_SPREAD}  # fmt: skip
+    out.settings = run_settings()
     done, gen, wall = 0, 0, 0.0
     for target in checkpoints(budget, per_gen):
         t0 = time.perf_counter()

@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
-from gaitsynth.agents import LEARNERS, LearnResult, learn, ppo
+from gaitsynth.agents import LEARNERS, LearnResult, learn, run_settings
 from gaitsynth.agents.common import (
     EVAL_ROBOTS,
     EVAL_SEED,
@@ -33,16 +33,15 @@ def _path(out: Path, name: str, seed: int) -> Path:
 
 
 def _done(out: Path, name: str, reward: str, budget: int, seed: int) -> dict[str, Any] | None:
-    """The finished run in OUT/runs, if it is there for this reward and budget (and, for
-    PPO, with today's settings: the tuning pass changed them once)."""
+    """The finished run in OUT/runs, if it is there for this reward, budget and the
+    learner's settings of today (PPO's tuning pass changed them once; a stale run must
+    not be read)."""
     path = _path(out, name, seed)
     if path.exists():
         d = json.loads(path.read_text())
-        if d.get("budget") == budget and d.get("reward") == reward:
-            fixed = ("envs", "policy", "torch_threads")
-            tuned = {k: v for k, v in d["settings"].items() if k not in fixed}
-            if name != "ppo" or tuned == ppo.SETTINGS:
-                return d
+        same = d.get("budget") == budget and d.get("reward") == reward
+        if same and d.get("settings") == run_settings(name):
+            return d
     return None
 
 

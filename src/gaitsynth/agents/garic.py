@@ -9,12 +9,19 @@ import time
 import numpy as np
 
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
-from gaitsynth.experiments.common import synthesizer
+from gaitsynth.experiments.common import garic_config, synthesizer
 from gaitsynth.experiments.learning import learner_overrides
 from gaitsynth.synth.training import train
 
 ROBOTS = 16  #: robots feeding the one learner
 SESSION = 1000  #: steps per session (each from new random starts)
+
+
+def run_settings(preset: str) -> dict:
+    """What a run of ``preset`` records as its settings (and compare checks on resume)."""
+    garic = {**learner_overrides(preset), "shared": True}
+    return {"robots": ROBOTS, "session_steps": SESSION,
+            **garic_config(garic=garic).model_dump(mode="json")}  # fmt: skip
 
 
 def learn(preset: str, reward: str, budget: int, seed: int, progress: bool = False) -> LearnResult:
@@ -24,7 +31,8 @@ def learn(preset: str, reward: str, budget: int, seed: int, progress: bool = Fal
     garic = {**learner_overrides(preset), "shared": True}
     synth = synthesizer(ROBOTS, reward=reward, garic=garic, first_seed=seed * ROBOTS)
     out = LearnResult("garic-thesis" if preset == "thesis" else "garic", reward, seed)
-    out.settings = {"robots": ROBOTS, "session_steps": SESSION, **synth.config.garic.model_dump()}
+    out.settings = {"robots": ROBOTS, "session_steps": SESSION,
+                    **synth.config.garic.model_dump(mode="json")}  # fmt: skip
     done, wall = 0, 0.0
     for target in checkpoints(budget, ROBOTS * SESSION):
         t0 = time.perf_counter()

@@ -24,6 +24,12 @@ ENVS = 16
 SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256, "learning_rate": 1e-3}
 
 
+def run_settings(tuned: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a run records as its settings (and compare checks on resume)."""
+    tuned = SETTINGS if tuned is None else tuned
+    return {"envs": ENVS, **tuned, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
+
+
 def _ppo_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
     """PPO's keyword arguments from a settings dict (log_std_init goes to the policy)."""
     kw = {k: v for k, v in settings.items() if k != "log_std_init"}
@@ -100,7 +106,7 @@ def learn(
     model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **_ppo_kwargs(settings))
     model.set_logger(Logger(None, []))  # SB3's default logger makes a folder in /tmp per run
     out = LearnResult("ppo", reward, seed)
-    out.settings = {"envs": ENVS, **settings, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
+    out.settings = run_settings(settings)
     policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     done, wall = 0, 0.0
     for target in checkpoints(budget, ENVS * settings.get("n_steps", 2048)):

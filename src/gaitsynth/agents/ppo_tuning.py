@@ -37,6 +37,13 @@ CANDIDATES: dict[str, dict[str, Any]] = {
 REWARDS = ("speed", "stability")
 
 
+def _recorded(name: str) -> dict[str, Any]:
+    """The settings a run of candidate ``name`` records, as JSON reads them back."""
+    from gaitsynth.agents import ppo
+
+    return json.loads(json.dumps(ppo.run_settings(CANDIDATES[name])))
+
+
 def run_one(name: str, reward: str, budget: int, seed: int) -> dict[str, Any]:
     from gaitsynth.agents import ppo
 
@@ -53,7 +60,7 @@ def tune(budget: int, seeds: int, out: Path, executor: str = "serial", workers: 
             for s in range(seeds):
                 p = out / "runs" / f"{name}-{reward}-seed{s}.json"
                 d = json.loads(p.read_text()) if p.exists() else None
-                if d and d["budget"] == budget and d["candidate"] == name:
+                if d and d["budget"] == budget and d["settings"] == _recorded(name):
                     runs[(name, reward, s)] = d
                 else:
                     todo.append((name, reward, budget, s))

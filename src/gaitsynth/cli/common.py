@@ -26,6 +26,9 @@ app = typer.Typer(
 
 FIXED = ("tripod", "tetrapod", "wave")
 
+RewardOpt = Annotated[
+    str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
+]
 #: where `sweep` and `compare` run their tasks (see gaitsynth.experiments.parallel)
 SchedulerOpt = Annotated[
     str | None, typer.Option(metavar="ADDRESS", help="run on this Dask cluster")

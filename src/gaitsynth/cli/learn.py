@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import app, dump, progress, strokes
+from gaitsynth.cli.common import RewardOpt, app, dump, progress, strokes
 from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, load_robot_config
@@ -33,9 +33,7 @@ def rules_cmd(
 
 @app.command("train")
 def train_cmd(
-    reward: Annotated[
-        str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
-    ] = "speed",
+    reward: RewardOpt = "speed",
     sessions: Annotated[
         int, typer.Option(metavar="N", max=MAX_ROBOTS, help="training sessions")
     ] = 3,

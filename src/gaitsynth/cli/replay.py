@@ -33,8 +33,10 @@ def render_cmd(
     ] = 20,
     engine: Annotated[
         str,
-        typer.Option(metavar="matplotlib|mujoco", help="who draws a GIF or MP4 (mujoco: the "
-                     "physics extra, offscreen through EGL)"),
+        typer.Option(
+            metavar="matplotlib|mujoco",
+            help="who draws a GIF or MP4 (mujoco: the physics extra, offscreen through EGL)",
+        ),
     ] = "matplotlib",
 ) -> None:
     """Replay a trace in 3-D: a GIF or MP4 video, or an interactive offline HTML page."""

@@ -8,7 +8,7 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import LocalClusterOpt, SchedulerOpt, app, progress
+from gaitsynth.cli.common import LocalClusterOpt, RewardOpt, SchedulerOpt, app, progress
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 
@@ -127,9 +127,7 @@ def compare_cmd(
     learners: Annotated[
         str, typer.Option(metavar="A,B,...", help="garic-thesis, garic, cma, ppo")
     ] = "garic-thesis,garic,cma,ppo",
-    reward: Annotated[
-        str, typer.Option(metavar="NAME", help="speed, margin, speed-margin or stability")
-    ] = "speed",
+    reward: RewardOpt = "speed",
     budget: Annotated[
         int, typer.Option(metavar="N", max=MAX_STEPS, help="robot-steps of training per run")
     ] = 500_000,

@@ -24,6 +24,17 @@ def outcome(name: str) -> str:
     )
 
 
+def garic_config(
+    alpha: float = 0.15, learning: bool = True, garic: dict[str, Any] | None = None
+) -> GaricConfig:
+    """The GARIC settings of ``synthesizer``: the thesis's, alpha given, ``garic``
+    overriding; ``learning=False`` sets every learning rate to zero."""
+    g = GaricConfig(**{"alpha": alpha, **(garic or {})})
+    if not learning:
+        g = g.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    return g
+
+
 def synthesizer(
     seeds: int,
     alpha: float = 0.15,
@@ -39,9 +50,7 @@ def synthesizer(
     """``seeds`` gait synthesizers (seeds first_seed, first_seed + 1, ...) with the
     thesis's settings unless given; ``learning=False`` sets every learning rate to zero;
     ``garic`` overrides GARIC settings."""
-    g = GaricConfig(**{"alpha": alpha, **(garic or {})})
-    if not learning:
-        g = g.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    g = garic_config(alpha, learning, garic)
     cfg = SynthesizerConfig(garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward)
     seed_list = list(range(first_seed, first_seed + seeds))
     return GaitSynthesizer(RobotConfig(), cfg, seed_list, rule_base, start=start)

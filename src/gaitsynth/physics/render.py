@@ -1,11 +1,11 @@
 """Replay any trace (kinematic or physical) in MuJoCo's renderer, offscreen: the MJCF
 model of the trace's robot and terrain, posed at each drawn step from the trace's body
 x (and body height, where a physics trace has it) and its joint angles. Headless
-machines render through EGL (``MUJOCO_GL=egl``, the default set here) or OSMesa."""
+machines render through EGL (``MUJOCO_GL=egl``, which ``gaitsynth.physics`` sets
+without a display) or OSMesa."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
@@ -30,8 +30,7 @@ def render_mujoco(
     progress: bool = False,
 ) -> Path:
     """Write a GIF or MP4 of ``trace`` drawn by MuJoCo, atomically; returns the path."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    try:
+    try:  # gaitsynth.physics has set MUJOCO_GL=egl where there is no display
         import mujoco
     except ImportError:
         msg = "--engine mujoco needs MuJoCo: pip install 'gaitsynth[physics]'"

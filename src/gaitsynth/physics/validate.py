@@ -13,7 +13,6 @@ against MuJoCo.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -31,10 +30,10 @@ from gaitsynth.physics.dynamics import (
     leg_gravity_torques,
     leg_jacobian,
 )
-from gaitsynth.physics.walk import PhysicsWorld, stance_targets
+from gaitsynth.physics.walk import PhysicsWorld, walk
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.kinematics import forward_kinematics
-from gaitsynth.robot.simulator import Simulator
+from gaitsynth.robot.simulator import HexapodState, Simulator
 
 
 def _state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -88,42 +87,24 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None) -> dic
     step's end, are reported beside. ``internal_rel_rms``: the part of the error that
     internal forces make (MuJoCo's foot forces, recovered from its torques, less their
     projection on G's row space), which no distribution without them can predict."""
-    import mujoco
-
     p = physics or PhysicsConfig()
     robot = RobotConfig(swing_speed=0.05, vertical_speed=0.05)
-    sim = Simulator(robot=robot)
-    world = PhysicsWorld(sim, p)
     links = LinkMasses.of(robot, p)
-    ctrl = FixedGaitController("tripod")
-    plan = sim.reset(ctrl.initial_tip_x(sim, 1, np.random.default_rng(0)))
-    ctrl.reset(sim, plan)
-    world.place(plan.tip[0], 0.0)
-    world.advance(plan.tip[0], p.settle_s)
-    contact, _ = world.contacts()
     pred, meas, inst, no_int, loads = [], [], [], [], []
-    for _ in range(steps):
-        seen = replace(plan, contact=contact[None] & ~plan.disabled)
-        plan = sim.step(seen, ctrl.act(seen).modes)
-        world.target = world.targets_of(stance_targets(sim, plan))
-        world.data.ctrl[:] = world.target.ravel()
-        mean_force = np.zeros(world.model.nu)
-        for _ in range(world.substeps):
-            mujoco.mj_step(world.model, world.data)
-            mean_force += world.data.actuator_force / world.substeps
-        contact, _ = world.contacts(contact)
+
+    def observe(world: PhysicsWorld, plan: HexapodState) -> None:
         q, rot, pos = _state(world)
         loaded = _loaded(world)
         if loaded.sum() < 3:
-            continue
+            return
         feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
         forces = np.zeros((robot.n_legs, 3))
         try:
             forces[loaded] = distribute(feet[loaded], np.array([0, 0, mass * G, 0, 0, 0]))
         except ValueError:  # the loaded feet in a line
-            continue
+            return
         tau = joint_torques(robot, q, forces, links, rot)
-        act = mean_force.reshape(-1, 3)
+        act = world.mean_force.reshape(-1, 3)
         # MuJoCo's foot forces from its torques, and their part without internal forces
         jac, grav = leg_jacobian(robot, q), leg_gravity_torques(robot, q, links, rot)
         f_meas = np.zeros((robot.n_legs, 3))
@@ -138,6 +119,9 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None) -> dic
         inst.append(world.data.actuator_force.reshape(-1, 3)[loaded])
         no_int.append(joint_torques(robot, q, f_proj, links, rot)[loaded])
         loads.append(int(loaded.sum()))
+
+    walk(Simulator(robot=robot), FixedGaitController("tripod"), steps, p, record=False,
+         observe=observe, average_forces=True)  # fmt: skip
     pr, me, mi, ni = (np.concatenate(a) for a in (pred, meas, inst, no_int))
 
     def rel(a: np.ndarray, b: np.ndarray) -> float:

@@ -8,6 +8,7 @@ The kinematic plan's promises against physics: distance walked, falls (body tilt
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -101,6 +102,8 @@ class PhysicsWorld:
             [r.foot_xy_offset(), np.full((r.n_legs, 1), -r.hip_height)], axis=1
         )
         self.target = np.zeros((r.n_legs, 3))
+        self.average_forces = False
+        self.mean_force: np.ndarray | None = None
 
     def targets_of(self, tip: np.ndarray) -> np.ndarray:
         """Joint targets (n, 3) of planned leg-frame tips (n, 3); unreachable: kept."""
@@ -118,10 +121,18 @@ class PhysicsWorld:
         self.mj.mj_forward(self.model, d)
 
     def advance(self, tip: np.ndarray, seconds: float | None = None) -> None:
+        """Servo towards the tips (n, 3) for one control step (or ``seconds``). With
+        ``average_forces`` set, ``mean_force`` is the actuators' mean force over it."""
         self.target = self.targets_of(tip)
         self.data.ctrl[:] = self.target.ravel()
         n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
-        self.mj.mj_step(self.model, self.data, nstep=n)
+        if not self.average_forces:
+            self.mj.mj_step(self.model, self.data, nstep=n)
+            return
+        self.mean_force = np.zeros(self.model.nu)
+        for _ in range(n):
+            self.mj.mj_step(self.model, self.data)
+            self.mean_force += self.data.actuator_force / n
 
     def contacts(self, touching: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """(n,) bool foot on the ground, and whether the body touches the ground. A foot
@@ -186,13 +197,18 @@ def walk(
     progress: bool = False,
     extra_config: dict[str, Any] | None = None,
     reference: Controller | None = None,
+    observe: Callable[[PhysicsWorld, HexapodState], None] | None = None,
+    average_forces: bool = False,
 ) -> PhysicsRun:
     """Walk one robot ``steps`` control steps on physics (module docstring).
 
     ``reference``: a second controller, set up like ``controller``, that walks the
     kinematic simulator alone for the same steps and seed: its distance is the
     kinematic model's promise (``kinematic_distance``). Without it the plan's own
-    distance stands in, which hides a plan that stalls waiting for contacts."""
+    distance stands in, which hides a plan that stalls waiting for contacts.
+    ``observe(world, plan)``: called after every control step (measurements such as
+    ``gaitsynth dynamics``'s); ``average_forces``: keep the actuators' mean force over
+    each step in ``world.mean_force``."""
     if steps < 1:
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
@@ -202,6 +218,7 @@ def walk(
         alone = run(sim, reference, steps, seed=seed, record=False).final
         promised = float(alone.body_x[0])
     world = PhysicsWorld(sim, p)
+    world.average_forces = average_forces
     rng = np.random.default_rng(seed)
     plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
     controller.reset(sim, plan)
@@ -224,6 +241,8 @@ def walk(
         world.advance(stance_targets(sim, plan))
         x, tilt, new_feet_w, tips = world.pose()
         new_contact, body_down = world.contacts(contact)
+        if observe is not None:
+            observe(world, plan)
         max_tilt = max(max_tilt, tilt)
         if first_fall is None and (tilt > FALL_TILT_DEG or body_down):
             first_fall = k
