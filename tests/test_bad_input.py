@@ -42,6 +42,7 @@ def _refused(capsys, args: list[str], names: str) -> None:
         ("--sessions", "99999999999999999999", "--sessions"),
         ("--seeds", "100000000000", "--seeds"),
         ("--seed", "99999999999999999999999", "--seed"),
+        ("--lift", "together", "--lift"),
     ],
 )
 def test_train_refuses_non_finite_and_absurd_options(tmp_path, capsys, option, value, names):

@@ -128,18 +128,29 @@ def test_every_results_page_names_the_command_that_writes_it():
         assert "Wall time" not in page.read_text(), page.name
 
 
+def _tiny_search(monkeypatch, learning) -> None:
+    from gaitsynth.garic.search import SearchConfig
+
+    monkeypatch.setattr(learning, "SEARCH", SearchConfig(generations=1, pairs=1, validation=1))
+    monkeypatch.setattr(learning, "ROLLOUT", (60, 20))
+
+
 def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, monkeypatch):
-    """`experiment learning` at a tiny scale (2 seeds, 1 session of 300 steps): learning
-    on and off for every reward, scored with exploration off; counts and table agree."""
+    """`experiment learning` at a tiny scale (2 seeds, 1 session of 300 steps, a search
+    of one generation): learning on and off for every reward, scored with exploration
+    off; counts and table agree; learning off leaves the rule base untrained."""
     import numpy as np
 
     from gaitsynth.experiments import learning, run_experiment
     from gaitsynth.synth.rewards import REWARD_NAMES
+    from gaitsynth.synth.rules import CONSEQUENT_INIT
 
     monkeypatch.setattr(learning, "SESSIONS", 1)
     monkeypatch.setattr(learning, "STEPS", 300)
     monkeypatch.setattr(learning, "WARMUP", 100)
+    _tiny_search(monkeypatch, learning)
     res = run_experiment("learning", tmp_path, seeds=2)
+    assert res["learner"] == "search" and res["settings"]["lift"] == "priority"
     report = (tmp_path / "learning" / "report.md").read_text()
     assert set(res["rewards"]) == set(REWARD_NAMES)
     for name, x in res["rewards"].items():
@@ -149,7 +160,10 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
         assert f"| {name} | {np.mean(on):.4f} / {np.mean(off):.4f} | " in report
         if name != "speed":
             assert 0 <= x["margin_above_speed"] <= 2
-    # learning off is the same robot with every rate zero: its parameters do not move
+    off = learning.trained("speed", 2, learning=False)
+    np.testing.assert_array_equal(off.garic.asn.params[:, 0], [CONSEQUENT_INIT] * 2)
+    assert off.config.lift == "priority"
+    # the online learners' learning off: the same robot with every rate zero
     from gaitsynth.experiments.common import synthesizer
 
     off = synthesizer(2, learning=False, garic=learning.learner_overrides()).config.garic
@@ -169,6 +183,7 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     monkeypatch.setattr(learning, "WARMUP", 100)
     monkeypatch.setattr(bound, "GENERATIONS", 2)
     monkeypatch.setattr(bound, "POPSIZE", 2)
+    _tiny_search(monkeypatch, learning)
     x0 = CONSEQUENT_INIT.reshape(-1)
     other = x0 + 0.3
     alone = bound.score([other], "speed", 2)
@@ -178,7 +193,8 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     for x in res["rewards"].values():
         assert x["bound"] >= x["start"] and x["evaluations"] == 4
         assert 0 <= x["held_out_better"] <= 2
-        assert list(x["held_out"]) == ["untrained", "garic thesis", "garic traces", "bound"]
+        assert list(x["held_out"]) == ["untrained", "garic thesis", "search", "bound"]
+    assert res["lift"] == "priority"
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()
 
 

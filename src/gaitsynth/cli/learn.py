@@ -69,6 +69,20 @@ def train_cmd(
     tripod_strokes: Annotated[
         str, typer.Option(metavar="K,K,...", help="tripod strokes in the rule base, Sd/4")
     ] = "4,3,2,1",
+    lift: Annotated[
+        str,
+        typer.Option(
+            metavar="joint|priority",
+            help="which candidates lift: all together (the thesis) or one at a time by task share",
+        ),
+    ] = "joint",
+    search: Annotated[
+        bool,
+        typer.Option(
+            help="first learn the labels by parameter-exploring search (docs/garic.md); the "
+            "sessions then run with learning off"
+        ),
+    ] = False,
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
     traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
     as_json: Annotated[
@@ -101,8 +115,10 @@ def train_cmd(
     if cm_bound <= 0:
         raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")
     make_reward(reward, cm_bound)  # an unknown name fails before any work
+    if lift not in ("joint", "priority"):
+        raise ConfigError(f"unknown --lift {lift!r} (expected joint or priority)")
     base = GaricConfig(alpha=alpha)
-    if not learning:
+    if not learning or search:
         base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
     cfg = SynthesizerConfig(
         garic=base,
@@ -111,6 +127,7 @@ def train_cmd(
         reward=reward,
         cm_bound=cm_bound,
         tripod_strokes=strokes(tripod_strokes),
+        lift=lift,
     )
     from gaitsynth.gaits.patterns import PATTERNS
 
@@ -119,6 +136,10 @@ def train_cmd(
     synth = GaitSynthesizer(
         RobotConfig(), cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
     )
+    if search and learning:
+        from gaitsynth.synth.search_training import search_train
+
+        search_train(synth, progress=progress())
     results = train(synth, sessions, steps, window=window, progress=progress())
     out.mkdir(parents=True, exist_ok=True)
     save_checkpoint(synth, out / "model.npz")
@@ -141,6 +162,8 @@ def train_cmd(
         "swing_threshold": swing_threshold,
         "stance_threshold": stance_threshold,
         "learning": learning,
+        "lift": lift,
+        "search": search,
         "sessions": sessions,
         "steps": steps,
         "window": window,

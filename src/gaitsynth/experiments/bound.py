@@ -18,28 +18,26 @@ from gaitsynth.experiments.learning import (
     SESSIONS,
     STEPS,
     WARMUP,
+    WORKERS,
     evaluate,
     learner_scores,
+    lift_of,
     scores,
 )
+from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
 from gaitsynth.synth.rules import CONSEQUENT_INIT
+from gaitsynth.synth.search_training import consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
 
 GENERATIONS = 12
 POPSIZE = 8
 SIGMA0 = 0.5
-MIN_SPREAD = 0.05
 HELD_OUT = 1000  #: the held-out seeds are HELD_OUT, HELD_OUT + 1, ...
-
-
-def consequents(x: np.ndarray) -> np.ndarray:
-    """A candidate (9,) as consequent labels (3, 3) = (c, sL, sR); spreads >= MIN_SPREAD."""
-    p = np.asarray(x, dtype=float).reshape(3, 3).copy()
-    p[:, 1:] = np.maximum(np.abs(p[:, 1:]), MIN_SPREAD)
-    return p
+LIFT = lift_of(LEARNER)  #: the bound is for the synthesizer the study's learner runs
+HELD_NAMES = {"thesis": "garic thesis"}  #: learners' names in the held-out figures
 
 
 def per_seed(
@@ -50,7 +48,8 @@ def per_seed(
     seed's start after ``skip`` sessions' starts (as `experiment learning` does after its
     training sessions)."""
     robot = RobotConfig()
-    synth = GaitSynthesizer(robot, SynthesizerConfig(reward=reward), seeds * len(candidates))
+    cfg = SynthesizerConfig(reward=reward, lift=LIFT)
+    synth = GaitSynthesizer(robot, cfg, seeds * len(candidates))
     n = len(seeds)
     for k, x in enumerate(candidates):  # params (B, legs, labels, 3), a block per candidate
         synth.garic.asn.params[k * n : (k + 1) * n] = consequents(x)
@@ -90,7 +89,7 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
     return {
         "held_out": {
             "untrained": float(held[0].mean()),
-            **{f"garic {n}": float(np.mean(v)) for n, v in learners.items()},
+            **{HELD_NAMES.get(n, n): float(np.mean(v)) for n, v in learners.items()},
             "bound": float(held[1].mean()),
         },
         "held_out_better": int((held[1] > held[0]).sum()),
@@ -103,16 +102,25 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
 
 
 def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    res: dict[str, Any] = {"rewards": {r: search(r, seeds) for r in REWARD_NAMES}}
+    found: dict[str, Any] = {}
+    run_tasks(
+        search,
+        [(r, seeds) for r in REWARD_NAMES],
+        lambda task, x: found.__setitem__(task[0], x),
+        executor="processes" if WORKERS > 1 else "serial",
+        workers=WORKERS,
+    )
+    res: dict[str, Any] = {"lift": LIFT, "rewards": {r: found[r] for r in REWARD_NAMES}}
     md = [
         f"CMA-ES (the `cma` package; population {POPSIZE}, up to {GENERATIONS} generations, "
-        f"sigma0 {SIGMA0}) over the nine consequent parameters, each candidate scored on "
+        f"sigma0 {SIGMA0}) over the nine consequent parameters, under the {LIFT} lift "
+        f"(the one `experiment learning`'s learner `{LEARNER}` runs), each candidate scored on "
         f"{seeds} seeds: one session of {STEPS} steps from random starts, learning and "
         f"exploration off, mean reward over steps {WARMUP}..{STEPS} (as "
         "`experiment learning` scores).",
         "",
         "| reward | untrained rule base | bound (best found) | held out: untrained / GARIC "
-        f"thesis / GARIC {LEARNER} / best found | held out: best found better | candidates "
+        f"thesis (joint lift) / {LEARNER} / best found | held out: best found better | candidates "
         "scored | best (c, sL, sR) of St / Tr / Sw |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -135,8 +143,8 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "it searched on); a learner that ends below it leaves that much unlearnt. Held out: "
         f"seeds {HELD_OUT}..{HELD_OUT + seeds - 1}, whose starts the search never saw, each "
         "scored as `experiment learning` scores (from the start after its "
-        f"{SESSIONS} training sessions): the untrained labels, the two GARIC learners "
-        "trained there, and the best-found labels -- how much of the bound carries over to "
-        "a new start, which is what a learner faces.",
+        f"{SESSIONS} training sessions): the untrained labels, the thesis's GARIC (under "
+        f"its joint lift) and `{LEARNER}` trained there, and the best-found labels -- how "
+        "much of the bound carries over to a new start, which is what a learner faces.",
     ]
     return res, md

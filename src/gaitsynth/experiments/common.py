@@ -46,12 +46,15 @@ def synthesizer(
     garic: dict[str, Any] | None = None,
     rule_base: GaitRuleBase | None = None,
     first_seed: int = 0,
+    lift: str = "joint",
 ) -> GaitSynthesizer:
     """``seeds`` gait synthesizers (seeds first_seed, first_seed + 1, ...) with the
     thesis's settings unless given; ``learning=False`` sets every learning rate to zero;
-    ``garic`` overrides GARIC settings."""
+    ``garic`` overrides GARIC settings; ``lift``: SynthesizerConfig.lift."""
     g = garic_config(alpha, learning, garic)
-    cfg = SynthesizerConfig(garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward)
+    cfg = SynthesizerConfig(
+        garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward, lift=lift
+    )
     seed_list = list(range(first_seed, first_seed + seeds))
     return GaitSynthesizer(RobotConfig(), cfg, seed_list, rule_base, start=start)
 

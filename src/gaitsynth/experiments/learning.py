@@ -1,7 +1,12 @@
 """Does the learning matter on the gait? Paired over seeds: the same seeds and starts
-trained with learning on and with every learning rate at zero, for every reward, then
-one evaluation session each with learning and exploration off (so that neither side is
-scored with its noise)."""
+trained with learning on and with learning off, for every reward, then one evaluation
+session each with learning and exploration off (so that neither side is scored with
+its noise), from the start that follows the training sessions' starts.
+
+Learners: ``search`` (the default: the consequent labels learnt by parameter-exploring
+search, ``gaitsynth.synth.search_training``, with the priority lift), and the online
+GARIC learners ``traces`` and ``thesis`` (SESSIONS sessions of STEPS steps, the thesis's
+joint lift). Learning off: the untrained rule base under the same lift rule."""
 
 from __future__ import annotations
 
@@ -13,25 +18,83 @@ from scipy.stats import wilcoxon
 
 from gaitsynth.analysis import sm_margin
 from gaitsynth.experiments.common import distribution, synthesizer
+from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import PRESETS, GaricConfig
+from gaitsynth.garic.search import SearchConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
+from gaitsynth.synth.search_training import ROLLOUT_STEPS, ROLLOUT_WARMUP, search_train
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
 
 SESSIONS = 3  # training sessions before the evaluation session
 STEPS = 2000  # steps per session
 WARMUP = 500  # evaluation steps not scored (the walk from the random start)
-#: the learner: GARIC settings of the gait synthesizer for the "traces" core
+#: GARIC settings of the gait synthesizer for the "traces" core
 TRACES: dict[str, Any] = {"beta": 0.05, "beta_h": 0.01, "eta": 0.002}
-LEARNER = "traces"
+LEARNERS = ("search", "traces", "thesis")
+LEARNER = "search"  #: the study's learner
+WORKERS = 2  #: processes the study's rewards run on
+SEARCH = SearchConfig()  #: the search learner's settings
+ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
 #: each margin reward's own margin measure, read on an evaluation trace
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 
 
-def learner_overrides(name: str = LEARNER) -> dict[str, Any]:
+def learner_overrides(name: str = "traces") -> dict[str, Any]:
     """GARIC settings (over GaricConfig's defaults) of the synthesizer for learner ``name``
-    (a key of garic.PRESETS; the traces learner with this study's rates)."""
+    (a key of garic.PRESETS; the traces learner with this study's rates; ``search``
+    learns no GARIC rate, so its settings are the thesis's)."""
+    if name == "search":
+        return {}
     return {**PRESETS[name], **(TRACES if name != "thesis" else {})}
+
+
+def lift_of(name: str) -> str:
+    """The lift rule (SynthesizerConfig.lift) learner ``name`` runs under."""
+    return "priority" if name == "search" else "joint"
+
+
+def settings(name: str = LEARNER) -> dict[str, Any]:
+    """What a run of learner ``name`` is: its GARIC settings, lift rule and budget."""
+    out: dict[str, Any] = {
+        "garic": GaricConfig(**learner_overrides(name)).model_dump(),
+        "lift": lift_of(name),
+    }
+    if name == "search":
+        out["search"] = SEARCH.model_dump()
+        out["rollout_steps"], out["rollout_warmup"] = ROLLOUT
+    else:
+        out["sessions"], out["steps"] = SESSIONS, STEPS
+    return out
+
+
+def trained(
+    reward: str, seeds: int, name: str = LEARNER, learning: bool = True, first_seed: int = 0
+) -> GaitSynthesizer:
+    """``seeds`` synthesizers (seeds first_seed, ...) trained by learner ``name`` (or left
+    untrained, ``learning=False``), their start streams past the SESSIONS training
+    starts, so that the next session starts where this study evaluates."""
+    if name not in LEARNERS:
+        raise ValueError(f"unknown learner {name!r} (expected {', '.join(LEARNERS)})")
+    synth = synthesizer(
+        seeds,
+        reward=reward,
+        learning=learning,
+        garic=learner_overrides(name),
+        lift=lift_of(name),
+        first_seed=first_seed,
+    )
+    if name != "search":
+        train(synth, SESSIONS, STEPS)
+        return synth
+    if learning:
+        search_train(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1])
+    synth.learn, synth.explore = False, False
+    try:
+        train(synth, SESSIONS, 1)  # one-step sessions: only their starts are drawn
+    finally:
+        synth.learn, synth.explore = True, True
+    return synth
 
 
 def evaluate(synth: GaitSynthesizer) -> list[SessionResult]:
@@ -58,9 +121,7 @@ def scores(results: list[SessionResult]) -> dict[str, list[float]]:
 def learner_scores(reward: str, seeds: int, name: str, first_seed: int = 0) -> list[float]:
     """Evaluation reward per seed of learner ``name`` (a key of garic.PRESETS) trained and
     scored as this study does, on seeds first_seed, first_seed + 1, ..."""
-    synth = synthesizer(seeds, reward=reward, garic=learner_overrides(name), first_seed=first_seed)
-    train(synth, SESSIONS, STEPS)
-    return scores(evaluate(synth))["reward"]
+    return scores(evaluate(trained(reward, seeds, name, first_seed=first_seed)))["reward"]
 
 
 def paired_p(on: list[float], off: list[float]) -> float | None:
@@ -75,31 +136,52 @@ def run_reward(reward: str, seeds: int, name: str = LEARNER) -> dict[str, Any]:
     """Learning on and off for one reward; the evaluation scores and gaits of both."""
     out: dict[str, Any] = {}
     for side, learning in (("on", True), ("off", False)):
-        synth = synthesizer(seeds, reward=reward, learning=learning, garic=learner_overrides(name))
-        train(synth, SESSIONS, STEPS)
-        ev = evaluate(synth)
+        ev = evaluate(trained(reward, seeds, name, learning))
         out[side] = {**scores(ev), "gaits": distribution([[r] for r in ev])}
     on, off = out["on"]["reward"], out["off"]["reward"]
     out["learned_better"] = int(sum(a > b for a, b in zip(on, off, strict=True)))
+    out["tied"] = int(sum(a == b for a, b in zip(on, off, strict=True)))
     out["p_value"] = paired_p(on, off)
     return out
 
 
-def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    settings = GaricConfig(**learner_overrides()).model_dump()
-    res: dict[str, Any] = {"learner": LEARNER, "settings": settings}
-    res["rewards"] = {r: run_reward(r, seeds) for r in REWARD_NAMES}
+def learning(
+    out: Path, seeds: int, terrains: int, name: str = LEARNER, workers: int | None = None
+) -> tuple[dict, list[str]]:
+    workers = WORKERS if workers is None else workers
+    res: dict[str, Any] = {"learner": name, "settings": settings(name), "rewards": {}}
+    tasks = [(r, seeds, name) for r in REWARD_NAMES]
+    run_tasks(
+        run_reward,
+        tasks,
+        lambda task, x: res["rewards"].__setitem__(task[0], x),
+        executor="processes" if workers > 1 else "serial",
+        workers=workers,
+    )
+    res["rewards"] = {r: res["rewards"][r] for r in REWARD_NAMES}
     speed_on = res["rewards"]["speed"]["on"]
     for reward, key in MARGIN_OF.items():
         mine = res["rewards"][reward]["on"][key]
         res["rewards"][reward]["margin_above_speed"] = int(
             sum(a > b for a, b in zip(mine, speed_on[key], strict=True))
         )
+    if name == "search":
+        sc, (n, w) = SEARCH, ROLLOUT
+        how = (
+            f"per seed, {sc.generations} generations of {sc.pairs} antithetic pairs of "
+            f"deterministic rollouts ({n} steps from fresh random starts, scored over steps "
+            f"{w}..{n}), then the learnt labels against the untrained ones on "
+            f"{sc.validation * sc.pairs} fresh starts, the untrained kept unless beaten "
+            f"({(sc.generations + sc.validation) * 2 * sc.pairs * n:,} robot-steps), under the "
+            "priority lift (gaitsynth.synth.lifting)"
+        )
+    else:
+        how = f"{SESSIONS} training sessions x {STEPS} steps from random starts"
     md = [
-        f"Learner `{LEARNER}` (docs/garic.md). {seeds} seeds, {SESSIONS} training sessions x "
-        f"{STEPS} steps from random starts, then one evaluation session with learning and "
-        f"exploration off, scored over its steps {WARMUP}..{STEPS}; learning off: the same "
-        "seeds and starts with every learning rate at zero.",
+        f"Learner `{name}` (docs/garic.md): {how}. Then one evaluation session of {STEPS} "
+        "steps with learning and exploration off, from the start that follows the "
+        f"training starts, scored over its steps {WARMUP}..{STEPS}; learning off: the same "
+        "seeds and starts, the untrained rule base under the same lift rule.",
         "",
         "| reward | mean reward on / off | learned better | p (Wilcoxon) | mean Cm on / off "
         "(m) | mean Sm margin on / off (m) | speed on / off (m/s) | gaits on; off (tripod / "
@@ -111,9 +193,10 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         d, e = on["gaits"], off["gaits"]
         p = f"{x['p_value']:.3g}" if x["p_value"] is not None else "-"
         above = f"{x['margin_above_speed']}/{seeds}" if "margin_above_speed" in x else "-"
+        tied = f" ({x['tied']} tied)" if x["tied"] else ""
         md.append(
             f"| {reward} | {np.mean(on['reward']):.4f} / {np.mean(off['reward']):.4f} | "
-            f"{x['learned_better']}/{seeds} | {p} | {np.mean(on['mean_cm']):.4f} / "
+            f"{x['learned_better']}/{seeds}{tied} | {p} | {np.mean(on['mean_cm']):.4f} / "
             f"{np.mean(off['mean_cm']):.4f} | {np.mean(on['mean_sm_margin']):.4f} / "
             f"{np.mean(off['mean_sm_margin']):.4f} | {np.mean(on['speed']):.4f} / "
             f"{np.mean(off['speed']):.4f} | {d['tripod']} / {d['other periodic']} / "
@@ -132,11 +215,21 @@ def learning(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             or "none"
         )
         + f". Standing through the evaluation: {min(stand)} to {max(stand)} of {seeds} robots "
-        "per reward and side. Without exploration nothing breaks a deadlock: three or four "
-        "legs wish to lift (mode -1) while the mode -2 legs alone would not hold the CoG, "
-        "so none lifts (the physical check of section 3.2.1), the body does not move "
-        "(eq. 3.39) and the rules keep wishing the same; or a leg at its AEP lifts and "
-        "lands in place over and over. Two standing robots score alike (-1 a step), so "
-        "they count for neither side.",
+        "per reward and side. "
+        + (
+            "Under the joint lift nothing but exploration breaks a deadlock: three or four "
+            "legs wish to lift (mode -1) while the mode -2 legs alone would not hold the "
+            "CoG, so none lifts (the physical check of section 3.2.1), the body does not "
+            "move (eq. 3.39) and the rules keep wishing the same; or a leg at its AEP lifts "
+            "and lands in place over and over. Two standing robots score alike (-1 a step), "
+            "so they count for neither side."
+            if lift_of(name) == "joint"
+            else "The priority lift resolves the deadlocks of the joint lift (legs lift one "
+            "at a time in task-share order while the rest hold the CoG; none lifts at its "
+            "AEP; a robot with no leg swinging and none wishing to lift makes every stance "
+            "leg a candidate), so what the learning changes is the gait, not whether the "
+            "robot walks. A tie: the search's final check kept the untrained labels (a "
+            "seed that counts as not better)."
+        ),
     ]
     return res, md

@@ -11,6 +11,8 @@ teach the GSM (the minimum deviation of section 3.2.4).
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from pydantic import BaseModel, Field, model_validator
 
@@ -20,6 +22,7 @@ from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rewards import make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
@@ -49,6 +52,19 @@ class SynthesizerConfig(BaseModel):
     )
     tripod_strokes: tuple[int, ...] = Field(
         TRIPOD_STROKES, description="tripod strokes in the rule base, quarters of Sd (1..4)"
+    )
+    lift: Literal["joint", "priority"] = Field(
+        "joint",
+        description="which swing candidates lift: all together if the mode -2 legs alone are "
+        "stable (joint, the thesis) or one at a time in task-share order (priority, "
+        "gaitsynth.synth.lifting)",
+    )
+
+    lift_margin: float = Field(
+        0.0,
+        ge=0,
+        le=10,
+        description="priority lift: the stability margin Sm the legs left must keep, m",
     )
 
     @model_validator(mode="after")
@@ -110,6 +126,7 @@ class GaitSynthesizer:
         self._start_rngs = [
             np.random.default_rng(np.random.SeedSequence(s).spawn(3)[2]) for s in self.seeds
         ]
+        self._foot_offset = robot.foot_xy_offset()
         self.learn = learn
         self.explore = explore
         self.last: dict[str, np.ndarray] = {}
@@ -127,6 +144,25 @@ class GaitSynthesizer:
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
+    def modes(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
+        """The modes that task shares ``share`` (B, n) ask of the legs (thresholds, then the
+        lift order of ``SynthesizerConfig.lift``)."""
+        cfg = self.config
+        wish = modes_from_share(state.mode, share, cfg.swing_threshold, cfg.stance_threshold)
+        if cfg.lift == "joint":
+            return wish
+        feet = self._foot_offset[None] + state.tip[..., :2]
+        return priority_lift(
+            wish,
+            share,
+            state.mode,
+            state.contact,
+            state.tip[..., 0],
+            feet,
+            self.robot.aep,
+            cfg.lift_margin,
+        )
+
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         r, failure = self.reward(state, robot)
@@ -135,17 +171,21 @@ class GaitSynthesizer:
             self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled, phase_gated=False
         )
         x_eval = evaluation_inputs(state, robot)
-        mode = state.mode
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
-            a = modes_from_share(mode, rec, cfg.swing_threshold, cfg.stance_threshold)
-            b = modes_from_share(mode, mod, cfg.swing_threshold, cfg.stance_threshold)
-            return (a != b) & ~state.disabled
+            return (self.modes(state, rec) != self.modes(state, mod)) & ~state.disabled
 
         step = self.garic.step(
-            mu, x_eval, r, failure, counts, learn=self.learn, explore=self.explore, mu_gate=mu_pos
+            mu,
+            x_eval,
+            r,
+            failure,
+            counts if self.learn else None,  # only learning reads which perturbations counted
+            learn=self.learn,
+            explore=self.explore,
+            mu_gate=mu_pos,
         )
-        modes = modes_from_share(mode, step.modified, cfg.swing_threshold, cfg.stance_threshold)
+        modes = self.modes(state, step.modified)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = np.ones(modes.shape, bool) if cfg.search_holes else None
         return Action(modes=modes, task_share=step.modified, extras=dict(self.last), search=search)

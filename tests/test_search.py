@@ -1,0 +1,125 @@
+"""The parameter-exploring learner (gaitsynth.garic.search) and its use on the gait
+(gaitsynth.synth.search_training)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitsynth.garic.search import SearchConfig, antithetic_step, search
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.synth.rules import CONSEQUENT_INIT
+from gaitsynth.synth.search_training import consequents, rollout_seed, search_train
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+
+def test_the_antithetic_step_in_closed_form():
+    """One learner, two pairs: f+ - f- = (2, -1), mean |diff| 1.5, so the step is
+    lr * mean(2/1.5 eps_0, -1/1.5 eps_1)."""
+    theta = np.zeros((1, 2))
+    eps = np.array([[[1.0, 0.0], [0.0, 1.0]]])
+    f = np.array([[3.0, 0.0, 1.0, 1.0]])  # f+ = (3, 0), f- = (1, 1)
+    new = antithetic_step(theta, eps, f, sigma=1.0, lr=0.6)
+    np.testing.assert_allclose(new, [[0.6 * (2 / 1.5) / 2, 0.6 * (-1 / 1.5) / 2]])
+    # no difference anywhere: no step
+    np.testing.assert_array_equal(antithetic_step(theta, eps, np.ones((1, 4)), 1.0, 0.6), theta)
+
+
+def _quadratic(target: np.ndarray):
+    def score(cand: np.ndarray, g: int) -> np.ndarray:
+        return -((cand - target[:, None]) ** 2).sum(axis=-1)
+
+    return score
+
+
+def test_it_learns_a_quadratic_from_many_seeds():
+    """Does it learn: 16 learners, each from 0 towards its own target in 5 dimensions,
+    end much closer than they began (every one of them)."""
+    rng = np.random.default_rng(1)
+    target = rng.uniform(-2, 2, (16, 5))
+    rngs = [np.random.default_rng(s) for s in range(16)]
+    cfg = SearchConfig(generations=60, pairs=4, sigma=0.3, lr=0.5)
+    theta = search(np.zeros((16, 5)), _quadratic(target), cfg, rngs)
+    before = np.linalg.norm(target, axis=1)
+    after = np.linalg.norm(theta - target, axis=1)
+    assert np.all(after < 0.35 * before)
+
+
+def test_the_final_check_keeps_theta0_where_learning_did_not_pay():
+    """A flat score gives normalised steps of zero: theta0 comes back. A score that
+    punishes every move away from theta0 (with noise that fools the steps) keeps theta0;
+    with validation off the wandering theta is returned."""
+    rngs = lambda: [np.random.default_rng(s) for s in range(4)]  # noqa: E731
+    theta0 = np.ones((4, 3))
+    flat = search(theta0, lambda c, g: np.zeros(c.shape[:2]), SearchConfig(), rngs())
+    np.testing.assert_array_equal(flat, theta0)
+
+    noise = np.random.default_rng(9)
+
+    def fooled(cand: np.ndarray, g: int) -> np.ndarray:
+        dist = np.linalg.norm(cand - 1.0, axis=-1)
+        return -dist + (noise.normal(0, 10, dist.shape) if g < 12 else 0.0)
+
+    kept = search(theta0, fooled, SearchConfig(generations=12), rngs())
+    np.testing.assert_array_equal(kept, theta0)
+    wandered = search(theta0, fooled, SearchConfig(generations=12, validation=0), rngs())
+    assert not np.array_equal(wandered, theta0)
+
+
+def test_bad_shapes_are_refused():
+    with pytest.raises(ValueError, match="one generator each"):
+        search(np.zeros((2, 3)), _quadratic(np.zeros((2, 3))), SearchConfig(), [])
+    with pytest.raises(ValueError, match="score must return"):
+        search(
+            np.zeros((1, 3)), lambda c, g: np.zeros(3), SearchConfig(), [np.random.default_rng()]
+        )
+
+
+def test_search_train_is_deterministic_and_leaves_the_start_streams_alone():
+    """Two robots, one generation of short rollouts: the same seeds give the same labels
+    bit for bit, shared by the legs, spreads >= MIN_SPREAD; the robots' next start is the
+    one an untrained synthesizer of the same seeds draws."""
+    robot = RobotConfig()
+    cfg = SynthesizerConfig(lift="priority")
+    small = SearchConfig(generations=1, pairs=2, validation=0)
+    runs = []
+    for _ in range(2):
+        synth = GaitSynthesizer(robot, cfg, [0, 1])
+        hist = search_train(synth, small, steps=80, warmup=20)
+        runs.append(synth.garic.asn.params.copy())
+        assert len(hist) == 1
+    np.testing.assert_array_equal(runs[0], runs[1])
+    p = runs[0]
+    np.testing.assert_array_equal(p, np.broadcast_to(p[:, :1], p.shape))
+    assert (p[..., 1:] >= 0.05).all() and not np.array_equal(p[0, 0], CONSEQUENT_INIT)
+    fresh = GaitSynthesizer(robot, cfg, [0, 1])
+    from gaitsynth.robot.simulator import Simulator
+
+    sim = Simulator()
+    rng = np.random.default_rng(0)
+    np.testing.assert_array_equal(
+        synth.initial_tip_x(sim, 2, rng), fresh.initial_tip_x(sim, 2, rng)
+    )
+
+
+def test_rollout_seeds_are_distinct_and_never_a_learners_seed():
+    seen = {rollout_seed(s, g, k) for s in range(5) for g in range(20) for k in range(8)}
+    assert len(seen) == 5 * 20 * 8 and not seen & set(range(10_000))
+    np.testing.assert_array_equal(consequents(np.array([1.0, -0.01, 2, 0, 0, 0, 0, 0, 0]))[0],
+                                  [1.0, 0.05, 2.0])  # fmt: skip
+
+
+def test_a_rollout_scores_as_a_recorded_session_does():
+    """rollout_reward (nothing recorded) equals the recorded trace's mean reward."""
+    from gaitsynth.robot.simulator import Simulator
+    from gaitsynth.synth.search_training import rollout_reward
+    from gaitsynth.synth.training import train
+
+    cfg = SynthesizerConfig(lift="priority", reward="margin")
+    a = GaitSynthesizer(RobotConfig(), cfg, [4, 5])
+    a.learn, a.explore = False, False
+    got = rollout_reward(a, Simulator(), 150, 40)
+    b = GaitSynthesizer(RobotConfig(), cfg, [4, 5])
+    b.learn, b.explore = False, False
+    want = [r[0].trace.extras["reward"][40:].mean() for r in train(b, 1, 150)]
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
