@@ -9,9 +9,10 @@ import time
 import numpy as np
 
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
-from gaitsynth.experiments.bound import MIN_SPREAD, SIGMA0, consequents
+from gaitsynth.experiments.bound import SIGMA0
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rules import CONSEQUENT_INIT
+from gaitsynth.synth.search_training import MIN_SPREAD, consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
 
