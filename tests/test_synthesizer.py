@@ -228,3 +228,14 @@ def test_checkpoint_from_before_the_stroke_setting_loads_with_full_strokes(tmp_p
         GaitSynthesizer(sim.robot, SynthesizerConfig(), [0]), tmp_path / "d.npz"
     )
     assert load_checkpoint(default).rule_base.rules.n_rules == 86
+
+
+def test_skipping_starts_draws_what_that_many_sessions_would():
+    """skip_starts(n) leaves every robot's next start where n sessions would leave it."""
+    sim = Simulator()
+    a = GaitSynthesizer(sim.robot, SynthesizerConfig(), [0, 7])
+    b = GaitSynthesizer(sim.robot, SynthesizerConfig(), [0, 7])
+    train(a, 3, 2)
+    b.skip_starts(3)
+    rng = np.random.default_rng(0)
+    np.testing.assert_array_equal(a.initial_tip_x(sim, 2, rng), b.initial_tip_x(sim, 2, rng))

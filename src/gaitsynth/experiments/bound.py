@@ -30,7 +30,6 @@ from gaitsynth.synth.rewards import REWARD_NAMES
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.search_training import consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
-from gaitsynth.synth.training import train
 
 GENERATIONS = 12
 POPSIZE = 8
@@ -53,9 +52,7 @@ def per_seed(
     n = len(seeds)
     for k, x in enumerate(candidates):  # params (B, legs, labels, 3), a block per candidate
         synth.garic.asn.params[k * n : (k + 1) * n] = consequents(x)
-    if skip:
-        synth.learn, synth.explore = False, False
-        train(synth, skip, 1)  # one-step sessions: only their starts are drawn
+    synth.skip_starts(skip)
     return np.asarray(scores(evaluate(synth))["reward"]).reshape(len(candidates), n)
 
 

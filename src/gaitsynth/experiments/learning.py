@@ -89,11 +89,7 @@ def trained(
         return synth
     if learning:
         search_train(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1])
-    synth.learn, synth.explore = False, False
-    try:
-        train(synth, SESSIONS, 1)  # one-step sessions: only their starts are drawn
-    finally:
-        synth.learn, synth.explore = True, True
+    synth.skip_starts(SESSIONS)
     return synth
 
 

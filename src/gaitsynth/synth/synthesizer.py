@@ -141,6 +141,15 @@ class GaitSynthesizer:
             return np.tile(self.start.initial_tip_x(r), (batch, 1))
         return np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
 
+    def skip_starts(self, sessions: int) -> None:
+        """Draw and discard every robot's next ``sessions`` random starts (what that many
+        sessions would draw), so that the next session starts where it would after them."""
+        if self.start is None:
+            r = self.robot
+            for g in self._start_rngs:
+                for _ in range(sessions):
+                    g.uniform(r.pep, r.aep, r.n_legs)
+
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
