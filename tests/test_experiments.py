@@ -19,11 +19,19 @@ def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys):
     assert ("agrees" in report) or ("does not agree" in report)
 
 
-def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys):
+def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, monkeypatch):
+    """fig5_2 with the improved learner (a search of one generation) and the thesis
+    preset beside it: the fixed gaits' table once, each learner's figures as measured."""
+    from gaitsynth.experiments import fig5_2, learning
+
+    _tiny_search(monkeypatch, learning)
+    monkeypatch.setattr(fig5_2, "SESSIONS", 1)
+    monkeypatch.setattr(fig5_2, "STEPS", 600)
     assert main(["experiment", "fig5_2", "--seeds", "2", "--out", str(tmp_path)]) == 0
     folder = tmp_path / "fig5_2"
     res = json.loads((folder / "results.json").read_text())
     report = (folder / "report.md").read_text()
+    assert res["learner"] == "improved" and (folder / "thesis" / "margin_gait.png").exists()
     fixed = res["fixed_by_stroke"]
     assert set(fixed) == {"tripod", "tetrapod", "wave"}
     for gait, row in fixed.items():
@@ -41,17 +49,25 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys):
         speeds = [row[k]["mean_speed"] for k in ("4/4", "3/4", "2/4", "1/4")]
         cms = [row[k]["mean_cm"] for k in ("4/4", "3/4", "2/4", "1/4")]
         assert speeds == sorted(speeds, reverse=True) and cms == sorted(cms)
-    assert (
-        f"margin-trained gait has the higher Cm, whatever the gait: {res['margin_cm_higher']}/2"
-        in report
-    )
-    assert 0 <= res["mean_tip_x_rose"] <= 4
-    for name in ("speed", "margin", "stability"):
-        r = res[name]
+    for learner in ("improved", "thesis"):
+        x = res[learner]
         assert (
-            f"| {r['mean_cm']:.4f} | {r['mean_speed']:.4f} | {r['mean_sm_margin']:.4f} |" in report
+            f"margin-trained gait has the higher Cm, whatever the gait: {x['margin_cm_higher']}/2"
+            in report
         )
-        assert 0 <= r["mean_sm_margin"] <= r["mean_cm"] + 1e-12  # Sm is within the front margin
+        assert 0 <= x["mean_tip_x_rose"] <= 4
+        for name in ("speed", "margin", "stability"):
+            r = x[name]
+            assert (
+                f"| {r['mean_cm']:.4f} | {r['mean_speed']:.4f} | {r['mean_sm_margin']:.4f} |"
+                in report
+            )
+            assert 0 <= r["mean_sm_margin"] <= r["mean_cm"] + 1e-12  # Sm within the front margin
+    # the claims side by side: the improved learner's figure first
+    for ci, ct in zip(res["improved"]["claims"], res["thesis"]["claims"], strict=True):
+        cells = [f"{c['figure']}: {'agrees' if c['agrees'] else 'does not agree'}"
+                 for c in (ci, ct)]  # fmt: skip
+        assert f"| {ci['claim']} | {cells[0]} | {cells[1]} |" in report
 
 
 def test_unknown_experiment(tmp_path, capsys):
@@ -198,9 +214,11 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()
 
 
-def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path):
+def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monkeypatch):
+    from gaitsynth.experiments import learning
     from gaitsynth.experiments.demo import run_demo
 
+    _tiny_search(monkeypatch, learning)
     a = run_demo(tmp_path / "a", terrains=1, steps=200, synth_seeds=2, workers=1)
     b = run_demo(tmp_path / "b", terrains=1, steps=200, synth_seeds=2, workers=2)
     a.pop("wall_time_s")
@@ -208,5 +226,54 @@ def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path):
     assert json.dumps(a, sort_keys=True, default=float) == json.dumps(b, sort_keys=True,
                                                                       default=float)  # fmt: skip
     report = (tmp_path / "b" / "report.md").read_text()
-    assert "## The gait synthesizer (2 seeds" in report
-    assert (tmp_path / "b" / "lost_R1_synth").is_dir() and (tmp_path / "b" / "flat_tripod").is_dir()
+    for name in ("improved learner (search, priority lift)", "thesis preset (online GARIC"):
+        assert f"## The gait synthesizer, {name}" in report
+    for learner in ("improved", "thesis"):
+        assert (tmp_path / "b" / f"lost_R1_synth_{learner}").is_dir()
+        s = b["synth"][learner]
+        lost = s["lost_R1"]
+        assert (
+            f"{lost['moving_after']}/2, mean speed {lost['mean_speed_after']:.3f} m/s" in report
+        )
+    assert (tmp_path / "b" / "flat_tripod").is_dir()
+    # --learner thesis: the thesis preset alone, with the figures it has beside the other
+    c = run_demo(tmp_path / "c", terrains=1, steps=200, synth_seeds=2, workers=1,
+                 learner="thesis")  # fmt: skip
+    assert list(c["synth"]) == ["thesis"] and c["synth"]["thesis"] == b["synth"]["thesis"]
+
+
+def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
+    """``learners.prepare`` splits a search's seeds in halves over two processes and keeps
+    the labels: they equal one batch's search, and ``trained`` walks them with learning
+    off; a second request runs no search."""
+    import numpy as np
+
+    from gaitsynth.experiments import learners, learning
+    from gaitsynth.synth.search_training import search_train
+
+    _tiny_search(monkeypatch, learning)
+    monkeypatch.setattr(learners, "_LABELS", {})
+    setting = learners.Setting(reward="margin")
+    learners.prepare(3, [setting, setting])
+    assert len(learners._LABELS) == 1
+    whole = learners.synthesizers("improved", 3, setting)
+    search_train(whole, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1])
+    np.testing.assert_allclose(
+        next(iter(learners._LABELS.values())), whole.garic.asn.params, rtol=0, atol=1e-12
+    )
+    monkeypatch.setattr(learners, "search_train", None)  # a second search would fail
+    synth, runs = learners.trained("improved", 3, setting, sessions=1, steps=50)
+    assert synth.config.lift == "priority" and not synth.learn and not synth.explore
+    np.testing.assert_array_equal(synth.garic.asn.params, whole.garic.asn.params)
+    assert len(runs) == 3 and len(runs[0]) == 1
+    thesis, _ = learners.trained("thesis", 2, setting, sessions=1, steps=50)
+    assert thesis.config.lift == "joint" and thesis.learn
+    with __import__("pytest").raises(ValueError, match="unknown learner 'x'"):
+        learners.trained("x", 2, setting)
+
+
+def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
+    for cmd in (["demo"], ["experiment", "fig5_1"]):
+        assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2
+        assert "unknown --learner 'ppo' (expected improved, thesis)" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

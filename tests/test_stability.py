@@ -1,10 +1,16 @@
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull, QhullError
 
-from gaitsynth.robot.stability import cog_in_support, critical_margin, support_geometry
+from gaitsynth.robot.stability import (
+    cog_in_support,
+    critical_margin,
+    margin_exceeds,
+    support_geometry,
+)
 
 coord = st.floats(-1.0, 1.0, allow_nan=False, width=64).map(lambda v: round(v, 3))
 feet_st = arrays(np.float64, (6, 2), elements=coord)
@@ -98,3 +104,17 @@ def test_critical_margin_is_the_minimum_of_front_and_kinematic_margins():
     stance = np.array([[True, True, False], [True, False, True]])
     cm = critical_margin(front, tip_x, stance, pep=-0.2)
     np.testing.assert_allclose(cm, [0.1, 0.05])
+
+
+@settings(max_examples=300, deadline=None)
+@given(feet_st, mask_st, st.sampled_from([1e-9, 0.01, 0.1, 0.3]))
+def test_the_lift_check_is_the_stability_margin_above_the_need(feet, mask, need):
+    """margin_exceeds (the lift checks' shortcut) gives exactly Sm > need."""
+    sm = support_geometry(feet[None], mask[None]).stability_margin
+    assert margin_exceeds(feet[None], mask[None], need)[0] == (sm[0] > need)
+
+
+def test_the_lift_check_refuses_a_margin_of_zero():
+    feet = np.array([[[1.0, 0.0], [-1.0, 1.0], [-1.0, -1.0]]])
+    with pytest.raises(ValueError, match="margin > 0"):
+        margin_exceeds(feet, np.ones((1, 3), bool), 0.0)

@@ -12,6 +12,22 @@ from gaitsynth.cli.common import LocalClusterOpt, RewardOpt, SchedulerOpt, app, 
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 
+LearnerOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="NAME",
+        help="the synthesizers' learner: improved (search under the priority lift; the "
+        "thesis preset runs beside it) or thesis (the thesis's online GARIC alone)",
+    ),
+]
+
+
+def _check_learner(name: str) -> None:
+    from gaitsynth.experiments.learners import LEARNERS
+
+    if name not in LEARNERS:
+        raise ConfigError(f"unknown --learner {name!r} (expected {', '.join(LEARNERS)})")
+
 
 @app.command("demo")
 def demo_cmd(
@@ -22,16 +38,18 @@ def demo_cmd(
     steps: Annotated[
         int, typer.Option(metavar="N", max=MAX_STEPS, help="steps per flat-ground run")
     ] = 2000,
+    learner: LearnerOpt = "improved",
 ) -> None:
     """The main job: walk the robot on flat and rough ground and with a lost leg; write a
     report with figures into OUT."""
     from gaitsynth.experiments.demo import run_demo
 
+    _check_learner(learner)
     if terrains < 1:
         raise ConfigError(f"--terrains must be >= 1, got {terrains}")
     if steps < 100:
         raise ConfigError(f"--steps must be >= 100, got {steps}")
-    r = run_demo(out, terrains=terrains, steps=steps, progress=progress())
+    r = run_demo(out, terrains=terrains, steps=steps, progress=progress(), learner=learner)
     print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
 
 
@@ -103,10 +121,14 @@ def experiment_cmd(
     terrains: Annotated[
         int, typer.Option(metavar="N", max=MAX_ROBOTS, help="rough courses (fig5_6)")
     ] = 5,
+    learner: LearnerOpt = "improved",
 ) -> None:
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
-    results.json and report.md in OUT/NAME."""
+    results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 learn by
+    --learner."""
     from gaitsynth.experiments import EXPERIMENTS, THESIS, run_experiment
+
+    _check_learner(learner)
 
     names = THESIS if name == "all" else [name]
     if name != "all" and name not in EXPERIMENTS:
@@ -115,7 +137,7 @@ def experiment_cmd(
         raise ConfigError("--seeds and --terrains must be >= 1")
     index = ["# gaitsynth experiments", ""]
     for n in names:
-        r = run_experiment(n, out, seeds=seeds, terrains=terrains)
+        r = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner)
         print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}")
         index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)"]
     if name == "all":

@@ -33,6 +33,8 @@ from gaitsynth.experiments import (
     margin_settings,
     physics,
 )
+from gaitsynth.experiments.learners import DEFAULT as DEFAULT_LEARNER
+from gaitsynth.experiments.learners import check_learner
 from gaitsynth.fileio import atomic_write_text
 
 
@@ -44,13 +46,18 @@ class Experiment:
     run: Callable[[Path, int, int], tuple[dict, list[str]]]
     uses_terrains: bool = False
     thesis: bool = True  # a thesis figure group: part of ``experiment all``
+    learners: bool = False  # takes ``learner`` (gaitsynth.experiments.learners)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
-    "fig5_1": Experiment("Fig. 5.1: exploration scale and thresholds", fig5_1.fig5_1),
-    "fig5_2": Experiment("Fig. 5.2: speed against margin reward", fig5_2.fig5_2),
+    "fig5_1": Experiment(
+        "Fig. 5.1: exploration scale and thresholds", fig5_1.fig5_1, learners=True
+    ),
+    "fig5_2": Experiment("Fig. 5.2: speed against margin reward", fig5_2.fig5_2, learners=True),
     "fig5_3": Experiment(
-        "Figs. 5.3-5.5: speed with punishment below a Cm bound, from a tripod", fig5_3.fig5_3
+        "Figs. 5.3-5.5: speed with punishment below a Cm bound, from a tripod",
+        fig5_3.fig5_3,
+        learners=True,
     ),
     "fig5_6": Experiment(
         "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
@@ -93,25 +100,35 @@ EXPERIMENTS: dict[str, Experiment] = {
 THESIS = [name for name, e in EXPERIMENTS.items() if e.thesis]
 
 
-def command(name: str, seeds: int, terrains: int) -> str:
+def command(name: str, seeds: int, terrains: int, learner: str = DEFAULT_LEARNER) -> str:
     """The command line that reruns ``name`` with these options."""
     opts = f" --seeds {seeds}"
     if EXPERIMENTS[name].uses_terrains:
         opts += f" --terrains {terrains}"
+    if EXPERIMENTS[name].learners and learner != DEFAULT_LEARNER:
+        opts += f" --learner {learner}"
     return f"gaitsynth experiment {name}{opts} --out OUT"
 
 
-def run_experiment(name: str, out: Path, seeds: int = 10, terrains: int = 5) -> dict[str, Any]:
-    """Run one experiment into out/name; returns its results (also in results.json)."""
+def run_experiment(
+    name: str, out: Path, seeds: int = 10, terrains: int = 5, learner: str = DEFAULT_LEARNER
+) -> dict[str, Any]:
+    """Run one experiment into out/name; returns its results (also in results.json).
+    ``learner``: for the groups that take one (fig5_1-fig5_3), ``improved`` (with the
+    thesis preset beside it) or ``thesis`` alone; the others ignore it."""
     exp = EXPERIMENTS[name]
+    check_learner(learner)
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    res, md = exp.run(folder, seeds, terrains)
+    if exp.learners:
+        res, md = exp.run(folder, seeds, terrains, learner)  # type: ignore[call-arg]
+    else:
+        res, md = exp.run(folder, seeds, terrains)
     res["wall_time_s"] = time.perf_counter() - t0
     res["seeds"], res["terrains"] = seeds, terrains
     atomic_write_text(folder / "results.json", json.dumps(res, indent=1, default=float) + "\n")
-    cmd = command(name, seeds, terrains)
+    cmd = command(name, seeds, terrains, learner)
     head = [f"# {exp.title}", "", f"Regenerate: `{cmd}` writes this page as OUT/{name}/report.md."]
     atomic_write_text(folder / "report.md", "\n".join([*head, "", *md, ""]))
     return res

@@ -47,13 +47,19 @@ def synthesizer(
     rule_base: GaitRuleBase | None = None,
     first_seed: int = 0,
     lift: str = "joint",
+    lift_margin: float = 0.0,
 ) -> GaitSynthesizer:
     """``seeds`` gait synthesizers (seeds first_seed, first_seed + 1, ...) with the
     thesis's settings unless given; ``learning=False`` sets every learning rate to zero;
-    ``garic`` overrides GARIC settings; ``lift``: SynthesizerConfig.lift."""
+    ``garic`` overrides GARIC settings; ``lift``, ``lift_margin`` (m): SynthesizerConfig's."""
     g = garic_config(alpha, learning, garic)
     cfg = SynthesizerConfig(
-        garic=g, swing_threshold=t21, stance_threshold=t_21, reward=reward, lift=lift
+        garic=g,
+        swing_threshold=t21,
+        stance_threshold=t_21,
+        reward=reward,
+        lift=lift,
+        lift_margin=lift_margin,
     )
     seed_list = list(range(first_seed, first_seed + seeds))
     return GaitSynthesizer(RobotConfig(), cfg, seed_list, rule_base, start=start)

@@ -3,7 +3,9 @@
 It shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and the
 fixed-tripod baseline of section 5.3) on flat ground, on seeded rough courses and with
 a leg lost mid-walk; then gait synthesizers trained on flat ground, walked over rough
-courses and with a lost leg.  Every figure is over all robots it ran.
+courses and with a lost leg: by the improved learner (the default,
+``gaitsynth.experiments.learners``) with the thesis preset beside it, or by the thesis
+preset alone. Every figure is over all robots it ran.
 """
 
 from __future__ import annotations
@@ -16,14 +18,13 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gaitsynth.analysis import predicted_speed, stability_violations, summarise, velocity_law_check
+from gaitsynth.experiments.learners import DEFAULT, TITLES, Setting, check_learner, trained
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
-from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
-from gaitsynth.synth.training import train
 from gaitsynth.viz.plots import save_run_plots
 from gaitsynth.viz.render import replays
 
@@ -37,22 +38,30 @@ def run_demo(
     progress: bool = False,
     synth_seeds: int = 10,
     workers: int = 2,
+    learner: str = DEFAULT,
 ) -> dict:
-    """Run the demo into ``out``; returns the figures it reports. Its two halves (the
-    fixed gaits; the synthesizers) are independent and run on two processes when
-    ``workers`` > 1: the figures are the same either way."""
+    """Run the demo into ``out``; returns the figures it reports. Its parts (the fixed
+    gaits; the synthesizers of each learner: ``improved`` with the thesis preset beside
+    it, or ``thesis`` alone) are independent and run on two processes when ``workers``
+    > 1: the figures are the same either way."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
+    learners = ["improved", "thesis"] if check_learner(learner) == "improved" else ["thesis"]
+    synth: dict[str, Any] = {}
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=2) as pool:
-            synth = pool.submit(_synthesizer, out, synth_seeds, steps, False)
+            jobs = {n: pool.submit(_synthesizer, out, synth_seeds, steps, False, n)
+                    for n in learners}  # fmt: skip
             results = _fixed_gaits(out, terrains, steps, progress)
-            results["synth"] = synth.result()
+            synth = {n: job.result() for n, job in jobs.items()}
     else:
         results = _fixed_gaits(out, terrains, steps, progress)
-        results["synth"] = _synthesizer(out, seeds=synth_seeds, steps=steps, progress=progress)
+        for n in learners:
+            synth[n] = _synthesizer(out, synth_seeds, steps, progress, n)
+    results["synth"] = synth
+    results["learner"] = learner
     results["wall_time_s"] = time.perf_counter() - t0
     atomic_write_text(out / "report.md", _report(results, steps, terrains))
     return results
@@ -114,20 +123,23 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
     return results
 
 
-def _synthesizer(out: Path, seeds: int, steps: int, progress: bool) -> dict[str, Any]:
-    """Train synthesizers on flat ground, walk them over rough courses and lose R1."""
+def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str) -> dict[str, Any]:
+    """Train synthesizers on flat ground (``learner``), walk them over rough courses and
+    lose R1; the replays go to ``out/<folder>_<learner>``."""
     import copy
 
-    robot = RobotConfig()
-    trained = GaitSynthesizer(robot, SynthesizerConfig(), list(range(seeds)))
-    sessions = train(trained, 3, steps, progress=progress)
+    synth, sessions = trained(learner, seeds, Setting(), 3, steps, progress=progress)
     gaits = [runs[-1].gait for runs in sessions]
-    res: dict[str, Any] = {"seeds": seeds, "flat_gaits": {g: gaits.count(g) for g in set(gaits)}}
+    res: dict[str, Any] = {
+        "seeds": seeds,
+        "flat_gaits": {g: gaits.count(g) for g in sorted(set(gaits))},
+        "flat_mean_speed": float(np.mean([runs[-1].mean_speed for runs in sessions])),
+    }
     rough = []
     lowered = SimulatorConfig(posture="lowered")
     for k in range(3):
         sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
-        walkers = copy.deepcopy(trained)
+        walkers = copy.deepcopy(synth)
         trs = run(sim, walkers, 3 * steps, batch=seeds).traces
         ss = [summarise(t) for t in trs]
         rough.append(
@@ -138,11 +150,11 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool) -> dict[str,
             }
         )
         if k == 0:
-            replays(trs[0], out / "rough_synth_seed0")
+            replays(trs[0], out / f"rough_synth_seed0_{learner}")
     res["rough"] = rough
     lost = LegEvent(leg="R1", step=steps // 4)
     sim = Simulator(events=(lost,))
-    walkers = copy.deepcopy(trained)
+    walkers = copy.deepcopy(synth)
     trs = run(sim, walkers, steps // 4 + 1000, batch=seeds).traces
     after = [float(np.mean(t.speed[steps // 4 :])) for t in trs]
     res["lost_R1"] = {
@@ -151,7 +163,7 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool) -> dict[str,
         "mean_speed_after": float(np.mean(after)),
         "violations": sum(stability_violations(t) for t in trs),
     }
-    replays(trs[0], out / "lost_R1_synth")
+    replays(trs[0], out / f"lost_R1_synth_{learner}")
     return res
 
 
@@ -200,32 +212,16 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
             f"| {g} | {s['distance']:.2f} | {s['stalled_steps']} | {s['gait']} | "
             f"{s['stability_violations']} |"
         )
-    sy = r["synth"]
-    n = sy["seeds"]
+    for name, sy in r["synth"].items():
+        lines += _synth_lines(name, sy, steps)
     lines += [
-        "",
-        f"## The gait synthesizer ({n} seeds, trained on flat ground: speed reward, "
-        f"3 x {steps} steps from random starts)",
-        "",
-        f"- gaits over the last 500 steps of the last session: {sy['flat_gaits']}",
-        "- rough courses 0..2, learning on, from the flat-trained weights, "
-        f"{3 * steps} steps: "
-        + "; ".join(
-            f"course {x['terrain_seed']}: crossed {x['crossed']}/{n}, stuck for good "
-            f"{x['stuck']}/{n}"
-            for x in sy["rough"]
-        ),
-        f"- R1 lost at step {sy['lost_R1']['step']}: still moving over the next 1000 steps "
-        f"{sy['lost_R1']['moving_after']}/{n}, mean speed "
-        f"{sy['lost_R1']['mean_speed_after']:.3f} m/s, stability violations "
-        f"{sy['lost_R1']['violations']}",
         "",
         "These are honest, unpicked figures. Over many seeds the synthesizer reaches the "
         "tripod from random starts, but not every thesis claim holds: the margin reward "
         "gives no tetrapod, and on rough ground its feet search for ground when they find "
         "none, which the fixed tripod above does not; the fixed tripod with the same "
-        "search crosses too (see docs/results/issue3-synthesizer-study.md and "
-        "`gaitsynth experiment all`). Replays: `rough_synth_seed0/`, `lost_R1_synth/`.",
+        "search crosses too (see docs/results/learning.md and `gaitsynth experiment all`). "
+        "Replays: `rough_synth_seed0_<learner>/`, `lost_R1_synth_<learner>/`.",
     ]
     lines += [
         "",
@@ -239,3 +235,31 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _synth_lines(learner: str, sy: dict[str, Any], steps: int) -> list[str]:
+    """The report's section on one learner's synthesizers."""
+    n = sy["seeds"]
+    how = (
+        "learning on, from the flat-trained weights"
+        if learner == "thesis"
+        else "the searched labels, learning and exploration off"
+    )
+    return [
+        "",
+        f"## The gait synthesizer, {TITLES[learner]} ({n} seeds, trained on flat ground: "
+        f"speed reward, 3 x {steps} steps from random starts)",
+        "",
+        f"- gaits over the last 500 steps of the last session: {sy['flat_gaits']}; mean "
+        f"speed there {sy['flat_mean_speed']:.3f} m/s",
+        f"- rough courses 0..2, {how}, {3 * steps} steps: "
+        + "; ".join(
+            f"course {x['terrain_seed']}: crossed {x['crossed']}/{n}, stuck for good "
+            f"{x['stuck']}/{n}"
+            for x in sy["rough"]
+        ),
+        f"- R1 lost at step {sy['lost_R1']['step']}: still moving over the next 1000 steps "
+        f"{sy['lost_R1']['moving_after']}/{n}, mean speed "
+        f"{sy['lost_R1']['mean_speed_after']:.3f} m/s, stability violations "
+        f"{sy['lost_R1']['violations']}",
+    ]

@@ -1,15 +1,21 @@
 """Thesis Fig. 5.1: exploration scale alpha and the thresholds T(2,1), T(-2,-1), speed
-reward, from random starts."""
+reward, from random starts.
+
+With the improved learner (the default, ``gaitsynth.experiments.learners``) each row's
+labels are searched under the row's thresholds, and its sessions walk with the GMM's
+exploration at the row's alpha, learning off: alpha is then the noise of the gait, not
+of a learning signal (docs/decisions.md)."""
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import distribution, mean_of, step_length, synthesizer
-from gaitsynth.synth.training import train
+from gaitsynth.experiments.common import distribution, mean_of, step_length
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
 from gaitsynth.viz.plots import (
     save_figure,
     speed_plot,
@@ -25,11 +31,22 @@ FIG5_1 = {
 }
 
 
-def fig5_1(out: Path, seeds: int, terrains: int, sessions: int = 3) -> tuple[dict, list[str]]:
+def fig5_1(
+    out: Path, seeds: int, terrains: int, learner: str = DEFAULT, sessions: int = 3
+) -> tuple[dict, list[str]]:
+    settings = [Setting(alpha=a, t21=t21, t_21=t_21) for a, t21, t_21 in FIG5_1.values()]
+    run = partial(_fig5_1, seeds=seeds, sessions=sessions)
+    return side_by_side(out, learner, run, seeds, settings)
+
+
+def _fig5_1(
+    out: Path, learner: str, prefix: str, *, seeds: int, sessions: int
+) -> tuple[dict, list[str]]:
     res: dict[str, Any] = {}
     figs = []
     for key, (a, t21, t_21) in FIG5_1.items():
-        r = train(synthesizer(seeds, a, t21, t_21), sessions, 2000)
+        setting = Setting(alpha=a, t21=t21, t_21=t_21)
+        r = trained(learner, seeds, setting, sessions, 2000, explore=True)[1]
         last = [runs[-1] for runs in r]
         res[key] = {
             "params": [a, t21, t_21],
@@ -41,7 +58,7 @@ def fig5_1(out: Path, seeds: int, terrains: int, sessions: int = 3) -> tuple[dic
         }
         fig = speed_plot(last[0].trace)
         fig.suptitle(f"Fig. 5.1 {key}: alpha={a}, T21={t21}, T-2-1={t_21} (seed 0, last session)")
-        figs.append(save_figure(fig, out / f"speed_{key}.png").name)
+        figs.append(prefix + save_figure(fig, out / f"speed_{key}.png").name)
     e = res["E"]
     claims = [
         (
@@ -70,8 +87,14 @@ def fig5_1(out: Path, seeds: int, terrains: int, sessions: int = 3) -> tuple[dic
             e["last_session"]["tripod"] >= 0.9 * seeds,
         ),
     ]
+    how = (
+        f"{sessions} sessions x 2000 steps from random starts, learning on"
+        if learner == "thesis"
+        else f"labels searched under each row's thresholds, then {sessions} sessions x 2000 "
+        "steps from random starts, learning off, exploration at the row's alpha"
+    )
     md = [
-        f"Speed reward, {seeds} seeds, {sessions} sessions x 2000 steps from random starts.",
+        f"Speed reward, {seeds} seeds, {how}.",
         "",
         "| set | (alpha, T21, T-2-1) | tripod / other periodic / irregular / standing | "
         "mean step (m) | stalled | thesis claim | agrees |",
@@ -87,5 +110,24 @@ def fig5_1(out: Path, seeds: int, terrains: int, sessions: int = 3) -> tuple[dic
             f"{claim} | {'yes' if ok else 'no'} |"
         )
         x["claim"], x["agrees"] = claim, bool(ok)
+    res["claims"] = [
+        {"claim": f"{key}: {claim}", "figure": _figure(key, res[key], seeds), "agrees": bool(ok)}
+        for key, claim, ok in claims
+    ]
     md += ["", "Figures: " + ", ".join(f"`{f}`" for f in figs)]
     return res, md
+
+
+def _figure(key: str, x: dict[str, Any], seeds: int) -> str:
+    """The measured figure behind row ``key``'s claim, in words."""
+    d = x["last_session"]
+    if key == "A":
+        return f"irregular {d['irregular']}/{seeds}"
+    if key == "B":
+        return f"standing {d['standing']}/{seeds}"
+    if key == "C":
+        step = x["mean_step_length"]
+        return f"mean step {step:.3f} m" if step is not None else "no steps"
+    if key == "D":
+        return f"stalled {x['stalled_fraction']:.2f}"
+    return f"tripod {d['tripod']}/{seeds}"

@@ -1,9 +1,12 @@
 """Thesis Fig. 5.2: speed against margin reward; and what a margin reward could reach at
-all (each fixed gait at strokes of 4/4 .. 1/4 Sd)."""
+all (each fixed gait at strokes of 4/4 .. 1/4 Sd). The improved learner (the default,
+``gaitsynth.experiments.learners``) walks its sessions with exploration off: the gait
+the learnt labels give, not their noise."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +14,13 @@ import numpy as np
 from gaitsynth.analysis import (
     sm_margin,
 )
-from gaitsynth.experiments.common import distribution, synthesizer
+from gaitsynth.experiments.common import distribution
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
-from gaitsynth.synth.training import SessionResult, train
+from gaitsynth.synth.training import SessionResult
 from gaitsynth.viz.plots import (
     cm_plot,
     gait_diagram,
@@ -66,10 +70,23 @@ def _late_mean_x(r: SessionResult, window: int = 500) -> float:
     return float(r.trace.tip[-window:, :, 0].mean())
 
 
-def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    rs = train(synthesizer(seeds), 3, 2000)
-    rm = train(synthesizer(seeds, reward="margin"), 3, 2000)
-    rb = train(synthesizer(seeds, reward="stability"), 3, 2000)
+REWARDS = ("speed", "margin", "stability")
+SESSIONS, STEPS = 3, 2000  #: the synthesizers' sessions: how many, steps each
+
+
+def fig5_2(out: Path, seeds: int, terrains: int, learner: str = DEFAULT) -> tuple[dict, list[str]]:
+    fixed = fixed_gaits_by_stroke()
+    run = partial(_fig5_2, seeds=seeds, fixed=fixed, sessions=SESSIONS, steps=STEPS)
+    res, md = side_by_side(out, learner, run, seeds, [Setting(reward=r) for r in REWARDS])
+    return {**res, "fixed_by_stroke": fixed}, md
+
+
+def _fig5_2(
+    out: Path, learner: str, prefix: str, *, seeds: int, fixed: dict[str, dict[str, dict]],
+    sessions: int, steps: int,
+) -> tuple[dict, list[str]]:  # fmt: skip
+    rs, rm, rb = (trained(learner, seeds, Setting(reward=r), sessions, steps)[1]
+                  for r in REWARDS)  # fmt: skip
     slower = sum(
         m[-1].gait in ("tetrapod", "wave") and m[-1].mean_cm > s[-1].mean_cm
         for s, m in zip(rs, rm, strict=True)
@@ -83,7 +100,6 @@ def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         b[-1].gait in ("tetrapod", "wave") and late_sm(b[-1]) > late_sm(s[-1])
         for s, b in zip(rs, rb, strict=True)
     )
-    fixed = fixed_gaits_by_stroke()
     res = {
         name: {
             "last_session": distribution(r),
@@ -96,7 +112,6 @@ def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res["stability_slower_with_higher_sm_margin"] = int(stab_slower)
     res["slower_with_higher_cm"] = int(slower)
     res["margin_cm_higher"] = int(higher)
-    res["fixed_by_stroke"] = fixed
     # what sets a seed's Cm: where its legs sit (mean tip x, eq. 3.39 lets it only rise)
     cm_all = [x[-1].mean_cm for x in (*rs, *rm)]
     mx_all = [_late_mean_x(x[-1]) for x in (*rs, *rm)]
@@ -113,8 +128,10 @@ def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         tr = r[0][-1].trace
         for tag, f in (("gait", gait_diagram), ("speed", speed_plot), ("cm", cm_plot)):
             save_figure(f(tr, start=tr.steps - 500), out / f"{name}_{tag}.png")
+    how = "learning on" if learner == "thesis" else "searched labels, learning and exploration off"
     md = [
-        f"{seeds} seeds, 3 sessions x 2000 steps; last 500 steps of the last session.",
+        f"{seeds} seeds, {sessions} sessions x {steps} steps ({how}); last 500 steps of the "
+        "last session.",
         "",
         "| reward | tripod / other periodic / irregular / standing | mean Cm (m) | "
         "mean speed (m/s) | mean min(Sm, kinematic margins) (m) |",
@@ -128,6 +145,13 @@ def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             f"{res[name]['mean_sm_margin']:.4f} |"
         )
     ok = slower >= 0.9 * seeds
+    tripods = res["speed"]["last_session"]["tripod"]
+    res["claims"] = [
+        {"claim": "speed reward: the tripod (90 % of seeds)", "figure":
+         f"tripod {tripods}/{seeds}", "agrees": bool(tripods >= 0.9 * seeds)},
+        {"claim": "margin reward: a slower periodic gait with a larger Cm (90 % of seeds)",
+         "figure": f"{slower}/{seeds} seeds", "agrees": bool(ok)},
+    ]  # fmt: skip
     md += [
         "",
         f"Thesis: speed gives the tripod, margin a slower tetrapod with larger Cm. Seeds "
@@ -203,7 +227,10 @@ def fig5_2(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "still have to steer the stroke; here the margin-trained gait has the higher Cm "
         f"in {higher}/{seeds} seeds.",
         "",
-        "Figures (seed 0): `speed_gait.png`, `speed_speed.png`, `speed_cm.png`, "
-        "`margin_gait.png`, `margin_speed.png`, `margin_cm.png`.",
+        "Figures (seed 0): "
+        + ", ".join(
+            f"`{prefix}{n}_{t}.png`" for n in ("speed", "margin") for t in ("gait", "speed", "cm")
+        )  # fmt: skip
+        + ".",
     ]
     return res, md

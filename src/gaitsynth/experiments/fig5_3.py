@@ -1,7 +1,10 @@
-"""Thesis Figs. 5.3-5.5: speed with punishment below a Cm bound, starting from a tripod."""
+"""Thesis Figs. 5.3-5.5: speed with punishment below a Cm bound, starting from a tripod.
+The improved learner (the default, ``gaitsynth.experiments.learners``) walks its
+sessions with exploration off; its labels are searched from random starts, as always."""
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -10,9 +13,9 @@ from gaitsynth.analysis import (
     TRIPOD_GROUPS,
     analyse_gait,
 )
-from gaitsynth.experiments.common import mean_of, step_length, synthesizer
+from gaitsynth.experiments.common import mean_of, step_length
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
 from gaitsynth.gaits.patterns import TRIPOD
-from gaitsynth.synth.training import train
 from gaitsynth.viz.plots import (
     cm_plot,
     save_figure,
@@ -20,11 +23,17 @@ from gaitsynth.viz.plots import (
     tip_x_plot,
 )
 
+REWARDS = ("speed", "speed-margin")
 
-def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    rs = train(synthesizer(seeds, start=TRIPOD), 3, 2000)
-    rm = train(synthesizer(seeds, reward="speed-margin", start=TRIPOD), 3, 2000)
-    res = {}
+
+def fig5_3(out: Path, seeds: int, terrains: int, learner: str = DEFAULT) -> tuple[dict, list[str]]:
+    settings = [Setting(reward=r, start=TRIPOD) for r in REWARDS]
+    return side_by_side(out, learner, partial(_fig5_3, seeds=seeds), seeds, settings)
+
+
+def _fig5_3(out: Path, learner: str, prefix: str, *, seeds: int) -> tuple[dict, list[str]]:
+    rs, rm = (trained(learner, seeds, Setting(reward=r, start=TRIPOD))[1] for r in REWARDS)
+    res: dict = {}
     for name, r in (("speed", rs), ("speed-margin", rm)):
         last = [x[-1] for x in r]
         res[name] = {
@@ -47,9 +56,19 @@ def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     save_figure(tip_x_plot(tr), out / "tip_x.png")
     s, m = res["speed"], res["speed-margin"]
     shorter = (m["mean_step_length"] or 1) < (s["mean_step_length"] or 0)
-    verdict = "agrees" if shorter and m["periodic"] >= 0.9 * seeds else "does not agree"
+    agrees = bool(shorter and m["periodic"] >= 0.9 * seeds)
+    verdict = "agrees" if agrees else "does not agree"
+    steps = [f"{x:.3f}" if x is not None else "-" for x in (m["mean_step_length"],
+                                                            s["mean_step_length"])]  # fmt: skip
+    claims = [{
+        "claim": "punishment below a Cm bound: a periodic tripod (90 % of seeds) with "
+        "shorter steps", "agrees": agrees,
+        "figure": f"step {steps[0]} m against speed's {steps[1]} m, "
+        f"periodic {m['periodic']}/{seeds}",
+    }]  # fmt: skip
+    how = "learning on" if learner == "thesis" else "searched labels, learning and exploration off"
     md = [
-        f"Starting from a tripod, {seeds} seeds, 3 sessions x 2000 steps (last session).",
+        f"Starting from a tripod, {seeds} seeds, 3 sessions x 2000 steps ({how}; last session).",
         "",
         "| reward | mean step length (m) | periodic | tripod | tripod leg groups | mean Cm (m) |",
         "|---|---|---|---|---|---|",
@@ -67,9 +86,10 @@ def fig5_3(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         f"{m['periodic']}/{seeds} ({verdict}). 'Tripod leg groups': the legs still swing in "
         "the two tripod groups, whether or not the cycle time is regular (periodic: cycle "
         "time varying by at most 15 %).",
-        "Figures (seed 0, speed-margin): `r_hat.png`, `cm.png`, `tip_x.png`.",
+        f"Figures (seed 0, speed-margin): `{prefix}r_hat.png`, `{prefix}cm.png`, "
+        f"`{prefix}tip_x.png`.",
     ]
-    return res, md
+    return {**res, "claims": claims}, md
 
 
 def _tripod_groups(tr) -> bool:

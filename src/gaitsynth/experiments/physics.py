@@ -1,9 +1,12 @@
 """Study: the kinematic model's promises against MuJoCo physics (issue 13).
 
 Flat ground: the fixed tripod, tetrapod and wave, and ``seeds`` synthesizers trained for
-speed (3 sessions x 2000 steps, then walking with learning off, exploration on); rough
-ground: ``terrains`` seeded courses, lowered posture, R1 lost at step 500, the fixed
-tripod and the synthesizers (member k on course k mod seeds). Each walk runs twice with
+speed: by the thesis preset (3 sessions x 2000 steps, then walking with learning off,
+exploration on) and by the improved learner (``gaitsynth.experiments.learners``: the
+labels searched under the priority lift, walking with learning and exploration off),
+with the study's lift margin of 0 and with one of 2 cm; rough ground: ``terrains``
+seeded courses, lowered posture, R1 lost at step 500, the fixed tripod and the
+synthesizers (member k on course k mod seeds). Each walk runs twice with
 the same controller settings and seed: on the kinematic simulator alone (the promise)
 and tracked on physics; the report sets distance, falls, tilt, foot slip and contact
 agreement side by side."""
@@ -16,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.experiments.common import synthesizer
+from gaitsynth.experiments.learners import Setting, prepare, searched
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
@@ -32,6 +36,9 @@ RATIO_BAND = (0.85, 1.15)
 #: the diagnosis: legs of 10 g a link, close to the thesis's model (leg mass lumped in
 #: the body at its centroid)
 LIGHT_LEGS = PhysicsConfig(coxa_mass=0.01, femur_mass=0.01, tibia_mass=0.01)
+#: the improved learner's synthesizers walked: row name -> the priority lift's margin (m)
+IMPROVED = {"synthesizer, improved": 0.0, "synthesizer, improved, lift margin 2 cm": 0.02}
+SYNTHS = ("synthesizer", *IMPROVED)
 
 
 def _row(name: str, r: PhysicsRun, **more: Any) -> dict[str, Any]:
@@ -58,14 +65,22 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     mujoco_module()
-    trained = synthesizer(seeds)
-    train(trained, 3, 2000)
-    ckpt = save_checkpoint(trained, out / "synthesizers.npz")
+    thesis = synthesizer(seeds)
+    train(thesis, 3, 2000)
+    ckpt = save_checkpoint(thesis, out / "synthesizers.npz")
 
-    def synth(k: int):
-        # as `gaitsynth run --controller synth --no-learn` walks it: the GMM's exploration
-        # on (without it most trained robots stand in deadlocks: docs/results/learning.md)
-        return load_checkpoint(ckpt, learn=False, explore=True, member=k % seeds)
+    settings = {n: Setting(lift_margin=m) for n, m in IMPROVED.items()}
+    prepare(seeds, list(settings.values()))
+    ckpts = {"synthesizer": ckpt}
+    for i, (n, st) in enumerate(settings.items()):
+        ckpts[n] = save_checkpoint(searched(seeds, st), out / f"synthesizers_improved_{i}.npz")
+
+    def synth(k: int, name: str = "synthesizer"):
+        # the thesis preset as `gaitsynth run --controller synth --no-learn` walks it: the
+        # GMM's exploration on (without it most trained robots stand in deadlocks:
+        # docs/results/learning.md); the improved learner's without exploration
+        return load_checkpoint(ckpts[name], learn=False, explore=name == "synthesizer",
+                               member=k % seeds)  # fmt: skip
 
     flat: list[dict[str, Any]] = []
     for gait in ("tripod", "tetrapod", "wave"):
@@ -73,11 +88,12 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
         flat.append(_row(gait, r))
         if gait == "tripod":
             save_figure(gait_diagram(r.trace), out / "tripod_physics_gait.png")
-    for k in range(seeds):
-        r = walk(Simulator(), synth(k), STEPS, reference=synth(k), seed=k)
-        flat.append(_row("synthesizer", r, member=k))
-        if k == 0:
-            save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
+    for name in SYNTHS:
+        for k in range(seeds):
+            r = walk(Simulator(), synth(k, name), STEPS, reference=synth(k, name), seed=k)
+            flat.append(_row(name, r, member=k))
+            if k == 0 and name == "synthesizer":
+                save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
     rough: list[dict[str, Any]] = []
     lowered = SimulatorConfig(posture="lowered")
     lost = (LegEvent(leg="R1", step=LOST_AT),)
@@ -89,17 +105,18 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
         r = walk(sim, FixedGaitController("tripod"), STEPS, LIGHT_LEGS,
                  reference=FixedGaitController("tripod"))  # fmt: skip
         rough.append(_row("tripod, light legs", r, course=c))
-        r = walk(sim, synth(c), STEPS, reference=synth(c), seed=c)
-        rough.append(_row("synthesizer", r, course=c, member=c % seeds))
+        for name in SYNTHS:
+            r = walk(sim, synth(c, name), STEPS, reference=synth(c, name), seed=c)
+            rough.append(_row(name, r, course=c, member=c % seeds))
     res: dict[str, Any] = {
         "steps": STEPS,
         "flat": flat,
         "rough": rough,
         "summary": {
             "flat": {n: _group([r for r in flat if r["controller"] == n])
-                     for n in ("tripod", "tetrapod", "wave", "synthesizer")},
+                     for n in ("tripod", "tetrapod", "wave", *SYNTHS)},
             "rough": {n: _group([r for r in rough if r["controller"] == n])
-                      for n in ("tripod", "tripod, light legs", "synthesizer")},
+                      for n in ("tripod", "tripod, light legs", *SYNTHS)},
         },
     }  # fmt: skip
     return res, report(res, seeds, terrains)
@@ -116,9 +133,13 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
         "and once tracked on MuJoCo (position servos on the joints; the controller sees "
         'MuJoCo\'s foot contacts; settings in docs/decisions.md, "Physics"). '
-        f"Synthesizers: {seeds} seeds trained for speed (3 x 2000 steps), then walking with "
-        "learning off and the GMM's exploration on (as `gaitsynth run --controller synth "
-        "--no-learn` walks; the same noise sequence in both runs). A ratio is not "
+        f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis preset "
+        "(3 x 2000 steps), then walking with learning off and the GMM's exploration on (as "
+        "`gaitsynth run --controller synth --no-learn` walks; the same noise sequence in "
+        "both runs). *improved*: the labels searched under the priority lift (experiment "
+        "learning's learner), walking with learning and exploration off; *lift margin 2 "
+        "cm*: the same learner with the priority lift's margin at 2 cm instead of 0, "
+        "searched again under it. A ratio is not "
         "meaningful where the kinematic run itself stands (distance near 0). The plan "
         "tracked is the kinematic plan as it ran beside physics: kinematic minus plan is "
         "lost waiting for contacts (a foot that the model would have landed or kept "
@@ -152,12 +173,12 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
     for n, g in res["summary"]["rough"].items():
         md.append(line(n, g))
     md += ["", "Per run (flat, synthesizers):", "",
-           "| member | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
-           "|---|---|---|---|---|---|"]  # fmt: skip
+           "| controller | member | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
+           "|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in res["flat"]:
-        if r["controller"] == "synthesizer":
+        if r["controller"] in SYNTHS:
             fell = f"yes ({r['first_fall_step']})" if r["fell"] else "no"
-            md.append(f"| {r['member']} | {r['kinematic_distance']:.2f} | "
+            md.append(f"| {r['controller']} | {r['member']} | {r['kinematic_distance']:.2f} | "
                       f"{r['physics_distance']:.2f} | {r['distance_ratio']:.3f} | {fell} | "
                       f"{r['max_tilt_deg']:.1f} |")  # fmt: skip
     md += [

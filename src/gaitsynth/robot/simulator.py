@@ -29,7 +29,7 @@ from pydantic import BaseModel, Field
 
 from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
-from gaitsynth.robot.stability import critical_margin, support_geometry
+from gaitsynth.robot.stability import critical_margin, margin_exceeds, support_geometry
 from gaitsynth.robot.terrain import Terrain, flat_terrain
 
 SUPPORT = -2
@@ -211,9 +211,12 @@ class Simulator:
         new = np.where(state.disabled, OFF, new).astype(np.int8)
         cand = new == CANDIDATE
         if cand.any():
-            g = support_geometry(self.feet_xy(state.tip), (new == SUPPORT) & state.contact)
             # a CoG on the boundary (to rounding) is not stable: keep a 1 nm guard
-            lift = g.stability_margin > self.config.stability_threshold + 1e-9
+            lift = margin_exceeds(
+                self.feet_xy(state.tip),
+                (new == SUPPORT) & state.contact,
+                self.config.stability_threshold + 1e-9,
+            )
             new = np.where(cand & lift[:, None], RECOVER, new).astype(np.int8)
         return new
 

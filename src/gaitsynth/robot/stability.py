@@ -43,19 +43,13 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
-def support_geometry(
-    feet: np.ndarray, support: np.ndarray, cog: np.ndarray | None = None
-) -> SupportGeometry:
-    """Stability, front and rear margins of the support polygon (convex hull of the feet).
-
-    The hull edges are the ordered foot pairs (i, j) with every other supporting foot
-    on their left (counter-clockwise hull); the CoG is inside when it lies strictly left
-    of every hull edge.
-    """
-    feet = np.asarray(feet, dtype=float)
-    support = np.asarray(support, dtype=bool)
-    b, n, _ = feet.shape
-    p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
+def _hull_edges(
+    p: np.ndarray, support: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The ordered foot pairs' start points pi and vectors d (B, P, 2), which of them are
+    hull edges (B, P), their safe lengths, and the CoG's signed distance s (B, P) from
+    each pair's line (> 0 on its left); ``p``: feet relative to the CoG (B, n, 2)."""
+    n = p.shape[1]
     i, j = _pairs(n)
     pi, pj = p[:, i], p[:, j]  # (B, P, 2)
     d = pj - pi
@@ -68,6 +62,22 @@ def support_geometry(
     safe_len = np.where(length > _EPS, length, 1.0)
     # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
     s = (d[..., 0] * (-pi[..., 1]) - d[..., 1] * (-pi[..., 0])) / safe_len
+    return pi, d, edge, safe_len, s
+
+
+def support_geometry(
+    feet: np.ndarray, support: np.ndarray, cog: np.ndarray | None = None
+) -> SupportGeometry:
+    """Stability, front and rear margins of the support polygon (convex hull of the feet).
+
+    The hull edges are the ordered foot pairs (i, j) with every other supporting foot
+    on their left (counter-clockwise hull); the CoG is inside when it lies strictly left
+    of every hull edge.
+    """
+    feet = np.asarray(feet, dtype=float)
+    support = np.asarray(support, dtype=bool)
+    p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
+    pi, d, edge, safe_len, s = _hull_edges(p, support)
     big = np.inf
     s_edges = np.where(edge, s, big)
     s_min = s_edges.min(axis=1)
@@ -86,6 +96,20 @@ def support_geometry(
     front = np.where(inside, front, sm)
     rear = np.where(inside, rear, sm)
     return SupportGeometry(sm, front, rear, n_feet)
+
+
+def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarray) -> np.ndarray:
+    """(B,) bool: ``support_geometry(feet, support).stability_margin > need``, for
+    ``need`` > 0 (m, scalar or (B,)): a lift check, without the margins it does not need
+    (outside the polygon, or with fewer than three feet, Sm <= 0 < need)."""
+    need = np.asarray(need, dtype=float)
+    if not np.all(need > 0):
+        raise ValueError("margin_exceeds needs a margin > 0; use support_geometry")
+    feet = np.asarray(feet, dtype=float)
+    support = np.asarray(support, dtype=bool)
+    _, _, edge, _, s = _hull_edges(feet, support)
+    s_min = np.where(edge, s, np.inf).min(axis=1)
+    return (support.sum(axis=1) >= 3) & edge.any(axis=1) & (s_min > 0) & (s_min > need)
 
 
 def kinematic_margins(tip_x: np.ndarray, pep: float) -> np.ndarray:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitsynth.robot.stability import support_geometry
+from gaitsynth.robot.stability import margin_exceeds
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER = -2, -1, 1, 2
 _GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
@@ -63,7 +63,7 @@ def priority_lift(
         return out.astype(np.int8)
     # the thesis's joint check first: if every candidate may lift, the order is moot
     need = np.broadcast_to(np.asarray(margin, dtype=float), stuck.shape) + _GUARD
-    joint = support_geometry(feet_xy, base & ~pool).stability_margin > need
+    joint = margin_exceeds(feet_xy, base & ~pool, need)
     todo = pool.any(axis=1) & ~(joint & ~stuck)
     if not todo.any():
         return out.astype(np.int8)
@@ -79,7 +79,7 @@ def priority_lift(
             break
         trial = lift.copy()
         trial[r, leg] |= ok
-        stable = support_geometry(f, b & ~trial).stability_margin > need
+        stable = margin_exceeds(f, b & ~trial, need)
         lift[r, leg] |= ok & stable
     sub = np.where(p & lift, CANDIDATE, np.where(p, SUPPORT, out[rows]))
     out = out.copy()

@@ -1,0 +1,203 @@
+"""The learner behind the chapter-5 figure groups fig5_1-fig5_3 and the demo (issue 11).
+
+* ``improved`` (the default): experiment learning's learner. The consequent labels are
+  learnt by parameter-exploring search on noise-free rollouts under the priority lift
+  (``gaitsynth.synth.search_training``, the study's ``SEARCH`` and ``ROLLOUT``); the
+  figure's sessions then run with learning off.
+* ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions.
+
+A group run with the improved learner runs the thesis preset beside it, and its report
+sets both side by side (``side_by_side``). The searches a group needs run first, on two
+processes (each search's seeds split in halves), and are kept for the rest of the
+process: the speed reward's labels from random starts serve fig5_1 E, fig5_2 and fig5_3
+alike (a search's rollouts start at random whatever the sessions' start).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.experiments import learning
+from gaitsynth.experiments.common import synthesizer
+from gaitsynth.experiments.parallel import run_tasks
+from gaitsynth.gaits.patterns import GaitPattern
+from gaitsynth.garic.search import SearchConfig
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.synth.search_training import search_train
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.training import SessionResult, train
+
+LEARNERS = ("improved", "thesis")
+DEFAULT = "improved"
+TITLES = {
+    "improved": "improved learner (search, priority lift)",
+    "thesis": "thesis preset (online GARIC, joint lift)",
+}
+WORKERS = 2  #: processes the searches run on
+
+_LABELS: dict[tuple, np.ndarray] = {}  # search results of this process, by _key
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One group of synthesizers that a figure trains: reward, exploration scale alpha,
+    thresholds T(2,1) and T(-2,-1), the sessions' start (None: random), and the
+    priority lift's margin (m; the improved learner's)."""
+
+    reward: str = "speed"
+    alpha: float = 0.15
+    t21: float = 0.1
+    t_21: float = -0.1
+    start: GaitPattern | None = None
+    lift_margin: float = 0.0
+
+
+def check_learner(name: str) -> str:
+    """``name`` if it is a learner of ``LEARNERS``, else ValueError."""
+    if name not in LEARNERS:
+        raise ValueError(f"unknown learner {name!r} (expected {', '.join(LEARNERS)})")
+    return name
+
+
+def synthesizers(learner: str, seeds: int, s: Setting) -> GaitSynthesizer:
+    """``seeds`` untrained synthesizers of setting ``s`` for ``learner``."""
+    if check_learner(learner) == "thesis":
+        return synthesizer(seeds, s.alpha, s.t21, s.t_21, s.reward, start=s.start)
+    return synthesizer(seeds, s.alpha, s.t21, s.t_21, s.reward, start=s.start,
+                       lift="priority", lift_margin=s.lift_margin)  # fmt: skip
+
+
+def _key(synth: GaitSynthesizer) -> tuple:
+    return (
+        synth.config.model_dump_json(),
+        tuple(synth.seeds),
+        learning.SEARCH.model_dump_json(),
+        tuple(learning.ROLLOUT),
+    )
+
+
+def _search_task(config_json: str, seeds: tuple[int, ...], search_json: str,
+                 rollout: tuple[int, int], key: tuple, part: int) -> np.ndarray:  # fmt: skip
+    """The searched labels (B, legs, 3, 3) of one half of a group (a task of ``prepare``;
+    ``key`` and ``part`` name it)."""
+    synth = GaitSynthesizer(
+        RobotConfig(), SynthesizerConfig.model_validate_json(config_json), list(seeds)
+    )
+    cfg = SearchConfig.model_validate_json(search_json)
+    search_train(synth, cfg, steps=rollout[0], warmup=rollout[1])
+    return synth.garic.asn.params.copy()
+
+
+def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
+    """Run the improved learner's searches for ``settings`` that this process has not
+    run yet: every search's seeds in two halves, the halves on ``workers`` processes.
+    A robot's search depends on its own seed only, so the halves give what one batch
+    would, up to the rounding of batched arithmetic."""
+    todo: dict[tuple, GaitSynthesizer] = {}
+    for s in settings:
+        synth = synthesizers("improved", seeds, s)
+        if _key(synth) not in _LABELS:
+            todo.setdefault(_key(synth), synth)
+    parts: dict[tuple, dict[int, np.ndarray]] = {k: {} for k in todo}
+    tasks = []
+    for k, synth in todo.items():
+        half = (len(synth.seeds) + 1) // 2
+        for i, part in enumerate((synth.seeds[:half], synth.seeds[half:])):
+            if part:
+                tasks.append((k[0], tuple(part), k[2], k[3], k, i))
+
+    def finish(task: tuple, labels: np.ndarray) -> None:
+        parts[task[4]][task[5]] = labels
+
+    executor = "processes" if workers > 1 and len(tasks) > 1 else "serial"
+    run_tasks(_search_task, tasks, finish, executor=executor, workers=workers)
+    for k, got in parts.items():
+        _LABELS[k] = np.concatenate([got[i] for i in sorted(got)])
+
+
+def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
+    """The improved learner's synthesizers of setting ``s`` before any session: the
+    searched labels (``prepare``d, or searched here), learning off, the GMM's exploration
+    on only if ``explore``."""
+    synth = synthesizers("improved", seeds, s)
+    if _key(synth) not in _LABELS:
+        prepare(seeds, [s], workers=1)
+    synth.garic.asn.params[:] = _LABELS[_key(synth)]
+    synth.learn, synth.explore = False, explore
+    return synth
+
+
+def trained(
+    learner: str,
+    seeds: int,
+    s: Setting,
+    sessions: int = 3,
+    steps: int = 2000,
+    explore: bool = False,
+    progress: bool = False,
+) -> tuple[GaitSynthesizer, list[list[SessionResult]]]:
+    """The synthesizers after ``sessions`` sessions of ``steps`` steps, and the sessions'
+    results[robot][session]. ``thesis``: the online GARIC learning through them;
+    ``improved``: ``searched``'s, learning off."""
+    if check_learner(learner) == "improved":
+        synth = searched(seeds, s, explore)
+    else:
+        synth = synthesizers(learner, seeds, s)
+    return synth, train(synth, sessions, steps, progress=progress)
+
+
+def side_by_side(
+    out: Path,
+    learner: str,
+    run: Callable[[Path, str, str], tuple[dict[str, Any], list[str]]],
+    seeds: int,
+    settings: list[Setting],
+    workers: int = WORKERS,
+) -> tuple[dict[str, Any], list[str]]:
+    """A figure group's results and report for ``learner``: ``run(folder, learner, prefix)``
+    (picklable: a module-level function or a partial of one) gives one learner's (res
+    with ``claims``: [{"claim", "figure", "agrees"}], report lines naming its figures
+    with ``prefix``, their folder relative to ``out``). The thesis preset alone: its
+    results and report as they are. The improved learner: both, its figures in ``out``
+    and the thesis preset's in ``out/thesis``, a table of the claims side by side first;
+    with ``workers`` > 1 the thesis preset runs on a process of its own meanwhile, while
+    the searches of ``settings`` (``prepare``) and then the improved learner's run take
+    the others (the figures are the same either way)."""
+    if check_learner(learner) == "thesis":
+        res, md = run(out, "thesis", "")
+        return {"learner": "thesis", **res}, md
+    (out / "thesis").mkdir(exist_ok=True)
+    if workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            job = pool.submit(run, out / "thesis", "thesis", "thesis/")
+            prepare(seeds, settings, workers)
+            ri, mi = run(out, "improved", "")
+            rt, mt = job.result()
+    else:
+        prepare(seeds, settings, workers)
+        ri, mi = run(out, "improved", "")
+        rt, mt = run(out / "thesis", "thesis", "thesis/")
+    md = [
+        f"Learners: the {TITLES['improved']}, the default, and beside it the "
+        f"{TITLES['thesis']} (`--learner thesis` runs it alone). The improved learner "
+        "learns the consequent labels by search on noise-free rollouts (experiment "
+        "learning's, docs/garic.md), then walks these sessions with learning off; its "
+        "figures are in this folder, the thesis preset's in `thesis/`.",
+        "",
+        f"| thesis claim | {TITLES['improved']} | {TITLES['thesis']} |",
+        "|---|---|---|",
+    ]
+    for a, b in zip(ri["claims"], rt["claims"], strict=True):
+        md.append(
+            f"| {a['claim']} | {a['figure']}: {'agrees' if a['agrees'] else 'does not agree'} "
+            f"| {b['figure']}: {'agrees' if b['agrees'] else 'does not agree'} |"
+        )
+    md += ["", f"## The {TITLES['improved']}", "", *mi, "", f"## The {TITLES['thesis']}", "", *mt]
+    return {"learner": "improved", "improved": ri, "thesis": rt}, md
