@@ -21,7 +21,7 @@ from pydantic import BaseModel, Field
 
 from gaitsynth.errors import STRICT
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
-from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase
+from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
 from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
 
 
@@ -131,7 +131,7 @@ class _Memory:
     recommended: np.ndarray
     modified: np.ndarray
     sigma: np.ndarray
-    grad: np.ndarray
+    selection: SelectionOutput  # its grad: dF/dp of the recommendation (read when learning)
     counts: np.ndarray
     run_len: np.ndarray
     v_ref: np.ndarray
@@ -238,13 +238,15 @@ class Garic:
                 if cfg.actor_trace > 0:
                     ones = np.ones(self.batch)
                     inc = gradient_estimate(
-                        ones, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                        ones, mem.modified, mem.recommended, mem.sigma, mem.selection.grad,
+                        mem.counts,
                     )
                     self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
                     dp = r_learn[:, None, None, None] * self._z_asn
                 else:
                     dp = gradient_estimate(
-                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.grad, mem.counts
+                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.selection.grad,
+                        mem.counts,
                     )
                 self.asn.update(cfg.eta * dp)
                 if cfg.shared:
@@ -275,7 +277,7 @@ class Garic:
             recommended=sel.output,
             modified=modified,
             sigma=sigma,
-            grad=sel.grad,
+            selection=sel,
             counts=mask,
             run_len=run_len,
             v_ref=v_ref,

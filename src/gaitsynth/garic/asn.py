@@ -9,7 +9,9 @@ memberships mu (B, n_inputs, n_antecedent_labels).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -77,15 +79,19 @@ class RuleBase:
         return int(np.shape(self.consequent_init)[0])
 
 
-@dataclass(frozen=True)
 class SelectionOutput:
     """One forward pass: firing strengths w (B, R), outputs F (B, n_out), and the
     gradient dF/dp (B, n_out, L, 3) of each output with respect to its own consequent
-    labels' (c, sL, sR)."""
+    labels' (c, sL, sR), computed when first read (a run that learns nothing never
+    reads it)."""
 
-    w: np.ndarray
-    output: np.ndarray
-    grad: np.ndarray
+    def __init__(self, w: np.ndarray, output: np.ndarray, grad: Callable[[], np.ndarray]) -> None:
+        self.w, self.output = w, output
+        self._grad = grad
+
+    @cached_property
+    def grad(self) -> np.ndarray:
+        return self._grad()
 
 
 class ActionSelectionNetwork:
@@ -162,10 +168,13 @@ class ActionSelectionNetwork:
         safe = np.where(ok, total, 1.0)
         out = (weight * inv).sum(axis=1) / safe
         out = np.where(ok, out, self.fallback)
-        gc = np.einsum("bro,rol->bol", weight, self._onehot) / safe[..., None]
-        gs = np.einsum("bro,rol->bol", weight * (0.5 * one_minus), self._onehot) / safe[..., None]
-        grad = np.stack([gc, -gs, gs], axis=-1)
-        grad = np.where(ok[..., None, None], grad, 0.0)
+
+        def grad() -> np.ndarray:
+            gc = np.einsum("bro,rol->bol", weight, self._onehot) / safe[..., None]
+            gs = np.einsum("bro,rol->bol", weight * (0.5 * one_minus), self._onehot)
+            gs = gs / safe[..., None]
+            return np.where(ok[..., None, None], np.stack([gc, -gs, gs], axis=-1), 0.0)
+
         return SelectionOutput(w=w, output=out, grad=grad)
 
     def update(self, delta: np.ndarray, min_spread: float = 1e-3) -> None:
