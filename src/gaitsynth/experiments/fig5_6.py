@@ -40,41 +40,53 @@ def _smooth_gait(tr) -> str | None:
     return analyse_gait(tr, start=int(idx[0])).name
 
 
+FIXED = (
+    ("fixed tripod", "tripod", False),
+    ("fixed tetrapod", "tetrapod", False),
+    ("fixed tripod + search", "tripod", True),
+)
+
+
+def _fixed(out: Path, k: int, name: str, gait: str, search: bool, steps: int) -> dict:
+    """One fixed gait on rough course k (lowered posture): its summary; course 0's fixed
+    tripod also draws its figures."""
+    sim = Simulator(terrain=generate_rough_terrain(k), config=SimulatorConfig(posture="lowered"))
+    t = run(sim, FixedGaitController(gait, search_holes=search), steps).traces[0]
+    if k == 0 and name == "fixed tripod":
+        save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
+        save_figure(gait_diagram(t), out / "tripod_gait.png")
+    return {**summarise(t), "hung_in_hole": hung_in_hole(t)}
+
+
 def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    trained = synthesizer(seeds)
-    train(trained, 3, 2000)
-    lowered = SimulatorConfig(posture="lowered")
+    """The fixed gaits' runs go to a second process while the synthesizers walk here
+    (the figures are the same either way)."""
+    from concurrent.futures import ProcessPoolExecutor
+
     steps = 6000
-    rows: dict[str, list[dict]] = {
-        "synthesizer": [],
-        "fixed tripod": [],
-        "fixed tetrapod": [],
-        "fixed tripod + search": [],
-    }
-    for k in range(terrains):
-        ground = generate_rough_terrain(k)
-        sim = Simulator(terrain=ground, config=lowered)
-        trs = run(sim, copy.deepcopy(trained), steps, batch=seeds).traces
-        for t in trs:
-            s = summarise(t)
-            s["smooth_gait"] = _smooth_gait(t)
-            rows["synthesizer"].append(s)
-        for name, g, search in (
-            ("fixed tripod", "tripod", False),
-            ("fixed tetrapod", "tetrapod", False),
-            ("fixed tripod + search", "tripod", True),
-        ):
-            t = run(sim, FixedGaitController(g, search_holes=search), steps).traces[0]
-            rows[name].append({**summarise(t), "hung_in_hole": hung_in_hole(t)})
-            if k == 0 and name == "fixed tripod":
-                save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
-                save_figure(gait_diagram(t), out / "tripod_gait.png")
-        if k == 0:
-            save_figure(tip_xz_plot(trs[0]), out / "synth_tip_xz.png")
-            save_figure(gait_diagram(trs[0]), out / "synth_gait.png")
-            save_figure(cm_plot(trs[0]), out / "synth_cm.png")
-            save_figure(tip_x_plot(trs[0]), out / "synth_tip_x.png")
-            replays(trs[0], out / "replay_synth")
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        fixed = [[pool.submit(_fixed, out, k, name, g, search, steps) for name, g, search in FIXED]
+                 for k in range(terrains)]  # fmt: skip
+        trained = synthesizer(seeds)
+        train(trained, 3, 2000)
+        lowered = SimulatorConfig(posture="lowered")
+        rows: dict[str, list[dict]] = {"synthesizer": [], **{name: [] for name, _, _ in FIXED}}
+        for k in range(terrains):
+            sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
+            trs = run(sim, copy.deepcopy(trained), steps, batch=seeds).traces
+            for t in trs:
+                s = summarise(t)
+                s["smooth_gait"] = _smooth_gait(t)
+                rows["synthesizer"].append(s)
+            if k == 0:
+                save_figure(tip_xz_plot(trs[0]), out / "synth_tip_xz.png")
+                save_figure(gait_diagram(trs[0]), out / "synth_gait.png")
+                save_figure(cm_plot(trs[0]), out / "synth_cm.png")
+                save_figure(tip_x_plot(trs[0]), out / "synth_tip_x.png")
+                replays(trs[0], out / "replay_synth")
+        for jobs in fixed:
+            for (name, _, _), job in zip(FIXED, jobs, strict=True):
+                rows[name].append(job.result())
     res: dict[str, Any] = {}
     md = [
         f"{terrains} seeded rough courses (rough section then smooth ground), lowered "
