@@ -82,9 +82,8 @@ def _key(synth: GaitSynthesizer) -> tuple:
 
 
 def _search_task(config_json: str, seeds: tuple[int, ...], search_json: str,
-                 rollout: tuple[int, int], key: tuple, part: int) -> np.ndarray:  # fmt: skip
-    """The searched labels (B, legs, 3, 3) of one half of a group (a task of ``prepare``;
-    ``key`` and ``part`` name it)."""
+                 rollout: tuple[int, int]) -> np.ndarray:  # fmt: skip
+    """The searched labels (B, legs, 3, 3) of one half of a group (a task of ``prepare``)."""
     synth = GaitSynthesizer(
         RobotConfig(), SynthesizerConfig.model_validate_json(config_json), list(seeds)
     )
@@ -104,18 +103,19 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
         if _key(synth) not in _LABELS:
             todo.setdefault(_key(synth), synth)
     parts: dict[tuple, dict[int, np.ndarray]] = {k: {} for k in todo}
-    tasks = []
+    owner: dict[tuple, tuple[tuple, int]] = {}  # task -> (its group's key, which half)
     for k, synth in todo.items():
         half = (len(synth.seeds) + 1) // 2
         for i, part in enumerate((synth.seeds[:half], synth.seeds[half:])):
             if part:
-                tasks.append((k[0], tuple(part), k[2], k[3], k, i))
+                owner[(k[0], tuple(part), k[2], k[3])] = (k, i)
 
     def finish(task: tuple, labels: np.ndarray) -> None:
-        parts[task[4]][task[5]] = labels
+        k, i = owner[task]
+        parts[k][i] = labels
 
-    executor = "processes" if workers > 1 and len(tasks) > 1 else "serial"
-    run_tasks(_search_task, tasks, finish, executor=executor, workers=workers)
+    executor = "processes" if workers > 1 and len(owner) > 1 else "serial"
+    run_tasks(_search_task, list(owner), finish, executor=executor, workers=workers)
     for k, got in parts.items():
         _LABELS[k] = np.concatenate([got[i] for i in sorted(got)])
 
