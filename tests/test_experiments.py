@@ -149,6 +149,7 @@ def _tiny_search(monkeypatch, learning) -> None:
 
     monkeypatch.setattr(learning, "SEARCH", SearchConfig(generations=1, pairs=1, validation=1))
     monkeypatch.setattr(learning, "ROLLOUT", (60, 20))
+    monkeypatch.setattr(learning, "RESERVE", ((0.0, 0.1), 1))
 
 
 def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, monkeypatch):
@@ -192,6 +193,8 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     gives the same figure as in a batch (the same seeds and starts for every candidate)."""
     pytest = __import__("pytest")
     pytest.importorskip("cma")
+    import numpy as np
+
     from gaitsynth.experiments import bound, learning, run_experiment
     from gaitsynth.synth.rules import CONSEQUENT_INIT
 
@@ -200,14 +203,16 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     monkeypatch.setattr(bound, "GENERATIONS", 2)
     monkeypatch.setattr(bound, "POPSIZE", 2)
     _tiny_search(monkeypatch, learning)
-    x0 = CONSEQUENT_INIT.reshape(-1)
-    other = x0 + 0.3
+    x0 = np.append(CONSEQUENT_INIT.reshape(-1), 0.0)
+    other = x0 + 0.3  # its tenth coordinate: a travel reserve of 1.5 cm
     alone = bound.score([other], "speed", 2)
     together = bound.score([x0, other], "speed", 2)
     assert together[1] == alone[0]
+    no_reserve = bound.score([np.append(other[:9], -1.0)], "speed", 2)
+    assert no_reserve[0] != alone[0] and bound.reserve_of(other) == pytest.approx(0.015)
     res = run_experiment("bound", tmp_path, seeds=2)
     for x in res["rewards"].values():
-        assert x["bound"] >= x["start"] and x["evaluations"] == 4
+        assert x["bound"] >= x["start"] and x["evaluations"] == 4 and x["best_reserve"] >= 0
         assert 0 <= x["held_out_better"] <= 2
         assert list(x["held_out"]) == ["untrained", "garic thesis", "search", "bound"]
     assert res["lift"] == "priority"
@@ -244,27 +249,29 @@ def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monke
 
 def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
     """``learners.prepare`` splits a search's seeds in halves over two processes and keeps
-    the labels: they equal one batch's search, and ``trained`` walks them with learning
-    off; a second request runs no search."""
+    the labels and travel reserves: they equal one batch's, and ``trained`` walks them
+    with learning off; a second request runs no search."""
     import numpy as np
 
     from gaitsynth.experiments import learners, learning
-    from gaitsynth.synth.search_training import search_train
+    from gaitsynth.synth.search_training import improve
 
     _tiny_search(monkeypatch, learning)
-    monkeypatch.setattr(learners, "_LABELS", {})
+    monkeypatch.setattr(learners, "_LEARNT", {})
     setting = learners.Setting(reward="margin")
     learners.prepare(3, [setting, setting])
-    assert len(learners._LABELS) == 1
+    assert len(learners._LEARNT) == 1
     whole = learners.synthesizers("improved", 3, setting)
-    search_train(whole, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1])
-    np.testing.assert_allclose(
-        next(iter(learners._LABELS.values())), whole.garic.asn.params, rtol=0, atol=1e-12
-    )
-    monkeypatch.setattr(learners, "search_train", None)  # a second search would fail
+    improve(whole, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
+            grid=learning.RESERVE[0], starts=learning.RESERVE[1])  # fmt: skip
+    labels, reserve = next(iter(learners._LEARNT.values()))
+    np.testing.assert_allclose(labels, whole.garic.asn.params, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(reserve, whole.travel_reserve)
+    monkeypatch.setattr(learners, "improve", None)  # a second search would fail
     synth, runs = learners.trained("improved", 3, setting, sessions=1, steps=50)
     assert synth.config.lift == "priority" and not synth.learn and not synth.explore
     np.testing.assert_array_equal(synth.garic.asn.params, whole.garic.asn.params)
+    np.testing.assert_array_equal(synth.travel_reserve, whole.travel_reserve)
     assert len(runs) == 3 and len(runs[0]) == 1
     thesis, _ = learners.trained("thesis", 2, setting, sessions=1, steps=50)
     assert thesis.config.lift == "joint" and thesis.learn

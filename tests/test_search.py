@@ -123,3 +123,34 @@ def test_a_rollout_scores_as_a_recorded_session_does():
     b.learn, b.explore = False, False
     want = [r[0].trace.extras["reward"][40:].mean() for r in train(b, 1, 150)]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_reserve_search_picks_the_reserve_whose_rollouts_score_best():
+    """Each robot gets the grid value with the best mean score over the same fresh starts;
+    a score is what rollout_reward gives that robot's labels with that reserve from those
+    starts; the same call twice gives the same; a grid of (0,) is the thesis's law."""
+    from gaitsynth.robot.simulator import Simulator
+    from gaitsynth.synth.search_training import reserve_search, rollout_reward
+
+    cfg = SynthesizerConfig(lift="priority", reward="margin")
+    grid = (0.0, 0.1, 0.2)
+    picks = []
+    for _ in range(2):
+        synth = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+        f = reserve_search(synth, grid, 2, steps=240, warmup=60)
+        picks.append(synth.travel_reserve.copy())
+    assert f.shape == (2, 3) and picks[0].tobytes() == picks[1].tobytes()
+    best = np.asarray(grid)[f.argmax(axis=1)]  # kept where it beat zero on fresh starts
+    assert np.all((picks[0] == best) | (picks[0] == 0))
+    one = GaitSynthesizer(RobotConfig(), cfg, [rollout_seed(1, 10**5, k) for k in range(2)])
+    one.travel_reserve = np.full(2, 0.1)
+    one.learn, one.explore = False, False
+    mine = rollout_reward(one, Simulator(), 240, 60).mean()
+    assert mine == pytest.approx(f[1, 1], abs=1e-12)
+    assert len(set(np.round(f[1], 9))) > 1  # the reserve changes the score
+    zero = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+    reserve_search(zero, (0.0,), 1, steps=100, warmup=10)
+    np.testing.assert_array_equal(zero.travel_reserve, [0.0, 0.0])
+    for bad in ((), (0.1, 0.0), (-0.1,), (float("nan"),)):
+        with pytest.raises(ValueError, match="reserve grid"):
+            reserve_search(zero, bad, 1, steps=100, warmup=10)

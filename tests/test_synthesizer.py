@@ -10,6 +10,7 @@ import pytest
 
 from gaitsynth.cli import main
 from gaitsynth.errors import FileFormatError
+from gaitsynth.gaits import FixedGaitController
 from gaitsynth.gaits.patterns import TRIPOD
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
@@ -239,3 +240,48 @@ def test_skipping_starts_draws_what_that_many_sessions_would():
     b.skip_starts(3)
     rng = np.random.default_rng(0)
     np.testing.assert_array_equal(a.initial_tip_x(sim, 2, rng), b.initial_tip_x(sim, 2, rng))
+
+
+def test_a_travel_reserve_keeps_the_body_from_travelling_below_it():
+    """Simulator.step's reserve: zeros give the thesis's law bit for bit; a robot with a
+    0.1 m reserve moves only in steps that start with Cm above it, keeps a higher mean
+    Cm than without, and its batch-mate without a reserve walks as it does alone."""
+    sim = Simulator()
+    tripod, twin = FixedGaitController("tripod"), FixedGaitController("tripod")
+    a = b = sim.reset(tripod.initial_tip_x(sim, 3, np.random.default_rng(2)))
+    tripod.reset(sim, a)
+    twin.reset(sim, b)
+    for _ in range(300):
+        a = sim.step(a, tripod.act(a).modes)
+        b = sim.step(b, twin.act(b).modes, None, np.zeros(3))
+    for name in ("tip", "mode", "contact", "body_x", "cm", "speed"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+    cfg = SynthesizerConfig(lift="priority")
+    pair = GaitSynthesizer(sim.robot, cfg, [3, 4], learn=False, explore=False)
+    pair.travel_reserve = np.array([0.1, 0.0])
+    held, free = run(sim, pair, 800, batch=2).traces
+    alone = run(sim, GaitSynthesizer(sim.robot, cfg, [4], learn=False, explore=False), 800)
+    assert free.modes.tobytes() == alone.traces[0].modes.tobytes()
+    moving = held.speed > 0
+    assert moving.sum() > 400 and np.all(held.cm[moving] > 0.1)
+    assert held.cm[300:].mean() > alone.traces[0].cm[300:].mean() + 0.03
+    with pytest.raises(ValueError, match="shape"):
+        sim.step(a, tripod.act(a).modes, None, np.zeros(2))
+    with pytest.raises(ValueError, match=">= 0"):
+        sim.step(a, tripod.act(a).modes, None, np.array([0.0, -0.1, 0.0]))
+
+
+def test_checkpoints_keep_the_travel_reserve(tmp_path):
+    sim, synth = _synth([5, 6])
+    synth.travel_reserve = np.array([0.06, 0.0])
+    path = save_checkpoint(synth, tmp_path / "m.npz")
+    np.testing.assert_array_equal(load_checkpoint(path).travel_reserve, [0.06, 0.0])
+    np.testing.assert_array_equal(load_checkpoint(path, member=0).travel_reserve, [0.06])
+    raw = dict(np.load(path))
+    del raw["travel_reserve"]  # written before the reserve: the thesis's law
+    np.savez(tmp_path / "old.npz", **raw)
+    np.testing.assert_array_equal(load_checkpoint(tmp_path / "old.npz").travel_reserve, [0, 0])
+    raw["travel_reserve"] = np.array([0.1, -0.1])
+    np.savez(tmp_path / "bad.npz", **raw)
+    with pytest.raises(FileFormatError, match="travel_reserve"):
+        load_checkpoint(tmp_path / "bad.npz")

@@ -79,8 +79,9 @@ def train_cmd(
     search: Annotated[
         bool,
         typer.Option(
-            help="first learn the labels by parameter-exploring search (docs/garic.md); the "
-            "sessions then run with learning off"
+            help="first learn the labels by parameter-exploring search, then the travel "
+            "reserve by a grid search (the improved learner, docs/garic.md); the sessions "
+            "then run with learning off"
         ),
     ] = False,
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
@@ -137,9 +138,9 @@ def train_cmd(
         RobotConfig(), cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
     )
     if search and learning:
-        from gaitsynth.synth.search_training import search_train
+        from gaitsynth.synth.search_training import improve
 
-        search_train(synth, progress=progress())
+        improve(synth, progress=progress())
     results = train(synth, sessions, steps, window=window, progress=progress())
     out.mkdir(parents=True, exist_ok=True)
     save_checkpoint(synth, out / "model.npz")

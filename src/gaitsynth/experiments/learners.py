@@ -1,9 +1,10 @@
 """The learner behind the chapter-5 figure groups fig5_1-fig5_3 and the demo (issue 11).
 
 * ``improved`` (the default): experiment learning's learner. The consequent labels are
-  learnt by parameter-exploring search on noise-free rollouts under the priority lift
-  (``gaitsynth.synth.search_training``, the study's ``SEARCH`` and ``ROLLOUT``); the
-  figure's sessions then run with learning off.
+  learnt by parameter-exploring search on noise-free rollouts under the priority lift,
+  then the travel reserve by a grid search (``gaitsynth.synth.search_training.improve``,
+  the study's ``SEARCH``, ``ROLLOUT`` and ``RESERVE``); the figure's sessions then run
+  with learning off.
 * ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions.
 
 A group run with the improved learner runs the thesis preset beside it, and its report
@@ -28,7 +29,7 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.search import SearchConfig
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.synth.search_training import search_train
+from gaitsynth.synth.search_training import improve
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, train
 
@@ -40,7 +41,8 @@ TITLES = {
 }
 WORKERS = 2  #: processes the searches run on
 
-_LABELS: dict[tuple, np.ndarray] = {}  # search results of this process, by _key
+#: search results of this process, by _key: (labels (B, legs, 3, 3), travel reserve (B,))
+_LEARNT: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
 
 @dataclass(frozen=True)
@@ -78,18 +80,21 @@ def _key(synth: GaitSynthesizer) -> tuple:
         tuple(synth.seeds),
         learning.SEARCH.model_dump_json(),
         tuple(learning.ROLLOUT),
+        (tuple(learning.RESERVE[0]), learning.RESERVE[1]),
     )
 
 
 def _search_task(config_json: str, seeds: tuple[int, ...], search_json: str,
-                 rollout: tuple[int, int]) -> np.ndarray:  # fmt: skip
-    """The searched labels (B, legs, 3, 3) of one half of a group (a task of ``prepare``)."""
+                 rollout: tuple[int, int], reserve: tuple[tuple[float, ...], int],
+                 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """The learnt labels (B, legs, 3, 3) and travel reserves (B,) of one half of a group
+    (a task of ``prepare``)."""
     synth = GaitSynthesizer(
         RobotConfig(), SynthesizerConfig.model_validate_json(config_json), list(seeds)
     )
     cfg = SearchConfig.model_validate_json(search_json)
-    search_train(synth, cfg, steps=rollout[0], warmup=rollout[1])
-    return synth.garic.asn.params.copy()
+    improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1])
+    return synth.garic.asn.params.copy(), synth.travel_reserve.copy()
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
@@ -100,34 +105,37 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
     todo: dict[tuple, GaitSynthesizer] = {}
     for s in settings:
         synth = synthesizers("improved", seeds, s)
-        if _key(synth) not in _LABELS:
+        if _key(synth) not in _LEARNT:
             todo.setdefault(_key(synth), synth)
-    parts: dict[tuple, dict[int, np.ndarray]] = {k: {} for k in todo}
+    parts: dict[tuple, dict[int, tuple[np.ndarray, np.ndarray]]] = {k: {} for k in todo}
     owner: dict[tuple, tuple[tuple, int]] = {}  # task -> (its group's key, which half)
     for k, synth in todo.items():
         half = (len(synth.seeds) + 1) // 2
         for i, part in enumerate((synth.seeds[:half], synth.seeds[half:])):
             if part:
-                owner[(k[0], tuple(part), k[2], k[3])] = (k, i)
+                owner[(k[0], tuple(part), *k[2:])] = (k, i)
 
-    def finish(task: tuple, labels: np.ndarray) -> None:
+    def finish(task: tuple, learnt: tuple[np.ndarray, np.ndarray]) -> None:
         k, i = owner[task]
-        parts[k][i] = labels
+        parts[k][i] = learnt
 
     executor = "processes" if workers > 1 and len(owner) > 1 else "serial"
     run_tasks(_search_task, list(owner), finish, executor=executor, workers=workers)
     for k, got in parts.items():
-        _LABELS[k] = np.concatenate([got[i] for i in sorted(got)])
+        halves = [got[i] for i in sorted(got)]
+        _LEARNT[k] = tuple(np.concatenate([h[j] for h in halves]) for j in (0, 1))  # type: ignore[assignment]
 
 
 def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
     """The improved learner's synthesizers of setting ``s`` before any session: the
-    searched labels (``prepare``d, or searched here), learning off, the GMM's exploration
-    on only if ``explore``."""
+    learnt labels and travel reserves (``prepare``d, or learnt here), learning off, the
+    GMM's exploration on only if ``explore``."""
     synth = synthesizers("improved", seeds, s)
-    if _key(synth) not in _LABELS:
+    if _key(synth) not in _LEARNT:
         prepare(seeds, [s], workers=1)
-    synth.garic.asn.params[:] = _LABELS[_key(synth)]
+    labels, reserve = _LEARNT[_key(synth)]
+    synth.garic.asn.params[:] = labels
+    synth.travel_reserve = reserve.copy()
     synth.learn, synth.explore = False, explore
     return synth
 
@@ -187,9 +195,10 @@ def side_by_side(
     md = [
         f"Learners: the {TITLES['improved']}, the default, and beside it the "
         f"{TITLES['thesis']} (`--learner thesis` runs it alone). The improved learner "
-        "learns the consequent labels by search on noise-free rollouts (experiment "
-        "learning's, docs/garic.md), then walks these sessions with learning off; its "
-        "figures are in this folder, the thesis preset's in `thesis/`.",
+        "learns the consequent labels by search on noise-free rollouts and then its travel "
+        "reserve from a grid (experiment learning's, docs/garic.md), then walks these "
+        "sessions with learning off; its figures are in this folder, the thesis preset's "
+        "in `thesis/`.",
         "",
         f"| thesis claim | {TITLES['improved']} | {TITLES['thesis']} |",
         "|---|---|---|",

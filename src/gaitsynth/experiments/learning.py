@@ -4,7 +4,8 @@ session each with learning and exploration off (so that neither side is scored w
 its noise), from the start that follows the training sessions' starts.
 
 Learners: ``search`` (the default: the consequent labels learnt by parameter-exploring
-search, ``gaitsynth.synth.search_training``, with the priority lift), and the online
+search, then the travel reserve by a grid search, ``gaitsynth.synth.search_training``,
+with the priority lift), and the online
 GARIC learners ``traces`` and ``thesis`` (SESSIONS sessions of STEPS steps, the thesis's
 joint lift). Learning off: the untrained rule base under the same lift rule."""
 
@@ -22,7 +23,13 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
-from gaitsynth.synth.search_training import ROLLOUT_STEPS, ROLLOUT_WARMUP, search_train
+from gaitsynth.synth.search_training import (
+    RESERVE_GRID,
+    RESERVE_STARTS,
+    ROLLOUT_STEPS,
+    ROLLOUT_WARMUP,
+    improve,
+)
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
 
@@ -36,6 +43,7 @@ LEARNER = "search"  #: the study's learner
 WORKERS = 2  #: processes the study's rewards run on
 SEARCH = SearchConfig()  #: the search learner's settings
 ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
+RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
 #: each margin reward's own margin measure, read on an evaluation trace
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 
@@ -63,9 +71,17 @@ def settings(name: str = LEARNER) -> dict[str, Any]:
     if name == "search":
         out["search"] = SEARCH.model_dump()
         out["rollout_steps"], out["rollout_warmup"] = ROLLOUT
+        out["reserve_grid"], out["reserve_starts"] = list(RESERVE[0]), RESERVE[1]
     else:
         out["sessions"], out["steps"] = SESSIONS, STEPS
     return out
+
+
+def robot_steps() -> int:
+    """Robot-steps of the search learner's training, per robot."""
+    sc, n = SEARCH, ROLLOUT[0]
+    rollouts = (sc.generations + sc.validation) * 2 * sc.pairs + (len(RESERVE[0]) + 2) * RESERVE[1]
+    return rollouts * n
 
 
 def trained(
@@ -88,7 +104,8 @@ def trained(
         train(synth, SESSIONS, STEPS)
         return synth
     if learning:
-        search_train(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1])
+        improve(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1], grid=RESERVE[0],
+                starts=RESERVE[1])  # fmt: skip
     synth.skip_starts(SESSIONS)
     return synth
 
@@ -132,8 +149,10 @@ def run_reward(reward: str, seeds: int, name: str = LEARNER) -> dict[str, Any]:
     """Learning on and off for one reward; the evaluation scores and gaits of both."""
     out: dict[str, Any] = {}
     for side, learning in (("on", True), ("off", False)):
-        ev = evaluate(trained(reward, seeds, name, learning))
+        synth = trained(reward, seeds, name, learning)
+        ev = evaluate(synth)
         out[side] = {**scores(ev), "gaits": distribution([[r] for r in ev])}
+        out[side]["travel_reserve"] = synth.travel_reserve.tolist()
     on, off = out["on"]["reward"], out["off"]["reward"]
     out["learned_better"] = int(sum(a > b for a, b in zip(on, off, strict=True)))
     out["tied"] = int(sum(a == b for a, b in zip(on, off, strict=True)))
@@ -167,9 +186,11 @@ def learning(
             f"per seed, {sc.generations} generations of {sc.pairs} antithetic pairs of "
             f"deterministic rollouts ({n} steps from fresh random starts, scored over steps "
             f"{w}..{n}), then the learnt labels against the untrained ones on "
-            f"{sc.validation * sc.pairs} fresh starts, the untrained kept unless beaten "
-            f"({(sc.generations + sc.validation) * 2 * sc.pairs * n:,} robot-steps), under the "
-            "priority lift (gaitsynth.synth.lifting)"
+            f"{sc.validation * sc.pairs} fresh starts, the untrained kept unless beaten; "
+            f"then the travel reserve from {', '.join(f'{v:g}' for v in RESERVE[0])} m, the "
+            f"best mean score on {RESERVE[1]} more fresh starts, kept if it beats 0 on "
+            f"{RESERVE[1]} more ({robot_steps():,} robot-steps in all), under the priority "
+            "lift (gaitsynth.synth.lifting)"
         )
     else:
         how = f"{SESSIONS} training sessions x {STEPS} steps from random starts"
@@ -181,8 +202,9 @@ def learning(
         "",
         "| reward | mean reward on / off | learned better | p (Wilcoxon) | mean Cm on / off "
         "(m) | mean Sm margin on / off (m) | speed on / off (m/s) | gaits on; off (tripod / "
-        "other periodic / irregular / standing) | margin above speed-trained |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "other periodic / irregular / standing) | margin above speed-trained | travel "
+        "reserve learnt: mean (m); seeds > 0 |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for reward, x in res["rewards"].items():
         on, off = x["on"], x["off"]
@@ -190,6 +212,8 @@ def learning(
         p = f"{x['p_value']:.3g}" if x["p_value"] is not None else "-"
         above = f"{x['margin_above_speed']}/{seeds}" if "margin_above_speed" in x else "-"
         tied = f" ({x['tied']} tied)" if x["tied"] else ""
+        res_on = np.asarray(on.get("travel_reserve", [0.0]))
+        reserve = f"{res_on.mean():.3f}; {int((res_on > 0).sum())}"
         md.append(
             f"| {reward} | {np.mean(on['reward']):.4f} / {np.mean(off['reward']):.4f} | "
             f"{x['learned_better']}/{seeds}{tied} | {p} | {np.mean(on['mean_cm']):.4f} / "
@@ -197,7 +221,7 @@ def learning(
             f"{np.mean(off['mean_sm_margin']):.4f} | {np.mean(on['speed']):.4f} / "
             f"{np.mean(off['speed']):.4f} | {d['tripod']} / {d['other periodic']} / "
             f"{d['irregular']} / {d['standing']}; {e['tripod']} / {e['other periodic']} / "
-            f"{e['irregular']} / {e['standing']} | {above} |"
+            f"{e['irregular']} / {e['standing']} | {above} | {reserve} |"
         )
     slower = [r for r, x in res["rewards"].items() if x["on"]["gaits"]["other periodic"] > 0]
     stand = [x[s]["gaits"]["standing"] for x in res["rewards"].values() for s in ("on", "off")]
@@ -224,8 +248,11 @@ def learning(
             "at a time in task-share order while the rest hold the CoG; none lifts at its "
             "AEP; a robot with no leg swinging and none wishing to lift makes every stance "
             "leg a candidate), so what the learning changes is the gait, not whether the "
-            "robot walks. A tie: the search's final check kept the untrained labels (a "
-            "seed that counts as not better)."
+            "robot walks. A tie: the search's final check kept the untrained labels and "
+            "the reserve search kept 0 (a seed that counts as not better). The travel "
+            "reserve is the critical margin the body keeps while it travels: with one, the "
+            "body waits for the swing legs, and the legs' mean tip x, which sets Cm, moves "
+            "forward (docs/garic.md)."
         ),
     ]
     return res, md

@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from gaitsynth.garic.fuzzy import softmin
+from gaitsynth.garic.fuzzy import softmin_masked
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,7 @@ class ActionSelectionNetwork:
 
     def firing(self, mu: np.ndarray) -> np.ndarray:
         """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
-        return softmin(self._per_rule(mu), self.k, axis=-1, mask=self._care[None])
+        return softmin_masked(self._per_rule(mu), self.k, self._care[None])
 
     def forward(self, mu: np.ndarray, mu_gate: np.ndarray | None = None) -> SelectionOutput:
         """Recommended outputs F (B, n_out) (eqs. 2.10, 2.11 / 3.40) and dF/dp.
@@ -149,7 +149,7 @@ class ActionSelectionNetwork:
         (default ``mu``)."""
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
-        w = softmin(per_rule, self.k, axis=-1, mask=self._care[None])  # (B, R)
+        w = softmin_masked(per_rule, self.k, self._care[None])  # (B, R); RuleBase checked the mask
         p = self.params  # (B, n_out, L, 3)
         o_idx = np.arange(self.rules.n_outputs)[None, :]
         c = p[:, o_idx, self._cons, 0]  # (B, R, n_out)

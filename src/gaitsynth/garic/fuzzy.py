@@ -49,11 +49,17 @@ def softmin(mu: np.ndarray, k: float, axis: int = -1, mask: np.ndarray | None = 
         mask = np.broadcast_to(np.asarray(mask, dtype=bool), mu.shape)
         if not np.all(mask.any(axis=axis)):
             raise ValueError("softmin needs at least one entry along the axis")
-        lo = np.where(mask, mu, np.inf).min(axis=axis, keepdims=True)
-        e = np.where(mask, np.exp(-k * (np.where(mask, mu, lo) - lo)), 0.0)
-    else:
-        lo = mu.min(axis=axis, keepdims=True)
-        e = np.exp(-k * (mu - lo))  # shifted for stability; the ratio is unchanged
+        return softmin_masked(mu, k, mask, axis)
+    lo = mu.min(axis=axis, keepdims=True)
+    e = np.exp(-k * (mu - lo))  # shifted for stability; the ratio is unchanged
+    return (mu * e).sum(axis=axis) / e.sum(axis=axis)
+
+
+def softmin_masked(mu: np.ndarray, k: float, mask: np.ndarray, axis: int = -1) -> np.ndarray:
+    """``softmin`` with a mask, unchecked: float ``mu``, a bool ``mask`` that broadcasts to
+    it with an entry along ``axis`` everywhere, k > 0 (for callers that checked once)."""
+    lo = np.where(mask, mu, np.inf).min(axis=axis, keepdims=True)
+    e = np.where(mask, np.exp(-k * (np.where(mask, mu, lo) - lo)), 0.0)
     return (mu * e).sum(axis=axis) / e.sum(axis=axis)
 
 

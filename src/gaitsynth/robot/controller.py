@@ -19,13 +19,16 @@ from gaitsynth.robot.simulator import HexapodState, Simulator
 @dataclass(frozen=True)
 class Action:
     """Desired operation modes (B, n) int8, the task shares M (B, n) if any,
-    per-robot signals (B,) worth recording (e.g. reward, r_hat), and optionally the legs
-    (B, n) bool that search for ground when their foot finds none (``Simulator.step``)."""
+    per-robot signals (B,) worth recording (e.g. reward, r_hat), optionally the legs
+    (B, n) bool that search for ground when their foot finds none, and optionally the
+    travel reserve (B,) m, the critical margin the body keeps while it travels
+    (``Simulator.step``)."""
 
     modes: np.ndarray
     task_share: np.ndarray | None = None
     extras: dict[str, np.ndarray] = field(default_factory=dict)
     search: np.ndarray | None = None
+    travel_reserve: np.ndarray | None = None
 
 
 @runtime_checkable

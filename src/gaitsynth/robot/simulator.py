@@ -13,7 +13,8 @@ State of B robots at once: tip positions in leg frames (B, n, 3), operation mode
 Each step: events (legs lost or taken as manipulators) -> the controller's desired
 modes -> physical switches (1 -> -2 on contact, 2 -> 1 at the AEP, -1 -> 2 if the
 mode -2 legs alone are stable) -> the velocity law (eqs. 4.1, 4.2, 3.39) with the
-body's travel limited by the critical margin -> motion and contact.
+body's travel limited by the critical margin (less a travel reserve the controller may
+ask for, ours: 0 is the thesis's law) -> motion and contact.
 
 A swinging tip whose path forward is blocked by higher ground is held where it is
 in the world (temporarily out of the gait, thesis section 4.4) and keeps rising.
@@ -210,24 +211,45 @@ class Simulator:
             new = np.where((new == DESCEND) & state.blocked & ~state.contact, RECOVER, new)
         new = np.where(state.disabled, OFF, new).astype(np.int8)
         cand = new == CANDIDATE
-        if cand.any():
-            # a CoG on the boundary (to rounding) is not stable: keep a 1 nm guard
-            lift = margin_exceeds(
-                self.feet_xy(state.tip),
-                (new == SUPPORT) & state.contact,
+        rows = np.nonzero(cand.any(axis=1))[0]
+        if rows.size:
+            # a CoG on the boundary (to rounding) is not stable: keep a 1 nm guard; the
+            # check runs on the robots with candidates only (row by row: the same bits)
+            lift = np.zeros(cand.shape[0], bool)
+            lift[rows] = margin_exceeds(
+                self.feet_xy(state.tip[rows]),
+                (new[rows] == SUPPORT) & state.contact[rows],
                 self.config.stability_threshold + 1e-9,
             )
             new = np.where(cand & lift[:, None], RECOVER, new).astype(np.int8)
         return new
 
+    @staticmethod
+    def _check_reserve(reserve: np.ndarray, batch: int) -> np.ndarray:
+        reserve = np.asarray(reserve, dtype=float)
+        if reserve.shape != (batch,):
+            raise ValueError(f"travel reserve of shape ({batch},) expected, got {reserve.shape}")
+        if not np.all(np.isfinite(reserve) & (reserve >= 0)):
+            raise ValueError("the travel reserve must be finite and >= 0 (m)")
+        return reserve
+
     # ----- one step -------------------------------------------------------------------------
     def step(
-        self, state: HexapodState, desired: np.ndarray, search: np.ndarray | None = None
+        self,
+        state: HexapodState,
+        desired: np.ndarray,
+        search: np.ndarray | None = None,
+        reserve: np.ndarray | None = None,
     ) -> HexapodState:
         """Advance all robots one time step under the controller's desired modes (B, n).
 
         ``search`` (B, n) bool, optional: the legs whose controller asks for a search
-        when their foot finds no ground (see ``_search``)."""
+        when their foot finds no ground (see ``_search``).  ``reserve`` (B,) m, optional:
+        the travel reserve, the critical margin the body keeps while it travels: it
+        advances at most Cm - reserve in a step and waits while Cm <= reserve (None:
+        zero, the thesis's law)."""
+        if reserve is not None:
+            reserve = self._check_reserve(reserve, state.body_x.shape[0])
         r = self.robot
         dt = self.config.dt
         rho, rho_z = r.swing_speed, r.vertical_speed
@@ -263,6 +285,8 @@ class Simulator:
         def body_speed(moving: np.ndarray, cm: np.ndarray) -> np.ndarray:
             total = np.where(moving, vx, 0.0).sum(axis=1)
             v = np.where(n_st > 0, total / np.maximum(n_st, 1), 0.0)  # eq. 3.39: v_B = -nu
+            if reserve is not None:
+                cm = cm - reserve
             return np.where(cm > _EPS, np.minimum(v, np.maximum(cm, 0.0) / dt), 0.0)
 
         # pass 1: would any swinging tip run into higher ground?  A tip in the air moves

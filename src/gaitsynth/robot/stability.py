@@ -45,24 +45,28 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 def _hull_edges(
     p: np.ndarray, support: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The ordered foot pairs' start points pi and vectors d (B, P, 2), which of them are
-    hull edges (B, P), their safe lengths, and the CoG's signed distance s (B, P) from
-    each pair's line (> 0 on its left); ``p``: feet relative to the CoG (B, n, 2)."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The ordered foot pairs' start points (pix, piy) and vectors (dx, dy) (B, P) each,
+    which of them are hull edges (B, P), their safe lengths, and the CoG's signed
+    distance s (B, P) from each pair's line (> 0 on its left); ``p``: feet relative to
+    the CoG (B, n, 2). x and y are kept apart (contiguous arrays: the same arithmetic
+    as on (..., 2) arrays, faster)."""
     n = p.shape[1]
     i, j = _pairs(n)
-    pi, pj = p[:, i], p[:, j]  # (B, P, 2)
-    d = pj - pi
-    length = np.hypot(d[..., 0], d[..., 1])
-    rel = p[:, None, :, :] - pi[:, :, None, :]  # (B, P, n, 2)
-    cross = d[..., None, 0] * rel[..., 1] - d[..., None, 1] * rel[..., 0]  # (B, P, n)
+    px, py = p[..., 0], p[..., 1]  # (B, n)
+    pix, piy = px[:, i], py[:, i]  # (B, P)
+    dx, dy = px[:, j] - pix, py[:, j] - piy
+    length = np.hypot(dx, dy)
+    relx = px[:, None, :] - pix[:, :, None]  # (B, P, n)
+    rely = py[:, None, :] - piy[:, :, None]
+    cross = dx[..., None] * rely - dy[..., None] * relx  # (B, P, n)
     tol = 1e-9 * np.maximum(length, _EPS)[..., None]
     left_ok = (cross >= -tol) | ~support[:, None, :]
     edge = support[:, i] & support[:, j] & (length > _EPS) & left_ok.all(axis=2)
     safe_len = np.where(length > _EPS, length, 1.0)
     # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
-    s = (d[..., 0] * (-pi[..., 1]) - d[..., 1] * (-pi[..., 0])) / safe_len
-    return pi, d, edge, safe_len, s
+    s = (dx * (-piy) - dy * (-pix)) / safe_len
+    return pix, piy, dx, dy, edge, safe_len, s
 
 
 def support_geometry(
@@ -77,20 +81,19 @@ def support_geometry(
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
-    pi, d, edge, safe_len, s = _hull_edges(p, support)
+    pix, piy, dx, dy, edge, safe_len, s = _hull_edges(p, support)
     big = np.inf
     s_edges = np.where(edge, s, big)
     s_min = s_edges.min(axis=1)
     n_feet = support.sum(axis=1)
     inside = (n_feet >= 3) & edge.any(axis=1) & (s_min > 0)
     # outside: minus the distance to the nearest hull segment
-    t = np.clip(-(pi[..., 0] * d[..., 0] + pi[..., 1] * d[..., 1]) / safe_len**2, 0.0, 1.0)
-    near = pi + t[..., None] * d
-    dist = np.where(edge, np.hypot(near[..., 0], near[..., 1]), big).min(axis=1)
+    t = np.clip(-(pix * dx + piy * dy) / safe_len**2, 0.0, 1.0)
+    dist = np.where(edge, np.hypot(pix + t * dx, piy + t * dy), big).min(axis=1)
     sm = np.where(inside, s_min, -dist)
     sm = np.where(n_feet >= 3, sm, -np.inf)
     # along-axis margins: outward normal n = (dy, -dx)/|d|; exit distance s / n_x
-    nx = d[..., 1] / safe_len
+    nx = dy / safe_len
     front = np.where(edge & (nx > _EPS), s / np.where(nx > _EPS, nx, 1.0), big).min(axis=1)
     rear = np.where(edge & (nx < -_EPS), s / np.where(nx < -_EPS, -nx, 1.0), big).min(axis=1)
     front = np.where(inside, front, sm)
@@ -107,7 +110,7 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
         raise ValueError("margin_exceeds needs a margin > 0; use support_geometry")
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
-    _, _, edge, _, s = _hull_edges(feet, support)
+    *_, edge, _, s = _hull_edges(feet, support)
     s_min = np.where(edge, s, np.inf).min(axis=1)
     return (support.sum(axis=1) >= 3) & edge.any(axis=1) & (s_min > 0) & (s_min > need)
 

@@ -62,25 +62,26 @@ def priority_lift(
     if not pool.any():
         return out.astype(np.int8)
     # the thesis's joint check first: if every candidate may lift, the order is moot
+    # (each check below runs on the robots it decides for only: a robot's check reads its
+    # own row alone, so the result is the same as over the whole batch, bit for bit)
     need = np.broadcast_to(np.asarray(margin, dtype=float), stuck.shape) + _GUARD
-    joint = margin_exceeds(feet_xy, base & ~pool, need)
-    todo = pool.any(axis=1) & ~(joint & ~stuck)
-    if not todo.any():
+    has = np.nonzero(pool.any(axis=1))[0]
+    joint = margin_exceeds(feet_xy[has], base[has] & ~pool[has], need[has])
+    rows = has[~(joint & ~stuck[has])]
+    if not rows.size:
         return out.astype(np.int8)
-    rows = np.nonzero(todo)[0]
     p, b, f, need = pool[rows], base[rows], feet_xy[rows], need[rows]
     order = np.argsort(-np.where(p, share[rows], -np.inf), axis=1, kind="stable")
     lift = np.zeros_like(p)
     r = np.arange(len(rows))
     for k in range(p.shape[1]):
         leg = order[:, k]
-        ok = p[r, leg]
-        if not ok.any():
+        i = np.nonzero(p[r, leg])[0]  # the robots whose k-th leg in the order may lift
+        if not i.size:
             break
-        trial = lift.copy()
-        trial[r, leg] |= ok
-        stable = margin_exceeds(f, b & ~trial, need)
-        lift[r, leg] |= ok & stable
+        trial = lift[i]
+        trial[np.arange(i.size), leg[i]] = True
+        lift[i, leg[i]] = margin_exceeds(f[i], b[i] & ~trial, need[i])
     sub = np.where(p & lift, CANDIDATE, np.where(p, SUPPORT, out[rows]))
     out = out.copy()
     out[rows] = sub

@@ -1,4 +1,5 @@
-"""Training the gait synthesizer's consequent labels by parameter-exploring search.
+"""Training the gait synthesizer's consequent labels by parameter-exploring search,
+then its travel reserve by a grid search (the improved learner: ``improve``).
 
 Each robot of a ``GaitSynthesizer`` is one learner (seeded by its seed). A generation
 scores every learner's 2P candidates (``gaitsynth.garic.search``) on rollouts of
@@ -7,6 +8,15 @@ reward over steps ``warmup``..``steps`` -- the score of the learning study, on s
 the evaluation never uses -- and all learners' rollouts run as one batch. What is
 learnt: the nine (c, sL, sR) of the labels St, Tr, Sw, shared by the legs as in the
 thesis (spreads kept >= MIN_SPREAD); at the end each robot's ASN holds its labels.
+
+``reserve_search`` then picks each robot's travel reserve (the critical margin its body
+keeps while it travels, ``Simulator.step``) from ``RESERVE_GRID``: the value whose
+rollouts, from the same RESERVE_STARTS fresh starts for every value, score best (ties
+to the smaller; 0 is the thesis's law), kept if it beats 0 on as many fresh starts
+again. The labels cannot move the gait's critical
+margin much: the legs' mean tip x, which sets it, drifts only forward and only while
+Cm stops the body, so it is left to the start; a reserve makes the body wait for the
+swing legs and sets it (docs/garic.md).
 """
 
 from __future__ import annotations
@@ -24,6 +34,10 @@ MIN_SPREAD = 0.05  #: the smallest consequent spread a candidate gets (task shar
 ROLLOUT_STEPS = 1000  #: steps of one rollout
 ROLLOUT_WARMUP = 300  #: rollout steps not scored (the walk from the random start)
 _STREAM = 3  #: SeedSequence(seed).spawn child for the search's perturbations (0-2 are taken)
+#: travel reserves (m) reserve_search chooses among: 0 (the thesis's law) to 0.35 Sd
+RESERVE_GRID = (0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14)
+RESERVE_STARTS = 8  #: fresh starts each reserve is scored on
+_RESERVE_GENERATION = 10**5  #: rollout_seed generation of those starts (no search reaches it)
 
 
 def consequents(x: np.ndarray) -> np.ndarray:
@@ -51,7 +65,7 @@ def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: i
         action = synth.act(state)
         if t >= warmup:
             total += action.extras["reward"]
-        state = sim.step(state, action.modes, action.search)
+        state = sim.step(state, action.modes, action.search, action.travel_reserve)
     return total / (steps - warmup)
 
 
@@ -104,3 +118,68 @@ def search_train(
     bar.close()
     synth.garic.asn.params[:] = consequents(theta)[:, None]
     return history
+
+
+def reserve_search(
+    synth: GaitSynthesizer,
+    grid: tuple[float, ...] = RESERVE_GRID,
+    starts: int = RESERVE_STARTS,
+    *,
+    steps: int = ROLLOUT_STEPS,
+    warmup: int = ROLLOUT_WARMUP,
+    terrain: Terrain | None = None,
+    sim_config: SimulatorConfig | None = None,
+) -> np.ndarray:
+    """Set every robot's ``travel_reserve`` to the value of ``grid`` (m, ascending) whose
+    rollouts (its labels as they are, learning and exploration off) from ``starts``
+    fresh starts score the best mean reward, ties to the smaller, if it then beats zero
+    on ``starts`` more fresh starts (else zero); returns the grid's scores (B, len(grid)).
+    All robots' rollouts run as one batch; start streams not touched."""
+    g = np.asarray(grid, dtype=float)
+    if g.ndim != 1 or g.size < 1 or not np.all(np.isfinite(g)) or np.any(g < 0):
+        raise ValueError("the reserve grid must be one or more finite values >= 0 (m)")
+    if np.any(np.diff(g) <= 0):
+        raise ValueError("the reserve grid must be ascending")
+    if starts < 1:
+        raise ValueError(f"starts must be >= 1, got {starts}")
+    if not 0 <= warmup < steps:
+        raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
+    seeds = synth.seeds
+    ids = [rollout_seed(s, _RESERVE_GENERATION, k) for s in seeds for _ in g for k in range(starts)]
+    roll = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
+    roll.garic.asn.params[:] = np.repeat(synth.garic.asn.params, g.size * starts, axis=0)
+    roll.travel_reserve = np.tile(np.repeat(g, starts), len(seeds))
+    roll.learn, roll.explore = False, False
+    sim = Simulator(
+        robot=synth.robot,
+        config=sim_config or SimulatorConfig(),
+        terrain=terrain or flat_terrain(),
+    )
+    f = rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), g.size, starts).mean(axis=2)
+    pick = g[f.argmax(axis=1)]
+    # the final check: the pick against zero on as many starts again (the best of several
+    # noisy scores overrates its value), zero kept unless beaten
+    ids = [rollout_seed(s, _RESERVE_GENERATION + 1, k) for s in seeds for k in range(starts)] * 2
+    check = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
+    labels = np.repeat(synth.garic.asn.params, starts, axis=0)
+    check.garic.asn.params[:] = np.concatenate([labels, labels])
+    check.travel_reserve = np.concatenate([np.repeat(pick, starts), np.zeros(len(ids) // 2)])
+    check.learn, check.explore = False, False
+    c = rollout_reward(check, sim, steps, warmup).reshape(2, len(seeds), starts).mean(axis=2)
+    synth.travel_reserve = np.where(c[0] > c[1], pick, 0.0)
+    return f
+
+
+def improve(
+    synth: GaitSynthesizer,
+    config: SearchConfig | None = None,
+    *,
+    steps: int = ROLLOUT_STEPS,
+    warmup: int = ROLLOUT_WARMUP,
+    grid: tuple[float, ...] = RESERVE_GRID,
+    starts: int = RESERVE_STARTS,
+    progress: bool = False,
+) -> None:
+    """The improved learner (flat ground): ``search_train``, then ``reserve_search``."""
+    search_train(synth, config, steps=steps, warmup=warmup, progress=progress)
+    reserve_search(synth, grid, starts, steps=steps, warmup=warmup)

@@ -129,6 +129,10 @@ class GaitSynthesizer:
         self._foot_offset = robot.foot_xy_offset()
         self.learn = learn
         self.explore = explore
+        #: (B,) m: the critical margin each robot's body keeps while it travels
+        #: (``Simulator.step``); zero is the thesis's law; learnt by the improved learner
+        #: (``search_training.reserve_search``)
+        self.travel_reserve = np.zeros(len(self.seeds))
         self.last: dict[str, np.ndarray] = {}
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
@@ -197,4 +201,11 @@ class GaitSynthesizer:
         modes = self.modes(state, step.modified)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = np.ones(modes.shape, bool) if cfg.search_holes else None
-        return Action(modes=modes, task_share=step.modified, extras=dict(self.last), search=search)
+        reserve = self.travel_reserve if self.travel_reserve.any() else None
+        return Action(
+            modes=modes,
+            task_share=step.modified,
+            extras=dict(self.last),
+            search=search,
+            travel_reserve=reserve,
+        )
