@@ -122,8 +122,8 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
     executor = "processes" if workers > 1 and len(owner) > 1 else "serial"
     run_tasks(_search_task, list(owner), finish, executor=executor, workers=workers)
     for k, got in parts.items():
-        halves = [got[i] for i in sorted(got)]
-        _LEARNT[k] = tuple(np.concatenate([h[j] for h in halves]) for j in (0, 1))  # type: ignore[assignment]
+        labels, reserves = zip(*(got[i] for i in sorted(got)), strict=True)
+        _LEARNT[k] = (np.concatenate(labels), np.concatenate(reserves))
 
 
 def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:

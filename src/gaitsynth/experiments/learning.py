@@ -29,6 +29,7 @@ from gaitsynth.synth.search_training import (
     ROLLOUT_STEPS,
     ROLLOUT_WARMUP,
     improve,
+    improve_robot_steps,
 )
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
@@ -75,13 +76,6 @@ def settings(name: str = LEARNER) -> dict[str, Any]:
     else:
         out["sessions"], out["steps"] = SESSIONS, STEPS
     return out
-
-
-def robot_steps() -> int:
-    """Robot-steps of the search learner's training, per robot."""
-    sc, n = SEARCH, ROLLOUT[0]
-    rollouts = (sc.generations + sc.validation) * 2 * sc.pairs + (len(RESERVE[0]) + 2) * RESERVE[1]
-    return rollouts * n
 
 
 def trained(
@@ -189,7 +183,8 @@ def learning(
             f"{sc.validation * sc.pairs} fresh starts, the untrained kept unless beaten; "
             f"then the travel reserve from {', '.join(f'{v:g}' for v in RESERVE[0])} m, the "
             f"best mean score on {RESERVE[1]} more fresh starts, kept if it beats 0 on "
-            f"{RESERVE[1]} more ({robot_steps():,} robot-steps in all), under the priority "
+            f"{RESERVE[1]} more (at most {improve_robot_steps(SEARCH, n, *RESERVE):,} "
+            "robot-steps in all), under the priority "
             "lift (gaitsynth.synth.lifting)"
         )
     else:

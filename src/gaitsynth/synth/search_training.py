@@ -157,17 +157,37 @@ def reserve_search(
     )
     f = rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), g.size, starts).mean(axis=2)
     pick = g[f.argmax(axis=1)]
-    # the final check: the pick against zero on as many starts again (the best of several
-    # noisy scores overrates its value), zero kept unless beaten
-    ids = [rollout_seed(s, _RESERVE_GENERATION + 1, k) for s in seeds for k in range(starts)] * 2
-    check = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
-    labels = np.repeat(synth.garic.asn.params, starts, axis=0)
-    check.garic.asn.params[:] = np.concatenate([labels, labels])
-    check.travel_reserve = np.concatenate([np.repeat(pick, starts), np.zeros(len(ids) // 2)])
-    check.learn, check.explore = False, False
-    c = rollout_reward(check, sim, steps, warmup).reshape(2, len(seeds), starts).mean(axis=2)
-    synth.travel_reserve = np.where(c[0] > c[1], pick, 0.0)
+    # the final check, for the robots that picked a reserve: the pick against zero on as
+    # many starts again (the best of several noisy scores overrates its value), zero kept
+    # unless beaten
+    keep = np.zeros(len(seeds))
+    who = np.nonzero(pick > 0)[0]
+    if who.size:
+        ids = [rollout_seed(seeds[b], _RESERVE_GENERATION + 1, k) for b in who
+               for k in range(starts)] * 2  # fmt: skip
+        check = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
+        labels = np.repeat(synth.garic.asn.params[who], starts, axis=0)
+        check.garic.asn.params[:] = np.concatenate([labels, labels])
+        picked = np.repeat(pick[who], starts)
+        check.travel_reserve = np.concatenate([picked, np.zeros_like(picked)])
+        check.learn, check.explore = False, False
+        c = rollout_reward(check, sim, steps, warmup).reshape(2, who.size, starts).mean(axis=2)
+        keep[who] = np.where(c[0] > c[1], pick[who], 0.0)
+    synth.travel_reserve = keep
     return f
+
+
+def improve_robot_steps(
+    config: SearchConfig | None = None,
+    steps: int = ROLLOUT_STEPS,
+    grid: tuple[float, ...] = RESERVE_GRID,
+    starts: int = RESERVE_STARTS,
+) -> int:
+    """The most robot-steps ``improve`` spends on one robot (its reserve check only runs
+    when a reserve above 0 was picked)."""
+    config = config or SearchConfig()
+    rollouts = (config.generations + config.validation) * 2 * config.pairs
+    return (rollouts + (len(grid) + 2) * starts) * steps
 
 
 def improve(
