@@ -150,6 +150,7 @@ def _tiny_search(monkeypatch, learning) -> None:
     monkeypatch.setattr(learning, "SEARCH", SearchConfig(generations=1, pairs=1, validation=1))
     monkeypatch.setattr(learning, "ROLLOUT", (60, 20))
     monkeypatch.setattr(learning, "RESERVE", ((0.0, 0.1), 1))
+    monkeypatch.setattr(learning, "STROKES", ((1.0, 0.5), 1))
 
 
 def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, monkeypatch):
@@ -165,6 +166,7 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     monkeypatch.setattr(learning, "SESSIONS", 1)
     monkeypatch.setattr(learning, "STEPS", 300)
     monkeypatch.setattr(learning, "WARMUP", 100)
+    monkeypatch.setattr(learning, "EVAL_STARTS", 2)
     _tiny_search(monkeypatch, learning)
     res = run_experiment("learning", tmp_path, seeds=2)
     assert res["learner"] == "search" and res["settings"]["lift"] == "priority"
@@ -177,6 +179,9 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
         assert f"| {name} | {np.mean(on):.4f} / {np.mean(off):.4f} | " in report
         if name != "speed":
             assert 0 <= x["margin_above_speed"] <= 2
+        assert 0 <= x["learned_better_first_start"] <= 2
+        assert ("bound_kept_above_speed" in x) == (name == "speed-margin")
+        assert len(x["on"]["stroke"]) == 2 and sum(x["on"]["gaits"].values()) == 2 * 2
     off = learning.trained("speed", 2, learning=False)
     np.testing.assert_array_equal(off.garic.asn.params[:, 0], [CONSEQUENT_INIT] * 2)
     assert off.config.lift == "priority"
@@ -185,6 +190,36 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
 
     off = synthesizer(2, learning=False, garic=learning.learner_overrides()).config.garic
     assert off.eta == off.beta == off.beta_h == 0.0 and off.actor_trace == 0.95
+
+
+def test_the_study_evaluates_each_seed_from_its_next_starts(monkeypatch):
+    """learning.evaluate with several starts: walk e of a robot is its walk from its e-th
+    next start (what evaluating after skipping e starts gives), its learnt stroke and
+    reserve kept; the robots' own start streams are not touched."""
+    import numpy as np
+
+    from gaitsynth.experiments import learning
+    from gaitsynth.experiments.common import synthesizer
+
+    monkeypatch.setattr(learning, "STEPS", 120)
+    synth = synthesizer(2, reward="stability", lift="priority", learning=False)
+    synth.stroke = np.array([0.2, 0.4])
+    synth.travel_reserve = np.array([0.0, 0.04])
+    walks = learning.evaluate(synth, 3)
+    assert len(walks) == 6
+    for e in range(3):
+        one = synthesizer(2, reward="stability", lift="priority", learning=False)
+        one.stroke, one.travel_reserve = synth.stroke.copy(), synth.travel_reserve.copy()
+        one.skip_starts(e)
+        alone = learning.evaluate(one)
+        for b in range(2):
+            got, want = walks[3 * b + e].trace, alone[b].trace
+            np.testing.assert_allclose(got.tip, want.tip, rtol=0, atol=1e-12)
+            np.testing.assert_array_equal(got.modes, want.modes)
+    again = learning.evaluate(synth)  # the streams were not advanced by the 3 walks
+    np.testing.assert_array_equal(again[1].trace.modes, walks[3].trace.modes)
+    with __import__("pytest").raises(ValueError, match="starts"):
+        learning.evaluate(synth, 0)
 
 
 def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path, monkeypatch):
@@ -203,16 +238,20 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     monkeypatch.setattr(bound, "GENERATIONS", 2)
     monkeypatch.setattr(bound, "POPSIZE", 2)
     _tiny_search(monkeypatch, learning)
-    x0 = np.append(CONSEQUENT_INIT.reshape(-1), 0.0)
-    other = x0 + 0.3  # its tenth coordinate: a travel reserve of 1.5 cm
+    x0 = np.concatenate([CONSEQUENT_INIT.reshape(-1), [0.0, 0.0]])
+    other = x0 + 0.3  # a travel reserve of 1.5 cm, a gait stroke of 0.925 Sd
     alone = bound.score([other], "speed", 2)
     together = bound.score([x0, other], "speed", 2)
     assert together[1] == alone[0]
-    no_reserve = bound.score([np.append(other[:9], -1.0)], "speed", 2)
+    no_reserve = bound.score([np.append(other[:9], [-1.0, 0.3])], "speed", 2)
     assert no_reserve[0] != alone[0] and bound.reserve_of(other) == pytest.approx(0.015)
+    full_stroke = bound.score([np.append(other[:10], -1.0)], "speed", 2)
+    assert full_stroke[0] != alone[0] and bound.stroke_of(other, 0.4) == pytest.approx(0.37)
+    assert bound.stroke_of(np.full(11, 9.0), 0.4) == pytest.approx(0.1)  # STROKE_MIN Sd
     res = run_experiment("bound", tmp_path, seeds=2)
     for x in res["rewards"].values():
         assert x["bound"] >= x["start"] and x["evaluations"] == 4 and x["best_reserve"] >= 0
+        assert 0.1 <= x["best_stroke"] <= 0.4
         assert 0 <= x["held_out_better"] <= 2
         assert list(x["held_out"]) == ["untrained", "garic thesis", "search", "bound"]
     assert res["lift"] == "priority"
@@ -263,15 +302,18 @@ def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
     assert len(learners._LEARNT) == 1
     whole = learners.synthesizers("improved", 3, setting)
     improve(whole, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
-            grid=learning.RESERVE[0], starts=learning.RESERVE[1])  # fmt: skip
-    labels, reserve = next(iter(learners._LEARNT.values()))
+            grid=learning.RESERVE[0], starts=learning.RESERVE[1], strokes=learning.STROKES[0],
+            stroke_starts=learning.STROKES[1])  # fmt: skip
+    labels, reserve, stroke = next(iter(learners._LEARNT.values()))
     np.testing.assert_allclose(labels, whole.garic.asn.params, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(reserve, whole.travel_reserve)
+    np.testing.assert_array_equal(stroke, whole.stroke)
     monkeypatch.setattr(learners, "improve", None)  # a second search would fail
     synth, runs = learners.trained("improved", 3, setting, sessions=1, steps=50)
     assert synth.config.lift == "priority" and not synth.learn and not synth.explore
     np.testing.assert_array_equal(synth.garic.asn.params, whole.garic.asn.params)
     np.testing.assert_array_equal(synth.travel_reserve, whole.travel_reserve)
+    np.testing.assert_array_equal(synth.stroke, whole.stroke)
     assert len(runs) == 3 and len(runs[0]) == 1
     thesis, _ = learners.trained("thesis", 2, setting, sessions=1, steps=50)
     assert thesis.config.lift == "joint" and thesis.learn

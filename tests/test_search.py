@@ -154,3 +154,33 @@ def test_reserve_search_picks_the_reserve_whose_rollouts_score_best():
     for bad in ((), (0.1, 0.0), (-0.1,), (float("nan"),)):
         with pytest.raises(ValueError, match="reserve grid"):
             reserve_search(zero, bad, 1, steps=100, warmup=10)
+
+
+def test_stroke_search_picks_the_stroke_whose_rollouts_score_best():
+    """Each robot gets Sd x the grid value with the best mean score over the same fresh
+    starts, kept only if it beats Sd again; a score is what rollout_reward gives that
+    robot with that stroke from those starts; a grid of (1,) is the thesis's stroke."""
+    from gaitsynth.robot.simulator import Simulator
+    from gaitsynth.synth.search_training import rollout_reward, stroke_search
+
+    cfg = SynthesizerConfig(lift="priority", reward="stability")
+    grid = (1.0, 0.5)
+    picks = []
+    for _ in range(2):
+        synth = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+        f = stroke_search(synth, grid, 2, steps=400, warmup=100)
+        picks.append(synth.stroke.copy())
+    assert f.shape == (2, 2) and picks[0].tobytes() == picks[1].tobytes()
+    best = 0.4 * np.asarray(grid)[f.argmax(axis=1)]
+    assert np.all((picks[0] == best) | (picks[0] == 0.4))
+    one = GaitSynthesizer(RobotConfig(), cfg, [rollout_seed(1, 10**5 + 2, k) for k in range(2)])
+    one.stroke = np.full(2, 0.2)
+    one.learn, one.explore = False, False
+    assert rollout_reward(one, Simulator(), 400, 100).mean() == pytest.approx(f[1, 1], abs=1e-12)
+    assert f[0, 0] != f[0, 1]  # the stroke changes the score
+    full = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+    stroke_search(full, (1.0,), 1, steps=100, warmup=10)
+    np.testing.assert_array_equal(full.stroke, [0.4, 0.4])
+    for bad in ((), (0.5, 1.0), (1.0, 1.2), (1.0, 0.0), (0.75,), (1.0, float("nan"))):
+        with pytest.raises(ValueError, match="grid"):
+            stroke_search(full, bad, 1, steps=100, warmup=10)

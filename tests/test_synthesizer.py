@@ -242,20 +242,27 @@ def test_skipping_starts_draws_what_that_many_sessions_would():
     np.testing.assert_array_equal(a.initial_tip_x(sim, 2, rng), b.initial_tip_x(sim, 2, rng))
 
 
-def test_a_travel_reserve_keeps_the_body_from_travelling_below_it():
-    """Simulator.step's reserve: zeros give the thesis's law bit for bit; a robot with a
-    0.1 m reserve moves only in steps that start with Cm above it, keeps a higher mean
-    Cm than without, and its batch-mate without a reserve walks as it does alone."""
-    sim = Simulator()
+def _tripod_with(sim: Simulator, *extra) -> tuple:
+    """The fixed tripod's last states after 300 steps of three robots without and with
+    the ``extra`` arguments of ``Simulator.step``, asserted equal bit for bit."""
     tripod, twin = FixedGaitController("tripod"), FixedGaitController("tripod")
     a = b = sim.reset(tripod.initial_tip_x(sim, 3, np.random.default_rng(2)))
     tripod.reset(sim, a)
     twin.reset(sim, b)
     for _ in range(300):
         a = sim.step(a, tripod.act(a).modes)
-        b = sim.step(b, twin.act(b).modes, None, np.zeros(3))
+        b = sim.step(b, twin.act(b).modes, None, *extra)
     for name in ("tip", "mode", "contact", "body_x", "cm", "speed"):
         assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+    return a, b, tripod
+
+
+def test_a_travel_reserve_keeps_the_body_from_travelling_below_it():
+    """Simulator.step's reserve: zeros give the thesis's law bit for bit; a robot with a
+    0.1 m reserve moves only in steps that start with Cm above it, keeps a higher mean
+    Cm than without, and its batch-mate without a reserve walks as it does alone."""
+    sim = Simulator()
+    a, _, tripod = _tripod_with(sim, np.zeros(3))
     cfg = SynthesizerConfig(lift="priority")
     pair = GaitSynthesizer(sim.robot, cfg, [3, 4], learn=False, explore=False)
     pair.travel_reserve = np.array([0.1, 0.0])
@@ -269,6 +276,80 @@ def test_a_travel_reserve_keeps_the_body_from_travelling_below_it():
         sim.step(a, tripod.act(a).modes, None, np.zeros(2))
     with pytest.raises(ValueError, match=">= 0"):
         sim.step(a, tripod.act(a).modes, None, np.array([0.0, -0.1, 0.0]))
+
+
+def test_a_gait_stroke_keeps_the_legs_in_its_window():
+    """Simulator.step's gait stroke: the full stroke Sd gives the thesis's law bit for
+    bit; a synthesizer on a 0.2 m stroke, once every leg has swung, swings no tip past
+    AEP' = 0.1 m, moves the body only while its support legs are ahead of PEP' = -0.1 m
+    (the state's Cm stays the margin to the PEP), earns a higher stability reward than
+    on the full stroke, and leaves a batch-mate on Sd walking as it does alone."""
+    sim = Simulator()
+    a, b, tripod = _tripod_with(sim, None, np.full(3, sim.robot.stroke))
+    assert a.swing_end is None and np.array_equal(b.swing_end, np.full(3, 0.2))
+    cfg = SynthesizerConfig(lift="priority", reward="stability")
+    pair = GaitSynthesizer(sim.robot, cfg, [3, 4], learn=False, explore=False)
+    full = GaitSynthesizer(sim.robot, cfg, [4], learn=False, explore=False)
+    assert full.act(sim.reset(np.zeros((1, 6)))).stroke is None  # Sd: the thesis's law
+    pair.stroke = np.array([0.2, 0.4])
+    short, free = run(sim, pair, 800, batch=2).traces
+    alone = run(sim, full, 800).traces[0]
+    assert free.modes.tobytes() == alone.modes.tobytes()
+    x = short.tip[..., 0]
+    swung = np.all(np.cumsum(short.modes == 2, axis=0) > 0, axis=1).argmax()
+    assert 0 < swung < 200 and np.all(x[swung:][short.modes[swung:] == 2] <= 0.1 + 1e-9)
+    support = (short.modes == -2) | (short.modes == -1)
+    ahead = np.where(support[:-1] & short.contact[:-1], x[:-1], np.inf).min(axis=1) > -0.1 - 1e-9
+    moving = short.speed[1:] > 0
+    assert moving.sum() > 400 and np.all(ahead[moving[: len(ahead)]])
+    assert short.cm.max() > 0.1  # Cm measured to the PEP, beyond PEP' - the stroke's window
+    assert short.extras["reward"][300:].mean() > alone.extras["reward"][300:].mean()
+    for bad in (np.zeros(3), np.full(3, 0.5), np.full(2, 0.2), np.full(3, np.nan)):
+        with pytest.raises(ValueError, match="gait stroke"):
+            sim.step(a, tripod.act(a).modes, None, None, bad)
+
+
+def test_a_leg_descending_at_the_end_of_its_gait_stroke_is_waiting():
+    """waiting_at_aep: a swing leg descending at 0.1 m waits if its swing ended there (a
+    0.1 m AEP', the state's swing_end), not on the full stroke (its AEP is 0.2 m)."""
+    from dataclasses import replace
+
+    sim = Simulator()
+    state = sim.reset(np.full((2, 6), 0.1))
+    mode = state.mode.copy()
+    mode[:, 0] = 1
+    vel = state.tip_velocity.copy()
+    vel[:, 0, 2] = -0.1
+    down = replace(state, mode=mode, tip_velocity=vel)
+    assert not waiting_at_aep(down, sim.robot).any()
+    ended = replace(down, swing_end=np.array([0.1, 0.15]))
+    np.testing.assert_array_equal(waiting_at_aep(ended, sim.robot), [True, False])
+
+
+def test_a_robot_on_a_gait_stroke_stands_up_in_it():
+    """initial_tip_x: the full stroke draws in [PEP, AEP]; a 0.2 m stroke scales the same
+    draws into [-0.1, 0.1] m; batch-mates keep their own."""
+    sim = Simulator()
+    a = GaitSynthesizer(sim.robot, SynthesizerConfig(), [7, 8])
+    b = GaitSynthesizer(sim.robot, SynthesizerConfig(), [7, 8])
+    b.stroke = np.array([0.2, 0.4])
+    xa = a.initial_tip_x(sim, 2, np.random.default_rng(0))
+    xb = b.initial_tip_x(sim, 2, np.random.default_rng(0))
+    np.testing.assert_allclose(xb[0], xa[0] / 2, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(xb[1], xa[1])
+    assert np.abs(xb[0]).max() <= 0.1 and np.abs(xa[0]).max() > 0.1
+
+
+def test_the_rule_base_reads_tip_positions_on_the_gait_stroke():
+    """stroke_x stretches each robot's window [PEP', AEP'] onto [PEP, AEP]: the full
+    stroke leaves x as it is, a 0.2 m stroke doubles x about the middle, clipped."""
+    _, synth = _synth([0, 1])
+    x = np.array([[-0.2, -0.1, 0.0, 0.05, 0.1, 0.2]] * 2)
+    assert synth.stroke_x(x) is x
+    synth.stroke = np.array([0.4, 0.2])
+    got = synth.stroke_x(x)
+    np.testing.assert_array_equal(got[0], x[0])
+    np.testing.assert_allclose(got[1], [-0.2, -0.2, 0.0, 0.1, 0.2, 0.2], rtol=0, atol=1e-15)
 
 
 def test_checkpoints_keep_the_travel_reserve(tmp_path):
@@ -285,3 +366,20 @@ def test_checkpoints_keep_the_travel_reserve(tmp_path):
     np.savez(tmp_path / "bad.npz", **raw)
     with pytest.raises(FileFormatError, match="travel_reserve"):
         load_checkpoint(tmp_path / "bad.npz")
+
+
+def test_checkpoints_keep_the_gait_stroke(tmp_path):
+    sim, synth = _synth([5, 6])
+    synth.stroke = np.array([0.2, 0.4])
+    path = save_checkpoint(synth, tmp_path / "m.npz")
+    np.testing.assert_array_equal(load_checkpoint(path).stroke, [0.2, 0.4])
+    np.testing.assert_array_equal(load_checkpoint(path, member=1).stroke, [0.4])
+    raw = dict(np.load(path))
+    del raw["stroke"]  # written before the gait stroke: the full stroke Sd
+    np.savez(tmp_path / "old.npz", **raw)
+    np.testing.assert_array_equal(load_checkpoint(tmp_path / "old.npz").stroke, [0.4, 0.4])
+    for bad in ([0.2, 0.0], [0.5, 0.4], [0.2]):
+        raw["stroke"] = np.array(bad)
+        np.savez(tmp_path / "bad.npz", **raw)
+        with pytest.raises(FileFormatError, match="stroke"):
+            load_checkpoint(tmp_path / "bad.npz")

@@ -69,7 +69,7 @@ def run(
         it = tqdm(it, desc=f"{controller.name}", unit="step", leave=False)
     for _ in it:
         action = controller.act(state)
-        state = sim.step(state, action.modes, action.search, action.travel_reserve)
+        state = sim.step(state, action.modes, action.search, action.travel_reserve, action.stroke)
         if rec is not None:
             rec.record(state, action.task_share, action.extras)
     traces: tuple[Trace, ...] = ()

@@ -79,9 +79,9 @@ def train_cmd(
     search: Annotated[
         bool,
         typer.Option(
-            help="first learn the labels by parameter-exploring search, then the travel "
-            "reserve by a grid search (the improved learner, docs/garic.md); the sessions "
-            "then run with learning off"
+            help="first pick the gait stroke by a grid search, learn the labels on it by "
+            "parameter-exploring search, then pick the travel reserve by a grid search (the "
+            "improved learner, docs/garic.md); the sessions then run with learning off"
         ),
     ] = False,
     out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),

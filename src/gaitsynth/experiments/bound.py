@@ -1,6 +1,7 @@
 """What is reachable at all: CMA-ES over the synthesizer's learnable parameters (the nine
-consequent parameters (c, sL, sR) of St, Tr and Sw, shared by the legs, and the travel
-reserve, RESERVE_UNIT metres a unit, clipped at 0, as the study's learner learns), each candidate
+consequent parameters (c, sL, sR) of St, Tr and Sw, shared by the legs, the travel
+reserve, RESERVE_UNIT metres a unit, clipped at 0, and the gait stroke, Sd less
+STROKE_UNIT Sd a unit, within [STROKE_MIN, 1] Sd, as the study's learner learns), each candidate
 scored as the learning study scores a robot: one session from random starts, learning
 and exploration off, the mean reward over steps WARMUP..STEPS, over a batch of seeds.
 The best candidate found is a lower bound on what the parameterisation holds for those
@@ -39,11 +40,20 @@ HELD_OUT = 1000  #: the held-out seeds are HELD_OUT, HELD_OUT + 1, ...
 LIFT = lift_of(LEARNER)  #: the bound is for the synthesizer the study's learner runs
 HELD_NAMES = {"thesis": "garic thesis"}  #: learners' names in the held-out figures
 RESERVE_UNIT = 0.05  #: m of travel reserve per unit of the tenth coordinate (sigma0: 2.5 cm)
+STROKE_UNIT = 0.25  #: Sd of gait stroke per unit of the eleventh coordinate (sigma0: Sd / 8)
+STROKE_MIN = 0.25  #: the shortest gait stroke a candidate gets, a fraction of Sd
+N_PARAMS = 11  #: the coordinates of a candidate
 
 
 def reserve_of(x: np.ndarray) -> float:
-    """The travel reserve (m) of candidate ``x`` (10,): its tenth coordinate, >= 0."""
+    """The travel reserve (m) of candidate ``x`` (11,): its tenth coordinate, >= 0."""
     return max(float(x[9]), 0.0) * RESERVE_UNIT
+
+
+def stroke_of(x: np.ndarray, sd: float) -> float:
+    """The gait stroke (m) of candidate ``x`` (11,): Sd (1 - STROKE_UNIT x[10]), within
+    [STROKE_MIN, 1] Sd (x[10] <= 0: Sd, the thesis's)."""
+    return sd * float(np.clip(1.0 - STROKE_UNIT * max(float(x[10]), 0.0), STROKE_MIN, 1.0))
 
 
 def per_seed(
@@ -60,6 +70,7 @@ def per_seed(
     for k, x in enumerate(candidates):  # params (B, legs, labels, 3), a block per candidate
         synth.garic.asn.params[k * n : (k + 1) * n] = consequents(x[:9])
         synth.travel_reserve[k * n : (k + 1) * n] = reserve_of(x)
+        synth.stroke[k * n : (k + 1) * n] = stroke_of(x, robot.stroke)
     synth.skip_starts(skip)
     return np.asarray(scores(evaluate(synth))["reward"]).reshape(len(candidates), n)
 
@@ -73,7 +84,8 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
     """CMA-ES from the thesis's start (Fig. 3.6), maximising the evaluation reward."""
     import cma
 
-    x0 = np.append(CONSEQUENT_INIT.reshape(-1), 0.0)  # the thesis's labels, no reserve
+    # the thesis's labels, no reserve, the full stroke
+    x0 = np.concatenate([CONSEQUENT_INIT.reshape(-1), [0.0, 0.0]])
     es = cma.CMAEvolutionStrategy(
         x0, SIGMA0, {"popsize": POPSIZE, "seed": seed + 1, "verbose": -9, "maxiter": GENERATIONS}
     )
@@ -102,6 +114,7 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
         "bound": best,
         "best_consequents": consequents(best_x[:9]).tolist(),
         "best_reserve": reserve_of(best_x),
+        "best_stroke": stroke_of(best_x, RobotConfig().stroke),
         "curve": curve,
         "evaluations": POPSIZE * len(curve),
     }
@@ -119,8 +132,9 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res: dict[str, Any] = {"lift": LIFT, "rewards": {r: found[r] for r in REWARD_NAMES}}
     md = [
         f"CMA-ES (the `cma` package; population {POPSIZE}, up to {GENERATIONS} generations, "
-        f"sigma0 {SIGMA0}) over the nine consequent parameters and the travel reserve "
-        f"({RESERVE_UNIT} m a unit, clipped at 0), under the {LIFT} lift "
+        f"sigma0 {SIGMA0}) over the nine consequent parameters, the travel reserve "
+        f"({RESERVE_UNIT} m a unit, clipped at 0) and the gait stroke (Sd less {STROKE_UNIT} "
+        f"Sd a unit, within [{STROKE_MIN}, 1] Sd), under the {LIFT} lift "
         f"(the one `experiment learning`'s learner `{LEARNER}` runs), each candidate scored on "
         f"{seeds} seeds: one session of {STEPS} steps from random starts, learning and "
         f"exploration off, mean reward over steps {WARMUP}..{STEPS} (as "
@@ -128,8 +142,9 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         "",
         "| reward | untrained rule base | bound (best found) | held out: untrained / GARIC "
         f"thesis (joint lift) / {LEARNER} / best found | held out: best found better | candidates "
-        "scored | best (c, sL, sR) of St / Tr / Sw | best travel reserve (m) |",
-        "|---|---|---|---|---|---|---|---|",
+        "scored | best (c, sL, sR) of St / Tr / Sw | best travel reserve (m) | best gait "
+        "stroke (m) |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for reward, x in res["rewards"].items():
         labels = " / ".join(
@@ -139,7 +154,7 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
             f"| {reward} | {x['start']:.4f} | {x['bound']:.4f} | "
             + " / ".join(f"{v:.4f}" for v in x["held_out"].values())
             + f" | {x['held_out_better']}/{seeds} | {x['evaluations']} | {labels} | "
-            f"{x['best_reserve']:.3f} |"
+            f"{x['best_reserve']:.3f} | {x['best_stroke']:.3f} |"
         )
     gains = {r: x["bound"] - x["start"] for r, x in res["rewards"].items()}
     md += [

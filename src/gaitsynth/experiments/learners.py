@@ -1,10 +1,11 @@
 """The learner behind the chapter-5 figure groups fig5_1-fig5_3 and the demo (issue 11).
 
-* ``improved`` (the default): experiment learning's learner. The consequent labels are
-  learnt by parameter-exploring search on noise-free rollouts under the priority lift,
-  then the travel reserve by a grid search (``gaitsynth.synth.search_training.improve``,
-  the study's ``SEARCH``, ``ROLLOUT`` and ``RESERVE``); the figure's sessions then run
-  with learning off.
+* ``improved`` (the default): experiment learning's learner. The gait stroke is picked
+  by a grid search, the consequent labels learnt on it by parameter-exploring search
+  on noise-free rollouts under the priority lift, then the travel reserve picked by a
+  grid search (``gaitsynth.synth.search_training.improve``, the study's ``STROKES``,
+  ``SEARCH``, ``ROLLOUT`` and ``RESERVE``); the figure's sessions then run with
+  learning off.
 * ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions.
 
 A group run with the improved learner runs the thesis preset beside it, and its report
@@ -41,8 +42,10 @@ TITLES = {
 }
 WORKERS = 2  #: processes the searches run on
 
-#: search results of this process, by _key: (labels (B, legs, 3, 3), travel reserve (B,))
-_LEARNT: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+#: what the improved learner learns per robot: labels (B, legs, 3, 3), travel reserves
+#: (B,) m, gait strokes (B,) m
+Learnt = tuple[np.ndarray, np.ndarray, np.ndarray]
+_LEARNT: dict[tuple, Learnt] = {}  #: search results of this process, by _key
 
 
 @dataclass(frozen=True)
@@ -81,20 +84,23 @@ def _key(synth: GaitSynthesizer) -> tuple:
         learning.SEARCH.model_dump_json(),
         tuple(learning.ROLLOUT),
         (tuple(learning.RESERVE[0]), learning.RESERVE[1]),
+        (tuple(learning.STROKES[0]), learning.STROKES[1]),
     )
 
 
 def _search_task(config_json: str, seeds: tuple[int, ...], search_json: str,
                  rollout: tuple[int, int], reserve: tuple[tuple[float, ...], int],
-                 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """The learnt labels (B, legs, 3, 3) and travel reserves (B,) of one half of a group
-    (a task of ``prepare``)."""
+                 strokes: tuple[tuple[float, ...], int],
+                 ) -> Learnt:  # fmt: skip
+    """The learnt labels (B, legs, 3, 3), travel reserves (B,) and gait strokes (B,) of
+    one half of a group (a task of ``prepare``)."""
     synth = GaitSynthesizer(
         RobotConfig(), SynthesizerConfig.model_validate_json(config_json), list(seeds)
     )
     cfg = SearchConfig.model_validate_json(search_json)
-    improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1])
-    return synth.garic.asn.params.copy(), synth.travel_reserve.copy()
+    improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1],
+            strokes=strokes[0], stroke_starts=strokes[1])  # fmt: skip
+    return synth.garic.asn.params.copy(), synth.travel_reserve.copy(), synth.stroke.copy()
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
@@ -107,7 +113,7 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
         synth = synthesizers("improved", seeds, s)
         if _key(synth) not in _LEARNT:
             todo.setdefault(_key(synth), synth)
-    parts: dict[tuple, dict[int, tuple[np.ndarray, np.ndarray]]] = {k: {} for k in todo}
+    parts: dict[tuple, dict[int, Learnt]] = {k: {} for k in todo}
     owner: dict[tuple, tuple[tuple, int]] = {}  # task -> (its group's key, which half)
     for k, synth in todo.items():
         half = (len(synth.seeds) + 1) // 2
@@ -115,27 +121,29 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
             if part:
                 owner[(k[0], tuple(part), *k[2:])] = (k, i)
 
-    def finish(task: tuple, learnt: tuple[np.ndarray, np.ndarray]) -> None:
+    def finish(task: tuple, learnt: Learnt) -> None:
         k, i = owner[task]
         parts[k][i] = learnt
 
     executor = "processes" if workers > 1 and len(owner) > 1 else "serial"
     run_tasks(_search_task, list(owner), finish, executor=executor, workers=workers)
     for k, got in parts.items():
-        labels, reserves = zip(*(got[i] for i in sorted(got)), strict=True)
-        _LEARNT[k] = (np.concatenate(labels), np.concatenate(reserves))
+        halves = zip(*(got[i] for i in sorted(got)), strict=True)
+        labels, reserves, strokes = (np.concatenate(h) for h in halves)
+        _LEARNT[k] = (labels, reserves, strokes)
 
 
 def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
     """The improved learner's synthesizers of setting ``s`` before any session: the
-    learnt labels and travel reserves (``prepare``d, or learnt here), learning off, the
-    GMM's exploration on only if ``explore``."""
+    learnt labels, travel reserves and gait strokes (``prepare``d, or learnt here),
+    learning off, the GMM's exploration on only if ``explore``."""
     synth = synthesizers("improved", seeds, s)
     if _key(synth) not in _LEARNT:
         prepare(seeds, [s], workers=1)
-    labels, reserve = _LEARNT[_key(synth)]
+    labels, reserve, stroke = _LEARNT[_key(synth)]
     synth.garic.asn.params[:] = labels
     synth.travel_reserve = reserve.copy()
+    synth.stroke = stroke.copy()
     synth.learn, synth.explore = False, explore
     return synth
 
@@ -195,8 +203,9 @@ def side_by_side(
     md = [
         f"Learners: the {TITLES['improved']}, the default, and beside it the "
         f"{TITLES['thesis']} (`--learner thesis` runs it alone). The improved learner "
-        "learns the consequent labels by search on noise-free rollouts and then its travel "
-        "reserve from a grid (experiment learning's, docs/garic.md), then walks these "
+        "picks its gait stroke from a grid, learns the consequent labels on it by search on "
+        "noise-free rollouts and then picks its travel reserve from a grid (experiment "
+        "learning's, docs/garic.md), then walks these "
         "sessions with learning off; its figures are in this folder, the thesis preset's "
         "in `thesis/`.",
         "",

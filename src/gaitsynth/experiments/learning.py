@@ -22,21 +22,27 @@ from gaitsynth.experiments.common import distribution, synthesizer
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
+from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rewards import REWARD_NAMES
 from gaitsynth.synth.search_training import (
     RESERVE_GRID,
     RESERVE_STARTS,
     ROLLOUT_STEPS,
     ROLLOUT_WARMUP,
+    STROKE_GRID,
+    STROKE_STARTS,
     improve,
     improve_robot_steps,
 )
-from gaitsynth.synth.synthesizer import GaitSynthesizer
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, train
 
 SESSIONS = 3  # training sessions before the evaluation session
 STEPS = 2000  # steps per session
 WARMUP = 500  # evaluation steps not scored (the walk from the random start)
+#: evaluation walks per seed, from its next starts: a seed's score is their mean (one start
+#: decides much of a walk's margins, docs/decisions.md)
+EVAL_STARTS = 8
 #: GARIC settings of the gait synthesizer for the "traces" core
 TRACES: dict[str, Any] = {"beta": 0.05, "beta_h": 0.01, "eta": 0.002}
 LEARNERS = ("search", "traces", "thesis")
@@ -45,6 +51,8 @@ WORKERS = 2  #: processes the study's rewards run on
 SEARCH = SearchConfig()  #: the search learner's settings
 ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
 RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
+STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), starts on each
+CM_BOUND = SynthesizerConfig().cm_bound  #: m: the speed-margin reward's bound on Cm
 #: each margin reward's own margin measure, read on an evaluation trace
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 
@@ -72,6 +80,7 @@ def settings(name: str = LEARNER) -> dict[str, Any]:
     if name == "search":
         out["search"] = SEARCH.model_dump()
         out["rollout_steps"], out["rollout_warmup"] = ROLLOUT
+        out["stroke_grid"], out["stroke_starts"] = list(STROKES[0]), STROKES[1]
         out["reserve_grid"], out["reserve_starts"] = list(RESERVE[0]), RESERVE[1]
     else:
         out["sessions"], out["steps"] = SESSIONS, STEPS
@@ -99,29 +108,50 @@ def trained(
         return synth
     if learning:
         improve(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1], grid=RESERVE[0],
-                starts=RESERVE[1])  # fmt: skip
+                starts=RESERVE[1], strokes=STROKES[0], stroke_starts=STROKES[1])  # fmt: skip
     synth.skip_starts(SESSIONS)
     return synth
 
 
-def evaluate(synth: GaitSynthesizer) -> list[SessionResult]:
-    """One more session per robot with learning and exploration off."""
-    synth.learn, synth.explore = False, False
-    try:
-        return [runs[0] for runs in train(synth, 1, STEPS)]
-    finally:
-        synth.learn, synth.explore = True, True
+def evaluate(synth: GaitSynthesizer, starts: int = 1) -> list[SessionResult]:
+    """One more session per robot and start with learning and exploration off, from each
+    robot's next ``starts`` starts (B * starts results, robot-major), all in one batch;
+    the robots' own start streams are not touched."""
+    if starts < 1:
+        raise ValueError(f"starts must be >= 1, got {starts}")
+    if starts == 1:
+        synth.learn, synth.explore = False, False
+        try:
+            return [runs[0] for runs in train(synth, 1, STEPS)]
+        finally:
+            synth.learn, synth.explore = True, True
+    seeds = [s for s in synth.seeds for _ in range(starts)]
+    walk = GaitSynthesizer(synth.robot, synth.config, seeds, synth.rule_base, start=synth.start)
+    walk.garic.load_state_dict(
+        {k: np.repeat(v, starts, axis=0) for k, v in synth.garic.state_dict().items()}
+    )
+    walk.travel_reserve = np.repeat(synth.travel_reserve, starts)
+    walk.stroke = np.repeat(synth.stroke, starts)
+    for i, g in enumerate(walk._start_rngs):
+        g.bit_generator.state = synth._start_rngs[i // starts].bit_generator.state
+        for _ in range(i % starts):  # copy e walks from its robot's e-th next start
+            g.uniform(synth.robot.pep, synth.robot.aep, synth.robot.n_legs)
+    walk.learn, walk.explore = False, False
+    return [runs[0] for runs in train(walk, 1, STEPS)]
 
 
-def scores(results: list[SessionResult]) -> dict[str, list[float]]:
-    """Per seed, over the evaluation steps after WARMUP: mean reward, Cm, Sm margin, speed."""
-    out: dict[str, list[float]] = {"reward": [], "mean_cm": [], "mean_sm_margin": [], "speed": []}
+def scores(results: list[SessionResult], cm_bound: float = CM_BOUND) -> dict[str, list[float]]:
+    """Per walk, over the evaluation steps after WARMUP: mean reward, Cm, Sm margin, speed,
+    and the share of steps with Cm >= ``cm_bound`` (m; the speed-margin reward's bound)."""
+    keys = ("reward", "mean_cm", "mean_sm_margin", "speed", "cm_kept")
+    out: dict[str, list[float]] = {k: [] for k in keys}
     for r in results:
         tr = r.trace
         out["reward"].append(float(tr.extras["reward"][WARMUP:].mean()))
         out["mean_cm"].append(float(tr.cm[WARMUP:].mean()))
         out["mean_sm_margin"].append(float(sm_margin(tr)[WARMUP:].mean()))
         out["speed"].append(float(tr.speed[WARMUP:].mean()))
+        out["cm_kept"].append(float((tr.cm[WARMUP:] >= cm_bound).mean()))
     return out
 
 
@@ -140,17 +170,30 @@ def paired_p(on: list[float], off: list[float]) -> float | None:
 
 
 def run_reward(reward: str, seeds: int, name: str = LEARNER) -> dict[str, Any]:
-    """Learning on and off for one reward; the evaluation scores and gaits of both."""
+    """Learning on and off for one reward; the evaluation scores (per seed, the mean over
+    its EVAL_STARTS walks) and the gaits of all walks of both."""
     out: dict[str, Any] = {}
+    first: dict[str, list[float]] = {}
     for side, learning in (("on", True), ("off", False)):
         synth = trained(reward, seeds, name, learning)
-        ev = evaluate(synth)
-        out[side] = {**scores(ev), "gaits": distribution([[r] for r in ev])}
+        ev = evaluate(synth, EVAL_STARTS)
+        walks = scores(ev)
+        out[side] = {
+            k: np.asarray(v).reshape(seeds, EVAL_STARTS).mean(axis=1).tolist()
+            for k, v in walks.items()
+        }
+        out[side]["gaits"] = distribution([[r] for r in ev])
         out[side]["travel_reserve"] = synth.travel_reserve.tolist()
+        out[side]["stroke"] = synth.stroke.tolist()
+        first[side] = walks["reward"][::EVAL_STARTS]
     on, off = out["on"]["reward"], out["off"]["reward"]
     out["learned_better"] = int(sum(a > b for a, b in zip(on, off, strict=True)))
     out["tied"] = int(sum(a == b for a, b in zip(on, off, strict=True)))
     out["p_value"] = paired_p(on, off)
+    # the same count on each seed's first evaluation start alone (one walk a seed)
+    out["learned_better_first_start"] = int(
+        sum(a > b for a, b in zip(first["on"], first["off"], strict=True))
+    )
     return out
 
 
@@ -168,55 +211,89 @@ def learning(
         workers=workers,
     )
     res["rewards"] = {r: res["rewards"][r] for r in REWARD_NAMES}
+    above_speed(res)
+    return res, report(res, seeds, name)
+
+
+def above_speed(res: dict[str, Any]) -> None:
+    """Add to the study's results each margin reward's ``margin_above_speed`` (seeds whose
+    own margin measure beats the speed-trained robot's) and speed-margin's
+    ``bound_kept_above_speed`` and ``bound_kept_tied``."""
     speed_on = res["rewards"]["speed"]["on"]
     for reward, key in MARGIN_OF.items():
         mine = res["rewards"][reward]["on"][key]
         res["rewards"][reward]["margin_above_speed"] = int(
             sum(a > b for a, b in zip(mine, speed_on[key], strict=True))
         )
+    # the speed-margin reward asks for Cm >= its bound, not for a high Cm: the share of
+    # steps that keep it, against the speed-trained robot's (docs/decisions.md)
+    sm = res["rewards"]["speed-margin"]
+    kept = list(zip(sm["on"]["cm_kept"], speed_on["cm_kept"], strict=True))
+    sm["bound_kept_above_speed"] = int(sum(a > b for a, b in kept))
+    sm["bound_kept_tied"] = int(sum(a == b for a, b in kept))
+
+
+def report(res: dict[str, Any], seeds: int, name: str = LEARNER) -> list[str]:
+    """The study's report (markdown lines) from its results."""
+    speed_on = res["rewards"]["speed"]["on"]
+    walks = f"{seeds * EVAL_STARTS} walks"
     if name == "search":
         sc, (n, w) = SEARCH, ROLLOUT
         how = (
-            f"per seed, {sc.generations} generations of {sc.pairs} antithetic pairs of "
-            f"deterministic rollouts ({n} steps from fresh random starts, scored over steps "
-            f"{w}..{n}), then the learnt labels against the untrained ones on "
-            f"{sc.validation * sc.pairs} fresh starts, the untrained kept unless beaten; "
-            f"then the travel reserve from {', '.join(f'{v:g}' for v in RESERVE[0])} m, the "
-            f"best mean score on {RESERVE[1]} more fresh starts, kept if it beats 0 on "
-            f"{RESERVE[1]} more (at most {improve_robot_steps(SEARCH, n, *RESERVE):,} "
-            "robot-steps in all), under the priority "
-            "lift (gaitsynth.synth.lifting)"
+            f"per seed, first the gait stroke from {', '.join(f'{v:g}' for v in STROKES[0])} "
+            f"Sd, the best mean score on {STROKES[1]} fresh starts, kept if it beats Sd on "
+            f"{STROKES[1]} more; then {sc.generations} generations of {sc.pairs} antithetic "
+            f"pairs of deterministic rollouts on that stroke ({n} steps from fresh random "
+            f"starts, scored over steps {w}..{n}), then the learnt labels against the "
+            f"untrained ones on {sc.validation * sc.pairs} fresh starts, the untrained kept "
+            f"unless beaten; then the travel reserve from "
+            f"{', '.join(f'{v:g}' for v in RESERVE[0])} m as the stroke was picked (at most "
+            f"{improve_robot_steps(SEARCH, n, *RESERVE, *STROKES):,} robot-steps in all), "
+            "under the priority lift (gaitsynth.synth.lifting)"
         )
     else:
         how = f"{SESSIONS} training sessions x {STEPS} steps from random starts"
     md = [
-        f"Learner `{name}` (docs/garic.md): {how}. Then one evaluation session of {STEPS} "
-        "steps with learning and exploration off, from the start that follows the "
-        f"training starts, scored over its steps {WARMUP}..{STEPS}; learning off: the same "
-        "seeds and starts, the untrained rule base under the same lift rule.",
+        f"Learner `{name}` (docs/garic.md): {how}. Then each seed walks {EVAL_STARTS} "
+        f"evaluation sessions of {STEPS} steps with learning and exploration off, from the "
+        f"{EVAL_STARTS} starts that follow the training starts, each scored over its steps "
+        f"{WARMUP}..{STEPS}; a seed's figures are the means over its {EVAL_STARTS} walks. "
+        "Learning off: the same seeds and starts, the untrained rule base under the same "
+        "lift rule.",
         "",
-        "| reward | mean reward on / off | learned better | p (Wilcoxon) | mean Cm on / off "
-        "(m) | mean Sm margin on / off (m) | speed on / off (m/s) | gaits on; off (tripod / "
-        "other periodic / irregular / standing) | margin above speed-trained | travel "
-        "reserve learnt: mean (m); seeds > 0 |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| reward | mean reward on / off | learned better | learned better on the first "
+        "start alone | p (Wilcoxon) | mean Cm on / off (m) | mean Sm margin on / off (m) | "
+        f"speed on / off (m/s) | gaits of the {walks} on; off (tripod / other periodic / "
+        "irregular / standing) | margin above speed-trained | gait stroke learnt: mean "
+        "(m); seeds < Sd | travel reserve learnt: mean (m); seeds > 0 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    sd = RobotConfig().stroke
     for reward, x in res["rewards"].items():
         on, off = x["on"], x["off"]
         d, e = on["gaits"], off["gaits"]
         p = f"{x['p_value']:.3g}" if x["p_value"] is not None else "-"
         above = f"{x['margin_above_speed']}/{seeds}" if "margin_above_speed" in x else "-"
+        if "bound_kept_above_speed" in x:
+            above += (
+                f" (Cm >= {CM_BOUND:g} m kept longer: {x['bound_kept_above_speed']}/{seeds}, "
+                f"{x['bound_kept_tied']} tied; share of steps kept on / speed-trained "
+                f"{np.mean(x['on']['cm_kept']):.3f} / {np.mean(speed_on['cm_kept']):.3f})"
+            )
         tied = f" ({x['tied']} tied)" if x["tied"] else ""
         res_on = np.asarray(on.get("travel_reserve", [0.0]))
         reserve = f"{res_on.mean():.3f}; {int((res_on > 0).sum())}"
+        st_on = np.asarray(on.get("stroke", [sd]))
+        stroke = f"{st_on.mean():.3f}; {int((st_on < sd).sum())}"
         md.append(
             f"| {reward} | {np.mean(on['reward']):.4f} / {np.mean(off['reward']):.4f} | "
-            f"{x['learned_better']}/{seeds}{tied} | {p} | {np.mean(on['mean_cm']):.4f} / "
+            f"{x['learned_better']}/{seeds}{tied} | {x['learned_better_first_start']}/{seeds} "
+            f"| {p} | {np.mean(on['mean_cm']):.4f} / "
             f"{np.mean(off['mean_cm']):.4f} | {np.mean(on['mean_sm_margin']):.4f} / "
             f"{np.mean(off['mean_sm_margin']):.4f} | {np.mean(on['speed']):.4f} / "
             f"{np.mean(off['speed']):.4f} | {d['tripod']} / {d['other periodic']} / "
             f"{d['irregular']} / {d['standing']}; {e['tripod']} / {e['other periodic']} / "
-            f"{e['irregular']} / {e['standing']} | {above} | {reserve} |"
+            f"{e['irregular']} / {e['standing']} | {above} | {stroke} | {reserve} |"
         )
     slower = [r for r, x in res["rewards"].items() if x["on"]["gaits"]["other periodic"] > 0]
     stand = [x[s]["gaits"]["standing"] for x in res["rewards"].values() for s in ("on", "off")]
@@ -229,7 +306,7 @@ def learning(
             ", ".join(f"{r} ({res['rewards'][r]['on']['gaits']['other periodic']})" for r in slower)
             or "none"
         )
-        + f". Standing through the evaluation: {min(stand)} to {max(stand)} of {seeds} robots "
+        + f". Standing through the evaluation: {min(stand)} to {max(stand)} of the {walks} "
         "per reward and side. "
         + (
             "Under the joint lift nothing but exploration breaks a deadlock: three or four "
@@ -243,11 +320,13 @@ def learning(
             "at a time in task-share order while the rest hold the CoG; none lifts at its "
             "AEP; a robot with no leg swinging and none wishing to lift makes every stance "
             "leg a candidate), so what the learning changes is the gait, not whether the "
-            "robot walks. A tie: the search's final check kept the untrained labels and "
-            "the reserve search kept 0 (a seed that counts as not better). The travel "
-            "reserve is the critical margin the body keeps while it travels: with one, the "
-            "body waits for the swing legs, and the legs' mean tip x, which sets Cm, moves "
-            "forward (docs/garic.md)."
+            "robot walks. A tie: the final checks kept the full stroke, the untrained "
+            "labels and no reserve (a seed that counts as not better). The gait stroke is "
+            "the part of the working range the legs step in, centred: a shorter one keeps "
+            "the support polygon about the CoG and the legs off the PEP, at the cost of "
+            "speed; a robot on one stands up in it. The travel reserve is the critical "
+            "margin the body keeps while it travels: with one, the body waits for the swing "
+            "legs, and the legs' mean tip x, which sets Cm, moves forward (docs/garic.md)."
         ),
     ]
-    return res, md
+    return md

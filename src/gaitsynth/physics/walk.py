@@ -237,7 +237,7 @@ def walk(
     for k in it:
         seen = replace(plan, contact=contact[None] & ~plan.disabled)
         action = controller.act(seen)
-        plan = sim.step(seen, action.modes, action.search, action.travel_reserve)
+        plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
         world.advance(stance_targets(sim, plan))
         x, tilt, new_feet_w, tips = world.pose()
         new_contact, body_down = world.contacts(contact)

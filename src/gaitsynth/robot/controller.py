@@ -21,7 +21,8 @@ class Action:
     """Desired operation modes (B, n) int8, the task shares M (B, n) if any,
     per-robot signals (B,) worth recording (e.g. reward, r_hat), optionally the legs
     (B, n) bool that search for ground when their foot finds none, and optionally the
-    travel reserve (B,) m, the critical margin the body keeps while it travels
+    travel reserve (B,) m, the critical margin the body keeps while it travels, and the
+    gait stroke (B,) m, the part of the working range the legs step in
     (``Simulator.step``)."""
 
     modes: np.ndarray
@@ -29,6 +30,7 @@ class Action:
     extras: dict[str, np.ndarray] = field(default_factory=dict)
     search: np.ndarray | None = None
     travel_reserve: np.ndarray | None = None
+    stroke: np.ndarray | None = None
 
 
 @runtime_checkable

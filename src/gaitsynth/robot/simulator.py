@@ -23,15 +23,15 @@ in the world (temporarily out of the gait, thesis section 4.4) and keeps rising.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field
 
-from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
+from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.stability import critical_margin, margin_exceeds, support_geometry
 from gaitsynth.robot.terrain import Terrain, flat_terrain
+from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
 
 SUPPORT = -2
 CANDIDATE = -1
@@ -39,31 +39,6 @@ DESCEND = 1
 RECOVER = 2
 OFF = 0
 _EPS = 1e-12
-
-
-class LegEvent(BaseModel):
-    """A leg taken out of the gait from ``step`` on: lost, or held as a manipulator."""
-
-    model_config = STRICT
-
-    leg: str
-    kind: Literal["disable", "manipulator"] = "disable"
-    step: int = Field(0, ge=0, le=MAX_STEPS)
-
-    @classmethod
-    def parse(cls, text: str, kind: str) -> LegEvent:
-        """``LEG`` or ``LEG@STEP`` as given on the command line."""
-        name, _, at = text.partition("@")
-        if at:
-            try:
-                step = int(at)
-            except ValueError:
-                raise ConfigError(f"bad step in {text!r}: expected LEG@STEP, e.g. R1@500") from None
-            if step < 0:
-                raise ConfigError(f"bad step in {text!r}: step must be >= 0")
-        else:
-            step = 0
-        return cls(leg=name, kind=kind, step=step)  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)
@@ -85,6 +60,9 @@ class HexapodState:
     #: 2 moving back, 3 lowering (None: no search under way)
     search: np.ndarray | None = None
     search_x: np.ndarray | None = None  #: (B, n) leg-frame x the search lowers the tip at
+    #: (B,) leg-frame x where the last step's swings ended, a gait stroke's AEP' (None:
+    #: the robot's AEP)
+    swing_end: np.ndarray | None = None
 
     @property
     def batch(self) -> int:
@@ -188,23 +166,26 @@ class Simulator:
         return target
 
     # ----- mode switches ------------------------------------------------------------------
-    def switch_modes(self, state: HexapodState, desired: np.ndarray) -> np.ndarray:
+    def switch_modes(
+        self, state: HexapodState, desired: np.ndarray, aep: np.ndarray | float | None = None
+    ) -> np.ndarray:
         """Operation modes in force this step: the controller's wish, then physical checks.
 
         A stance leg (-2/-1) becomes -2 if ``desired`` is -2, else -1; a swing leg (2/1)
         becomes 2 if ``desired`` is 2, else 1.  Then: 2 -> 1 at the AEP, 1 -> -2 on
         contact, 1 -> 2 while a descending tip is blocked by higher ground (the elevator
         reflex, if on), and every -1 leg -> 2 if the mode -2 legs alone keep static
-        stability.
+        stability.  ``aep``: where swings end (m, scalar or (B, 1); default the AEP).
         """
         r = self.robot
+        aep = r.aep if aep is None else aep
         desired = np.asarray(desired)
         mode = state.mode
         stance = (mode == SUPPORT) | (mode == CANDIDATE)
         swing = (mode == RECOVER) | (mode == DESCEND)
         new = np.where(stance, np.where(desired == SUPPORT, SUPPORT, CANDIDATE), mode)
         new = np.where(swing, np.where(desired == RECOVER, RECOVER, DESCEND), new)
-        new = np.where((new == RECOVER) & (state.tip[..., 0] >= r.aep - _EPS), DESCEND, new)
+        new = np.where((new == RECOVER) & (state.tip[..., 0] >= aep - _EPS), DESCEND, new)
         new = np.where((new == DESCEND) & state.contact, SUPPORT, new)
         if self.config.elevator_reflex:
             # a descending tip that ran into higher ground last step rises over it
@@ -224,15 +205,6 @@ class Simulator:
             new = np.where(cand & lift[:, None], RECOVER, new).astype(np.int8)
         return new
 
-    @staticmethod
-    def _check_reserve(reserve: np.ndarray, batch: int) -> np.ndarray:
-        reserve = np.asarray(reserve, dtype=float)
-        if reserve.shape != (batch,):
-            raise ValueError(f"travel reserve of shape ({batch},) expected, got {reserve.shape}")
-        if not np.all(np.isfinite(reserve) & (reserve >= 0)):
-            raise ValueError("the travel reserve must be finite and >= 0 (m)")
-        return reserve
-
     # ----- one step -------------------------------------------------------------------------
     def step(
         self,
@@ -240,6 +212,7 @@ class Simulator:
         desired: np.ndarray,
         search: np.ndarray | None = None,
         reserve: np.ndarray | None = None,
+        stroke: np.ndarray | None = None,
     ) -> HexapodState:
         """Advance all robots one time step under the controller's desired modes (B, n).
 
@@ -247,17 +220,24 @@ class Simulator:
         when their foot finds no ground (see ``_search``).  ``reserve`` (B,) m, optional:
         the travel reserve, the critical margin the body keeps while it travels: it
         advances at most Cm - reserve in a step and waits while Cm <= reserve (None:
-        zero, the thesis's law)."""
+        zero, the thesis's law).  ``stroke`` (B,) m, optional: the gait stroke Sd' <= Sd,
+        centred in the working range (``travel.stroke_window``): swings end at its AEP'
+        and the body travels only while the support legs are ahead of its PEP' (None: Sd,
+        the thesis's law); the state's ``cm`` stays the critical margin to the PEP."""
         if reserve is not None:
-            reserve = self._check_reserve(reserve, state.body_x.shape[0])
+            reserve = check_reserve(reserve, state.body_x.shape[0])
         r = self.robot
+        aep: np.ndarray | float = r.aep
+        pep: np.ndarray | float = r.pep
+        if stroke is not None:
+            pep, aep = stroke_window(r, check_stroke(stroke, state.body_x.shape[0], r.stroke))
         dt = self.config.dt
         rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
         phase, search_to = self._search(state, search)  # (None, None): no search under way
         active = phase is not None
         searching = phase > 0 if active else np.zeros(state.mode.shape, bool)
-        mode = self.switch_modes(state, desired)
+        mode = self.switch_modes(state, desired, aep)
         if active:
             mode = np.where(searching, DESCEND, mode).astype(np.int8)
         tip = state.tip
@@ -268,7 +248,7 @@ class Simulator:
         n_st = support.sum(axis=1)
 
         # eq. 4.1: swing tips advance at rho until the AEP (last step cut at the AEP)
-        vx = np.where(swing, np.clip((r.aep - x) / dt, 0.0, rho), 0.0)
+        vx = np.where(swing, np.clip((aep - x) / dt, 0.0, rho), 0.0)
         # eq. 4.2 (p_z corrected): mode 2 rises, mode 1 descends until contact
         z_new = np.where(mode == RECOVER, np.minimum(z + rho_z * dt, r.z_top), z)
         # a searching tip rises (1), moves back to its target (2), lowers (3)
@@ -281,6 +261,10 @@ class Simulator:
         z_new = np.where(lowering, np.maximum(z - rho_z * dt, r.z_bottom), z_new)
         geo = support_geometry(self.feet_xy(tip), support)
         cm_support = critical_margin(geo.front_margin, x, support, r.pep)
+        # the travel limit: Cm, or with a gait stroke the margins to its PEP'
+        lim_support = (
+            cm_support if stroke is None else critical_margin(geo.front_margin, x, support, pep)
+        )
 
         def body_speed(moving: np.ndarray, cm: np.ndarray) -> np.ndarray:
             total = np.where(moving, vx, 0.0).sum(axis=1)
@@ -291,7 +275,7 @@ class Simulator:
 
         # pass 1: would any swinging tip run into higher ground?  A tip in the air moves
         # (vx + v_B) dt in the world, so even one resting at the AEP is carried forward.
-        v1 = body_speed(swing, cm_support)
+        v1 = body_speed(swing, lim_support)
         wx = self.world_x(x, bx)
         left = np.broadcast_to(self._left, wx.shape)
         air = swing | (searching & (phase != 2)) if active else swing
@@ -307,7 +291,8 @@ class Simulator:
         # pass 2: blocked tips stay put in the world and limit the travel like stance legs
         if blocked.any():
             cm = critical_margin(cm_support, x, blocked, r.pep)
-            v_b = body_speed(swing & ~blocked, cm)
+            lim = cm if stroke is None else critical_margin(lim_support, x, blocked, pep)
+            v_b = body_speed(swing & ~blocked, lim)
         else:
             cm = cm_support
             v_b = v1
@@ -359,6 +344,7 @@ class Simulator:
             step=state.step + 1,
             search=None if phase is None else phase.astype(np.int8),
             search_x=search_to,
+            swing_end=None if stroke is None else aep[:, 0],
         )
         return nxt
 

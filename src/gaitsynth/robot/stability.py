@@ -115,13 +115,14 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
     return (support.sum(axis=1) >= 3) & edge.any(axis=1) & (s_min > 0) & (s_min > need)
 
 
-def kinematic_margins(tip_x: np.ndarray, pep: float) -> np.ndarray:
-    """Kinematic margin of each leg, x - PEP (B, n), m: travel left before the PEP."""
+def kinematic_margins(tip_x: np.ndarray, pep: float | np.ndarray) -> np.ndarray:
+    """Kinematic margin of each leg, x - PEP (B, n), m: travel left before the PEP
+    (scalar, or (B, 1): one per robot)."""
     return np.asarray(tip_x, dtype=float) - pep
 
 
 def critical_margin(
-    front_margin: np.ndarray, tip_x: np.ndarray, limited: np.ndarray, pep: float
+    front_margin: np.ndarray, tip_x: np.ndarray, limited: np.ndarray, pep: float | np.ndarray
 ) -> np.ndarray:
     """Cm = min(front stability margin, kinematic margins of the ``limited`` legs), (B,), m.
 

@@ -30,6 +30,7 @@ def save_checkpoint(synth: GaitSynthesizer, path: str | Path) -> Path:
     }
     arrays = dict(synth.garic.state_dict())
     arrays["travel_reserve"] = np.asarray(synth.travel_reserve, dtype=float)
+    arrays["stroke"] = np.asarray(synth.stroke, dtype=float)
     arrays["antecedents"] = np.asarray(synth.rule_base.rules.antecedents)
     arrays["consequent_labels"] = np.asarray(synth.rule_base.rules.consequents)
     arrays["meta"] = np.array(json.dumps(meta))
@@ -60,21 +61,28 @@ def load_checkpoint(
         params = {k: raw[k] for k in ("consequents", "aen_a", "aen_b", "aen_c")}
         # checkpoints written before the travel reserve keep the thesis's law (zero)
         reserve = np.asarray(raw.get("travel_reserve", np.zeros(len(seeds))))
+        # and those written before the gait stroke step on the full stroke Sd
+        stroke = np.asarray(raw.get("stroke", np.full(len(seeds), robot.stroke)))
         rng_explore = list(meta["rng_explore"])
         rng_start = list(meta["rng_start"])
     except (KeyError, ValueError) as exc:
         raise FileFormatError(f"checkpoint {p}: incomplete ({exc})") from None
-    for k, v in {**params, "travel_reserve": reserve}.items():
+    for k, v in {**params, "travel_reserve": reserve, "stroke": stroke}.items():
         if not np.issubdtype(np.asarray(v).dtype, np.number) or not np.all(np.isfinite(v)):
             raise FileFormatError(f"checkpoint {p}: parameter {k} has non-finite values")
     if reserve.shape != (len(seeds),) or np.any(reserve < 0):
         raise FileFormatError(f"checkpoint {p}: travel_reserve must be {len(seeds)} values >= 0")
+    if stroke.shape != (len(seeds),) or np.any(stroke <= 0) or np.any(stroke > robot.stroke):
+        raise FileFormatError(
+            f"checkpoint {p}: stroke must be {len(seeds)} values in (0, {robot.stroke:g}] m"
+        )
     if member is not None:
         if not 0 <= member < len(seeds):
             raise ConfigError(f"--member must be in 0..{len(seeds) - 1}, got {member}")
         seeds = [seeds[member]]
         params = {k: v[member : member + 1] for k, v in params.items()}
         reserve = reserve[member : member + 1]
+        stroke = stroke[member : member + 1]
         rng_explore = rng_explore[member : member + 1]
         rng_start = rng_start[member : member + 1]
     synth = GaitSynthesizer(robot, config, seeds, learn=learn, explore=explore)
@@ -86,6 +94,7 @@ def load_checkpoint(
     ):
         raise FileFormatError(f"checkpoint {p}: its rule base differs from this version's")
     synth.travel_reserve = reserve.astype(float)
+    synth.stroke = stroke.astype(float)
     try:
         synth.garic.load_state_dict(params)
         for g, st in zip(synth.garic.rngs, rng_explore, strict=True):

@@ -37,14 +37,15 @@ def priority_lift(
     contact: np.ndarray,
     tip_x: np.ndarray,
     feet_xy: np.ndarray,
-    aep: float,
+    aep: float | np.ndarray,
     margin: float | np.ndarray = 0.0,
 ) -> np.ndarray:
     """Desired modes (B, n) with lift conflicts resolved in task-share order.
 
     ``wish`` (B, n): the modes the task shares ``share`` (B, n) ask for; ``mode``,
     ``contact``, ``tip_x`` (B, n): the legs' state (tip x in leg frames, m);
-    ``feet_xy`` (B, n, 2): horizontal body-frame foot positions, m; ``aep``: m;
+    ``feet_xy`` (B, n, 2): horizontal body-frame foot positions, m; ``aep``: where
+    swings end, m (scalar, or (B, 1): one per robot);
     ``margin`` (scalar or (B,)): the stability margin Sm (m) the stance legs left must
     keep (> margin).
     Only stance legs in contact are changed; they come out -2 or -1.

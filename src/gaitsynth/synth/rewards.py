@@ -28,9 +28,11 @@ class Reward(Protocol):
 def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """(B,) some swinging leg waits at its AEP: it is descending there (mode 1, tip moving
     down) towards a foothold.  A tip that rests (at the top, or at the bottom of a hole
-    it cannot reach through) is not waiting: standing still then is a failure."""
+    it cannot reach through) is not waiting: standing still then is a failure.  With a
+    gait stroke (``HexapodState.swing_end``) its swings end, and legs wait, at its AEP'."""
     descending = (state.mode == 1) & (state.tip_velocity[..., 2] < 0)
-    return np.any(descending & (state.tip[..., 0] >= robot.aep - 1e-12), axis=1)
+    end = robot.aep if state.swing_end is None else state.swing_end[:, None]
+    return np.any(descending & (state.tip[..., 0] >= end - 1e-12), axis=1)
 
 
 def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:

@@ -1,22 +1,29 @@
-"""Training the gait synthesizer's consequent labels by parameter-exploring search,
-then its travel reserve by a grid search (the improved learner: ``improve``).
+"""The improved learner (``improve``): each robot's gait stroke by a grid search, then
+its consequent labels by parameter-exploring search, then its travel reserve by a grid
+search.
+
+``stroke_search`` picks each robot's gait stroke (the part of the legs' working range
+it steps in, centred; ``Simulator.step``) from ``STROKE_GRID``: the value whose
+rollouts, from the same STROKE_STARTS fresh starts for every value, score best (ties
+to the longer), kept if it beats Sd on as many fresh starts again. A stroke is how a
+gait trades speed for stability margin, which no label moves: the support polygon's
+edges and the legs' margins to the PEP are set by where the legs stand (docs/garic.md).
 
 Each robot of a ``GaitSynthesizer`` is one learner (seeded by its seed). A generation
-scores every learner's 2P candidates (``gaitsynth.garic.search``) on rollouts of
-``steps`` steps from fresh random starts, learning and exploration off, by the mean
-reward over steps ``warmup``..``steps`` -- the score of the learning study, on starts
-the evaluation never uses -- and all learners' rollouts run as one batch. What is
-learnt: the nine (c, sL, sR) of the labels St, Tr, Sw, shared by the legs as in the
-thesis (spreads kept >= MIN_SPREAD); at the end each robot's ASN holds its labels.
+of ``search_train`` scores every learner's 2P candidates (``gaitsynth.garic.search``)
+on rollouts of ``steps`` steps from fresh random starts, learning and exploration off,
+by the mean reward over steps ``warmup``..``steps`` -- the score of the learning
+study, on starts the evaluation never uses -- and all learners' rollouts run as one
+batch, each on its robot's stroke. What is learnt: the nine (c, sL, sR) of the labels
+St, Tr, Sw, shared by the legs as in the thesis (spreads kept >= MIN_SPREAD); at the
+end each robot's ASN holds its labels.
 
 ``reserve_search`` then picks each robot's travel reserve (the critical margin its body
-keeps while it travels, ``Simulator.step``) from ``RESERVE_GRID``: the value whose
-rollouts, from the same RESERVE_STARTS fresh starts for every value, score best (ties
-to the smaller; 0 is the thesis's law), kept if it beats 0 on as many fresh starts
-again. The labels cannot move the gait's critical
-margin much: the legs' mean tip x, which sets it, drifts only forward and only while
-Cm stops the body, so it is left to the start; a reserve makes the body wait for the
-swing legs and sets it (docs/garic.md).
+keeps while it travels, ``Simulator.step``) from ``RESERVE_GRID`` as the stroke is
+picked (ties to the smaller; 0 is the thesis's law). The labels cannot move the gait's
+critical margin much: the legs' mean tip x, which sets it, drifts only forward and only
+while Cm stops the body, so it is left to the start; a reserve makes the body wait for
+the swing legs and sets it (docs/garic.md).
 """
 
 from __future__ import annotations
@@ -38,6 +45,11 @@ _STREAM = 3  #: SeedSequence(seed).spawn child for the search's perturbations (0
 RESERVE_GRID = (0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14)
 RESERVE_STARTS = 8  #: fresh starts each reserve is scored on
 _RESERVE_GENERATION = 10**5  #: rollout_seed generation of those starts (no search reaches it)
+#: gait strokes (fractions of Sd) stroke_search chooses among: Sd (the thesis's) down to
+#: 0.375 Sd, centred in the working range
+STROKE_GRID = (1.0, 0.75, 0.5, 0.375)
+STROKE_STARTS = 8  #: fresh starts each stroke is scored on
+_STROKE_GENERATION = 10**5 + 2  #: rollout_seed generation of those (+1: the final check's)
 
 
 def consequents(x: np.ndarray) -> np.ndarray:
@@ -65,7 +77,7 @@ def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: i
         action = synth.act(state)
         if t >= warmup:
             total += action.extras["reward"]
-        state = sim.step(state, action.modes, action.search, action.travel_reserve)
+        state = sim.step(state, action.modes, action.search, action.travel_reserve, action.stroke)
     return total / (steps - warmup)
 
 
@@ -107,6 +119,9 @@ def search_train(
         starts = [rollout_seed(s, g, k) for s in seeds for k in (*range(p), *range(p))]
         roll = GaitSynthesizer(synth.robot, synth.config, starts, synth.rule_base)
         roll.garic.asn.params[:] = consequents(cand.reshape(len(starts), -1))[:, None]
+        # every candidate keeps its robot's gait stroke and travel reserve
+        roll.stroke = np.repeat(synth.stroke, 2 * p)
+        roll.travel_reserve = np.repeat(synth.travel_reserve, 2 * p)
         roll.learn, roll.explore = False, False
         return rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), 2 * p)
 
@@ -120,6 +135,77 @@ def search_train(
     return history
 
 
+def _grid_search(
+    synth: GaitSynthesizer,
+    attr: str,
+    grid: np.ndarray,
+    default: float,
+    starts: int,
+    generation: int,
+    steps: int,
+    warmup: int,
+    sim: Simulator,
+) -> np.ndarray:
+    """Set every robot's ``attr`` (travel_reserve or stroke) to the value of ``grid``
+    whose rollouts from ``starts`` fresh starts (the same for every value) score the best
+    mean reward, ties to the earlier value, if it then beats ``default`` on ``starts``
+    more fresh starts (else ``default``); the robots' other settings as they are.
+    Returns the grid's scores (B, len(grid))."""
+    seeds = synth.seeds
+    kept = {"travel_reserve": synth.travel_reserve, "stroke": synth.stroke}
+
+    def score(rows: np.ndarray, values: np.ndarray, ids: list[int]) -> np.ndarray:
+        # rollouts of robots ``rows`` (one per id, in order) with ``attr`` = ``values``
+        roll = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
+        roll.garic.asn.params[:] = synth.garic.asn.params[rows]
+        for name, v in kept.items():
+            setattr(roll, name, v[rows].copy())
+        setattr(roll, attr, values)
+        roll.learn, roll.explore = False, False
+        return rollout_reward(roll, sim, steps, warmup)
+
+    b, k = len(seeds), starts
+    rows = np.repeat(np.arange(b), grid.size * k)
+    ids = [rollout_seed(s, generation, j) for s in seeds for _ in grid for j in range(k)]
+    f = score(rows, np.tile(np.repeat(grid, k), b), ids).reshape(b, grid.size, k).mean(axis=2)
+    pick = grid[f.argmax(axis=1)]
+    # the final check, for the robots that picked another value than the default: the
+    # pick against the default on as many starts again (the best of several noisy scores
+    # overrates its value), the default kept unless beaten
+    keep = np.full(b, float(default))
+    who = np.nonzero(pick != default)[0]
+    if who.size:
+        ids = [rollout_seed(seeds[i], generation + 1, j) for i in who for j in range(k)] * 2
+        rows = np.tile(np.repeat(who, k), 2)
+        picked = np.repeat(pick[who], k)
+        values = np.concatenate([picked, np.full_like(picked, default)])
+        c = score(rows, values, ids).reshape(2, who.size, k).mean(axis=2)
+        keep[who] = np.where(c[0] > c[1], pick[who], default)
+    setattr(synth, attr, keep)
+    return f
+
+
+def _check_grid(
+    grid: tuple[float, ...], starts: int, steps: int, warmup: int, name: str
+) -> np.ndarray:
+    g = np.asarray(grid, dtype=float)
+    if g.ndim != 1 or g.size < 1 or not np.all(np.isfinite(g)):
+        raise ValueError(f"the {name} grid must be one or more finite values")
+    if starts < 1:
+        raise ValueError(f"starts must be >= 1, got {starts}")
+    if not 0 <= warmup < steps:
+        raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
+    return g
+
+
+def _simulator(
+    synth: GaitSynthesizer, terrain: Terrain | None, sim_config: SimulatorConfig | None
+) -> Simulator:
+    return Simulator(
+        robot=synth.robot, config=sim_config or SimulatorConfig(), terrain=terrain or flat_terrain()
+    )
+
+
 def reserve_search(
     synth: GaitSynthesizer,
     grid: tuple[float, ...] = RESERVE_GRID,
@@ -131,50 +217,44 @@ def reserve_search(
     sim_config: SimulatorConfig | None = None,
 ) -> np.ndarray:
     """Set every robot's ``travel_reserve`` to the value of ``grid`` (m, ascending) whose
-    rollouts (its labels as they are, learning and exploration off) from ``starts``
-    fresh starts score the best mean reward, ties to the smaller, if it then beats zero
-    on ``starts`` more fresh starts (else zero); returns the grid's scores (B, len(grid)).
-    All robots' rollouts run as one batch; start streams not touched."""
-    g = np.asarray(grid, dtype=float)
-    if g.ndim != 1 or g.size < 1 or not np.all(np.isfinite(g)) or np.any(g < 0):
-        raise ValueError("the reserve grid must be one or more finite values >= 0 (m)")
+    rollouts (its labels and stroke as they are, learning and exploration off) from
+    ``starts`` fresh starts score the best mean reward, ties to the smaller, if it then
+    beats zero on ``starts`` more fresh starts (else zero); returns the grid's scores
+    (B, len(grid)). All robots' rollouts run as one batch; start streams not touched."""
+    g = _check_grid(grid, starts, steps, warmup, "reserve")
+    if np.any(g < 0):
+        raise ValueError("the reserve grid must be values >= 0 (m)")
     if np.any(np.diff(g) <= 0):
         raise ValueError("the reserve grid must be ascending")
-    if starts < 1:
-        raise ValueError(f"starts must be >= 1, got {starts}")
-    if not 0 <= warmup < steps:
-        raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
-    seeds = synth.seeds
-    ids = [rollout_seed(s, _RESERVE_GENERATION, k) for s in seeds for _ in g for k in range(starts)]
-    roll = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
-    roll.garic.asn.params[:] = np.repeat(synth.garic.asn.params, g.size * starts, axis=0)
-    roll.travel_reserve = np.tile(np.repeat(g, starts), len(seeds))
-    roll.learn, roll.explore = False, False
-    sim = Simulator(
-        robot=synth.robot,
-        config=sim_config or SimulatorConfig(),
-        terrain=terrain or flat_terrain(),
+    sim = _simulator(synth, terrain, sim_config)
+    return _grid_search(
+        synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sim
     )
-    f = rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), g.size, starts).mean(axis=2)
-    pick = g[f.argmax(axis=1)]
-    # the final check, for the robots that picked a reserve: the pick against zero on as
-    # many starts again (the best of several noisy scores overrates its value), zero kept
-    # unless beaten
-    keep = np.zeros(len(seeds))
-    who = np.nonzero(pick > 0)[0]
-    if who.size:
-        ids = [rollout_seed(seeds[b], _RESERVE_GENERATION + 1, k) for b in who
-               for k in range(starts)] * 2  # fmt: skip
-        check = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
-        labels = np.repeat(synth.garic.asn.params[who], starts, axis=0)
-        check.garic.asn.params[:] = np.concatenate([labels, labels])
-        picked = np.repeat(pick[who], starts)
-        check.travel_reserve = np.concatenate([picked, np.zeros_like(picked)])
-        check.learn, check.explore = False, False
-        c = rollout_reward(check, sim, steps, warmup).reshape(2, who.size, starts).mean(axis=2)
-        keep[who] = np.where(c[0] > c[1], pick[who], 0.0)
-    synth.travel_reserve = keep
-    return f
+
+
+def stroke_search(
+    synth: GaitSynthesizer,
+    grid: tuple[float, ...] = STROKE_GRID,
+    starts: int = STROKE_STARTS,
+    *,
+    steps: int = ROLLOUT_STEPS,
+    warmup: int = ROLLOUT_WARMUP,
+    terrain: Terrain | None = None,
+    sim_config: SimulatorConfig | None = None,
+) -> np.ndarray:
+    """Set every robot's gait ``stroke`` to the value of Sd x ``grid`` (fractions of Sd,
+    descending from 1) whose rollouts (its labels and reserve as they are, learning and
+    exploration off) from ``starts`` fresh starts score the best mean reward, ties to the
+    longer, if it then beats Sd on ``starts`` more fresh starts (else Sd); returns the
+    grid's scores (B, len(grid)). All robots' rollouts run as one batch."""
+    g = _check_grid(grid, starts, steps, warmup, "stroke")
+    if not np.all((g > 0) & (g <= 1)):
+        raise ValueError("the stroke grid must be fractions of Sd in (0, 1]")
+    if g[0] != 1 or np.any(np.diff(g) >= 0):
+        raise ValueError("the stroke grid must descend from 1 (Sd, the thesis's stroke)")
+    sd = synth.robot.stroke
+    sim = _simulator(synth, terrain, sim_config)
+    return _grid_search(synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sim)
 
 
 def improve_robot_steps(
@@ -182,12 +262,15 @@ def improve_robot_steps(
     steps: int = ROLLOUT_STEPS,
     grid: tuple[float, ...] = RESERVE_GRID,
     starts: int = RESERVE_STARTS,
+    strokes: tuple[float, ...] = STROKE_GRID,
+    stroke_starts: int = STROKE_STARTS,
 ) -> int:
-    """The most robot-steps ``improve`` spends on one robot (its reserve check only runs
-    when a reserve above 0 was picked)."""
+    """The most robot-steps ``improve`` spends on one robot (a grid's final check only
+    runs when another value than the thesis's was picked)."""
     config = config or SearchConfig()
     rollouts = (config.generations + config.validation) * 2 * config.pairs
-    return (rollouts + (len(grid) + 2) * starts) * steps
+    grids = (len(strokes) + 2) * stroke_starts + (len(grid) + 2) * starts
+    return (rollouts + grids) * steps
 
 
 def improve(
@@ -198,8 +281,13 @@ def improve(
     warmup: int = ROLLOUT_WARMUP,
     grid: tuple[float, ...] = RESERVE_GRID,
     starts: int = RESERVE_STARTS,
+    strokes: tuple[float, ...] = STROKE_GRID,
+    stroke_starts: int = STROKE_STARTS,
     progress: bool = False,
 ) -> None:
-    """The improved learner (flat ground): ``search_train``, then ``reserve_search``."""
+    """The improved learner (flat ground): ``stroke_search`` (``strokes``,
+    ``stroke_starts``; the thesis's labels), then ``search_train`` on that stroke, then
+    ``reserve_search`` (``grid``, ``starts``)."""
+    stroke_search(synth, strokes, stroke_starts, steps=steps, warmup=warmup)
     search_train(synth, config, steps=steps, warmup=warmup, progress=progress)
     reserve_search(synth, grid, starts, steps=steps, warmup=warmup)

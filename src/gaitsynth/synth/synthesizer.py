@@ -22,6 +22,7 @@ from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.travel import stroke_window
 from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rewards import make_reward
 from gaitsynth.synth.rules import (
@@ -133,17 +134,28 @@ class GaitSynthesizer:
         #: (``Simulator.step``); zero is the thesis's law; learnt by the improved learner
         #: (``search_training.reserve_search``)
         self.travel_reserve = np.zeros(len(self.seeds))
+        #: (B,) m: each robot's gait stroke Sd' <= Sd, centred in the working range: its
+        #: legs step between PEP' and AEP' (``Simulator.step``), and its rule base reads
+        #: their positions on that stroke; Sd is the thesis's; learnt by the improved
+        #: learner (``search_training.stroke_search``)
+        self.stroke = np.full(len(self.seeds), robot.stroke)
         self.last: dict[str, np.ndarray] = {}
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
         """Random tip positions in [PEP, AEP], each robot from its own seed (thesis 5.1),
-        or the phase positions of ``start`` (a pattern) when given."""
+        or the phase positions of ``start`` (a pattern) when given.  A robot on a gait
+        stroke stands up in its window [PEP', AEP']: the same draws, scaled about the
+        middle (legs ahead of AEP' could never swing, nor the body move)."""
         if batch != len(self.seeds):
             raise ValueError(f"this synthesizer has {len(self.seeds)} robots, not {batch}")
         r = sim.robot
         if self.start is not None:
             return np.tile(self.start.initial_tip_x(r), (batch, 1))
-        return np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
+        x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
+        if not self._short():
+            return x
+        mid = (r.aep + r.pep) / 2
+        return mid + (x - mid) * (self.stroke / r.stroke)[:, None]
 
     def skip_starts(self, sessions: int) -> None:
         """Draw and discard every robot's next ``sessions`` random starts (what that many
@@ -157,6 +169,20 @@ class GaitSynthesizer:
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
+    def _short(self) -> bool:
+        """Whether some robot steps on a gait stroke shorter than Sd."""
+        return bool(np.any(self.stroke != self.robot.stroke))
+
+    def stroke_x(self, tip_x: np.ndarray) -> np.ndarray:
+        """Tip x (B, n) as the rule base reads it: each robot's gait stroke [PEP', AEP']
+        stretched onto [PEP, AEP] (clipped there); the tip x itself on the full stroke."""
+        if not self._short():
+            return tip_x
+        r = self.robot
+        mid = (r.aep + r.pep) / 2
+        scale = (r.stroke / self.stroke)[:, None]
+        return np.clip(mid + (tip_x - mid) * scale, r.pep, r.aep)
+
     def modes(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
         """The modes that task shares ``share`` (B, n) ask of the legs (thresholds, then the
         lift order of ``SynthesizerConfig.lift``)."""
@@ -165,6 +191,8 @@ class GaitSynthesizer:
         if cfg.lift == "joint":
             return wish
         feet = self._foot_offset[None] + state.tip[..., :2]
+        r = self.robot
+        aep = stroke_window(r, self.stroke)[1] if self._short() else r.aep
         return priority_lift(
             wish,
             share,
@@ -172,16 +200,17 @@ class GaitSynthesizer:
             state.contact,
             state.tip[..., 0],
             feet,
-            self.robot.aep,
+            aep,
             cfg.lift_margin,
         )
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         r, failure = self.reward(state, robot)
-        mu = leg_memberships(self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled)
+        x = self.stroke_x(state.tip[..., 0])
+        mu = leg_memberships(self.rule_base.labels, x, state.mode, state.disabled)
         mu_pos = leg_memberships(
-            self.rule_base.labels, state.tip[..., 0], state.mode, state.disabled, phase_gated=False
+            self.rule_base.labels, x, state.mode, state.disabled, phase_gated=False
         )
         x_eval = evaluation_inputs(state, robot)
 
@@ -208,4 +237,5 @@ class GaitSynthesizer:
             extras=dict(self.last),
             search=search,
             travel_reserve=reserve,
+            stroke=self.stroke if self._short() else None,
         )
