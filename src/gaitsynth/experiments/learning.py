@@ -125,17 +125,7 @@ def evaluate(synth: GaitSynthesizer, starts: int = 1) -> list[SessionResult]:
             return [runs[0] for runs in train(synth, 1, STEPS)]
         finally:
             synth.learn, synth.explore = True, True
-    seeds = [s for s in synth.seeds for _ in range(starts)]
-    walk = GaitSynthesizer(synth.robot, synth.config, seeds, synth.rule_base, start=synth.start)
-    walk.garic.load_state_dict(
-        {k: np.repeat(v, starts, axis=0) for k, v in synth.garic.state_dict().items()}
-    )
-    walk.travel_reserve = np.repeat(synth.travel_reserve, starts)
-    walk.stroke = np.repeat(synth.stroke, starts)
-    for i, g in enumerate(walk._start_rngs):
-        g.bit_generator.state = synth._start_rngs[i // starts].bit_generator.state
-        for _ in range(i % starts):  # copy e walks from its robot's e-th next start
-            g.uniform(synth.robot.pep, synth.robot.aep, synth.robot.n_legs)
+    walk = synth.copies(starts)
     walk.learn, walk.explore = False, False
     return [runs[0] for runs in train(walk, 1, STEPS)]
 

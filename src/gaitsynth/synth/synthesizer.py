@@ -166,6 +166,25 @@ class GaitSynthesizer:
                 for _ in range(sessions):
                     g.uniform(r.pep, r.aep, r.n_legs)
 
+    def copies(self, k: int) -> GaitSynthesizer:
+        """A synthesizer of k copies of each robot (robot-major), their learnt parameters,
+        reserve and stroke; copy e starts from its robot's e-th next start. This one's
+        start streams are not touched."""
+        seeds = [s for s in self.seeds for _ in range(k)]
+        out = GaitSynthesizer(self.robot, self.config, seeds, self.rule_base, start=self.start)
+        out.garic.load_state_dict(
+            {name: np.repeat(v, k, axis=0) for name, v in self.garic.state_dict().items()}
+        )
+        out.travel_reserve = np.repeat(self.travel_reserve, k)
+        out.stroke = np.repeat(self.stroke, k)
+        r = self.robot
+        for i, g in enumerate(out._start_rngs):
+            g.bit_generator.state = self._start_rngs[i // k].bit_generator.state
+            for _ in range(i % k):  # the draws skip_starts makes
+                g.uniform(r.pep, r.aep, r.n_legs)
+        out.learn, out.explore = self.learn, self.explore
+        return out
+
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
