@@ -352,34 +352,30 @@ def test_the_rule_base_reads_tip_positions_on_the_gait_stroke():
     np.testing.assert_allclose(got[1], [-0.2, -0.2, 0.0, 0.1, 0.2, 0.2], rtol=0, atol=1e-15)
 
 
-def test_checkpoints_keep_the_travel_reserve(tmp_path):
-    sim, synth = _synth([5, 6])
-    synth.travel_reserve = np.array([0.06, 0.0])
+@pytest.mark.parametrize(
+    ("field", "saved", "old", "bad"),
+    [
+        # written before the reserve: the thesis's law, zero
+        ("travel_reserve", [0.06, 0.0], [0.0, 0.0], ([0.1, -0.1], [0.1])),
+        # written before the gait stroke: the full stroke Sd
+        ("stroke", [0.2, 0.4], [0.4, 0.4], ([0.2, 0.0], [0.5, 0.4], [0.2])),
+    ],
+)
+def test_checkpoints_keep_what_the_improved_learner_picks(tmp_path, field, saved, old, bad):
+    """Checkpoints keep each robot's travel reserve and gait stroke (all robots, or one
+    member); old checkpoints without them load with the thesis's value; bad values are
+    a one-line FileFormatError naming the field."""
+    _, synth = _synth([5, 6])
+    setattr(synth, field, np.array(saved))
     path = save_checkpoint(synth, tmp_path / "m.npz")
-    np.testing.assert_array_equal(load_checkpoint(path).travel_reserve, [0.06, 0.0])
-    np.testing.assert_array_equal(load_checkpoint(path, member=0).travel_reserve, [0.06])
+    np.testing.assert_array_equal(getattr(load_checkpoint(path), field), saved)
+    np.testing.assert_array_equal(getattr(load_checkpoint(path, member=0), field), saved[:1])
     raw = dict(np.load(path))
-    del raw["travel_reserve"]  # written before the reserve: the thesis's law
+    del raw[field]
     np.savez(tmp_path / "old.npz", **raw)
-    np.testing.assert_array_equal(load_checkpoint(tmp_path / "old.npz").travel_reserve, [0, 0])
-    raw["travel_reserve"] = np.array([0.1, -0.1])
-    np.savez(tmp_path / "bad.npz", **raw)
-    with pytest.raises(FileFormatError, match="travel_reserve"):
-        load_checkpoint(tmp_path / "bad.npz")
-
-
-def test_checkpoints_keep_the_gait_stroke(tmp_path):
-    sim, synth = _synth([5, 6])
-    synth.stroke = np.array([0.2, 0.4])
-    path = save_checkpoint(synth, tmp_path / "m.npz")
-    np.testing.assert_array_equal(load_checkpoint(path).stroke, [0.2, 0.4])
-    np.testing.assert_array_equal(load_checkpoint(path, member=1).stroke, [0.4])
-    raw = dict(np.load(path))
-    del raw["stroke"]  # written before the gait stroke: the full stroke Sd
-    np.savez(tmp_path / "old.npz", **raw)
-    np.testing.assert_array_equal(load_checkpoint(tmp_path / "old.npz").stroke, [0.4, 0.4])
-    for bad in ([0.2, 0.0], [0.5, 0.4], [0.2]):
-        raw["stroke"] = np.array(bad)
+    np.testing.assert_array_equal(getattr(load_checkpoint(tmp_path / "old.npz"), field), old)
+    for values in bad:
+        raw[field] = np.array(values)
         np.savez(tmp_path / "bad.npz", **raw)
-        with pytest.raises(FileFormatError, match="stroke"):
+        with pytest.raises(FileFormatError, match=field):
             load_checkpoint(tmp_path / "bad.npz")

@@ -115,16 +115,10 @@ def trained(
 
 def evaluate(synth: GaitSynthesizer, starts: int = 1) -> list[SessionResult]:
     """One more session per robot and start with learning and exploration off, from each
-    robot's next ``starts`` starts (B * starts results, robot-major), all in one batch;
-    the robots' own start streams are not touched."""
+    robot's next ``starts`` starts (B * starts results, robot-major), all in one batch
+    (``GaitSynthesizer.copies``); ``synth`` itself is not touched."""
     if starts < 1:
         raise ValueError(f"starts must be >= 1, got {starts}")
-    if starts == 1:
-        synth.learn, synth.explore = False, False
-        try:
-            return [runs[0] for runs in train(synth, 1, STEPS)]
-        finally:
-            synth.learn, synth.explore = True, True
     walk = synth.copies(starts)
     walk.learn, walk.explore = False, False
     return [runs[0] for runs in train(walk, 1, STEPS)]

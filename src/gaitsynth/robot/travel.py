@@ -34,3 +34,17 @@ def stroke_window(robot: RobotConfig, stroke: np.ndarray) -> tuple[np.ndarray, n
     working range [PEP, AEP]."""
     mid, half = (robot.aep + robot.pep) / 2, np.asarray(stroke, dtype=float)[:, None] / 2
     return mid - half, mid + half
+
+
+def onto_stroke(robot: RobotConfig, x: np.ndarray, stroke: np.ndarray) -> np.ndarray:
+    """Leg-frame x (B, n) in [PEP, AEP] scaled about the middle onto each robot's gait
+    stroke (B,) m: [PEP, AEP] -> [PEP', AEP']."""
+    mid = (robot.aep + robot.pep) / 2
+    return mid + (x - mid) * (np.asarray(stroke, dtype=float) / robot.stroke)[:, None]
+
+
+def from_stroke(robot: RobotConfig, x: np.ndarray, stroke: np.ndarray) -> np.ndarray:
+    """The inverse of ``onto_stroke``, clipped to [PEP, AEP]: [PEP', AEP'] -> [PEP, AEP]."""
+    mid = (robot.aep + robot.pep) / 2
+    scale = (robot.stroke / np.asarray(stroke, dtype=float))[:, None]
+    return np.clip(mid + (x - mid) * scale, robot.pep, robot.aep)

@@ -22,7 +22,7 @@ from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
-from gaitsynth.robot.travel import stroke_window
+from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rewards import make_reward
 from gaitsynth.synth.rules import (
@@ -152,10 +152,7 @@ class GaitSynthesizer:
         if self.start is not None:
             return np.tile(self.start.initial_tip_x(r), (batch, 1))
         x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
-        if not self._short():
-            return x
-        mid = (r.aep + r.pep) / 2
-        return mid + (x - mid) * (self.stroke / r.stroke)[:, None]
+        return onto_stroke(r, x, self.stroke) if self._short() else x
 
     def skip_starts(self, sessions: int) -> None:
         """Draw and discard every robot's next ``sessions`` random starts (what that many
@@ -195,23 +192,21 @@ class GaitSynthesizer:
     def stroke_x(self, tip_x: np.ndarray) -> np.ndarray:
         """Tip x (B, n) as the rule base reads it: each robot's gait stroke [PEP', AEP']
         stretched onto [PEP, AEP] (clipped there); the tip x itself on the full stroke."""
-        if not self._short():
-            return tip_x
-        r = self.robot
-        mid = (r.aep + r.pep) / 2
-        scale = (r.stroke / self.stroke)[:, None]
-        return np.clip(mid + (tip_x - mid) * scale, r.pep, r.aep)
+        return from_stroke(self.robot, tip_x, self.stroke) if self._short() else tip_x
 
-    def modes(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
+    def modes(
+        self, state: HexapodState, share: np.ndarray, aep: np.ndarray | float | None = None
+    ) -> np.ndarray:
         """The modes that task shares ``share`` (B, n) ask of the legs (thresholds, then the
-        lift order of ``SynthesizerConfig.lift``)."""
+        lift order of ``SynthesizerConfig.lift``); ``aep``: where each robot's swings end
+        (m, scalar or (B, 1); default: from its gait stroke)."""
         cfg = self.config
         wish = modes_from_share(state.mode, share, cfg.swing_threshold, cfg.stance_threshold)
         if cfg.lift == "joint":
             return wish
         feet = self._foot_offset[None] + state.tip[..., :2]
-        r = self.robot
-        aep = stroke_window(r, self.stroke)[1] if self._short() else r.aep
+        if aep is None:
+            aep = stroke_window(self.robot, self.stroke)[1] if self._short() else self.robot.aep
         return priority_lift(
             wish,
             share,
@@ -226,6 +221,8 @@ class GaitSynthesizer:
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         r, failure = self.reward(state, robot)
+        short = self._short()  # once a step: the stroke's window for every use below
+        aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = self.stroke_x(state.tip[..., 0])
         mu = leg_memberships(self.rule_base.labels, x, state.mode, state.disabled)
         mu_pos = leg_memberships(
@@ -234,7 +231,7 @@ class GaitSynthesizer:
         x_eval = evaluation_inputs(state, robot)
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
-            return (self.modes(state, rec) != self.modes(state, mod)) & ~state.disabled
+            return (self.modes(state, rec, aep) != self.modes(state, mod, aep)) & ~state.disabled
 
         step = self.garic.step(
             mu,
@@ -246,7 +243,7 @@ class GaitSynthesizer:
             explore=self.explore,
             mu_gate=mu_pos,
         )
-        modes = self.modes(state, step.modified)
+        modes = self.modes(state, step.modified, aep)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = np.ones(modes.shape, bool) if cfg.search_holes else None
         reserve = self.travel_reserve if self.travel_reserve.any() else None
@@ -256,5 +253,5 @@ class GaitSynthesizer:
             extras=dict(self.last),
             search=search,
             travel_reserve=reserve,
-            stroke=self.stroke if self._short() else None,
+            stroke=self.stroke if short else None,
         )
