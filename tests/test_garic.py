@@ -193,3 +193,59 @@ def test_garic_learns_a_one_dimensional_plant():
     assert np.median(after) < 0.5 * np.median(before)
     # the learnt consequent for "x is positive" now pushes x down
     assert np.mean(agent.asn.params[:, 0, 2, 0]) < 0 < np.mean(agent.asn.params[:, 0, 0, 0])
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a).view(np.int64)
+
+
+@pytest.mark.parametrize("n", [1, 3, 6, 9])
+def test_softmin_unchecked_is_the_masked_form_bit_for_bit(n):
+    """The ASN's fast path when no rule has a don't-care: the same bits and the same
+    result layout as the masked form with the ASN's mask (one row, broadcast along the
+    batch), on a C array and on a gathered (rules-outer) one: later sums over the rule
+    strengths add in memory order."""
+    from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
+
+    rng = np.random.default_rng(n)
+    for mu in (rng.random((40, 86, n)), rng.random((86, n, 40)).transpose(2, 0, 1)):
+        mu[rng.random(mu.shape) < 0.3] = 0.0
+        fast = softmin_unchecked(mu, 30.0)
+        ref = softmin_masked(mu, 30.0, np.ones((1, *mu.shape[1:]), bool))
+        assert np.array_equal(_bits(fast), _bits(ref))
+        assert fast.strides == ref.strides
+
+
+@pytest.mark.parametrize("batch", [1, 2, 15, 16, 17, 64])
+def test_asn_label_sums_equal_einsum_bit_for_bit(batch):
+    """The gradient's per-label sums over the rules (a gather from B = 16) add the same
+    terms in the same order as the one-hot einsum, for the gait rule base's tables."""
+    from gaitsynth.robot.config import RobotConfig
+    from gaitsynth.synth.rules import build_rule_base
+
+    rules = build_rule_base(RobotConfig()).rules
+    asn = ActionSelectionNetwork(rules, batch=batch, k=30.0)
+    rng = np.random.default_rng(batch)
+    shape = (batch, rules.n_rules, rules.n_outputs)
+    for x in (rng.random(shape), rng.random(shape[::-1]).transpose(2, 1, 0)):
+        x = x * (rng.random(shape) < 0.4) * np.exp(rng.normal(0, 4, shape))
+        ref = np.einsum("bro,rol->bol", x, asn._onehot)
+        assert np.array_equal(_bits(asn._label_sums(x)), _bits(ref))
+
+
+def test_asn_sees_parameters_written_in_place():
+    """The forward pass reuses its gathered consequents only while the parameters' bits
+    are unchanged: a learner that writes ``params[:]`` gets its new labels' outputs."""
+    rules = _toy_rules()
+    rng = np.random.default_rng(3)
+    asn = ActionSelectionNetwork(rules, batch=2, k=4.0)
+    mu = _mu(rng, 2)
+    before = asn.forward(mu).output
+    new = asn.params + rng.normal(0, 0.3, asn.params.shape)
+    asn.params[:] = new
+    fresh = ActionSelectionNetwork(rules, batch=2, k=4.0)
+    fresh.params = new.copy()
+    after = asn.forward(mu)
+    assert not np.allclose(after.output, before)
+    assert np.array_equal(after.output, fresh.forward(mu).output)
+    assert np.array_equal(after.grad, fresh.forward(mu).grad)

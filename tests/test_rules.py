@@ -128,3 +128,30 @@ def test_memberships_respect_phase_and_transition_modes():
     assert mu[0, 4, names.index("E")] == 1
     off = leg_memberships(labels, x, mode, np.array([[True] + [False] * 5]))
     assert np.all(off[0, 0] == 1)  # a leg out of the gait does not constrain rules
+
+
+def test_both_memberships_at_once_equal_the_triangles():
+    """``leg_memberships_both`` is the phase-gated and the ungated memberships from one
+    evaluation of the triangles, equal bit for bit to ``triangular``; bad spreads raise."""
+    from dataclasses import replace
+
+    from gaitsynth.garic.fuzzy import triangular
+    from gaitsynth.synth.rules import leg_memberships_both
+
+    labels = position_labels(ROBOT)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-0.25, 0.25, (7, 6))
+    mode = rng.choice([-2, -1, 1, 2, 0], (7, 6))
+    off = rng.random((7, 6)) < 0.2
+    gated, free = leg_memberships_both(labels, x, mode, off)
+    c = np.array([lab.c for lab in labels])
+    sl = np.array([lab.s_left for lab in labels])
+    sr = np.array([lab.s_right for lab in labels])
+    tri = triangular(x[..., None], c, sl, sr)
+    assert np.array_equal(free, np.where(off[..., None], 1.0, tri))
+    assert np.array_equal(gated, leg_memberships(labels, x, mode, off))
+    assert np.array_equal(free, leg_memberships(labels, x, mode, off, phase_gated=False))
+    assert gated.sum() < free.sum()  # the phase gate removes memberships
+    bad = (replace(labels[0], s_left=0.0), *labels[1:])
+    with pytest.raises(ValueError, match="spreads"):
+        leg_memberships_both(bad, x, mode, off)

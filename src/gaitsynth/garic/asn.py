@@ -15,7 +15,10 @@ from functools import cached_property
 
 import numpy as np
 
-from gaitsynth.garic.fuzzy import softmin_masked
+from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
+
+#: below this batch ``np.einsum`` sums the gradient's labels faster than the gather
+_GATHER_FROM = 16
 
 
 @dataclass(frozen=True)
@@ -111,12 +114,12 @@ class ActionSelectionNetwork:
         self.k = float(k)
         self.fallback = float(fallback)
         self.gate_floor = float(gate_floor)
-        self.gate_floor = float(gate_floor)
         init = np.asarray(rules.consequent_init, dtype=float)
         self.params = np.broadcast_to(init, (batch, rules.n_outputs, *init.shape)).copy()
         ant = np.asarray(rules.antecedents)
         self._ant = np.where(ant < 0, 0, ant)
         self._care = ant >= 0
+        self._care_all = bool(self._care.all())  # no don't-cares: softmin needs no mask
         cons = np.asarray(rules.consequents)
         self._onehot = np.zeros((rules.n_rules, rules.n_outputs, rules.n_consequent_labels))
         r_idx, o_idx = np.indices(cons.shape)
@@ -124,6 +127,10 @@ class ActionSelectionNetwork:
         self._cons = cons
         gate = rules.output_gate
         self._gate = None if gate is None else np.asarray(gate, dtype=np.int64)
+        self._gate_all = gate is not None and min(gate) >= 0
+        self._label_rules = _label_rule_table(cons, rules.n_consequent_labels)
+        self._o_idx = np.arange(rules.n_outputs)
+        self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def batch(self) -> int:
@@ -136,11 +143,48 @@ class ActionSelectionNetwork:
             raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {n_in}")
         inputs = np.arange(n_in)[None, :]
         per_rule = mu[:, inputs, self._ant]  # (B, R, n_in)
+        if self._care_all:
+            return per_rule
         return np.where(self._care[None], per_rule, 1.0)  # don't-care: 1 (ignored by softmin)
+
+    def _softmin(self, per_rule: np.ndarray) -> np.ndarray:
+        if self._care_all:  # the masked form's arithmetic with every entry taking part
+            return softmin_unchecked(per_rule, self.k)
+        return softmin_masked(per_rule, self.k, self._care[None])  # RuleBase checked the mask
 
     def firing(self, mu: np.ndarray) -> np.ndarray:
         """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
-        return softmin_masked(self._per_rule(mu), self.k, self._care[None])
+        return self._softmin(self._per_rule(mu))
+
+    def _consequents(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
+        output (B, R, n_out), gathered again only when the parameters' bits changed
+        (they are written in place by learners, so compared, not tracked)."""
+        p = self.params
+        hit = self._cached
+        if hit is not None and hit[0].shape == p.shape and p.flags.c_contiguous and np.array_equal(
+            hit[0].view(np.int64), p.view(np.int64)
+        ):
+            return hit[1], hit[2]
+        c = p[:, self._o_idx[None, :], self._cons, 0]  # (B, R, n_out)
+        sl = p[:, self._o_idx[None, :], self._cons, 1]
+        sr = p[:, self._o_idx[None, :], self._cons, 2]
+        half = 0.5 * (sr - sl)
+        self._cached = (p.copy(), c, half)
+        return c, half
+
+    def _label_sums(self, x: np.ndarray) -> np.ndarray:
+        """sum over the rules r of x (B, R, n_out) with consequent label l for output o,
+        (B, n_out, L): ``einsum('bro,rol->bol', x, onehot)``, bit for bit (both add the
+        rules in order), by a gather where that is faster."""
+        b = x.shape[0]
+        if b < _GATHER_FROM:
+            return np.einsum("bro,rol->bol", x, self._onehot)
+        r, o = x.shape[1], x.shape[2]
+        xt = np.empty((r + 1, o, b))
+        xt[:r] = x.transpose(1, 2, 0)
+        xt[r] = 0.0  # the padding rule
+        return xt[self._label_rules, self._o_idx[:, None, None]].sum(axis=2).transpose(2, 0, 1)
 
     def forward(self, mu: np.ndarray, mu_gate: np.ndarray | None = None) -> SelectionOutput:
         """Recommended outputs F (B, n_out) (eqs. 2.10, 2.11 / 3.40) and dF/dp.
@@ -149,19 +193,21 @@ class ActionSelectionNetwork:
         (default ``mu``)."""
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
-        w = softmin_masked(per_rule, self.k, self._care[None])  # (B, R); RuleBase checked the mask
-        p = self.params  # (B, n_out, L, 3)
-        o_idx = np.arange(self.rules.n_outputs)[None, :]
-        c = p[:, o_idx, self._cons, 0]  # (B, R, n_out)
-        sl = p[:, o_idx, self._cons, 1]
-        sr = p[:, o_idx, self._cons, 2]
+        w = self._softmin(per_rule)  # (B, R)
+        c, half = self._consequents()  # (B, R, n_out)
         one_minus = (1.0 - w)[..., None]
-        inv = c + 0.5 * (sr - sl) * one_minus  # (B, R, n_out)
+        inv = c + half * one_minus  # (B, R, n_out): eq. 2.10, c + 0.5 (sR - sL)(1 - w)
         weight = np.broadcast_to(w[..., None], inv.shape)  # (B, R, n_out)
         if self._gate is not None:
-            g = np.where(self._gate >= 0, self._gate, 0)
-            gate = np.where(self._gate >= 0, gate_rule[:, :, g], 1.0)
-            gate = self.gate_floor + (1.0 - self.gate_floor) * gate
+            # as written since the first version: the layouts these gathers give are part
+            # of the arithmetic (the sums below add in memory order)
+            if self._gate_all:  # every output gated: the gather alone (same layout)
+                gate = gate_rule[:, :, self._gate]
+            else:
+                g = np.where(self._gate >= 0, self._gate, 0)
+                gate = np.where(self._gate >= 0, gate_rule[:, :, g], 1.0)
+            if self.gate_floor != 0.0:  # 0 + 1 x is x for memberships (never -0.0)
+                gate = self.gate_floor + (1.0 - self.gate_floor) * gate
             weight = weight * gate
         total = weight.sum(axis=1)  # (B, n_out)
         ok = total > 1e-12
@@ -170,8 +216,8 @@ class ActionSelectionNetwork:
         out = np.where(ok, out, self.fallback)
 
         def grad() -> np.ndarray:
-            gc = np.einsum("bro,rol->bol", weight, self._onehot) / safe[..., None]
-            gs = np.einsum("bro,rol->bol", weight * (0.5 * one_minus), self._onehot)
+            gc = self._label_sums(weight) / safe[..., None]
+            gs = self._label_sums(weight * (0.5 * one_minus))
             gs = gs / safe[..., None]
             return np.where(ok[..., None, None], np.stack([gc, -gs, gs], axis=-1), 0.0)
 
@@ -181,3 +227,16 @@ class ActionSelectionNetwork:
         """Add delta (B, n_out, L, 3) to the consequent parameters; spreads stay >= min."""
         self.params = self.params + delta
         self.params[..., 1:] = np.maximum(self.params[..., 1:], min_spread)
+
+
+def _label_rule_table(cons: np.ndarray, n_labels: int) -> np.ndarray:
+    """(n_out, L, S) rule indices with consequent label l for output o, in rule order,
+    padded with R (a row of zeros in :meth:`ActionSelectionNetwork._label_sums`)."""
+    n_rules, n_out = cons.shape
+    lists = [[np.flatnonzero(cons[:, o] == lab) for lab in range(n_labels)] for o in range(n_out)]
+    width = max(1, max(len(x) for row in lists for x in row))
+    table = np.full((n_out, n_labels, width), n_rules, dtype=np.int64)
+    for o, row in enumerate(lists):
+        for lab, rules in enumerate(row):
+            table[o, lab, : len(rules)] = rules
+    return table

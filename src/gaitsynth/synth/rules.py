@@ -29,6 +29,7 @@ cycle for the configured robot.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
 
@@ -245,6 +246,37 @@ def build_rule_base(
     )
 
 
+@functools.lru_cache(maxsize=64)
+def _label_arrays(
+    labels: tuple[PositionLabel, ...],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The labels' centres, spreads and swing flags (L,) each, checked once per label set."""
+    c = np.array([lab.c for lab in labels], dtype=float)
+    sl = np.array([lab.s_left for lab in labels], dtype=float)
+    sr = np.array([lab.s_right for lab in labels], dtype=float)
+    swing_label = np.array([lab.phase == 1 for lab in labels])
+    triangular(np.zeros(1), c, sl, sr)  # ValueError on spreads <= 0, as every call would
+    return c, sl, sr, swing_label
+
+
+def leg_memberships_both(
+    labels: tuple[PositionLabel, ...],
+    tip_x: np.ndarray,
+    mode: np.ndarray,
+    disabled: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
+    labels' triangles (the same arithmetic as ``triangular``)."""
+    c, sl, sr, swing_label = _label_arrays(tuple(labels))
+    d = np.asarray(tip_x, dtype=float)[..., None] - c
+    mu = np.clip(np.where(d < 0, 1.0 + d / sl, 1.0 - d / sr), 0.0, 1.0)  # (B, n, L)
+    in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
+    in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
+    match = np.where(swing_label, in_swing, in_stance)
+    off = disabled[..., None]
+    return np.where(off, 1.0, np.where(match, mu, 0.0)), np.where(off, 1.0, mu)
+
+
 def leg_memberships(
     labels: tuple[PositionLabel, ...],
     tip_x: np.ndarray,
@@ -261,17 +293,8 @@ def leg_memberships(
     the next phase.  A leg out of the gait matches every label fully: it does not
     constrain the rules.
     """
-    c = np.array([lab.c for lab in labels])
-    sl = np.array([lab.s_left for lab in labels])
-    sr = np.array([lab.s_right for lab in labels])
-    swing_label = np.array([lab.phase == 1 for lab in labels])
-    mu = triangular(tip_x[..., None], c, sl, sr)  # (B, n, L)
-    in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
-    in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
-    match = np.where(swing_label, in_swing, in_stance)
-    if phase_gated:
-        mu = np.where(match, mu, 0.0)
-    return np.where(disabled[..., None], 1.0, mu)
+    gated, free = leg_memberships_both(labels, tip_x, mode, disabled)
+    return gated if phase_gated else free
 
 
 def rule_table(grb: GaitRuleBase, robot: RobotConfig | None = None) -> str:

@@ -30,7 +30,7 @@ from gaitsynth.synth.rules import (
     GaitRuleBase,
     build_rule_base,
     check_tripod_strokes,
-    leg_memberships,
+    leg_memberships_both,
 )
 
 
@@ -224,10 +224,7 @@ class GaitSynthesizer:
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = self.stroke_x(state.tip[..., 0])
-        mu = leg_memberships(self.rule_base.labels, x, state.mode, state.disabled)
-        mu_pos = leg_memberships(
-            self.rule_base.labels, x, state.mode, state.disabled, phase_gated=False
-        )
+        mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
         x_eval = evaluation_inputs(state, robot)
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
