@@ -103,7 +103,17 @@ def test_the_legs_mean_tip_x_never_falls_on_flat_ground(seed, lift_bias):
     _, states = _rollout(seed, None, (), lift_bias)
     sums = np.array([s.tip[..., 0].sum(axis=1) for s in states])  # (T + 1, B)
     assert np.all(np.diff(sums, axis=0) >= -1e-12)
-    assert np.any(np.diff(sums, axis=0) > 1e-6)  # and it does rise: Cm stops the body
+
+
+def test_the_legs_mean_tip_x_rises_where_cm_stops_the_body():
+    """The property above is not empty: on a walking controller the sum does rise (Cm
+    stops the body while swing tips advance). Not under every random controller: one that
+    asks nearly every leg to lift (lift_bias 0.89, seed 90) never passes the lift check,
+    and no tip moves at all in 250 steps."""
+    for lift_bias, rises in ((0.5, True), (0.890625, False)):
+        _, states = _rollout(90, None, (), lift_bias)
+        sums = np.array([s.tip[..., 0].sum(axis=1) for s in states])
+        assert np.any(np.diff(sums, axis=0) > 1e-6) == rises
 
 
 def test_same_inputs_same_states_bit_for_bit():

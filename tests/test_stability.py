@@ -118,3 +118,29 @@ def test_the_lift_check_refuses_a_margin_of_zero():
     feet = np.array([[[1.0, 0.0], [-1.0, 1.0], [-1.0, -1.0]]])
     with pytest.raises(ValueError, match="margin > 0"):
         margin_exceeds(feet, np.ones((1, 3), bool), 0.0)
+
+
+def test_hull_edges_skip_only_the_pairs_own_feet():
+    """``_hull_edges`` tests each ordered pair's line against the other feet only: the
+    pair's own feet give a cross product of exactly 0 (never outside), so the edges equal
+    those of the test over every foot, also with repeated and collinear feet."""
+    from gaitsynth.robot.stability import _hull_edges, _pairs
+
+    rng = np.random.default_rng(4)
+    p = rng.uniform(-0.5, 0.5, (400, 6, 2))
+    p[:50, 3] = p[:50, 1]  # a repeated foot
+    p[50:100, :, 1] = 0.2 * p[50:100, :, 0] + 0.1  # all six on one line
+    p[100:150] = np.round(p[100:150], 1)  # a coarse grid: many collinear triples
+    support = rng.random((400, 6)) < 0.7
+    *_, edge, _, _ = _hull_edges(p, support)
+    i, j = _pairs(6)
+    px, py = p[..., 0], p[..., 1]
+    dx, dy = px[:, j] - px[:, i], py[:, j] - py[:, i]
+    length = np.hypot(dx, dy)
+    cross = dx[..., None] * (py[:, None, :] - py[:, i, None]) - dy[..., None] * (
+        px[:, None, :] - px[:, i, None]
+    )
+    ok = (cross >= -1e-9 * np.maximum(length, 1e-12)[..., None]) | ~support[:, None, :]
+    full = support[:, i] & support[:, j] & (length > 1e-12) & ok.all(axis=2)
+    assert np.array_equal(edge, full)
+    assert edge[:50].any() and edge[150:].any()  # the data has edges to compare

@@ -43,6 +43,14 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
     return i, j
 
 
+@lru_cache(maxsize=16)
+def _others(n: int) -> np.ndarray:
+    """(P, n - 2): for each ordered pair of ``_pairs(n)``, the other feet, in order."""
+    i, j = _pairs(n)
+    return np.array([[f for f in range(n) if f not in (a, b)] for a, b in zip(i, j, strict=True)],
+                    dtype=np.int64).reshape(len(i), max(n - 2, 0))  # fmt: skip
+
+
 def _hull_edges(
     p: np.ndarray, support: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -53,15 +61,16 @@ def _hull_edges(
     as on (..., 2) arrays, faster)."""
     n = p.shape[1]
     i, j = _pairs(n)
+    k = _others(n)  # (P, n - 2): feet i and j lie on their own line (cross exactly 0)
     px, py = p[..., 0], p[..., 1]  # (B, n)
     pix, piy = px[:, i], py[:, i]  # (B, P)
     dx, dy = px[:, j] - pix, py[:, j] - piy
     length = np.hypot(dx, dy)
-    relx = px[:, None, :] - pix[:, :, None]  # (B, P, n)
-    rely = py[:, None, :] - piy[:, :, None]
-    cross = dx[..., None] * rely - dy[..., None] * relx  # (B, P, n)
+    relx = px[:, k] - pix[:, :, None]  # (B, P, n - 2)
+    rely = py[:, k] - piy[:, :, None]
+    cross = dx[..., None] * rely - dy[..., None] * relx  # (B, P, n - 2)
     tol = 1e-9 * np.maximum(length, _EPS)[..., None]
-    left_ok = (cross >= -tol) | ~support[:, None, :]
+    left_ok = (cross >= -tol) | ~support[:, k]
     edge = support[:, i] & support[:, j] & (length > _EPS) & left_ok.all(axis=2)
     safe_len = np.where(length > _EPS, length, 1.0)
     # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
