@@ -57,21 +57,24 @@ def _hull_edges(
     """The ordered foot pairs' start points (pix, piy) and vectors (dx, dy) (B, P) each,
     which of them are hull edges (B, P), their safe lengths, and the CoG's signed
     distance s (B, P) from each pair's line (> 0 on its left); ``p``: feet relative to
-    the CoG (B, n, 2). x and y are kept apart (contiguous arrays: the same arithmetic
-    as on (..., 2) arrays, faster)."""
+    the CoG (B, n, 2). Lengths, and what follows from them, are worked out for pairs of
+    supporting feet only (elsewhere 0, safe length 1): nothing reads them off an edge.
+    x and y are kept apart (contiguous arrays: the same arithmetic as on (..., 2)
+    arrays, faster)."""
     n = p.shape[1]
     i, j = _pairs(n)
     k = _others(n)  # (P, n - 2): feet i and j lie on their own line (cross exactly 0)
     px, py = p[..., 0], p[..., 1]  # (B, n)
     pix, piy = px[:, i], py[:, i]  # (B, P)
     dx, dy = px[:, j] - pix, py[:, j] - piy
-    length = np.hypot(dx, dy)
+    pair = support[:, i] & support[:, j]  # only these can be edges: every use is masked
+    length = np.hypot(dx, dy, out=np.zeros_like(dx), where=pair)  # (hypot is slow)
     relx = px[:, k] - pix[:, :, None]  # (B, P, n - 2)
     rely = py[:, k] - piy[:, :, None]
     cross = dx[..., None] * rely - dy[..., None] * relx  # (B, P, n - 2)
     tol = 1e-9 * np.maximum(length, _EPS)[..., None]
     left_ok = (cross >= -tol) | ~support[:, k]
-    edge = support[:, i] & support[:, j] & (length > _EPS) & left_ok.all(axis=2)
+    edge = pair & (length > _EPS) & left_ok.all(axis=2)
     safe_len = np.where(length > _EPS, length, 1.0)
     # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
     s = (dx * (-piy) - dy * (-pix)) / safe_len
@@ -98,7 +101,7 @@ def support_geometry(
     inside = (n_feet >= 3) & edge.any(axis=1) & (s_min > 0)
     # outside: minus the distance to the nearest hull segment
     t = np.clip(-(pix * dx + piy * dy) / safe_len**2, 0.0, 1.0)
-    dist = np.where(edge, np.hypot(pix + t * dx, piy + t * dy), big).min(axis=1)
+    dist = np.hypot(pix + t * dx, piy + t * dy, out=np.full_like(t, big), where=edge).min(axis=1)
     sm = np.where(inside, s_min, -dist)
     sm = np.where(n_feet >= 3, sm, -np.inf)
     # along-axis margins: outward normal n = (dy, -dx)/|d|; exit distance s / n_x
