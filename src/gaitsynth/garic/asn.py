@@ -170,6 +170,7 @@ class ActionSelectionNetwork:
         sl = p[:, self._o_idx[None, :], self._cons, 1]
         sr = p[:, self._o_idx[None, :], self._cons, 2]
         half = 0.5 * (sr - sl)
+        c.flags.writeable = half.flags.writeable = False  # reused while the bits stand
         self._cached = (p.copy(), c, half)
         return c, half
 

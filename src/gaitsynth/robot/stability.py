@@ -47,8 +47,10 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
 def _others(n: int) -> np.ndarray:
     """(P, n - 2): for each ordered pair of ``_pairs(n)``, the other feet, in order."""
     i, j = _pairs(n)
-    return np.array([[f for f in range(n) if f not in (a, b)] for a, b in zip(i, j, strict=True)],
-                    dtype=np.int64).reshape(len(i), max(n - 2, 0))  # fmt: skip
+    k = np.array([[f for f in range(n) if f not in (a, b)] for a, b in zip(i, j, strict=True)],
+                 dtype=np.int64).reshape(len(i), max(n - 2, 0))  # fmt: skip
+    k.flags.writeable = False  # shared by every call
+    return k
 
 
 def _hull_edges(

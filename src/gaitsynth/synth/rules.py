@@ -256,6 +256,8 @@ def _label_arrays(
     sr = np.array([lab.s_right for lab in labels], dtype=float)
     swing_label = np.array([lab.phase == 1 for lab in labels])
     triangular(np.zeros(1), c, sl, sr)  # ValueError on spreads <= 0, as every call would
+    for a in (c, sl, sr, swing_label):
+        a.flags.writeable = False  # shared by every call with these labels
     return c, sl, sr, swing_label
 
 
