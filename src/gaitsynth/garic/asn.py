@@ -200,9 +200,9 @@ class ActionSelectionNetwork:
         inv = c + half * one_minus  # (B, R, n_out): eq. 2.10, c + 0.5 (sR - sL)(1 - w)
         weight = np.broadcast_to(w[..., None], inv.shape)  # (B, R, n_out)
         if self._gate is not None:
-            # as written since the first version: the layouts these gathers give are part
-            # of the arithmetic (the sums below add in memory order)
-            if self._gate_all:  # every output gated: the gather alone (same layout)
+            # the layout of the gathered gate is part of the arithmetic (the sums below
+            # add in memory order): keep the gather, drop only what adds nothing
+            if self._gate_all:  # every output gated: no defaults to fill in
                 gate = gate_rule[:, :, self._gate]
             else:
                 g = np.where(self._gate >= 0, self._gate, 0)

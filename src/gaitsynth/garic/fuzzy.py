@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 
-def _check_spreads(s_left: np.ndarray, s_right: np.ndarray) -> None:
+def check_spreads(s_left: np.ndarray, s_right: np.ndarray) -> None:
+    """ValueError unless every triangular membership spread is > 0."""
     if np.any(np.asarray(s_left) <= 0) or np.any(np.asarray(s_right) <= 0):
         raise ValueError("triangular membership spreads must be > 0")
 
@@ -22,7 +23,14 @@ def triangular(x: np.ndarray, c: np.ndarray, s_left: np.ndarray, s_right: np.nda
     c = np.asarray(c, dtype=float)
     s_left = np.asarray(s_left, dtype=float)
     s_right = np.asarray(s_right, dtype=float)
-    _check_spreads(s_left, s_right)
+    check_spreads(s_left, s_right)
+    return triangular_unchecked(x, c, s_left, s_right)
+
+
+def triangular_unchecked(
+    x: np.ndarray, c: np.ndarray, s_left: np.ndarray, s_right: np.ndarray
+) -> np.ndarray:
+    """``triangular`` on float arrays whose spreads the caller checked (``check_spreads``)."""
     d = x - c
     mu = np.where(d < 0, 1.0 + d / s_left, 1.0 - d / s_right)
     return np.clip(mu, 0.0, 1.0)

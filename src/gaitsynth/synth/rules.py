@@ -38,7 +38,7 @@ import numpy as np
 from gaitsynth.errors import ConfigError
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.asn import RuleBase
-from gaitsynth.garic.fuzzy import triangular
+from gaitsynth.garic.fuzzy import check_spreads, triangular_unchecked
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.stability import support_geometry
 
@@ -255,7 +255,7 @@ def _label_arrays(
     sl = np.array([lab.s_left for lab in labels], dtype=float)
     sr = np.array([lab.s_right for lab in labels], dtype=float)
     swing_label = np.array([lab.phase == 1 for lab in labels])
-    triangular(np.zeros(1), c, sl, sr)  # ValueError on spreads <= 0, as every call would
+    check_spreads(sl, sr)
     for a in (c, sl, sr, swing_label):
         a.flags.writeable = False  # shared by every call with these labels
     return c, sl, sr, swing_label
@@ -268,10 +268,9 @@ def leg_memberships_both(
     disabled: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
-    labels' triangles (the same arithmetic as ``triangular``)."""
+    labels' triangles."""
     c, sl, sr, swing_label = _label_arrays(tuple(labels))
-    d = np.asarray(tip_x, dtype=float)[..., None] - c
-    mu = np.clip(np.where(d < 0, 1.0 + d / sl, 1.0 - d / sr), 0.0, 1.0)  # (B, n, L)
+    mu = triangular_unchecked(np.asarray(tip_x, dtype=float)[..., None], c, sl, sr)  # (B, n, L)
     in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
     in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
     match = np.where(swing_label, in_swing, in_stance)
