@@ -321,6 +321,44 @@ def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
         learners.trained("x", 2, setting)
 
 
+def test_the_improved_learner_searches_settings_of_other_thresholds_in_one_batch(monkeypatch):
+    """Settings that differ only in their thresholds and exploration scale search in one
+    batch per half (two tasks of two settings, where a setting of another reward makes
+    two of its own), each robot on its own setting's thresholds: its labels, reserve and
+    stroke are, bit for bit, what its setting's search alone gives."""
+    import numpy as np
+
+    from gaitsynth.experiments import learners, learning
+    from gaitsynth.synth.search_training import improve
+
+    _tiny_search(monkeypatch, learning)
+    monkeypatch.setattr(learners, "_LEARNT", {})
+    a = learners.Setting(alpha=0.5, t21=0.5, t_21=-0.5)
+    b = learners.Setting(t21=0.1, t_21=-0.5)
+    c = learners.Setting(reward="margin")
+    sizes = []
+    serial = learners.run_tasks
+
+    def spy(fn, tasks, finish, **_):
+        sizes.extend(len(t[0]) for t in tasks)
+        serial(fn, tasks, finish)
+
+    monkeypatch.setattr(learners, "run_tasks", spy)
+    learners.prepare(3, [a, b, c])
+    assert sorted(sizes) == [1, 1, 2, 2]
+    got = {}
+    for s in (a, b, c):
+        alone = learners.synthesizers("improved", 3, s)
+        improve(alone, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
+                grid=learning.RESERVE[0], starts=learning.RESERVE[1],
+                strokes=learning.STROKES[0], stroke_starts=learning.STROKES[1])  # fmt: skip
+        got[s] = learners._LEARNT[learners._key(alone)]
+        for x, y in zip(got[s], (alone.garic.asn.params, alone.travel_reserve, alone.stroke)):
+            assert np.array_equal(x.view(np.int64), y.view(np.int64))
+    # the same seeds on other thresholds learn otherwise: each robot kept its own
+    assert not all(np.array_equal(x, y) for x, y in zip(got[a], got[b]))
+
+
 def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
     for cmd in (["demo"], ["experiment", "fig5_1"]):
         assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2

@@ -233,6 +233,35 @@ def test_asn_label_sums_equal_einsum_bit_for_bit(batch):
         assert np.array_equal(_bits(asn._label_sums(x)), _bits(ref))
 
 
+@pytest.mark.parametrize("batch", [1, 2, 17, 64])
+def test_asn_rule_strengths_by_label_equal_the_softmin_bit_for_bit(batch):
+    """The forward pass takes each label's exponential once where a rule's smallest
+    membership is 0: the same bits and layout as ``softmin_unchecked`` over the rules'
+    gathered memberships, with rules whose memberships are all positive (taken per
+    rule), zeros of either sign, and the gait rule base's tables."""
+    from gaitsynth.garic.fuzzy import softmin_unchecked
+    from gaitsynth.robot.config import RobotConfig
+    from gaitsynth.synth.rules import build_rule_base
+
+    rules = build_rule_base(RobotConfig()).rules
+    asn = ActionSelectionNetwork(rules, batch=batch, k=10.0)
+    rng = np.random.default_rng(batch)
+    n_labels = int(np.max(rules.antecedents)) + 1
+    shape = (batch, rules.n_inputs, n_labels)
+    for zeros in (0.0, 0.3, 0.7):
+        mu = rng.random(shape)
+        mu[rng.random(shape) < zeros] = rng.choice([0.0, -0.0])
+        mu[rng.random(shape) < 0.1] = 1.0
+        per_rule = asn._per_rule(mu)
+        if zeros == 0.0:
+            assert np.all(per_rule.min(axis=-1) > 0)  # every rule taken per rule
+        ref = softmin_unchecked(per_rule, asn.k)
+        got = asn._softmin_by_label(per_rule, mu)
+        assert np.array_equal(_bits(asn.firing(mu)), _bits(ref))
+        assert np.array_equal(_bits(got), _bits(ref))
+        assert got.strides == ref.strides
+
+
 def test_asn_sees_parameters_written_in_place():
     """The forward pass reuses its gathered consequents only while the parameters' bits
     are unchanged: a learner that writes ``params[:]`` gets its new labels' outputs."""

@@ -88,48 +88,84 @@ def _key(synth: GaitSynthesizer) -> tuple:
     )
 
 
-def _search_task(config_json: str, seeds: tuple[int, ...], search_json: str,
+def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: str,
                  rollout: tuple[int, int], reserve: tuple[tuple[float, ...], int],
                  strokes: tuple[tuple[float, ...], int],
-                 ) -> Learnt:  # fmt: skip
+                 ) -> list[Learnt]:  # fmt: skip
     """The learnt labels (B, legs, 3, 3), travel reserves (B,) and gait strokes (B,) of
-    one half of a group (a task of ``prepare``)."""
-    synth = GaitSynthesizer(
-        RobotConfig(), SynthesizerConfig.model_validate_json(config_json), list(seeds)
-    )
+    each part (config, seeds) of a task of ``prepare``, the parts searched in one batch:
+    their configs differ in the thresholds, which each robot keeps, and in the
+    exploration scale, which no rollout of the search uses (exploration is off)."""
+    configs = [SynthesizerConfig.model_validate_json(c) for c, _ in parts]
+    seeds = [s for _, part in parts for s in part]
+    synth = GaitSynthesizer(RobotConfig(), configs[0], seeds)
+    sizes = [len(part) for _, part in parts]
+    synth.swing_threshold = np.repeat([c.swing_threshold for c in configs], sizes).astype(float)
+    synth.stance_threshold = np.repeat([c.stance_threshold for c in configs], sizes).astype(float)
     cfg = SearchConfig.model_validate_json(search_json)
     improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1],
             strokes=strokes[0], stroke_starts=strokes[1])  # fmt: skip
-    return synth.garic.asn.params.copy(), synth.travel_reserve.copy(), synth.stroke.copy()
+    ends = np.cumsum([0, *sizes])
+    learnt = (synth.garic.asn.params, synth.travel_reserve, synth.stroke)
+    return [
+        (learnt[0][i:j].copy(), learnt[1][i:j].copy(), learnt[2][i:j].copy())
+        for i, j in zip(ends[:-1], ends[1:], strict=True)
+    ]
+
+
+def _batch_key(config: SynthesizerConfig) -> str:
+    """What robots searched in one batch must share: the config but for the thresholds
+    (per robot, ``GaitSynthesizer.swing_threshold``) and the exploration scale."""
+    garic = config.garic.model_copy(update={"alpha": 0.0})
+    return config.model_copy(
+        update={"swing_threshold": 0.0, "stance_threshold": 0.0, "garic": garic}
+    ).model_dump_json()
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
     """Run the improved learner's searches for ``settings`` that this process has not
-    run yet: every search's seeds in two halves, the halves on ``workers`` processes.
-    A robot's search depends on its own seed only, so the halves give what one batch
-    would, up to the rounding of batched arithmetic."""
+    run yet. Settings that differ only in their thresholds and exploration scale search
+    in one batch (a batch of many robots runs faster per robot); with ``workers`` > 1
+    every search's seeds are split in halves, the halves on ``workers`` processes. A
+    robot's search depends on its own seed and setting only, and batched arithmetic
+    gives a robot the same bits in any batch of two or more (the searches' batches
+    are), so the figures are the same either way."""
     todo: dict[tuple, GaitSynthesizer] = {}
     for s in settings:
         synth = synthesizers("improved", seeds, s)
         if _key(synth) not in _LEARNT:
             todo.setdefault(_key(synth), synth)
-    parts: dict[tuple, dict[int, Learnt]] = {k: {} for k in todo}
-    owner: dict[tuple, tuple[tuple, int]] = {}  # task -> (its group's key, which half)
+    groups: dict[str, list[tuple]] = {}
     for k, synth in todo.items():
-        half = (len(synth.seeds) + 1) // 2
-        for i, part in enumerate((synth.seeds[:half], synth.seeds[half:])):
-            if part:
-                owner[(k[0], tuple(part), *k[2:])] = (k, i)
+        groups.setdefault(_batch_key(synth.config), []).append(k)
+    split = workers > 1
+    tasks: list[tuple] = []
+    owner: dict[tuple, tuple[tuple, int]] = {}  # (config, seeds) -> (its key, which half)
+    for keys in groups.values():
+        for h in (0, 1) if split else (0,):
+            parts = []
+            for k in keys:
+                ss = todo[k].seeds
+                half = (len(ss) + 1) // 2
+                part = tuple((ss[:half], ss[half:])[h] if split else ss)
+                if part:
+                    parts.append((k[0], part))
+                    owner[(k[0], part)] = (k, h)
+            if parts:
+                tasks.append((tuple(parts), *keys[0][2:]))
+    got: dict[tuple, dict[int, Learnt]] = {k: {} for k in todo}
 
-    def finish(task: tuple, learnt: Learnt) -> None:
-        k, i = owner[task]
-        parts[k][i] = learnt
+    def finish(task: tuple, learnt: list[Learnt]) -> None:
+        for part, one in zip(task[0], learnt, strict=True):
+            k, h = owner[part]
+            got[k][h] = one
 
-    executor = "processes" if workers > 1 and len(owner) > 1 else "serial"
-    run_tasks(_search_task, list(owner), finish, executor=executor, workers=workers)
-    for k, got in parts.items():
-        halves = zip(*(got[i] for i in sorted(got)), strict=True)
-        labels, reserves, strokes = (np.concatenate(h) for h in halves)
+    executor = "processes" if workers > 1 and len(tasks) > 1 else "serial"
+    run_tasks(_search_task, tasks, finish, executor=executor, workers=workers)
+    for k, halves in got.items():
+        labels, reserves, strokes = (
+            np.concatenate(a) for a in zip(*(halves[h] for h in sorted(halves)), strict=True)
+        )
         _LEARNT[k] = (labels, reserves, strokes)
 
 

@@ -19,6 +19,8 @@ from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
 
 #: below this batch ``np.einsum`` sums the gradient's labels faster than the gather
 _GATHER_FROM = 16
+#: from this batch the rule strengths take each label's exponential once (faster there)
+_BY_LABEL_FROM = 16
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,7 @@ class ActionSelectionNetwork:
         self._ant = np.where(ant < 0, 0, ant)
         self._care = ant >= 0
         self._care_all = bool(self._care.all())  # no don't-cares: softmin needs no mask
+        self._inputs = np.arange(rules.n_inputs)[None, :]
         cons = np.asarray(rules.consequents)
         self._onehot = np.zeros((rules.n_rules, rules.n_outputs, rules.n_consequent_labels))
         r_idx, o_idx = np.indices(cons.shape)
@@ -141,20 +144,38 @@ class ActionSelectionNetwork:
         b, n_in, _ = mu.shape
         if n_in != self.rules.n_inputs:
             raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {n_in}")
-        inputs = np.arange(n_in)[None, :]
-        per_rule = mu[:, inputs, self._ant]  # (B, R, n_in)
+        per_rule = mu[:, self._inputs, self._ant]  # (B, R, n_in)
         if self._care_all:
             return per_rule
         return np.where(self._care[None], per_rule, 1.0)  # don't-care: 1 (ignored by softmin)
 
-    def _softmin(self, per_rule: np.ndarray) -> np.ndarray:
-        if self._care_all:  # the masked form's arithmetic with every entry taking part
-            return softmin_unchecked(per_rule, self.k)
-        return softmin_masked(per_rule, self.k, self._care[None])  # RuleBase checked the mask
+    def _softmin(self, per_rule: np.ndarray, mu: np.ndarray | None = None) -> np.ndarray:
+        """Rule strengths from ``per_rule`` (B, R, n_in); given the memberships ``mu``
+        that ``per_rule`` was gathered from, by ``_softmin_by_label`` from B = 16."""
+        if not self._care_all:
+            return softmin_masked(per_rule, self.k, self._care[None])  # RuleBase checked it
+        if mu is None or per_rule.shape[0] < _BY_LABEL_FROM:  # the masked form's arithmetic
+            return softmin_unchecked(per_rule, self.k)  # with every entry taking part
+        return self._softmin_by_label(per_rule, mu)
+
+    def _softmin_by_label(self, per_rule: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        """``softmin_unchecked(per_rule, k)`` bit for bit, with each label's exponential
+        taken once: a rule whose smallest membership is 0 (most rules, the labels being
+        triangles of compact support) has e_i = exp(-k (mu_i - 0)) = exp(-k mu_i), the
+        exponential of its label's membership; only the other rules' are taken per rule.
+        ``e`` is gathered as ``per_rule`` is, so it is laid out alike and the sums below
+        add in the same order."""
+        k = self.k
+        lo = per_rule.min(axis=-1, keepdims=True)
+        e = np.exp(-k * mu)[:, self._inputs, self._ant]
+        b, r = np.nonzero(lo[..., 0] != 0.0)
+        if b.size:
+            e[b, r] = np.exp(-k * (per_rule[b, r] - lo[b, r]))
+        return (per_rule * e).sum(axis=-1) / e.sum(axis=-1)
 
     def firing(self, mu: np.ndarray) -> np.ndarray:
         """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
-        return self._softmin(self._per_rule(mu))
+        return self._softmin(self._per_rule(mu), np.asarray(mu, dtype=float))
 
     def _consequents(self) -> tuple[np.ndarray, np.ndarray]:
         """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
@@ -194,7 +215,7 @@ class ActionSelectionNetwork:
         (default ``mu``)."""
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
-        w = self._softmin(per_rule)  # (B, R)
+        w = self._softmin(per_rule, np.asarray(mu, dtype=float))  # (B, R)
         c, half = self._consequents()  # (B, R, n_out)
         one_minus = (1.0 - w)[..., None]
         inv = c + half * one_minus  # (B, R, n_out): eq. 2.10, c + 0.5 (sR - sL)(1 - w)

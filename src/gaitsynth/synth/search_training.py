@@ -117,12 +117,9 @@ def search_train(
 
     def score(cand: np.ndarray, g: int) -> np.ndarray:
         starts = [rollout_seed(s, g, k) for s in seeds for k in (*range(p), *range(p))]
-        roll = GaitSynthesizer(synth.robot, synth.config, starts, synth.rule_base)
+        # every candidate keeps its robot's per-robot settings (stroke, reserve, ...)
+        roll = synth.robots(np.repeat(np.arange(len(seeds)), 2 * p), starts)
         roll.garic.asn.params[:] = consequents(cand.reshape(len(starts), -1))[:, None]
-        # every candidate keeps its robot's gait stroke and travel reserve
-        roll.stroke = np.repeat(synth.stroke, 2 * p)
-        roll.travel_reserve = np.repeat(synth.travel_reserve, 2 * p)
-        roll.learn, roll.explore = False, False
         return rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), 2 * p)
 
     def note(g: int, f: np.ndarray) -> None:
@@ -152,16 +149,11 @@ def _grid_search(
     more fresh starts (else ``default``); the robots' other settings as they are.
     Returns the grid's scores (B, len(grid))."""
     seeds = synth.seeds
-    kept = {"travel_reserve": synth.travel_reserve, "stroke": synth.stroke}
 
     def score(rows: np.ndarray, values: np.ndarray, ids: list[int]) -> np.ndarray:
         # rollouts of robots ``rows`` (one per id, in order) with ``attr`` = ``values``
-        roll = GaitSynthesizer(synth.robot, synth.config, ids, synth.rule_base)
-        roll.garic.asn.params[:] = synth.garic.asn.params[rows]
-        for name, v in kept.items():
-            setattr(roll, name, v[rows].copy())
+        roll = synth.robots(rows, ids)
         setattr(roll, attr, values)
-        roll.learn, roll.explore = False, False
         return rollout_reward(roll, sim, steps, warmup)
 
     b, k = len(seeds), starts

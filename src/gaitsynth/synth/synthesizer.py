@@ -91,8 +91,11 @@ def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     return np.concatenate([x, np.ones((state.batch, 1))], axis=1)
 
 
-def modes_from_share(mode: np.ndarray, share: np.ndarray, t21: float, t_21: float) -> np.ndarray:
-    """Operation modes wished for by task shares M (section 3.2.2, typos corrected)."""
+def modes_from_share(
+    mode: np.ndarray, share: np.ndarray, t21: float | np.ndarray, t_21: float | np.ndarray
+) -> np.ndarray:
+    """Operation modes wished for by task shares M (section 3.2.2, typos corrected);
+    thresholds scalars or broadcasting against ``share`` (per robot: (B, 1))."""
     stance = (mode == -2) | (mode == -1)  # np.isin costs 100x more here
     swing = (mode == 1) | (mode == 2)
     out = np.where(stance, np.where(share < t_21, -2, -1), mode)
@@ -139,7 +142,29 @@ class GaitSynthesizer:
         #: their positions on that stroke; Sd is the thesis's; learnt by the improved
         #: learner (``search_training.stroke_search``)
         self.stroke = np.full(len(self.seeds), robot.stroke)
+        #: (B,) T(2,1) and T(-2,-1) of each robot (section 3.2.2): the config's for every
+        #: robot, unless a caller batches robots of several settings in one synthesizer
+        #: (``gaitsynth.experiments.learners.prepare``)
+        self.swing_threshold = np.full(len(self.seeds), config.swing_threshold)
+        self.stance_threshold = np.full(len(self.seeds), config.stance_threshold)
         self.last: dict[str, np.ndarray] = {}
+
+    #: the per-robot settings (B,) that ``copies`` and ``robots`` carry
+    PER_ROBOT = ("travel_reserve", "stroke", "swing_threshold", "stance_threshold")
+
+    def robots(self, rows: np.ndarray, seeds: list[int]) -> GaitSynthesizer:
+        """A synthesizer of robots ``rows`` of this one (repeats allowed), seeded by
+        ``seeds`` (one per row): their learnt labels and per-robot settings, learning and
+        exploration off (the rollouts of ``gaitsynth.synth.search_training``)."""
+        rows = np.asarray(rows, dtype=np.int64)
+        if len(seeds) != rows.size:
+            raise ValueError(f"{rows.size} rows need as many seeds, got {len(seeds)}")
+        out = GaitSynthesizer(self.robot, self.config, seeds, self.rule_base)
+        out.garic.asn.params[:] = self.garic.asn.params[rows]
+        for name in self.PER_ROBOT:
+            setattr(out, name, getattr(self, name)[rows].copy())
+        out.learn, out.explore = False, False
+        return out
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
         """Random tip positions in [PEP, AEP], each robot from its own seed (thesis 5.1),
@@ -172,8 +197,8 @@ class GaitSynthesizer:
         out.garic.load_state_dict(
             {name: np.repeat(v, k, axis=0) for name, v in self.garic.state_dict().items()}
         )
-        out.travel_reserve = np.repeat(self.travel_reserve, k)
-        out.stroke = np.repeat(self.stroke, k)
+        for name in self.PER_ROBOT:
+            setattr(out, name, np.repeat(getattr(self, name), k))
         r = self.robot
         for i, g in enumerate(out._start_rngs):
             g.bit_generator.state = self._start_rngs[i // k].bit_generator.state
@@ -201,7 +226,8 @@ class GaitSynthesizer:
         lift order of ``SynthesizerConfig.lift``); ``aep``: where each robot's swings end
         (m, scalar or (B, 1); default: from its gait stroke)."""
         cfg = self.config
-        wish = modes_from_share(state.mode, share, cfg.swing_threshold, cfg.stance_threshold)
+        t21, t_21 = self.swing_threshold[:, None], self.stance_threshold[:, None]
+        wish = modes_from_share(state.mode, share, t21, t_21)
         if cfg.lift == "joint":
             return wish
         feet = self._foot_offset[None] + state.tip[..., :2]
