@@ -321,10 +321,10 @@ def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
         learners.trained("x", 2, setting)
 
 
-def test_the_improved_learner_searches_settings_of_other_thresholds_in_one_batch(monkeypatch):
-    """Settings that differ only in their thresholds and exploration scale search in one
-    batch per half (two tasks of two settings, where a setting of another reward makes
-    two of its own), each robot on its own setting's thresholds: its labels, reserve and
+def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(monkeypatch):
+    """Settings that differ only in their reward, thresholds and exploration scale
+    search in one batch per half (two tasks of three settings, where one of another lift
+    margin makes two of its own), each robot on its own setting: its labels, reserve and
     stroke are, bit for bit, what its setting's search alone gives."""
     import numpy as np
 
@@ -336,6 +336,7 @@ def test_the_improved_learner_searches_settings_of_other_thresholds_in_one_batch
     a = learners.Setting(alpha=0.5, t21=0.5, t_21=-0.5)
     b = learners.Setting(t21=0.1, t_21=-0.5)
     c = learners.Setting(reward="margin")
+    d = learners.Setting(lift_margin=0.02)
     sizes = []
     serial = learners.run_tasks
 
@@ -344,19 +345,22 @@ def test_the_improved_learner_searches_settings_of_other_thresholds_in_one_batch
         serial(fn, tasks, finish)
 
     monkeypatch.setattr(learners, "run_tasks", spy)
-    learners.prepare(3, [a, b, c])
-    assert sorted(sizes) == [1, 1, 2, 2]
+    learners.prepare(3, [a, b, c, d])
+    assert sorted(sizes) == [1, 1, 3, 3]
     got = {}
-    for s in (a, b, c):
+    for s in (a, b, c, d):
         alone = learners.synthesizers("improved", 3, s)
         improve(alone, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
                 grid=learning.RESERVE[0], starts=learning.RESERVE[1],
                 strokes=learning.STROKES[0], stroke_starts=learning.STROKES[1])  # fmt: skip
         got[s] = learners._LEARNT[learners._key(alone)]
-        for x, y in zip(got[s], (alone.garic.asn.params, alone.travel_reserve, alone.stroke)):
+        mine = (alone.garic.asn.params, alone.travel_reserve, alone.stroke)
+        for x, y in zip(got[s], mine, strict=True):
             assert np.array_equal(x.view(np.int64), y.view(np.int64))
-    # the same seeds on other thresholds learn otherwise: each robot kept its own
-    assert not all(np.array_equal(x, y) for x, y in zip(got[a], got[b]))
+    # the same seeds on other thresholds, or another reward, learn otherwise: each robot
+    # kept its own setting
+    for other in (b, c):
+        assert not all(np.array_equal(x, y) for x, y in zip(got[a], got[other], strict=True))
 
 
 def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):

@@ -379,3 +379,54 @@ def test_checkpoints_keep_what_the_improved_learner_picks(tmp_path, field, saved
         np.savez(tmp_path / "bad.npz", **raw)
         with pytest.raises(FileFormatError, match=field):
             load_checkpoint(tmp_path / "bad.npz")
+
+
+def _same_traces(a, b) -> bool:
+    """Every array of two traces' equal bit for bit, their terrains equal."""
+    import dataclasses
+
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            if x.tobytes() != y.tobytes() or x.dtype != y.dtype:
+                return False
+        elif isinstance(x, dict):  # the extras (arrays) and the run's configuration
+            if x.keys() != y.keys() or any(
+                x[k].tobytes() != y[k].tobytes() if isinstance(x[k], np.ndarray) else x[k] != y[k]
+                for k in x
+            ):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+def test_walks_over_several_courses_in_one_batch_equal_a_walk_per_course():
+    """``Simulator(courses=...)`` walks robot b on course b, and ``tiled`` copies a
+    trained synthesizer (learning and exploring as it walks) once per course: the
+    traces equal a run per course of a deep copy, bit for bit, fixed gaits (the hole
+    search on) and synthesizers alike; a batch of another size is refused."""
+    import copy
+
+    from gaitsynth.errors import ConfigError
+    from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+    from gaitsynth.robot.terrain import generate_rough_terrain
+
+    low = SimulatorConfig(posture="lowered")
+    terrains = [generate_rough_terrain(k) for k in (0, 2, 4)]
+    one = [run(Simulator(terrain=t, config=low), FixedGaitController("tripod"), 400).traces[0]
+           for t in terrains]  # fmt: skip
+    many = run(Simulator(courses=tuple(terrains), config=low), FixedGaitController("tripod"),
+               400, batch=3).traces  # fmt: skip
+    assert all(_same_traces(a, b) for a, b in zip(one, many, strict=True))
+    assert [t.terrain for t in many] == terrains
+    synth = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), [3, 4])
+    train(synth, 1, 100)
+    sims = [Simulator(terrain=t, config=low) for t in terrains]
+    one = [tr for s in sims for tr in run(s, copy.deepcopy(synth), 300, batch=2).traces]
+    both = Simulator(courses=tuple(t for t in terrains for _ in range(2)), config=low)
+    many = run(both, synth.tiled(3), 300, batch=6).traces
+    assert all(_same_traces(a, b) for a, b in zip(one, many, strict=True))
+    assert not _same_traces(one[0], one[2])  # the courses differ, and so do the walks
+    with pytest.raises(ConfigError, match="3 courses need as many robots, got 2"):
+        run(Simulator(courses=tuple(terrains)), FixedGaitController("tripod"), 10, batch=2)

@@ -118,3 +118,28 @@ def test_malformed_files_give_one_line_errors(tmp_path, text, match):
 def test_missing_file():
     with pytest.raises(FileFormatError, match="no such file"):
         Terrain.load("/nonexistent/terrain.toml")
+
+
+def test_courses_look_each_robot_up_on_its_own_course_bit_for_bit():
+    """``Courses``: robot b's heights and highest ground are course b's own ``Terrain``
+    look-ups, at random x and exactly on every breakpoint (searchsorted's 'right' side),
+    on both tracks; a batch of another size is an error."""
+    from gaitsynth.robot.courses import Courses
+    from gaitsynth.robot.terrain import flat_terrain
+
+    terrains = (generate_rough_terrain(0), flat_terrain(), generate_rough_terrain(5))
+    courses = Courses(terrains)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1.0, 19.0, (3, 6))
+    x[0, :4] = terrains[0]._profile("left")[0][:4]  # on breakpoints
+    x[2, 3:] = terrains[2]._profile("right")[0][:3]
+    left = np.broadcast_to(np.array([True, False, True, False, True, False]), x.shape)
+    a, b = x - rng.uniform(0, 0.5, x.shape), x + rng.uniform(0, 0.5, x.shape)
+    h, hmax = courses.height(x, left), courses.max_height(a, b, left)
+    for k, t in enumerate(terrains):
+        assert np.array_equal(h[k], t.height(x[k], left[k]))
+        assert np.array_equal(hmax[k], t.max_height(a[k], b[k], left[k]))
+    with pytest.raises(ValueError, match="3 courses, but a batch of 2"):
+        courses.height(x[:2], left[:2])
+    with pytest.raises(ValueError, match="at least one"):
+        Courses(())

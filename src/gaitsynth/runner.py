@@ -76,6 +76,7 @@ def run(
     if rec is not None:
         config = run_config(sim, controller, seed, steps, extra_config)
         traces = tuple(
-            rec.trace(b, sim.robot, sim.config.dt, sim.terrain, config) for b in range(batch)
+            rec.trace(b, sim.robot, sim.config.dt, sim.terrain_of(b), config)
+            for b in range(batch)
         )
     return RunResult(final=state, traces=traces)

@@ -81,13 +81,16 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
         if gait == "tripod":
             save_run_plots(tr, out / "flat_tripod", formats=("png",))
         bar.update()
-    shown = False
     rough_steps = 3 * steps  # long enough for the tetrapod to cross an 18 m course
-    for seed in range(terrains):
-        ground = generate_rough_terrain(seed)
-        sim = Simulator(terrain=ground, config=SimulatorConfig(posture="lowered"))
+    # every course in one batch, robot k on course k: the same bits as a run per course
+    courses = tuple(generate_rough_terrain(seed) for seed in range(terrains))
+    sim = Simulator(courses=courses, config=SimulatorConfig(posture="lowered"))
+    shown = False
+    runs = {g: run(sim, FixedGaitController(g), rough_steps, batch=terrains).traces
+            for g in ("tripod", "tetrapod")}  # fmt: skip
+    for seed, ground in enumerate(courses):
         for gait in ("tripod", "tetrapod"):
-            tr = run(sim, FixedGaitController(gait), rough_steps).traces[0]
+            tr = runs[gait][seed]
             s = summarise(tr)
             results["rough"].setdefault(gait, []).append(
                 {
@@ -137,10 +140,12 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str
     }
     rough = []
     lowered = SimulatorConfig(posture="lowered")
+    # the three courses in one batch: course k's walkers are copies of the trained robots
+    courses = tuple(generate_rough_terrain(k) for k in range(3) for _ in range(seeds))
+    sim = Simulator(courses=courses, config=lowered)
+    walked = run(sim, synth.tiled(3), 3 * steps, batch=3 * seeds).traces
     for k in range(3):
-        sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
-        walkers = copy.deepcopy(synth)
-        trs = run(sim, walkers, 3 * steps, batch=seeds).traces
+        trs = walked[k * seeds : (k + 1) * seeds]
         ss = [summarise(t) for t in trs]
         rough.append(
             {

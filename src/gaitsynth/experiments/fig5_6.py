@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from pathlib import Path
 from typing import Any
 
@@ -47,46 +46,47 @@ FIXED = (
 )
 
 
-def _fixed(out: Path, k: int, name: str, gait: str, search: bool, steps: int) -> dict:
-    """One fixed gait on rough course k (lowered posture): its summary; course 0's fixed
-    tripod also draws its figures."""
-    sim = Simulator(terrain=generate_rough_terrain(k), config=SimulatorConfig(posture="lowered"))
-    t = run(sim, FixedGaitController(gait, search_holes=search), steps).traces[0]
-    if k == 0 and name == "fixed tripod":
-        save_figure(tip_xz_plot(t), out / "tripod_tip_xz.png")
-        save_figure(gait_diagram(t), out / "tripod_gait.png")
-    return {**summarise(t), "hung_in_hole": hung_in_hole(t)}
+def _fixed(out: Path, terrains: int, name: str, gait: str, search: bool, steps: int) -> list:
+    """One fixed gait on rough courses 0..terrains-1 (lowered posture), one robot per
+    course in one batch: their summaries; course 0's fixed tripod also draws its figures."""
+    courses = tuple(generate_rough_terrain(k) for k in range(terrains))
+    sim = Simulator(courses=courses, config=SimulatorConfig(posture="lowered"))
+    trs = run(sim, FixedGaitController(gait, search_holes=search), steps, batch=terrains).traces
+    if name == "fixed tripod":
+        save_figure(tip_xz_plot(trs[0]), out / "tripod_tip_xz.png")
+        save_figure(gait_diagram(trs[0]), out / "tripod_gait.png")
+    return [{**summarise(t), "hung_in_hole": hung_in_hole(t)} for t in trs]
 
 
 def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     """The fixed gaits' runs go to a second process while the synthesizers walk here
-    (the figures are the same either way)."""
+    (the figures are the same either way). Each walks every course in one batch (robot b
+    on course b: the same bits as a run per course, ``Simulator.courses``)."""
     from concurrent.futures import ProcessPoolExecutor
 
     steps = 6000
     with ProcessPoolExecutor(max_workers=1) as pool:
-        fixed = [[pool.submit(_fixed, out, k, name, g, search, steps) for name, g, search in FIXED]
-                 for k in range(terrains)]  # fmt: skip
+        fixed = [pool.submit(_fixed, out, terrains, name, g, search, steps)
+                 for name, g, search in FIXED]  # fmt: skip
         trained = synthesizer(seeds)
         train(trained, 3, 2000)
         lowered = SimulatorConfig(posture="lowered")
         rows: dict[str, list[dict]] = {"synthesizer": [], **{name: [] for name, _, _ in FIXED}}
-        for k in range(terrains):
-            sim = Simulator(terrain=generate_rough_terrain(k), config=lowered)
-            trs = run(sim, copy.deepcopy(trained), steps, batch=seeds).traces
-            for t in trs:
-                s = summarise(t)
-                s["smooth_gait"] = _smooth_gait(t)
-                rows["synthesizer"].append(s)
-            if k == 0:
-                save_figure(tip_xz_plot(trs[0]), out / "synth_tip_xz.png")
-                save_figure(gait_diagram(trs[0]), out / "synth_gait.png")
-                save_figure(cm_plot(trs[0]), out / "synth_cm.png")
-                save_figure(tip_x_plot(trs[0]), out / "synth_tip_x.png")
-                replays(trs[0], out / "replay_synth")
-        for jobs in fixed:
-            for (name, _, _), job in zip(FIXED, jobs, strict=True):
-                rows[name].append(job.result())
+        # course k's walkers are copies of the trained synthesizers (robots k B .. k B + B - 1)
+        courses = tuple(generate_rough_terrain(k) for k in range(terrains) for _ in range(seeds))
+        sim = Simulator(courses=courses, config=lowered)
+        trs = run(sim, trained.tiled(terrains), steps, batch=seeds * terrains).traces
+        for t in trs:
+            s = summarise(t)
+            s["smooth_gait"] = _smooth_gait(t)
+            rows["synthesizer"].append(s)
+        save_figure(tip_xz_plot(trs[0]), out / "synth_tip_xz.png")
+        save_figure(gait_diagram(trs[0]), out / "synth_gait.png")
+        save_figure(cm_plot(trs[0]), out / "synth_cm.png")
+        save_figure(tip_x_plot(trs[0]), out / "synth_tip_x.png")
+        replays(trs[0], out / "replay_synth")
+        for (name, _, _), job in zip(FIXED, fixed, strict=True):
+            rows[name] = job.result()
     res: dict[str, Any] = {}
     md = [
         f"{terrains} seeded rough courses (rough section then smooth ground), lowered "

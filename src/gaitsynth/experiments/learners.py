@@ -94,14 +94,15 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
                  ) -> list[Learnt]:  # fmt: skip
     """The learnt labels (B, legs, 3, 3), travel reserves (B,) and gait strokes (B,) of
     each part (config, seeds) of a task of ``prepare``, the parts searched in one batch:
-    their configs differ in the thresholds, which each robot keeps, and in the
-    exploration scale, which no rollout of the search uses (exploration is off)."""
+    their configs differ in the reward and thresholds, which each robot keeps, and in
+    the exploration scale, which no rollout of the search uses (exploration is off)."""
     configs = [SynthesizerConfig.model_validate_json(c) for c, _ in parts]
     seeds = [s for _, part in parts for s in part]
     synth = GaitSynthesizer(RobotConfig(), configs[0], seeds)
     sizes = [len(part) for _, part in parts]
     synth.swing_threshold = np.repeat([c.swing_threshold for c in configs], sizes).astype(float)
     synth.stance_threshold = np.repeat([c.stance_threshold for c in configs], sizes).astype(float)
+    synth.reward_name = np.repeat([c.reward for c in configs], sizes)
     cfg = SearchConfig.model_validate_json(search_json)
     improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1],
             strokes=strokes[0], stroke_starts=strokes[1])  # fmt: skip
@@ -114,18 +115,18 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
 
 
 def _batch_key(config: SynthesizerConfig) -> str:
-    """What robots searched in one batch must share: the config but for the thresholds
-    (per robot, ``GaitSynthesizer.swing_threshold``) and the exploration scale."""
+    """What robots searched in one batch must share: the config but for the reward and
+    thresholds (per robot: ``GaitSynthesizer.reward_name``, ``swing_threshold``, ...)
+    and the exploration scale."""
     garic = config.garic.model_copy(update={"alpha": 0.0})
-    return config.model_copy(
-        update={"swing_threshold": 0.0, "stance_threshold": 0.0, "garic": garic}
-    ).model_dump_json()
+    update = {"swing_threshold": 0.0, "stance_threshold": 0.0, "reward": "", "garic": garic}
+    return config.model_copy(update=update).model_dump_json()
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
     """Run the improved learner's searches for ``settings`` that this process has not
-    run yet. Settings that differ only in their thresholds and exploration scale search
-    in one batch (a batch of many robots runs faster per robot); with ``workers`` > 1
+    run yet. Settings that differ only in their reward, thresholds and exploration
+    scale search in one batch (a batch of many robots runs faster per robot); with ``workers`` > 1
     every search's seeds are split in halves, the halves on ``workers`` processes. A
     robot's search depends on its own seed and setting only, and batched arithmetic
     gives a robot the same bits in any batch of two or more (the searches' batches

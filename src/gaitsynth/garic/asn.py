@@ -183,8 +183,11 @@ class ActionSelectionNetwork:
         (they are written in place by learners, so compared, not tracked)."""
         p = self.params
         hit = self._cached
-        if hit is not None and hit[0].shape == p.shape and p.flags.c_contiguous and np.array_equal(
-            hit[0].view(np.int64), p.view(np.int64)
+        if (
+            hit is not None
+            and hit[0].shape == p.shape
+            and p.flags.c_contiguous
+            and np.array_equal(hit[0].view(np.int64), p.view(np.int64))
         ):
             return hit[1], hit[2]
         c = p[:, self._o_idx[None, :], self._cons, 0]  # (B, R, n_out)

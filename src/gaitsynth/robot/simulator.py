@@ -28,6 +28,7 @@ import numpy as np
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.stability import critical_margin, margin_exceeds, support_geometry
 from gaitsynth.robot.terrain import Terrain, flat_terrain
@@ -71,16 +72,20 @@ class HexapodState:
 
 @dataclass
 class Simulator:
-    """Kinematic simulator of B identical robots on one terrain."""
+    """Kinematic simulator of B identical robots on one terrain, or with ``courses``
+    (B terrains) robot b on course b (``terrain`` then unused)."""
 
     robot: RobotConfig = field(default_factory=RobotConfig)
     config: SimulatorConfig = field(default_factory=SimulatorConfig)
     terrain: Terrain = field(default_factory=flat_terrain)
     events: tuple[LegEvent, ...] = ()
+    courses: tuple[Terrain, ...] = ()
 
     def __post_init__(self) -> None:
         r = self.robot
         self.events = tuple(self.events)
+        self.courses = tuple(self.courses)
+        self._ground: Terrain | Courses = Courses(self.courses) if self.courses else self.terrain
         for ev in self.events:
             r.leg_index(ev.leg)  # ConfigError on an unknown name
         self._left = r.sides() > 0  # (n,)
@@ -101,7 +106,11 @@ class Simulator:
         """Ground height under each tip in leg-frame z (B, n), m."""
         wx = self.world_x(tip_x, body_x)
         left = np.broadcast_to(self._left, wx.shape)
-        return self.terrain.height(wx, left) - self._origin_z
+        return self._ground.height(wx, left) - self._origin_z
+
+    def terrain_of(self, b: int) -> Terrain:
+        """The terrain robot ``b`` walks on."""
+        return self.courses[b] if self.courses else self.terrain
 
     def feet_xy(self, tip: np.ndarray) -> np.ndarray:
         """Horizontal body-frame foot positions (B, n, 2) of leg-frame tips."""
@@ -120,6 +129,8 @@ class Simulator:
             raise ConfigError(f"initial tip positions need {r.n_legs} legs, got {n}")
         if np.any(tip_x < r.pep - 1e-12) or np.any(tip_x > r.aep + 1e-12):
             raise ConfigError("initial tip x must lie within [PEP, AEP]")
+        if self.courses and b != len(self.courses):
+            raise ConfigError(f"{len(self.courses)} courses need as many robots, got {b}")
         tip_x = np.clip(tip_x, r.pep, r.aep)
         bx = np.broadcast_to(np.asarray(body_x, dtype=float), (b,)).copy()
         g = self.ground_z(tip_x, bx)
@@ -284,7 +295,7 @@ class Simulator:
         if moves.any():
             ahead = wx + (vx + v1[:, None]) * dt
             z_check = np.where(mode == RECOVER, z_new, z) + self._origin_z
-            hmax = self.terrain.max_height(
+            hmax = self._ground.max_height(
                 np.where(moves, wx, 0.0), np.where(moves, ahead, 0.0), left
             )
             blocked = moves & (hmax > z_check + _EPS)

@@ -24,7 +24,7 @@ from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
-from gaitsynth.synth.rewards import make_reward
+from gaitsynth.synth.rewards import Reward, make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -147,10 +147,34 @@ class GaitSynthesizer:
         #: (``gaitsynth.experiments.learners.prepare``)
         self.swing_threshold = np.full(len(self.seeds), config.swing_threshold)
         self.stance_threshold = np.full(len(self.seeds), config.stance_threshold)
+        #: (B,) the reward each robot learns from (a name of ``REWARD_NAMES``): the
+        #: config's for every robot, unless a caller batches robots of several settings
+        self.reward_name = np.full(len(self.seeds), config.reward)
+        self._rewards: dict[str, Reward] = {config.reward: self.reward}
         self.last: dict[str, np.ndarray] = {}
 
-    #: the per-robot settings (B,) that ``copies`` and ``robots`` carry
-    PER_ROBOT = ("travel_reserve", "stroke", "swing_threshold", "stance_threshold")
+    #: the per-robot settings (B,) that ``copies``, ``robots`` and ``tiled`` carry
+    PER_ROBOT = (
+        "travel_reserve", "stroke", "swing_threshold", "stance_threshold", "reward_name"
+    )  # fmt: skip
+
+    def rewards(self, state: HexapodState) -> tuple[np.ndarray, np.ndarray]:
+        """Each robot's reward and failure flag (B,) from its own ``reward_name``: every
+        reward the batch uses taken over the batch, each robot's picked (a reward is
+        robot by robot, so a robot gets the same bits as in a batch of its own)."""
+        names = self.reward_name
+        cfg = self.config
+        if names.size == 0 or (names == cfg.reward).all():
+            return self.reward(state, self.robot)
+        r = np.empty(names.shape)
+        failure = np.empty(names.shape, dtype=bool)
+        for name in np.unique(names):
+            if name not in self._rewards:
+                self._rewards[name] = make_reward(str(name), cfg.cm_bound)
+            rr, ff = self._rewards[name](state, self.robot)
+            m = names == name
+            r[m], failure[m] = np.asarray(rr)[m], np.asarray(ff)[m]
+        return r, failure
 
     def robots(self, rows: np.ndarray, seeds: list[int]) -> GaitSynthesizer:
         """A synthesizer of robots ``rows`` of this one (repeats allowed), seeded by
@@ -207,6 +231,27 @@ class GaitSynthesizer:
         out.learn, out.explore = self.learn, self.explore
         return out
 
+    def tiled(self, k: int) -> GaitSynthesizer:
+        """k copies of the whole batch, copy-major (robot b of copy c at c B + b), each in
+        this one's state as a run starts it: learnt parameters, per-robot settings, the
+        exploration and start generators' states, learning and exploration as set; what
+        k deep copies would walk (on k courses, say), as one batch."""
+        if k < 1:
+            raise ValueError(f"k must be >= 1, got {k}")
+        out = GaitSynthesizer(
+            self.robot, self.config, self.seeds * k, self.rule_base, start=self.start
+        )
+        out.garic.load_state_dict(
+            {name: np.concatenate([v] * k) for name, v in self.garic.state_dict().items()}
+        )
+        for name in self.PER_ROBOT:
+            setattr(out, name, np.tile(getattr(self, name), k))
+        for new, old in ((out.garic.rngs, self.garic.rngs), (out._start_rngs, self._start_rngs)):
+            for i, g in enumerate(new):
+                g.bit_generator.state = old[i % len(old)].bit_generator.state
+        out.learn, out.explore = self.learn, self.explore
+        return out
+
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
@@ -246,7 +291,7 @@ class GaitSynthesizer:
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
-        r, failure = self.reward(state, robot)
+        r, failure = self.rewards(state)
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = self.stroke_x(state.tip[..., 0])
