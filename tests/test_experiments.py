@@ -363,6 +363,34 @@ def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(mo
         assert not all(np.array_equal(x, y) for x, y in zip(got[a], got[other], strict=True))
 
 
+def test_settings_train_in_one_batch_as_each_alone():
+    """``learners.trained_all``: the thesis preset's settings of other exploration
+    scales, thresholds and rewards train as one batch, one of another start apart; every
+    robot's sessions equal its setting's own ``trained``, bit for bit, and its traces
+    record its own setting."""
+    import numpy as np
+
+    from gaitsynth.experiments import learners
+    from gaitsynth.gaits.patterns import TRIPOD
+
+    settings = [
+        learners.Setting(alpha=0.5, t21=0.5, t_21=-0.5),
+        learners.Setting(reward="margin"),
+        learners.Setting(start=TRIPOD),
+    ]
+    together = learners.trained_all("thesis", 2, settings, sessions=2, steps=80, explore=True)
+    for s, mine in zip(settings, together, strict=True):
+        alone = learners.trained("thesis", 2, s, sessions=2, steps=80, explore=True)[1]
+        for runs_a, runs_b in zip(alone, mine, strict=True):
+            for a, b in zip(runs_a, runs_b, strict=True):
+                assert a.trace.config == b.trace.config
+                assert a.trace.config["synthesizer"]["reward"] == s.reward
+                for x, y in ((a.trace.tip, b.trace.tip), (a.trace.extras["reward"],
+                                                          b.trace.extras["reward"])):  # fmt: skip
+                    assert np.array_equal(x.view(np.int64), y.view(np.int64))
+                assert (a.gait, a.mean_speed, a.mean_cm) == (b.gait, b.mean_speed, b.mean_cm)
+
+
 def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
     for cmd in (["demo"], ["experiment", "fig5_1"]):
         assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2

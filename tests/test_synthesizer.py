@@ -430,3 +430,46 @@ def test_walks_over_several_courses_in_one_batch_equal_a_walk_per_course():
     assert not _same_traces(one[0], one[2])  # the courses differ, and so do the walks
     with pytest.raises(ConfigError, match="3 courses need as many robots, got 2"):
         run(Simulator(courses=tuple(terrains)), FixedGaitController("tripod"), 10, batch=2)
+
+
+def test_merged_synthesizers_learn_as_each_batch_alone():
+    """``GaitSynthesizer.merged``: robots of other rewards, thresholds and exploration
+    scales, learning and exploring, in one batch, each in its own part's state (here
+    after a session of its own): a session gives every robot what its part's own batch
+    gives, bit for bit. Parts of another lift rule, start or pooled learning are
+    refused."""
+    from gaitsynth.garic import GaricConfig
+    from gaitsynth.robot.config import RobotConfig
+
+    robot = RobotConfig()
+
+    def part(seeds, **kw):
+        garic = GaricConfig(alpha=kw.pop("alpha", 0.15))
+        synth = GaitSynthesizer(robot, SynthesizerConfig(garic=garic, **kw), seeds)
+        train(synth, 1, 60)
+        return synth
+
+    kinds = (
+        {},
+        {"reward": "margin", "swing_threshold": 0.5},
+        {"alpha": 0.5, "reward": "stability"},
+    )
+    alone = [part([1, 2], **kw) for kw in kinds]
+    together = GaitSynthesizer.merged([part([1, 2], **kw) for kw in kinds])
+    assert list(together.reward_name) == ["speed"] * 2 + ["margin"] * 2 + ["stability"] * 2
+    assert list(together.alpha) == [0.15] * 4 + [0.5] * 2
+    mine = [r for synth in alone for r in train(synth, 1, 150)]
+    ours = train(together, 1, 150)
+    assert all(_same_traces(a[0].trace, b[0].trace) for a, b in zip(mine, ours, strict=True))
+    assert not _same_traces(mine[0][0].trace, mine[2][0].trace)  # the settings differ
+    other_lift = GaitSynthesizer(robot, SynthesizerConfig(lift="priority"), [1])
+    with pytest.raises(ValueError, match="share the robot and their config"):
+        GaitSynthesizer.merged([alone[0], other_lift])
+    tripod = GaitSynthesizer(robot, SynthesizerConfig(), [1], start=TRIPOD)
+    with pytest.raises(ValueError, match="share the start"):
+        GaitSynthesizer.merged([alone[0], tripod])
+    pooled = SynthesizerConfig(garic=GaricConfig(shared=True))
+    with pytest.raises(ValueError, match="pool"):
+        GaitSynthesizer.merged([GaitSynthesizer(robot, pooled, [1])] * 2)
+    with pytest.raises(ValueError, match="these robots' settings differ"):
+        save_checkpoint(together, "/nonexistent/model.npz")

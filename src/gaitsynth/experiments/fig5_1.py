@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.experiments.common import distribution, mean_of, step_length
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
 from gaitsynth.viz.plots import (
     save_figure,
     speed_plot,
@@ -44,9 +44,9 @@ def _fig5_1(
 ) -> tuple[dict, list[str]]:
     res: dict[str, Any] = {}
     figs = []
-    for key, (a, t21, t_21) in FIG5_1.items():
-        setting = Setting(alpha=a, t21=t21, t_21=t_21)
-        r = trained(learner, seeds, setting, sessions, 2000, explore=True)[1]
+    settings = [Setting(alpha=a, t21=t21, t_21=t_21) for a, t21, t_21 in FIG5_1.values()]
+    walked = trained_all(learner, seeds, settings, sessions, 2000, explore=True)  # one batch
+    for (key, (a, t21, t_21)), r in zip(FIG5_1.items(), walked, strict=True):
         last = [runs[-1] for runs in r]
         res[key] = {
             "params": [a, t21, t_21],

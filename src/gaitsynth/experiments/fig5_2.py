@@ -15,7 +15,7 @@ from gaitsynth.analysis import (
     sm_margin,
 )
 from gaitsynth.experiments.common import distribution
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
@@ -85,8 +85,7 @@ def _fig5_2(
     out: Path, learner: str, prefix: str, *, seeds: int, fixed: dict[str, dict[str, dict]],
     sessions: int, steps: int,
 ) -> tuple[dict, list[str]]:  # fmt: skip
-    rs, rm, rb = (trained(learner, seeds, Setting(reward=r), sessions, steps)[1]
-                  for r in REWARDS)  # fmt: skip
+    rs, rm, rb = trained_all(learner, seeds, [Setting(reward=r) for r in REWARDS], sessions, steps)
     slower = sum(
         m[-1].gait in ("tetrapod", "wave") and m[-1].mean_cm > s[-1].mean_cm
         for s, m in zip(rs, rm, strict=True)

@@ -14,7 +14,7 @@ from gaitsynth.analysis import (
     analyse_gait,
 )
 from gaitsynth.experiments.common import mean_of, step_length
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained
+from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
 from gaitsynth.gaits.patterns import TRIPOD
 from gaitsynth.viz.plots import (
     cm_plot,
@@ -32,7 +32,7 @@ def fig5_3(out: Path, seeds: int, terrains: int, learner: str = DEFAULT) -> tupl
 
 
 def _fig5_3(out: Path, learner: str, prefix: str, *, seeds: int) -> tuple[dict, list[str]]:
-    rs, rm = (trained(learner, seeds, Setting(reward=r, start=TRIPOD))[1] for r in REWARDS)
+    rs, rm = trained_all(learner, seeds, [Setting(reward=r, start=TRIPOD) for r in REWARDS])
     res: dict = {}
     for name, r in (("speed", rs), ("speed-margin", rm)):
         last = [x[-1] for x in r]

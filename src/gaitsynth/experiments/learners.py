@@ -103,6 +103,7 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
     synth.swing_threshold = np.repeat([c.swing_threshold for c in configs], sizes).astype(float)
     synth.stance_threshold = np.repeat([c.stance_threshold for c in configs], sizes).astype(float)
     synth.reward_name = np.repeat([c.reward for c in configs], sizes)
+    synth.alpha = np.repeat([c.garic.alpha for c in configs], sizes)
     cfg = SearchConfig.model_validate_json(search_json)
     improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1],
             strokes=strokes[0], stroke_starts=strokes[1])  # fmt: skip
@@ -112,15 +113,6 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
         (learnt[0][i:j].copy(), learnt[1][i:j].copy(), learnt[2][i:j].copy())
         for i, j in zip(ends[:-1], ends[1:], strict=True)
     ]
-
-
-def _batch_key(config: SynthesizerConfig) -> str:
-    """What robots searched in one batch must share: the config but for the reward and
-    thresholds (per robot: ``GaitSynthesizer.reward_name``, ``swing_threshold``, ...)
-    and the exploration scale."""
-    garic = config.garic.model_copy(update={"alpha": 0.0})
-    update = {"swing_threshold": 0.0, "stance_threshold": 0.0, "reward": "", "garic": garic}
-    return config.model_copy(update=update).model_dump_json()
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
@@ -138,7 +130,7 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
             todo.setdefault(_key(synth), synth)
     groups: dict[str, list[tuple]] = {}
     for k, synth in todo.items():
-        groups.setdefault(_batch_key(synth.config), []).append(k)
+        groups.setdefault(GaitSynthesizer.batch_key(synth.config), []).append(k)
     split = workers > 1
     tasks: list[tuple] = []
     owner: dict[tuple, tuple[tuple, int]] = {}  # (config, seeds) -> (its key, which half)
@@ -202,6 +194,44 @@ def trained(
     else:
         synth = synthesizers(learner, seeds, s)
     return synth, train(synth, sessions, steps, progress=progress)
+
+
+def trained_all(
+    learner: str,
+    seeds: int,
+    settings: list[Setting],
+    sessions: int = 3,
+    steps: int = 2000,
+    explore: bool = False,
+) -> list[list[list[SessionResult]]]:
+    """``trained``'s session results for each of ``settings``; settings that can share a
+    batch (``GaitSynthesizer.merged``: reward, thresholds and exploration scale may
+    differ) train as one batch. Each robot's results are, bit for bit, what its
+    setting's own batch gives, its traces keeping its own settings (``train``)."""
+    synths = [
+        searched(seeds, s, explore)
+        if check_learner(learner) == "improved"
+        else synthesizers(learner, seeds, s)
+        for s in settings
+    ]
+    groups: list[list[int]] = []
+    for i, sy in enumerate(synths):
+        for g in groups:
+            if GaitSynthesizer.merge_problem([synths[g[0]], sy]) is None:
+                g.append(i)
+                break
+        else:
+            groups.append([i])
+    out: list[list[list[SessionResult]]] = [[] for _ in settings]
+    for g in groups:
+        parts = [synths[i] for i in g]
+        res = train(GaitSynthesizer.merged(parts) if len(g) > 1 else parts[0], sessions, steps)
+        at = 0
+        for i, part in zip(g, parts, strict=True):
+            mine = res[at : at + len(part.seeds)]
+            at += len(part.seeds)
+            out[i] = mine
+    return out
 
 
 def side_by_side(

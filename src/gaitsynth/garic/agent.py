@@ -158,6 +158,9 @@ class Garic:
         self.aen = ActionEvaluationNetwork(
             n_eval_inputs, config.hidden, init_rngs, config.init_scale
         )
+        #: (B,) each robot's exploration scale alpha: the config's for every robot, unless
+        #: a caller batches robots of several settings
+        self.alpha = np.full(len(self.seeds), float(config.alpha))
         self._mem: _Memory | None = None
         # eligibility traces (only with actor_trace / critic_trace > 0), batch first
         self._z_asn = np.zeros_like(self.asn.params)
@@ -258,9 +261,9 @@ class Garic:
         if not explore:
             sigma = np.zeros(self.batch)
         elif cfg.exploration == "constant":
-            sigma = np.full(self.batch, cfg.alpha)
+            sigma = self.alpha.copy()
         else:
-            sigma = exploration_sigma(cfg.alpha, r_hat)
+            sigma = exploration_sigma(self.alpha, r_hat)
         if cfg.failure_growth > 0:
             # exploration widens the longer a run of failures lasts (steps / growth)
             sigma = sigma * (1.0 + run_len / cfg.failure_growth)

@@ -13,9 +13,10 @@ import numpy as np
 R_HAT_CLIP = 10.0
 
 
-def exploration_sigma(alpha: float, r_hat: np.ndarray) -> np.ndarray:
-    """sigma = alpha exp(-r_hat) per robot (B,), with r_hat clipped to +-R_HAT_CLIP."""
-    if alpha < 0:
+def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarray:
+    """sigma = alpha exp(-r_hat) per robot (B,), with r_hat clipped to +-R_HAT_CLIP;
+    alpha a scalar or one per robot (B,)."""
+    if np.any(np.asarray(alpha) < 0):
         raise ValueError(f"alpha must be >= 0, got {alpha}")
     return alpha * np.exp(-np.clip(np.asarray(r_hat, dtype=float), -R_HAT_CLIP, R_HAT_CLIP))
 

@@ -19,16 +19,15 @@ CHECKPOINT_FORMAT = "gaitsynth-synthesizer/1"
 
 def save_checkpoint(synth: GaitSynthesizer, path: str | Path) -> Path:
     """Every learned parameter, the configuration and a format version, atomically.
-    The robots' thresholds and rewards must be the configuration's (it is what is saved)."""
+    The robots' rewards, thresholds and alpha must be the configuration's (it is what is saved)."""
     cfg = synth.config
     if (
         np.any(synth.swing_threshold != cfg.swing_threshold)
         or np.any(synth.stance_threshold != cfg.stance_threshold)
         or np.any(synth.reward_name != cfg.reward)
+        or np.any(synth.alpha != cfg.garic.alpha)
     ):
-        raise ValueError(
-            "a checkpoint keeps one configuration: these robots' thresholds or rewards differ"
-        )
+        raise ValueError("a checkpoint keeps one configuration: these robots' settings differ")
     meta = {
         "format": CHECKPOINT_FORMAT,
         "robot": synth.robot.model_dump(mode="json"),

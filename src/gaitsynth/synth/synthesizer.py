@@ -155,8 +155,18 @@ class GaitSynthesizer:
 
     #: the per-robot settings (B,) that ``copies``, ``robots`` and ``tiled`` carry
     PER_ROBOT = (
-        "travel_reserve", "stroke", "swing_threshold", "stance_threshold", "reward_name"
+        "travel_reserve", "stroke", "swing_threshold", "stance_threshold", "reward_name",
+        "alpha",
     )  # fmt: skip
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """(B,) each robot's exploration scale (``Garic.alpha``)."""
+        return self.garic.alpha
+
+    @alpha.setter
+    def alpha(self, value: np.ndarray) -> None:
+        self.garic.alpha = np.asarray(value, dtype=float)
 
     def rewards(self, state: HexapodState) -> tuple[np.ndarray, np.ndarray]:
         """Each robot's reward and failure flag (B,) from its own ``reward_name``: every
@@ -232,24 +242,80 @@ class GaitSynthesizer:
         return out
 
     def tiled(self, k: int) -> GaitSynthesizer:
-        """k copies of the whole batch, copy-major (robot b of copy c at c B + b), each in
-        this one's state as a run starts it: learnt parameters, per-robot settings, the
-        exploration and start generators' states, learning and exploration as set; what
-        k deep copies would walk (on k courses, say), as one batch."""
+        """k copies of the whole batch, copy-major (robot b of copy c at c B + b): what k
+        deep copies would walk (on k courses, say), as one batch (``merged``)."""
         if k < 1:
             raise ValueError(f"k must be >= 1, got {k}")
-        out = GaitSynthesizer(
-            self.robot, self.config, self.seeds * k, self.rule_base, start=self.start
-        )
-        out.garic.load_state_dict(
-            {name: np.concatenate([v] * k) for name, v in self.garic.state_dict().items()}
-        )
-        for name in self.PER_ROBOT:
-            setattr(out, name, np.tile(getattr(self, name), k))
-        for new, old in ((out.garic.rngs, self.garic.rngs), (out._start_rngs, self._start_rngs)):
-            for i, g in enumerate(new):
-                g.bit_generator.state = old[i % len(old)].bit_generator.state
-        out.learn, out.explore = self.learn, self.explore
+        return GaitSynthesizer.merged([self] * k)
+
+    def config_of(self, b: int) -> SynthesizerConfig:
+        """Robot b's settings as a config: ``config`` with its own reward, thresholds and
+        exploration scale (what a merged batch's robots differ in)."""
+        cfg = self.config
+        own = {
+            "reward": str(self.reward_name[b]),
+            "swing_threshold": float(self.swing_threshold[b]),
+            "stance_threshold": float(self.stance_threshold[b]),
+        }
+        if all(getattr(cfg, k) == v for k, v in own.items()) and self.alpha[b] == cfg.garic.alpha:
+            return cfg
+        garic = cfg.garic.model_copy(update={"alpha": float(self.alpha[b])})
+        return cfg.model_copy(update={**own, "garic": garic})
+
+    @staticmethod
+    def batch_key(config: SynthesizerConfig) -> str:
+        """What robots of one batch must share: the config but for what is per robot
+        (reward, thresholds, exploration scale)."""
+        garic = config.garic.model_copy(update={"alpha": 0.0})
+        update = {"swing_threshold": 0.0, "stance_threshold": 0.0, "reward": "", "garic": garic}
+        return config.model_copy(update=update).model_dump_json()
+
+    @classmethod
+    def merge_problem(cls, parts: list[GaitSynthesizer]) -> str | None:
+        """Why ``parts`` cannot be ``merged`` (None: they can)."""
+        if not parts:
+            return "merging needs at least one synthesizer"
+        first = parts[0]
+        key = cls.batch_key(first.config)
+        for p in parts[1:]:
+            if p.robot != first.robot or cls.batch_key(p.config) != key:
+                return ("merged synthesizers must share the robot and their config but for "
+                        "reward, thresholds and alpha")  # fmt: skip
+            if p.start != first.start or (p.learn, p.explore) != (first.learn, first.explore):
+                return "merged synthesizers must share the start and learning switches"
+            if p.rule_base is not first.rule_base and not np.array_equal(
+                p.rule_base.rules.antecedents, first.rule_base.rules.antecedents
+            ):
+                return "merged synthesizers must share the rule base"
+        if first.config.garic.shared and len(parts) > 1:
+            return "robots that pool their parameters (shared) cannot be merged"
+        return None
+
+    @classmethod
+    def merged(cls, parts: list[GaitSynthesizer]) -> GaitSynthesizer:
+        """One batch of the robots of ``parts`` in order, each in its part's state as a run
+        starts it: learnt parameters, per-robot settings (its part's reward, thresholds
+        and exploration scale among them), the exploration and start generators' states.
+        Parts must share the robot, rule base, ``batch_key``, start and learning switches;
+        robots learn alone (``GaricConfig.shared`` pools over the batch: refused). A
+        robot walks as in its part's own batch, bit for bit (batches of two or more)."""
+        problem = cls.merge_problem(parts)
+        if problem:
+            raise ValueError(problem)
+        first = parts[0]
+        seeds = [s for p in parts for s in p.seeds]
+        out = cls(first.robot, first.config, seeds, first.rule_base, start=first.start)
+        states = [p.garic.state_dict() for p in parts]
+        out.garic.load_state_dict({n: np.concatenate([d[n] for d in states]) for n in states[0]})
+        for name in cls.PER_ROBOT:
+            setattr(out, name, np.concatenate([getattr(p, name) for p in parts]))
+        for new, old in (
+            (out.garic.rngs, [g for p in parts for g in p.garic.rngs]),
+            (out._start_rngs, [g for p in parts for g in p._start_rngs]),
+        ):
+            for g, o in zip(new, old, strict=True):
+                g.bit_generator.state = o.bit_generator.state
+        out.learn, out.explore = first.learn, first.explore
         return out
 
     def reset(self, sim: Simulator, state: HexapodState) -> None:

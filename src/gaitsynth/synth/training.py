@@ -7,7 +7,7 @@ and runs ``steps`` steps; the learned parameters carry over from session to sess
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -69,6 +69,9 @@ def train(
             extra_config={"session": k, "synthesizer": synth.config.model_dump(mode="json")},
         )
         for b, tr in enumerate(res.traces):
+            own = synth.config_of(b)
+            if own is not synth.config:  # a merged batch: the robot's own settings
+                tr = replace(tr, config={**tr.config, "synthesizer": own.model_dump(mode="json")})
             name, speed, cm = session_summary(tr, window)
             out[b].append(SessionResult(synth.seeds[b], k, tr, name, speed, cm))
     return out
