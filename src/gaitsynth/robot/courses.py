@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gaitsynth.robot.terrain import Terrain
+from gaitsynth.robot.terrain import Terrain, highest, track_span
 
 
 class Courses:
@@ -56,17 +56,12 @@ class Courses:
     def max_height(self, a: np.ndarray, b: np.ndarray, left: np.ndarray) -> np.ndarray:
         """Highest ground (m) over world x in [min(a,b), max(a,b)] on a foot's track,
         robot b on course b (``Terrain.max_height``)."""
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        left = np.broadcast_to(np.asarray(left, dtype=bool), lo.shape)
+        lo, hi, left = track_span(a, b, left)
         out = np.empty(lo.shape)
         for flag, side in ((True, "left"), (False, "right")):
             hs = self._tables[side][1]
             ia, row = self._index(lo, side)
             ib, _ = self._index(hi, side)
-            best = hs[row, ia]
-            for k in range(1, int((ib - ia).max()) + 1 if ia.size else 1):
-                best = np.maximum(best, hs[row, np.minimum(ia + k, ib)])
+            best = highest(lambda i: hs[row, i], ia, ib)  # noqa: B023 (called here)
             out[left == flag] = best[left == flag]
         return out

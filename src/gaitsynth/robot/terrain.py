@@ -38,6 +38,7 @@ File format (TOML, written by hand or by ``gaitsynth terrain``)::
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
 from typing import Literal
@@ -131,22 +132,14 @@ class Terrain(BaseModel):
 
     def max_height(self, a: np.ndarray, b: np.ndarray, left: np.ndarray) -> np.ndarray:
         """Highest ground (m) over world x in [min(a,b), max(a,b)] on a foot's track."""
-        a = np.asarray(a, dtype=float)
-        b = np.asarray(b, dtype=float)
-        lo, hi = np.minimum(a, b), np.maximum(a, b)
-        left = np.broadcast_to(np.asarray(left, dtype=bool), lo.shape)
+        lo, hi, left = track_span(a, b, left)
         out = np.empty(lo.shape)
         for flag, side in ((True, "left"), (False, "right")):
             xs, hs = self._profile(side)
             m = left == flag
             ia = np.searchsorted(xs, lo[m], side="right")
             ib = np.searchsorted(xs, hi[m], side="right")
-            best = hs[ia]
-            span = int((ib - ia).max()) if ia.size else 0
-            for k in range(1, span + 1):
-                idx = np.minimum(ia + k, ib)
-                best = np.maximum(best, hs[idx])
-            out[m] = best
+            out[m] = highest(hs.__getitem__, ia, ib)
         return out
 
     @property
@@ -219,6 +212,27 @@ def _profile(segments: tuple[Segment, ...], side: str) -> tuple[np.ndarray, np.n
     xs.setflags(write=False)
     hs.setflags(write=False)
     return xs, hs
+
+
+def track_span(
+    a: np.ndarray, b: np.ndarray, left: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """[min(a, b), max(a, b)] (float arrays) and ``left`` broadcast to their shape."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    return lo, hi, np.broadcast_to(np.asarray(left, dtype=bool), lo.shape)
+
+
+def highest(
+    height_at: Callable[[np.ndarray], np.ndarray], ia: np.ndarray, ib: np.ndarray
+) -> np.ndarray:
+    """The highest of ``height_at(i)`` over the profile intervals i = ia..ib (each entry
+    its own range)."""
+    best = height_at(ia)
+    for k in range(1, int((ib - ia).max()) + 1 if ia.size else 1):
+        best = np.maximum(best, height_at(np.minimum(ia + k, ib)))
+    return best
 
 
 def _toml_str(s: str) -> str:
