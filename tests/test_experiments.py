@@ -363,6 +363,30 @@ def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(mo
         assert not all(np.array_equal(x, y) for x, y in zip(got[a], got[other], strict=True))
 
 
+def test_experiment_all_searches_every_groups_settings_in_one_call(monkeypatch):
+    """``prepare_searches``: the searches fig5_1-fig5_3 need (eight settings, the speed
+    reward's shared) in one call of two tasks, one per half; the groups then find them
+    done; the thesis preset needs none."""
+    from gaitsynth.experiments import THESIS, fig5_3, learners, learning, prepare_searches
+
+    _tiny_search(monkeypatch, learning)
+    monkeypatch.setattr(learners, "_LEARNT", {})
+    calls = []
+    serial = learners.run_tasks
+
+    def spy(fn, tasks, finish, **_):
+        calls.append([len(t[0]) for t in tasks])
+        serial(fn, tasks, finish)
+
+    monkeypatch.setattr(learners, "run_tasks", spy)
+    prepare_searches(THESIS, 2, "thesis")
+    assert calls == [] and learners._LEARNT == {}
+    prepare_searches(THESIS, 2)
+    assert calls == [[8, 8]] and len(learners._LEARNT) == 8
+    learners.prepare(2, list(fig5_3.SETTINGS))  # fig5_3's own call: nothing left to do
+    assert calls[1:] == [[]]
+
+
 def test_settings_train_in_one_batch_as_each_alone():
     """``learners.trained_all``: the thesis preset's settings of other exploration
     scales, thresholds and rewards train as one batch, one of another start apart; every

@@ -3,6 +3,7 @@ experiments over many seeds."""
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -126,7 +127,7 @@ def experiment_cmd(
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
     results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 learn by
     --learner."""
-    from gaitsynth.experiments import EXPERIMENTS, THESIS, run_experiment
+    from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_experiment
 
     _check_learner(learner)
 
@@ -136,6 +137,11 @@ def experiment_cmd(
     if seeds < 1 or terrains < 1:
         raise ConfigError("--seeds and --terrains must be >= 1")
     index = ["# gaitsynth experiments", ""]
+    if name == "all":  # every group's searches in one go: larger batches, the same figures
+        t0 = time.perf_counter()
+        prepare_searches(names, seeds, learner)
+        if learner == "improved":
+            print(f"searches of the improved learner: {time.perf_counter() - t0:.0f} s")
     for n in names:
         r = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner)
         print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}")

@@ -34,7 +34,7 @@ from gaitsynth.experiments import (
     physics,
 )
 from gaitsynth.experiments.learners import DEFAULT as DEFAULT_LEARNER
-from gaitsynth.experiments.learners import check_learner
+from gaitsynth.experiments.learners import Setting, check_learner, prepare
 from gaitsynth.fileio import atomic_write_text
 
 
@@ -47,17 +47,27 @@ class Experiment:
     uses_terrains: bool = False
     thesis: bool = True  # a thesis figure group: part of ``experiment all``
     learners: bool = False  # takes ``learner`` (gaitsynth.experiments.learners)
+    settings: tuple[Setting, ...] = ()  # whose improved-learner searches it needs
 
 
 EXPERIMENTS: dict[str, Experiment] = {
     "fig5_1": Experiment(
-        "Fig. 5.1: exploration scale and thresholds", fig5_1.fig5_1, learners=True
+        "Fig. 5.1: exploration scale and thresholds",
+        fig5_1.fig5_1,
+        learners=True,
+        settings=fig5_1.SETTINGS,
     ),
-    "fig5_2": Experiment("Fig. 5.2: speed against margin reward", fig5_2.fig5_2, learners=True),
+    "fig5_2": Experiment(
+        "Fig. 5.2: speed against margin reward",
+        fig5_2.fig5_2,
+        learners=True,
+        settings=fig5_2.SETTINGS,
+    ),
     "fig5_3": Experiment(
         "Figs. 5.3-5.5: speed with punishment below a Cm bound, from a tripod",
         fig5_3.fig5_3,
         learners=True,
+        settings=fig5_3.SETTINGS,
     ),
     "fig5_6": Experiment(
         "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
@@ -108,6 +118,15 @@ def command(name: str, seeds: int, terrains: int, learner: str = DEFAULT_LEARNER
     if EXPERIMENTS[name].learners and learner != DEFAULT_LEARNER:
         opts += f" --learner {learner}"
     return f"gaitsynth experiment {name}{opts} --out OUT"
+
+
+def prepare_searches(names: list[str], seeds: int, learner: str = DEFAULT_LEARNER) -> None:
+    """Run, before the groups ``names``, the improved learner's searches they need, all
+    in one call: settings that can share a batch search in one (``learners.prepare``),
+    across groups too, which the groups then reuse. The figures are the same as each
+    group searching its own; nothing runs for the thesis preset."""
+    if check_learner(learner) == "improved":
+        prepare(seeds, [s for n in names for s in EXPERIMENTS[n].settings])
 
 
 def run_experiment(

@@ -31,10 +31,14 @@ FIG5_1 = {
 }
 
 
+#: the synthesizers' settings, one per row (``learners.Setting``)
+SETTINGS = tuple(Setting(alpha=a, t21=t21, t_21=t_21) for a, t21, t_21 in FIG5_1.values())
+
+
 def fig5_1(
     out: Path, seeds: int, terrains: int, learner: str = DEFAULT, sessions: int = 3
 ) -> tuple[dict, list[str]]:
-    settings = [Setting(alpha=a, t21=t21, t_21=t_21) for a, t21, t_21 in FIG5_1.values()]
+    settings = list(SETTINGS)
     run = partial(_fig5_1, seeds=seeds, sessions=sessions)
     return side_by_side(out, learner, run, seeds, settings)
 
@@ -44,8 +48,7 @@ def _fig5_1(
 ) -> tuple[dict, list[str]]:
     res: dict[str, Any] = {}
     figs = []
-    settings = [Setting(alpha=a, t21=t21, t_21=t_21) for a, t21, t_21 in FIG5_1.values()]
-    walked = trained_all(learner, seeds, settings, sessions, 2000, explore=True)  # one batch
+    walked = trained_all(learner, seeds, list(SETTINGS), sessions, 2000, explore=True)
     for (key, (a, t21, t_21)), r in zip(FIG5_1.items(), walked, strict=True):
         last = [runs[-1] for runs in r]
         res[key] = {

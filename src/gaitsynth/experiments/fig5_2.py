@@ -72,12 +72,14 @@ def _late_mean_x(r: SessionResult, window: int = 500) -> float:
 
 REWARDS = ("speed", "margin", "stability")
 SESSIONS, STEPS = 3, 2000  #: the synthesizers' sessions: how many, steps each
+#: the synthesizers' settings, one per reward (``learners.Setting``)
+SETTINGS = tuple(Setting(reward=r) for r in REWARDS)
 
 
 def fig5_2(out: Path, seeds: int, terrains: int, learner: str = DEFAULT) -> tuple[dict, list[str]]:
     fixed = fixed_gaits_by_stroke()
     run = partial(_fig5_2, seeds=seeds, fixed=fixed, sessions=SESSIONS, steps=STEPS)
-    res, md = side_by_side(out, learner, run, seeds, [Setting(reward=r) for r in REWARDS])
+    res, md = side_by_side(out, learner, run, seeds, list(SETTINGS))
     return {**res, "fixed_by_stroke": fixed}, md
 
 
@@ -85,7 +87,7 @@ def _fig5_2(
     out: Path, learner: str, prefix: str, *, seeds: int, fixed: dict[str, dict[str, dict]],
     sessions: int, steps: int,
 ) -> tuple[dict, list[str]]:  # fmt: skip
-    rs, rm, rb = trained_all(learner, seeds, [Setting(reward=r) for r in REWARDS], sessions, steps)
+    rs, rm, rb = trained_all(learner, seeds, list(SETTINGS), sessions, steps)
     slower = sum(
         m[-1].gait in ("tetrapod", "wave") and m[-1].mean_cm > s[-1].mean_cm
         for s, m in zip(rs, rm, strict=True)

@@ -24,15 +24,16 @@ from gaitsynth.viz.plots import (
 )
 
 REWARDS = ("speed", "speed-margin")
+#: the synthesizers' settings, one per reward, from a tripod (``learners.Setting``)
+SETTINGS = tuple(Setting(reward=r, start=TRIPOD) for r in REWARDS)
 
 
 def fig5_3(out: Path, seeds: int, terrains: int, learner: str = DEFAULT) -> tuple[dict, list[str]]:
-    settings = [Setting(reward=r, start=TRIPOD) for r in REWARDS]
-    return side_by_side(out, learner, partial(_fig5_3, seeds=seeds), seeds, settings)
+    return side_by_side(out, learner, partial(_fig5_3, seeds=seeds), seeds, list(SETTINGS))
 
 
 def _fig5_3(out: Path, learner: str, prefix: str, *, seeds: int) -> tuple[dict, list[str]]:
-    rs, rm = trained_all(learner, seeds, [Setting(reward=r, start=TRIPOD) for r in REWARDS])
+    rs, rm = trained_all(learner, seeds, list(SETTINGS))
     res: dict = {}
     for name, r in (("speed", rs), ("speed-margin", rm)):
         last = [x[-1] for x in r]
