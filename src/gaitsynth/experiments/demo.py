@@ -18,7 +18,14 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gaitsynth.analysis import predicted_speed, stability_violations, summarise, velocity_law_check
-from gaitsynth.experiments.learners import DEFAULT, TITLES, Setting, check_learner, trained
+from gaitsynth.experiments.learners import (
+    DEFAULT,
+    TITLES,
+    Setting,
+    check_learner,
+    prepare,
+    trained,
+)
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import SimulatorConfig
@@ -51,6 +58,11 @@ def run_demo(
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
+        if "improved" in learners:
+            # the improved learner's search first, its seeds in halves on both cores (the
+            # longest part, and a chain with the walks after it); the pool's processes,
+            # forked after it, find it done (or, spawned, run it again: the same figures)
+            prepare(synth_seeds, [Setting()], workers=2)
         with ProcessPoolExecutor(max_workers=2) as pool:
             jobs = {n: pool.submit(_synthesizer, out, synth_seeds, steps, False, n)
                     for n in learners}  # fmt: skip
