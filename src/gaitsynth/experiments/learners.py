@@ -96,14 +96,12 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
     each part (config, seeds) of a task of ``prepare``, the parts searched in one batch:
     their configs differ in the reward and thresholds, which each robot keeps, and in
     the exploration scale, which no rollout of the search uses (exploration is off)."""
-    configs = [SynthesizerConfig.model_validate_json(c) for c, _ in parts]
-    seeds = [s for _, part in parts for s in part]
-    synth = GaitSynthesizer(RobotConfig(), configs[0], seeds)
+    robot = RobotConfig()
+    synth = GaitSynthesizer.merged(  # each robot keeps its part's settings
+        [GaitSynthesizer(robot, SynthesizerConfig.model_validate_json(c), list(p))
+         for c, p in parts]
+    )  # fmt: skip
     sizes = [len(part) for _, part in parts]
-    synth.swing_threshold = np.repeat([c.swing_threshold for c in configs], sizes).astype(float)
-    synth.stance_threshold = np.repeat([c.stance_threshold for c in configs], sizes).astype(float)
-    synth.reward_name = np.repeat([c.reward for c in configs], sizes)
-    synth.alpha = np.repeat([c.garic.alpha for c in configs], sizes)
     cfg = SearchConfig.model_validate_json(search_json)
     improve(synth, cfg, steps=rollout[0], warmup=rollout[1], grid=reserve[0], starts=reserve[1],
             strokes=strokes[0], stroke_starts=strokes[1])  # fmt: skip
