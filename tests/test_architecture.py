@@ -15,10 +15,13 @@ PKG = Path(gaitsynth.__file__).parent
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 BASE = {"errors", "fileio"}
+#: NumPy's AVX-512 loops off before NumPy loads: imported by the package first, imports none
+PORTABLE = {"portable"}
 #: which parts of gaitsynth each part may import (itself always); a part is a subpackage
 #: or a top-level module, "" is the package's own ``__init__`` (the user's front door)
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
+    "portable": set(),
     "fileio": {"errors"},
     "garic": {"errors"},  # the generic learner knows nothing of legs (errors: STRICT)
     "robot": BASE,
@@ -38,7 +41,7 @@ ALLOWED: dict[str, set[str]] = {
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
     | {"agents", "physics"},
     "__main__": {"cli"},
-    "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
+    "": BASE | PORTABLE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }
 
 
