@@ -144,3 +144,67 @@ def test_hull_edges_skip_only_the_pairs_own_feet():
     full = support[:, i] & support[:, j] & (length > 1e-12) & ok.all(axis=2)
     assert np.array_equal(edge, full)
     assert edge[:50].any() and edge[150:].any()  # the data has edges to compare
+
+
+def _both_paths(monkeypatch, fn):
+    """fn() with the NumPy code and with the compiled one (numba), in that order."""
+    import gaitsynth.robot.stability as stab
+
+    monkeypatch.setattr(stab, "USE_JIT", False)
+    a = fn()
+    monkeypatch.setattr(stab, "USE_JIT", True)
+    return a, fn()
+
+
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def _degenerate_feet(rng: np.random.Generator, batch: int, n: int = 6) -> tuple:
+    p = rng.uniform(-0.5, 0.5, (batch, n, 2))
+    q = batch // 8
+    p[:q, n - 1] = p[:q, 0]  # a repeated foot
+    p[q : 2 * q, :, 1] = 0.2 * p[q : 2 * q, :, 0] + 0.1  # all on one line
+    p[2 * q : 3 * q] = np.round(p[2 * q : 3 * q], 1)  # collinear triples, the CoG on edges
+    p[3 * q : 4 * q] += np.array([0.6, 0.0])  # the CoG outside
+    p[4 * q : 5 * q, :, 0] = np.where(p[4 * q : 5 * q, :, 0] > 0, 0.0, -0.0)  # zeros of both signs
+    return p, rng.random((batch, n)) < 0.7
+
+
+@pytest.mark.skipif(__import__("importlib").util.find_spec("numba") is None,
+                    reason="numba (the fast extra) not installed")  # fmt: skip
+@pytest.mark.parametrize("batch", [1, 2, 17, 400])
+def test_compiled_margins_equal_the_numpy_code_bit_for_bit(monkeypatch, batch):
+    """support_geometry and margin_exceeds compiled (stability_jit) give the NumPy code's
+    bits: every margin and the foot count, on degenerate polygons and a CoG outside too."""
+    rng = np.random.default_rng(batch)
+    for n in (3, 4, 6):
+        feet, support = _degenerate_feet(rng, batch, n)
+        cog = rng.uniform(-0.05, 0.05, (batch, 2))
+        need = rng.choice([1e-9, 0.02, 0.1], batch)
+        a, b = _both_paths(monkeypatch, lambda: support_geometry(feet, support, cog))  # noqa: B023
+        for f in ("stability_margin", "front_margin", "rear_margin", "n_feet"):
+            assert _same_bits(getattr(a, f), getattr(b, f)), (n, f)
+        a, b = _both_paths(monkeypatch, lambda: margin_exceeds(feet, support, need))  # noqa: B023
+        assert _same_bits(a, b), n
+        a, b = _both_paths(monkeypatch, lambda: margin_exceeds(feet, support, 0.05))  # noqa: B023
+        assert _same_bits(a, b), n
+
+
+@pytest.mark.skipif(__import__("importlib").util.find_spec("numba") is None,
+                    reason="numba (the fast extra) not installed")  # fmt: skip
+@settings(max_examples=300, deadline=None)
+@given(feet_st, mask_st)
+def test_compiled_margins_equal_the_numpy_code_on_any_feet(feet, mask):
+    import gaitsynth.robot.stability as stab
+
+    saved = stab.USE_JIT
+    try:
+        stab.USE_JIT = False
+        a = support_geometry(feet[None], mask[None])
+        stab.USE_JIT = True
+        b = support_geometry(feet[None], mask[None])
+    finally:
+        stab.USE_JIT = saved
+    for f in ("stability_margin", "front_margin", "rear_margin", "n_feet"):
+        assert _same_bits(getattr(a, f), getattr(b, f)), f

@@ -9,9 +9,11 @@ memberships mu (B, n_inputs, n_antecedent_labels).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from importlib.util import find_spec
 
 import numpy as np
 
@@ -21,6 +23,12 @@ from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
 _GATHER_FROM = 16
 #: from this batch the rule strengths take each label's exponential once (faster there)
 _BY_LABEL_FROM = 16
+#: the compiled forward pass (``asn_jit``, the ``fast`` extra: numba) where numba is
+#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_garic.py)
+USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
+#: the compiled pass from this batch: for one robot NumPy lays its arrays out otherwise
+#: and adds an output's rules in another order, which the loop does not copy
+_JIT_FROM = 2
 
 
 @dataclass(frozen=True)
@@ -216,6 +224,8 @@ class ActionSelectionNetwork:
 
         ``mu_gate`` (like ``mu``), optional: the memberships the output gate reads
         (default ``mu``)."""
+        if USE_JIT and self._care_all and self._gate_all and len(mu) >= _JIT_FROM:
+            return self._forward_jit(mu, mu if mu_gate is None else mu_gate)
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
         w = self._softmin(per_rule, np.asarray(mu, dtype=float))  # (B, R)
@@ -239,6 +249,40 @@ class ActionSelectionNetwork:
         safe = np.where(ok, total, 1.0)
         out = (weight * inv).sum(axis=1) / safe
         out = np.where(ok, out, self.fallback)
+        return SelectionOutput(w=w, output=out, grad=self._grad(weight, one_minus, safe, ok))
+
+    def _forward_jit(self, mu: np.ndarray, mu_gate: np.ndarray) -> SelectionOutput:
+        """``forward`` by the compiled loop (``asn_jit``): rules without don't-cares, every
+        output gated; the same bits."""
+        from gaitsynth.garic import asn_jit
+
+        mu = np.ascontiguousarray(mu, dtype=float)
+        mu_gate = np.ascontiguousarray(mu_gate, dtype=float)
+        for m in (mu, mu_gate):
+            if m.ndim != 3 or m.shape[1] != self.rules.n_inputs:
+                raise ValueError(
+                    f"memberships for {self.rules.n_inputs} inputs expected, got {m.shape[1:2]}"
+                )
+        c, half = self._consequents()  # (B, R, n_out), the robot axis innermost
+        mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
+        gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
+        w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(
+            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor,
+            np.ascontiguousarray(c.transpose(1, 2, 0)),  # no copy where laid out so
+            np.ascontiguousarray(half.transpose(1, 2, 0)), self.fallback,
+        )  # fmt: skip
+        grad = self._grad(weight.transpose(2, 0, 1), one_minus.T[..., None], safe.T, ok.T)
+        w, out = w.T, out.T  # (B, R), (B, n_out): laid out as NumPy's, the robot axis last
+        return SelectionOutput(w=w, output=out, grad=grad)
+
+    @cached_property
+    def _ant_c(self) -> np.ndarray:
+        return np.ascontiguousarray(self._ant, dtype=np.int64)
+
+    def _grad(self, weight: np.ndarray, one_minus: np.ndarray, safe: np.ndarray,
+              ok: np.ndarray) -> Callable[[], np.ndarray]:  # fmt: skip
+        """dF/dp (B, n_out, L, 3) from a forward pass's gated weights, 1 - w (B, R, 1), the
+        weights' safe sums and where they are positive, worked out when called."""
 
         def grad() -> np.ndarray:
             gc = self._label_sums(weight) / safe[..., None]
@@ -246,7 +290,7 @@ class ActionSelectionNetwork:
             gs = gs / safe[..., None]
             return np.where(ok[..., None, None], np.stack([gc, -gs, gs], axis=-1), 0.0)
 
-        return SelectionOutput(w=w, output=out, grad=grad)
+        return grad
 
     def update(self, delta: np.ndarray, min_spread: float = 1e-3) -> None:
         """Add delta (B, n_out, L, 3) to the consequent parameters; spreads stay >= min."""

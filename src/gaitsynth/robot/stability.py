@@ -8,12 +8,29 @@ body.  Distances are metres.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from functools import lru_cache
+from importlib.util import find_spec
+from types import ModuleType
 
 import numpy as np
 
 _EPS = 1e-12
+
+#: the compiled path (``stability_jit``, the ``fast`` extra: numba) where numba is
+#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_stability.py)
+USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
+#: below this batch the NumPy code is used (a compiled call costs about as much there)
+JIT_FROM = 1
+
+
+def _jit() -> ModuleType | None:
+    if not USE_JIT:
+        return None
+    from gaitsynth.robot import stability_jit
+
+    return stability_jit
 
 
 @dataclass(frozen=True)
@@ -95,6 +112,14 @@ def support_geometry(
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
+    jit = _jit()
+    if jit is not None and p.shape[0] >= JIT_FROM:
+        n = p.shape[1]
+        px, py = np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1])
+        sm, front, rear, n_feet = jit.support_geometry_jit(
+            px, py, np.ascontiguousarray(support), *_pairs(n), _others(n)
+        )
+        return SupportGeometry(sm, front, rear, n_feet)
     pix, piy, dx, dy, edge, safe_len, s = _hull_edges(p, support)
     big = np.inf
     s_edges = np.where(edge, s, big)
@@ -124,6 +149,14 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
         raise ValueError("margin_exceeds needs a margin > 0; use support_geometry")
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
+    jit = _jit()
+    if jit is not None and feet.shape[0] >= JIT_FROM:
+        n = feet.shape[1]
+        px, py = np.ascontiguousarray(feet[..., 0]), np.ascontiguousarray(feet[..., 1])
+        need_b = np.ascontiguousarray(np.broadcast_to(need, feet.shape[:1]))
+        return jit.margin_exceeds_jit(
+            px, py, np.ascontiguousarray(support), need_b, *_pairs(n), _others(n)
+        )
     *_, edge, _, s = _hull_edges(feet, support)
     s_min = np.where(edge, s, np.inf).min(axis=1)
     return (support.sum(axis=1) >= 3) & edge.any(axis=1) & (s_min > 0) & (s_min > need)

@@ -1,0 +1,108 @@
+"""The support polygon's margins compiled with numba: ``stability.support_geometry`` and
+``stability.margin_exceeds`` robot by robot in one loop, bit for bit the NumPy code.
+
+Why it is the same bits: the NumPy code is elementwise arithmetic, ``hypot`` and
+minima; the loop below does the same operations on the same operands in the same
+order (no sums; a minimum does not depend on the order for the values it meets), and
+numba's ``math.hypot`` is libm's, as NumPy's is (``gaitsynth.portable``). Compiled on
+first use and cached beside this file (numba's ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+_EPS = 1e-12
+
+
+@numba.njit(cache=True, inline="always")
+def _edge(px, py, sup, b, i, j, ks):  # noqa: ANN001, ANN202 - numba types
+    """One ordered pair (i, j) of robot b: (pix, piy, dx, dy, edge, safe_len, s); s
+    only on an edge (its safe length is then its length, > 1e-12)."""
+    pix, piy = px[b, i], py[b, i]
+    dx, dy = px[b, j] - pix, py[b, j] - piy
+    if not (sup[b, i] and sup[b, j]):
+        return pix, piy, dx, dy, False, 1.0, 0.0
+    length = math.hypot(dx, dy)
+    if not length > _EPS:
+        return pix, piy, dx, dy, False, 1.0, 0.0
+    tol = 1e-9 * length  # np.maximum(length, 1e-12): length > 1e-12 here
+    for q in range(ks.size):
+        k = ks[q]
+        if sup[b, k]:
+            cross = dx * (py[b, k] - piy) - dy * (px[b, k] - pix)
+            if not cross >= -tol:
+                return pix, piy, dx, dy, False, 1.0, 0.0
+    s = (dx * (-piy) - dy * (-pix)) / length
+    return pix, piy, dx, dy, True, length, s
+
+
+@numba.njit(cache=True)
+def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
+    """Sm, front and rear margins (B,) each and the number of supporting feet (B,).
+    The distance to the nearest hull segment is worked out only outside the polygon,
+    the front and rear margins only inside it: where the NumPy code reads them."""
+    nb, n = sup.shape
+    big = np.inf
+    sm = np.empty(nb)
+    front = np.empty(nb)
+    rear = np.empty(nb)
+    n_feet = np.zeros(nb, dtype=np.int64)
+    npairs = pi.size
+    e_x, e_y = np.empty(npairs), np.empty(npairs)
+    e_dx, e_dy = np.empty(npairs), np.empty(npairs)
+    e_len, e_s = np.empty(npairs), np.empty(npairs)
+    for b in range(nb):
+        for f in range(n):
+            n_feet[b] += sup[b, f]
+        s_min, m = big, 0
+        for p in range(npairs):
+            pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, b, pi[p], pj[p], others[p])
+            if edge:
+                e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
+                m += 1
+                s_min = min(s_min, s)
+        inside = n_feet[b] >= 3 and m > 0 and s_min > 0
+        if n_feet[b] < 3:
+            sm[b] = front[b] = rear[b] = -np.inf
+        elif inside:
+            fr, re = big, big
+            for q in range(m):
+                nx = e_dy[q] / e_len[q]
+                if nx > _EPS:
+                    fr = min(fr, e_s[q] / nx)
+                if nx < -_EPS:
+                    re = min(re, e_s[q] / -nx)
+            sm[b], front[b], rear[b] = s_min, fr, re
+        else:  # minus the distance to the nearest hull segment
+            dist = big
+            for q in range(m):
+                x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
+                t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
+                dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+            sm[b] = front[b] = rear[b] = -dist
+    return sm, front, rear, n_feet
+
+
+@numba.njit(cache=True)
+def margin_exceeds_jit(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
+    """(B,) bool: Sm > need[b] (need > 0), as ``stability.margin_exceeds``."""
+    nb, n = sup.shape
+    out = np.zeros(nb, dtype=np.bool_)
+    for b in range(nb):
+        n_feet = 0
+        for f in range(n):
+            n_feet += sup[b, f]
+        if n_feet < 3:
+            continue
+        s_min, any_edge = np.inf, False
+        for p in range(pi.size):
+            _, _, _, _, edge, _, s = _edge(px, py, sup, b, pi[p], pj[p], others[p])
+            if edge:
+                any_edge = True
+                s_min = min(s_min, s)
+        out[b] = any_edge and s_min > 0 and s_min > need[b]
+    return out

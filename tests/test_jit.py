@@ -1,0 +1,81 @@
+"""The compiled kernels (the ``fast`` extra, numba) give the NumPy code's bits: the ASN's
+forward pass alone, and whole walks that learn and search with both kernels on."""
+
+from __future__ import annotations
+
+import hashlib
+from importlib.util import find_spec
+
+import numpy as np
+import pytest
+
+import gaitsynth.garic.asn as asn_mod
+import gaitsynth.robot.stability as stab
+from gaitsynth.experiments.common import synthesizer
+from gaitsynth.garic.asn import ActionSelectionNetwork
+from gaitsynth.synth.training import train
+
+pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")
+
+
+def _jit(monkeypatch: pytest.MonkeyPatch, on: bool) -> None:
+    monkeypatch.setattr(asn_mod, "USE_JIT", on)
+    monkeypatch.setattr(stab, "USE_JIT", on)
+
+
+def _bits(*arrays: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(str((a.dtype, a.shape)).encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("batch", [2, 3, 17, 64])
+@pytest.mark.parametrize("gate_floor", [0.0, 0.2])
+def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
+    """w, outputs and dF/dp bit for bit, with memberships of 0 (most rules), rules whose
+    every membership is positive, outputs whose gated weights vanish (the fallback)."""
+    rules = synthesizer(1).garic.asn.rules
+    rng = np.random.default_rng(batch)
+    labels = 1 + int(np.max(rules.antecedents))
+    a = ActionSelectionNetwork(rules, batch, fallback=0.3, gate_floor=gate_floor)
+    a.params = rng.normal(0.0, 1.0, a.params.shape)
+    mu = rng.random((batch, rules.n_inputs, labels))
+    mu[mu < 0.4] = 0.0
+    mu[0] = 0.0  # robot 0: every rule at 0, the fallback wherever the gate floor is 0
+    gate = rng.random(mu.shape)
+    gate[gate < 0.5] = 0.0
+    got = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        f1, f2 = a.forward(mu), a.forward(mu, gate)
+        got.append(_bits(f1.w, f1.output, f1.grad, f2.w, f2.output, f2.grad))
+    assert got[0] == got[1]
+
+
+def test_asn_forward_compiled_refuses_wrong_memberships(monkeypatch):
+    rules = synthesizer(1).garic.asn.rules
+    a = ActionSelectionNetwork(rules, 4)
+    _jit(monkeypatch, True)
+    with pytest.raises(ValueError, match=f"memberships for {rules.n_inputs} inputs"):
+        a.forward(np.zeros((4, rules.n_inputs + 1, 9)))
+
+
+@pytest.mark.parametrize("batch", [1, 3, 24])
+def test_walks_with_the_kernels_equal_the_numpy_walks(monkeypatch, batch):
+    """Synthesizers learning as they walk (joint lift), and walking without exploration
+    under the priority lift with a margin (the searches' rollouts): the same traces."""
+    runs = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        learn = train(synthesizer(batch), 2, 200)
+        walk = synthesizer(batch, learning=False, lift="priority", lift_margin=0.02)
+        walk.explore = False
+        search = train(walk, 1, 300)
+        traces = [r.trace for rr in (*learn, *search) for r in rr]
+        runs.append(
+            _bits(*[np.asarray(v) for t in traces for k, v in sorted(vars(t).items())
+                    if isinstance(v, np.ndarray)])  # fmt: skip
+        )
+    assert runs[0] == runs[1]
