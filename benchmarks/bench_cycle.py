@@ -6,7 +6,9 @@ Three loops, each best of three after a 20-step warm-up, no trace recording, one
 process: the fixed tripod on the simulator; the gait synthesizer learning (GSM + GEM +
 GMM + simulator, as `gaitsynth train` runs it); the synthesizer evaluating (learning
 and exploration off). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
-robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1.
+robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1. With numba
+installed (the ``fast`` extra) the compiled kernels run; ``GAITSYNTH_JIT=0`` gives the
+NumPy code alone, the same bits, for a pair of runs back to back.
 """
 
 from __future__ import annotations

@@ -74,8 +74,6 @@ def test_walks_with_the_kernels_equal_the_numpy_walks(monkeypatch, batch):
         walk.explore = False
         search = train(walk, 1, 300)
         traces = [r.trace for rr in (*learn, *search) for r in rr]
-        runs.append(
-            _bits(*[np.asarray(v) for t in traces for k, v in sorted(vars(t).items())
-                    if isinstance(v, np.ndarray)])  # fmt: skip
-        )
+        arrays = [v for t in traces for _, v in sorted(vars(t).items())]
+        runs.append(_bits(*[v for v in arrays if isinstance(v, np.ndarray)]))
     assert runs[0] == runs[1]
