@@ -24,7 +24,7 @@ _GATHER_FROM = 16
 #: from this batch the rule strengths take each label's exponential once (faster there)
 _BY_LABEL_FROM = 16
 #: the compiled forward pass (``asn_jit``, the ``fast`` extra: numba) where numba is
-#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_garic.py)
+#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_jit.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
 #: the compiled pass from this batch: for one robot NumPy lays its arrays out otherwise
 #: and adds an output's rules in another order, which the loop does not copy
@@ -260,9 +260,9 @@ class ActionSelectionNetwork:
         mu_gate = np.ascontiguousarray(mu_gate, dtype=float)
         for m in (mu, mu_gate):
             if m.ndim != 3 or m.shape[1] != self.rules.n_inputs:
-                raise ValueError(
-                    f"memberships for {self.rules.n_inputs} inputs expected, got {m.shape[1:2]}"
-                )
+                got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
+                n_in = self.rules.n_inputs
+                raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
         c, half = self._consequents()  # (B, R, n_out), the robot axis innermost
         mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))

@@ -5,11 +5,11 @@ robot by robot in one loop, bit for bit the NumPy code.
 Why it is the same bits: the same operations on the same operands in the same order.
 A rule whose smallest membership is 0 takes each term's exponential from its label's,
 as the NumPy code does from 16 robots (exp(-k (mu - 0)) is exp(-k mu)). NumPy adds a
-sum's terms here one after the other from the first (a softmin's six
-inputs along the last axis, an output's 86 rules along axis 1; measured for batches of
-1 to 2048, ``tests/test_garic.py``), and so does the loop below; numba's ``math.exp`` is
-libm's, as NumPy's is (``gaitsynth.portable``). Compiled on first use and cached
-beside this file (numba's ``cache=True``).
+sum's terms here one after the other from the first (a softmin's six inputs along the
+last axis, an output's 86 rules along axis 1; measured for batches of 2 to 2048), and
+so does the loop below (``tests/test_jit.py``); numba's ``math.exp`` is libm's, as
+NumPy's is (``gaitsynth.portable``). Compiled on first use and cached beside this file
+(numba's ``cache=True``).
 """
 
 from __future__ import annotations
