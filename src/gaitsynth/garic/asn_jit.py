@@ -38,43 +38,60 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # 
     total = np.empty((n_out, nb))
     acc = np.empty((n_out, nb))
     by_label = np.empty((n_in, n_lab, nb))
-    pr = np.empty(n_in)
-    e = np.empty(n_in)
+    lo = np.empty(nb)
+    num = np.empty(nb)
+    den = np.empty(nb)
     nk = -k
     for i in range(n_in):  # each label's exp(-k mu) once: a rule whose smallest
         for lab in range(n_lab):  # membership is 0 takes its terms from here
             for b in range(nb):
                 by_label[i, lab, b] = math.exp(nk * mu[i, lab, b])
-    for r in range(n_rules):
+    for r in range(n_rules):  # loops over the robots innermost: rows of B, vectorised
+        row = mu[0, ant[r, 0]]
         for b in range(nb):
-            lo = np.inf
-            for i in range(n_in):
-                pr[i] = mu[i, ant[r, i], b]
-                if pr[i] < lo or pr[i] != pr[i]:  # NumPy's minimum: NaN wins
-                    lo = pr[i]
-            for i in range(n_in):  # exp(-k (mu - 0)) is exp(-k mu), the same bits
-                e[i] = by_label[i, ant[r, i], b] if lo == 0.0 else math.exp(nk * (pr[i] - lo))
-            num, den = pr[0] * e[0], e[0]
-            for i in range(1, n_in):
-                num = num + pr[i] * e[i]
-                den = den + e[i]
-            wr = num / den
-            w[r, b] = wr
-            om = 1.0 - wr
-            one_minus[r, b] = om
-            for o in range(n_out):
-                g = mu_gate[gate[o], ant[r, gate[o]], b]
-                if gate_floor != 0.0:
-                    g = gate_floor + (1.0 - gate_floor) * g
-                wg = wr * g
-                weight[r, o, b] = wg
-                inv = c[r, o, b] + half[r, o, b] * om
+            lo[b] = row[b]
+        for i in range(1, n_in):
+            row = mu[i, ant[r, i]]
+            for b in range(nb):  # NumPy's minimum: NaN wins
+                x = row[b]
+                lo[b] = x if (x < lo[b] or x != x) else lo[b]
+        row, ex = mu[0, ant[r, 0]], by_label[0, ant[r, 0]]
+        for b in range(nb):
+            num[b] = row[b] * ex[b]
+            den[b] = ex[b]
+        for i in range(1, n_in):
+            row, ex = mu[i, ant[r, i]], by_label[i, ant[r, i]]
+            for b in range(nb):
+                num[b] = num[b] + row[b] * ex[b]
+                den[b] = den[b] + ex[b]
+        for b in range(nb):  # the few rules whose memberships are all positive
+            if lo[b] != 0.0:  # exp(-k (mu - 0)) is exp(-k mu), the same bits: else here
+                e0 = math.exp(nk * (mu[0, ant[r, 0], b] - lo[b]))
+                nu, de = mu[0, ant[r, 0], b] * e0, e0
+                for i in range(1, n_in):
+                    x = mu[i, ant[r, i], b]
+                    e_i = math.exp(nk * (x - lo[b]))
+                    nu = nu + x * e_i
+                    de = de + e_i
+                num[b], den[b] = nu, de
+        wr, om = w[r], one_minus[r]
+        for b in range(nb):
+            wr[b] = num[b] / den[b]
+            om[b] = 1.0 - wr[b]
+        for o in range(n_out):
+            g = mu_gate[gate[o], ant[r, gate[o]]]
+            wt, cc, hh, tt, aa = weight[r, o], c[r, o], half[r, o], total[o], acc[o]
+            for b in range(nb):
+                gb = g[b] if gate_floor == 0.0 else gate_floor + (1.0 - gate_floor) * g[b]
+                wg = wr[b] * gb
+                wt[b] = wg
+                inv = cc[b] + hh[b] * om[b]
                 if r == 0:
-                    total[o, b] = wg
-                    acc[o, b] = wg * inv
+                    tt[b] = wg
+                    aa[b] = wg * inv
                 else:
-                    total[o, b] = total[o, b] + wg
-                    acc[o, b] = acc[o, b] + wg * inv
+                    tt[b] = tt[b] + wg
+                    aa[b] = aa[b] + wg * inv
     out = np.empty((n_out, nb))
     safe = np.empty((n_out, nb))
     ok = np.empty((n_out, nb), dtype=np.bool_)
