@@ -54,6 +54,26 @@ def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
     assert got[0] == got[1]
 
 
+def test_asn_compiled_pass_follows_parameters_written_in_place(monkeypatch):
+    """The compiled pass's consequents are gathered again when the parameters' bits
+    change, also when a learner writes them in place (``params[:] = ...``)."""
+    rules = synthesizer(1).garic.asn.rules
+    rng = np.random.default_rng(7)
+    labels = 1 + int(np.max(rules.antecedents))
+    mu = rng.random((5, rules.n_inputs, labels))
+    a = ActionSelectionNetwork(rules, 5)
+    new = rng.normal(0.0, 1.0, a.params.shape)
+    outs = {}
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        a.params[:] = 0.0
+        before = a.forward(mu).output.copy()
+        a.params[:] = new  # in place: the same array, other bits
+        outs[on] = (before, a.forward(mu).output)
+    assert not np.array_equal(outs[True][0], outs[True][1])  # the new labels were read
+    assert _bits(*outs[False]) == _bits(*outs[True])
+
+
 def test_asn_forward_compiled_refuses_wrong_memberships(monkeypatch):
     rules = synthesizer(1).garic.asn.rules
     a = ActionSelectionNetwork(rules, 4)

@@ -142,6 +142,7 @@ class ActionSelectionNetwork:
         self._label_rules = _label_rule_table(cons, rules.n_consequent_labels)
         self._o_idx = np.arange(rules.n_outputs)
         self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._cached_t: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def batch(self) -> int:
@@ -263,21 +264,41 @@ class ActionSelectionNetwork:
                 got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
                 n_in = self.rules.n_inputs
                 raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
-        c, half = self._consequents()  # (B, R, n_out), the robot axis innermost
+        c_t, half_t = self._consequents_t()  # (R, n_out, B)
         mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
         w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(
-            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor,
-            np.ascontiguousarray(c.transpose(1, 2, 0)),  # no copy where laid out so
-            np.ascontiguousarray(half.transpose(1, 2, 0)), self.fallback,
+            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, c_t, half_t,
+            self.fallback,
         )  # fmt: skip
-        grad = self._grad(weight.transpose(2, 0, 1), one_minus.T[..., None], safe.T, ok.T)
+
+        def grad() -> np.ndarray:
+            return asn_jit.grad_gated(weight, one_minus, safe, ok, self._label_rules)
+
         w, out = w.T, out.T  # (B, R), (B, n_out): laid out as NumPy's, the robot axis last
         return SelectionOutput(w=w, output=out, grad=grad)
 
     @cached_property
     def _ant_c(self) -> np.ndarray:
         return np.ascontiguousarray(self._ant, dtype=np.int64)
+
+    def _consequents_t(self) -> tuple[np.ndarray, np.ndarray]:
+        """``_consequents`` for the compiled pass, (R, n_out, B) each, by ``asn_jit``;
+        kept while the parameters' bits stand, as there."""
+        from gaitsynth.garic import asn_jit
+
+        p = self.params
+        hit = self._cached_t
+        if hit is not None and hit[0].shape == p.shape and p.flags.c_contiguous:
+            if np.array_equal(hit[0].view(np.int64), p.view(np.int64)):
+                return hit[1], hit[2]
+        c, half = asn_jit.consequents_t(np.ascontiguousarray(p), self._cons_c)
+        self._cached_t = (p.copy(), c, half)
+        return c, half
+
+    @cached_property
+    def _cons_c(self) -> np.ndarray:
+        return np.ascontiguousarray(self._cons, dtype=np.int64)
 
     def _grad(self, weight: np.ndarray, one_minus: np.ndarray, safe: np.ndarray,
               ok: np.ndarray) -> Callable[[], np.ndarray]:  # fmt: skip

@@ -103,3 +103,56 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # 
             safe[o, b] = s
             out[o, b] = acc[o, b] / s if good else fallback
     return w, out, weight, one_minus, safe, ok
+
+
+@numba.njit(cache=True)
+def consequents_t(params, cons):  # noqa: ANN001, ANN201
+    """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
+    output, (R, n_out, B) each, from the parameters (B, n_out, L, 3) and the rules'
+    consequent labels ``cons`` (R, n_out): ``ActionSelectionNetwork._consequents``."""
+    nb, n_out = params.shape[0], params.shape[1]
+    n_rules = cons.shape[0]
+    c = np.empty((n_rules, n_out, nb))
+    half = np.empty((n_rules, n_out, nb))
+    for r in range(n_rules):
+        for o in range(n_out):
+            lab = cons[r, o]
+            for b in range(nb):
+                c[r, o, b] = params[b, o, lab, 0]
+                half[r, o, b] = 0.5 * (params[b, o, lab, 2] - params[b, o, lab, 1])
+    return c, half
+
+
+@numba.njit(cache=True)
+def grad_gated(weight, one_minus, safe, ok, label_rules):  # noqa: ANN001, ANN201
+    """dF/dp (B, n_out, L, 3) from ``forward_gated``'s weights (R, n_out, B), 1 - w
+    (R, B), safe sums and where they are positive (n_out, B): per output o and label l,
+    the weights of the rules with consequent label l added in rule order
+    (``label_rules`` (n_out, L, S), padded with R, a rule of weight 0, as the NumPy
+    code's gather is), over the safe sum: (c, -s, s) with s the half-spread weights'."""
+    n_rules, n_out, nb = weight.shape
+    n_lab, width = label_rules.shape[1], label_rules.shape[2]
+    out = np.empty((nb, n_out, n_lab, 3))
+    gc = np.empty(nb)
+    gs = np.empty(nb)
+    for o in range(n_out):
+        for lab in range(n_lab):
+            for s in range(width):
+                r = label_rules[o, lab, s]
+                if r < n_rules:
+                    wt, om = weight[r, o], one_minus[r]
+                    for b in range(nb):
+                        x, y = wt[b], wt[b] * (0.5 * om[b])
+                        gc[b] = x if s == 0 else gc[b] + x
+                        gs[b] = y if s == 0 else gs[b] + y
+                else:  # the padding rule: + 0.0
+                    for b in range(nb):
+                        gc[b] = 0.0 if s == 0 else gc[b] + 0.0
+                        gs[b] = 0.0 if s == 0 else gs[b] + 0.0
+            for b in range(nb):
+                if ok[o, b]:
+                    a, h = gc[b] / safe[o, b], gs[b] / safe[o, b]
+                    out[b, o, lab, 0], out[b, o, lab, 1], out[b, o, lab, 2] = a, -h, h
+                else:
+                    out[b, o, lab, 0] = out[b, o, lab, 1] = out[b, o, lab, 2] = 0.0
+    return out
