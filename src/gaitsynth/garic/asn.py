@@ -192,12 +192,7 @@ class ActionSelectionNetwork:
         (they are written in place by learners, so compared, not tracked)."""
         p = self.params
         hit = self._cached
-        if (
-            hit is not None
-            and hit[0].shape == p.shape
-            and p.flags.c_contiguous
-            and np.array_equal(hit[0].view(np.int64), p.view(np.int64))
-        ):
+        if self._params_stand(hit):
             return hit[1], hit[2]
         c = p[:, self._o_idx[None, :], self._cons, 0]  # (B, R, n_out)
         sl = p[:, self._o_idx[None, :], self._cons, 1]
@@ -206,6 +201,16 @@ class ActionSelectionNetwork:
         c.flags.writeable = half.flags.writeable = False  # reused while the bits stand
         self._cached = (p.copy(), c, half)
         return c, half
+
+    def _params_stand(self, hit: tuple[np.ndarray, ...] | None) -> bool:
+        """Whether the parameters have the bits of ``hit[0]``, a cache's copy of them."""
+        p = self.params
+        return (
+            hit is not None
+            and hit[0].shape == p.shape
+            and p.flags.c_contiguous
+            and np.array_equal(hit[0].view(np.int64), p.view(np.int64))
+        )
 
     def _label_sums(self, x: np.ndarray) -> np.ndarray:
         """sum over the rules r of x (B, R, n_out) with consequent label l for output o,
@@ -257,8 +262,7 @@ class ActionSelectionNetwork:
         output gated; the same bits."""
         from gaitsynth.garic import asn_jit
 
-        mu = np.ascontiguousarray(mu, dtype=float)
-        mu_gate = np.ascontiguousarray(mu_gate, dtype=float)
+        mu, mu_gate = np.asarray(mu, dtype=float), np.asarray(mu_gate, dtype=float)
         for m in (mu, mu_gate):
             if m.ndim != 3 or m.shape[1] != self.rules.n_inputs:
                 got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
@@ -287,11 +291,10 @@ class ActionSelectionNetwork:
         kept while the parameters' bits stand, as there."""
         from gaitsynth.garic import asn_jit
 
-        p = self.params
         hit = self._cached_t
-        if hit is not None and hit[0].shape == p.shape and p.flags.c_contiguous:
-            if np.array_equal(hit[0].view(np.int64), p.view(np.int64)):
-                return hit[1], hit[2]
+        if self._params_stand(hit):
+            return hit[1], hit[2]
+        p = self.params
         c, half = asn_jit.consequents_t(np.ascontiguousarray(p), self._cons_c)
         self._cached_t = (p.copy(), c, half)
         return c, half

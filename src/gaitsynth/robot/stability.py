@@ -12,7 +12,6 @@ import os
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib.util import find_spec
-from types import ModuleType
 
 import numpy as np
 
@@ -21,16 +20,6 @@ _EPS = 1e-12
 #: the compiled path (``stability_jit``, the ``fast`` extra: numba) where numba is
 #: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_stability.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
-#: below this batch the NumPy code is used (a compiled call costs about as much there)
-JIT_FROM = 1
-
-
-def _jit() -> ModuleType | None:
-    if not USE_JIT:
-        return None
-    from gaitsynth.robot import stability_jit
-
-    return stability_jit
 
 
 @dataclass(frozen=True)
@@ -112,11 +101,12 @@ def support_geometry(
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
-    jit = _jit()
-    if jit is not None and p.shape[0] >= JIT_FROM:
+    if USE_JIT:  # the same bits, compiled (any batch: no sums, nothing laid out)
+        from gaitsynth.robot.stability_jit import support_geometry_jit
+
         n = p.shape[1]
         px, py = np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1])
-        sm, front, rear, n_feet = jit.support_geometry_jit(
+        sm, front, rear, n_feet = support_geometry_jit(
             px, py, np.ascontiguousarray(support), *_pairs(n), _others(n)
         )
         return SupportGeometry(sm, front, rear, n_feet)
@@ -149,12 +139,13 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
         raise ValueError("margin_exceeds needs a margin > 0; use support_geometry")
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
-    jit = _jit()
-    if jit is not None and feet.shape[0] >= JIT_FROM:
+    if USE_JIT:
+        from gaitsynth.robot.stability_jit import margin_exceeds_jit
+
         n = feet.shape[1]
         px, py = np.ascontiguousarray(feet[..., 0]), np.ascontiguousarray(feet[..., 1])
         need_b = np.ascontiguousarray(np.broadcast_to(need, feet.shape[:1]))
-        return jit.margin_exceeds_jit(
+        return margin_exceeds_jit(
             px, py, np.ascontiguousarray(support), need_b, *_pairs(n), _others(n)
         )
     *_, edge, _, s = _hull_edges(feet, support)
