@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from gaitsynth.errors import ConfigError
+from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.events import LegEvent
@@ -246,6 +247,11 @@ class Simulator:
         rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
         phase, search_to = self._search(state, search)  # (None, None): no search under way
+        if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit)
+            from gaitsynth.robot.simulator_jit import step_compiled
+
+            return step_compiled(self, state, desired, phase, search_to, aep, pep, reserve,
+                                 stroke is not None)  # fmt: skip
         active = phase is not None
         searching = phase > 0 if active else np.zeros(state.mode.shape, bool)
         mode = self.switch_modes(state, desired, aep)

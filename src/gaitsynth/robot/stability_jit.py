@@ -19,12 +19,13 @@ _EPS = 1e-12
 
 
 @numba.njit(cache=True, inline="always")
-def _edge(px, py, sup, b, i, j, ks):  # noqa: ANN001, ANN202 - numba types
-    """One ordered pair (i, j) of robot b: (pix, piy, dx, dy, edge, safe_len, s); s
-    only on an edge (its safe length is then its length, > 1e-12)."""
-    pix, piy = px[b, i], py[b, i]
-    dx, dy = px[b, j] - pix, py[b, j] - piy
-    if not (sup[b, i] and sup[b, j]):
+def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
+    """One ordered pair (i, j) of one robot's feet (px, py, sup: (n,) each): (pix, piy,
+    dx, dy, edge, safe_len, s); s only on an edge (its safe length is then its length,
+    > 1e-12)."""
+    pix, piy = px[i], py[i]
+    dx, dy = px[j] - pix, py[j] - piy
+    if not (sup[i] and sup[j]):
         return pix, piy, dx, dy, False, 1.0, 0.0
     length = math.hypot(dx, dy)
     if not length > _EPS:
@@ -32,8 +33,8 @@ def _edge(px, py, sup, b, i, j, ks):  # noqa: ANN001, ANN202 - numba types
     tol = 1e-9 * length  # np.maximum(length, 1e-12): length > 1e-12 here
     for q in range(ks.size):
         k = ks[q]
-        if sup[b, k]:
-            cross = dx * (py[b, k] - piy) - dy * (px[b, k] - pix)
+        if sup[k]:
+            cross = dx * (py[k] - piy) - dy * (px[k] - pix)
             if not cross >= -tol:
                 return pix, piy, dx, dy, False, 1.0, 0.0
     s = (dx * (-piy) - dy * (-pix)) / length
@@ -41,68 +42,79 @@ def _edge(px, py, sup, b, i, j, ks):  # noqa: ANN001, ANN202 - numba types
 
 
 @numba.njit(cache=True)
-def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
-    """Sm, front and rear margins (B,) each and the number of supporting feet (B,).
-    The distance to the nearest hull segment is worked out only outside the polygon,
-    the front and rear margins only inside it: where the NumPy code reads them."""
-    nb, n = sup.shape
+def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN201, PLR0913
+    """One robot (px, py, sup: (n,) each): Sm, front and rear margins and the number of
+    supporting feet; e_*: scratch arrays of one entry per ordered pair. The distance to
+    the nearest hull segment is worked out only outside the polygon, the front and rear
+    margins only inside it: where the NumPy code reads them."""
     big = np.inf
-    sm = np.empty(nb)
-    front = np.empty(nb)
-    rear = np.empty(nb)
+    n_feet = 0
+    for f in range(sup.size):
+        n_feet += sup[f]
+    s_min, m = big, 0
+    for p in range(pi.size):
+        pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, pi[p], pj[p], others[p])
+        if edge:
+            e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
+            m += 1
+            s_min = min(s_min, s)
+    if n_feet < 3:
+        return -np.inf, -np.inf, -np.inf, n_feet
+    if m > 0 and s_min > 0:  # inside
+        fr, re = big, big
+        for q in range(m):
+            nx = e_dy[q] / e_len[q]
+            if nx > _EPS:
+                fr = min(fr, e_s[q] / nx)
+            if nx < -_EPS:
+                re = min(re, e_s[q] / -nx)
+        return s_min, fr, re, n_feet
+    dist = big  # outside: minus the distance to the nearest hull segment
+    for q in range(m):
+        x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
+        t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
+        dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+    return -dist, -dist, -dist, n_feet
+
+
+@numba.njit(cache=True)
+def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
+    """Sm, front and rear margins (B,) each and the number of supporting feet (B,)."""
+    nb = sup.shape[0]
+    sm, front, rear = np.empty(nb), np.empty(nb), np.empty(nb)
     n_feet = np.zeros(nb, dtype=np.int64)
     npairs = pi.size
     e_x, e_y = np.empty(npairs), np.empty(npairs)
     e_dx, e_dy = np.empty(npairs), np.empty(npairs)
     e_len, e_s = np.empty(npairs), np.empty(npairs)
     for b in range(nb):
-        for f in range(n):
-            n_feet[b] += sup[b, f]
-        s_min, m = big, 0
-        for p in range(npairs):
-            pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, b, pi[p], pj[p], others[p])
-            if edge:
-                e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
-                m += 1
-                s_min = min(s_min, s)
-        inside = n_feet[b] >= 3 and m > 0 and s_min > 0
-        if n_feet[b] < 3:
-            sm[b] = front[b] = rear[b] = -np.inf
-        elif inside:
-            fr, re = big, big
-            for q in range(m):
-                nx = e_dy[q] / e_len[q]
-                if nx > _EPS:
-                    fr = min(fr, e_s[q] / nx)
-                if nx < -_EPS:
-                    re = min(re, e_s[q] / -nx)
-            sm[b], front[b], rear[b] = s_min, fr, re
-        else:  # minus the distance to the nearest hull segment
-            dist = big
-            for q in range(m):
-                x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
-                t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
-                dist = min(dist, math.hypot(x + t * dx, y + t * dy))
-            sm[b] = front[b] = rear[b] = -dist
+        sm[b], front[b], rear[b], n_feet[b] = geometry_row(
+            px[b], py[b], sup[b], pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
+        )
     return sm, front, rear, n_feet
+
+
+@numba.njit(cache=True, inline="always")
+def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
+    """One robot (px, py, sup: (n,) each): Sm > need (> 0), as ``stability.margin_exceeds``."""
+    n_feet = 0
+    for f in range(sup.size):
+        n_feet += sup[f]
+    if n_feet < 3:
+        return False
+    s_min, any_edge = np.inf, False
+    for p in range(pi.size):
+        _, _, _, _, edge, _, s = _edge(px, py, sup, pi[p], pj[p], others[p])
+        if edge:
+            any_edge = True
+            s_min = min(s_min, s)
+    return any_edge and s_min > 0 and s_min > need
 
 
 @numba.njit(cache=True)
 def margin_exceeds_jit(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
     """(B,) bool: Sm > need[b] (need > 0), as ``stability.margin_exceeds``."""
-    nb, n = sup.shape
-    out = np.zeros(nb, dtype=np.bool_)
-    for b in range(nb):
-        n_feet = 0
-        for f in range(n):
-            n_feet += sup[b, f]
-        if n_feet < 3:
-            continue
-        s_min, any_edge = np.inf, False
-        for p in range(pi.size):
-            _, _, _, _, edge, _, s = _edge(px, py, sup, b, pi[p], pj[p], others[p])
-            if edge:
-                any_edge = True
-                s_min = min(s_min, s)
-        out[b] = any_edge and s_min > 0 and s_min > need[b]
+    out = np.zeros(sup.shape[0], dtype=np.bool_)
+    for b in range(sup.shape[0]):
+        out[b] = exceeds_row(px[b], py[b], sup[b], need[b], pi, pj, others)
     return out

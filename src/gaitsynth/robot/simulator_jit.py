@@ -1,0 +1,309 @@
+"""``Simulator.step`` compiled with numba: the mode switches, the velocity law and the
+motion of every robot in one loop, bit for bit the NumPy code.
+
+Why it is the same bits: the NumPy step is elementwise arithmetic, minima, maxima, clips
+and sums over a robot's legs; the loop below does the same operations on the same
+operands in the same order. NumPy's ``minimum`` and ``maximum`` return their second
+operand on a tie (which decides the sign of a zero), its ``min`` along the legs folds
+from the first leg that way, its ``sum`` adds the legs one after the other from +0 and
+its ``clip`` with scalar bounds keeps x unless x is below or above them: ``_min``,
+``_max``, ``_clip`` and the loops do the same (the values are never NaN). The ground's
+height is its profile's step at the number of breakpoints <= x (``searchsorted``
+'right'), the support polygon's margins are ``stability_jit``'s. Compiled on first use
+and cached beside this file (numba's ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from gaitsynth.robot.courses import Courses
+from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.stability import _others, _pairs
+from gaitsynth.robot.stability_jit import exceeds_row, geometry_row
+
+SUPPORT, CANDIDATE, DESCEND, RECOVER, OFF = -2, -1, 1, 2, 0
+_EPS = 1e-12
+
+
+@numba.njit(cache=True, inline="always")
+def _min(a, b):  # noqa: ANN001, ANN202
+    return a if a < b else b  # np.minimum: the second on a tie
+
+
+@numba.njit(cache=True, inline="always")
+def _max(a, b):  # noqa: ANN001, ANN202
+    return a if a > b else b  # np.maximum: the second on a tie
+
+
+@numba.njit(cache=True, inline="always")
+def _clip(x, lo, hi):  # noqa: ANN001, ANN202
+    return lo if x < lo else (hi if x > hi else x)  # np.clip with scalar bounds
+
+
+@numba.njit(cache=True, inline="always")
+def _count(xs, row, x):  # noqa: ANN001, ANN202
+    """The number of breakpoints xs[row] (sorted, +inf padded) <= x."""
+    lo, hi = 0, xs.shape[1]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if xs[row, mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(cache=True, inline="always")
+def _speed(vx, moving, n_st, cm, reserve, has_reserve, dt):  # noqa: ANN001, ANN202
+    """The body's speed: eq. 3.39's mean over the moving legs, limited by cm."""
+    total = 0.0
+    for i in range(vx.size):
+        total += vx[i] if moving[i] else 0.0
+    v = total / max(n_st, 1) if n_st > 0 else 0.0
+    if has_reserve:
+        cm = cm - reserve
+    return _min(v, _max(cm, 0.0) / dt) if cm > _EPS else 0.0
+
+
+# fmt: off
+@numba.njit(cache=True)
+def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
+    tip, mode0, contact0, body_x, disabled, blocked0, desired,  # noqa: ANN001
+    phase0, search_to, active,  # noqa: ANN001 - the search phases (zeros when not active)
+    aep, pep, has_stroke, reserve, has_reserve,  # noqa: ANN001 - (B,) each
+    off_x, off_y, left, origin_z, off_target,  # noqa: ANN001 - the robot's legs
+    xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
+    robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
+    pi, pj, others,  # noqa: ANN001
+):
+    # fmt: on
+    """One step of every robot, as ``Simulator.step`` (after its events and its search
+    requests): the new tip (B, n, 3), mode, contact, body x, blocked, tip velocity,
+    speed, Cm (>= 0), Sm and search phase."""
+    nb, n = mode0.shape
+    tip_out = np.empty((nb, n, 3))
+    vel = np.empty((nb, n, 3))
+    mode_out = np.empty((nb, n), dtype=np.int8)
+    contact = np.empty((nb, n), dtype=np.bool_)
+    blocked = np.zeros((nb, n), dtype=np.bool_)
+    phase_out = phase0.copy()
+    bx_out, speed, cm_out, sm_out = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
+    npairs = pi.size
+    e_x, e_y, e_dx, e_dy = np.empty(npairs), np.empty(npairs), np.empty(npairs), np.empty(npairs)
+    e_len, e_s = np.empty(npairs), np.empty(npairs)
+    px, py = np.empty(n), np.empty(n)
+    sup, support = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    swing, searching = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    lowering, moving = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
+    mode, vx, z_new = np.empty(n, dtype=np.int8), np.empty(n), np.empty(n)
+    for b in range(nb):
+        row = b if per_robot else 0
+        # ----- the mode switches (Simulator.switch_modes)
+        any_cand = False
+        for i in range(n):
+            m, d = mode0[b, i], desired[b, i]
+            new = m
+            if m == SUPPORT or m == CANDIDATE:
+                new = SUPPORT if d == SUPPORT else CANDIDATE
+            if m == RECOVER or m == DESCEND:
+                new = RECOVER if d == RECOVER else DESCEND
+            if new == RECOVER and tip[b, i, 0] >= aep[b] - _EPS:
+                new = DESCEND
+            if new == DESCEND and contact0[b, i]:
+                new = SUPPORT
+            if elevator and new == DESCEND and blocked0[b, i] and not contact0[b, i]:
+                new = RECOVER
+            if disabled[b, i]:
+                new = OFF
+            mode[i] = new
+            any_cand |= new == CANDIDATE
+            px[i], py[i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
+        if any_cand:
+            for i in range(n):
+                sup[i] = mode[i] == SUPPORT and contact0[b, i]
+            if exceeds_row(px, py, sup, threshold, pi, pj, others):
+                for i in range(n):
+                    if mode[i] == CANDIDATE:
+                        mode[i] = RECOVER
+        # ----- the motion (Simulator.step)
+        n_st = 0
+        for i in range(n):
+            ph = phase0[b, i]
+            searching[i] = active and ph > 0
+            if searching[i]:
+                mode[i] = DESCEND
+            m = mode[i]
+            support[i] = (m == SUPPORT or m == CANDIDATE) and contact0[b, i]
+            swing[i] = (m == RECOVER or m == DESCEND) and not searching[i]
+            n_st += support[i]
+            x, z = tip[b, i, 0], tip[b, i, 2]
+            vx[i] = _clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
+            z_new[i] = _min(z + rho_z * dt, z_top) if m == RECOVER else z
+            lowering[i] = m == DESCEND and not contact0[b, i]
+            if active:
+                lowering[i] = lowering[i] and (not searching[i] or ph == 3)
+                if ph == 1:
+                    z_new[i] = _min(z + rho_z * dt, z_top)
+            if lowering[i]:
+                z_new[i] = _max(z - rho_z * dt, z_bottom)
+        sm, front, _, _ = geometry_row(
+            px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
+        )
+        km, km_s = np.inf, np.inf  # kinematic margins to the PEP and to the stroke's PEP'
+        first = True
+        for i in range(n):
+            if support[i]:
+                a, c = tip[b, i, 0] - robot_pep, tip[b, i, 0] - pep[b]
+            else:
+                a, c = np.inf, np.inf
+            km = a if first else _min(km, a)
+            km_s = c if first else _min(km_s, c)
+            first = False
+        cm_support = _min(front, km)
+        lim_support = _min(front, km_s) if has_stroke else cm_support
+        v1 = _speed(vx, swing, n_st, lim_support, reserve[b], has_reserve, dt)
+        any_blocked = False
+        for i in range(n):
+            x = tip[b, i, 0]
+            air = swing[i] or (searching[i] and phase0[b, i] != 2)
+            if air and (vx[i] > 0 or v1 > 0):
+                wx = body_x[b] + off_x[i] + x
+                ahead = wx + (vx[i] + v1) * dt
+                z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
+                lo, hi = _min(wx, ahead), _max(wx, ahead)
+                xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
+                ia, ib = _count(xs, row, lo), _count(xs, row, hi)
+                best = hs[row, ia]
+                for k in range(ia + 1, ib + 1):
+                    best = _max(best, hs[row, k])
+                blocked[b, i] = best > z_check + _EPS
+                any_blocked |= blocked[b, i]
+        if any_blocked:
+            kb, kb_s = np.inf, np.inf
+            first = True
+            for i in range(n):
+                if blocked[b, i]:
+                    a, c = tip[b, i, 0] - robot_pep, tip[b, i, 0] - pep[b]
+                else:
+                    a, c = np.inf, np.inf
+                kb = a if first else _min(kb, a)
+                kb_s = c if first else _min(kb_s, c)
+                first = False
+                moving[i] = swing[i] and not blocked[b, i]
+            cm = _min(cm_support, kb)
+            lim = _min(lim_support, kb_s) if has_stroke else cm
+            v_b = _speed(vx, moving, n_st, lim, reserve[b], has_reserve, dt)
+        else:
+            cm, v_b = cm_support, v1
+        new_bx = body_x[b] + v_b * dt
+        for i in range(n):
+            x, z, ph = tip[b, i, 0], tip[b, i, 2], phase0[b, i]
+            if support[i] or blocked[b, i]:
+                v_eff = -v_b
+            elif swing[i]:
+                v_eff = vx[i]
+            elif active and ph == 2:
+                v_eff = -_clip((x - search_to[b, i]) / dt, 0.0, rho)
+            else:
+                v_eff = 0.0
+            x_new = _clip(x + v_eff * dt, robot_pep, robot_aep)
+            xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
+            g_new = hs[row, _count(xs, row, new_bx + off_x[i] + x_new)] - origin_z
+            touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
+            zn = g_new if touch else z_new[i]
+            c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i])
+            off = mode[i] == OFF
+            if off:  # a leg out of the gait moves to its pose (z first, then x)
+                tx, tz = off_target[i, 0], off_target[i, 2]
+                zn = _min(z + rho_z * dt, tz)
+                if zn >= tz - _EPS:
+                    x_new = x + _clip(tx - x, -rho * dt, rho * dt)
+                c = False
+                v_eff = (x_new - x) / dt
+            if active:  # search phases: risen -> move back -> lower; touchdown ends it
+                if ph == 1 and zn >= z_top - _EPS:
+                    ph = 2
+                if ph == 2 and x_new <= search_to[b, i] + _EPS:
+                    ph = 3
+                if touch or off or (ph == 3 and zn <= z_bottom + _EPS):
+                    ph = 0
+                phase_out[b, i] = ph
+            tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, tip[b, i, 1], zn
+            vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
+            mode_out[b, i], contact[b, i] = mode[i], c
+        bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, _max(cm, 0.0), sm
+    return tip_out, mode_out, contact, bx_out, blocked, vel, speed, cm_out, sm_out, phase_out
+
+
+def _tables(sim: Simulator) -> tuple:
+    """The simulator's constants as the kernel reads them, worked out once per simulator:
+    the legs' offsets, sides and out-of-gait poses, and the ground's profiles (one per
+    robot with courses, else one for all)."""
+    cached = sim.__dict__.get("_jit_tables")
+    if cached is not None:
+        return cached
+    ground = sim._ground
+    if isinstance(ground, Courses):
+        prof = [ground._tables[side] for side in ("left", "right")]
+        per_robot = True
+    else:
+        prof = [tuple(a[None] for a in ground._profile(side)) for side in ("left", "right")]
+        per_robot = False
+    c = np.ascontiguousarray
+    legs = (c(sim._offset[:, 0]), c(sim._offset[:, 1]), c(sim._left), float(sim._origin_z),
+            c(sim._off_targets()))  # fmt: skip
+    ground_t = (c(prof[0][0]), c(prof[0][1]), c(prof[1][0]), c(prof[1][1]), per_robot)
+    out = (legs, ground_t)
+    sim.__dict__["_jit_tables"] = out
+    return out
+
+
+def step_compiled(
+    sim: Simulator,
+    state: HexapodState,
+    desired: np.ndarray,
+    phase: np.ndarray | None,
+    search_to: np.ndarray | None,
+    aep: np.ndarray | float,
+    pep: np.ndarray | float,
+    reserve: np.ndarray | None,
+    stroke: bool,
+) -> HexapodState:
+    """``Simulator.step`` after its events and search requests, by ``step_jit``."""
+    r, cfg = sim.robot, sim.config
+    b, n = state.mode.shape
+    legs, ground = _tables(sim)
+    active = phase is not None
+    c = np.ascontiguousarray
+    ph = c(phase, dtype=np.int8) if active else np.zeros((b, n), np.int8)
+    to = c(search_to, dtype=float) if active else np.zeros((b, n))
+    row = np.empty(b)
+    tip, mode, contact, bx, blocked, vel, speed, cm, sm, ph = step_jit(
+        c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
+        c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
+        c(np.asarray(desired), dtype=np.int64), ph, to, active,
+        c(np.broadcast_to(np.reshape(aep, -1), row.shape), dtype=float),
+        c(np.broadcast_to(np.reshape(pep, -1), row.shape), dtype=float), stroke,
+        row if reserve is None else c(reserve, dtype=float), reserve is not None,
+        *legs, *ground, r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed,
+        cfg.dt, cfg.stability_threshold + 1e-9, cfg.elevator_reflex, *_pairs(n), _others(n),
+    )  # fmt: skip
+    searching = active and bool(ph.any())
+    return HexapodState(
+        tip=tip,
+        mode=mode,
+        contact=contact,
+        body_x=bx,
+        disabled=state.disabled,
+        blocked=blocked,
+        tip_velocity=vel,
+        speed=speed,
+        cm=cm,
+        sm=sm,
+        step=state.step + 1,
+        search=ph if searching else None,
+        search_x=search_to if searching else None,
+        swing_end=None if not stroke else np.asarray(aep)[:, 0],
+    )
