@@ -23,7 +23,6 @@ from gaitsynth.experiments.learners import (
     TITLES,
     Setting,
     check_learner,
-    prepare,
     trained,
 )
 from gaitsynth.fileio import atomic_write_text
@@ -50,7 +49,8 @@ def run_demo(
     """Run the demo into ``out``; returns the figures it reports. Its parts (the fixed
     gaits; the synthesizers of each learner: ``improved`` with the thesis preset beside
     it, or ``thesis`` alone) are independent and run on two processes when ``workers``
-    > 1: the figures are the same either way."""
+    > 1: the figures are the same either way (a search's robots get the same bits in
+    any batch of two or more)."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     learners = ["improved", "thesis"] if check_learner(learner) == "improved" else ["thesis"]
@@ -58,16 +58,15 @@ def run_demo(
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
-        if "improved" in learners:
-            # the improved learner's search first, its seeds in halves on both cores (the
-            # longest part, and a chain with the walks after it); the pool's processes,
-            # forked after it, find it done (or, spawned, run it again: the same figures)
-            prepare(synth_seeds, [Setting()], workers=2)
-        with ProcessPoolExecutor(max_workers=2) as pool:
-            jobs = {n: pool.submit(_synthesizer, out, synth_seeds, steps, False, n)
-                    for n in learners}  # fmt: skip
+        # two chains of about equal length on two processes: the first learner's part in
+        # a worker (the improved learner's: its search, serially as one batch, then its
+        # walks, the longest chain), the other learner's part and the fixed gaits here
+        with ProcessPoolExecutor(max_workers=1) as pool:
+            job = pool.submit(_synthesizer, out, synth_seeds, steps, False, learners[0])
+            for n in learners[1:]:
+                synth[n] = _synthesizer(out, synth_seeds, steps, progress, n)
             results = _fixed_gaits(out, terrains, steps, progress)
-            synth = {n: job.result() for n, job in jobs.items()}
+            synth = {learners[0]: job.result(), **synth}
     else:
         results = _fixed_gaits(out, terrains, steps, progress)
         for n in learners:
