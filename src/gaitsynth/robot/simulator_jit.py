@@ -56,6 +56,19 @@ def _count(xs, row, x):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, inline="always")
+def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
+    """The smallest kinematic margins of the ``limited`` legs (tip x ``x``) to the PEP and
+    to the stroke's PEP' (``stability.critical_margin``'s min along the legs: +inf where
+    a leg is not limited, folded from the first leg)."""
+    km, km_s = np.inf, np.inf
+    for i in range(x.size):
+        a, c = (x[i] - robot_pep, x[i] - pep) if limited[i] else (np.inf, np.inf)
+        km = a if i == 0 else _min(km, a)
+        km_s = c if i == 0 else _min(km_s, c)
+    return km, km_s
+
+
+@numba.njit(cache=True, inline="always")
 def _speed(vx, moving, n_st, cm, reserve, has_reserve, dt):  # noqa: ANN001, ANN202
     """The body's speed: eq. 3.39's mean over the moving legs, limited by cm."""
     total = 0.0
@@ -151,16 +164,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         sm, front, _, _ = geometry_row(
             px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
         )
-        km, km_s = np.inf, np.inf  # kinematic margins to the PEP and to the stroke's PEP'
-        first = True
-        for i in range(n):
-            if support[i]:
-                a, c = tip[b, i, 0] - robot_pep, tip[b, i, 0] - pep[b]
-            else:
-                a, c = np.inf, np.inf
-            km = a if first else _min(km, a)
-            km_s = c if first else _min(km_s, c)
-            first = False
+        km, km_s = _kinematic(tip[b, :, 0], support, robot_pep, pep[b])
         cm_support = _min(front, km)
         lim_support = _min(front, km_s) if has_stroke else cm_support
         v1 = _speed(vx, swing, n_st, lim_support, reserve[b], has_reserve, dt)
@@ -181,16 +185,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 blocked[b, i] = best > z_check + _EPS
                 any_blocked |= blocked[b, i]
         if any_blocked:
-            kb, kb_s = np.inf, np.inf
-            first = True
+            kb, kb_s = _kinematic(tip[b, :, 0], blocked[b], robot_pep, pep[b])
             for i in range(n):
-                if blocked[b, i]:
-                    a, c = tip[b, i, 0] - robot_pep, tip[b, i, 0] - pep[b]
-                else:
-                    a, c = np.inf, np.inf
-                kb = a if first else _min(kb, a)
-                kb_s = c if first else _min(kb_s, c)
-                first = False
                 moving[i] = swing[i] and not blocked[b, i]
             cm = _min(cm_support, kb)
             lim = _min(lim_support, kb_s) if has_stroke else cm

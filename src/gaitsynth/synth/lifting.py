@@ -53,7 +53,18 @@ def priority_lift(
     """
     wish = np.asarray(wish)
     if stability.USE_JIT:  # the same bits, compiled (synth.lifting_jit)
-        return _priority_lift_jit(wish, share, mode, contact, tip_x, feet_xy, aep, margin)
+        from gaitsynth.robot.stability import _others, _pairs
+        from gaitsynth.synth.lifting_jit import priority_lift_jit
+
+        b, n = wish.shape
+        need = np.broadcast_to(np.asarray(margin, dtype=float), (b,)) + _GUARD
+        aep_b = np.broadcast_to(np.asarray(aep, dtype=float).reshape(-1), (b,))
+        c = np.ascontiguousarray
+        return priority_lift_jit(
+            c(wish, dtype=np.int8), c(share, dtype=float), c(mode, dtype=np.int8),
+            c(contact, dtype=bool), c(tip_x, dtype=float), c(feet_xy[..., 0], dtype=float),
+            c(feet_xy[..., 1], dtype=float), c(aep_b), need, *_pairs(n), _others(n),
+        )  # fmt: skip
     stance = (mode == SUPPORT) | (mode == CANDIDATE)
     base = stance & contact  # the legs that carry the body now
     at_aep = tip_x >= aep - _EPS
@@ -90,28 +101,3 @@ def priority_lift(
     out = out.copy()
     out[rows] = sub
     return out.astype(np.int8)
-
-
-def _priority_lift_jit(
-    wish: np.ndarray,
-    share: np.ndarray,
-    mode: np.ndarray,
-    contact: np.ndarray,
-    tip_x: np.ndarray,
-    feet_xy: np.ndarray,
-    aep: float | np.ndarray,
-    margin: float | np.ndarray,
-) -> np.ndarray:
-    from gaitsynth.robot.stability import _others, _pairs
-    from gaitsynth.synth.lifting_jit import priority_lift_jit
-
-    b, n = wish.shape
-    need = np.broadcast_to(np.asarray(margin, dtype=float), (b,)) + _GUARD
-    aep_b = np.ascontiguousarray(np.broadcast_to(np.asarray(aep, dtype=float).reshape(-1), (b,)))
-    c = np.ascontiguousarray
-    return priority_lift_jit(
-        c(wish, dtype=np.int8), c(share, dtype=float), c(mode, dtype=np.int8),
-        c(contact, dtype=bool),
-        c(tip_x, dtype=float), c(feet_xy[..., 0], dtype=float), c(feet_xy[..., 1], dtype=float),
-        aep_b, need, *_pairs(n), _others(n),
-    )  # fmt: skip
