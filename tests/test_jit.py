@@ -97,3 +97,25 @@ def test_walks_with_the_kernels_equal_the_numpy_walks(monkeypatch, batch):
         arrays = [v for t in traces for _, v in sorted(vars(t).items())]
         runs.append(_bits(*[v for v in arrays if isinstance(v, np.ndarray)]))
     assert runs[0] == runs[1]
+
+
+@pytest.mark.parametrize("batch", [1, 2, 40])
+def test_aen_update_compiled_equals_numpy(monkeypatch, batch):
+    """Eqs. 2.5-2.7 bit for bit, with hidden-to-output weights of either zero (np.sign
+    gives +0 for both) and r_hat of 0 and of either sign."""
+    from gaitsynth.garic.aen import ActionEvaluationNetwork
+
+    got = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        gens = [np.random.default_rng(s) for s in range(batch)]
+        net = ActionEvaluationNetwork(9, 4, gens)
+        net.c[:, 0], net.c[:, 1] = 0.0, -0.0
+        r = np.random.default_rng(7)
+        for _ in range(5):
+            x, y = r.normal(size=(batch, 9)), r.random((batch, 4))
+            r_hat = r.normal(size=batch)
+            r_hat[0] = 0.0
+            net.update(r_hat, x, y, 0.3, 0.05)
+        got.append(_bits(net.a, net.b, net.c))
+    assert got[0] == got[1]

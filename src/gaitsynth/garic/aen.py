@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitsynth.garic import asn
+
 
 def sigmoid(s: np.ndarray) -> np.ndarray:
     """g(s) = 1 / (1 + e^-s) (eq. 2.3)."""
@@ -46,6 +48,16 @@ class ActionEvaluationNetwork:
     ) -> None:
         """Eqs. 2.5-2.7 with the internal reinforcement r_hat (B,) and the previous
         state's inputs x_prev (B, n) and hidden outputs y_prev (B, h)."""
+        if asn.USE_JIT:  # the same bits, compiled (garic.aen_jit)
+            from gaitsynth.garic import aen_jit
+
+            c = np.ascontiguousarray
+            self.a, self.b, self.c = aen_jit.update(
+                c(self.a, dtype=float), c(self.b, dtype=float), c(self.c, dtype=float),
+                c(np.broadcast_to(np.asarray(r_hat, dtype=float), self.b.shape[:1])),
+                c(x_prev, dtype=float), c(y_prev, dtype=float), float(beta), float(beta_h),
+            )  # fmt: skip
+            return
         r = np.asarray(r_hat, dtype=float)[:, None]
         sgn = np.sign(self.c)
         self.b = self.b + beta * r * x_prev

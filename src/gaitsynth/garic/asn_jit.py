@@ -110,16 +110,23 @@ def consequents_t(params, cons):  # noqa: ANN001, ANN201
     """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
     output, (R, n_out, B) each, from the parameters (B, n_out, L, 3) and the rules'
     consequent labels ``cons`` (R, n_out): ``ActionSelectionNetwork._consequents``."""
-    nb, n_out = params.shape[0], params.shape[1]
+    nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
     n_rules = cons.shape[0]
+    p_t = np.empty((n_out, n_lab, 3, nb))  # the robot axis innermost, read once
+    for b in range(nb):
+        for o in range(n_out):
+            for lab in range(n_lab):
+                for q in range(3):
+                    p_t[o, lab, q, b] = params[b, o, lab, q]
     c = np.empty((n_rules, n_out, nb))
     half = np.empty((n_rules, n_out, nb))
     for r in range(n_rules):
         for o in range(n_out):
             lab = cons[r, o]
+            pc, pl, pr = p_t[o, lab, 0], p_t[o, lab, 1], p_t[o, lab, 2]
             for b in range(nb):
-                c[r, o, b] = params[b, o, lab, 0]
-                half[r, o, b] = 0.5 * (params[b, o, lab, 2] - params[b, o, lab, 1])
+                c[r, o, b] = pc[b]
+                half[r, o, b] = 0.5 * (pr[b] - pl[b])
     return c, half
 
 

@@ -39,6 +39,7 @@ from gaitsynth.errors import ConfigError
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.asn import RuleBase
 from gaitsynth.garic.fuzzy import check_spreads, triangular_unchecked
+from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.stability import support_geometry
 
@@ -270,6 +271,12 @@ def leg_memberships_both(
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
     labels' triangles."""
     c, sl, sr, swing_label = _label_arrays(tuple(labels))
+    if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
+        from gaitsynth.synth import synth_jit
+
+        x = np.ascontiguousarray(tip_x, dtype=float)
+        m, off = np.ascontiguousarray(mode), np.ascontiguousarray(disabled, dtype=bool)
+        return synth_jit.memberships_both(x, m, off, c, sl, sr, swing_label)
     mu = triangular_unchecked(np.asarray(tip_x, dtype=float)[..., None], c, sl, sr)  # (B, n, L)
     in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
     in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]

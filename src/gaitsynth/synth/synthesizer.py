@@ -1,12 +1,11 @@
 """The gait synthesizer as a controller (thesis section 3.2): GSM + GEM + GMM on the robot.
 
-Every step: the reinforcement of the last step and the legs' states come in; the GEM
-evaluates the state and forms r_hat; with learning on, the GEM and the GSM's
-consequent labels learn; the GSM recommends a task share M per leg from the rule
-base; the GMM perturbs it, sigma = alpha exp(-r_hat); thresholds turn M into modes
-(stance: -2 if M < T(-2,-1) else -1; swing: 2 if M > T(2,1) else 1); the simulator's
-physical checks have the last word.  Only perturbations that changed a leg's mode
-teach the GSM (the minimum deviation of section 3.2.4).
+Every step: the reinforcement of the last step and the legs' states come in; the GEM evaluates
+the state and forms r_hat; with learning on, the GEM and the GSM's consequent labels learn;
+the GSM recommends a task share M per leg from the rule base; the GMM perturbs it, sigma =
+alpha exp(-r_hat); thresholds turn M into modes (stance: -2 if M < T(-2,-1) else -1; swing: 2
+if M > T(2,1) else 1); the simulator's physical checks have the last word. Only perturbations
+that changed a leg's mode teach the GSM (section 3.2.4's minimum deviation).
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ from pydantic import BaseModel, Field, model_validator
 from gaitsynth.errors import STRICT
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
+from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -81,6 +81,10 @@ N_EVAL_PER_LEG = 8  # x, z, vx, vz (normalised) and a one-hot of the four modes
 def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
     tip, vel, mode = state.tip, state.tip_velocity, state.mode
+    if stability.USE_JIT:  # the same bits, compiled
+        from gaitsynth.synth.synth_jit import evaluation_inputs_of
+
+        return evaluation_inputs_of(tip, vel, mode, robot)
     feats = [
         tip[..., 0] / robot.aep,
         tip[..., 2] / robot.z_top,
@@ -96,6 +100,11 @@ def modes_from_share(
 ) -> np.ndarray:
     """Operation modes wished for by task shares M (section 3.2.2, typos corrected);
     thresholds scalars or broadcasting against ``share`` (per robot: (B, 1))."""
+    if stability.USE_JIT:  # the same bits, compiled, for thresholds one per robot
+        from gaitsynth.synth import synth_jit
+
+        if (out := synth_jit.modes_from_share_of(mode, share, t21, t_21)) is not None:
+            return out
     stance = (mode == -2) | (mode == -1)  # np.isin costs 100x more here
     swing = (mode == 1) | (mode == 2)
     out = np.where(stance, np.where(share < t_21, -2, -1), mode)

@@ -1,0 +1,101 @@
+"""The synthesizer's elementwise steps compiled with numba: the legs' label memberships
+(``rules.leg_memberships_both``), the modes that task shares ask for
+(``synthesizer.modes_from_share``) and the GEM's inputs (``synthesizer.evaluation_inputs``),
+each one loop, bit for bit the NumPy code: the same operations on the same operands,
+no sums, arrays laid out as NumPy lays its results out (C order). Compiled on first use
+and cached beside this file (numba's ``cache=True``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator_jit import _clip
+
+
+@numba.njit(cache=True)
+def memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label):  # noqa: ANN001, ANN201
+    """Phase-gated and free memberships (B, n, L) each of tip x (B, n) to the labels
+    (c, sL, sR, swing flag: (L,) each), as ``rules.leg_memberships_both``."""
+    nb, n = tip_x.shape
+    n_lab = c.size
+    gated = np.empty((nb, n, n_lab))
+    free = np.empty((nb, n, n_lab))
+    for b in range(nb):
+        for i in range(n):
+            m = mode[b, i]
+            in_stance = m == -2 or m == -1 or m == 1
+            in_swing = m == 2 or m == 1 or m == -1
+            off = disabled[b, i]
+            x = tip_x[b, i]
+            for lab in range(n_lab):
+                d = x - c[lab]
+                mu = _clip(1.0 + d / sl[lab] if d < 0 else 1.0 - d / sr[lab], 0.0, 1.0)
+                match = in_swing if swing_label[lab] else in_stance
+                gated[b, i, lab] = 1.0 if off else (mu if match else 0.0)
+                free[b, i, lab] = 1.0 if off else mu
+    return gated, free
+
+
+@numba.njit(cache=True)
+def modes_from_share(mode, share, t21, t_21):  # noqa: ANN001, ANN201
+    """Desired modes (B, n) int8 of task shares (B, n), thresholds (B,) each, as
+    ``synthesizer.modes_from_share``."""
+    nb, n = mode.shape
+    out = np.empty((nb, n), dtype=np.int8)
+    for b in range(nb):
+        for i in range(n):
+            m, s = mode[b, i], share[b, i]
+            if m == -2 or m == -1:
+                out[b, i] = -2 if s < t_21[b] else -1
+            elif m == 1 or m == 2:
+                out[b, i] = 2 if s > t21[b] else 1
+            else:
+                out[b, i] = m
+    return out
+
+
+@numba.njit(cache=True)
+def evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed, vertical_speed):  # noqa: ANN001, ANN201
+    """The GEM's inputs (B, 8 n + 1), as ``synthesizer.evaluation_inputs``."""
+    nb, n = mode.shape
+    out = np.empty((nb, 8 * n + 1))
+    for b in range(nb):
+        for i in range(n):
+            k, m = 8 * i, mode[b, i]
+            out[b, k] = tip[b, i, 0] / aep
+            out[b, k + 1] = tip[b, i, 2] / z_top
+            out[b, k + 2] = vel[b, i, 0] / swing_speed
+            out[b, k + 3] = vel[b, i, 2] / vertical_speed
+            out[b, k + 4] = 1.0 if m == -2 else 0.0
+            out[b, k + 5] = 1.0 if m == -1 else 0.0
+            out[b, k + 6] = 1.0 if m == 2 else 0.0
+            out[b, k + 7] = 1.0 if m == 1 else 0.0
+        out[b, 8 * n] = 1.0
+    return out
+
+
+def modes_from_share_of(
+    mode: np.ndarray, share: np.ndarray, t21: float | np.ndarray, t_21: float | np.ndarray
+) -> np.ndarray | None:
+    """``modes_from_share`` by the kernel, for thresholds that are scalars or one per
+    robot ((B, 1)); None for others (per leg), which the NumPy code broadcasts."""
+    b = np.shape(mode)[0]
+    if not all(np.ndim(t) == 0 or np.shape(t) == (b, 1) for t in (t21, t_21)):
+        return None
+    t = [np.broadcast_to(np.asarray(v, dtype=float).reshape(-1), (b,)) for v in (t21, t_21)]
+    c = np.ascontiguousarray
+    return modes_from_share(c(mode), c(share, dtype=float), c(t[0]), c(t[1]))
+
+
+def evaluation_inputs_of(
+    tip: np.ndarray, vel: np.ndarray, mode: np.ndarray, robot: RobotConfig
+) -> np.ndarray:
+    """``evaluation_inputs`` of a state's tips, tip velocities and modes, by the kernel."""
+    c, r = np.ascontiguousarray, robot
+    return evaluation_inputs(
+        c(tip, dtype=float), c(vel, dtype=float), c(mode), r.aep, r.z_top, r.swing_speed,
+        r.vertical_speed,
+    )  # fmt: skip

@@ -1,0 +1,80 @@
+"""The synthesizer's compiled elementwise steps (the ``fast`` extra, numba) give the
+NumPy code's bits: label memberships (tips on a label's centre and corners, lost legs,
+every mode), modes from task shares (thresholds scalar, per robot, and per leg, which
+stays NumPy) and the GEM's inputs."""
+
+from __future__ import annotations
+
+from importlib.util import find_spec
+
+import numpy as np
+import pytest
+
+import gaitsynth.robot.stability as stab
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.synth.rules import leg_memberships_both, position_labels
+from gaitsynth.synth.synthesizer import evaluation_inputs, modes_from_share
+
+pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")
+
+ROBOT = RobotConfig()
+MODES = np.array([-2, -1, 1, 2, 0], np.int8)
+
+
+def _both(monkeypatch, f, *args):
+    out = []
+    for on in (False, True):
+        monkeypatch.setattr(stab, "USE_JIT", on)
+        out.append(f(*args))
+    return out
+
+
+def _same(a, b) -> bool:
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("batch", [1, 2, 9, 64])
+def test_compiled_memberships_equal_numpy(monkeypatch, batch):
+    labels = position_labels(ROBOT)
+    rng = np.random.default_rng(batch)
+    n = ROBOT.n_legs
+    x = rng.uniform(ROBOT.pep - 0.02, ROBOT.aep + 0.02, (batch, n))
+    corners = np.array(
+        [v for lab in labels for v in (lab.c, lab.c - lab.s_left, lab.c + lab.s_right)]
+    )
+    pick = rng.random((batch, n)) < 0.4
+    x[pick] = rng.choice(corners, int(pick.sum()))  # memberships of exactly 1 and 0
+    x[:, 0], x[:, 1] = labels[2].c, labels[2].c + labels[2].s_right  # 1 and 0 for sure
+    mode = rng.choice(MODES, (batch, n))
+    mode[:, :2] = -2
+    disabled = mode == 0
+    (g0, f0), (g1, f1) = _both(monkeypatch, leg_memberships_both, labels, x, mode, disabled)
+    assert _same(g0, g1) and _same(f0, f1)
+    assert (f0 == 1.0).any() and (f0 == 0.0).any()  # the corners were met
+
+
+@pytest.mark.parametrize("kind", ["scalar", "robot", "leg"])
+def test_compiled_modes_from_share_equal_numpy(monkeypatch, kind):
+    rng = np.random.default_rng(3)
+    b, n = 40, ROBOT.n_legs
+    mode = rng.choice(MODES, (b, n))
+    share = rng.normal(0, 0.2, (b, n))
+    on = rng.random((b, n)) < 0.3
+    share[on] = rng.choice([0.1, -0.1, 0.2, -0.2], int(on.sum()))  # on the thresholds
+    t21 = {"scalar": 0.1, "robot": rng.choice([0.1, 0.2], (b, 1)), "leg": np.full(n, 0.1)}[kind]
+    t_21 = {"scalar": -0.1, "robot": -rng.choice([0.1, 0.2], (b, 1)), "leg": -np.full(n, 0.1)}[kind]
+    a, c = _both(monkeypatch, modes_from_share, mode, share, t21, t_21)
+    assert _same(a, c)
+    assert set(np.unique(a)) == {-2, -1, 0, 1, 2}
+
+
+def test_compiled_evaluation_inputs_equal_numpy(monkeypatch):
+    sim = Simulator()
+    rng = np.random.default_rng(5)
+    state = sim.reset(rng.uniform(ROBOT.pep, ROBOT.aep, (7, ROBOT.n_legs)))
+    for _ in range(30):
+        state = sim.step(state, rng.choice(np.array([-2, -1, 1, 2]), (7, ROBOT.n_legs)))
+    a, c = _both(monkeypatch, evaluation_inputs, state, ROBOT)
+    assert _same(a, c)
+    assert a.shape == (7, 8 * ROBOT.n_legs + 1) and np.all(a[:, -1] == 1.0)
