@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import wilcoxon
 
 from gaitsynth.analysis import sm_margin
 from gaitsynth.experiments.common import distribution, synthesizer
@@ -147,6 +146,8 @@ def learner_scores(reward: str, seeds: int, name: str, first_seed: int = 0) -> l
 
 def paired_p(on: list[float], off: list[float]) -> float | None:
     """Two-sided Wilcoxon signed-rank p-value of on against off (None if all equal)."""
+    from scipy.stats import wilcoxon  # here: scipy.stats takes a second to import
+
     d = np.asarray(on) - np.asarray(off)
     if np.all(d == 0):
         return None

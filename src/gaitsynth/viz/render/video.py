@@ -12,10 +12,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from matplotlib import font_manager
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d import proj3d
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+from PIL import Image, ImageDraw, ImageFont
 from tqdm.auto import tqdm
 
 from gaitsynth.fileio import UMASK
@@ -69,7 +71,11 @@ class VideoRenderer:
         (self.body,) = self.ax.plot([], [], [], color=BODY_COLOR, lw=2.5)
         (self.support,) = self.ax.plot([], [], [], color=SUPPORT_COLOR, lw=1.5, ls="--")
         (self.cog,) = self.ax.plot([], [], [], "o", color=COG_COLOR, ms=5)
-        self.title = self.ax.text2D(0.02, 0.96, "", transform=self.ax.transAxes, fontsize=10)
+        # the title is drawn onto each frame with PIL (matplotlib's text layout and glyph
+        # rendering took a quarter of a frame's time), in matplotlib's own font and size
+        path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"))
+        self._font = ImageFont.truetype(path, size=round(10 * dpi / 72))  # 10 pt
+        self._title_at = (0.02 * self.size[0], 0.04 * self.size[1])  # left, baseline
 
     def _draw_ground(self, x0: float, x1: float) -> None:
         coll = Poly3DCollection(
@@ -106,12 +112,18 @@ class VideoRenderer:
         else:
             self.support.set_data_3d([], [], [])
         self.cog.set_data_3d([f.cog[0]], [f.cog[1]], [f.cog[2]])
-        self.title.set_text(
-            f"t = {f.t:6.2f} s   step {f.step}   v = {self.scene.trace.speed[k]:.3f} m/s"
-        )
         self._limits(float(self.scene.trace.body_x[k]))
         self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        rgba = np.asarray(self.fig.canvas.buffer_rgba())
+        rgb = np.empty(rgba.shape[:2] + (3,), dtype=np.uint8)
+        for ch in range(3):  # plane by plane: 5x faster than a strided copy of [..., :3]
+            rgb[..., ch] = rgba[..., ch]
+        title = f"t = {f.t:6.2f} s   step {f.step}   v = {self.scene.trace.speed[k]:.3f} m/s"
+        img = Image.fromarray(rgb)
+        ImageDraw.Draw(img).text(
+            self._title_at, title, fill=(0, 0, 0), font=self._font, anchor="ls"
+        )
+        return np.asarray(img).copy()
 
     def screen_xy(self, points: np.ndarray) -> np.ndarray:
         """Pixel (column, row from the top) of world points (m, 3) in the last frame."""
@@ -143,8 +155,6 @@ def write_video(
     try:
         it = tqdm(frames, desc=f"render {path.name}", unit="frame", disable=not progress)
         if fmt == ".gif":
-            from PIL import Image
-
             # fast octree quantisation: PIL's default (median cut) took 3/4 of a GIF's time
             fast = Image.Quantize.FASTOCTREE
             images = [Image.fromarray(draw(int(k))).quantize(256, method=fast) for k in it]
