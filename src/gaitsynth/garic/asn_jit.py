@@ -44,8 +44,9 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # 
     nk = -k
     for i in range(n_in):  # each label's exp(-k mu) once: a rule whose smallest
         for lab in range(n_lab):  # membership is 0 takes its terms from here
-            for b in range(nb):
-                by_label[i, lab, b] = math.exp(nk * mu[i, lab, b])
+            for b in range(nb):  # exp(-k 0) = exp(-0.0) is 1.0 exactly: no call
+                x = mu[i, lab, b]
+                by_label[i, lab, b] = 1.0 if x == 0.0 else math.exp(nk * x)
     for r in range(n_rules):  # loops over the robots innermost: rows of B, vectorised
         row = mu[0, ant[r, 0]]
         for b in range(nb):
