@@ -10,7 +10,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _sign(v):  # noqa: ANN001, ANN202
     return 1.0 if v > 0 else (-1.0 if v < 0 else (v if v != v else 0.0))
 

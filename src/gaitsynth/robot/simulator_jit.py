@@ -27,22 +27,22 @@ SUPPORT, CANDIDATE, DESCEND, RECOVER, OFF = -2, -1, 1, 2, 0
 _EPS = 1e-12
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _min(a, b):  # noqa: ANN001, ANN202
     return a if a < b else b  # np.minimum: the second on a tie
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _max(a, b):  # noqa: ANN001, ANN202
     return a if a > b else b  # np.maximum: the second on a tie
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _clip(x, lo, hi):  # noqa: ANN001, ANN202
     return lo if x < lo else (hi if x > hi else x)  # np.clip with scalar bounds
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _count(xs, row, x):  # noqa: ANN001, ANN202
     """The number of breakpoints xs[row] (sorted, +inf padded) <= x."""
     lo, hi = 0, xs.shape[1]
@@ -55,7 +55,7 @@ def _count(xs, row, x):  # noqa: ANN001, ANN202
     return lo
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
     """The smallest kinematic margins of the ``limited`` legs (tip x ``x``) to the PEP and
     to the stroke's PEP' (``stability.critical_margin``'s min along the legs: +inf where
@@ -68,7 +68,7 @@ def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
     return km, km_s
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _speed(vx, moving, n_st, cm, reserve, has_reserve, dt):  # noqa: ANN001, ANN202
     """The body's speed: eq. 3.39's mean over the moving legs, limited by cm."""
     total = 0.0

@@ -18,7 +18,7 @@ import numpy as np
 _EPS = 1e-12
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
     """One ordered pair (i, j) of one robot's feet (px, py, sup: (n,) each): (pix, piy,
     dx, dy, edge, safe_len, s); s only on an edge (its safe length is then its length,
@@ -94,7 +94,7 @@ def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
     return sm, front, rear, n_feet
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
     """One robot (px, py, sup: (n,) each): Sm > need (> 0), as ``stability.margin_exceeds``."""
     n_feet = 0
