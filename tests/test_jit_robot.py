@@ -155,7 +155,9 @@ def test_compiled_priority_lift_equals_numpy(monkeypatch, seed):
 def test_compiled_minimum_maximum_clip_keep_numpys_signed_zeros():
     """NumPy's minimum and maximum return the second operand on a tie, and its clip with
     scalar bounds keeps x on one: the kernel's helpers do the same (the sign of a zero)."""
-    from gaitsynth.robot.simulator_jit import _clip, _max, _min
+    from gaitsynth.robot.stability_jit import np_clip as _clip
+    from gaitsynth.robot.stability_jit import np_max as _max
+    from gaitsynth.robot.stability_jit import np_min as _min
 
     vals = [-0.0, 0.0, -1.5, 2.0, np.inf, -np.inf]
     for a in vals:

@@ -6,11 +6,11 @@ and sums over a robot's legs; the loop below does the same operations on the sam
 operands in the same order. NumPy's ``minimum`` and ``maximum`` return their second
 operand on a tie (which decides the sign of a zero), its ``min`` along the legs folds
 from the first leg that way, its ``sum`` adds the legs one after the other from +0 and
-its ``clip`` with scalar bounds keeps x unless x is below or above them: ``_min``,
-``_max``, ``_clip`` and the loops do the same (the values are never NaN). The ground's
-height is its profile's step at the number of breakpoints <= x (``searchsorted``
-'right'), the support polygon's margins are ``stability_jit``'s. Compiled on first use
-and cached beside this file (numba's ``cache=True``).
+its ``clip`` with scalar bounds keeps x unless x is below or above them:
+``stability_jit.np_min``, ``np_max``, ``np_clip`` and the loops do the same (the values
+are never NaN). The ground's height is its profile's step at the number of breakpoints
+<= x (``searchsorted`` 'right'), the support polygon's margins are ``stability_jit``'s.
+Compiled on first use and cached beside this file (numba's ``cache=True``).
 """
 
 from __future__ import annotations
@@ -21,25 +21,10 @@ import numpy as np
 from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import _others, _pairs
-from gaitsynth.robot.stability_jit import exceeds_row, geometry_row
+from gaitsynth.robot.stability_jit import exceeds_row, geometry_row, np_clip, np_max, np_min
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER, OFF = -2, -1, 1, 2, 0
 _EPS = 1e-12
-
-
-@numba.njit(cache=True)
-def _min(a, b):  # noqa: ANN001, ANN202
-    return a if a < b else b  # np.minimum: the second on a tie
-
-
-@numba.njit(cache=True)
-def _max(a, b):  # noqa: ANN001, ANN202
-    return a if a > b else b  # np.maximum: the second on a tie
-
-
-@numba.njit(cache=True)
-def _clip(x, lo, hi):  # noqa: ANN001, ANN202
-    return lo if x < lo else (hi if x > hi else x)  # np.clip with scalar bounds
 
 
 @numba.njit(cache=True)
@@ -63,8 +48,8 @@ def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
     km, km_s = np.inf, np.inf
     for i in range(x.size):
         a, c = (x[i] - robot_pep, x[i] - pep) if limited[i] else (np.inf, np.inf)
-        km = a if i == 0 else _min(km, a)
-        km_s = c if i == 0 else _min(km_s, c)
+        km = a if i == 0 else np_min(km, a)
+        km_s = c if i == 0 else np_min(km_s, c)
     return km, km_s
 
 
@@ -77,7 +62,7 @@ def _speed(vx, moving, n_st, cm, reserve, has_reserve, dt):  # noqa: ANN001, ANN
     v = total / max(n_st, 1) if n_st > 0 else 0.0
     if has_reserve:
         cm = cm - reserve
-    return _min(v, _max(cm, 0.0) / dt) if cm > _EPS else 0.0
+    return np_min(v, np_max(cm, 0.0) / dt) if cm > _EPS else 0.0
 
 
 # fmt: off
@@ -152,21 +137,21 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             swing[i] = (m == RECOVER or m == DESCEND) and not searching[i]
             n_st += support[i]
             x, z = tip[b, i, 0], tip[b, i, 2]
-            vx[i] = _clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
-            z_new[i] = _min(z + rho_z * dt, z_top) if m == RECOVER else z
+            vx[i] = np_clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
+            z_new[i] = np_min(z + rho_z * dt, z_top) if m == RECOVER else z
             lowering[i] = m == DESCEND and not contact0[b, i]
             if active:
                 lowering[i] = lowering[i] and (not searching[i] or ph == 3)
                 if ph == 1:
-                    z_new[i] = _min(z + rho_z * dt, z_top)
+                    z_new[i] = np_min(z + rho_z * dt, z_top)
             if lowering[i]:
-                z_new[i] = _max(z - rho_z * dt, z_bottom)
+                z_new[i] = np_max(z - rho_z * dt, z_bottom)
         sm, front, _, _ = geometry_row(
             px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
         )
         km, km_s = _kinematic(tip[b, :, 0], support, robot_pep, pep[b])
-        cm_support = _min(front, km)
-        lim_support = _min(front, km_s) if has_stroke else cm_support
+        cm_support = np_min(front, km)
+        lim_support = np_min(front, km_s) if has_stroke else cm_support
         v1 = _speed(vx, swing, n_st, lim_support, reserve[b], has_reserve, dt)
         any_blocked = False
         for i in range(n):
@@ -176,20 +161,20 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 wx = body_x[b] + off_x[i] + x
                 ahead = wx + (vx[i] + v1) * dt
                 z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
-                lo, hi = _min(wx, ahead), _max(wx, ahead)
+                lo, hi = np_min(wx, ahead), np_max(wx, ahead)
                 xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
                 ia, ib = _count(xs, row, lo), _count(xs, row, hi)
                 best = hs[row, ia]
                 for k in range(ia + 1, ib + 1):
-                    best = _max(best, hs[row, k])
+                    best = np_max(best, hs[row, k])
                 blocked[b, i] = best > z_check + _EPS
                 any_blocked |= blocked[b, i]
         if any_blocked:
             kb, kb_s = _kinematic(tip[b, :, 0], blocked[b], robot_pep, pep[b])
             for i in range(n):
                 moving[i] = swing[i] and not blocked[b, i]
-            cm = _min(cm_support, kb)
-            lim = _min(lim_support, kb_s) if has_stroke else cm
+            cm = np_min(cm_support, kb)
+            lim = np_min(lim_support, kb_s) if has_stroke else cm
             v_b = _speed(vx, moving, n_st, lim, reserve[b], has_reserve, dt)
         else:
             cm, v_b = cm_support, v1
@@ -201,10 +186,10 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             elif swing[i]:
                 v_eff = vx[i]
             elif active and ph == 2:
-                v_eff = -_clip((x - search_to[b, i]) / dt, 0.0, rho)
+                v_eff = -np_clip((x - search_to[b, i]) / dt, 0.0, rho)
             else:
                 v_eff = 0.0
-            x_new = _clip(x + v_eff * dt, robot_pep, robot_aep)
+            x_new = np_clip(x + v_eff * dt, robot_pep, robot_aep)
             xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
             g_new = hs[row, _count(xs, row, new_bx + off_x[i] + x_new)] - origin_z
             touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
@@ -213,9 +198,9 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             off = mode[i] == OFF
             if off:  # a leg out of the gait moves to its pose (z first, then x)
                 tx, tz = off_target[i, 0], off_target[i, 2]
-                zn = _min(z + rho_z * dt, tz)
+                zn = np_min(z + rho_z * dt, tz)
                 if zn >= tz - _EPS:
-                    x_new = x + _clip(tx - x, -rho * dt, rho * dt)
+                    x_new = x + np_clip(tx - x, -rho * dt, rho * dt)
                 c = False
                 v_eff = (x_new - x) / dt
             if active:  # search phases: risen -> move back -> lower; touchdown ends it
@@ -229,7 +214,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, tip[b, i, 1], zn
             vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
             mode_out[b, i], contact[b, i] = mode[i], c
-        bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, _max(cm, 0.0), sm
+        bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm
     return tip_out, mode_out, contact, bx_out, blocked, vel, speed, cm_out, sm_out, phase_out
 
 
@@ -275,7 +260,7 @@ def step_compiled(
     c = np.ascontiguousarray
     ph = c(phase, dtype=np.int8) if active else np.zeros((b, n), np.int8)
     to = c(search_to, dtype=float) if active else np.zeros((b, n))
-    row = np.empty(b)
+    row = np.zeros(b)  # the shape of per-robot arrays; the reserve when there is none
     tip, mode, contact, bx, blocked, vel, speed, cm, sm, ph = step_jit(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),

@@ -18,6 +18,22 @@ import numpy as np
 _EPS = 1e-12
 
 
+# NumPy's tie rules, where the sign of a zero depends on them (robot.simulator_jit)
+@numba.njit(cache=True)
+def np_min(a, b):  # noqa: ANN001, ANN201
+    return a if a < b else b  # np.minimum: the second on a tie
+
+
+@numba.njit(cache=True)
+def np_max(a, b):  # noqa: ANN001, ANN201
+    return a if a > b else b  # np.maximum: the second on a tie
+
+
+@numba.njit(cache=True)
+def np_clip(x, lo, hi):  # noqa: ANN001, ANN201
+    return lo if x < lo else (hi if x > hi else x)  # np.clip with scalar bounds
+
+
 @numba.njit(cache=True)
 def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
     """One ordered pair (i, j) of one robot's feet (px, py, sup: (n,) each): (pix, piy,

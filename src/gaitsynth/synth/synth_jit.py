@@ -12,7 +12,7 @@ import numba
 import numpy as np
 
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.simulator_jit import _clip
+from gaitsynth.robot.stability_jit import np_clip
 
 
 @numba.njit(cache=True)
@@ -32,7 +32,7 @@ def memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label):  # noqa: AN
             x = tip_x[b, i]
             for lab in range(n_lab):
                 d = x - c[lab]
-                mu = _clip(1.0 + d / sl[lab] if d < 0 else 1.0 - d / sr[lab], 0.0, 1.0)
+                mu = np_clip(1.0 + d / sl[lab] if d < 0 else 1.0 - d / sr[lab], 0.0, 1.0)
                 match = in_swing if swing_label[lab] else in_stance
                 gated[b, i, lab] = 1.0 if off else (mu if match else 0.0)
                 free[b, i, lab] = 1.0 if off else mu
