@@ -119,3 +119,78 @@ def test_aen_update_compiled_equals_numpy(monkeypatch, batch):
             net.update(r_hat, x, y, 0.3, 0.05)
         got.append(_bits(net.a, net.b, net.c))
     assert got[0] == got[1]
+
+
+@pytest.mark.parametrize("batch", [1, 2, 3, 256])
+@pytest.mark.parametrize(("hidden", "inputs"), [(10, 49), (4, 13), (1, 1), (3, 8), (2, 16)])
+def test_aen_sums_compiled_equal_einsum(batch, hidden, inputs):
+    """Eqs. 2.1-2.2's sums in einsum's order: the eight-element rounds, the tail two at a
+    time with a missing partner, one element; magnitudes over twelve decades, so that
+    another order of adding shows (it does: a plain left-to-right sum differs)."""
+    from gaitsynth.garic import aen, aen_jit
+
+    rng = np.random.default_rng(batch * 100 + inputs)
+
+    def draw(*shape: int) -> np.ndarray:
+        return rng.standard_normal(shape) * np.exp(rng.uniform(-14.0, 14.0, shape))
+
+    a, x = draw(batch, hidden, inputs), draw(batch, inputs)
+    b, c, y = draw(batch, inputs), draw(batch, hidden), draw(batch, hidden)
+    assert aen._sums_agree(hidden, inputs)
+    assert _bits(aen_jit.hidden_sums(a, x)) == _bits(np.einsum("bhn,bn->bh", a, x))
+    want = np.einsum("bn,bn->b", b, x) + np.einsum("bh,bh->b", c, y)
+    assert _bits(aen_jit.value_sums(b, x, c, y)) == _bits(want)
+    if inputs >= 16:  # the check can fail: a left-to-right sum is not einsum's
+        plain = np.array([[sum((a[k, j] * x[k]).tolist()) for j in range(hidden)]
+                          for k in range(batch)])  # fmt: skip
+        assert not np.array_equal(plain, np.einsum("bhn,bn->bh", a, x))
+
+
+@pytest.mark.parametrize("batch", [2, 5, 64])
+def test_asn_compiled_step_equals_update_along_the_gradient(monkeypatch, batch):
+    """``step_along`` compiled gives the bits of ``update(eta * (coef dF/dp))``:
+    coefficients of 0, either sign, inf and NaN, outputs whose weights vanish (dF/dp 0),
+    spreads driven onto and below their floor."""
+    rules = synthesizer(1).garic.asn.rules
+    rng = np.random.default_rng(batch)
+    labels = 1 + int(np.max(rules.antecedents))
+    mu = rng.random((batch, rules.n_inputs, labels))
+    mu[mu < 0.4] = 0.0
+    mu[0] = 0.0
+    coef = rng.normal(0.0, 50.0, (batch, rules.n_outputs))
+    coef[-1, :] = -0.0
+    coef[0, 0], coef[1, 0], coef[1, 1] = 0.0, np.inf, np.nan
+    start = rng.normal(0.0, 1.0, (batch, rules.n_outputs, rules.n_consequent_labels, 3))
+    start[..., 1:] = np.abs(start[..., 1:]) * 0.01
+    got = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        a = ActionSelectionNetwork(rules, batch)
+        a.params = start.copy()
+        sel = a.forward(mu)
+        a.step_along(sel, coef, 0.7, min_spread=0.004)
+        got.append(a.params.copy())
+        if on:  # and the kernel is what the NumPy formula gives for the same pass
+            b = ActionSelectionNetwork(rules, batch)
+            b.params = start.copy()
+            b.update(0.7 * (coef[:, :, None, None] * sel.grad), min_spread=0.004)
+            assert _bits(b.params) == _bits(got[-1])
+    assert np.isnan(got[1]).any() and (got[1][..., 1:] == 0.004).any()
+    assert _bits(got[0]) == _bits(got[1])
+
+
+def test_perturb_draws_each_robots_normals_in_turn():
+    """The SAM's noise written row by row equals each generator's ``standard_normal(n)``
+    (and leaves the generators where those calls leave them)."""
+    from gaitsynth.garic.sam import perturb
+
+    f = np.arange(12.0).reshape(3, 4)
+    sigma = np.array([0.5, 0.0, 2.0])
+    mine = [np.random.default_rng(s) for s in range(3)]
+    ref = [np.random.default_rng(s) for s in range(3)]
+    got = perturb(f, sigma, mine)
+    want = f + sigma[:, None] * np.stack([g.standard_normal(4) for g in ref])
+    assert _bits(got) == _bits(want)
+    assert [g.bit_generator.state for g in mine] == [g.bit_generator.state for g in ref]
+    with pytest.raises(ValueError):
+        perturb(f, sigma, mine[:2])

@@ -35,11 +35,19 @@ class ActionEvaluationNetwork:
 
     def hidden(self, x: np.ndarray) -> np.ndarray:
         """y_j = g(sum_i a_ji x_i) (eq. 2.1), (B, h)."""
+        if _compiled_sums(self.a, x):
+            from gaitsynth.garic import aen_jit
+
+            return sigmoid(aen_jit.hidden_sums(self.a, x))
         return sigmoid(np.einsum("bhn,bn->bh", self.a, x))
 
     def value(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """v = sum_i b_i x_i + sum_j c_j y_j (eq. 2.2); returns (v (B,), y (B, h))."""
         y = self.hidden(x)
+        if _compiled_sums(self.a, x) and _contiguous(self.b, self.c, y):
+            from gaitsynth.garic import aen_jit
+
+            return aen_jit.value_sums(self.b, x, self.c, y), y
         v = np.einsum("bn,bn->b", self.b, x) + np.einsum("bh,bh->b", self.c, y)
         return v, y
 
@@ -90,6 +98,46 @@ class ActionEvaluationNetwork:
         self.b = self.b + beta * r[:, None] * z_b
         self.c = self.c + beta * r[:, None] * z_c
         self.a = self.a + beta_h * r[:, None, None] * z_a
+
+
+#: (h, n) -> whether ``aen_jit``'s sums equal ``np.einsum``'s for A of that shape here
+_SUMS_AGREE: dict[tuple[int, int], bool] = {}
+
+
+def _contiguous(*arrays: np.ndarray) -> bool:
+    return all(
+        isinstance(v, np.ndarray) and v.dtype == np.float64 and v.flags.c_contiguous for v in arrays
+    )
+
+
+def _compiled_sums(a: np.ndarray, x: np.ndarray) -> bool:
+    """Whether eqs. 2.1-2.2's sums run compiled for A (B, h, n) and x (B, n): numba
+    there, contiguous float arrays (the order einsum adds in depends on the strides),
+    and the kernels equal to einsum on this machine for A's shape, checked once on
+    random weights (``aen_jit``'s doc)."""
+    if not (asn.USE_JIT and _contiguous(a, x) and a.ndim == 3 and x.shape == a.shape[::2]):
+        return False
+    key = a.shape[1:]
+    if key not in _SUMS_AGREE:
+        _SUMS_AGREE[key] = _sums_agree(*key)
+    return _SUMS_AGREE[key]
+
+
+def _sums_agree(n_hidden: int, n_inputs: int) -> bool:
+    from gaitsynth.garic import aen_jit
+
+    rng = np.random.default_rng(0)
+
+    def draw(*shape: int) -> np.ndarray:
+        return rng.standard_normal(shape) * np.exp(rng.uniform(-6.0, 6.0, shape))
+
+    a, x = draw(5, n_hidden, n_inputs), draw(5, n_inputs)
+    b, c, y = draw(5, n_inputs), draw(5, n_hidden), draw(5, n_hidden)
+    hid = np.einsum("bhn,bn->bh", a, x)
+    val = np.einsum("bn,bn->b", b, x) + np.einsum("bh,bh->b", c, y)
+    return np.array_equal(hid, aen_jit.hidden_sums(a, x)) and np.array_equal(
+        val, aen_jit.value_sums(b, x, c, y)
+    )
 
 
 def internal_reinforcement(

@@ -22,7 +22,12 @@ from pydantic import BaseModel, Field
 from gaitsynth.errors import STRICT
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
-from gaitsynth.garic.sam import exploration_sigma, gradient_estimate, perturb
+from gaitsynth.garic.sam import (
+    exploration_sigma,
+    gradient_coefficient,
+    gradient_estimate,
+    perturb,
+)
 
 
 class GaricConfig(BaseModel):
@@ -246,12 +251,12 @@ class Garic:
                     )
                     self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
                     dp = r_learn[:, None, None, None] * self._z_asn
-                else:
-                    dp = gradient_estimate(
-                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.selection.grad,
-                        mem.counts,
+                    self.asn.update(cfg.eta * dp)
+                else:  # eq. 3.43's estimate, applied as it is formed
+                    coef = gradient_coefficient(
+                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.counts
                     )
-                self.asn.update(cfg.eta * dp)
+                    self.asn.step_along(mem.selection, coef, cfg.eta)
                 if cfg.shared:
                     self._pool()
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights

@@ -142,7 +142,7 @@ class ActionSelectionNetwork:
         self._label_rules = _label_rule_table(cons, rules.n_consequent_labels)
         self._o_idx = np.arange(rules.n_outputs)
         self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._cached_t: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._cached_t: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def batch(self) -> int:
@@ -268,11 +268,11 @@ class ActionSelectionNetwork:
                 got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
                 n_in = self.rules.n_inputs
                 raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
-        c_t, half_t = self._consequents_t()  # (R, n_out, B)
+        p_t = self._params_t()  # (n_out, L, 3, B)
         mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
         w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(
-            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, c_t, half_t,
+            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, p_t, self._cons_c,
             self.fallback,
         )  # fmt: skip
 
@@ -286,18 +286,18 @@ class ActionSelectionNetwork:
     def _ant_c(self) -> np.ndarray:
         return np.ascontiguousarray(self._ant, dtype=np.int64)
 
-    def _consequents_t(self) -> tuple[np.ndarray, np.ndarray]:
-        """``_consequents`` for the compiled pass, (R, n_out, B) each, by ``asn_jit``;
-        kept while the parameters' bits stand, as there."""
+    def _params_t(self) -> np.ndarray:
+        """The parameters laid out (n_out, L, 3, B) for the compiled pass, by ``asn_jit``;
+        kept while their bits stand, as ``_consequents`` keeps its gather."""
         from gaitsynth.garic import asn_jit
 
         hit = self._cached_t
         if self._params_stand(hit):
-            return hit[1], hit[2]
+            return hit[1]
         p = self.params
-        c, half = asn_jit.consequents_t(np.ascontiguousarray(p), self._cons_c)
-        self._cached_t = (p.copy(), c, half)
-        return c, half
+        p_t = asn_jit.params_t(np.ascontiguousarray(p, dtype=float))
+        self._cached_t = (p.copy(), p_t)
+        return p_t
 
     @cached_property
     def _cons_c(self) -> np.ndarray:
@@ -315,6 +315,24 @@ class ActionSelectionNetwork:
             return np.where(ok[..., None, None], np.stack([gc, -gs, gs], axis=-1), 0.0)
 
         return grad
+
+    def step_along(
+        self, sel: SelectionOutput, coef: np.ndarray, eta: float, min_spread: float = 1e-3
+    ) -> None:
+        """``update(eta * (coef[..., None, None] * sel.grad), min_spread)``, coef (B, n_out)
+        eq. 3.43's factor of dF/dp; compiled (``asn_jit.step_along``) in one pass, the
+        same bits."""
+        coef = np.asarray(coef, dtype=float)
+        grad, p = sel.grad, self.params
+        if USE_JIT and coef.shape == p.shape[:2] and grad.shape == p.shape:
+            from gaitsynth.garic import asn_jit
+
+            c = np.ascontiguousarray
+            self.params = asn_jit.step_along(
+                c(p, dtype=float), c(grad, dtype=float), c(coef), float(eta), float(min_spread)
+            )
+            return
+        self.update(eta * (coef[:, :, None, None] * grad), min_spread)
 
     def update(self, delta: np.ndarray, min_spread: float = 1e-3) -> None:
         """Add delta (B, n_out, L, 3) to the consequent parameters; spreads stay >= min."""

@@ -21,14 +21,17 @@ import numpy as np
 
 
 @numba.njit(cache=True)
-def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # noqa: ANN001, ANN201
+def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  # noqa: ANN001, ANN201
     """Rule strengths w (R, B), outputs (n_out, B), the gated weights (R, n_out, B),
     1 - w (R, B), the weights' sums made safe (n_out, B) and where they are > 1e-12: the
     robot axis last, as NumPy lays the forward pass's arrays out (the caller transposes).
 
     ``mu``, ``mu_gate`` (n_in, L, B) memberships, the robot axis last; ``ant`` (R, n_in)
-    labels; ``gate`` (n_out,) the input gating each output; ``c``, ``half`` (R, n_out, B)
-    the rules' consequent centres and half spread differences."""
+    labels; ``gate`` (n_out,) the input gating each output; ``p_t`` (n_out, L_c, 3, B) the
+    consequent parameters (c, sL, sR), the robot axis innermost, and ``cons`` (R, n_out)
+    the rules' consequent labels: a rule's centre c and half spread difference
+    0.5 (sR - sL) are read from there, as ``ActionSelectionNetwork._consequents`` gathers
+    them (no (R, n_out, B) copies: at B = 256 those took longer than the pass)."""
     _, n_lab, nb = mu.shape
     n_rules, n_in = ant.shape
     n_out = gate.size
@@ -81,12 +84,14 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # 
             om[b] = 1.0 - wr[b]
         for o in range(n_out):
             g = mu_gate[gate[o], ant[r, gate[o]]]
-            wt, cc, hh, tt, aa = weight[r, o], c[r, o], half[r, o], total[o], acc[o]
+            lab = cons[r, o]
+            pc, pl, pr = p_t[o, lab, 0], p_t[o, lab, 1], p_t[o, lab, 2]
+            wt, tt, aa = weight[r, o], total[o], acc[o]
             for b in range(nb):
                 gb = g[b] if gate_floor == 0.0 else gate_floor + (1.0 - gate_floor) * g[b]
                 wg = wr[b] * gb
                 wt[b] = wg
-                inv = cc[b] + hh[b] * om[b]
+                inv = pc[b] + (0.5 * (pr[b] - pl[b])) * om[b]
                 if r == 0:
                     tt[b] = wg
                     aa[b] = wg * inv
@@ -107,28 +112,36 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, c, half, fallback):  # 
 
 
 @numba.njit(cache=True)
-def consequents_t(params, cons):  # noqa: ANN001, ANN201
-    """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
-    output, (R, n_out, B) each, from the parameters (B, n_out, L, 3) and the rules'
-    consequent labels ``cons`` (R, n_out): ``ActionSelectionNetwork._consequents``."""
+def params_t(params):  # noqa: ANN001, ANN201
+    """The consequent parameters (B, n_out, L, 3) laid out (n_out, L, 3, B), the robot
+    axis innermost, for ``forward_gated``."""
     nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
-    n_rules = cons.shape[0]
-    p_t = np.empty((n_out, n_lab, 3, nb))  # the robot axis innermost, read once
+    p_t = np.empty((n_out, n_lab, 3, nb))
     for b in range(nb):
         for o in range(n_out):
             for lab in range(n_lab):
                 for q in range(3):
                     p_t[o, lab, q, b] = params[b, o, lab, q]
-    c = np.empty((n_rules, n_out, nb))
-    half = np.empty((n_rules, n_out, nb))
-    for r in range(n_rules):
-        for o in range(n_out):
-            lab = cons[r, o]
-            pc, pl, pr = p_t[o, lab, 0], p_t[o, lab, 1], p_t[o, lab, 2]
+    return p_t
+
+
+@numba.njit(cache=True)
+def _label_sums(weight, one_minus, rules, o, gc, gs):  # noqa: ANN001, ANN202
+    """Into gc, gs (B,): the gated weights w of output o, and w 0.5 (1 - w), summed over
+    ``rules`` (S,) in rule order, padded with R (a rule of weight 0: + 0.0)."""
+    n_rules, nb = weight.shape[0], weight.shape[2]
+    for s in range(rules.size):
+        r = rules[s]
+        if r < n_rules:
+            wt, om = weight[r, o], one_minus[r]
             for b in range(nb):
-                c[r, o, b] = pc[b]
-                half[r, o, b] = 0.5 * (pr[b] - pl[b])
-    return c, half
+                x, y = wt[b], wt[b] * (0.5 * om[b])
+                gc[b] = x if s == 0 else gc[b] + x
+                gs[b] = y if s == 0 else gs[b] + y
+        else:  # the padding rule: + 0.0
+            for b in range(nb):
+                gc[b] = 0.0 if s == 0 else gc[b] + 0.0
+                gs[b] = 0.0 if s == 0 else gs[b] + 0.0
 
 
 @numba.njit(cache=True)
@@ -138,25 +151,14 @@ def grad_gated(weight, one_minus, safe, ok, label_rules):  # noqa: ANN001, ANN20
     the weights of the rules with consequent label l added in rule order
     (``label_rules`` (n_out, L, S), padded with R, a rule of weight 0, as the NumPy
     code's gather is), over the safe sum: (c, -s, s) with s the half-spread weights'."""
-    n_rules, n_out, nb = weight.shape
-    n_lab, width = label_rules.shape[1], label_rules.shape[2]
+    n_out, nb = weight.shape[1], weight.shape[2]
+    n_lab = label_rules.shape[1]
     out = np.empty((nb, n_out, n_lab, 3))
     gc = np.empty(nb)
     gs = np.empty(nb)
     for o in range(n_out):
         for lab in range(n_lab):
-            for s in range(width):
-                r = label_rules[o, lab, s]
-                if r < n_rules:
-                    wt, om = weight[r, o], one_minus[r]
-                    for b in range(nb):
-                        x, y = wt[b], wt[b] * (0.5 * om[b])
-                        gc[b] = x if s == 0 else gc[b] + x
-                        gs[b] = y if s == 0 else gs[b] + y
-                else:  # the padding rule: + 0.0
-                    for b in range(nb):
-                        gc[b] = 0.0 if s == 0 else gc[b] + 0.0
-                        gs[b] = 0.0 if s == 0 else gs[b] + 0.0
+            _label_sums(weight, one_minus, label_rules[o, lab], o, gc, gs)
             for b in range(nb):
                 if ok[o, b]:
                     a, h = gc[b] / safe[o, b], gs[b] / safe[o, b]
@@ -164,3 +166,22 @@ def grad_gated(weight, one_minus, safe, ok, label_rules):  # noqa: ANN001, ANN20
                 else:
                     out[b, o, lab, 0] = out[b, o, lab, 1] = out[b, o, lab, 2] = 0.0
     return out
+
+
+@numba.njit(cache=True)
+def step_along(params, grad, coef, eta, min_spread):  # noqa: ANN001, ANN201
+    """The parameters (B, n_out, L, 3) after ``ActionSelectionNetwork.step_along``:
+    p + eta (coef dF/dp) with coef (B, n_out) and dF/dp ``grad`` (B, n_out, L, 3), the
+    spreads (q = 1, 2) then kept >= ``min_spread`` as ``np.maximum`` keeps them (NaN
+    stays): elementwise, the NumPy code's operations in its order."""
+    nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
+    new = np.empty_like(params)
+    for b in range(nb):
+        for o in range(n_out):
+            cf = coef[b, o]
+            for lab in range(n_lab):
+                new[b, o, lab, 0] = params[b, o, lab, 0] + eta * (cf * grad[b, o, lab, 0])
+                for q in (1, 2):
+                    x = params[b, o, lab, q] + eta * (cf * grad[b, o, lab, q])
+                    new[b, o, lab, q] = x if (x > min_spread or x != x) else min_spread
+    return new

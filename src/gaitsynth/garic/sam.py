@@ -24,8 +24,11 @@ def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarra
 def perturb(
     recommended: np.ndarray, sigma: np.ndarray, rngs: list[np.random.Generator]
 ) -> np.ndarray:
-    """F' ~ Normal(F, sigma): one draw per output from each robot's own generator."""
-    noise = np.stack([g.standard_normal(recommended.shape[1]) for g in rngs])
+    """F' ~ Normal(F, sigma): one draw per output from each robot's own generator
+    (written into the rows of one array: the draws of ``standard_normal(n)``)."""
+    noise = np.empty((len(rngs), recommended.shape[1]))
+    for g, row in zip(rngs, noise, strict=True):
+        g.standard_normal(out=row)
     return recommended + sigma[:, None] * noise
 
 
@@ -43,6 +46,19 @@ def gradient_estimate(
     ``counts`` (B, n_out) masks the outputs whose perturbation mattered (for gaits:
     it changed a leg's mode; the minimum-deviation rule of section 3.2.4).
     """
+    coef = gradient_coefficient(r_hat, modified, recommended, sigma, counts)
+    return coef[:, :, None, None] * grad
+
+
+def gradient_coefficient(
+    r_hat: np.ndarray,
+    modified: np.ndarray,
+    recommended: np.ndarray,
+    sigma: np.ndarray,
+    counts: np.ndarray,
+) -> np.ndarray:
+    """r_hat(t) (F'(t-1) - F(t-1)) / sigma(t-1) per output (B, n_out), 0 where masked or
+    sigma = 0: eq. 3.43's factor of dF/dp (``gradient_estimate`` multiplies it out)."""
     safe = np.where(sigma > 0, sigma, 1.0)[:, None]
     s = np.where(counts & (sigma[:, None] > 0), (modified - recommended) / safe, 0.0)
-    return (np.asarray(r_hat)[:, None] * s)[:, :, None, None] * grad
+    return np.asarray(r_hat)[:, None] * s
