@@ -3,7 +3,9 @@ forward pass alone, and whole walks that learn and search with both kernels on."
 
 from __future__ import annotations
 
+import copy
 import hashlib
+import pickle
 from importlib.util import find_spec
 
 import numpy as np
@@ -194,3 +196,31 @@ def test_perturb_draws_each_robots_normals_in_turn():
     assert [g.bit_generator.state for g in mine] == [g.bit_generator.state for g in ref]
     with pytest.raises(ValueError):
         perturb(f, sigma, mine[:2])
+
+
+def test_compiled_normals_are_numpys_and_follow_the_generators(monkeypatch):
+    """numba's draws from each robot's generator equal NumPy's (a million, so the
+    ziggurat's tail and wedges are reached) and leave the same states; a state set from
+    outside (a checkpoint's load) and a swapped generator are followed."""
+    from gaitsynth.garic.sam import Generators
+
+    _jit(monkeypatch, True)
+    mine = [np.random.default_rng(s) for s in (3, 4, 5)]
+    ref = [np.random.default_rng(s) for s in (3, 4, 5)]
+    gens = Generators(mine)
+    got = gens.normals(333_334)
+    want = np.stack([g.standard_normal(333_334) for g in ref])
+    assert np.abs(want).max() > 4.5  # the tail beyond the ziggurat's last layer
+    assert _bits(got) == _bits(want)
+    assert [g.bit_generator.state for g in mine] == [g.bit_generator.state for g in ref]
+    mine[1].bit_generator.state = np.random.default_rng(99).bit_generator.state
+    ref[1].bit_generator.state = np.random.default_rng(99).bit_generator.state
+    mine[2] = np.random.default_rng(7)  # in place: the same list, another generator
+    ref[2] = np.random.default_rng(7)
+    assert _bits(gens.normals(6)) == _bits(np.stack([g.standard_normal(6) for g in ref]))
+    twin = copy.deepcopy(gens)  # a copy draws on from the copied states, as NumPy's
+    assert _bits(twin.normals(6)) == _bits(gens.normals(6))
+    twin = pickle.loads(pickle.dumps(gens))
+    assert _bits(twin.normals(6)) == _bits(gens.normals(6))
+    _jit(monkeypatch, False)
+    assert _bits(gens.normals(6)) == _bits(np.stack([g.standard_normal(18)[12:] for g in ref]))

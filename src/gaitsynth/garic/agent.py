@@ -23,6 +23,7 @@ from gaitsynth.errors import STRICT
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
 from gaitsynth.garic.sam import (
+    Generators,
     exploration_sigma,
     gradient_coefficient,
     gradient_estimate,
@@ -157,6 +158,7 @@ class Garic:
         streams = [np.random.SeedSequence(s).spawn(2) for s in self.seeds]
         init_rngs = [np.random.default_rng(s[0]) for s in streams]
         self.rngs = [np.random.default_rng(s[1]) for s in streams]
+        self._gens = Generators(self.rngs)  # the same list: perturb's compiled draws
         self.asn = ActionSelectionNetwork(
             rules, len(self.seeds), k=config.softmin_k, gate_floor=config.gate_floor
         )
@@ -272,7 +274,9 @@ class Garic:
         if cfg.failure_growth > 0:
             # exploration widens the longer a run of failures lasts (steps / growth)
             sigma = sigma * (1.0 + run_len / cfg.failure_growth)
-        modified = perturb(sel.output, sigma, self.rngs) if explore else sel.output.copy()
+        if self._gens.rngs is not self.rngs:  # a caller swapped the list
+            self._gens = Generators(self.rngs)
+        modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
         mask = (
             np.ones(modified.shape, bool)
             if counts is None

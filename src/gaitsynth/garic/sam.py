@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitsynth.garic import asn
+
 #: exponent bound of sigma = alpha exp(-r_hat): keeps sigma finite after long failures
 R_HAT_CLIP = 10.0
 
@@ -21,15 +23,76 @@ def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarra
     return alpha * np.exp(-np.clip(np.asarray(r_hat, dtype=float), -R_HAT_CLIP, R_HAT_CLIP))
 
 
+class Generators:
+    """Each robot's generator (B,), and a compiled view of them for ``perturb``'s draws
+    (``sam_jit``) where numba is installed and ``USE_JIT`` (``garic.asn``) is on: built
+    on first use, again whenever the list holds other generators."""
+
+    def __init__(self, rngs: list[np.random.Generator]) -> None:
+        self.rngs = rngs
+        self._seen: list[np.random.Generator] = []
+        self._typed: object | None = None
+
+    def __getstate__(self) -> dict[str, object]:
+        """Copies and pickles carry the generators, not numba's view (rebuilt on use)."""
+        return {"rngs": self.rngs, "_seen": [], "_typed": None}
+
+    def normals(self, n: int) -> np.ndarray:
+        """(B, n): row k the draws of ``rngs[k].standard_normal(n)``, advancing it alike."""
+        out = np.empty((len(self.rngs), n))
+        typed = self._compiled()
+        if typed is not None:
+            from gaitsynth.garic import sam_jit
+
+            sam_jit.standard_normals(typed, out)
+            return out
+        for g, row in zip(self.rngs, out, strict=True):
+            g.standard_normal(out=row)
+        return out
+
+    def _compiled(self) -> object | None:
+        if not asn.USE_JIT:
+            return None
+        if "normal" not in _DRAWS_AGREE:
+            _DRAWS_AGREE["normal"] = _draws_agree()
+        if not _DRAWS_AGREE["normal"]:
+            return None
+        rngs = self.rngs
+        if rngs != self._seen:  # generators compare by identity: other objects, rebuild
+            from gaitsynth.garic import sam_jit
+
+            self._seen = list(rngs)
+            self._typed = sam_jit.generator_list(self._seen) if rngs else None
+        return self._typed
+
+
+#: whether numba's normals are NumPy's here (checked once, ``_draws_agree``)
+_DRAWS_AGREE: dict[str, bool] = {}
+
+
+def _draws_agree() -> bool:
+    """numba's ``standard_normal`` against NumPy's: 20,000 draws from two generators in
+    the same state, and the states after."""
+    from gaitsynth.garic import sam_jit
+
+    mine, ref = np.random.default_rng(12345), np.random.default_rng(12345)
+    out = np.empty((1, 20_000))
+    sam_jit.standard_normals(sam_jit.generator_list([mine]), out)
+    want = ref.standard_normal(20_000)
+    return bool(np.array_equal(out[0], want)) and (
+        mine.bit_generator.state == ref.bit_generator.state
+    )
+
+
 def perturb(
-    recommended: np.ndarray, sigma: np.ndarray, rngs: list[np.random.Generator]
+    recommended: np.ndarray, sigma: np.ndarray, rngs: list[np.random.Generator] | Generators
 ) -> np.ndarray:
-    """F' ~ Normal(F, sigma): one draw per output from each robot's own generator
-    (written into the rows of one array: the draws of ``standard_normal(n)``)."""
-    noise = np.empty((len(rngs), recommended.shape[1]))
-    for g, row in zip(rngs, noise, strict=True):
-        g.standard_normal(out=row)
-    return recommended + sigma[:, None] * noise
+    """F' ~ Normal(F, sigma): one draw per output from each robot's own generator (the
+    draws of ``standard_normal(n_out)``, robot by robot)."""
+    gens = rngs if isinstance(rngs, Generators) else Generators(list(rngs))
+    if len(gens.rngs) != len(recommended):
+        raise ValueError(f"{len(gens.rngs)} generators for a batch of {len(recommended)}")
+    return recommended + sigma[:, None] * gens.normals(recommended.shape[1])
 
 
 def gradient_estimate(
