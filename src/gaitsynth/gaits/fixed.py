@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitsynth.gaits.patterns import PATTERNS, GaitPattern
+from gaitsynth.robot import stability
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT, HexapodState, Simulator
 
@@ -48,10 +49,21 @@ class FixedGaitController:
         self._masks = np.zeros((len(self._groups), n), dtype=bool)
         for g, idx in enumerate(self._groups):
             self._masks[g, idx] = True
-        self._group = np.zeros(state.batch, dtype=int)
-        self._phase = np.full(state.batch, _LIFT, dtype=int)
+        self._group = np.zeros(state.batch, dtype=np.int64)
+        self._phase = np.full(state.batch, _LIFT, dtype=np.int64)
 
     def act(self, state: HexapodState) -> Action:
+        search = np.ones(state.mode.shape, bool) if self.search_holes else None
+        if stability.USE_JIT:  # the group clock compiled (gaits.fixed_jit): the same result
+            from gaitsynth.gaits import fixed_jit
+
+            c = np.ascontiguousarray
+            desired, self._group, self._phase = fixed_jit.act(
+                self._masks, c(self._group, dtype=np.int64), c(self._phase, dtype=np.int64),
+                c(state.mode, dtype=np.int8), c(state.contact, dtype=bool),
+                c(state.disabled, dtype=bool),
+            )  # fmt: skip
+            return Action(modes=desired, search=search)
         mode, contact, off = state.mode, state.contact, state.disabled
         for _ in range(len(self._groups) + 1):
             members = self._masks[self._group] & ~off  # (B, n)
@@ -73,5 +85,4 @@ class FixedGaitController:
         stance = (mode == SUPPORT) | (mode == CANDIDATE)
         desired = np.where(stance, np.where(lift_now, CANDIDATE, SUPPORT), mode)
         # a landed tip of the swinging group stays in mode 1 so contact makes it -2
-        search = np.ones(mode.shape, bool) if self.search_holes else None
         return Action(modes=desired.astype(np.int8), search=search)

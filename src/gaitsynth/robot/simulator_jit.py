@@ -241,6 +241,13 @@ def _tables(sim: Simulator) -> tuple:
     return out
 
 
+def _per_robot(v: np.ndarray | float, b: int) -> np.ndarray:
+    """A scalar, or one value per robot ((B,) or (B, 1)), as (B,) floats."""
+    if isinstance(v, float):
+        return np.full(b, v)
+    return np.ascontiguousarray(np.broadcast_to(np.reshape(v, -1), (b,)), dtype=float)
+
+
 def step_compiled(
     sim: Simulator,
     state: HexapodState,
@@ -265,8 +272,7 @@ def step_compiled(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
         c(np.asarray(desired), dtype=np.int64), ph, to, active,
-        c(np.broadcast_to(np.reshape(aep, -1), row.shape), dtype=float),
-        c(np.broadcast_to(np.reshape(pep, -1), row.shape), dtype=float), stroke,
+        _per_robot(aep, b), _per_robot(pep, b), stroke,
         row if reserve is None else c(reserve, dtype=float), reserve is not None,
         *legs, *ground, r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed,
         cfg.dt, cfg.stability_threshold + 1e-9, cfg.elevator_reflex, *_pairs(n), _others(n),
