@@ -105,9 +105,10 @@ _SUMS_AGREE: dict[tuple[int, int], bool] = {}
 
 
 def _contiguous(*arrays: np.ndarray) -> bool:
-    return all(
-        isinstance(v, np.ndarray) and v.dtype == np.float64 and v.flags.c_contiguous for v in arrays
-    )
+    for v in arrays:
+        if not (isinstance(v, np.ndarray) and v.dtype == np.float64 and v.flags.c_contiguous):
+            return False
+    return True
 
 
 def _compiled_sums(a: np.ndarray, x: np.ndarray) -> bool:

@@ -85,9 +85,10 @@ def modes_from_share_of(
     b = np.shape(mode)[0]
     if not all(np.ndim(t) == 0 or np.shape(t) == (b, 1) for t in (t21, t_21)):
         return None
-    t = [np.broadcast_to(np.asarray(v, dtype=float).reshape(-1), (b,)) for v in (t21, t_21)]
+    t = [np.full(b, float(v)) if np.ndim(v) == 0 else np.reshape(v, -1) for v in (t21, t_21)]
     c = np.ascontiguousarray
-    return modes_from_share(c(mode), c(share, dtype=float), c(t[0]), c(t[1]))
+    return modes_from_share(c(mode), c(share, dtype=float), c(t[0], dtype=float),
+                            c(t[1], dtype=float))  # fmt: skip
 
 
 def evaluation_inputs_of(
