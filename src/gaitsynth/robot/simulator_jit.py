@@ -241,6 +241,21 @@ def _tables(sim: Simulator) -> tuple:
     return out
 
 
+def _constants(sim: Simulator, b: int, n: int) -> tuple[np.ndarray, ...]:
+    """The kernel's inputs that are the same every step for B = b robots of n legs (it
+    reads them, never writes them), kept on the simulator: the search phases and
+    targets of a step with no search (zeros), a row of zeros (no reserve), and the
+    robot's AEP and PEP per robot (no gait stroke)."""
+    cache = sim.__dict__.setdefault("_jit_constants", {})
+    hit = cache.get((b, n))
+    if hit is None:
+        r = sim.robot
+        hit = (np.zeros((b, n), np.int8), np.zeros((b, n)), np.zeros(b),
+               np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
+        cache[(b, n)] = hit
+    return hit
+
+
 def _per_robot(v: np.ndarray | float, b: int) -> np.ndarray:
     """A scalar, or one value per robot ((B,) or (B, 1)), as (B,) floats."""
     if isinstance(v, float):
@@ -265,14 +280,16 @@ def step_compiled(
     legs, ground = _tables(sim)
     active = phase is not None
     c = np.ascontiguousarray
-    ph = c(phase, dtype=np.int8) if active else np.zeros((b, n), np.int8)
-    to = c(search_to, dtype=float) if active else np.zeros((b, n))
-    row = np.zeros(b)  # the shape of per-robot arrays; the reserve when there is none
+    zeros_i8, zeros_f, row, aep_row, pep_row = _constants(sim, b, n)  # never written
+    ph = c(phase, dtype=np.int8) if active else zeros_i8
+    to = c(search_to, dtype=float) if active else zeros_f
+    if stroke:
+        aep_row, pep_row = _per_robot(aep, b), _per_robot(pep, b)
     tip, mode, contact, bx, blocked, vel, speed, cm, sm, ph = step_jit(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
         c(np.asarray(desired), dtype=np.int64), ph, to, active,
-        _per_robot(aep, b), _per_robot(pep, b), stroke,
+        aep_row, pep_row, stroke,
         row if reserve is None else c(reserve, dtype=float), reserve is not None,
         *legs, *ground, r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed,
         cfg.dt, cfg.stability_threshold + 1e-9, cfg.elevator_reflex, *_pairs(n), _others(n),
