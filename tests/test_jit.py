@@ -33,11 +33,12 @@ def _bits(*arrays: np.ndarray) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("batch", [2, 3, 17, 64])
+@pytest.mark.parametrize("batch", [1, 2, 3, 17, 64])
 @pytest.mark.parametrize("gate_floor", [0.0, 0.2])
 def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
     """w, outputs and dF/dp bit for bit, with memberships of 0 (most rules), rules whose
-    every membership is positive, outputs whose gated weights vanish (the fallback)."""
+    every membership is positive, outputs whose gated weights vanish (the fallback); for
+    one robot too (NumPy's pairwise sum of the gated weights there)."""
     rules = synthesizer(1).garic.asn.rules
     rng = np.random.default_rng(batch)
     labels = 1 + int(np.max(rules.antecedents))
@@ -45,7 +46,8 @@ def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
     a.params = rng.normal(0.0, 1.0, a.params.shape)
     mu = rng.random((batch, rules.n_inputs, labels))
     mu[mu < 0.4] = 0.0
-    mu[0] = 0.0  # robot 0: every rule at 0, the fallback wherever the gate floor is 0
+    if batch > 1:  # robot 0: every rule at 0, the fallback wherever the gate floor is 0
+        mu[0] = 0.0
     gate = rng.random(mu.shape)
     gate[gate < 0.5] = 0.0
     got = []
@@ -224,3 +226,22 @@ def test_compiled_normals_are_numpys_and_follow_the_generators(monkeypatch):
     assert _bits(twin.normals(6)) == _bits(gens.normals(6))
     _jit(monkeypatch, False)
     assert _bits(gens.normals(6)) == _bits(np.stack([g.standard_normal(18)[12:] for g in ref]))
+
+
+def test_pairwise_sum_is_numpys():
+    """``asn_jit._pairwise`` adds as NumPy's ``sum`` of a contiguous float64 run: every
+    length from 0 to 300 (one by one, the eight running sums, the halves above 128)."""
+    from gaitsynth.garic import asn_jit
+
+    rng = np.random.default_rng(3)
+    for n in range(301):
+        a = rng.standard_normal(n) * np.exp(rng.uniform(-12.0, 12.0, n))
+        assert _bits(np.array(asn_jit._pairwise(a))) == _bits(np.array(a.sum())), n
+    differ = 0  # the check can fail: in-order addition differs on such runs
+    for _ in range(50):
+        a = rng.standard_normal(100) * np.exp(rng.uniform(-12.0, 12.0, 100))
+        plain = 0.0
+        for v in a.tolist():
+            plain += v
+        differ += plain != a.sum()
+    assert differ > 10

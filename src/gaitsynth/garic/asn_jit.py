@@ -7,7 +7,9 @@ A rule whose smallest membership is 0 takes each term's exponential from its lab
 as the NumPy code does from 16 robots (exp(-k (mu - 0)) is exp(-k mu)). NumPy adds a
 sum's terms here one after the other from the first (a softmin's six inputs along the
 last axis, an output's 86 rules along axis 1; measured for batches of 2 to 2048), and
-so does the loop below (``tests/test_jit.py``); numba's ``math.exp`` is libm's, as
+so does the loop below (``tests/test_jit.py``); for one robot NumPy's gather of the
+gate lays the gated weights out rules innermost, and their sum over the rules is NumPy's
+pairwise sum, which ``_pairwise`` copies; numba's ``math.exp`` is libm's, as
 NumPy's is (``gaitsynth.portable``). Compiled on first use and cached beside this file
 (numba's ``cache=True``).
 """
@@ -18,6 +20,35 @@ import math
 
 import numba
 import numpy as np
+
+
+@numba.njit(cache=True)
+def _pairwise(a):  # noqa: ANN001, ANN202
+    """sum(a) as NumPy adds a contiguous run of float64 (``pairwise_sum``): under 8 terms
+    one by one from 0; up to 128, eight running sums of every eighth term, added
+    ((0 + 1) + (2 + 3)) + ((4 + 5) + (6 + 7)), then the rest one by one; above, the two
+    halves (split at a multiple of 8) apart."""
+    n = a.size
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res = res + a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+        i = 8
+        while i < n - (n % 8):
+            r0, r1, r2, r3 = r0 + a[i], r1 + a[i + 1], r2 + a[i + 2], r3 + a[i + 3]
+            r4, r5, r6, r7 = r4 + a[i + 4], r5 + a[i + 5], r6 + a[i + 6], r7 + a[i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res = res + a[i]
+            i += 1
+        return res
+    half = n // 2
+    half -= half % 8
+    return _pairwise(a[:half]) + _pairwise(a[half:])
 
 
 @numba.njit(cache=True)
@@ -98,6 +129,9 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
                 else:
                     tt[b] = tt[b] + wg
                     aa[b] = aa[b] + wg * inv
+    if nb == 1:  # one robot: NumPy's gated weights lie rules innermost, summed pairwise
+        for o in range(n_out):
+            total[o, 0] = 0.0 + _pairwise(weight[:, o, 0])
     out = np.empty((n_out, nb))
     safe = np.empty((n_out, nb))
     ok = np.empty((n_out, nb), dtype=np.bool_)
