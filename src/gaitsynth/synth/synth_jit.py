@@ -83,12 +83,20 @@ def modes_from_share_of(
     """``modes_from_share`` by the kernel, for thresholds that are scalars or one per
     robot ((B, 1)); None for others (per leg), which the NumPy code broadcasts."""
     b = np.shape(mode)[0]
-    if not all(np.ndim(t) == 0 or np.shape(t) == (b, 1) for t in (t21, t_21)):
+    up, down = _threshold_row(t21, b), _threshold_row(t_21, b)
+    if up is None or down is None:
         return None
-    t = [np.full(b, float(v)) if np.ndim(v) == 0 else np.reshape(v, -1) for v in (t21, t_21)]
     c = np.ascontiguousarray
-    return modes_from_share(c(mode), c(share, dtype=float), c(t[0], dtype=float),
-                            c(t[1], dtype=float))  # fmt: skip
+    return modes_from_share(c(mode), c(share, dtype=float), up, down)
+
+
+def _threshold_row(t: float | np.ndarray, b: int) -> np.ndarray | None:
+    """A threshold, scalar or (B, 1), as a (B,) row; None for any other shape."""
+    if isinstance(t, float) or np.ndim(t) == 0:
+        return np.full(b, float(t))
+    if np.shape(t) == (b, 1):
+        return np.ascontiguousarray(np.reshape(t, -1), dtype=float)
+    return None
 
 
 def evaluation_inputs_of(
