@@ -268,7 +268,7 @@ class ActionSelectionNetwork:
                 got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
                 n_in = self.rules.n_inputs
                 raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
-        p_t = self._params_t()  # (n_out, L, 3, B)
+        p_t = self._params_t()  # (n_out, L, 2, B)
         mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
         w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(
@@ -287,8 +287,9 @@ class ActionSelectionNetwork:
         return np.ascontiguousarray(self._ant, dtype=np.int64)
 
     def _params_t(self) -> np.ndarray:
-        """The parameters laid out (n_out, L, 3, B) for the compiled pass, by ``asn_jit``;
-        kept while their bits stand, as ``_consequents`` keeps its gather."""
+        """Each consequent label's c and 0.5 (sR - sL), (n_out, L, 2, B), for the compiled
+        pass (``asn_jit.params_t``); kept while the parameters' bits stand, as
+        ``_consequents`` keeps its gather."""
         from gaitsynth.garic import asn_jit
 
         hit = self._cached_t

@@ -58,10 +58,10 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
     robot axis last, as NumPy lays the forward pass's arrays out (the caller transposes).
 
     ``mu``, ``mu_gate`` (n_in, L, B) memberships, the robot axis last; ``ant`` (R, n_in)
-    labels; ``gate`` (n_out,) the input gating each output; ``p_t`` (n_out, L_c, 3, B) the
-    consequent parameters (c, sL, sR), the robot axis innermost, and ``cons`` (R, n_out)
-    the rules' consequent labels: a rule's centre c and half spread difference
-    0.5 (sR - sL) are read from there, as ``ActionSelectionNetwork._consequents`` gathers
+    labels; ``gate`` (n_out,) the input gating each output; ``p_t`` (n_out, L_c, 2, B)
+    each consequent label's centre c and half spread difference 0.5 (sR - sL), the robot
+    axis innermost (``params_t``), and ``cons`` (R, n_out) the rules' consequent labels:
+    a rule's are read from there, as ``ActionSelectionNetwork._consequents`` gathers
     them (no (R, n_out, B) copies: at B = 256 those took longer than the pass)."""
     _, n_lab, nb = mu.shape
     n_rules, n_in = ant.shape
@@ -116,13 +116,13 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
         for o in range(n_out):
             g = mu_gate[gate[o], ant[r, gate[o]]]
             lab = cons[r, o]
-            pc, pl, pr = p_t[o, lab, 0], p_t[o, lab, 1], p_t[o, lab, 2]
+            pc, ph = p_t[o, lab, 0], p_t[o, lab, 1]
             wt, tt, aa = weight[r, o], total[o], acc[o]
             for b in range(nb):
                 gb = g[b] if gate_floor == 0.0 else gate_floor + (1.0 - gate_floor) * g[b]
                 wg = wr[b] * gb
                 wt[b] = wg
-                inv = pc[b] + (0.5 * (pr[b] - pl[b])) * om[b]
+                inv = pc[b] + ph[b] * om[b]
                 if r == 0:
                     tt[b] = wg
                     aa[b] = wg * inv
@@ -147,15 +147,16 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
 
 @numba.njit(cache=True)
 def params_t(params):  # noqa: ANN001, ANN201
-    """The consequent parameters (B, n_out, L, 3) laid out (n_out, L, 3, B), the robot
-    axis innermost, for ``forward_gated``."""
+    """Each consequent label's centre c and half spread difference 0.5 (sR - sL) from the
+    parameters (B, n_out, L, 3) = (c, sL, sR), laid out (n_out, L, 2, B), the robot axis
+    innermost, for ``forward_gated``."""
     nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
-    p_t = np.empty((n_out, n_lab, 3, nb))
+    p_t = np.empty((n_out, n_lab, 2, nb))
     for b in range(nb):
         for o in range(n_out):
             for lab in range(n_lab):
-                for q in range(3):
-                    p_t[o, lab, q, b] = params[b, o, lab, q]
+                p_t[o, lab, 0, b] = params[b, o, lab, 0]
+                p_t[o, lab, 1, b] = 0.5 * (params[b, o, lab, 2] - params[b, o, lab, 1])
     return p_t
 
 
