@@ -276,9 +276,7 @@ def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monke
         assert (tmp_path / "b" / f"lost_R1_synth_{learner}").is_dir()
         s = b["synth"][learner]
         lost = s["lost_R1"]
-        assert (
-            f"{lost['moving_after']}/2, mean speed {lost['mean_speed_after']:.3f} m/s" in report
-        )
+        assert f"{lost['moving_after']}/2, mean speed {lost['mean_speed_after']:.3f} m/s" in report
     assert (tmp_path / "b" / "flat_tripod").is_dir()
     # --learner thesis: the thesis preset alone, with the figures it has beside the other
     c = run_demo(tmp_path / "c", terrains=1, steps=200, synth_seeds=2, workers=1,

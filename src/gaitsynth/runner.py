@@ -23,7 +23,10 @@ class RunResult:
 
 
 def run_config(
-    sim: Simulator, controller: Controller, seed: int, steps: int,
+    sim: Simulator,
+    controller: Controller,
+    seed: int,
+    steps: int,
     extra: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The configuration a trace of this run keeps (robot, simulator, controller, events,
@@ -76,7 +79,6 @@ def run(
     if rec is not None:
         config = run_config(sim, controller, seed, steps, extra_config)
         traces = tuple(
-            rec.trace(b, sim.robot, sim.config.dt, sim.terrain_of(b), config)
-            for b in range(batch)
+            rec.trace(b, sim.robot, sim.config.dt, sim.terrain_of(b), config) for b in range(batch)
         )
     return RunResult(final=state, traces=traces)

@@ -49,8 +49,14 @@ def consequent_scan(out: Path, seeds: int, terrains: int) -> tuple[dict, list[st
         name = "-" if lab is None else CONSEQUENT_NAMES[lab]
         par = "start" if col is None else ("c", "sL", "sR")[col]
         scan.append(
-            {"label": name, "parameter": par, "value": val, "mean_cm": cm, "mean_speed": v,
-             "last_session": d}
+            {
+                "label": name,
+                "parameter": par,
+                "value": val,
+                "mean_cm": cm,
+                "mean_speed": v,
+                "last_session": d,
+            }
         )
         md.append(
             f"| {name} | {par} | {'' if val is None else val} | {cm:.4f} | {v:.4f} | "

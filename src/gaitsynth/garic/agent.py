@@ -248,7 +248,11 @@ class Garic:
                 if cfg.actor_trace > 0:
                     ones = np.ones(self.batch)
                     inc = gradient_estimate(
-                        ones, mem.modified, mem.recommended, mem.sigma, mem.selection.grad,
+                        ones,
+                        mem.modified,
+                        mem.recommended,
+                        mem.sigma,
+                        mem.selection.grad,
                         mem.counts,
                     )
                     self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
