@@ -245,3 +245,25 @@ def test_pairwise_sum_is_numpys():
             plain += v
         differ += plain != a.sum()
     assert differ > 10
+
+
+def test_aen_keeps_einsum_where_the_kernels_disagree(monkeypatch):
+    """Where the compiled sums do not match einsum on this machine (another NumPy build),
+    the AEN uses einsum: the check's answer decides, per shape."""
+    from gaitsynth.garic import aen
+    from gaitsynth.garic.aen import ActionEvaluationNetwork
+
+    _jit(monkeypatch, True)
+    net = ActionEvaluationNetwork(7, 3, [np.random.default_rng(s) for s in range(4)])
+    x = np.random.default_rng(1).normal(size=(4, 7))
+    monkeypatch.setitem(aen._SUMS_AGREE, (3, 7), False)
+    calls = []
+    real = np.einsum
+    monkeypatch.setattr(aen.np, "einsum", lambda *a, **k: calls.append(a[0]) or real(*a, **k))
+    v_einsum, _ = net.value(x)
+    assert calls == ["bhn,bn->bh", "bn,bn->b", "bh,bh->b"]
+    monkeypatch.setitem(aen._SUMS_AGREE, (3, 7), True)
+    calls.clear()
+    v_kernel, _ = net.value(x)
+    assert calls == []
+    assert _bits(v_einsum) == _bits(v_kernel)
