@@ -256,13 +256,13 @@ def test_aen_keeps_einsum_where_the_kernels_disagree(monkeypatch):
     _jit(monkeypatch, True)
     net = ActionEvaluationNetwork(7, 3, [np.random.default_rng(s) for s in range(4)])
     x = np.random.default_rng(1).normal(size=(4, 7))
-    monkeypatch.setitem(aen._SUMS_AGREE, (3, 7), False)
+    monkeypatch.setattr(aen, "_sums_agree", lambda h, n: False)
     calls = []
     real = np.einsum
     monkeypatch.setattr(aen.np, "einsum", lambda *a, **k: calls.append(a[0]) or real(*a, **k))
     v_einsum, _ = net.value(x)
     assert calls == ["bhn,bn->bh", "bn,bn->b", "bh,bh->b"]
-    monkeypatch.setitem(aen._SUMS_AGREE, (3, 7), True)
+    monkeypatch.setattr(aen, "_sums_agree", lambda h, n: (h, n) == (3, 7))
     calls.clear()
     v_kernel, _ = net.value(x)
     assert calls == []

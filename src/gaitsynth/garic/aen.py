@@ -7,6 +7,8 @@ reinforcement r_hat (eq. 2.4 / 3.42) by the updates of eqs. 2.5-2.7.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from gaitsynth.garic import asn
@@ -35,7 +37,10 @@ class ActionEvaluationNetwork:
 
     def hidden(self, x: np.ndarray) -> np.ndarray:
         """y_j = g(sum_i a_ji x_i) (eq. 2.1), (B, h)."""
-        if _compiled_sums(self.a, x):
+        return self._hidden(x, _compiled_sums(self.a, x))
+
+    def _hidden(self, x: np.ndarray, compiled: bool) -> np.ndarray:
+        if compiled:
             from gaitsynth.garic import aen_jit
 
             return sigmoid(aen_jit.hidden_sums(self.a, x))
@@ -43,8 +48,9 @@ class ActionEvaluationNetwork:
 
     def value(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """v = sum_i b_i x_i + sum_j c_j y_j (eq. 2.2); returns (v (B,), y (B, h))."""
-        y = self.hidden(x)
-        if _compiled_sums(self.a, x) and _contiguous(self.b, self.c, y):
+        compiled = _compiled_sums(self.a, x)
+        y = self._hidden(x, compiled)
+        if compiled and _contiguous(self.b, self.c, y):
             from gaitsynth.garic import aen_jit
 
             return aen_jit.value_sums(self.b, x, self.c, y), y
@@ -100,10 +106,6 @@ class ActionEvaluationNetwork:
         self.a = self.a + beta_h * r[:, None, None] * z_a
 
 
-#: (h, n) -> whether ``aen_jit``'s sums equal ``np.einsum``'s for A of that shape here
-_SUMS_AGREE: dict[tuple[int, int], bool] = {}
-
-
 def _contiguous(*arrays: np.ndarray) -> bool:
     for v in arrays:
         if not (isinstance(v, np.ndarray) and v.dtype == np.float64 and v.flags.c_contiguous):
@@ -118,13 +120,12 @@ def _compiled_sums(a: np.ndarray, x: np.ndarray) -> bool:
     random weights (``aen_jit``'s doc)."""
     if not (asn.USE_JIT and _contiguous(a, x) and a.ndim == 3 and x.shape == a.shape[::2]):
         return False
-    key = a.shape[1:]
-    if key not in _SUMS_AGREE:
-        _SUMS_AGREE[key] = _sums_agree(*key)
-    return _SUMS_AGREE[key]
+    return _sums_agree(*a.shape[1:])
 
 
+@functools.cache
 def _sums_agree(n_hidden: int, n_inputs: int) -> bool:
+    """Whether ``aen_jit``'s sums equal ``np.einsum``'s for A (., n_hidden, n_inputs)."""
     from gaitsynth.garic import aen_jit
 
     rng = np.random.default_rng(0)

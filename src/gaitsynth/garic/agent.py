@@ -157,8 +157,8 @@ class Garic:
         self.seeds = list(seeds)
         streams = [np.random.SeedSequence(s).spawn(2) for s in self.seeds]
         init_rngs = [np.random.default_rng(s[0]) for s in streams]
-        self.rngs = [np.random.default_rng(s[1]) for s in streams]
-        self._gens = Generators(self.rngs)  # the same list: perturb's compiled draws
+        #: each robot's exploration generator (``rngs``), with perturb's compiled view
+        self._gens = Generators([np.random.default_rng(s[1]) for s in streams])
         self.asn = ActionSelectionNetwork(
             rules, len(self.seeds), k=config.softmin_k, gate_floor=config.gate_floor
         )
@@ -176,6 +176,15 @@ class Garic:
     @property
     def batch(self) -> int:
         return len(self.seeds)
+
+    @property
+    def rngs(self) -> list[np.random.Generator]:
+        """Each robot's exploration generator (B,), the SAM's."""
+        return self._gens.rngs
+
+    @rngs.setter
+    def rngs(self, rngs: list[np.random.Generator]) -> None:
+        self._gens = Generators(list(rngs))
 
     def begin(self) -> None:
         """The next step is a start state: r_hat = 0, nothing to learn from."""
@@ -278,8 +287,6 @@ class Garic:
         if cfg.failure_growth > 0:
             # exploration widens the longer a run of failures lasts (steps / growth)
             sigma = sigma * (1.0 + run_len / cfg.failure_growth)
-        if self._gens.rngs is not self.rngs:  # a caller swapped the list
-            self._gens = Generators(self.rngs)
         modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
         mask = (
             np.ones(modified.shape, bool)

@@ -7,6 +7,8 @@ dv/dp ~ r_hat(t) (F'(t-1) - F(t-1)) / sigma(t-1), chained through dF/dp (eq. 3.4
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from gaitsynth.garic import asn
@@ -51,11 +53,7 @@ class Generators:
         return out
 
     def _compiled(self) -> object | None:
-        if not asn.USE_JIT:
-            return None
-        if "normal" not in _DRAWS_AGREE:
-            _DRAWS_AGREE["normal"] = _draws_agree()
-        if not _DRAWS_AGREE["normal"]:
+        if not (asn.USE_JIT and _draws_agree()):
             return None
         rngs = self.rngs
         if rngs != self._seen:  # generators compare by identity: other objects, rebuild
@@ -66,10 +64,7 @@ class Generators:
         return self._typed
 
 
-#: whether numba's normals are NumPy's here (checked once, ``_draws_agree``)
-_DRAWS_AGREE: dict[str, bool] = {}
-
-
+@functools.cache
 def _draws_agree() -> bool:
     """numba's ``standard_normal`` against NumPy's: 20,000 draws from two generators in
     the same state, and the states after."""

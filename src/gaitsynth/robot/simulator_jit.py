@@ -256,13 +256,6 @@ def _constants(sim: Simulator, b: int, n: int) -> tuple[np.ndarray, ...]:
     return hit
 
 
-def _per_robot(v: np.ndarray | float, b: int) -> np.ndarray:
-    """A scalar, or one value per robot ((B,) or (B, 1)), as (B,) floats."""
-    if isinstance(v, float):
-        return np.full(b, v)
-    return np.ascontiguousarray(np.broadcast_to(np.reshape(v, -1), (b,)), dtype=float)
-
-
 def step_compiled(
     sim: Simulator,
     state: HexapodState,
@@ -283,8 +276,9 @@ def step_compiled(
     zeros_i8, zeros_f, row, aep_row, pep_row = _constants(sim, b, n)  # never written
     ph = c(phase, dtype=np.int8) if active else zeros_i8
     to = c(search_to, dtype=float) if active else zeros_f
-    if stroke:
-        aep_row, pep_row = _per_robot(aep, b), _per_robot(pep, b)
+    if stroke:  # one AEP' and PEP' per robot, (B, 1)
+        aep_row = c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float)
+        pep_row = c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float)
     tip, mode, contact, bx, blocked, vel, speed, cm, sm, ph = step_jit(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),

@@ -262,21 +262,6 @@ def _label_arrays(
     return c, sl, sr, swing_label
 
 
-#: the last label set ``_label_arrays_of`` was given and its arrays (hashing 13 labels for
-#: the cache costs more than the memberships of one robot)
-_LAST_LABELS: list[tuple[tuple[PositionLabel, ...], tuple[np.ndarray, ...]]] = []
-
-
-def _label_arrays_of(labels: tuple[PositionLabel, ...]) -> tuple[np.ndarray, ...]:
-    """``_label_arrays(tuple(labels))``, the same tuple object answered without hashing."""
-    if _LAST_LABELS and _LAST_LABELS[0][0] is labels:
-        return _LAST_LABELS[0][1]
-    out = _label_arrays(tuple(labels))
-    if isinstance(labels, tuple):  # immutable: safe to answer by identity
-        _LAST_LABELS[:] = [(labels, out)]
-    return out
-
-
 def leg_memberships_both(
     labels: tuple[PositionLabel, ...],
     tip_x: np.ndarray,
@@ -285,7 +270,7 @@ def leg_memberships_both(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
     labels' triangles."""
-    c, sl, sr, swing_label = _label_arrays_of(labels)
+    c, sl, sr, swing_label = _label_arrays(tuple(labels))
     if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
         from gaitsynth.synth import synth_jit
 
