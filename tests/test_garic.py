@@ -278,3 +278,28 @@ def test_asn_sees_parameters_written_in_place():
     assert not np.allclose(after.output, before)
     assert np.array_equal(after.output, fresh.forward(mu).output)
     assert np.array_equal(after.grad, fresh.forward(mu).grad)
+
+
+def test_a_step_without_the_critic_recommends_the_same_and_learns_nothing():
+    """critic=False (learning and exploration off): the same outputs bit for bit, r_hat
+    and the value NaN, the next step a start state; refused while learning or exploring."""
+    labels = np.array([[-1.0, 1.0, 1.0], [0.0, 1.0, 1.0], [1.0, 1.0, 1.0]])
+    rules = RuleBase(
+        antecedents=np.array([[0], [1], [2]]),
+        consequents=np.array([[0], [1], [2]]),
+        consequent_init=np.array([[-0.3, 0.5, 0.5], [0.0, 0.5, 0.5], [0.3, 0.5, 0.5]]),
+    )
+    x = np.random.default_rng(3).uniform(-1, 1, 5)
+    mu = triangular(x[:, None, None], labels[:, 0], labels[:, 1], labels[:, 2])
+    xe = np.stack([x, np.ones_like(x)], axis=1)
+    r, fail = np.zeros(5), np.zeros(5, bool)
+    on, off = (Garic(rules, 2, GaricConfig(), list(range(5))) for _ in range(2))
+    for _ in range(3):
+        a = on.step(mu, xe, r, fail, learn=False, explore=False)
+        b = off.step(mu, xe, r, fail, learn=False, explore=False, critic=False)
+        assert _bits(a.modified).tolist() == _bits(b.modified).tolist()
+        assert np.isfinite(a.value).all() and np.isnan(b.value).all() and np.isnan(b.r_hat).all()
+    assert off._mem is None
+    for learn, explore in ((True, False), (False, True)):
+        with pytest.raises(ValueError, match="critic=False"):
+            off.step(mu, xe, r, fail, learn=learn, explore=explore, critic=False)

@@ -38,7 +38,8 @@ def _bits(*arrays: np.ndarray) -> str:
 def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
     """w, outputs and dF/dp bit for bit, with memberships of 0 (most rules), rules whose
     every membership is positive, outputs whose gated weights vanish (the fallback); for
-    one robot too (NumPy's pairwise sum of the gated weights there)."""
+    one robot too (NumPy's pairwise sum of the gated weights there); and from a pass that
+    kept no gated weights (``grad=False``), whose dF/dp is the pass again."""
     rules = synthesizer(1).garic.asn.rules
     rng = np.random.default_rng(batch)
     labels = 1 + int(np.max(rules.antecedents))
@@ -51,11 +52,11 @@ def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
     gate = rng.random(mu.shape)
     gate[gate < 0.5] = 0.0
     got = []
-    for on in (False, True):
+    for on, grad in ((False, True), (True, True), (True, False)):
         _jit(monkeypatch, on)
-        f1, f2 = a.forward(mu), a.forward(mu, gate)
+        f1, f2 = a.forward(mu, grad=grad), a.forward(mu, gate, grad=grad)
         got.append(_bits(f1.w, f1.output, f1.grad, f2.w, f2.output, f2.grad))
-    assert got[0] == got[1]
+    assert got[0] == got[1] == got[2]  # grad=False: the weights worked out again if read
 
 
 def test_asn_compiled_pass_follows_parameters_written_in_place(monkeypatch):

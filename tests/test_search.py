@@ -123,6 +123,10 @@ def test_a_rollout_scores_as_a_recorded_session_does():
     b.learn, b.explore = False, False
     want = [r[0].trace.extras["reward"][40:].mean() for r in train(b, 1, 150)]
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert a.critic and np.isfinite(b.last["value"]).all()  # the critic back on after it
+    a.explore = True
+    with pytest.raises(ValueError, match="exploration off"):
+        rollout_reward(a, Simulator(), 150, 40)
 
 
 def test_reserve_search_picks_the_reserve_whose_rollouts_score_best():

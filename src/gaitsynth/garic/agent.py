@@ -207,6 +207,7 @@ class Garic:
         explore: bool = True,
         mu_gate: np.ndarray | None = None,
         start: np.ndarray | None = None,
+        critic: bool = True,
     ) -> GaricStep:
         """One control step: evaluate, learn, recommend, perturb.
 
@@ -215,9 +216,19 @@ class Garic:
         reinforcement of the step that led here.  ``counts(F, F')`` marks which outputs'
         perturbations mattered (default: all). ``start`` (B,) bool, optional: robots
         whose state is a start state (a new trial): r_hat = 0 and nothing is learnt for
-        them, as for every robot after :meth:`begin`.
+        them, as for every robot after :meth:`begin`. ``critic=False`` (learning and
+        exploration off): the AEN is not evaluated, r_hat and the value are NaN, and the
+        next step is a start state (``x_eval`` is not read).
         """
         cfg = self.config
+        if not critic:
+            if learn or explore:
+                raise ValueError("critic=False needs learning and exploration off")
+            self._mem = None
+            sel = self.asn.forward(mu, mu_gate, grad=False)
+            nan = np.full(self.batch, np.nan)
+            return GaricStep(recommended=sel.output, modified=sel.output.copy(),
+                             sigma=np.zeros(self.batch), r_hat=nan, value=nan, w=sel.w)  # fmt: skip
         v, y = self.aen.value(x_eval)
         mem = self._mem
         fail = np.asarray(failure, bool)
@@ -277,7 +288,7 @@ class Garic:
                 v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
             if start is not None:  # a new trial: no credit to the last one's actions
                 self._clear_traces(np.asarray(start, bool))
-        sel = self.asn.forward(mu, mu_gate)
+        sel = self.asn.forward(mu, mu_gate, grad=learn)
         if not explore:
             sigma = np.zeros(self.batch)
         elif cfg.exploration == "constant":

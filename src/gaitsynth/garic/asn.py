@@ -225,13 +225,17 @@ class ActionSelectionNetwork:
         xt[r] = 0.0  # the padding rule
         return xt[self._label_rules, self._o_idx[:, None, None]].sum(axis=2).transpose(2, 0, 1)
 
-    def forward(self, mu: np.ndarray, mu_gate: np.ndarray | None = None) -> SelectionOutput:
+    def forward(
+        self, mu: np.ndarray, mu_gate: np.ndarray | None = None, grad: bool = True
+    ) -> SelectionOutput:
         """Recommended outputs F (B, n_out) (eqs. 2.10, 2.11 / 3.40) and dF/dp.
 
         ``mu_gate`` (like ``mu``), optional: the memberships the output gate reads
-        (default ``mu``)."""
+        (default ``mu``). ``grad=False``: dF/dp will hardly be read (a session that does
+        not learn), so the compiled pass keeps no gated weights for it and works them
+        out again if it is read after all; the same bits either way."""
         if USE_JIT and self._care_all and self._gate_all and len(mu) >= _JIT_FROM:
-            return self._forward_jit(mu, mu if mu_gate is None else mu_gate)
+            return self._forward_jit(mu, mu if mu_gate is None else mu_gate, grad)
         per_rule = self._per_rule(mu)
         gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
         w = self._softmin(per_rule, np.asarray(mu, dtype=float))  # (B, R)
@@ -257,7 +261,7 @@ class ActionSelectionNetwork:
         out = np.where(ok, out, self.fallback)
         return SelectionOutput(w=w, output=out, grad=self._grad(weight, one_minus, safe, ok))
 
-    def _forward_jit(self, mu: np.ndarray, mu_gate: np.ndarray) -> SelectionOutput:
+    def _forward_jit(self, mu: np.ndarray, mu_gate: np.ndarray, keep: bool) -> SelectionOutput:
         """``forward`` by the compiled loop (``asn_jit``): rules without don't-cares, every
         output gated; the same bits."""
         from gaitsynth.garic import asn_jit
@@ -271,13 +275,15 @@ class ActionSelectionNetwork:
         p_t = self._params_t()  # (n_out, L, 2, B)
         mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
-        w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(
-            mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, p_t, self._cons_c,
-            self.fallback,
-        )  # fmt: skip
+        args = (mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, p_t,
+                self._cons_c, self.fallback)  # fmt: skip
+        w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(*args, keep)
 
         def grad() -> np.ndarray:
-            return asn_jit.grad_gated(weight, one_minus, safe, ok, self._label_rules)
+            wt, om = weight, one_minus
+            if wt.shape[0] != self.rules.n_rules:  # not kept: the pass again, keeping them
+                _, _, wt, om, _, _ = asn_jit.forward_gated(*args, True)
+            return asn_jit.grad_gated(wt, om, safe, ok, self._label_rules)
 
         w, out = w.T, out.T  # (B, R), (B, n_out): laid out as NumPy's, the robot axis last
         return SelectionOutput(w=w, output=out, grad=grad)

@@ -51,11 +51,19 @@ def _pairwise(a):  # noqa: ANN001, ANN202
     return _pairwise(a[:half]) + _pairwise(a[half:])
 
 
+@numba.njit(cache=True, inline="always")
+def _gated(x, floor):  # noqa: ANN001, ANN202
+    """A gate's membership x with the floor under it: floor + (1 - floor) x (x if 0)."""
+    return x if floor == 0.0 else floor + (1.0 - floor) * x
+
+
 @numba.njit(cache=True)
-def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  # noqa: ANN001, ANN201
+def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, keep):  # noqa: ANN001, ANN201
     """Rule strengths w (R, B), outputs (n_out, B), the gated weights (R, n_out, B),
     1 - w (R, B), the weights' sums made safe (n_out, B) and where they are > 1e-12: the
     robot axis last, as NumPy lays the forward pass's arrays out (the caller transposes).
+    The gated weights and 1 - w only if ``keep`` (the gradient reads them; else empty
+    arrays, 0 rules: for B = 2560 the weights alone are 10 MB written every step).
 
     ``mu``, ``mu_gate`` (n_in, L, B) memberships, the robot axis last; ``ant`` (R, n_in)
     labels; ``gate`` (n_out,) the input gating each output; ``p_t`` (n_out, L_c, 2, B)
@@ -66,9 +74,11 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
     _, n_lab, nb = mu.shape
     n_rules, n_in = ant.shape
     n_out = gate.size
+    keep = keep or nb == 1  # one robot's sums read the gated weights
     w = np.empty((n_rules, nb))
-    one_minus = np.empty((n_rules, nb))
-    weight = np.empty((n_rules, n_out, nb))
+    one_minus = np.empty((n_rules if keep else 0, nb))
+    weight = np.empty((n_rules if keep else 0, n_out, nb))
+    om = np.empty(nb)
     total = np.empty((n_out, nb))
     acc = np.empty((n_out, nb))
     by_label = np.empty((n_in, n_lab, nb))
@@ -109,26 +119,27 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback):  
                     nu = nu + x * e_i
                     de = de + e_i
                 num[b], den[b] = nu, de
-        wr, om = w[r], one_minus[r]
+        wr = w[r]
         for b in range(nb):
             wr[b] = num[b] / den[b]
             om[b] = 1.0 - wr[b]
+        if keep:
+            for b in range(nb):
+                one_minus[r, b] = om[b]
         for o in range(n_out):
             g = mu_gate[gate[o], ant[r, gate[o]]]
             lab = cons[r, o]
             pc, ph = p_t[o, lab, 0], p_t[o, lab, 1]
-            wt, tt, aa = weight[r, o], total[o], acc[o]
+            tt, aa = total[o], acc[o]
+            wt = weight[r, o] if keep else om  # om: a stand-in, never written here
+            first = r == 0
             for b in range(nb):
-                gb = g[b] if gate_floor == 0.0 else gate_floor + (1.0 - gate_floor) * g[b]
-                wg = wr[b] * gb
-                wt[b] = wg
+                wg = wr[b] * _gated(g[b], gate_floor)
                 inv = pc[b] + ph[b] * om[b]
-                if r == 0:
-                    tt[b] = wg
-                    aa[b] = wg * inv
-                else:
-                    tt[b] = tt[b] + wg
-                    aa[b] = aa[b] + wg * inv
+                if keep:
+                    wt[b] = wg
+                tt[b] = wg if first else tt[b] + wg
+                aa[b] = wg * inv if first else aa[b] + wg * inv
     if nb == 1:  # one robot: NumPy's gated weights lie rules innermost, summed pairwise
         for o in range(n_out):
             total[o, 0] = 0.0 + _pairwise(weight[:, o, 0])

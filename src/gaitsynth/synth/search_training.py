@@ -68,16 +68,24 @@ def rollout_seed(seed: int, generation: int, pair: int) -> int:
 
 def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: int) -> np.ndarray:
     """(B,) mean reward over steps warmup..steps of one session of ``synth``'s robots from
-    their next starts, nothing recorded (the figure ``trace.extras["reward"][warmup:]``
-    of a recorded session gives)."""
+    their next starts, learning and exploration off, nothing recorded, the critic not
+    evaluated (the figure ``trace.extras["reward"][warmup:]`` of a recorded session gives)."""
+    if synth.learn or synth.explore:
+        raise ValueError("rollouts are scored with learning and exploration off")
     state = sim.reset(synth.initial_tip_x(sim, len(synth.seeds), np.random.default_rng(0)))
     synth.reset(sim, state)
     total = np.zeros(len(synth.seeds))
-    for t in range(steps):
-        action = synth.act(state)
-        if t >= warmup:
-            total += action.extras["reward"]
-        state = sim.step(state, action.modes, action.search, action.travel_reserve, action.stroke)
+    critic, synth.critic = synth.critic, False  # nothing here reads r_hat or the value
+    try:
+        for t in range(steps):
+            action = synth.act(state)
+            if t >= warmup:
+                total += action.extras["reward"]
+            state = sim.step(
+                state, action.modes, action.search, action.travel_reserve, action.stroke
+            )
+    finally:
+        synth.critic = critic
     return total / (steps - warmup)
 
 

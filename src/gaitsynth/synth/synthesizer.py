@@ -140,8 +140,10 @@ class GaitSynthesizer:
             np.random.default_rng(np.random.SeedSequence(s).spawn(3)[2]) for s in self.seeds
         ]
         self._foot_offset = robot.foot_xy_offset()
-        self.learn = learn
-        self.explore = explore
+        self.learn, self.explore = learn, explore
+        #: False: the critic is not evaluated (r_hat, value NaN), in sessions that neither
+        #: learn nor explore and whose extras no one reads (``rollout_reward``)
+        self.critic = True
         #: (B,) m: the critical margin each robot's body keeps while it travels
         #: (``Simulator.step``); zero is the thesis's law; learnt by the improved learner
         #: (``search_training.reserve_search``)
@@ -353,16 +355,8 @@ class GaitSynthesizer:
         feet = self._foot_offset[None] + state.tip[..., :2]
         if aep is None:
             aep = stroke_window(self.robot, self.stroke)[1] if self._short() else self.robot.aep
-        return priority_lift(
-            wish,
-            share,
-            state.mode,
-            state.contact,
-            state.tip[..., 0],
-            feet,
-            aep,
-            cfg.lift_margin,
-        )
+        return priority_lift(wish, share, state.mode, state.contact, state.tip[..., 0], feet,
+                             aep, cfg.lift_margin)  # fmt: skip
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
@@ -371,7 +365,7 @@ class GaitSynthesizer:
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = self.stroke_x(state.tip[..., 0])
         mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
-        x_eval = evaluation_inputs(state, robot)
+        x_eval = evaluation_inputs(state, robot) if self.critic else None
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
             return (self.modes(state, rec, aep) != self.modes(state, mod, aep)) & ~state.disabled
@@ -385,6 +379,7 @@ class GaitSynthesizer:
             learn=self.learn,
             explore=self.explore,
             mu_gate=mu_pos,
+            critic=self.critic,
         )
         modes = self.modes(state, step.modified, aep)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
