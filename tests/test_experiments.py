@@ -418,3 +418,47 @@ def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
         assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2
         assert "unknown --learner 'ppo' (expected improved, thesis)" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_groups_beside_each_other_write_what_they_write_one_after_another(tmp_path, monkeypatch):
+    """``run_groups`` (``experiment all``) on two processes gives the same reports and
+    numbers as every group here, in turn; the second process has this one's searches."""
+    import gaitsynth.experiments as ex
+
+    got: dict[str, list[str]] = {}
+    for workers in (2, 1):
+        monkeypatch.setattr(ex, "WORKERS", workers)
+        seen = got.setdefault(str(workers), [])
+        ex.run_groups(["fig5_12", "fig5_2", "fig5_3"], tmp_path / str(workers), seeds=1,
+                      learner="thesis", done=lambda n, r, seen=seen: seen.append(n))  # fmt: skip
+    assert sorted(got["2"]) == sorted(got["1"]) == ["fig5_12", "fig5_2", "fig5_3"]
+    for name in got["1"]:
+        a, b = (json.loads((tmp_path / w / name / "results.json").read_text()) for w in "21")
+        assert a.pop("wall_time_s") > 0 and b.pop("wall_time_s") > 0
+        assert a == b
+        assert (tmp_path / "2" / name / "report.md").read_text() == (
+            tmp_path / "1" / name / "report.md"
+        ).read_text()
+
+
+def test_a_second_process_adopts_this_ones_searches():
+    """Search results ``adopt``ed from another process (``learnt``, as ``run_groups``
+    hands them over) are what ``searched`` walks with: no search of its own."""
+    import numpy as np
+
+    from gaitsynth.experiments import fig5_2, learners
+
+    s = fig5_2.SETTINGS[0]
+    key = learners._key(learners.synthesizers("improved", 2, s))
+    rng = np.random.default_rng(5)
+    labels = np.abs(rng.normal(0.5, 0.2, (2, 6, 3, 3)))
+    value = (labels, np.array([0.02, 0.04]), np.array([0.1, 0.08]))
+    assert key not in learners.learnt()
+    try:
+        learners.adopt({key: value})
+        synth = learners.searched(2, s)
+        assert (synth.garic.asn.params == labels).all()
+        assert synth.travel_reserve.tolist() == [0.02, 0.04]
+        assert synth.stroke.tolist() == [0.1, 0.08]
+    finally:
+        learners._LEARNT.pop(key, None)

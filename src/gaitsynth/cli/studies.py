@@ -127,7 +127,7 @@ def experiment_cmd(
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
     results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 learn by
     --learner."""
-    from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_experiment
+    from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_groups
 
     _check_learner(learner)
 
@@ -142,10 +142,12 @@ def experiment_cmd(
         prepare_searches(names, seeds, learner)
         if learner == "improved":
             print(f"searches of the improved learner: {time.perf_counter() - t0:.0f} s")
-    for n in names:
-        r = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner)
-        print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}")
-        index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)"]
+
+    def done(n: str, r: dict) -> None:
+        print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}", flush=True)
+
+    run_groups(names, out, seeds, terrains, learner, done)
+    index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)" for n in names]
     if name == "all":
         atomic_write_text(out / "report.md", "\n".join(index) + "\n")
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,7 +35,7 @@ from gaitsynth.experiments import (
     physics,
 )
 from gaitsynth.experiments.learners import DEFAULT as DEFAULT_LEARNER
-from gaitsynth.experiments.learners import Setting, check_learner, prepare
+from gaitsynth.experiments.learners import WORKERS, Setting, adopt, check_learner, learnt, prepare
 from gaitsynth.fileio import atomic_write_text
 
 
@@ -48,6 +49,7 @@ class Experiment:
     thesis: bool = True  # a thesis figure group: part of ``experiment all``
     learners: bool = False  # takes ``learner`` (gaitsynth.experiments.learners)
     settings: tuple[Setting, ...] = ()  # whose improved-learner searches it needs
+    work: float = 1.0  # about how long a default run takes, relative: run_groups' order
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -73,6 +75,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
         fig5_6.fig5_6,
         uses_terrains=True,
+        work=3.0,
     ),
     "fig5_12": Experiment("Figs. 5.12-5.13: R1 as a manipulator, and lost", fig5_12.fig5_12),
     "learning_off": Experiment(
@@ -151,3 +154,39 @@ def run_experiment(
     head = [f"# {exp.title}", "", f"Regenerate: `{cmd}` writes this page as OUT/{name}/report.md."]
     atomic_write_text(folder / "report.md", "\n".join([*head, "", *md, ""]))
     return res
+
+
+def run_groups(
+    names: list[str], out: Path, seeds: int = 10, terrains: int = 5,
+    learner: str = DEFAULT_LEARNER, done: Callable[[str, dict[str, Any]], None] | None = None,
+) -> None:  # fmt: skip
+    """``run_experiment`` for each of ``names``, ``done(name, results)`` as each ends;
+    with ``WORKERS`` > 1 on two processes, this one and a second that gets this one's
+    searches (``prepare_searches``), each taking the next group when it is free, the
+    longest (``Experiment.work``) first. A group's figures do not depend on the process
+    that draws them."""
+    todo = sorted(names, key=lambda n: -EXPERIMENTS[n].work)
+
+    def here(n: str) -> None:
+        res = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner)
+        if done is not None:
+            done(n, res)
+
+    if WORKERS < 2 or len(todo) < 2:
+        for n in todo:
+            here(n)
+        return
+    with ProcessPoolExecutor(1, initializer=adopt, initargs=(learnt(),)) as pool:
+
+        def beside(n: str) -> tuple[str, Future]:
+            return n, pool.submit(run_experiment, n, out, seeds, terrains, learner)
+
+        side: tuple[str, Future] | None = beside(todo.pop(0))
+        while side is not None:
+            if todo and not side[1].done():
+                here(todo.pop(0))
+                continue
+            res = side[1].result()
+            if done is not None:
+                done(side[0], res)
+            side = beside(todo.pop(0)) if todo else None

@@ -160,6 +160,16 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
         _LEARNT[k] = (labels, reserves, strokes)
 
 
+def learnt() -> dict[tuple, Learnt]:
+    """This process's search results (for ``adopt`` in another process)."""
+    return dict(_LEARNT)
+
+
+def adopt(results: dict[tuple, Learnt]) -> None:
+    """Take search results ``learnt`` gave in another process as this one's."""
+    _LEARNT.update(results)
+
+
 def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
     """The improved learner's synthesizers of setting ``s`` before any session: the
     learnt labels, travel reserves and gait strokes (``prepare``d, or learnt here),
