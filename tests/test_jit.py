@@ -268,3 +268,22 @@ def test_aen_keeps_einsum_where_the_kernels_disagree(monkeypatch):
     v_kernel, _ = net.value(x)
     assert calls == []
     assert _bits(v_einsum) == _bits(v_kernel)
+
+
+@pytest.mark.parametrize("n", [3, 4, 6, 8])
+def test_cog_in_support_compiled_equals_numpy(monkeypatch, n):
+    """The support-polygon audit compiled gives NumPy's booleans: feet on a coarse grid
+    (the origin on edges and corners), the tolerance from 0 to 1 cm, NaN feet."""
+    rng = np.random.default_rng(n)
+    feet = rng.normal(0.0, 0.3, (3000, n, 2))
+    feet[::3] = np.round(feet[::3] * 4) / 4  # on a 0.25 m grid: the origin on edges
+    feet[5::97, 1] = np.nan
+    support = rng.random((3000, n)) < 0.7
+    for tol in (0.0, 1e-12, 1e-9, 0.01):
+        got = []
+        for on in (False, True):
+            monkeypatch.setattr(stab, "USE_JIT", on)
+            got.append(stab.cog_in_support(feet, support, tol))
+        assert got[0].dtype == got[1].dtype == bool
+        assert np.array_equal(got[0], got[1]), tol
+        assert 0 < got[1].sum() < len(feet)  # both answers occur

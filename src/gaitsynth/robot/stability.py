@@ -195,11 +195,17 @@ def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) ->
 
     A CoG strictly inside the hull may lie on an edge of every such triangle (the
     centre of a square), so the test is not strict.  Independent of
-    :func:`support_geometry`; used to audit traces and in tests.
+    :func:`support_geometry`; used to audit traces and in tests. Compiled
+    (``stability_jit.cog_in_support_jit``, the same booleans) for feet (B, n, 2).
     """
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     b, n, _ = feet.shape
+    if USE_JIT and feet.shape[2] == 2 and support.shape == (b, n):  # the same booleans
+        from gaitsynth.robot.stability_jit import cog_in_support_jit
+
+        c = np.ascontiguousarray
+        return cog_in_support_jit(c(feet), c(support), float(tol))
     out = np.zeros(b, dtype=bool)
     for a in range(n):
         for c in range(a + 1, n):

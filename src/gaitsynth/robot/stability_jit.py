@@ -1,5 +1,6 @@
-"""The support polygon's margins compiled with numba: ``stability.support_geometry`` and
-``stability.margin_exceeds`` robot by robot in one loop, bit for bit the NumPy code.
+"""The support polygon's margins compiled with numba: ``stability.support_geometry``,
+``stability.margin_exceeds`` and the audit ``stability.cog_in_support`` robot by robot
+in one loop, bit for bit the NumPy code (the audit: its booleans).
 
 Why it is the same bits: the NumPy code is elementwise arithmetic, ``hypot`` and
 minima; the loop below does the same operations on the same operands in the same
@@ -133,4 +134,40 @@ def margin_exceeds_jit(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN2
     out = np.zeros(sup.shape[0], dtype=np.bool_)
     for b in range(sup.shape[0]):
         out[b] = exceeds_row(px[b], py[b], sup[b], need[b], pi, pj, others)
+    return out
+
+
+@numba.njit(cache=True)
+def cog_in_support_jit(feet, support, tol):  # noqa: ANN001, ANN201
+    """``stability.cog_in_support`` robot by robot: feet (B, n, 2), support (B, n) bool;
+    the same triangles' arithmetic on the same operands, a robot's search stopping at
+    the first triangle that holds the origin (the NumPy code ORs them all)."""
+    nb, n = support.shape
+    out = np.zeros(nb, dtype=np.bool_)
+    for b in range(nb):
+        for a in range(n):
+            for c in range(a + 1, n):
+                for e in range(c + 1, n):
+                    if out[b] or not (support[b, a] and support[b, c] and support[b, e]):
+                        continue
+                    ax, ay = feet[b, a, 0], feet[b, a, 1]
+                    cx, cy = feet[b, c, 0], feet[b, c, 1]
+                    ex, ey = feet[b, e, 0], feet[b, e, 1]
+                    ux, uy = cx - ax, cy - ay  # pc - pa
+                    vx, vy = ex - cx, ey - cy  # pe - pc
+                    wx, wy = ax - ex, ay - ey  # pa - pe
+                    d1 = ux * -ay - uy * -ax
+                    d2 = vx * -cy - vy * -cx
+                    d3 = wx * -ey - wy * -ex
+                    area = ux * (ey - ay) - uy * (ex - ax)
+                    if area != area:  # np.sign(nan) is nan: no comparison holds
+                        continue
+                    sign = 1.0 if area > 0 else (-1.0 if area < 0 else 0.0)
+                    e1 = tol * math.hypot(ux, uy)
+                    e2 = tol * math.hypot(vx, vy)
+                    e3 = tol * math.hypot(wx, wy)
+                    out[b] = (
+                        sign != 0.0 and d1 * sign >= -e1 and d2 * sign >= -e2
+                        and d3 * sign >= -e3
+                    )  # fmt: skip
     return out
