@@ -135,7 +135,14 @@ def cycle_positions(
 def is_statically_stable(
     pattern: GaitPattern, robot: RobotConfig, samples: int = 41, stroke: int = FULL_STROKE
 ) -> bool:
-    """Whether the stance legs alone keep the CoG strictly inside at every phase."""
+    """Whether the stance legs alone keep the CoG strictly inside at every phase (kept
+    per pattern, robot, samples and stroke, all frozen: every synthesizer's rule base
+    asks the same questions, about 0.1 s of them)."""
+    return _statically_stable(pattern, robot, samples, stroke)
+
+
+@functools.lru_cache(maxsize=4096)
+def _statically_stable(pattern: GaitPattern, robot: RobotConfig, samples: int, stroke: int) -> bool:
     groups = pattern.group_indices(robot)
     off = robot.foot_xy_offset()
     for q in range(len(groups)):
