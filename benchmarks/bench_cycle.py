@@ -2,10 +2,12 @@
 
 Usage: python benchmarks/bench_cycle.py [--steps 300] [--batches 1,64,256,1024] [--json]
 
-Three loops, each best of three after a 20-step warm-up, no trace recording, one
+Four loops, each best of three after a 20-step warm-up, no trace recording, one
 process: the fixed tripod on the simulator; the gait synthesizer learning (GSM + GEM +
 GMM + simulator, as `gaitsynth train` runs it); the synthesizer evaluating (learning
-and exploration off). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
+and exploration off, the critic on, as a recorded session); a search's rollout
+(`search_training.rollout_reward`: evaluating without the critic, what the improved
+learner's searches run). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
 robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1. With numba
 installed (the ``fast`` extra) the compiled kernels run; ``GAITSYNTH_JIT=0`` gives the
 NumPy code alone, the same bits, for a pair of runs back to back.
@@ -21,6 +23,7 @@ from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
+from gaitsynth.synth.search_training import rollout_reward
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
 
@@ -34,12 +37,21 @@ def _controller(kind: str, batch: int):
 
 def rate(kind: str, batch: int, steps: int, repeats: int = 3) -> float:
     sim = Simulator()
-    ctrl = _controller(kind, batch)
-    run(sim, ctrl, 20, batch=batch, record=False)  # warm-up
+    ctrl = _controller("synth-evaluating" if kind == "synth-rollout" else kind, batch)
+    if kind == "synth-rollout":
+
+        def session(n: int) -> None:
+            rollout_reward(ctrl, sim, n, n // 4)
+    else:
+
+        def session(n: int) -> None:
+            run(sim, ctrl, n, batch=batch, record=False)
+
+    session(20)  # warm-up
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        run(sim, ctrl, steps, batch=batch, record=False)
+        session(steps)
         best = min(best, time.perf_counter() - t0)
     return batch * steps / best
 
@@ -52,7 +64,7 @@ def main() -> None:
     args = ap.parse_args()
     batches = [int(b) for b in args.batches.split(",")]
     out: dict[str, dict[int, float]] = {}
-    for kind in ("tripod", "synth-learning", "synth-evaluating"):
+    for kind in ("tripod", "synth-learning", "synth-evaluating", "synth-rollout"):
         out[kind] = {}
         for b in batches:
             out[kind][b] = rate(kind, b, args.steps)
