@@ -303,3 +303,6 @@ def test_a_step_without_the_critic_recommends_the_same_and_learns_nothing():
     for learn, explore in ((True, False), (False, True)):
         with pytest.raises(ValueError, match="critic=False"):
             off.step(mu, xe, r, fail, learn=learn, explore=explore, critic=False)
+    off.step(mu, None, r, fail, learn=False, explore=False, critic=False)  # not read
+    with pytest.raises(ValueError, match="x_eval"):
+        off.step(mu, None, r, fail, learn=False, explore=False)

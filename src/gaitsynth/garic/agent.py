@@ -199,7 +199,7 @@ class Garic:
     def step(
         self,
         mu: np.ndarray,
-        x_eval: np.ndarray,
+        x_eval: np.ndarray | None,
         reward: np.ndarray,
         failure: np.ndarray,
         counts: Counts | None = None,
@@ -218,7 +218,7 @@ class Garic:
         whose state is a start state (a new trial): r_hat = 0 and nothing is learnt for
         them, as for every robot after :meth:`begin`. ``critic=False`` (learning and
         exploration off): the AEN is not evaluated, r_hat and the value are NaN, and the
-        next step is a start state (``x_eval`` is not read).
+        next step is a start state (``x_eval`` is not read: None will do).
         """
         cfg = self.config
         if not critic:
@@ -229,6 +229,8 @@ class Garic:
             nan = np.full(self.batch, np.nan)
             return GaricStep(recommended=sel.output, modified=sel.output.copy(),
                              sigma=np.zeros(self.batch), r_hat=nan, value=nan, w=sel.w)  # fmt: skip
+        if x_eval is None:
+            raise ValueError("x_eval (the AEN's state vector) is needed with the critic on")
         v, y = self.aen.value(x_eval)
         mem = self._mem
         fail = np.asarray(failure, bool)
