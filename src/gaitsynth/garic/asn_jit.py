@@ -78,7 +78,8 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
     w = np.empty((n_rules, nb))
     one_minus = np.empty((n_rules if keep else 0, nb))
     weight = np.empty((n_rules if keep else 0, n_out, nb))
-    om = np.empty(nb)
+    scratch = np.empty(nb)
+    om = scratch
     total = np.empty((n_out, nb))
     acc = np.empty((n_out, nb))
     by_label = np.empty((n_in, n_lab, nb))
@@ -120,18 +121,16 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
                     de = de + e_i
                 num[b], den[b] = nu, de
         wr = w[r]
+        om = one_minus[r] if keep else scratch  # 1 - w: kept for dF/dp, or a scratch row
         for b in range(nb):
             wr[b] = num[b] / den[b]
             om[b] = 1.0 - wr[b]
-        if keep:
-            for b in range(nb):
-                one_minus[r, b] = om[b]
         for o in range(n_out):
             g = mu_gate[gate[o], ant[r, gate[o]]]
             lab = cons[r, o]
             pc, ph = p_t[o, lab, 0], p_t[o, lab, 1]
             tt, aa = total[o], acc[o]
-            wt = weight[r, o] if keep else om  # om: a stand-in, never written here
+            wt = weight[r, o] if keep else scratch  # a stand-in, never written here
             first = r == 0
             for b in range(nb):
                 wg = wr[b] * _gated(g[b], gate_floor)
