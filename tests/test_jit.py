@@ -33,13 +33,18 @@ def _bits(*arrays: np.ndarray) -> str:
     return h.hexdigest()
 
 
-@pytest.mark.parametrize("batch", [1, 2, 3, 17, 64])
+@pytest.mark.parametrize("batch", [1, 2, 3, 17, 64, 130])
 @pytest.mark.parametrize("gate_floor", [0.0, 0.2])
-def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor):
+@pytest.mark.parametrize("sums_from", [1, None])
+def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor, sums_from):
     """w, outputs and dF/dp bit for bit, with memberships of 0 (most rules), rules whose
     every membership is positive, outputs whose gated weights vanish (the fallback); for
-    one robot too (NumPy's pairwise sum of the gated weights there); and from a pass that
-    kept no gated weights (``grad=False``), whose dF/dp is the pass again."""
+    one robot too (NumPy's pairwise sum of the gated weights there); from a pass that
+    kept no gated weights (``grad=False``), whose dF/dp is the pass again; and with
+    dF/dp's label sums formed in the pass (``sums_from`` 1: at every batch; default: from
+    ``_SUMS_FROM``, 130 robots above it)."""
+    if sums_from is not None:
+        monkeypatch.setattr(asn_mod, "_SUMS_FROM", sums_from)
     rules = synthesizer(1).garic.asn.rules
     rng = np.random.default_rng(batch)
     labels = 1 + int(np.max(rules.antecedents))

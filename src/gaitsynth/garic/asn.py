@@ -29,6 +29,9 @@ USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1"
 #: the compiled pass from this batch (all: for one robot NumPy lays the gated weights out
 #: rules innermost and sums them pairwise, which the loop copies, ``asn_jit._pairwise``)
 _JIT_FROM = 1
+#: from this batch the compiled pass forms dF/dp's label sums as it goes (faster there
+#: than keeping the gated weights and summing them after; slower below: benchmarks)
+_SUMS_FROM = 128
 
 
 @dataclass(frozen=True)
@@ -140,6 +143,7 @@ class ActionSelectionNetwork:
         self._gate = None if gate is None else np.asarray(gate, dtype=np.int64)
         self._gate_all = gate is not None and min(gate) >= 0
         self._label_rules = _label_rule_table(cons, rules.n_consequent_labels)
+        self._padded = self._label_rules[..., -1] == rules.n_rules  # (n_out, L): padded
         self._o_idx = np.arange(rules.n_outputs)
         self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._cached_t: tuple[np.ndarray, np.ndarray] | None = None
@@ -277,12 +281,22 @@ class ActionSelectionNetwork:
         gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
         args = (mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, p_t,
                 self._cons_c, self.fallback)  # fmt: skip
-        w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(*args, keep)
+        summed = len(mu) >= _SUMS_FROM  # dF/dp's label sums formed in the pass
+        if keep and summed:
+            w, out, sums, safe, ok = asn_jit.forward_summed(*args, self._padded)
+            weight = None
+        else:
+            w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(*args, keep)
 
         def grad() -> np.ndarray:
-            wt, om = weight, one_minus
-            if wt.shape[0] != self.rules.n_rules:  # not kept: the pass again, keeping them
-                _, _, wt, om, _, _ = asn_jit.forward_gated(*args, True)
+            if weight is None:
+                return asn_jit.grad_from_sums(sums, safe, ok)
+            if weight.shape[0] == self.rules.n_rules:
+                return asn_jit.grad_gated(weight, one_minus, safe, ok, self._label_rules)
+            if summed:  # nothing kept: the pass again, keeping what dF/dp reads
+                return asn_jit.grad_from_sums(asn_jit.forward_summed(*args, self._padded)[2],
+                                              safe, ok)  # fmt: skip
+            _, _, wt, om, _, _ = asn_jit.forward_gated(*args, True)
             return asn_jit.grad_gated(wt, om, safe, ok, self._label_rules)
 
         w, out = w.T, out.T  # (B, R), (B, n_out): laid out as NumPy's, the robot axis last

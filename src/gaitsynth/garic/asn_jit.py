@@ -57,6 +57,53 @@ def _gated(x, floor):  # noqa: ANN001, ANN202
     return x if floor == 0.0 else floor + (1.0 - floor) * x
 
 
+@numba.njit(cache=True, inline="always")
+def _label_exps(mu, nk, by_label):  # noqa: ANN001, ANN202
+    """Into by_label (n_in, L, B): each label's exp(-k mu) once (nk = -k); a rule whose
+    smallest membership is 0 takes its terms from here. exp(-k 0) = exp(-0.0) is 1.0
+    exactly: no call."""
+    n_in, n_lab, nb = mu.shape
+    for i in range(n_in):
+        for lab in range(n_lab):
+            for b in range(nb):
+                x = mu[i, lab, b]
+                by_label[i, lab, b] = 1.0 if x == 0.0 else math.exp(nk * x)
+
+
+@numba.njit(cache=True, inline="always")
+def _strength_terms(mu, by_label, ant, r, nk, lo, num, den):  # noqa: ANN001, ANN202
+    """Into lo, num, den (B,): rule r's smallest membership and its softmin's numerator
+    and denominator (eq. 2.9; w = num / den), the robots innermost."""
+    n_in, nb = ant.shape[1], mu.shape[2]
+    row = mu[0, ant[r, 0]]
+    for b in range(nb):
+        lo[b] = row[b]
+    for i in range(1, n_in):
+        row = mu[i, ant[r, i]]
+        for b in range(nb):  # NumPy's minimum: NaN wins
+            x = row[b]
+            lo[b] = x if (x < lo[b] or x != x) else lo[b]
+    row, ex = mu[0, ant[r, 0]], by_label[0, ant[r, 0]]
+    for b in range(nb):
+        num[b] = row[b] * ex[b]
+        den[b] = ex[b]
+    for i in range(1, n_in):
+        row, ex = mu[i, ant[r, i]], by_label[i, ant[r, i]]
+        for b in range(nb):
+            num[b] = num[b] + row[b] * ex[b]
+            den[b] = den[b] + ex[b]
+    for b in range(nb):  # the few rules whose memberships are all positive
+        if lo[b] != 0.0:  # exp(-k (mu - 0)) is exp(-k mu), the same bits: else here
+            e0 = math.exp(nk * (mu[0, ant[r, 0], b] - lo[b]))
+            nu, de = mu[0, ant[r, 0], b] * e0, e0
+            for i in range(1, n_in):
+                x = mu[i, ant[r, i], b]
+                e_i = math.exp(nk * (x - lo[b]))
+                nu = nu + x * e_i
+                de = de + e_i
+            num[b], den[b] = nu, de
+
+
 @numba.njit(cache=True)
 def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, keep):  # noqa: ANN001, ANN201
     """Rule strengths w (R, B), outputs (n_out, B), the gated weights (R, n_out, B),
@@ -87,39 +134,9 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
     num = np.empty(nb)
     den = np.empty(nb)
     nk = -k
-    for i in range(n_in):  # each label's exp(-k mu) once: a rule whose smallest
-        for lab in range(n_lab):  # membership is 0 takes its terms from here
-            for b in range(nb):  # exp(-k 0) = exp(-0.0) is 1.0 exactly: no call
-                x = mu[i, lab, b]
-                by_label[i, lab, b] = 1.0 if x == 0.0 else math.exp(nk * x)
+    _label_exps(mu, nk, by_label)
     for r in range(n_rules):  # loops over the robots innermost: rows of B, vectorised
-        row = mu[0, ant[r, 0]]
-        for b in range(nb):
-            lo[b] = row[b]
-        for i in range(1, n_in):
-            row = mu[i, ant[r, i]]
-            for b in range(nb):  # NumPy's minimum: NaN wins
-                x = row[b]
-                lo[b] = x if (x < lo[b] or x != x) else lo[b]
-        row, ex = mu[0, ant[r, 0]], by_label[0, ant[r, 0]]
-        for b in range(nb):
-            num[b] = row[b] * ex[b]
-            den[b] = ex[b]
-        for i in range(1, n_in):
-            row, ex = mu[i, ant[r, i]], by_label[i, ant[r, i]]
-            for b in range(nb):
-                num[b] = num[b] + row[b] * ex[b]
-                den[b] = den[b] + ex[b]
-        for b in range(nb):  # the few rules whose memberships are all positive
-            if lo[b] != 0.0:  # exp(-k (mu - 0)) is exp(-k mu), the same bits: else here
-                e0 = math.exp(nk * (mu[0, ant[r, 0], b] - lo[b]))
-                nu, de = mu[0, ant[r, 0], b] * e0, e0
-                for i in range(1, n_in):
-                    x = mu[i, ant[r, i], b]
-                    e_i = math.exp(nk * (x - lo[b]))
-                    nu = nu + x * e_i
-                    de = de + e_i
-                num[b], den[b] = nu, de
+        _strength_terms(mu, by_label, ant, r, nk, lo, num, den)
         wr = w[r]
         om = one_minus[r] if keep else scratch  # 1 - w: kept for dF/dp, or a scratch row
         for b in range(nb):
@@ -142,6 +159,76 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
     if nb == 1:  # one robot: NumPy's gated weights lie rules innermost, summed pairwise
         for o in range(n_out):
             total[o, 0] = 0.0 + _pairwise(weight[:, o, 0])
+    out, safe, ok = _outputs(total, acc, fallback)
+    return w, out, weight, one_minus, safe, ok
+
+
+@numba.njit(cache=True)
+def forward_summed(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, pad):  # noqa: ANN001, ANN201
+    """``forward_gated`` with dF/dp's label sums (n_out, L_c, 2, B) in place of the gated
+    weights and 1 - w: per output and consequent label, the gated weights w of its rules
+    and w 0.5 (1 - w), added in rule order as ``grad_gated`` adds them, then its padding
+    rule's + 0.0 where ``pad`` (n_out, L_c) (a label with no rule: 0.0). Returns w, the
+    outputs, the sums, the safe sums and where they are > 1e-12 (``grad_from_sums``).
+    Faster than keeping the weights from about 128 robots (benchmarks), slower below."""
+    _, n_lab, nb = mu.shape
+    n_rules, n_in = ant.shape
+    n_out, n_cl = gate.size, p_t.shape[1]
+    w = np.empty((n_rules, nb))
+    weight = np.empty((n_rules if nb == 1 else 0, n_out, nb))  # one robot's: pairwise
+    sums = np.zeros((n_out, n_cl, 2, nb))
+    seen = np.zeros((n_out, n_cl), dtype=np.bool_)  # the label's first rule passed
+    om = np.empty(nb)
+    total = np.empty((n_out, nb))
+    acc = np.empty((n_out, nb))
+    by_label = np.empty((n_in, n_lab, nb))
+    lo = np.empty(nb)
+    num = np.empty(nb)
+    den = np.empty(nb)
+    nk = -k
+    _label_exps(mu, nk, by_label)
+    for r in range(n_rules):
+        _strength_terms(mu, by_label, ant, r, nk, lo, num, den)
+        wr = w[r]
+        for b in range(nb):
+            wr[b] = num[b] / den[b]
+            om[b] = 1.0 - wr[b]
+        for o in range(n_out):
+            g = mu_gate[gate[o], ant[r, gate[o]]]
+            lab = cons[r, o]
+            pc, ph = p_t[o, lab, 0], p_t[o, lab, 1]
+            tt, aa = total[o], acc[o]
+            gc, gs = sums[o, lab, 0], sums[o, lab, 1]
+            first, begun = r == 0, seen[o, lab]
+            seen[o, lab] = True
+            for b in range(nb):
+                wg = wr[b] * _gated(g[b], gate_floor)
+                inv = pc[b] + ph[b] * om[b]
+                tt[b] = wg if first else tt[b] + wg
+                aa[b] = wg * inv if first else aa[b] + wg * inv
+                y = wg * (0.5 * om[b])
+                gc[b] = gc[b] + wg if begun else wg
+                gs[b] = gs[b] + y if begun else y
+            if nb == 1:
+                weight[r, o, 0] = wr[0] * _gated(g[0], gate_floor)
+    if nb == 1:  # one robot: NumPy's gated weights lie rules innermost, summed pairwise
+        for o in range(n_out):
+            total[o, 0] = 0.0 + _pairwise(weight[:, o, 0])
+    for o in range(n_out):  # the padding rule: + 0.0 (zeros stay from np.zeros)
+        for lab in range(n_cl):
+            if pad[o, lab] and seen[o, lab]:
+                for q in range(2):
+                    for b in range(nb):
+                        sums[o, lab, q, b] = sums[o, lab, q, b] + 0.0
+    out, safe, ok = _outputs(total, acc, fallback)
+    return w, out, sums, safe, ok
+
+
+@numba.njit(cache=True, inline="always")
+def _outputs(total, acc, fallback):  # noqa: ANN001, ANN202
+    """The outputs acc / total where total > 1e-12 (else ``fallback``), the safe sums
+    (total there, else 1) and where, (n_out, B) each."""
+    n_out, nb = total.shape
     out = np.empty((n_out, nb))
     safe = np.empty((n_out, nb))
     ok = np.empty((n_out, nb), dtype=np.bool_)
@@ -152,7 +239,7 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
             s = total[o, b] if good else 1.0
             safe[o, b] = s
             out[o, b] = acc[o, b] / s if good else fallback
-    return w, out, weight, one_minus, safe, ok
+    return out, safe, ok
 
 
 @numba.njit(cache=True)
@@ -230,3 +317,20 @@ def step_along(params, grad, coef, eta, min_spread):  # noqa: ANN001, ANN201
                     x = params[b, o, lab, q] + eta * (cf * grad[b, o, lab, q])
                     new[b, o, lab, q] = x if (x > min_spread or x != x) else min_spread
     return new
+
+
+@numba.njit(cache=True)
+def grad_from_sums(sums, safe, ok):  # noqa: ANN001, ANN201
+    """dF/dp (B, n_out, L, 3) from ``forward_summed``'s label sums (n_out, L, 2, B) over
+    the safe sums (n_out, B): (c, -s, s), 0 where the weights vanish, as ``grad_gated``."""
+    n_out, n_lab, _, nb = sums.shape
+    out = np.empty((nb, n_out, n_lab, 3))
+    for o in range(n_out):
+        for lab in range(n_lab):
+            for b in range(nb):
+                if ok[o, b]:
+                    a, h = sums[o, lab, 0, b] / safe[o, b], sums[o, lab, 1, b] / safe[o, b]
+                    out[b, o, lab, 0], out[b, o, lab, 1], out[b, o, lab, 2] = a, -h, h
+                else:
+                    out[b, o, lab, 0] = out[b, o, lab, 1] = out[b, o, lab, 2] = 0.0
+    return out
