@@ -292,3 +292,53 @@ def test_cog_in_support_compiled_equals_numpy(monkeypatch, n):
         assert got[0].dtype == got[1].dtype == bool
         assert np.array_equal(got[0], got[1]), tol
         assert 0 < got[1].sum() < len(feet)  # both answers occur
+
+
+@pytest.mark.parametrize("runs", ["hold", "bootstrap"])
+@pytest.mark.parametrize("with_start", [False, True])
+def test_garic_judgement_compiled_equals_numpy(monkeypatch, runs, with_start):
+    """r_hat, the runs of failures and v_ref (``agent._judge``) bit for bit: failures in
+    and past the patience, runs just begun (v_ref from the last evaluation), start states."""
+    from types import SimpleNamespace
+
+    from gaitsynth.garic import agent
+
+    rng = np.random.default_rng(7)
+    b = 60
+    cfg = agent.GaricConfig(failure_runs=runs, failure_patience=4)
+    fail = rng.random(b) < 0.5
+    reward = np.where(fail, -1.0, rng.normal(0.0, 1.0, b))
+    mem = SimpleNamespace(v=rng.normal(0, 1, b), v_ref=rng.normal(0, 1, b),
+                          run_len=rng.integers(0, 9, b))  # fmt: skip
+    v = rng.normal(0.0, 1.0, b)
+    start = rng.random(b) < 0.2 if with_start else None
+    got = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        got.append(_bits(*agent._judge(cfg, reward, v, mem, fail, start)))
+    assert got[0] == got[1]
+
+
+def test_sam_factors_compiled_equal_numpy(monkeypatch):
+    """sigma = alpha exp(-r_hat), clipped, widened over runs of failures, and eq. 3.43's
+    factor r_hat (F' - F) / sigma bit for bit, with NaN and -0.0 r_hat, sigma 0, masked
+    outputs; a negative alpha refused on both paths."""
+    from gaitsynth.garic import sam
+
+    rng = np.random.default_rng(3)
+    b, n = 40, 6
+    r_hat = rng.normal(0.0, 8.0, b)
+    r_hat[:3] = np.nan, -0.0, 25.0
+    alpha = rng.random(b)
+    runs = rng.integers(0, 50, b)
+    sigma = np.where(rng.random(b) < 0.2, 0.0, rng.random(b))
+    mod, rec = rng.normal(size=(b, n)), rng.normal(size=(b, n))
+    counts = rng.random((b, n)) < 0.6
+    got = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        sig = sam.exploration_sigma(alpha, r_hat), sam.exploration_sigma(alpha, r_hat, runs, 20.0)
+        got.append(_bits(*sig, sam.gradient_coefficient(r_hat, mod, rec, sigma, counts)))
+        with pytest.raises(ValueError, match="alpha"):
+            sam.exploration_sigma(-alpha, r_hat)
+    assert got[0] == got[1]

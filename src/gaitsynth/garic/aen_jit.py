@@ -88,3 +88,30 @@ def value_sums(b, x, c, y):  # noqa: ANN001, ANN201
     for k in range(nb):
         out[k] = _einsum_dot(b[k], x[k]) + _einsum_dot(c[k], y[k])
     return out
+
+
+@numba.njit(cache=True)
+def judged(reward, v, v_prev, v_ref_prev, run_prev, failure, gamma, patience, hold, start):  # noqa: ANN001, ANN201
+    """``Garic.step``'s judgement of the last step, robot by robot, its NumPy code's
+    operations in its order: r_hat (eq. 2.4: r + gamma v - v(t-1); r - v(t-1) at a
+    failure), the run of failures (length; inside it, past ``patience`` and if ``hold``,
+    r_hat = r - v_ref, v_ref the evaluation before the run began) and the robots whose
+    state is a start state (``start`` (B,) bool, or (0,) for none): r_hat 0, no run.
+    Returns r_hat, run lengths, whether inside a run, v_ref (B,) each."""
+    nb = v.size
+    r_hat = np.empty(nb)
+    run = np.empty(nb, dtype=np.int64)
+    in_run = np.empty(nb, dtype=np.bool_)
+    v_ref = np.empty(nb)
+    for b in range(nb):
+        r = reward[b]
+        x = r - v_prev[b] if failure[b] else r + gamma * v[b] - v_prev[b]
+        n = run_prev[b] + 1 if failure[b] else 0
+        inside = hold and n > patience
+        vr = v_ref_prev[b] if n > 1 else v_prev[b]
+        if inside:
+            x = r - vr
+        if start.size and start[b]:
+            x, inside, n, vr = 0.0, False, 0, v[b]
+        r_hat[b], run[b], in_run[b], v_ref[b] = x, n, inside, vr
+    return r_hat, run, in_run, v_ref

@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from gaitsynth.errors import STRICT
+from gaitsynth.garic import asn as asn_mod
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
 from gaitsynth.garic.sam import (
@@ -240,30 +241,8 @@ class Garic:
             run_len = np.zeros(self.batch, dtype=np.int64)
             v_ref = v
         else:
-            r_hat = internal_reinforcement(
-                np.asarray(reward, float),
-                v,
-                mem.v,
-                cfg.gamma,
-                start=np.zeros(self.batch, bool),
-                failure=fail,
-            )
-            # A run of failures (the robot stands still): eq. 2.4's failure case keeps
-            # judging against the evaluation before the run began, and nothing is learnt
-            # inside the run, so exploration stays wide until the robot moves again --
-            # the counterpart of GARIC's restart after a failure.
-            run_len = np.where(fail, mem.run_len + 1, 0)
-            in_run = run_len > cfg.failure_patience
-            if cfg.failure_runs != "hold":
-                in_run[:] = False
-            v_ref = np.where(run_len > 1, mem.v_ref, mem.v)
-            r_hat = np.where(in_run, np.asarray(reward, float) - v_ref, r_hat)
-            if start is not None:
-                st = np.asarray(start, bool)
-                r_hat = np.where(st, 0.0, r_hat)
-                in_run = in_run & ~st
-                run_len = np.where(st, 0, run_len)
-                v_ref = np.where(st, v, v_ref)
+            r_hat, run_len, in_run, v_ref = _judge(cfg, np.asarray(reward, float), v, mem,
+                                                   fail, start)  # fmt: skip
             if learn:
                 r_learn = np.where(in_run, 0.0, r_hat)
                 self._learn_aen(r_learn, mem)
@@ -291,15 +270,13 @@ class Garic:
             if start is not None:  # a new trial: no credit to the last one's actions
                 self._clear_traces(np.asarray(start, bool))
         sel = self.asn.forward(mu, mu_gate, grad=learn)
-        if not explore:
-            sigma = np.zeros(self.batch)
-        elif cfg.exploration == "constant":
-            sigma = self.alpha.copy()
+        # exploration widens the longer a run of failures lasts (steps / growth)
+        if explore and cfg.exploration == "r_hat":
+            sigma = exploration_sigma(self.alpha, r_hat, run_len, cfg.failure_growth)
         else:
-            sigma = exploration_sigma(self.alpha, r_hat)
-        if cfg.failure_growth > 0:
-            # exploration widens the longer a run of failures lasts (steps / growth)
-            sigma = sigma * (1.0 + run_len / cfg.failure_growth)
+            sigma = self.alpha.copy() if explore else np.zeros(self.batch)
+            if cfg.failure_growth > 0:
+                sigma = sigma * (1.0 + run_len / cfg.failure_growth)
         modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
         mask = (
             np.ones(modified.shape, bool)
@@ -373,3 +350,43 @@ class Garic:
         self.aen.a = np.array(d["aen_a"], dtype=float)
         self.aen.b = np.array(d["aen_b"], dtype=float)
         self.aen.c = np.array(d["aen_c"], dtype=float)
+
+
+def _judge(
+    cfg: GaricConfig,
+    reward: np.ndarray,
+    v: np.ndarray,
+    mem: _Memory,
+    fail: np.ndarray,
+    start: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """r_hat (eq. 2.4), the runs of failures' lengths, whether inside one, and v_ref (B,)
+    each, for the step after ``mem``. A run of failures (the robot stands still): eq.
+    2.4's failure case keeps judging against the evaluation before the run began, and
+    nothing is learnt inside the run, so exploration stays wide until the robot moves
+    again -- the counterpart of GARIC's restart after a failure. ``start`` (B,) bool:
+    start states (r_hat 0, no run). Compiled (``aen_jit.judged``), the same bits."""
+    hold = cfg.failure_runs == "hold"
+    if asn_mod.USE_JIT:
+        from gaitsynth.garic import aen_jit
+
+        c = np.ascontiguousarray
+        st = np.zeros(0, bool) if start is None else c(start, dtype=bool)
+        return aen_jit.judged(c(reward), c(v, dtype=float), c(mem.v, dtype=float),
+                              c(mem.v_ref, dtype=float), c(mem.run_len, dtype=np.int64),
+                              c(fail), cfg.gamma, cfg.failure_patience, hold, st)  # fmt: skip
+    zeros = np.zeros(len(v), bool)
+    r_hat = internal_reinforcement(reward, v, mem.v, cfg.gamma, start=zeros, failure=fail)
+    run_len = np.where(fail, mem.run_len + 1, 0)
+    in_run = run_len > cfg.failure_patience
+    if not hold:
+        in_run[:] = False
+    v_ref = np.where(run_len > 1, mem.v_ref, mem.v)
+    r_hat = np.where(in_run, reward - v_ref, r_hat)
+    if start is not None:
+        st = np.asarray(start, bool)
+        r_hat = np.where(st, 0.0, r_hat)
+        in_run = in_run & ~st
+        run_len = np.where(st, 0, run_len)
+        v_ref = np.where(st, v, v_ref)
+    return r_hat, run_len, in_run, v_ref

@@ -17,12 +17,32 @@ from gaitsynth.garic import asn
 R_HAT_CLIP = 10.0
 
 
-def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarray:
+def exploration_sigma(
+    alpha: float | np.ndarray,
+    r_hat: np.ndarray,
+    run_len: np.ndarray | None = None,
+    growth: float = 0.0,
+) -> np.ndarray:
     """sigma = alpha exp(-r_hat) per robot (B,), with r_hat clipped to +-R_HAT_CLIP;
-    alpha a scalar or one per robot (B,)."""
+    alpha a scalar or one per robot (B,); with ``growth`` > 0, times 1 + run_len / growth
+    (run_len (B,) failures in a row). Compiled (``sam_jit``) for alpha (B,), the same bits."""
+    r = np.asarray(r_hat, dtype=float)
+    if asn.USE_JIT and isinstance(alpha, np.ndarray) and alpha.shape == r.shape == (r.size,):
+        from gaitsynth.garic import sam_jit
+
+        runs, grow = (np.zeros(r.size, np.int64), 0.0) if run_len is None else (run_len, growth)
+        c = np.ascontiguousarray
+        sigma, negative = sam_jit.exploration_sigma(
+            c(alpha, dtype=float), c(r), c(runs, dtype=np.int64), float(grow), R_HAT_CLIP
+        )
+        if not negative:
+            return sigma
     if np.any(np.asarray(alpha) < 0):
         raise ValueError(f"alpha must be >= 0, got {alpha}")
-    return alpha * np.exp(-np.clip(np.asarray(r_hat, dtype=float), -R_HAT_CLIP, R_HAT_CLIP))
+    sigma = alpha * np.exp(-np.clip(r, -R_HAT_CLIP, R_HAT_CLIP))
+    if growth > 0 and run_len is not None:
+        sigma = sigma * (1.0 + run_len / growth)
+    return sigma
 
 
 class Generators:
@@ -116,7 +136,18 @@ def gradient_coefficient(
     counts: np.ndarray,
 ) -> np.ndarray:
     """r_hat(t) (F'(t-1) - F(t-1)) / sigma(t-1) per output (B, n_out), 0 where masked or
-    sigma = 0: eq. 3.43's factor of dF/dp (``gradient_estimate`` multiplies it out)."""
+    sigma = 0: eq. 3.43's factor of dF/dp (``gradient_estimate`` multiplies it out).
+    Compiled (``sam_jit``) where numba is, the same bits."""
+    shape = np.shape(modified)
+    same = np.shape(recommended) == np.shape(counts) == shape and len(shape) == 2
+    if asn.USE_JIT and same and np.shape(r_hat) == np.shape(sigma) == shape[:1]:
+        from gaitsynth.garic import sam_jit
+
+        c = np.ascontiguousarray
+        return sam_jit.gradient_coefficient(
+            c(r_hat, dtype=float), c(modified, dtype=float), c(recommended, dtype=float),
+            c(sigma, dtype=float), c(counts, dtype=bool),
+        )  # fmt: skip
     safe = np.where(sigma > 0, sigma, 1.0)[:, None]
     s = np.where(counts & (sigma[:, None] > 0), (modified - recommended) / safe, 0.0)
     return np.asarray(r_hat)[:, None] * s

@@ -9,6 +9,8 @@ they differ. Compiled on first use and cached beside this file (numba's ``cache=
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 from numba.typed import List
@@ -29,3 +31,36 @@ def standard_normals(gens, out):  # noqa: ANN001, ANN201
         g = gens[k]
         for j in range(out.shape[1]):
             out[k, j] = g.standard_normal()
+
+
+@numba.njit(cache=True)
+def exploration_sigma(alpha, r_hat, run_len, growth, clip):  # noqa: ANN001, ANN201
+    """sigma = alpha exp(-r_hat) (B,), r_hat clipped to +-``clip`` (NaN stays, as in
+    ``np.clip``), times 1 + run_len / growth where growth > 0 (``Garic.step``'s widening
+    over a run of failures); alpha (B,). Also whether some alpha is < 0 (refused)."""
+    nb = r_hat.size
+    out = np.empty(nb)
+    negative = False
+    for b in range(nb):
+        if alpha[b] < 0:
+            negative = True
+        x = r_hat[b]
+        x = -clip if x < -clip else (clip if x > clip else x)
+        s = alpha[b] * math.exp(-x)
+        out[b] = s * (1.0 + run_len[b] / growth) if growth > 0 else s
+    return out, negative
+
+
+@numba.njit(cache=True)
+def gradient_coefficient(r_hat, modified, recommended, sigma, counts):  # noqa: ANN001, ANN201
+    """r_hat (F' - F) / sigma (B, n_out), 0 x r_hat where masked or sigma <= 0, as
+    ``sam.gradient_coefficient``: elementwise, its operations in its order."""
+    nb, n = modified.shape
+    out = np.empty((nb, n))
+    for b in range(nb):
+        sg = sigma[b]
+        safe = sg if sg > 0 else 1.0
+        for j in range(n):
+            s = (modified[b, j] - recommended[b, j]) / safe if counts[b, j] and sg > 0 else 0.0
+            out[b, j] = r_hat[b] * s
+    return out
