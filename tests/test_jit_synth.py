@@ -1,7 +1,7 @@
 """The synthesizer's compiled elementwise steps (the ``fast`` extra, numba) give the
 NumPy code's bits: label memberships (tips on a label's centre and corners, lost legs,
 every mode), modes from task shares (thresholds scalar, per robot, and per leg, which
-stays NumPy) and the GEM's inputs."""
+stays NumPy), the GEM's inputs and the rewards' failure rule."""
 
 from __future__ import annotations
 
@@ -78,3 +78,33 @@ def test_compiled_evaluation_inputs_equal_numpy(monkeypatch):
     a, c = _both(monkeypatch, evaluation_inputs, state, ROBOT)
     assert _same(a, c)
     assert a.shape == (7, 8 * ROBOT.n_legs + 1) and np.all(a[:, -1] == 1.0)
+
+
+@pytest.mark.parametrize("stroke", [False, True])
+def test_compiled_stopped_equals_numpy(monkeypatch, stroke):
+    """The rewards' failure rule (``rewards._stopped``): standing (Cm or v_B <= 0, NaN
+    too) unless a descending swing leg waits at its AEP (or its gait stroke's AEP'), tips
+    on the AEP's 1e-12 edge."""
+    from dataclasses import replace
+
+    from gaitsynth.synth.rewards import _stopped
+
+    rng = np.random.default_rng(11)
+    b, n = 48, ROBOT.n_legs
+    state = Simulator().reset(rng.uniform(ROBOT.pep, ROBOT.aep, (b, n)))
+    end = rng.uniform(ROBOT.aep - 0.1, ROBOT.aep, b) if stroke else np.full(b, ROBOT.aep)
+    tip = state.tip.copy()
+    tip[..., 0] = np.where(
+        rng.random((b, n)) < 0.5,
+        end[:, None] - rng.choice([0, 1e-12, 2e-12, 1e-3], (b, n)),
+        tip[..., 0],
+    )
+    vel = rng.normal(0.0, 0.1, (b, n, 3))
+    cm = rng.choice([0.0, -0.01, 0.1, np.nan], b)
+    speed = rng.choice([0.0, 0.05, np.nan], b)
+    mode = rng.choice(np.array([-2, -1, 1, 2], np.int8), (b, n), p=[0.3, 0.2, 0.3, 0.2])
+    s = replace(state, tip=tip, tip_velocity=vel, cm=cm, speed=speed, mode=mode,
+                swing_end=end if stroke else None)  # fmt: skip
+    a, c = _both(monkeypatch, _stopped, s, ROBOT)
+    assert _same(a, c)
+    assert a.any() and not a.all()

@@ -1,7 +1,8 @@
 """The AEN compiled with numba, bit for bit the NumPy code: ``update`` (eqs. 2.5-2.7:
 elementwise, the same operations on the same operands in the same order; ``np.sign``
 gives +0 for either zero and NaN for NaN, as ``_sign`` does) and the sums of
-eqs. 2.1-2.2 (``hidden_sums``, ``value_sums``) in the order ``np.einsum`` adds them.
+eqs. 2.1-2.2 (``hidden_sums``, ``value_sums``) in the order ``np.einsum`` adds them;
+``judged``, ``Garic.step``'s r_hat (eq. 2.4) and runs of failures, elementwise.
 
 That order (NumPy 2.x's ``sum_of_products_contig_contig_outstride0_two``, compiled for
 128-bit vectors on x86-64: two lanes, no fused multiply-add): lane l of an accumulator

@@ -4,7 +4,9 @@ same bit generator, so it returns NumPy's numbers and advances the same state, w
 Python generator then shows). ``generator_list`` hands numba the generators once, so
 that a step does not pay for converting each of them (about 17 us a generator).
 ``sam.perturb`` checks the draws against NumPy's once per process and keeps NumPy's where
-they differ. Compiled on first use and cached beside this file (numba's ``cache=True``).
+they differ. Also sigma = alpha exp(-r_hat) and eq. 3.43's factor, elementwise, the NumPy
+code's operations in its order (``sam.exploration_sigma``, ``sam.gradient_coefficient``).
+Compiled on first use and cached beside this file (numba's ``cache=True``).
 """
 
 from __future__ import annotations

@@ -12,6 +12,7 @@ from typing import Protocol
 import numpy as np
 
 from gaitsynth.errors import ConfigError
+from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import HexapodState
 from gaitsynth.robot.stability import sm_margin
@@ -36,6 +37,16 @@ def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
 
 
 def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
+    """(B,) the robot stands (Cm = 0 or v_B = 0) while no leg waits at its AEP: a failure.
+    Compiled (``synth_jit.stopped``) where numba is, the same booleans."""
+    if stability.USE_JIT:
+        from gaitsynth.synth import synth_jit
+
+        c, b = np.ascontiguousarray, state.mode.shape[0]
+        end = np.full(b, robot.aep) if state.swing_end is None else c(state.swing_end, dtype=float)
+        return synth_jit.stopped(c(state.mode), c(state.tip_velocity[..., 2], dtype=float),
+                                 c(state.tip[..., 0], dtype=float), end,
+                                 c(state.cm, dtype=float), c(state.speed, dtype=float))  # fmt: skip
     return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
 
 

@@ -1,9 +1,10 @@
 """The synthesizer's elementwise steps compiled with numba: the legs' label memberships
 (``rules.leg_memberships_both``), the modes that task shares ask for
-(``synthesizer.modes_from_share``) and the GEM's inputs (``synthesizer.evaluation_inputs``),
-each one loop, bit for bit the NumPy code: the same operations on the same operands,
-no sums, arrays laid out as NumPy lays its results out (C order). Compiled on first use
-and cached beside this file (numba's ``cache=True``).
+(``synthesizer.modes_from_share``), the GEM's inputs (``synthesizer.evaluation_inputs``)
+and the rewards' failure rule (``rewards._stopped``), each one loop, bit for bit the
+NumPy code: the same operations on the same operands, no sums, arrays laid out as NumPy
+lays its results out (C order). Compiled on first use and cached beside this file
+(numba's ``cache=True``).
 """
 
 from __future__ import annotations
@@ -108,3 +109,18 @@ def evaluation_inputs_of(
         c(tip, dtype=float), c(vel, dtype=float), c(mode), r.aep, r.z_top, r.swing_speed,
         r.vertical_speed,
     )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def stopped(mode, vz, tip_x, end, cm, speed):  # noqa: ANN001, ANN201
+    """``rewards._stopped``: (B,) Cm <= 0 or v_B <= 0 while no swinging leg waits at its
+    AEP (mode 1, tip moving down, tip x >= end - 1e-12; ``end`` (B,) each robot's AEP)."""
+    nb, n = mode.shape
+    out = np.empty(nb, dtype=np.bool_)
+    for b in range(nb):
+        waiting = False
+        for i in range(n):
+            if mode[b, i] == 1 and vz[b, i] < 0 and tip_x[b, i] >= end[b] - 1e-12:
+                waiting = True
+        out[b] = (cm[b] <= 0 or speed[b] <= 0) and not waiting
+    return out
