@@ -58,16 +58,18 @@ def _gated(x, floor):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, inline="always")
-def _label_exps(mu, nk, by_label):  # noqa: ANN001, ANN202
-    """Into by_label (n_in, L, B): each label's exp(-k mu) once (nk = -k); a rule whose
-    smallest membership is 0 takes its terms from here. exp(-k 0) = exp(-0.0) is 1.0
-    exactly: no call."""
+def _label_exps(mu, nk):  # noqa: ANN001, ANN202
+    """Each label's exp(-k mu) once (n_in, L, B) (nk = -k): a rule whose smallest
+    membership is 0 takes its terms from here (exp(-k 0) = exp(-0.0) is 1.0 exactly: no
+    call); and ``_strength_terms``' rows lo, num, den (B,) each, not yet written."""
     n_in, n_lab, nb = mu.shape
+    by_label = np.empty((n_in, n_lab, nb))
     for i in range(n_in):
         for lab in range(n_lab):
             for b in range(nb):
                 x = mu[i, lab, b]
                 by_label[i, lab, b] = 1.0 if x == 0.0 else math.exp(nk * x)
+    return by_label, np.empty(nb), np.empty(nb), np.empty(nb)
 
 
 @numba.njit(cache=True, inline="always")
@@ -118,8 +120,7 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
     axis innermost (``params_t``), and ``cons`` (R, n_out) the rules' consequent labels:
     a rule's are read from there, as ``ActionSelectionNetwork._consequents`` gathers
     them (no (R, n_out, B) copies: at B = 256 those took longer than the pass)."""
-    _, n_lab, nb = mu.shape
-    n_rules, n_in = ant.shape
+    nb, n_rules = mu.shape[2], ant.shape[0]
     n_out = gate.size
     keep = keep or nb == 1  # one robot's sums read the gated weights
     w = np.empty((n_rules, nb))
@@ -129,12 +130,8 @@ def forward_gated(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, ke
     om = scratch
     total = np.empty((n_out, nb))
     acc = np.empty((n_out, nb))
-    by_label = np.empty((n_in, n_lab, nb))
-    lo = np.empty(nb)
-    num = np.empty(nb)
-    den = np.empty(nb)
     nk = -k
-    _label_exps(mu, nk, by_label)
+    by_label, lo, num, den = _label_exps(mu, nk)
     for r in range(n_rules):  # loops over the robots innermost: rows of B, vectorised
         _strength_terms(mu, by_label, ant, r, nk, lo, num, den)
         wr = w[r]
@@ -171,8 +168,7 @@ def forward_summed(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, p
     rule's + 0.0 where ``pad`` (n_out, L_c) (a label with no rule: 0.0). Returns w, the
     outputs, the sums, the safe sums and where they are > 1e-12 (``grad_from_sums``).
     Faster than keeping the weights from about 128 robots (benchmarks), slower below."""
-    _, n_lab, nb = mu.shape
-    n_rules, n_in = ant.shape
+    nb, n_rules = mu.shape[2], ant.shape[0]
     n_out, n_cl = gate.size, p_t.shape[1]
     w = np.empty((n_rules, nb))
     weight = np.empty((n_rules if nb == 1 else 0, n_out, nb))  # one robot's: pairwise
@@ -181,12 +177,8 @@ def forward_summed(mu, mu_gate, ant, gate, k, gate_floor, p_t, cons, fallback, p
     om = np.empty(nb)
     total = np.empty((n_out, nb))
     acc = np.empty((n_out, nb))
-    by_label = np.empty((n_in, n_lab, nb))
-    lo = np.empty(nb)
-    num = np.empty(nb)
-    den = np.empty(nb)
     nk = -k
-    _label_exps(mu, nk, by_label)
+    by_label, lo, num, den = _label_exps(mu, nk)
     for r in range(n_rules):
         _strength_terms(mu, by_label, ant, r, nk, lo, num, den)
         wr = w[r]
