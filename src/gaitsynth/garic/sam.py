@@ -140,6 +140,7 @@ def gradient_coefficient(
     Compiled (``sam_jit``) where numba is, the same bits."""
     shape = np.shape(modified)
     same = np.shape(recommended) == np.shape(counts) == shape and len(shape) == 2
+    same = same and np.asarray(counts).dtype == bool  # a mask (NumPy's & of ints differs)
     if asn.USE_JIT and same and np.shape(r_hat) == np.shape(sigma) == shape[:1]:
         from gaitsynth.garic import sam_jit
 
