@@ -37,7 +37,7 @@ def _bits(*arrays: np.ndarray) -> str:
 @pytest.mark.parametrize("gate_floor", [0.0, 0.2])
 @pytest.mark.parametrize("sums_from", [1, None])
 def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor, sums_from):
-    """w, outputs and dF/dp bit for bit, with memberships of 0 (most rules), rules whose
+    """w, outputs and dF/dp bit for bit, with memberships of 0 and -0.0 (most rules), rules whose
     every membership is positive, outputs whose gated weights vanish (the fallback); for
     one robot too (NumPy's pairwise sum of the gated weights there); from a pass that
     kept no gated weights (``grad=False``), whose dF/dp is the pass again; and with
@@ -54,6 +54,9 @@ def test_asn_forward_compiled_equals_numpy(monkeypatch, batch, gate_floor, sums_
     mu[mu < 0.4] = 0.0
     if batch > 1:  # robot 0: every rule at 0, the fallback wherever the gate floor is 0
         mu[0] = 0.0
+    mu[(mu == 0.0) & (rng.random(mu.shape) < 0.3)] = -0.0  # NumPy's sums start at 0.0
+    if batch > 2:  # robot 1: every membership -0.0, its rules' strengths 0.0
+        mu[1] = -0.0
     gate = rng.random(mu.shape)
     gate[gate < 0.5] = 0.0
     got = []

@@ -7,7 +7,9 @@ A rule whose smallest membership is 0 takes each term's exponential from its lab
 as the NumPy code does from 16 robots (exp(-k (mu - 0)) is exp(-k mu)). NumPy adds a
 sum's terms here one after the other from the first (a softmin's six inputs along the
 last axis, an output's 86 rules along axis 1; measured for batches of 2 to 2048), and
-so does the loop below (``tests/test_jit.py``); for one robot NumPy's gather of the
+so does the loop below (``tests/test_jit.py``); the softmin's numerator starts at 0.0
+(0.0 + x is x but for x = -0.0, whose sum NumPy's makes 0.0: a rule whose memberships
+are all -0.0 has strength 0.0, not -0.0); for one robot NumPy's gather of the
 gate lays the gated weights out rules innermost, and their sum over the rules is NumPy's
 pairwise sum, which ``_pairwise`` copies; numba's ``math.exp`` is libm's, as
 NumPy's is (``gaitsynth.portable``). Compiled on first use and cached beside this file
@@ -87,7 +89,7 @@ def _strength_terms(mu, by_label, ant, r, nk, lo, num, den):  # noqa: ANN001, AN
             lo[b] = x if (x < lo[b] or x != x) else lo[b]
     row, ex = mu[0, ant[r, 0]], by_label[0, ant[r, 0]]
     for b in range(nb):
-        num[b] = row[b] * ex[b]
+        num[b] = 0.0 + row[b] * ex[b]  # NumPy's sums start at 0.0: -0.0 terms give 0.0
         den[b] = ex[b]
     for i in range(1, n_in):
         row, ex = mu[i, ant[r, i]], by_label[i, ant[r, i]]
