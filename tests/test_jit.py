@@ -323,7 +323,7 @@ def test_garic_judgement_compiled_equals_numpy(monkeypatch, runs, with_start):
 
 
 def test_sam_factors_compiled_equal_numpy(monkeypatch):
-    """sigma = alpha exp(-r_hat), clipped, widened over runs of failures, and eq. 3.43's
+    """sigma = alpha exp(-r_hat), clipped, and eq. 3.43's
     factor r_hat (F' - F) / sigma bit for bit, with NaN and -0.0 r_hat, sigma 0, masked
     outputs; a negative alpha refused on both paths."""
     from gaitsynth.garic import sam
@@ -333,15 +333,14 @@ def test_sam_factors_compiled_equal_numpy(monkeypatch):
     r_hat = rng.normal(0.0, 8.0, b)
     r_hat[:3] = np.nan, -0.0, 25.0
     alpha = rng.random(b)
-    runs = rng.integers(0, 50, b)
     sigma = np.where(rng.random(b) < 0.2, 0.0, rng.random(b))
     mod, rec = rng.normal(size=(b, n)), rng.normal(size=(b, n))
     counts = rng.random((b, n)) < 0.6
     got = []
     for on in (False, True):
         _jit(monkeypatch, on)
-        sig = sam.exploration_sigma(alpha, r_hat), sam.exploration_sigma(alpha, r_hat, runs, 20.0)
-        got.append(_bits(*sig, sam.gradient_coefficient(r_hat, mod, rec, sigma, counts)))
+        sig = sam.exploration_sigma(alpha, r_hat)
+        got.append(_bits(sig, sam.gradient_coefficient(r_hat, mod, rec, sigma, counts)))
         with pytest.raises(ValueError, match="alpha"):
             sam.exploration_sigma(-alpha, r_hat)
     assert got[0] == got[1]

@@ -270,13 +270,15 @@ class Garic:
             if start is not None:  # a new trial: no credit to the last one's actions
                 self._clear_traces(np.asarray(start, bool))
         sel = self.asn.forward(mu, mu_gate, grad=learn)
-        # exploration widens the longer a run of failures lasts (steps / growth)
-        if explore and cfg.exploration == "r_hat":
-            sigma = exploration_sigma(self.alpha, r_hat, run_len, cfg.failure_growth)
+        if not explore:
+            sigma = np.zeros(self.batch)
+        elif cfg.exploration == "constant":
+            sigma = self.alpha.copy()
         else:
-            sigma = self.alpha.copy() if explore else np.zeros(self.batch)
-            if cfg.failure_growth > 0:
-                sigma = sigma * (1.0 + run_len / cfg.failure_growth)
+            sigma = exploration_sigma(self.alpha, r_hat)
+        if cfg.failure_growth > 0:
+            # exploration widens the longer a run of failures lasts (steps / growth)
+            sigma = sigma * (1.0 + run_len / cfg.failure_growth)
         modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
         mask = (
             np.ones(modified.shape, bool)

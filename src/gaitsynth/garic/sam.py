@@ -17,32 +17,21 @@ from gaitsynth.garic import asn
 R_HAT_CLIP = 10.0
 
 
-def exploration_sigma(
-    alpha: float | np.ndarray,
-    r_hat: np.ndarray,
-    run_len: np.ndarray | None = None,
-    growth: float = 0.0,
-) -> np.ndarray:
+def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarray:
     """sigma = alpha exp(-r_hat) per robot (B,), with r_hat clipped to +-R_HAT_CLIP;
-    alpha a scalar or one per robot (B,); with ``growth`` > 0, times 1 + run_len / growth
-    (run_len (B,) failures in a row). Compiled (``sam_jit``) for alpha (B,), the same bits."""
+    alpha a scalar or one per robot (B,). Compiled (``sam_jit``) for alpha (B,), the
+    same bits."""
     r = np.asarray(r_hat, dtype=float)
     if asn.USE_JIT and isinstance(alpha, np.ndarray) and alpha.shape == r.shape == (r.size,):
         from gaitsynth.garic import sam_jit
 
-        runs, grow = (np.zeros(r.size, np.int64), 0.0) if run_len is None else (run_len, growth)
         c = np.ascontiguousarray
-        sigma, negative = sam_jit.exploration_sigma(
-            c(alpha, dtype=float), c(r), c(runs, dtype=np.int64), float(grow), R_HAT_CLIP
-        )
+        sigma, negative = sam_jit.exploration_sigma(c(alpha, dtype=float), c(r), R_HAT_CLIP)
         if not negative:
             return sigma
     if np.any(np.asarray(alpha) < 0):
         raise ValueError(f"alpha must be >= 0, got {alpha}")
-    sigma = alpha * np.exp(-np.clip(r, -R_HAT_CLIP, R_HAT_CLIP))
-    if growth > 0 and run_len is not None:
-        sigma = sigma * (1.0 + run_len / growth)
-    return sigma
+    return alpha * np.exp(-np.clip(r, -R_HAT_CLIP, R_HAT_CLIP))
 
 
 class Generators:

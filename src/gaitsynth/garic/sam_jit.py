@@ -36,10 +36,9 @@ def standard_normals(gens, out):  # noqa: ANN001, ANN201
 
 
 @numba.njit(cache=True)
-def exploration_sigma(alpha, r_hat, run_len, growth, clip):  # noqa: ANN001, ANN201
+def exploration_sigma(alpha, r_hat, clip):  # noqa: ANN001, ANN201
     """sigma = alpha exp(-r_hat) (B,), r_hat clipped to +-``clip`` (NaN stays, as in
-    ``np.clip``), times 1 + run_len / growth where growth > 0 (``Garic.step``'s widening
-    over a run of failures); alpha (B,). Also whether some alpha is < 0 (refused)."""
+    ``np.clip``); alpha (B,). Also whether some alpha is < 0 (refused)."""
     nb = r_hat.size
     out = np.empty(nb)
     negative = False
@@ -48,8 +47,7 @@ def exploration_sigma(alpha, r_hat, run_len, growth, clip):  # noqa: ANN001, ANN
             negative = True
         x = r_hat[b]
         x = -clip if x < -clip else (clip if x > clip else x)
-        s = alpha[b] * math.exp(-x)
-        out[b] = s * (1.0 + run_len[b] / growth) if growth > 0 else s
+        out[b] = alpha[b] * math.exp(-x)
     return out, negative
 
 

@@ -367,12 +367,11 @@ class GaitSynthesizer:
         mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
         x_eval = evaluation_inputs(state, robot) if self.critic else None
 
-        seen: list[tuple[np.ndarray, np.ndarray]] = []  # (shares, their modes) of counts
+        applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
-            wished = self.modes(state, mod, aep)
-            seen.append((mod, wished))
-            return (self.modes(state, rec, aep) != wished) & ~state.disabled
+            applied["shares"], applied["modes"] = mod, self.modes(state, mod, aep)
+            return (self.modes(state, rec, aep) != applied["modes"]) & ~state.disabled
 
         step = self.garic.step(mu, x_eval, r, failure,
                                counts if self.learn else None,  # only learning reads them
@@ -380,8 +379,8 @@ class GaitSynthesizer:
                                critic=self.critic)  # fmt: skip
         # the applied shares' modes: counts' if it saw these very shares (the same state
         # and arrays, so the same modes), else worked out here
-        hit = [m for s, m in seen if s is step.modified]
-        modes = hit[0] if hit else self.modes(state, step.modified, aep)
+        reuse = applied.get("shares") is step.modified
+        modes = applied["modes"] if reuse else self.modes(state, step.modified, aep)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = np.ones(modes.shape, bool) if cfg.search_holes else None
         reserve = self.travel_reserve if self.travel_reserve.any() else None
