@@ -55,14 +55,16 @@ class FixedGaitController:
     def act(self, state: HexapodState) -> Action:
         search = np.ones(state.mode.shape, bool) if self.search_holes else None
         if stability.USE_JIT:  # the group clock compiled (gaits.fixed_jit): the same result
-            from gaitsynth.gaits import fixed_jit
+            fixed_jit = stability.kernels("gaitsynth.gaits.fixed_jit")
 
             c = np.ascontiguousarray
-            desired, self._group, self._phase = fixed_jit.act(
-                self._masks, c(self._group, dtype=np.int64), c(self._phase, dtype=np.int64),
-                c(state.mode, dtype=np.int8), c(state.contact, dtype=bool),
-                c(state.disabled, dtype=bool),
-            )  # fmt: skip
+            # the group clock is the controller's own: advanced in place
+            self._group = c(self._group, dtype=np.int64)
+            self._phase = c(self._phase, dtype=np.int64)
+            desired = np.empty(state.mode.shape, np.int8)
+            fixed_jit.act(self._masks, self._group, self._phase, c(state.mode, dtype=np.int8),
+                          c(state.contact, dtype=bool), c(state.disabled, dtype=bool),
+                          desired)  # fmt: skip
             return Action(modes=desired, search=search)
         mode, contact, off = state.mode, state.contact, state.disabled
         for _ in range(len(self._groups) + 1):

@@ -10,7 +10,6 @@ it is by later rounds). Compiled on first use and cached beside this file.
 from __future__ import annotations
 
 import numba
-import numpy as np
 
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT
 
@@ -18,14 +17,13 @@ _LIFT, _SWING = 0, 1
 
 
 @numba.njit(cache=True)
-def act(masks, group, phase, mode, contact, off):  # noqa: ANN001, ANN201
-    """Desired modes (B, n) int8 and the new group (B,) and phase (B,) from the pattern's
-    group masks (G, n), each robot's group and phase, and the legs' modes, contacts and
-    whether they are out of the gait (B, n)."""
+def act(masks, group, phase, mode, contact, off, desired):  # noqa: ANN001, ANN201
+    """The desired modes into ``desired`` (B, n) int8, each robot's group (B,) and phase
+    (B,) advanced in place, from the pattern's group masks (G, n) and the legs' modes,
+    contacts and whether they are out of the gait (B, n). (Filled rather than returned:
+    numba boxes a returned array at about a microsecond.)"""
     n_groups = masks.shape[0]
     nb, n = mode.shape
-    group, phase = group.copy(), phase.copy()
-    desired = np.empty((nb, n), dtype=np.int8)
     for b in range(nb):
         for _ in range(n_groups + 1):
             g = group[b]
@@ -53,4 +51,3 @@ def act(masks, group, phase, mode, contact, off):  # noqa: ANN001, ANN201
                 desired[b, i] = CANDIDATE if lift_now else SUPPORT
             else:
                 desired[b, i] = m
-    return desired, group, phase

@@ -41,7 +41,7 @@ class ActionEvaluationNetwork:
 
     def _hidden(self, x: np.ndarray, compiled: bool) -> np.ndarray:
         if compiled:
-            from gaitsynth.garic import aen_jit
+            aen_jit = asn.kernels("gaitsynth.garic.aen_jit")
 
             return sigmoid(aen_jit.hidden_sums(self.a, x))
         return sigmoid(np.einsum("bhn,bn->bh", self.a, x))
@@ -51,7 +51,7 @@ class ActionEvaluationNetwork:
         compiled = _compiled_sums(self.a, x)
         y = self._hidden(x, compiled)
         if compiled and _contiguous(self.b, self.c, y):
-            from gaitsynth.garic import aen_jit
+            aen_jit = asn.kernels("gaitsynth.garic.aen_jit")
 
             return aen_jit.value_sums(self.b, x, self.c, y), y
         v = np.einsum("bn,bn->b", self.b, x) + np.einsum("bh,bh->b", self.c, y)
@@ -63,7 +63,7 @@ class ActionEvaluationNetwork:
         """Eqs. 2.5-2.7 with the internal reinforcement r_hat (B,) and the previous
         state's inputs x_prev (B, n) and hidden outputs y_prev (B, h)."""
         if asn.USE_JIT:  # the same bits, compiled (garic.aen_jit)
-            from gaitsynth.garic import aen_jit
+            aen_jit = asn.kernels("gaitsynth.garic.aen_jit")
 
             c = np.ascontiguousarray
             self.a, self.b, self.c = aen_jit.update(
@@ -126,7 +126,7 @@ def _compiled_sums(a: np.ndarray, x: np.ndarray) -> bool:
 @functools.cache
 def _sums_agree(n_hidden: int, n_inputs: int) -> bool:
     """Whether ``aen_jit``'s sums equal ``np.einsum``'s for A (., n_hidden, n_inputs)."""
-    from gaitsynth.garic import aen_jit
+    aen_jit = asn.kernels("gaitsynth.garic.aen_jit")
 
     rng = np.random.default_rng(0)
 

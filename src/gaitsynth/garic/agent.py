@@ -370,7 +370,7 @@ def _judge(
     start states (r_hat 0, no run). Compiled (``aen_jit.judged``), the same bits."""
     hold = cfg.failure_runs == "hold"
     if asn_mod.USE_JIT:
-        from gaitsynth.garic import aen_jit
+        aen_jit = asn_mod.kernels("gaitsynth.garic.aen_jit")
 
         c = np.ascontiguousarray
         st = np.zeros(0, bool) if start is None else c(start, dtype=bool)

@@ -10,10 +10,13 @@ memberships mu (B, n_inputs, n_antecedent_labels).
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
+from importlib import import_module
 from importlib.util import find_spec
+from types import ModuleType
 
 import numpy as np
 
@@ -26,12 +29,20 @@ _BY_LABEL_FROM = 16
 #: the compiled forward pass (``asn_jit``, the ``fast`` extra: numba) where numba is
 #: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_jit.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
+
 #: the compiled pass from this batch (all: for one robot NumPy lays the gated weights out
 #: rules innermost and sums them pairwise, which the loop copies, ``asn_jit._pairwise``)
 _JIT_FROM = 1
 #: from this batch the compiled pass forms dF/dp's label sums as it goes (faster there
 #: than keeping the gated weights and summing them after; slower below: benchmarks)
 _SUMS_FROM = 128
+
+
+def kernels(name: str) -> ModuleType:
+    """The learner's compiled module ``name`` (``asn_jit``, ``aen_jit``, ``sam_jit``) on
+    first use, then from ``sys.modules`` (``robot.stability.kernels``'s twin: the core
+    imports nothing of the robot); an import inside a function costs 1.6 us a call."""
+    return sys.modules.get(name) or import_module(name)
 
 
 @dataclass(frozen=True)
@@ -268,7 +279,7 @@ class ActionSelectionNetwork:
     def _forward_jit(self, mu: np.ndarray, mu_gate: np.ndarray, keep: bool) -> SelectionOutput:
         """``forward`` by the compiled loop (``asn_jit``): rules without don't-cares, every
         output gated; the same bits."""
-        from gaitsynth.garic import asn_jit
+        asn_jit = kernels("gaitsynth.garic.asn_jit")
 
         mu, mu_gate = np.asarray(mu, dtype=float), np.asarray(mu_gate, dtype=float)
         for m in (mu, mu_gate):
@@ -310,7 +321,7 @@ class ActionSelectionNetwork:
         """Each consequent label's c and 0.5 (sR - sL), (n_out, L, 2, B), for the compiled
         pass (``asn_jit.params_t``); kept while the parameters' bits stand, as
         ``_consequents`` keeps its gather."""
-        from gaitsynth.garic import asn_jit
+        asn_jit = kernels("gaitsynth.garic.asn_jit")
 
         hit = self._cached_t
         if self._params_stand(hit):
@@ -346,7 +357,7 @@ class ActionSelectionNetwork:
         coef = np.asarray(coef, dtype=float)
         grad, p = sel.grad, self.params
         if USE_JIT and coef.shape == p.shape[:2] and grad.shape == p.shape:
-            from gaitsynth.garic import asn_jit
+            asn_jit = kernels("gaitsynth.garic.asn_jit")
 
             c = np.ascontiguousarray
             self.params = asn_jit.step_along(

@@ -23,7 +23,7 @@ def exploration_sigma(alpha: float | np.ndarray, r_hat: np.ndarray) -> np.ndarra
     same bits."""
     r = np.asarray(r_hat, dtype=float)
     if asn.USE_JIT and isinstance(alpha, np.ndarray) and alpha.shape == r.shape == (r.size,):
-        from gaitsynth.garic import sam_jit
+        sam_jit = asn.kernels("gaitsynth.garic.sam_jit")
 
         c = np.ascontiguousarray
         sigma, negative = sam_jit.exploration_sigma(c(alpha, dtype=float), c(r), R_HAT_CLIP)
@@ -53,7 +53,7 @@ class Generators:
         out = np.empty((len(self.rngs), n))
         typed = self._compiled()
         if typed is not None:
-            from gaitsynth.garic import sam_jit
+            sam_jit = asn.kernels("gaitsynth.garic.sam_jit")
 
             sam_jit.standard_normals(typed, out)
             return out
@@ -66,7 +66,7 @@ class Generators:
             return None
         rngs = self.rngs
         if rngs != self._seen:  # generators compare by identity: other objects, rebuild
-            from gaitsynth.garic import sam_jit
+            sam_jit = asn.kernels("gaitsynth.garic.sam_jit")
 
             self._seen = list(rngs)
             self._typed = sam_jit.generator_list(self._seen) if rngs else None
@@ -77,7 +77,7 @@ class Generators:
 def _draws_agree() -> bool:
     """numba's ``standard_normal`` against NumPy's: 20,000 draws from two generators in
     the same state, and the states after."""
-    from gaitsynth.garic import sam_jit
+    sam_jit = asn.kernels("gaitsynth.garic.sam_jit")
 
     mine, ref = np.random.default_rng(12345), np.random.default_rng(12345)
     out = np.empty((1, 20_000))
@@ -131,7 +131,7 @@ def gradient_coefficient(
     same = np.shape(recommended) == np.shape(counts) == shape and len(shape) == 2
     same = same and np.asarray(counts).dtype == bool  # a mask (NumPy's & of ints differs)
     if asn.USE_JIT and same and np.shape(r_hat) == np.shape(sigma) == shape[:1]:
-        from gaitsynth.garic import sam_jit
+        sam_jit = asn.kernels("gaitsynth.garic.sam_jit")
 
         c = np.ascontiguousarray
         return sam_jit.gradient_coefficient(

@@ -248,7 +248,7 @@ class Simulator:
         state = self._apply_events(state)
         phase, search_to = self._search(state, search)  # (None, None): no search under way
         if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit)
-            from gaitsynth.robot.simulator_jit import step_compiled
+            step_compiled = stability.kernels("gaitsynth.robot.simulator_jit").step_compiled
 
             return step_compiled(self, state, desired, phase, search_to, aep, pep, reserve,
                                  stroke is not None)  # fmt: skip

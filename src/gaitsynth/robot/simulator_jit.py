@@ -11,6 +11,10 @@ its ``clip`` with scalar bounds keeps x unless x is below or above them:
 are never NaN). The ground's height is its profile's step at the number of breakpoints
 <= x (``searchsorted`` 'right'), the support polygon's margins are ``stability_jit``'s.
 Compiled on first use and cached beside this file (numba's ``cache=True``).
+
+The kernel fills four arrays that ``step_compiled`` allocates (one per dtype, the
+state's fields their rows) rather than returning ten: numba boxes each array it
+returns at about a microsecond, a NumPy ``empty`` is half that.
 """
 
 from __future__ import annotations
@@ -75,19 +79,20 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
     robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
     pi, pj, others,  # noqa: ANN001
+    floats, rows, modes, flags,  # noqa: ANN001 - the outputs, filled
 ):
     # fmt: on
     """One step of every robot, as ``Simulator.step`` (after its events and its search
-    requests): the new tip (B, n, 3), mode, contact, body x, blocked, tip velocity,
-    speed, Cm (>= 0), Sm and search phase."""
+    requests), written into the caller's arrays: ``floats`` (2, B, n, 3) the new tip and
+    tip velocity, ``rows`` (4, B) body x, speed, Cm (>= 0) and Sm, ``modes`` (2, B, n)
+    int8 the mode and search phase, ``flags`` (2, B, n) bool contact and blocked."""
     nb, n = mode0.shape
-    tip_out = np.empty((nb, n, 3))
-    vel = np.empty((nb, n, 3))
-    mode_out = np.empty((nb, n), dtype=np.int8)
-    contact = np.empty((nb, n), dtype=np.bool_)
-    blocked = np.zeros((nb, n), dtype=np.bool_)
-    phase_out = phase0.copy()
-    bx_out, speed, cm_out, sm_out = np.empty(nb), np.empty(nb), np.empty(nb), np.empty(nb)
+    tip_out, vel = floats[0], floats[1]
+    bx_out, speed, cm_out, sm_out = rows[0], rows[1], rows[2], rows[3]
+    mode_out, phase_out = modes[0], modes[1]
+    contact, blocked = flags[0], flags[1]
+    phase_out[:] = phase0
+    blocked[:] = False
     npairs = pi.size
     e_x, e_y, e_dx, e_dy = np.empty(npairs), np.empty(npairs), np.empty(npairs), np.empty(npairs)
     e_len, e_s = np.empty(npairs), np.empty(npairs)
@@ -215,13 +220,13 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
             mode_out[b, i], contact[b, i] = mode[i], c
         bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm
-    return tip_out, mode_out, contact, bx_out, blocked, vel, speed, cm_out, sm_out, phase_out
 
 
 def _tables(sim: Simulator) -> tuple:
-    """The simulator's constants as the kernel reads them, worked out once per simulator:
-    the legs' offsets, sides and out-of-gait poses, and the ground's profiles (one per
-    robot with courses, else one for all)."""
+    """The simulator's constants as the kernel reads them (its arguments from ``off_x``
+    to ``others``), worked out once per simulator: the legs' offsets, sides and
+    out-of-gait poses, the ground's profiles (one per robot with courses, else one for
+    all), the robot's and the configuration's numbers and the support polygon's pairs."""
     cached = sim.__dict__.get("_jit_tables")
     if cached is not None:
         return cached
@@ -236,7 +241,10 @@ def _tables(sim: Simulator) -> tuple:
     legs = (c(sim._offset[:, 0]), c(sim._offset[:, 1]), c(sim._left), float(sim._origin_z),
             c(sim._off_targets()))  # fmt: skip
     ground_t = (c(prof[0][0]), c(prof[0][1]), c(prof[1][0]), c(prof[1][1]), per_robot)
-    out = (legs, ground_t)
+    r, cfg, n = sim.robot, sim.config, sim.robot.n_legs
+    numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
+               cfg.stability_threshold + 1e-9, cfg.elevator_reflex)  # fmt: skip
+    out = (*legs, *ground_t, *numbers, *_pairs(n), _others(n))
     sim.__dict__["_jit_tables"] = out
     return out
 
@@ -268,9 +276,7 @@ def step_compiled(
     stroke: bool,
 ) -> HexapodState:
     """``Simulator.step`` after its events and search requests, by ``step_jit``."""
-    r, cfg = sim.robot, sim.config
     b, n = state.mode.shape
-    legs, ground = _tables(sim)
     active = phase is not None
     c = np.ascontiguousarray
     zeros_i8, zeros_f, row, aep_row, pep_row = _constants(sim, b, n)  # never written
@@ -279,29 +285,35 @@ def step_compiled(
     if stroke:  # one AEP' and PEP' per robot, (B, 1)
         aep_row = c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float)
         pep_row = c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float)
-    tip, mode, contact, bx, blocked, vel, speed, cm, sm, ph = step_jit(
+    floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
+    modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
+    step_jit(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
         c(np.asarray(desired), dtype=np.int64), ph, to, active,
         aep_row, pep_row, stroke,
         row if reserve is None else c(reserve, dtype=float), reserve is not None,
-        *legs, *ground, r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed,
-        cfg.dt, cfg.stability_threshold + 1e-9, cfg.elevator_reflex, *_pairs(n), _others(n),
+        *_tables(sim), floats, rows, modes, flags,
     )  # fmt: skip
+    ph = modes[1]
     searching = active and bool(ph.any())
-    return HexapodState(
-        tip=tip,
-        mode=mode,
-        contact=contact,
-        body_x=bx,
+    # a HexapodState made as its __init__ makes it, every field set, without the frozen
+    # dataclass's __setattr__ per field (4 us of a 30 us step at B = 1)
+    nxt = object.__new__(HexapodState)
+    nxt.__dict__.update(
+        tip=floats[0],
+        mode=modes[0],
+        contact=flags[0],
+        body_x=rows[0],
         disabled=state.disabled,
-        blocked=blocked,
-        tip_velocity=vel,
-        speed=speed,
-        cm=cm,
-        sm=sm,
+        blocked=flags[1],
+        tip_velocity=floats[1],
+        speed=rows[1],
+        cm=rows[2],
+        sm=rows[3],
         step=state.step + 1,
         search=ph if searching else None,
         search_x=search_to if searching else None,
         swing_end=None if not stroke else np.asarray(aep)[:, 0],
     )
+    return nxt

@@ -9,9 +9,12 @@ body.  Distances are metres.
 from __future__ import annotations
 
 import os
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
+from importlib import import_module
 from importlib.util import find_spec
+from types import ModuleType
 
 import numpy as np
 
@@ -21,6 +24,13 @@ _EPS = 1e-12
 #: ``robot`` and ``synth``, the ``fast`` extra: numba) where numba is installed, unless
 #: GAITSYNTH_JIT=0; the same bits either way (tests/test_stability.py, test_jit_*.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
+
+
+def kernels(name: str) -> ModuleType:
+    """The compiled kernels' module ``name`` (a ``*_jit`` module), imported on first use:
+    numba is optional. A function-level import costs about 1.6 us a call even when the
+    module is loaded, a dozen times a learning step; this is a dictionary lookup."""
+    return sys.modules.get(name) or import_module(name)
 
 
 @dataclass(frozen=True)
@@ -103,7 +113,7 @@ def support_geometry(
     support = np.asarray(support, dtype=bool)
     p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
     if USE_JIT:  # the same bits, compiled (any batch: no sums, nothing laid out)
-        from gaitsynth.robot.stability_jit import support_geometry_jit
+        support_geometry_jit = kernels("gaitsynth.robot.stability_jit").support_geometry_jit
 
         n = p.shape[1]
         px, py = np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1])
@@ -141,7 +151,7 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
     feet = np.asarray(feet, dtype=float)
     support = np.asarray(support, dtype=bool)
     if USE_JIT:
-        from gaitsynth.robot.stability_jit import margin_exceeds_jit
+        margin_exceeds_jit = kernels("gaitsynth.robot.stability_jit").margin_exceeds_jit
 
         n = feet.shape[1]
         px, py = np.ascontiguousarray(feet[..., 0]), np.ascontiguousarray(feet[..., 1])
@@ -202,7 +212,7 @@ def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) ->
     support = np.asarray(support, dtype=bool)
     b, n, _ = feet.shape
     if USE_JIT and feet.shape[2] == 2 and support.shape == (b, n):  # the same booleans
-        from gaitsynth.robot.stability_jit import cog_in_support_jit
+        cog_in_support_jit = kernels("gaitsynth.robot.stability_jit").cog_in_support_jit
 
         c = np.ascontiguousarray
         return cog_in_support_jit(c(feet), c(support), float(tol))

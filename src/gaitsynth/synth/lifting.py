@@ -53,8 +53,7 @@ def priority_lift(
     """
     wish = np.asarray(wish)
     if stability.USE_JIT:  # the same bits, compiled (synth.lifting_jit)
-        from gaitsynth.robot.stability import _others, _pairs
-        from gaitsynth.synth.lifting_jit import priority_lift_jit
+        priority_lift_jit = stability.kernels("gaitsynth.synth.lifting_jit").priority_lift_jit
 
         b, n = wish.shape
         need = np.broadcast_to(np.asarray(margin, dtype=float), (b,)) + _GUARD
@@ -63,7 +62,8 @@ def priority_lift(
         return priority_lift_jit(
             c(wish, dtype=np.int8), c(share, dtype=float), c(mode, dtype=np.int8),
             c(contact, dtype=bool), c(tip_x, dtype=float), c(feet_xy[..., 0], dtype=float),
-            c(feet_xy[..., 1], dtype=float), c(aep_b), need, *_pairs(n), _others(n),
+            c(feet_xy[..., 1], dtype=float), c(aep_b), need,
+            *stability._pairs(n), stability._others(n),
         )  # fmt: skip
     stance = (mode == SUPPORT) | (mode == CANDIDATE)
     base = stance & contact  # the legs that carry the body now

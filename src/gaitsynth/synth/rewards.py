@@ -40,7 +40,7 @@ def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """(B,) the robot stands (Cm = 0 or v_B = 0) while no leg waits at its AEP: a failure.
     Compiled (``synth_jit.stopped``) where numba is, the same booleans."""
     if stability.USE_JIT:
-        from gaitsynth.synth import synth_jit
+        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
 
         c, b = np.ascontiguousarray, state.mode.shape[0]
         end = np.full(b, robot.aep) if state.swing_end is None else c(state.swing_end, dtype=float)

@@ -279,7 +279,7 @@ def leg_memberships_both(
     labels' triangles."""
     c, sl, sr, swing_label = _label_arrays(tuple(labels))
     if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
-        from gaitsynth.synth import synth_jit
+        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
 
         x = np.ascontiguousarray(tip_x, dtype=float)
         m, off = np.ascontiguousarray(mode), np.ascontiguousarray(disabled, dtype=bool)

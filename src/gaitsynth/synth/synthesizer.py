@@ -82,7 +82,7 @@ def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
     tip, vel, mode = state.tip, state.tip_velocity, state.mode
     if stability.USE_JIT:  # the same bits, compiled
-        from gaitsynth.synth.synth_jit import evaluation_inputs_of
+        evaluation_inputs_of = stability.kernels("gaitsynth.synth.synth_jit").evaluation_inputs_of
 
         return evaluation_inputs_of(tip, vel, mode, robot)
     feats = [
@@ -101,7 +101,7 @@ def modes_from_share(
     """Operation modes wished for by task shares M (section 3.2.2, typos corrected);
     thresholds scalars or broadcasting against ``share`` (per robot: (B, 1))."""
     if stability.USE_JIT:  # the same bits, compiled, for thresholds one per robot
-        from gaitsynth.synth import synth_jit
+        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
 
         if (out := synth_jit.modes_from_share_of(mode, share, t21, t_21)) is not None:
             return out
