@@ -473,3 +473,30 @@ def test_merged_synthesizers_learn_as_each_batch_alone():
         GaitSynthesizer.merged([GaitSynthesizer(robot, pooled, [1])] * 2)
     with pytest.raises(ValueError, match="these robots' settings differ"):
         save_checkpoint(together, "/nonexistent/model.npz")
+
+
+def test_rewards_follow_names_changed_in_place():
+    """Each robot's reward by its own name, the names' groups kept between steps: a name
+    changed in place (the same array) is seen at the next call, each robot's reward is
+    the one it names, and all robots back on the config's reward take it unmasked."""
+    from gaitsynth.robot.config import RobotConfig
+    from gaitsynth.synth.rewards import make_reward
+
+    robot = RobotConfig()
+    synth = GaitSynthesizer(robot, SynthesizerConfig(), [1, 2, 3])
+    sim = Simulator()
+    state = sim.reset(synth.initial_tip_x(sim, 3, np.random.default_rng(0)))
+    for _ in range(40):
+        state = sim.step(state, synth.act(state).modes)
+    speed, _ = make_reward("speed")(state, robot)
+    margin, _ = make_reward("margin")(state, robot)
+    assert not np.array_equal(speed, margin)  # the names matter in this state
+    np.testing.assert_array_equal(synth.rewards(state)[0], speed)
+    synth.reward_name = np.array(["speed"] * 3, dtype="<U12")  # room for every name
+    np.testing.assert_array_equal(synth.rewards(state)[0], speed)
+    synth.reward_name[1] = "margin"  # in place: the same array object
+    np.testing.assert_array_equal(synth.rewards(state)[0], [speed[0], margin[1], speed[2]])
+    synth.reward_name[:] = "margin"
+    np.testing.assert_array_equal(synth.rewards(state)[0], margin)
+    synth.reward_name[:] = "speed"
+    np.testing.assert_array_equal(synth.rewards(state)[0], speed)

@@ -101,6 +101,48 @@ class SpeedMarginReward:
         return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
 
 
+class RewardsByName:
+    """Each robot's reward by its own name ((B,) names): every reward the batch names
+    taken over the batch, each robot's picked (a reward is robot by robot, so a robot
+    gets the same bits as in a batch of its own); the caller's ``default`` plug-in for
+    ``default_name``, alone and unmasked when every robot names it. The names' groups
+    are kept while the names' bits stand (compared, not tracked: the array is the
+    caller's; ``np.unique`` over strings every step cost 2 % of ``experiment all``)."""
+
+    def __init__(self, default_name: str, cm_bound: float) -> None:
+        self.default_name, self.cm_bound = default_name, cm_bound
+        self._made: dict[str, Reward] = {}
+        self._kept: tuple[tuple, list[tuple[str, np.ndarray]]] | None = None
+
+    def groups(self, names: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        """The rewards ``names`` holds, sorted, each with its robots (B,) bool."""
+        key = (names.dtype.str, names.shape, names.tobytes())
+        if self._kept is None or self._kept[0] != key:
+            groups = [(str(n), names == n) for n in np.unique(names)]
+            for _, m in groups:
+                m.flags.writeable = False  # reused while the names stand
+            self._kept = (key, groups)
+        return self._kept[1]
+
+    def __call__(
+        self, names: np.ndarray, state: HexapodState, robot: RobotConfig, default: Reward
+    ) -> tuple[np.ndarray, np.ndarray]:
+        groups = self.groups(names)
+        if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
+            return default(state, robot)
+        r = np.empty(names.shape)
+        failure = np.empty(names.shape, dtype=bool)
+        for name, m in groups:
+            if name == self.default_name:
+                reward = default
+            elif (reward := self._made.get(name)) is None:
+                reward = self._made[name] = make_reward(name, self.cm_bound)
+            rr, ff = reward(state, robot)
+            np.copyto(r, rr, where=m)  # r[m] = rr[m] without the two temporaries
+            np.copyto(failure, ff, where=m)
+        return r, failure
+
+
 def make_reward(name: str, cm_bound: float = 0.05) -> Reward:
     if name == "speed":
         return SpeedReward()

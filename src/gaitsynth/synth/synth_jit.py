@@ -93,10 +93,11 @@ def modes_from_share_of(
 
 def _threshold_row(t: float | np.ndarray, b: int) -> np.ndarray | None:
     """A threshold, scalar or (B, 1), as a (B,) row; None for any other shape."""
-    if isinstance(t, float) or np.ndim(t) == 0:
-        return np.full(b, float(t))
-    if np.shape(t) == (b, 1):
-        return np.ascontiguousarray(np.reshape(t, -1), dtype=float)
+    a = t if isinstance(t, np.ndarray) else np.asarray(t, dtype=float)
+    if a.ndim == 0:
+        return np.full(b, float(a))
+    if a.shape == (b, 1):
+        return np.ascontiguousarray(a.reshape(-1), dtype=float)
     return None
 
 

@@ -24,7 +24,7 @@ from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
-from gaitsynth.synth.rewards import Reward, make_reward
+from gaitsynth.synth.rewards import RewardsByName, make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -161,7 +161,7 @@ class GaitSynthesizer:
         #: (B,) the reward each robot learns from (a name of ``REWARD_NAMES``): the
         #: config's for every robot, unless a caller batches robots of several settings
         self.reward_name = np.full(len(self.seeds), config.reward)
-        self._rewards: dict[str, Reward] = {config.reward: self.reward}
+        self._rewards = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
 
     #: the per-robot settings (B,) that ``copies``, ``robots`` and ``tiled`` carry
@@ -183,19 +183,7 @@ class GaitSynthesizer:
         """Each robot's reward and failure flag (B,) from its own ``reward_name``: every
         reward the batch uses taken over the batch, each robot's picked (a reward is
         robot by robot, so a robot gets the same bits as in a batch of its own)."""
-        names = self.reward_name
-        cfg = self.config
-        if names.size == 0 or (names == cfg.reward).all():
-            return self.reward(state, self.robot)
-        r = np.empty(names.shape)
-        failure = np.empty(names.shape, dtype=bool)
-        for name in np.unique(names):
-            if name not in self._rewards:
-                self._rewards[name] = make_reward(str(name), cfg.cm_bound)
-            rr, ff = self._rewards[name](state, self.robot)
-            m = names == name
-            r[m], failure[m] = np.asarray(rr)[m], np.asarray(ff)[m]
-        return r, failure
+        return self._rewards(self.reward_name, state, self.robot, self.reward)
 
     def robots(self, rows: np.ndarray, seeds: list[int]) -> GaitSynthesizer:
         """A synthesizer of robots ``rows`` of this one (repeats allowed), seeded by
@@ -363,7 +351,7 @@ class GaitSynthesizer:
         r, failure = self.rewards(state)
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
-        x = self.stroke_x(state.tip[..., 0])
+        x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
         mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
         x_eval = evaluation_inputs(state, robot) if self.critic else None
 
