@@ -492,8 +492,8 @@ def test_rewards_follow_names_changed_in_place():
     margin, _ = make_reward("margin")(state, robot)
     assert not np.array_equal(speed, margin)  # the names matter in this state
     np.testing.assert_array_equal(synth.rewards(state)[0], speed)
-    synth.reward_name = np.array(["speed"] * 3, dtype="<U12")  # room for every name
-    np.testing.assert_array_equal(synth.rewards(state)[0], speed)
+    synth.reward_name[1] = "speed-margin"  # in place: room for the longest name
+    assert synth.reward_name[1] == "speed-margin"
     synth.reward_name[1] = "margin"  # in place: the same array object
     np.testing.assert_array_equal(synth.rewards(state)[0], [speed[0], margin[1], speed[2]])
     synth.reward_name[:] = "margin"

@@ -24,7 +24,7 @@ from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
-from gaitsynth.synth.rewards import RewardsByName, make_reward
+from gaitsynth.synth.rewards import REWARD_NAMES, RewardsByName, make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -76,6 +76,9 @@ class SynthesizerConfig(BaseModel):
 
 
 N_EVAL_PER_LEG = 8  # x, z, vx, vz (normalised) and a one-hot of the four modes
+#: the dtype of ``reward_name``: room for every name (a narrower one truncates a name
+#: written into it in place, "speed" -> "margin" giving "margi")
+_NAMES_DTYPE = f"<U{max(map(len, REWARD_NAMES))}"
 
 
 def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
@@ -160,7 +163,7 @@ class GaitSynthesizer:
         self.stance_threshold = np.full(len(self.seeds), config.stance_threshold)
         #: (B,) the reward each robot learns from (a name of ``REWARD_NAMES``): the
         #: config's for every robot, unless a caller batches robots of several settings
-        self.reward_name = np.full(len(self.seeds), config.reward)
+        self.reward_name = np.full(len(self.seeds), config.reward, dtype=_NAMES_DTYPE)
         self._rewards = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
 
