@@ -171,3 +171,28 @@ def test_compiled_minimum_maximum_clip_keep_numpys_signed_zeros():
                     want = np.clip(np.array([a] * 8), b, hi)[0]
                     got = _clip(a, b, hi)
                     assert got == want and np.signbit(got) == np.signbit(want), (a, b, hi)
+
+
+def test_search_requests_broadcast_as_numpy_does(monkeypatch):
+    """A search request of one row (n,) asks it of every robot, on both paths; a request
+    of another shape is refused (the compiled step reads (B, n) requests only)."""
+    sim = SIMS["rough-courses"]()
+    got = {}
+    for on in (False, True):
+        monkeypatch.setattr(stab, "USE_JIT", on)
+        for how in ("row", "full"):
+            state = sim.reset(np.zeros((3, ROBOT.n_legs)))
+            tripod = FixedGaitController("tripod")
+            tripod.reset(sim, state)
+            row = np.array([True, False, True, True, False, True])
+            req = row if how == "row" else np.broadcast_to(row, (3, ROBOT.n_legs)).copy()
+            bits, searched = [], 0
+            for _ in range(1500):
+                state = sim.step(state, tripod.act(state).modes, req)
+                bits.append(_state_bits(state))
+                searched += state.search is not None
+            got[on, how] = bits
+            assert searched > 0
+        with pytest.raises(ValueError):
+            sim.step(state, tripod.act(state).modes, np.ones((2, ROBOT.n_legs), bool))
+    assert got[False, "row"] == got[False, "full"] == got[True, "row"] == got[True, "full"]

@@ -246,12 +246,12 @@ class Simulator:
         dt = self.config.dt
         rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
-        phase, search_to = self._search(state, search)  # (None, None): no search under way
-        if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit)
+        if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit), searches too
             step_compiled = stability.kernels("gaitsynth.robot.simulator_jit").step_compiled
 
-            return step_compiled(self, state, desired, phase, search_to, aep, pep, reserve,
+            return step_compiled(self, state, desired, search, aep, pep, reserve,
                                  stroke is not None)  # fmt: skip
+        phase, search_to = self._search(state, search)  # (None, None): no search under way
         active = phase is not None
         searching = phase > 0 if active else np.zeros(state.mode.shape, bool)
         mode = self.switch_modes(state, desired, aep)

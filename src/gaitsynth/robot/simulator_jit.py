@@ -73,25 +73,29 @@ def _speed(vx, moving, n_st, cm, reserve, has_reserve, dt):  # noqa: ANN001, ANN
 @numba.njit(cache=True)
 def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     tip, mode0, contact0, body_x, disabled, blocked0, desired,  # noqa: ANN001
-    phase0, search_to, active,  # noqa: ANN001 - the search phases (zeros when not active)
+    request, search0, search_x0, active,  # noqa: ANN001 - search requests, phases, targets
     aep, pep, has_stroke, reserve, has_reserve,  # noqa: ANN001 - (B,) each
     off_x, off_y, left, origin_z, off_target,  # noqa: ANN001 - the robot's legs
     xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
     robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
-    pi, pj, others,  # noqa: ANN001
-    floats, rows, modes, flags,  # noqa: ANN001 - the outputs, filled
+    quarter, pi, pj, others,  # noqa: ANN001
+    floats, rows, modes, flags, targets,  # noqa: ANN001 - the outputs, filled
 ):
     # fmt: on
-    """One step of every robot, as ``Simulator.step`` (after its events and its search
-    requests), written into the caller's arrays: ``floats`` (2, B, n, 3) the new tip and
-    tip velocity, ``rows`` (4, B) body x, speed, Cm (>= 0) and Sm, ``modes`` (2, B, n)
-    int8 the mode and search phase, ``flags`` (2, B, n) bool contact and blocked."""
+    """One step of every robot, as ``Simulator.step`` after its events (its search
+    requests too: ``Simulator._search``, the state's phases ``search0`` and targets
+    ``search_x0`` and the requests (B, n) each, read only if ``active``: some request or
+    search under way), written into the caller's arrays: ``floats`` (2, B, n, 3) the new tip and tip
+    velocity, ``rows`` (4, B) body x, speed, Cm (>= 0) and Sm, ``modes`` (2, B, n) int8
+    the mode and search phase, ``flags`` (2, B, n) bool contact and blocked, ``targets``
+    (B, n) the searches' targets of this step (neither read nor written unless
+    ``active``). The search phases' code runs with every phase 0 when no search is
+    under way, which changes nothing (the NumPy code skips it)."""
     nb, n = mode0.shape
     tip_out, vel = floats[0], floats[1]
     bx_out, speed, cm_out, sm_out = rows[0], rows[1], rows[2], rows[3]
     mode_out, phase_out = modes[0], modes[1]
     contact, blocked = flags[0], flags[1]
-    phase_out[:] = phase0
     blocked[:] = False
     npairs = pi.size
     e_x, e_y, e_dx, e_dy = np.empty(npairs), np.empty(npairs), np.empty(npairs), np.empty(npairs)
@@ -101,8 +105,21 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     swing, searching = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     lowering, moving = np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_)
     mode, vx, z_new = np.empty(n, dtype=np.int8), np.empty(n), np.empty(n)
+    ph0 = np.empty(n, dtype=np.int8)
     for b in range(nb):
         row = b if per_robot else 0
+        # ----- the search phases (Simulator._search): a lost leg stops searching; a
+        # requested foot hanging at the bottom without contact (ahead of the PEP) starts
+        for i in range(n):
+            if not active:
+                ph0[i] = 0
+                continue
+            ph, to = (0 if disabled[b, i] else search0[b, i]), search_x0[b, i]
+            x, z = tip[b, i, 0], tip[b, i, 2]
+            hang = mode0[b, i] == DESCEND and not contact0[b, i] and z <= z_bottom + _EPS
+            if request[b, i] and hang and x > robot_pep + _EPS and ph == 0:
+                ph, to = 1, np_max(robot_pep, x - quarter)
+            ph0[i], targets[b, i] = ph, to
         # ----- the mode switches (Simulator.switch_modes)
         any_cand = False
         for i in range(n):
@@ -133,8 +150,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         # ----- the motion (Simulator.step)
         n_st = 0
         for i in range(n):
-            ph = phase0[b, i]
-            searching[i] = active and ph > 0
+            ph = ph0[i]
+            searching[i] = ph > 0
             if searching[i]:
                 mode[i] = DESCEND
             m = mode[i]
@@ -145,10 +162,9 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             vx[i] = np_clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
             z_new[i] = np_min(z + rho_z * dt, z_top) if m == RECOVER else z
             lowering[i] = m == DESCEND and not contact0[b, i]
-            if active:
-                lowering[i] = lowering[i] and (not searching[i] or ph == 3)
-                if ph == 1:
-                    z_new[i] = np_min(z + rho_z * dt, z_top)
+            lowering[i] = lowering[i] and (not searching[i] or ph == 3)
+            if ph == 1:
+                z_new[i] = np_min(z + rho_z * dt, z_top)
             if lowering[i]:
                 z_new[i] = np_max(z - rho_z * dt, z_bottom)
         sm, front, _, _ = geometry_row(
@@ -161,7 +177,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         any_blocked = False
         for i in range(n):
             x = tip[b, i, 0]
-            air = swing[i] or (searching[i] and phase0[b, i] != 2)
+            air = swing[i] or (searching[i] and ph0[i] != 2)
             if air and (vx[i] > 0 or v1 > 0):
                 wx = body_x[b] + off_x[i] + x
                 ahead = wx + (vx[i] + v1) * dt
@@ -185,13 +201,13 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             cm, v_b = cm_support, v1
         new_bx = body_x[b] + v_b * dt
         for i in range(n):
-            x, z, ph = tip[b, i, 0], tip[b, i, 2], phase0[b, i]
+            x, z, ph = tip[b, i, 0], tip[b, i, 2], ph0[i]
             if support[i] or blocked[b, i]:
                 v_eff = -v_b
             elif swing[i]:
                 v_eff = vx[i]
-            elif active and ph == 2:
-                v_eff = -np_clip((x - search_to[b, i]) / dt, 0.0, rho)
+            elif ph == 2:
+                v_eff = -np_clip((x - targets[b, i]) / dt, 0.0, rho)
             else:
                 v_eff = 0.0
             x_new = np_clip(x + v_eff * dt, robot_pep, robot_aep)
@@ -208,14 +224,14 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                     x_new = x + np_clip(tx - x, -rho * dt, rho * dt)
                 c = False
                 v_eff = (x_new - x) / dt
-            if active:  # search phases: risen -> move back -> lower; touchdown ends it
-                if ph == 1 and zn >= z_top - _EPS:
-                    ph = 2
-                if ph == 2 and x_new <= search_to[b, i] + _EPS:
-                    ph = 3
-                if touch or off or (ph == 3 and zn <= z_bottom + _EPS):
-                    ph = 0
-                phase_out[b, i] = ph
+            # search phases: risen -> move back -> lower; touchdown ends it
+            if ph == 1 and zn >= z_top - _EPS:
+                ph = 2
+            if ph == 2 and x_new <= targets[b, i] + _EPS:
+                ph = 3
+            if touch or off or (ph == 3 and zn <= z_bottom + _EPS):
+                ph = 0
+            phase_out[b, i] = ph
             tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, tip[b, i, 1], zn
             vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
             mode_out[b, i], contact[b, i] = mode[i], c
@@ -243,7 +259,7 @@ def _tables(sim: Simulator) -> tuple:
     ground_t = (c(prof[0][0]), c(prof[0][1]), c(prof[1][0]), c(prof[1][1]), per_robot)
     r, cfg, n = sim.robot, sim.config, sim.robot.n_legs
     numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
-               cfg.stability_threshold + 1e-9, cfg.elevator_reflex)  # fmt: skip
+               cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
     out = (*legs, *ground_t, *numbers, *_pairs(n), _others(n))
     sim.__dict__["_jit_tables"] = out
     return out
@@ -251,15 +267,15 @@ def _tables(sim: Simulator) -> tuple:
 
 def _constants(sim: Simulator, b: int, n: int) -> tuple[np.ndarray, ...]:
     """The kernel's inputs that are the same every step for B = b robots of n legs (it
-    reads them, never writes them), kept on the simulator: the search phases and
-    targets of a step with no search (zeros), a row of zeros (no reserve), and the
-    robot's AEP and PEP per robot (no gait stroke)."""
+    reads them, never writes them), kept on the simulator: no search requests, phases
+    or targets (zeros), a row of zeros (no reserve), and the robot's AEP and PEP per
+    robot (no gait stroke)."""
     cache = sim.__dict__.setdefault("_jit_constants", {})
     hit = cache.get((b, n))
     if hit is None:
         r = sim.robot
-        hit = (np.zeros((b, n), np.int8), np.zeros((b, n)), np.zeros(b),
-               np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
+        hit = (np.zeros((b, n), np.bool_), np.zeros((b, n), np.int8), np.zeros((b, n)),
+               np.zeros(b), np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
         cache[(b, n)] = hit
     return hit
 
@@ -268,32 +284,37 @@ def step_compiled(
     sim: Simulator,
     state: HexapodState,
     desired: np.ndarray,
-    phase: np.ndarray | None,
-    search_to: np.ndarray | None,
+    request: np.ndarray | None,
     aep: np.ndarray | float,
     pep: np.ndarray | float,
     reserve: np.ndarray | None,
     stroke: bool,
 ) -> HexapodState:
-    """``Simulator.step`` after its events and search requests, by ``step_jit``."""
+    """``Simulator.step`` after its events, by ``step_jit`` (the search requests too)."""
     b, n = state.mode.shape
-    active = phase is not None
     c = np.ascontiguousarray
-    zeros_i8, zeros_f, row, aep_row, pep_row = _constants(sim, b, n)  # never written
-    ph = c(phase, dtype=np.int8) if active else zeros_i8
-    to = c(search_to, dtype=float) if active else zeros_f
+    no_request, zeros_i8, zeros_f, row, aep_row, pep_row = _constants(sim, b, n)  # read only
+    if request is not None:  # (B, n) bool, as the NumPy code broadcasts it
+        request = np.asarray(request, dtype=bool)
+        if request.shape != (b, n):
+            request = np.broadcast_to(request, (b, n))
     if stroke:  # one AEP' and PEP' per robot, (B, 1)
         aep_row = c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float)
         pep_row = c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float)
     floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
     modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
+    active = request is not None or state.search is not None
+    targets = np.empty((b, n)) if active else zeros_f  # zeros_f: neither read nor written
     step_jit(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
-        c(np.asarray(desired), dtype=np.int64), ph, to, active,
+        c(np.asarray(desired), dtype=np.int64),
+        no_request if request is None else c(request),
+        zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
+        zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
         aep_row, pep_row, stroke,
         row if reserve is None else c(reserve, dtype=float), reserve is not None,
-        *_tables(sim), floats, rows, modes, flags,
+        *_tables(sim), floats, rows, modes, flags, targets,
     )  # fmt: skip
     ph = modes[1]
     searching = active and bool(ph.any())
@@ -313,7 +334,7 @@ def step_compiled(
         sm=rows[3],
         step=state.step + 1,
         search=ph if searching else None,
-        search_x=search_to if searching else None,
+        search_x=targets if searching else None,
         swing_end=None if not stroke else np.asarray(aep)[:, 0],
     )
     return nxt
