@@ -496,6 +496,11 @@ def test_rewards_follow_names_changed_in_place():
     assert synth.reward_name[1] == "speed-margin"
     synth.reward_name[1] = "margin"  # in place: the same array object
     np.testing.assert_array_equal(synth.rewards(state)[0], [speed[0], margin[1], speed[2]])
+    synth.reward_name[:] = ["stability", "speed-margin", "margin"]  # each its own, failures too
+    own = [make_reward(n)(state, robot) for n in synth.reward_name]
+    r, failure = synth.rewards(state)
+    np.testing.assert_array_equal(r, [own[k][0][k] for k in range(3)])
+    np.testing.assert_array_equal(failure, [own[k][1][k] for k in range(3)])
     synth.reward_name[:] = "margin"
     np.testing.assert_array_equal(synth.rewards(state)[0], margin)
     synth.reward_name[:] = "speed"

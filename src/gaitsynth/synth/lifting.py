@@ -56,8 +56,10 @@ def priority_lift(
         priority_lift_jit = stability.kernels("gaitsynth.synth.lifting_jit").priority_lift_jit
 
         b, n = wish.shape
-        need = np.broadcast_to(np.asarray(margin, dtype=float), (b,)) + _GUARD
-        aep_b = np.broadcast_to(np.asarray(aep, dtype=float).reshape(-1), (b,))
+        m, a = np.asarray(margin, dtype=float), np.asarray(aep, dtype=float).reshape(-1)
+        # scalars as rows by np.full (np.broadcast_to costs 4 us a call): the same values
+        need = np.full(b, float(m) + _GUARD) if m.ndim == 0 else np.broadcast_to(m, (b,)) + _GUARD
+        aep_b = np.full(b, float(a[0])) if a.size == 1 else np.broadcast_to(a, (b,))
         c = np.ascontiguousarray
         return priority_lift_jit(
             c(wish, dtype=np.int8), c(share, dtype=float), c(mode, dtype=np.int8),

@@ -50,27 +50,44 @@ def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
 
 
-class SpeedReward:
+_Pair = tuple[np.ndarray, np.ndarray]  #: (r (B,), failure (B,) bool)
+
+
+class _Stopping:
+    """A reward of this module: r and the failure flags from the state and the failure
+    rule's verdict ``stopped`` (``_stopped``), which ``RewardsByName`` works out once
+    for all the rewards of a batch."""
+
+    name: str
+
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        return self.given(state, robot, _stopped(state, robot))
+
+    def given(
+        self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+
+class SpeedReward(_Stopping):
     """r = v_B / rho (eq. 5.1): the tripod's speed earns 1."""
 
     name = "speed"
 
-    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        bad = _stopped(state, robot)
-        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
+        return np.where(stopped, -1.0, state.speed / robot.swing_speed), stopped
 
 
-class MarginReward:
+class MarginReward(_Stopping):
     """r = Cm / Cm_max, Cm_max = Sd (section 5.2)."""
 
     name = "margin"
 
-    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        bad = _stopped(state, robot)
-        return np.where(bad, -1.0, state.cm / robot.cm_max), bad
+    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
+        return np.where(stopped, -1.0, state.cm / robot.cm_max), stopped
 
 
-class StabilityReward:
+class StabilityReward(_Stopping):
     """r = min(Sm, kinematic margins of the support legs) / Cm_max: Cm with the stability
     margin Sm (distance to any edge of the support polygon) in place of the front margin,
     the thesis's words for Cm in 5.2 ("the minimum of stability margin and kinematic
@@ -78,15 +95,14 @@ class StabilityReward:
 
     name = "stability"
 
-    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        bad = _stopped(state, robot)
+    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
         m = sm_margin(
             state.sm, state.tip[..., 0], state.mode, state.contact, state.disabled, robot.pep
         )
-        return np.where(bad, -1.0, m / robot.cm_max), bad
+        return np.where(stopped, -1.0, m / robot.cm_max), stopped
 
 
-class SpeedMarginReward:
+class SpeedMarginReward(_Stopping):
     """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
 
     name = "speed-margin"
@@ -96,8 +112,8 @@ class SpeedMarginReward:
             raise ConfigError(f"the Cm bound must be > 0, got {bound}")
         self.bound = bound
 
-    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        bad = _stopped(state, robot) | (state.cm < self.bound)
+    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
+        bad = stopped | (state.cm < self.bound)
         return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
 
 
@@ -107,7 +123,8 @@ class RewardsByName:
     gets the same bits as in a batch of its own); the caller's ``default`` plug-in for
     ``default_name``, alone and unmasked when every robot names it. The names' groups
     are kept while the names' bits stand (compared, not tracked: the array is the
-    caller's; ``np.unique`` over strings every step cost 2 % of ``experiment all``)."""
+    caller's; ``np.unique`` over strings every step cost 2 % of ``experiment all``), and
+    the failure rule is worked out once for this module's rewards."""
 
     def __init__(self, default_name: str, cm_bound: float) -> None:
         self.default_name, self.cm_bound = default_name, cm_bound
@@ -132,12 +149,17 @@ class RewardsByName:
             return default(state, robot)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
+        stopped = None
         for name, m in groups:
             if name == self.default_name:
                 reward = default
             elif (reward := self._made.get(name)) is None:
                 reward = self._made[name] = make_reward(name, self.cm_bound)
-            rr, ff = reward(state, robot)
+            if isinstance(reward, _Stopping):
+                stopped = _stopped(state, robot) if stopped is None else stopped
+                rr, ff = reward.given(state, robot, stopped)
+            else:  # a plug-in of the caller's
+                rr, ff = reward(state, robot)
             np.copyto(r, rr, where=m)  # r[m] = rr[m] without the two temporaries
             np.copyto(failure, ff, where=m)
         return r, failure
