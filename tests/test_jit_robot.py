@@ -196,3 +196,35 @@ def test_search_requests_broadcast_as_numpy_does(monkeypatch):
         with pytest.raises(ValueError):
             sim.step(state, tripod.act(state).modes, np.ones((2, ROBOT.n_legs), bool))
     assert got[False, "row"] == got[False, "full"] == got[True, "row"] == got[True, "full"]
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_compiled_sm_margin_equals_numpy(monkeypatch, seed):
+    """``sm_margin`` compiled and NumPy's on random rows: Sm -inf (under three feet),
+    NaN and ties with the legs' margins, tips at the PEP (margin +0.0), NaN tips, rows
+    with no support leg (+inf), modes of every kind and int8 / int64 modes; the bits."""
+    from gaitsynth.robot.stability import sm_margin
+
+    rng = np.random.default_rng(seed)
+    t, n = 400, ROBOT.n_legs
+    tip = rng.uniform(ROBOT.pep, ROBOT.aep, (t, n))
+    tip[rng.random((t, n)) < 0.1] = ROBOT.pep
+    tip[rng.random((t, n)) < 0.01] = np.nan
+    mode = rng.choice(np.array([-2, -1, 0, 1, 2], np.int8), (t, n))
+    mode[:20] = 2  # no support leg
+    contact = rng.random((t, n)) < 0.8
+    disabled = rng.random((t, n)) < 0.05
+    sm = rng.uniform(-0.1, 0.4, t)
+    sm[rng.random(t) < 0.1] = -np.inf
+    sm[rng.random(t) < 0.02] = np.nan
+    sm[:5] = np.inf  # with no support leg: +inf
+    tie = rng.random(t) < 0.1
+    sm[tie] = tip[tie, 0] - ROBOT.pep  # a tie where leg 0 supports
+    got = []
+    for on in (False, True):
+        monkeypatch.setattr(stab, "USE_JIT", on)
+        for m in (mode, mode.astype(np.int64)):
+            got.append(sm_margin(sm, tip, m, contact, disabled, ROBOT.pep))
+    assert all(g.dtype == np.float64 for g in got)
+    assert len({g.tobytes() for g in got}) == 1
+    assert np.isnan(got[0]).any() and np.isinf(got[0]).any() and (got[0] == 0).any()

@@ -193,7 +193,20 @@ def sm_margin(
     """min(stability margin Sm, kinematic margins of the support legs), >= 0, m: Cm with
     Sm in place of the front margin (the thesis's words in 5.2, "the minimum of stability
     margin and kinematic margin").  Support legs: modes -2 / -1 in contact, in the gait.
-    Works on a state's (B, n) or a trace's (T, n) arrays."""
+    Works on a state's (B, n) or a trace's (T, n) arrays; compiled where numba is (the
+    same bits: ``stability_jit.sm_margin_jit``)."""
+    shape = np.shape(mode)
+    if (
+        USE_JIT
+        and len(shape) == 2
+        and np.shape(sm) == shape[:1]
+        and (np.shape(tip_x) == np.shape(contact) == np.shape(disabled) == shape)
+    ):
+        c = np.ascontiguousarray
+        return kernels("gaitsynth.robot.stability_jit").sm_margin_jit(
+            c(sm, dtype=float), c(tip_x, dtype=float), c(mode), c(contact, dtype=bool),
+            c(disabled, dtype=bool), float(pep),
+        )  # fmt: skip
     support = ((mode == -2) | (mode == -1)) & contact & ~disabled
     return np.maximum(critical_margin(sm, tip_x, support, pep), 0.0)
 

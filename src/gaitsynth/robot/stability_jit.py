@@ -171,3 +171,25 @@ def cog_in_support_jit(feet, support, tol):  # noqa: ANN001, ANN201
                         and d3 * sign >= -e3
                     )  # fmt: skip
     return out
+
+
+@numba.njit(cache=True)
+def sm_margin_jit(sm, tip_x, mode, contact, disabled, pep):  # noqa: ANN001, ANN201
+    """``stability.sm_margin`` (T,) of (T,) Sm and (T, n) legs: the support legs'
+    smallest tip x - pep (+inf where none supports), its minimum with Sm, then with 0
+    its maximum, each as NumPy's ``min``, ``minimum`` and ``maximum`` (a NaN wins; the
+    values' minimum does not depend on the order; ties keep NumPy's operand)."""
+    nt, n = mode.shape
+    out = np.empty(nt)
+    for t in range(nt):
+        km = np.inf
+        for i in range(n):
+            m = mode[t, i]
+            if (m == -2 or m == -1) and contact[t, i] and not disabled[t, i]:
+                a = tip_x[t, i] - pep
+                if km == km:  # a NaN, once met, stays
+                    km = a if (a < km or a != a) else km
+        s = sm[t]
+        cm = s if (s < km or s != s) else km  # np.minimum(sm, km): km on a tie
+        out[t] = cm if (cm > 0.0 or cm != cm) else 0.0  # np.maximum(cm, 0.0)
+    return out
