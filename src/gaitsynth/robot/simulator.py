@@ -243,14 +243,14 @@ class Simulator:
         pep: np.ndarray | float = r.pep
         if stroke is not None:
             pep, aep = stroke_window(r, check_stroke(stroke, state.body_x.shape[0], r.stroke))
-        dt = self.config.dt
-        rho, rho_z = r.swing_speed, r.vertical_speed
         state = self._apply_events(state)
         if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit), searches too
             step_compiled = stability.kernels("gaitsynth.robot.simulator_jit").step_compiled
 
             return step_compiled(self, state, desired, search, aep, pep, reserve,
                                  stroke is not None)  # fmt: skip
+        dt = self.config.dt
+        rho, rho_z = r.swing_speed, r.vertical_speed
         phase, search_to = self._search(state, search)  # (None, None): no search under way
         active = phase is not None
         searching = phase > 0 if active else np.zeros(state.mode.shape, bool)

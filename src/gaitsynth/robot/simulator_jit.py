@@ -12,9 +12,10 @@ are never NaN). The ground's height is its profile's step at the number of break
 <= x (``searchsorted`` 'right'), the support polygon's margins are ``stability_jit``'s.
 Compiled on first use and cached beside this file (numba's ``cache=True``).
 
-The kernel fills four arrays that ``step_compiled`` allocates (one per dtype, the
-state's fields their rows) rather than returning ten: numba boxes each array it
-returns at about a microsecond, a NumPy ``empty`` is half that.
+The kernel fills the arrays that ``step_compiled`` allocates (one per dtype, the
+state's fields their rows, and the searches' targets) rather than returning ten:
+numba boxes each array it returns at about a microsecond, a NumPy ``empty`` is half
+that.
 """
 
 from __future__ import annotations
@@ -110,10 +111,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         row = b if per_robot else 0
         # ----- the search phases (Simulator._search): a lost leg stops searching; a
         # requested foot hanging at the bottom without contact (ahead of the PEP) starts
-        for i in range(n):
-            if not active:
-                ph0[i] = 0
-                continue
+        ph0[:] = 0
+        for i in range(n if active else 0):
             ph, to = (0 if disabled[b, i] else search0[b, i]), search_x0[b, i]
             x, z = tip[b, i, 0], tip[b, i, 2]
             hang = mode0[b, i] == DESCEND and not contact0[b, i] and z <= z_bottom + _EPS
