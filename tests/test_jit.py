@@ -344,3 +344,37 @@ def test_sam_factors_compiled_equal_numpy(monkeypatch):
         with pytest.raises(ValueError, match="alpha"):
             sam.exploration_sigma(-alpha, r_hat)
     assert got[0] == got[1]
+
+
+@pytest.mark.parametrize(
+    "garic",
+    [
+        {},  # the thesis preset
+        {"failure_runs": "hold", "failure_patience": 0},
+        {"exploration": "constant", "failure_growth": 0.0},
+        {"gate_floor": 0.2, "alpha": 0.4},
+    ],
+)
+@pytest.mark.parametrize("batch", [1, 3])
+def test_one_call_learning_step_equals_the_kernels_and_numpy(monkeypatch, batch, garic):
+    """``learning_step`` (the whole learning step in one kernel, small batches) gives
+    the bits of the kernel-by-kernel step and of the NumPy code, and is what runs."""
+    import gaitsynth.garic.learning_step as ls
+
+    calls = []
+    real = ls.step
+    monkeypatch.setattr(ls, "step", lambda *a: calls.append(1) or real(*a))
+    runs = []
+    for on, below in ((False, 16), (True, 0), (True, 16)):
+        _jit(monkeypatch, on)
+        monkeypatch.setattr(ls, "FUSED_BELOW", below)
+        calls.clear()
+        s = synthesizer(batch, reward="margin", garic=garic)
+        res = train(s, 2, 150)
+        traces = [r.trace for rr in res for r in rr]
+        arrays = [v for t in traces for _, v in sorted({**vars(t), **t.extras}.items())]
+        state = s.garic.state_dict()  # and the signals r_hat, the value, sigma
+        runs.append(_bits(*[v for v in arrays if isinstance(v, np.ndarray)], *state.values()))
+        assert bool(calls) == (on and below > 0)
+    assert runs[0] == runs[1] == runs[2]
+    assert len(calls) == 2 * 149  # every step of a session but its first

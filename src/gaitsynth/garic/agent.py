@@ -21,6 +21,7 @@ from pydantic import BaseModel, Field
 
 from gaitsynth.errors import STRICT
 from gaitsynth.garic import asn as asn_mod
+from gaitsynth.garic import learning_step
 from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
 from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
 from gaitsynth.garic.sam import (
@@ -221,7 +222,6 @@ class Garic:
         exploration off): the AEN is not evaluated, r_hat and the value are NaN, and the
         next step is a start state (``x_eval`` is not read: None will do).
         """
-        cfg = self.config
         if not critic:
             if learn or explore:
                 raise ValueError("critic=False needs learning and exploration off")
@@ -232,6 +232,30 @@ class Garic:
                              sigma=np.zeros(self.batch), r_hat=nan, value=nan, w=sel.w)  # fmt: skip
         if x_eval is None:
             raise ValueError("x_eval (the AEN's state vector) is needed with the critic on")
+        if learn and explore and start is None and learning_step.usable(self, mu, x_eval, mu_gate):
+            fused = learning_step.step(self, mu, x_eval, reward, failure, mu_gate)
+        else:
+            fused = self._step(mu, x_eval, reward, failure, learn, explore, mu_gate, start)
+        v, y, r_hat, run_len, v_ref, sel, sigma, modified = fused
+        mask = (
+            np.ones(modified.shape, bool)
+            if counts is None
+            else np.asarray(counts(sel.output, modified), bool)
+        )
+        self._mem = _Memory(x=np.asarray(x_eval, float), y=y, v=v, recommended=sel.output,
+                            modified=modified, sigma=sigma, selection=sel, counts=mask,
+                            run_len=run_len, v_ref=v_ref)  # fmt: skip
+        return GaricStep(
+            recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
+        )
+
+    def _step(
+        self, mu: np.ndarray, x_eval: np.ndarray, reward: np.ndarray, failure: np.ndarray,
+        learn: bool, explore: bool, mu_gate: np.ndarray | None, start: np.ndarray | None,
+    ) -> learning_step.Fused:  # fmt: skip
+        """``step``'s evaluation, learning, recommendation and draws, kernel by kernel
+        (any settings; ``learning_step`` does the plain case in one call)."""
+        cfg = self.config
         v, y = self.aen.value(x_eval)
         mem = self._mem
         fail = np.asarray(failure, bool)
@@ -248,14 +272,8 @@ class Garic:
                 self._learn_aen(r_learn, mem)
                 if cfg.actor_trace > 0:
                     ones = np.ones(self.batch)
-                    inc = gradient_estimate(
-                        ones,
-                        mem.modified,
-                        mem.recommended,
-                        mem.sigma,
-                        mem.selection.grad,
-                        mem.counts,
-                    )
+                    inc = gradient_estimate(ones, mem.modified, mem.recommended, mem.sigma,
+                                            mem.selection.grad, mem.counts)  # fmt: skip
                     self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
                     dp = r_learn[:, None, None, None] * self._z_asn
                     self.asn.update(cfg.eta * dp)
@@ -280,26 +298,7 @@ class Garic:
             # exploration widens the longer a run of failures lasts (steps / growth)
             sigma = sigma * (1.0 + run_len / cfg.failure_growth)
         modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
-        mask = (
-            np.ones(modified.shape, bool)
-            if counts is None
-            else np.asarray(counts(sel.output, modified), bool)
-        )
-        self._mem = _Memory(
-            x=np.asarray(x_eval, float),
-            y=y,
-            v=v,
-            recommended=sel.output,
-            modified=modified,
-            sigma=sigma,
-            selection=sel,
-            counts=mask,
-            run_len=run_len,
-            v_ref=v_ref,
-        )
-        return GaricStep(
-            recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
-        )
+        return v, y, r_hat, run_len, v_ref, sel, sigma, modified
 
     def _pool(self) -> None:
         """Every robot's parameters to the batch mean (``GaricConfig.shared``)."""

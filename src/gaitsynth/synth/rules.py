@@ -269,6 +269,21 @@ def _label_arrays(
     return c, sl, sr, swing_label
 
 
+#: the last label tuple's arrays by identity: ``_label_arrays``' cache hashes the 13
+#: labels of a rule base at every call (7 us a step for one robot); a tuple of frozen
+#: labels is the same labels as long as it is the same object
+_LAST_LABELS: list[tuple[tuple[PositionLabel, ...], tuple[np.ndarray, ...]]] = []
+
+
+def _label_arrays_of(labels: tuple[PositionLabel, ...]) -> tuple[np.ndarray, ...]:
+    if _LAST_LABELS and _LAST_LABELS[0][0] is labels:
+        return _LAST_LABELS[0][1]
+    arrays = _label_arrays(tuple(labels))
+    if isinstance(labels, tuple):  # immutable: kept by identity (a list is not)
+        _LAST_LABELS[:] = [(labels, arrays)]
+    return arrays
+
+
 def leg_memberships_both(
     labels: tuple[PositionLabel, ...],
     tip_x: np.ndarray,
@@ -277,7 +292,7 @@ def leg_memberships_both(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
     labels' triangles."""
-    c, sl, sr, swing_label = _label_arrays(tuple(labels))
+    c, sl, sr, swing_label = _label_arrays_of(labels)
     if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
         synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
 
