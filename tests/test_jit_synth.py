@@ -108,3 +108,58 @@ def test_compiled_stopped_equals_numpy(monkeypatch, stroke):
     a, c = _both(monkeypatch, _stopped, s, ROBOT)
     assert _same(a, c)
     assert a.any() and not a.all()
+
+
+@pytest.mark.parametrize("stroke", [False, True])
+@pytest.mark.parametrize("name", ["speed", "margin", "speed-margin"])
+def test_compiled_rewards_equal_numpy(monkeypatch, stroke, name):
+    """The built-in rewards in one kernel (``synth_jit.stopping_reward``): r and the
+    failure flags of the NumPy code, NaN and Cm on the speed-margin bound included; a
+    subclass with its own ``given`` keeps its own."""
+    from dataclasses import replace
+
+    from gaitsynth.synth.rewards import SpeedReward, make_reward
+
+    rng = np.random.default_rng(12)
+    b, n = 64, ROBOT.n_legs
+    state = Simulator().reset(rng.uniform(ROBOT.pep, ROBOT.aep, (b, n)))
+    end = rng.uniform(ROBOT.aep - 0.1, ROBOT.aep, b) if stroke else np.full(b, ROBOT.aep)
+    tip = state.tip.copy()
+    tip[..., 0] = np.where(rng.random((b, n)) < 0.5, end[:, None] - rng.choice([0, 1e-3], (b, n)),
+                           tip[..., 0])  # fmt: skip
+    s = replace(state, tip=tip, tip_velocity=rng.normal(0.0, 0.1, (b, n, 3)),
+                cm=rng.choice([0.0, -0.01, 0.05, 0.049, 0.1, 0.3, np.nan], b),
+                speed=rng.choice([0.0, 0.05, 0.11, np.nan], b),
+                mode=rng.choice(np.array([-2, -1, 1, 2], np.int8), (b, n)),
+                swing_end=end if stroke else None)  # fmt: skip
+    reward = make_reward(name, 0.05)
+    (r0, f0), (r1, f1) = _both(monkeypatch, reward, s, ROBOT)
+    assert _same(r0, r1) and _same(f0, f1)
+    assert f0.any() and not f0.all() and len(np.unique(r0)) > 3
+
+    class Doubled(SpeedReward):
+        def given(self, state, robot, stopped):
+            r, f = super().given(state, robot, stopped)
+            return 2 * r, f
+
+    monkeypatch.setattr(stab, "USE_JIT", True)
+    assert _same(Doubled()(s, ROBOT)[0], 2 * make_reward("speed")(s, ROBOT)[0])
+
+
+def test_compiled_counts_equal_numpy(monkeypatch):
+    """The joint lift's applied modes and the outputs whose perturbation changed a mode
+    (``GaitSynthesizer.act``'s counts) from one kernel, as from two ``modes_from_share``."""
+    from gaitsynth.synth.synth_jit import counted_of
+
+    rng = np.random.default_rng(4)
+    b, n = 30, ROBOT.n_legs
+    mode = rng.choice(MODES, (b, n))
+    rec, mod = rng.normal(0, 0.2, (b, n)), rng.normal(0, 0.2, (b, n))
+    t21, t_21 = rng.choice([0.1, 0.2], b), -rng.choice([0.1, 0.2], b)
+    disabled = rng.random((b, n)) < 0.2
+    monkeypatch.setattr(stab, "USE_JIT", False)
+    applied = modes_from_share(mode, mod, t21[:, None], t_21[:, None])
+    mask = (modes_from_share(mode, rec, t21[:, None], t_21[:, None]) != applied) & ~disabled
+    got_applied, got_mask = counted_of(mode, rec.T.copy().T, mod, t21, t_21, disabled)
+    assert _same(got_applied, applied) and _same(got_mask, mask)
+    assert mask.any() and not mask.all()

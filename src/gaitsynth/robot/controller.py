@@ -8,6 +8,7 @@ produced it.  The simulator's physical checks then have the last word.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -31,6 +32,15 @@ class Action:
     search: np.ndarray | None = None
     travel_reserve: np.ndarray | None = None
     stroke: np.ndarray | None = None
+
+
+@functools.lru_cache(maxsize=8)
+def every_leg(shape: tuple[int, int]) -> np.ndarray:
+    """(B, n) True: every leg's request (``Action.search``), read only and shared by the
+    steps that make it (the simulator only reads it)."""
+    out = np.ones(shape, bool)
+    out.flags.writeable = False
+    return out
 
 
 @runtime_checkable

@@ -61,6 +61,18 @@ class _Stopping:
     name: str
 
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
+        kind = _KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
+        if stability.USE_JIT and kind >= 0:  # the same bits, one kernel
+            synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
+
+            c = np.ascontiguousarray
+            end = np.zeros(0) if state.swing_end is None else c(state.swing_end, dtype=float)
+            scale = robot.cm_max if kind == 1 else robot.swing_speed
+            return synth_jit.stopping_reward(
+                kind, c(state.mode), c(state.tip_velocity, dtype=float),
+                c(state.tip, dtype=float), end, robot.aep, c(state.cm, dtype=float),
+                c(state.speed, dtype=float), scale, getattr(self, "bound", 0.0),
+            )  # fmt: skip
         return self.given(state, robot, _stopped(state, robot))
 
     def given(
@@ -115,6 +127,10 @@ class SpeedMarginReward(_Stopping):
     def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
         bad = stopped | (state.cm < self.bound)
         return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
+
+
+#: the rewards ``synth_jit.stopping_reward`` computes, by its kind
+_KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2}
 
 
 class RewardsByName:

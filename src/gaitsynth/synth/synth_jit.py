@@ -125,3 +125,51 @@ def stopped(mode, vz, tip_x, end, cm, speed):  # noqa: ANN001, ANN201
                 waiting = True
         out[b] = (cm[b] <= 0 or speed[b] <= 0) and not waiting
     return out
+
+
+@numba.njit(cache=True)
+def counted(mode, rec, mod, t21, t_21, disabled):  # noqa: ANN001, ANN201
+    """The joint lift's modes of the applied task shares ``mod`` (B, n) and where those
+    of the recommended ``rec`` differ from them on the legs in the gait (the outputs
+    whose perturbation mattered, ``GaitSynthesizer.act``'s counts): two
+    ``modes_from_share`` and their comparison, thresholds (B,) each."""
+    applied = modes_from_share(mode, mod, t21, t_21)
+    wished = modes_from_share(mode, rec, t21, t_21)
+    mask = np.empty(mode.shape, dtype=np.bool_)
+    for b in range(mode.shape[0]):
+        for i in range(mode.shape[1]):
+            mask[b, i] = wished[b, i] != applied[b, i] and not disabled[b, i]
+    return applied, mask
+
+
+@numba.njit(cache=True)
+def stopping_reward(kind, mode, vel, tip, end, aep, cm, speed, scale, bound):  # noqa: ANN001, ANN201
+    """A built-in reward's r and failure flags (B,) each (``synth.rewards``), the failure
+    rule as ``stopped`` has it (``end`` (B,) each robot's AEP, or (0,) for ``aep``
+    itself): kind 0 speed (v_B / scale), 1 margin (Cm / scale), 2 speed-margin (v_B /
+    scale, a failure also where Cm < ``bound``); r = -1 at a failure."""
+    nb, n = mode.shape
+    r = np.empty(nb)
+    failure = np.empty(nb, dtype=np.bool_)
+    for b in range(nb):
+        e = end[b] if end.size else aep
+        waiting = False
+        for i in range(n):
+            if mode[b, i] == 1 and vel[b, i, 2] < 0 and tip[b, i, 0] >= e - 1e-12:
+                waiting = True
+        bad = (cm[b] <= 0 or speed[b] <= 0) and not waiting
+        if kind == 2:
+            bad = bad or cm[b] < bound
+        failure[b] = bad
+        r[b] = -1.0 if bad else (cm[b] / scale if kind == 1 else speed[b] / scale)
+    return r, failure
+
+
+def counted_of(
+    mode: np.ndarray, rec: np.ndarray, mod: np.ndarray, t21: np.ndarray, t_21: np.ndarray,
+    disabled: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``counted`` of a state's modes and lost legs, thresholds (B,) each."""
+    c = np.ascontiguousarray
+    return counted(c(mode), c(rec, dtype=float), c(mod, dtype=float), c(t21, dtype=float),
+                   c(t_21, dtype=float), c(disabled, dtype=bool))  # fmt: skip

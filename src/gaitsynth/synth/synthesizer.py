@@ -20,7 +20,7 @@ from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.controller import Action
+from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
@@ -325,7 +325,8 @@ class GaitSynthesizer:
 
     def _short(self) -> bool:
         """Whether some robot steps on a gait stroke shorter than Sd."""
-        return bool(np.any(self.stroke != self.robot.stroke))
+        s, sd = self.stroke, self.robot.stroke
+        return any(x != sd for x in s.tolist()) if s.size < 32 else bool(np.any(s != sd))
 
     def stroke_x(self, tip_x: np.ndarray) -> np.ndarray:
         """Tip x (B, n) as the rule base reads it: each robot's gait stroke [PEP', AEP']
@@ -361,6 +362,12 @@ class GaitSynthesizer:
         applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
+            if cfg.lift == "joint" and stability.USE_JIT:  # the same modes, one kernel
+                applied["shares"] = mod
+                applied["modes"], mask = stability.kernels("gaitsynth.synth.synth_jit").counted_of(
+                    state.mode, rec, mod, self.swing_threshold, self.stance_threshold,
+                    state.disabled)  # fmt: skip
+                return mask
             applied["shares"], applied["modes"] = mod, self.modes(state, mod, aep)
             return (self.modes(state, rec, aep) != applied["modes"]) & ~state.disabled
 
@@ -373,8 +380,8 @@ class GaitSynthesizer:
         reuse = applied.get("shares") is step.modified
         modes = applied["modes"] if reuse else self.modes(state, step.modified, aep)
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
-        search = np.ones(modes.shape, bool) if cfg.search_holes else None
-        reserve = self.travel_reserve if self.travel_reserve.any() else None
+        search = every_leg(modes.shape) if cfg.search_holes else None
+        reserve = self.travel_reserve if _any(self.travel_reserve) else None
         return Action(
             modes=modes,
             task_share=step.modified,
@@ -383,3 +390,8 @@ class GaitSynthesizer:
             travel_reserve=reserve,
             stroke=self.stroke if short else None,
         )
+
+
+def _any(a: np.ndarray) -> bool:
+    """``a.any()``, for a few robots without NumPy's reduction (2 us a step at B = 1)."""
+    return any(a.tolist()) if a.size < 32 else bool(a.any())
