@@ -23,11 +23,12 @@ from gaitsynth.garic.asn import SelectionOutput
 from gaitsynth.garic.sam import R_HAT_CLIP
 
 if TYPE_CHECKING:
-    from gaitsynth.garic.agent import Garic
+    from gaitsynth.garic.agent import Garic, GaricConfig
 
 #: the one-call step below this batch (larger ones: the kernels that keep the robot axis
-#: innermost, faster there; benchmarks/bench_cycle.py)
-FUSED_BELOW = 16
+#: innermost; measured learning robot-steps/s, one call against kernel by kernel: B = 4
+#: 21k / 13k, 16 48k / 39k, 32 58k / 57k, 64 69k / 81k)
+FUSED_BELOW = 32
 
 Fused = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, SelectionOutput,
               np.ndarray, np.ndarray]  # fmt: skip
@@ -73,8 +74,7 @@ def step(
             raise ValueError(f"memberships for {asn.rules.n_inputs} inputs expected, got {got}")
     c = np.ascontiguousarray
     t = np.tanh(step_jit.half_hidden(aen.a, x_eval))  # aen.sigmoid's tanh
-    scal = np.array([cfg.gamma, cfg.failure_patience, cfg.beta, cfg.beta_h, cfg.eta, 1e-3, asn.k,
-                     asn.gate_floor, asn.fallback, cfg.failure_growth, R_HAT_CLIP])  # fmt: skip
+    scal = _scalars(cfg, asn.k, asn.gate_floor, asn.fallback)
     v_ref, r_hat, run, a2, b2, c2, p2, half_h, w, out, grad, sigma, modified, negative = (
         step_jit.learn_and_select(
             c(reward, dtype=float), c(failure, dtype=bool), x_eval, t,
@@ -92,5 +92,23 @@ def step(
     aen.a, aen.b, aen.c = a2, b2, c2
     asn.params = p2
     y2, v2 = step_jit.value_from_tanh(b2, x_eval, c2, np.tanh(half_h))
-    sel = SelectionOutput(w=w.T, output=out.T, grad=lambda: grad)
+    sel = SelectionOutput(w=w.T, output=out, grad=lambda: grad)
     return v2, y2, r_hat, run, v_ref, sel, sigma, modified
+
+
+#: the last settings' ``scal`` by the settings' identity (hashing them costs as much as
+#: making the array): [(cfg, (k, gate floor, fallback), scal)]
+_LAST_SCAL: list[tuple[GaricConfig, tuple[float, float, float], np.ndarray]] = []
+
+
+def _scalars(cfg: GaricConfig, k: float, gate_floor: float, fallback: float) -> np.ndarray:
+    """``step_jit.learn_and_select``'s ``scal`` of settings ``cfg`` (frozen) and the ASN's
+    k, gate floor and fallback (read only, kept while they stand)."""
+    asn_part = (k, gate_floor, fallback)
+    if _LAST_SCAL and _LAST_SCAL[0][0] is cfg and _LAST_SCAL[0][1] == asn_part:
+        return _LAST_SCAL[0][2]
+    out = np.array([cfg.gamma, cfg.failure_patience, cfg.beta, cfg.beta_h, cfg.eta, 1e-3, k,
+                    gate_floor, fallback, cfg.failure_growth, R_HAT_CLIP])  # fmt: skip
+    out.flags.writeable = False
+    _LAST_SCAL[:] = [(cfg, asn_part, out)]
+    return out

@@ -129,7 +129,7 @@ def learn_and_select(  # noqa: ANN201, PLR0913
     ``scal``: gamma, failure patience, beta, beta_h, eta, the least spread, the
     softmin's k, the gate's floor, the ASN's fallback, failure growth, the clip of
     r_hat. Returns v_ref, r_hat, the run lengths, the new A, B, C and consequent
-    parameters, the halved hidden sums, w (R, B), F (n_out, B), dF/dp, sigma, F' and
+    parameters, the halved hidden sums, w (R, B), F (B, n_out), dF/dp, sigma, F' and
     whether some alpha is < 0."""
     gamma, patience, beta, beta_h = scal[0], scal[1], scal[2], scal[3]
     eta, min_spread = scal[4], scal[5]
@@ -161,7 +161,9 @@ def learn_and_select(  # noqa: ANN201, PLR0913
     draws = np.empty((nb, n_out))
     sam_jit.standard_normals(gens, draws)
     modified = np.empty((nb, n_out))
+    rec = np.empty((nb, n_out))  # F robot first, C order (what the caller reads)
     for i in range(nb):
         for o in range(n_out):
+            rec[i, o] = out[o, i]
             modified[i, o] = out[o, i] + sigma[i] * draws[i, o]
-    return v_ref, r_hat, run, a2, b2, c2, p2, h2, w, out, grad, sigma, modified, negative
+    return v_ref, r_hat, run, a2, b2, c2, p2, h2, w, rec, grad, sigma, modified, negative

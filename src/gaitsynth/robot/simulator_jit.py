@@ -316,7 +316,7 @@ def step_compiled(
         *_tables(sim), floats, rows, modes, flags, targets,
     )  # fmt: skip
     ph = modes[1]
-    searching = active and bool(ph.any())
+    searching = active and (any(ph.ravel().tolist()) if ph.size < 64 else bool(ph.any()))
     # a HexapodState made as its __init__ makes it, every field set, without the frozen
     # dataclass's __setattr__ per field (4 us of a 30 us step at B = 1)
     nxt = object.__new__(HexapodState)
