@@ -378,3 +378,39 @@ def test_one_call_learning_step_equals_the_kernels_and_numpy(monkeypatch, batch,
         assert bool(calls) == (on and below > 0)
     assert runs[0] == runs[1] == runs[2]
     assert len(calls) == 2 * 149  # every step of a session but its first
+
+
+@pytest.mark.parametrize("batch", [1, 2, 5])
+@pytest.mark.parametrize("gate_floor", [0.0, 0.2])
+def test_one_call_pass_equals_the_asn_kernels(batch, gate_floor):
+    """``step_jit``'s ASN pass and dF/dp (direct indexing, robot-first arrays) give the
+    bits of ``asn_jit.forward_gated`` and ``grad_gated``: memberships of 0 and -0.0,
+    rules whose every membership is positive, a robot whose gated weights vanish."""
+    from gaitsynth.garic import asn_jit, step_jit
+
+    rules = synthesizer(1).garic.asn.rules
+    rng = np.random.default_rng(10 + batch)
+    a = ActionSelectionNetwork(rules, batch, fallback=0.3, gate_floor=gate_floor)
+    a.params = rng.normal(0.0, 1.0, a.params.shape)
+    labels = 1 + int(np.max(rules.antecedents))
+    mu = rng.random((batch, rules.n_inputs, labels))
+    mu[mu < 0.4] = 0.0
+    mu[(mu == 0.0) & (rng.random(mu.shape) < 0.3)] = -0.0
+    gate = rng.random(mu.shape)
+    gate[gate < 0.5] = 0.0
+    gate[(gate == 0.0) & (rng.random(mu.shape) < 0.5)] = -0.0  # gated weights of -0.0
+    if batch > 1:
+        gate[0] = 0.0  # robot 0: no gated weight (with a floor of 0), the fallback
+    statics = (a._ant_c, a._gate, a.k, a.gate_floor)
+    t = np.ascontiguousarray
+    old = asn_jit.forward_gated(t(mu.transpose(1, 2, 0)), t(gate.transpose(1, 2, 0)), *statics,
+                                a._params_t(), a._cons_c, a.fallback, True)  # fmt: skip
+    new = step_jit.forward_direct(mu, gate, *statics, a.params, a._cons_c, a.fallback)
+    assert _bits(*old) == _bits(*new)
+    grads = [f(*x[2:], a._label_rules) for f, x in ((asn_jit.grad_gated, old),
+                                                      (step_jit.grad_direct, new))]  # fmt: skip
+    assert _bits(grads[0]) == _bits(grads[1])
+    ok = old[5]  # (n_out, B): where the gated weights' sum is positive
+    assert ok[:, -1].any()
+    if batch > 1 and gate_floor == 0.0:
+        assert not ok[:, 0].any()  # robot 0's outputs: the fallback

@@ -83,6 +83,36 @@ def forward_direct(mu, mu_gate, ant, gate, k, gate_floor, params, cons, fallback
 
 
 @numba.njit(cache=True)
+def grad_direct(weight, one_minus, safe, ok, label_rules):  # noqa: ANN001, ANN201
+    """``asn_jit.grad_gated`` (dF/dp (B, n_out, L, 3)) indexing its arrays directly: per
+    output and label, the gated weights w of its rules and w 0.5 (1 - w) added in rule
+    order (padded with R, + 0.0), over the safe sum; the same operations in its order."""
+    n_rules, n_out, nb = weight.shape
+    n_lab, width = label_rules.shape[1], label_rules.shape[2]
+    out = np.empty((nb, n_out, n_lab, 3))
+    for o in range(n_out):
+        for lab in range(n_lab):
+            for b in range(nb):
+                gc, gs = 0.0, 0.0
+                for j in range(width):
+                    r = label_rules[o, lab, j]
+                    x, y = 0.0, 0.0
+                    if r < n_rules:
+                        x = weight[r, o, b]
+                        y = x * (0.5 * one_minus[r, b])
+                    if j == 0:
+                        gc, gs = x, y
+                    else:
+                        gc, gs = gc + x, gs + y
+                if ok[o, b]:
+                    c, h = gc / safe[o, b], gs / safe[o, b]
+                    out[b, o, lab, 0], out[b, o, lab, 1], out[b, o, lab, 2] = c, -h, h
+                else:
+                    out[b, o, lab, 0] = out[b, o, lab, 1] = out[b, o, lab, 2] = 0.0
+    return out
+
+
+@numba.njit(cache=True)
 def half_hidden(a, x):  # noqa: ANN001, ANN201
     """0.5 sum_i a_ji x_i (B, h): ``aen.sigmoid``'s argument of tanh for eq. 2.1's sums
     (``aen_jit.hidden_sums``), its 0.5 x taken here."""
@@ -149,7 +179,7 @@ def learn_and_select(  # noqa: ANN201, PLR0913
     w, out, weight, one_minus, safe, ok = forward_direct(
         mu, mu_gate, ant, gate, k, gate_floor, p2, cons, fallback
     )
-    grad = asn_jit.grad_gated(weight, one_minus, safe, ok, label_rules)
+    grad = grad_direct(weight, one_minus, safe, ok, label_rules)
     if constant:
         sigma, negative = alpha.copy(), False
     else:
