@@ -163,3 +163,39 @@ def test_compiled_counts_equal_numpy(monkeypatch):
     got_applied, got_mask = counted_of(mode, rec.T.copy().T, mod, t21, t_21, disabled)
     assert _same(got_applied, applied) and _same(got_mask, mask)
     assert mask.any() and not mask.all()
+
+
+def test_memberships_and_inputs_in_one_kernel_equal_numpy(monkeypatch):
+    """``synth_jit.observed``: the label memberships (phase gated and not) and the GEM's
+    inputs of a walked state, lost legs too, as ``leg_memberships_both`` and
+    ``evaluation_inputs`` give them on NumPy."""
+    from dataclasses import replace
+
+    from gaitsynth.synth.rules import label_arrays
+    from gaitsynth.synth.synth_jit import observed
+
+    rng = np.random.default_rng(6)
+    sim = Simulator()
+    state = sim.reset(rng.uniform(ROBOT.pep, ROBOT.aep, (5, ROBOT.n_legs)))
+    for _ in range(25):
+        state = sim.step(state, rng.choice(np.array([-2, -1, 1, 2]), (5, ROBOT.n_legs)))
+    state = replace(state, disabled=rng.random((5, ROBOT.n_legs)) < 0.2)
+    labels = position_labels(ROBOT)
+    x = state.tip[..., 0]
+    monkeypatch.setattr(stab, "USE_JIT", False)
+    want = (*leg_memberships_both(labels, x, state.mode, state.disabled),
+            evaluation_inputs(state, ROBOT))  # fmt: skip
+    got = observed(label_arrays(labels), x, state, ROBOT)
+    assert all(_same(a, b) for a, b in zip(want, got, strict=True))
+    assert (want[0] != want[1]).any()  # the phase gate mattered
+
+
+def test_action_made_is_the_dataclass_and_needs_every_field():
+    from gaitsynth.robot.controller import Action
+
+    m = np.zeros((1, 6), np.int8)
+    fields = dict(modes=m, task_share=None, extras={"r": np.ones(1)}, search=None,
+                  travel_reserve=None, stroke=None)  # fmt: skip
+    assert Action.made(**fields) == Action(**fields)
+    with pytest.raises(TypeError, match="every field"):
+        Action.made(modes=m)

@@ -275,7 +275,8 @@ def _label_arrays(
 _LAST_LABELS: list[tuple[tuple[PositionLabel, ...], tuple[np.ndarray, ...]]] = []
 
 
-def _label_arrays_of(labels: tuple[PositionLabel, ...]) -> tuple[np.ndarray, ...]:
+def label_arrays(labels: tuple[PositionLabel, ...]) -> tuple[np.ndarray, ...]:
+    """The labels' centres, spreads and swing flags (L,) each (read only), checked."""
     if _LAST_LABELS and _LAST_LABELS[0][0] is labels:
         return _LAST_LABELS[0][1]
     arrays = _label_arrays(tuple(labels))
@@ -292,7 +293,7 @@ def leg_memberships_both(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
     labels' triangles."""
-    c, sl, sr, swing_label = _label_arrays_of(labels)
+    c, sl, sr, swing_label = label_arrays(labels)
     if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
         synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
 

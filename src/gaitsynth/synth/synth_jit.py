@@ -9,11 +9,16 @@ lays its results out (C order). Compiled on first use and cached beside this fil
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numba
 import numpy as np
 
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.stability_jit import np_clip
+
+if TYPE_CHECKING:
+    from gaitsynth.robot.simulator import HexapodState
 
 
 @numba.njit(cache=True)
@@ -173,3 +178,24 @@ def counted_of(
     c = np.ascontiguousarray
     return counted(c(mode), c(rec, dtype=float), c(mod, dtype=float), c(t21, dtype=float),
                    c(t_21, dtype=float), c(disabled, dtype=bool))  # fmt: skip
+
+
+@numba.njit(cache=True)
+def memberships_and_inputs(tip_x, mode, disabled, c, sl, sr, swing_label, tip, vel, aep,  # noqa: ANN001, ANN201
+                           z_top, swing_speed, vertical_speed):  # fmt: skip
+    """``memberships_both`` and ``evaluation_inputs`` in one call."""
+    gated, free = memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label)
+    return gated, free, evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed, vertical_speed)
+
+
+def observed(
+    labels: tuple[np.ndarray, ...], tip_x: np.ndarray, state: HexapodState, robot: RobotConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The label memberships of tip x (B, n), phase gated and not (the label arrays
+    ``rules.label_arrays``), and the GEM's inputs of ``state``, by one kernel."""
+    c, r = np.ascontiguousarray, robot
+    return memberships_and_inputs(
+        c(tip_x, dtype=float), c(state.mode), c(state.disabled, dtype=bool), *labels,
+        c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), r.aep, r.z_top,
+        r.swing_speed, r.vertical_speed,
+    )  # fmt: skip

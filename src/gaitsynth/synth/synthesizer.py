@@ -30,6 +30,7 @@ from gaitsynth.synth.rules import (
     GaitRuleBase,
     build_rule_base,
     check_tripod_strokes,
+    label_arrays,
     leg_memberships_both,
 )
 
@@ -356,8 +357,12 @@ class GaitSynthesizer:
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
-        mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
-        x_eval = evaluation_inputs(state, robot) if self.critic else None
+        if self.critic and stability.USE_JIT:  # both in one kernel, the same bits
+            mu, mu_pos, x_eval = stability.kernels("gaitsynth.synth.synth_jit").observed(
+                label_arrays(self.rule_base.labels), x, state, robot)  # fmt: skip
+        else:
+            mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
+            x_eval = evaluation_inputs(state, robot) if self.critic else None
 
         applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
 
@@ -382,14 +387,9 @@ class GaitSynthesizer:
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = every_leg(modes.shape) if cfg.search_holes else None
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
-        return Action(
-            modes=modes,
-            task_share=step.modified,
-            extras=dict(self.last),
-            search=search,
-            travel_reserve=reserve,
-            stroke=self.stroke if short else None,
-        )
+        return Action.made(modes=modes, task_share=step.modified, extras=dict(self.last),
+                           search=search, travel_reserve=reserve,
+                           stroke=self.stroke if short else None)  # fmt: skip
 
 
 def _any(a: np.ndarray) -> bool:
