@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gaitsynth.garic import asn as asn_mod
-from gaitsynth.garic.aen import _compiled_sums, _contiguous
+from gaitsynth.garic.aen import _compiled_sums, _contiguous, _sums_agree
 from gaitsynth.garic.asn import SelectionOutput
 from gaitsynth.garic.sam import R_HAT_CLIP
 
@@ -37,11 +37,17 @@ Fused = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, Select
 def usable(g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | None) -> bool:
     """Whether :func:`step` covers this step of ``g`` (learning and exploration on, no
     start state: the caller's part)."""
-    cfg, asn, mem = g.config, g.asn, g._mem
+    cfg, asn, aen = g.config, g.asn, g.aen
+    if not (asn_mod.USE_JIT and g._mem is not None and len(mu) < FUSED_BELOW):
+        return False
+    a = aen.a
+    made = bool(_MADE) and _MADE[0] is a and _MADE[1] is aen.b and _MADE[2] is aen.c
+    if made and _MADE[3] is asn.params:  # the last step's arrays: only x_eval is new
+        sums = _contiguous(x_eval) and x_eval.shape == a.shape[::2] and _sums_agree(*a.shape[1:])
+    else:
+        sums = _compiled_sums(a, x_eval) and _contiguous(aen.b, aen.c, asn.params)
     return (
-        asn_mod.USE_JIT
-        and mem is not None
-        and len(mu) < FUSED_BELOW
+        sums
         and cfg.actor_trace == 0
         and cfg.critic_trace == 0
         and cfg.critic_step == "plain"
@@ -50,10 +56,13 @@ def usable(g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | N
         and asn._gate_all
         and isinstance(mu, np.ndarray)
         and (mu_gate is None or isinstance(mu_gate, np.ndarray))
-        and _compiled_sums(g.aen.a, x_eval)
-        and _contiguous(g.aen.b, g.aen.c, asn.params)
         and g._gens._compiled() is not None
     )
+
+
+#: the critic's weights and the parameters the last :func:`step` made (C-contiguous
+#: float arrays: ``usable`` need not look at them again while they are in place)
+_MADE: list[np.ndarray] = []
 
 
 def step(
@@ -91,6 +100,7 @@ def step(
         raise ValueError(f"alpha must be >= 0, got {g.alpha}")
     aen.a, aen.b, aen.c = a2, b2, c2
     asn.params = p2
+    _MADE[:] = [a2, b2, c2, p2]
     y2, v2 = step_jit.value_from_tanh(b2, x_eval, c2, np.tanh(half_h))
     sel = SelectionOutput(w=w.T, output=out, grad=lambda: grad)
     return v2, y2, r_hat, run, v_ref, sel, sigma, modified
