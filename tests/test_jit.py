@@ -414,3 +414,25 @@ def test_one_call_pass_equals_the_asn_kernels(batch, gate_floor):
     assert ok[:, -1].any()
     if batch > 1 and gate_floor == 0.0:
         assert not ok[:, 0].any()  # robot 0's outputs: the fallback
+
+
+def test_one_call_learning_step_with_settings_per_robot(monkeypatch):
+    """Five robots of one batch with their own rewards, exploration scales (0 among them),
+    thresholds, gait strokes and travel reserves learn the same bits with the one-call
+    step as on NumPy."""
+    runs = []
+    for on in (False, True):
+        _jit(monkeypatch, on)
+        s = synthesizer(5)
+        s.reward_name = np.array(["speed", "margin", "speed-margin", "stability", "speed"],
+                                 dtype=s.reward_name.dtype)  # fmt: skip
+        s.alpha = np.array([0.05, 0.15, 0.4, 0.0, 1.0])
+        s.swing_threshold = np.array([0.1, 0.2, 0.0, 0.1, 0.3])
+        s.stroke = np.array([0.4, 0.3, 0.2, 0.4, 0.35])
+        s.travel_reserve = np.array([0.0, 0.02, 0.0, 0.05, 0.0])
+        res = train(s, 2, 150)
+        traces = [r.trace for rr in res for r in rr]
+        arrays = [v for t in traces for _, v in sorted({**vars(t), **t.extras}.items())]
+        arrays = [v for v in arrays if isinstance(v, np.ndarray)]
+        runs.append(_bits(*arrays, *s.garic.state_dict().values()))
+    assert runs[0] == runs[1]
