@@ -199,3 +199,47 @@ def test_action_made_is_the_dataclass_and_needs_every_field():
     assert Action.made(**fields) == Action(**fields)
     with pytest.raises(TypeError, match="every field"):
         Action.made(modes=m)
+
+
+@pytest.mark.parametrize("stroke", [False, True])
+def test_mixed_rewards_in_one_kernel_equal_numpy(monkeypatch, stroke):
+    """A batch whose robots learn from all four built-in rewards (``RewardsByName``):
+    one kernel gives each robot the bits of its own reward, the stability margin
+    included; a caller's plug-in among them, or a speed-margin default of another
+    bound, keeps the rewards group by group."""
+    from dataclasses import replace
+
+    from gaitsynth.synth.rewards import RewardsByName, SpeedMarginReward, SpeedReward
+
+    rng = np.random.default_rng(21)
+    b, n = 40, ROBOT.n_legs
+    sim = Simulator()
+    state = sim.reset(rng.uniform(ROBOT.pep, ROBOT.aep, (b, n)))
+    for _ in range(20):
+        state = sim.step(state, rng.choice(np.array([-2, -1, 1, 2]), (b, n)))
+    end = rng.uniform(ROBOT.aep - 0.1, ROBOT.aep, b) if stroke else None
+    state = replace(state, cm=rng.choice([0.0, 0.05, 0.049, 0.2, np.nan], b),
+                    speed=rng.choice([0.0, 0.05, 0.11], b), swing_end=end)  # fmt: skip
+    names = np.array(["speed", "margin", "speed-margin", "stability"] * (b // 4), dtype="<U12")
+
+    class Doubled(SpeedReward):
+        def given(self, state, robot, stopped):
+            r, f = super().given(state, robot, stopped)
+            return 2 * r, f
+
+    import gaitsynth.synth.rewards as rewards
+
+    calls = []
+    real = rewards._mixed
+    monkeypatch.setattr(rewards, "_mixed", lambda *a: calls.append(1) or real(*a))
+    for default, kernel in ((SpeedReward(), True), (Doubled(), False),
+                            (SpeedMarginReward(0.049), False)):  # fmt: skip
+        got = []
+        for on in (False, True):
+            monkeypatch.setattr(stab, "USE_JIT", on)
+            calls.clear()
+            r, f = RewardsByName("speed", 0.05)(names, state, ROBOT, default)
+            got.append((r, f))
+        assert bool(calls) == kernel
+        assert _same(got[0][0], got[1][0]) and _same(got[0][1], got[1][1])
+        assert got[0][1].any() and not got[0][1].all()

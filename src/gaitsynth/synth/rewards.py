@@ -146,6 +146,7 @@ class RewardsByName:
         self.default_name, self.cm_bound = default_name, cm_bound
         self._made: dict[str, Reward] = {}
         self._kept: tuple[tuple, list[tuple[str, np.ndarray]]] | None = None
+        self._kinds_kept: tuple[list, Reward, np.ndarray | None] | None = None
 
     def groups(self, names: np.ndarray) -> list[tuple[str, np.ndarray]]:
         """The rewards ``names`` holds, sorted, each with its robots (B,) bool."""
@@ -157,12 +158,34 @@ class RewardsByName:
             self._kept = (key, groups)
         return self._kept[1]
 
+    def _kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
+        """Each robot's ``synth_jit.mixed_rewards`` kind (B,) int8 (kept with the groups),
+        or None where a group's reward is not one of this module's exactly (a plug-in, a
+        subclass) or a speed-margin reward's bound is not ``cm_bound``."""
+        hit = self._kinds_kept
+        if hit is not None and hit[0] is groups and hit[1] is default:
+            return hit[2]
+        kinds: np.ndarray | None = np.zeros(groups[0][1].shape, dtype=np.int8)
+        for name, m in groups:
+            reward = default if name == self.default_name else self._made.get(name)
+            if reward is None:
+                reward = self._made[name] = make_reward(name, self.cm_bound)
+            kind = {**_KINDS, StabilityReward: 3}.get(type(reward), -1)
+            if kind < 0 or (kind == 2 and reward.bound != self.cm_bound):  # type: ignore[attr-defined]
+                kinds = None
+                break
+            kinds[m] = kind  # type: ignore[index]
+        self._kinds_kept = (groups, default, kinds)
+        return kinds
+
     def __call__(
         self, names: np.ndarray, state: HexapodState, robot: RobotConfig, default: Reward
     ) -> tuple[np.ndarray, np.ndarray]:
         groups = self.groups(names)
         if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
             return default(state, robot)
+        if stability.USE_JIT and (kinds := self._kinds(groups, default)) is not None:
+            return _mixed(kinds, state, robot, self.cm_bound)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
         stopped = None
@@ -179,6 +202,25 @@ class RewardsByName:
             np.copyto(r, rr, where=m)  # r[m] = rr[m] without the two temporaries
             np.copyto(failure, ff, where=m)
         return r, failure
+
+
+def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: float) -> _Pair:
+    """The built-in rewards of robots of several kinds (``RewardsByName._kinds``) in one
+    kernel (``synth_jit.mixed_rewards``), the stability reward's margin only if some
+    robot learns from it: each robot's the bits of its own reward."""
+    synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
+
+    c = np.ascontiguousarray
+    end = np.zeros(0) if state.swing_end is None else c(state.swing_end, dtype=float)
+    margin = np.zeros(0)
+    if (kinds == 3).any():
+        margin = c(sm_margin(state.sm, state.tip[..., 0], state.mode, state.contact,
+                             state.disabled, robot.pep), dtype=float)  # fmt: skip
+    return synth_jit.mixed_rewards(
+        kinds, c(state.mode), c(state.tip_velocity, dtype=float), c(state.tip, dtype=float),
+        end, robot.aep, c(state.cm, dtype=float), c(state.speed, dtype=float), margin,
+        robot.swing_speed, robot.cm_max, bound,
+    )  # fmt: skip
 
 
 def make_reward(name: str, cm_bound: float = 0.05) -> Reward:

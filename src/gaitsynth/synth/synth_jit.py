@@ -199,3 +199,34 @@ def observed(
         c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), r.aep, r.z_top,
         r.swing_speed, r.vertical_speed,
     )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, margin, v_scale, cm_max, bound):  # noqa: ANN001, ANN201
+    """Each robot's built-in reward by its kind (B,): 0 speed, 1 margin, 2 speed-margin
+    (as ``stopping_reward``), 3 stability (min(Sm, kinematic margins) ``margin`` (B,) /
+    ``cm_max``); ``v_scale`` the speed's. r and the failure flags (B,) each, every
+    robot's the bits of its reward over the batch."""
+    nb, n = mode.shape
+    r = np.empty(nb)
+    failure = np.empty(nb, dtype=np.bool_)
+    for b in range(nb):
+        e = end[b] if end.size else aep
+        waiting = False
+        for i in range(n):
+            if mode[b, i] == 1 and vel[b, i, 2] < 0 and tip[b, i, 0] >= e - 1e-12:
+                waiting = True
+        bad = (cm[b] <= 0 or speed[b] <= 0) and not waiting
+        kind = kinds[b]
+        if kind == 2:
+            bad = bad or cm[b] < bound
+        failure[b] = bad
+        if bad:
+            r[b] = -1.0
+        elif kind == 1:
+            r[b] = cm[b] / cm_max
+        elif kind == 3:
+            r[b] = margin[b] / cm_max
+        else:
+            r[b] = speed[b] / v_scale
+    return r, failure
