@@ -252,7 +252,7 @@ class Garic:
     def _step(
         self, mu: np.ndarray, x_eval: np.ndarray, reward: np.ndarray, failure: np.ndarray,
         learn: bool, explore: bool, mu_gate: np.ndarray | None, start: np.ndarray | None,
-    ) -> learning_step.Fused:  # fmt: skip
+    ) -> learning_step.StepParts:  # fmt: skip
         """``step``'s evaluation, learning, recommendation and draws, kernel by kernel
         (any settings; ``learning_step`` does the plain case in one call)."""
         cfg = self.config

@@ -30,8 +30,10 @@ if TYPE_CHECKING:
 #: 21k / 13k, 16 48k / 39k, 32 58k / 57k, 64 69k / 81k)
 FUSED_BELOW = 32
 
-Fused = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, SelectionOutput,
-              np.ndarray, np.ndarray]  # fmt: skip
+#: what a step works out before its counts: v, y, r_hat, run lengths, v_ref, the ASN's
+#: pass, sigma, F' (``Garic.step`` makes its memory and result from them)
+StepParts = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, SelectionOutput,
+                  np.ndarray, np.ndarray]  # fmt: skip
 
 
 def usable(g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | None) -> bool:
@@ -68,7 +70,7 @@ _MADE: list[np.ndarray] = []
 def step(
     g: Garic, mu: np.ndarray, x_eval: np.ndarray, reward: np.ndarray, failure: np.ndarray,
     mu_gate: np.ndarray | None,
-) -> Fused:  # fmt: skip
+) -> StepParts:  # fmt: skip
     """v, y, r_hat, run lengths, v_ref, the ASN's pass, sigma and F' of ``Garic.step``
     (learning and exploration on), having updated ``g``'s networks as it does."""
     step_jit = asn_mod.kernels("gaitsynth.garic.step_jit")
