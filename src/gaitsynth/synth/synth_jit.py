@@ -152,22 +152,11 @@ def stopping_reward(kind, mode, vel, tip, end, aep, cm, speed, scale, bound):  #
     """A built-in reward's r and failure flags (B,) each (``synth.rewards``), the failure
     rule as ``stopped`` has it (``end`` (B,) each robot's AEP, or (0,) for ``aep``
     itself): kind 0 speed (v_B / scale), 1 margin (Cm / scale), 2 speed-margin (v_B /
-    scale, a failure also where Cm < ``bound``); r = -1 at a failure."""
-    nb, n = mode.shape
-    r = np.empty(nb)
-    failure = np.empty(nb, dtype=np.bool_)
-    for b in range(nb):
-        e = end[b] if end.size else aep
-        waiting = False
-        for i in range(n):
-            if mode[b, i] == 1 and vel[b, i, 2] < 0 and tip[b, i, 0] >= e - 1e-12:
-                waiting = True
-        bad = (cm[b] <= 0 or speed[b] <= 0) and not waiting
-        if kind == 2:
-            bad = bad or cm[b] < bound
-        failure[b] = bad
-        r[b] = -1.0 if bad else (cm[b] / scale if kind == 1 else speed[b] / scale)
-    return r, failure
+    scale, a failure also where Cm < ``bound``); r = -1 at a failure. Every robot of
+    the kind, as ``mixed_rewards``."""
+    kinds = np.full(mode.shape[0], kind, dtype=np.int8)
+    return mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, np.zeros(0), scale, scale,
+                         bound)  # fmt: skip
 
 
 def counted_of(
