@@ -111,9 +111,9 @@ def test_compiled_stopped_equals_numpy(monkeypatch, stroke):
 
 
 @pytest.mark.parametrize("stroke", [False, True])
-@pytest.mark.parametrize("name", ["speed", "margin", "speed-margin"])
+@pytest.mark.parametrize("name", ["speed", "margin", "speed-margin", "stability"])
 def test_compiled_rewards_equal_numpy(monkeypatch, stroke, name):
-    """The built-in rewards in one kernel (``synth_jit.stopping_reward``): r and the
+    """The built-in rewards in one kernel (``synth_jit.mixed_rewards``): r and the
     failure flags of the NumPy code, NaN and Cm on the speed-margin bound included; a
     subclass with its own ``given`` keeps its own."""
     from dataclasses import replace
@@ -130,7 +130,9 @@ def test_compiled_rewards_equal_numpy(monkeypatch, stroke, name):
     s = replace(state, tip=tip, tip_velocity=rng.normal(0.0, 0.1, (b, n, 3)),
                 cm=rng.choice([0.0, -0.01, 0.05, 0.049, 0.1, 0.3, np.nan], b),
                 speed=rng.choice([0.0, 0.05, 0.11, np.nan], b),
+                sm=rng.choice([-0.02, 0.0, 0.04, 0.12, np.inf, np.nan], b),
                 mode=rng.choice(np.array([-2, -1, 1, 2], np.int8), (b, n)),
+                contact=rng.random((b, n)) < 0.7,
                 swing_end=end if stroke else None)  # fmt: skip
     reward = make_reward(name, 0.05)
     (r0, f0), (r1, f1) = _both(monkeypatch, reward, s, ROBOT)

@@ -63,16 +63,8 @@ class _Stopping:
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
         kind = _KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
         if stability.USE_JIT and kind >= 0:  # the same bits, one kernel
-            synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
-            c = np.ascontiguousarray
-            end = np.zeros(0) if state.swing_end is None else c(state.swing_end, dtype=float)
-            scale = robot.cm_max if kind == 1 else robot.swing_speed
-            return synth_jit.stopping_reward(
-                kind, c(state.mode), c(state.tip_velocity, dtype=float),
-                c(state.tip, dtype=float), end, robot.aep, c(state.cm, dtype=float),
-                c(state.speed, dtype=float), scale, getattr(self, "bound", 0.0),
-            )  # fmt: skip
+            kinds = np.full(state.mode.shape[0], kind, dtype=np.int8)
+            return _mixed(kinds, state, robot, getattr(self, "bound", 0.0))
         return self.given(state, robot, _stopped(state, robot))
 
     def given(
@@ -129,8 +121,9 @@ class SpeedMarginReward(_Stopping):
         return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
 
 
-#: the rewards ``synth_jit.stopping_reward`` computes, by its kind
-_KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2}
+#: the rewards ``synth_jit.mixed_rewards`` computes, by its kind
+_KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2,
+                           StabilityReward: 3}  # fmt: skip
 
 
 class RewardsByName:
@@ -170,7 +163,7 @@ class RewardsByName:
             reward = default if name == self.default_name else self._made.get(name)
             if reward is None:
                 reward = self._made[name] = make_reward(name, self.cm_bound)
-            kind = {**_KINDS, StabilityReward: 3}.get(type(reward), -1)
+            kind = _KINDS.get(type(reward), -1)
             if kind < 0 or (kind == 2 and reward.bound != self.cm_bound):  # type: ignore[attr-defined]
                 kinds = None
                 break

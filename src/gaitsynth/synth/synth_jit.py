@@ -147,18 +147,6 @@ def counted(mode, rec, mod, t21, t_21, disabled):  # noqa: ANN001, ANN201
     return applied, mask
 
 
-@numba.njit(cache=True)
-def stopping_reward(kind, mode, vel, tip, end, aep, cm, speed, scale, bound):  # noqa: ANN001, ANN201
-    """A built-in reward's r and failure flags (B,) each (``synth.rewards``), the failure
-    rule as ``stopped`` has it (``end`` (B,) each robot's AEP, or (0,) for ``aep``
-    itself): kind 0 speed (v_B / scale), 1 margin (Cm / scale), 2 speed-margin (v_B /
-    scale, a failure also where Cm < ``bound``); r = -1 at a failure. Every robot of
-    the kind, as ``mixed_rewards``."""
-    kinds = np.full(mode.shape[0], kind, dtype=np.int8)
-    return mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, np.zeros(0), scale, scale,
-                         bound)  # fmt: skip
-
-
 def counted_of(
     mode: np.ndarray, rec: np.ndarray, mod: np.ndarray, t21: np.ndarray, t_21: np.ndarray,
     disabled: np.ndarray,
@@ -192,10 +180,12 @@ def observed(
 
 @numba.njit(cache=True)
 def mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, margin, v_scale, cm_max, bound):  # noqa: ANN001, ANN201
-    """Each robot's built-in reward by its kind (B,): 0 speed, 1 margin, 2 speed-margin
-    (as ``stopping_reward``), 3 stability (min(Sm, kinematic margins) ``margin`` (B,) /
-    ``cm_max``); ``v_scale`` the speed's. r and the failure flags (B,) each, every
-    robot's the bits of its reward over the batch."""
+    """Each robot's built-in reward by its kind (B,) (``synth.rewards``): 0 speed
+    (v_B / ``v_scale``), 1 margin (Cm / ``cm_max``), 2 speed-margin (v_B / ``v_scale``, a
+    failure also where Cm < ``bound``), 3 stability (min(Sm, kinematic margins)
+    ``margin`` (B,) / ``cm_max``); r = -1 at a failure, the failure rule as ``stopped``
+    has it (``end`` (B,) each robot's AEP, or (0,) for ``aep`` itself). r and the
+    failure flags (B,) each, every robot's the bits of its reward over the batch."""
     nb, n = mode.shape
     r = np.empty(nb)
     failure = np.empty(nb, dtype=np.bool_)
