@@ -123,6 +123,32 @@ def test_checkpoints_and_traces_with_non_finite_arrays_are_refused(tmp_path, cap
     Trace.load(out / "seed0" / "session0.npz")  # the good one loads
 
 
+def test_output_paths_that_cannot_be_written_are_refused_in_one_line(tmp_path, capsys):
+    taken = tmp_path / "taken"
+    taken.write_text("a file, not a folder\n")
+    run = ["run", "--steps", "3", "--no-plots", "--out"]
+    _refused(capsys, [*run, str(taken)], f"{taken}: File exists")
+    _refused(capsys, ["train", "--steps", "5", "--sessions", "1", "--out", str(taken)],
+             f"{taken}: File exists")  # fmt: skip
+    _refused(capsys, ["terrain", "--seed", "1", "--out", str(tmp_path)],
+             f"{tmp_path}: a folder, where a file is to be written")  # fmt: skip
+    assert taken.read_text() == "a file, not a folder\n"
+    assert [p.name for p in tmp_path.iterdir()] == ["taken"]  # no temporary file left
+
+
+def test_a_file_that_is_no_npz_and_a_model_for_a_fixed_gait_are_refused(tmp_path, capsys):
+    text = tmp_path / "model.npz"
+    text.write_text('{"not": "an npz"}\n')
+    walk = ["run", "--steps", "3", "--out", str(tmp_path / "o")]
+    _refused(capsys, [*walk, "--controller", "synth", "--model", str(text)],
+             f"checkpoint {text}: not an .npz file")  # fmt: skip
+    _refused(capsys, [*walk, "--controller", "tripod", "--model", str(text)],
+             "--model applies to --controller synth")  # fmt: skip
+    with pytest.raises(FileFormatError, match="not an .npz file"):
+        Trace.load(text)
+    assert not (tmp_path / "o").exists()
+
+
 # ----- generated input ----------------------------------------------------------------------
 
 

@@ -3,6 +3,7 @@ files read with one-line errors."""
 
 from __future__ import annotations
 
+import errno
 import io
 import os
 import tempfile
@@ -28,6 +29,8 @@ def atomic_write_bytes(path: Path, data: bytes) -> Path:
     """Write data to path through a temporary file in the same folder and a rename; the
     file gets the permissions a plain open() would give (mkstemp's are 0600)."""
     path = Path(path)
+    if path.is_dir():  # the rename would fail naming the temporary file
+        raise IsADirectoryError(errno.EISDIR, "a folder, where a file is to be written", str(path))
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -59,6 +62,8 @@ def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
     p = Path(path)
     if not p.exists():
         raise FileFormatError(f"{what} {p}: no such file")
+    if p.is_file() and not zipfile.is_zipfile(p):  # NumPy would try it as a pickle
+        raise FileFormatError(f"{what} {p}: not an .npz file (no zip archive)")
     try:
         with np.load(p, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}

@@ -1,8 +1,8 @@
 """The ``gaitsynth`` command line.
 
 Every bad input (unknown leg, negative steps, malformed terrain file, invalid robot
-configuration, unknown option) ends with one line ``error: ...`` on stderr and
-exit code 2, never a traceback.
+configuration, unknown option, an output folder that is a file or not writable) ends
+with one line ``error: ...`` on stderr and exit code 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -41,7 +41,16 @@ def main(argv: list[str] | None = None) -> int:
     except ValidationError as exc:  # a setting built from options: name the field
         print(f"error: {format_validation_error(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output path that is a file, a folder not writable, ...
+        print(f"error: {_os_error(exc)}", file=sys.stderr)
+        return 2
     return int(rv) if isinstance(rv, int) else 0
+
+
+def _os_error(exc: OSError) -> str:
+    """'PATH: reason' of a file system error (the path the call was given)."""
+    reason = exc.strerror or (str(exc).splitlines() or [type(exc).__name__])[0]
+    return f"{exc.filename}: {reason}" if exc.filename is not None else reason
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -56,6 +56,8 @@ def setup_walk(
         ctrl = load_checkpoint(model, learn=learn, member=member)
         robot_cfg = ctrl.robot
     else:
+        if model is not None:
+            raise ConfigError("--model applies to --controller synth, not to a fixed gait")
         robot_cfg = load_robot_config(robot) if robot else RobotConfig()
         ctrl = FixedGaitController(controller, search_holes=search_holes, stroke=stroke)
         ctrl.pattern.initial_tip_x(robot_cfg, stroke)  # a bad --stroke fails before any work
