@@ -193,4 +193,5 @@ def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
     assert main(["dynamics", "--steps", "300", "--seconds", "2", "--json"]) == 0
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert res["tracking_rms_m"] < 0.005 and min(res["body_travel_xz_m"]) > 0.02
-    assert res["torque_rel_rms"] < 0.2 and res["torque_samples"] > 1000
+    assert res["torque_rel_rms"] < 0.15 and res["torque_samples"] > 1000
+    assert res["steps_compared"] == 300  # every control step had three loaded feet

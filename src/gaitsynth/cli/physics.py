@@ -145,7 +145,7 @@ def dynamics_cmd(
     mujoco_module()
     from gaitsynth.physics.validate import torque_check, tracking_check
 
-    res = {**torque_check(steps, config), **tracking_check(seconds, config)}
+    res = {**torque_check(steps, config, progress()), **tracking_check(seconds, config)}
     if as_json:
         print(json.dumps(res))
     else:

@@ -118,12 +118,15 @@ def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
 
 
 def joint_torques(robot: RobotConfig, q: np.ndarray, foot_force: np.ndarray, links: LinkMasses,
-                  rot: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
+                  rot: np.ndarray | None = None, jac: np.ndarray | None = None,
+                  gravity: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """Static joint torques (n, 3), N m: tau = -J^T R^T F + gravity of the links, with
-    F (n, 3) the ground's force on each foot in world axes (zero for a swing leg)."""
+    F (n, 3) the ground's force on each foot in world axes (zero for a swing leg);
+    ``jac`` and ``gravity``: J(q) and the links' torques where the caller has them."""
     f_body = foot_force if rot is None else foot_force @ np.asarray(rot)  # R^T F per leg
-    jac = leg_jacobian(robot, q)
-    return -np.einsum("nij,ni->nj", jac, f_body) + leg_gravity_torques(robot, q, links, rot)
+    jac = leg_jacobian(robot, q) if jac is None else jac
+    grav = leg_gravity_torques(robot, q, links, rot) if gravity is None else gravity
+    return -np.einsum("nij,ni->nj", jac, f_body) + grav
 
 
 def computed_torque(

@@ -1,11 +1,12 @@
 """``gaitsynth dynamics``: the section-3.1 code (``gaitsynth.physics.dynamics``) checked
 against MuJoCo.
 
-* ``torque_check``: a slow tripod walk on position servos; at every control step the
+* ``torque_check``: a slow tripod walk on position servos; at every physics step the
   stance legs' joint torques predicted from the measured pose (joint angles, body
   orientation, which feet touch) by the force distribution without internal forces
-  and the static leg balance, against the servos' forces in MuJoCo:
-  ``torque_rel_rms`` = rms(predicted - MuJoCo) / rms(MuJoCo) over those joints.
+  and the static leg balance, averaged over each control step against the servos'
+  forces in MuJoCo averaged so: ``torque_rel_rms`` = rms(predicted - MuJoCo) /
+  rms(MuJoCo) over those joints.
 * ``tracking_check``: torque actuators driven by the computed-torque law (eq. 3.38 with
   eq. 3.36's PD-corrected body acceleration) at every physics step, all six feet on
   flat ground, the body commanded along a slow sway in x and z, level:
@@ -13,6 +14,7 @@ against MuJoCo.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -80,49 +82,112 @@ def _feet_and_cog(
     return tips_b @ rot.T + pos - cog, cog, total
 
 
-def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None) -> dict[str, Any]:
+@dataclass(frozen=True)
+class _Pose:
+    """What the torque check reads of one measured pose."""
+
+    q: np.ndarray  #: (n, 3) joint angles, rad
+    rot: np.ndarray  #: (3, 3) body rotation, body -> world
+    feet: np.ndarray  #: (n, 3) feet relative to the robot's CoG, world axes, m
+    mass: float  #: the whole robot's, kg
+    jac: np.ndarray  #: (n, 3, 3) leg Jacobians
+    gravity: np.ndarray  #: (n, 3) joint torques holding the links, N m
+
+    @classmethod
+    def of(cls, robot: RobotConfig, world: PhysicsWorld, links: LinkMasses,
+           p: PhysicsConfig) -> _Pose:  # fmt: skip
+        q, rot, pos = _state(world)
+        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
+        return cls(q, rot, feet, mass, leg_jacobian(robot, q),
+                   leg_gravity_torques(robot, q, links, rot))  # fmt: skip
+
+    def torques(self, robot: RobotConfig, links: LinkMasses, forces: np.ndarray) -> np.ndarray:
+        return joint_torques(robot, self.q, forces, links, self.rot, self.jac, self.gravity)
+
+
+def _predicted(robot: RobotConfig, pose: _Pose, links: LinkMasses,
+               loaded: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """Joint torques (n, 3) of the pose with the ``loaded`` feet carrying the robot's
+    weight without internal forces (links' weight in every leg); None where fewer than
+    three feet, or feet in a line, carry it (no static balance)."""
+    if loaded.sum() < 3:
+        return None
+    forces = np.zeros((robot.n_legs, 3))
+    try:
+        forces[loaded] = distribute(pose.feet[loaded], np.array([0, 0, pose.mass * G, 0, 0, 0]))
+    except ValueError:  # the loaded feet in a line
+        return None
+    return pose.torques(robot, links, forces)
+
+
+def _without_internal(robot: RobotConfig, pose: _Pose, links: LinkMasses, act: np.ndarray,
+                      loaded: np.ndarray) -> np.ndarray:  # fmt: skip
+    """Joint torques (n, 3) of MuJoCo's own foot forces (recovered from its actuator
+    forces ``act`` (n, 3)) less their internal part (their projection on G's row space
+    kept)."""
+    f_meas = np.zeros((robot.n_legs, 3))
+    for i in np.flatnonzero(loaded):
+        f_meas[i] = pose.rot @ np.linalg.solve(-pose.jac[i].T, act[i] - pose.gravity[i])
+    g = grasp_map(pose.feet[loaded])
+    f_proj = np.zeros_like(f_meas)
+    f_proj[loaded] = (np.linalg.pinv(g) @ (g @ f_meas[loaded].ravel())).reshape(-1, 3)
+    return pose.torques(robot, links, f_proj)
+
+
+def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
+                 progress: bool = False) -> dict[str, Any]:  # fmt: skip
     """Predicted against MuJoCo's stance joint torques on a slow tripod walk (swing and
-    lift at 0.05 m/s). MuJoCo's servo torques are averaged over each 0.05 s control
-    step (a torque sensor read at the control rate); the instantaneous ones, at the
-    step's end, are reported beside. ``internal_rel_rms``: the part of the error that
-    internal forces make (MuJoCo's foot forces, recovered from its torques, less their
-    projection on G's row space), which no distribution without them can predict."""
+    lift at 0.05 m/s). Both are averaged over each 0.05 s control step (a torque sensor
+    read at the control rate): at every physics step the prediction from the measured
+    pose and the feet loaded then, and the servos' forces, over the physics steps where
+    three or more feet carry load; compared for the legs loaded in any of them. The
+    instantaneous figure, at the step's end alone, is reported beside.
+    ``internal_rel_rms``: the part of the error that internal forces make (MuJoCo's foot
+    forces, recovered from its torques, less their projection on G's row space), which
+    no distribution without them can predict."""
     p = physics or PhysicsConfig()
     robot = RobotConfig(swing_speed=0.05, vertical_speed=0.05)
     links = LinkMasses.of(robot, p)
-    pred, meas, inst, no_int, loads = [], [], [], [], []
+    n = robot.n_legs
+    pred, meas, inst_p, inst_m, no_int, loads = [], [], [], [], [], []
+    window = {"k": 0, "pred": np.zeros((n, 3)), "meas": np.zeros((n, 3)),
+              "no_int": np.zeros((n, 3)), "legs": np.zeros(n, bool), "loads": 0}  # fmt: skip
 
-    def observe(world: PhysicsWorld, plan: HexapodState) -> None:
-        q, rot, pos = _state(world)
+    def each_physics_step(world: PhysicsWorld) -> None:
         loaded = _loaded(world)
         if loaded.sum() < 3:
             return
-        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
-        forces = np.zeros((robot.n_legs, 3))
-        try:
-            forces[loaded] = distribute(feet[loaded], np.array([0, 0, mass * G, 0, 0, 0]))
-        except ValueError:  # the loaded feet in a line
+        pose = _Pose.of(robot, world, links, p)
+        tau = _predicted(robot, pose, links, loaded)
+        if tau is None:
             return
-        tau = joint_torques(robot, q, forces, links, rot)
-        act = world.mean_force.reshape(-1, 3)
-        # MuJoCo's foot forces from its torques, and their part without internal forces
-        jac, grav = leg_jacobian(robot, q), leg_gravity_torques(robot, q, links, rot)
-        f_meas = np.zeros((robot.n_legs, 3))
-        for i in np.flatnonzero(loaded):
-            f_meas[i] = rot @ np.linalg.solve(-jac[i].T, act[i] - grav[i])
-        g = grasp_map(feet[loaded])
-        f_wrench = (np.linalg.pinv(g) @ (g @ f_meas[loaded].ravel())).reshape(-1, 3)
-        f_proj = np.zeros_like(f_meas)
-        f_proj[loaded] = f_wrench
-        pred.append(tau[loaded])
-        meas.append(act[loaded])
-        inst.append(world.data.actuator_force.reshape(-1, 3)[loaded])
-        no_int.append(joint_torques(robot, q, f_proj, links, rot)[loaded])
-        loads.append(int(loaded.sum()))
+        act = world.data.actuator_force.reshape(-1, 3)
+        window["k"] += 1
+        window["pred"] += tau
+        window["meas"] += act
+        window["no_int"] += _without_internal(robot, pose, links, act, loaded)
+        window["legs"] |= loaded
+        window["loads"] += int(loaded.sum())
+
+    def observe(world: PhysicsWorld, plan: HexapodState) -> None:
+        k, legs = window["k"], window["legs"]
+        if k:
+            pred.append(window["pred"][legs] / k)
+            meas.append(window["meas"][legs] / k)
+            no_int.append(window["no_int"][legs] / k)
+            loads.append(window["loads"] / k)
+        window.update(k=0, legs=np.zeros(n, bool), loads=0)
+        for key in ("pred", "meas", "no_int"):
+            window[key] = np.zeros((n, 3))
+        loaded = _loaded(world)
+        tau = _predicted(robot, _Pose.of(robot, world, links, p), links, loaded)
+        if tau is not None:
+            inst_p.append(tau[loaded])
+            inst_m.append(world.data.actuator_force.reshape(-1, 3)[loaded])
 
     walk(Simulator(robot=robot), FixedGaitController("tripod"), steps, p, record=False,
-         observe=observe, average_forces=True)  # fmt: skip
-    pr, me, mi, ni = (np.concatenate(a) for a in (pred, meas, inst, no_int))
+         progress=progress, observe=observe, each_physics_step=each_physics_step)  # fmt: skip
+    pr, me, ni, ip, im = (np.concatenate(a) for a in (pred, meas, no_int, inst_p, inst_m))
 
     def rel(a: np.ndarray, b: np.ndarray) -> float:
         return float(np.sqrt(np.mean((a - b) ** 2)) / np.sqrt(np.mean(b**2)))
@@ -130,10 +195,11 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None) -> dic
     return {
         "torque_rel_rms": rel(pr, me),
         "torque_rel_rms_per_joint": [rel(pr[:, j], me[:, j]) for j in range(3)],
-        "torque_rel_rms_instantaneous": rel(pr, mi),
+        "torque_rel_rms_instantaneous": rel(ip, im),
         "internal_rel_rms": rel(ni, me),
         "torque_rms_nm": float(np.sqrt(np.mean(me**2))),
         "torque_samples": int(pr.size),
+        "steps_compared": len(pred),
         "mean_loaded_feet": float(np.mean(loads)),
     }
 

@@ -102,8 +102,8 @@ class PhysicsWorld:
             [r.foot_xy_offset(), np.full((r.n_legs, 1), -r.hip_height)], axis=1
         )
         self.target = np.zeros((r.n_legs, 3))
-        self.average_forces = False
-        self.mean_force: np.ndarray | None = None
+        #: called after every physics step of ``advance`` (measurements at 2 ms)
+        self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
     def targets_of(self, tip: np.ndarray) -> np.ndarray:
         """Joint targets (n, 3) of planned leg-frame tips (n, 3); unreachable: kept."""
@@ -121,18 +121,17 @@ class PhysicsWorld:
         self.mj.mj_forward(self.model, d)
 
     def advance(self, tip: np.ndarray, seconds: float | None = None) -> None:
-        """Servo towards the tips (n, 3) for one control step (or ``seconds``). With
-        ``average_forces`` set, ``mean_force`` is the actuators' mean force over it."""
+        """Servo towards the tips (n, 3) for one control step (or ``seconds``), calling
+        ``each_physics_step`` after every physics step where it is set."""
         self.target = self.targets_of(tip)
         self.data.ctrl[:] = self.target.ravel()
         n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
-        if not self.average_forces:
+        if self.each_physics_step is None:
             self.mj.mj_step(self.model, self.data, nstep=n)
             return
-        self.mean_force = np.zeros(self.model.nu)
         for _ in range(n):
             self.mj.mj_step(self.model, self.data)
-            self.mean_force += self.data.actuator_force / n
+            self.each_physics_step(self)
 
     def contacts(self, touching: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """(n,) bool foot on the ground, and whether the body touches the ground. A foot
@@ -198,7 +197,7 @@ def walk(
     extra_config: dict[str, Any] | None = None,
     reference: Controller | None = None,
     observe: Callable[[PhysicsWorld, HexapodState], None] | None = None,
-    average_forces: bool = False,
+    each_physics_step: Callable[[PhysicsWorld], None] | None = None,
 ) -> PhysicsRun:
     """Walk one robot ``steps`` control steps on physics (module docstring).
 
@@ -207,8 +206,8 @@ def walk(
     kinematic model's promise (``kinematic_distance``). Without it the plan's own
     distance stands in, which hides a plan that stalls waiting for contacts.
     ``observe(world, plan)``: called after every control step (measurements such as
-    ``gaitsynth dynamics``'s); ``average_forces``: keep the actuators' mean force over
-    each step in ``world.mean_force``."""
+    ``gaitsynth dynamics``'s); ``each_physics_step(world)``: after every physics step of
+    the walk (not of the settling before it)."""
     if steps < 1:
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
@@ -218,13 +217,13 @@ def walk(
         alone = run(sim, reference, steps, seed=seed, record=False).final
         promised = float(alone.body_x[0])
     world = PhysicsWorld(sim, p)
-    world.average_forces = average_forces
     rng = np.random.default_rng(seed)
     plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
     controller.reset(sim, plan)
     world.place(plan.tip[0], float(plan.body_x[0]))
     if p.settle_s > 0:
         world.advance(plan.tip[0], p.settle_s)
+    world.each_physics_step = each_physics_step
     x0, _, feet_w, tips = world.pose()
     kin_x0 = float(plan.body_x[0])
     contact, _ = world.contacts()
