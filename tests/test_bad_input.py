@@ -141,10 +141,10 @@ def test_a_file_that_is_no_npz_and_a_model_for_a_fixed_gait_are_refused(tmp_path
     text.write_text('{"not": "an npz"}\n')
     walk = ["run", "--steps", "3", "--out", str(tmp_path / "o")]
     _refused(capsys, [*walk, "--controller", "synth", "--model", str(text)],
-             f"checkpoint {text}: not an .npz file")  # fmt: skip
+             f"checkpoint {text}: not a readable .npz file (no zip archive")  # fmt: skip
     _refused(capsys, [*walk, "--controller", "tripod", "--model", str(text)],
              "--model applies to --controller synth")  # fmt: skip
-    with pytest.raises(FileFormatError, match="not an .npz file"):
+    with pytest.raises(FileFormatError, match="no zip archive"):
         Trace.load(text)
     assert not (tmp_path / "o").exists()
 

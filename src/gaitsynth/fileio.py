@@ -63,7 +63,9 @@ def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
     if not p.exists():
         raise FileFormatError(f"{what} {p}: no such file")
     if p.is_file() and not zipfile.is_zipfile(p):  # NumPy would try it as a pickle
-        raise FileFormatError(f"{what} {p}: not an .npz file (no zip archive)")
+        raise FileFormatError(
+            f"{what} {p}: not a readable .npz file (no zip archive: truncated, or another format)"
+        )
     try:
         with np.load(p, allow_pickle=False) as data:
             return {k: data[k] for k in data.files}
