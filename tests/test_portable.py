@@ -12,7 +12,22 @@ import pytest
 from gaitsynth import portable
 
 PROBE = """
-import json, math, os, sys, warnings
+import ctypes, glob, json, math, os, sys, warnings
+
+def _corename():
+    # the kernels OpenBLAS runs, where NumPy's wheel bundles it (None elsewhere)
+    import numpy
+    libs = glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs",
+                                  "libscipy_openblas*"))
+    for lib in libs:
+        for name in ("scipy_openblas_get_corename64_", "scipy_openblas_get_corename",
+                     "openblas_get_corename"):
+            f = getattr(ctypes.CDLL(lib), name, None)
+            if f is not None:
+                f.restype = ctypes.c_char_p
+                return f().decode()
+    return None
+
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
     {first}
@@ -23,6 +38,9 @@ x = np.linspace(-30.0, 5.0, 20000)
 print(json.dumps({{
     "status": portable.STATUS,
     "env": os.environ.get("NPY_DISABLE_CPU_FEATURES"),
+    "blas_status": portable.BLAS_STATUS,
+    "blas_env": os.environ.get("OPENBLAS_CORETYPE"),
+    "blas_core": _corename(),
     "exp_libm": bool(np.array_equal(np.exp(x), [math.exp(v) for v in x.tolist()])),
     "acos_libm": bool(np.array_equal(np.arccos(x / 30), [math.acos(v / 30) for v in x.tolist()])),
     "avx512_on": bool(feats.get("AVX512F")),
@@ -32,7 +50,7 @@ print(json.dumps({{
 
 
 def _probe(first: str, **env: str) -> dict:
-    ours = (portable.DISABLE_ENV, portable.NATIVE_ENV)
+    ours = (portable.DISABLE_ENV, portable.NATIVE_ENV, portable.BLAS_ENV)
     clean = {k: v for k, v in os.environ.items() if k not in ours}
     code = PROBE.format(first=first)
     argv = [sys.executable, "-c", code]
@@ -79,3 +97,42 @@ def test_avx512_cpu_numpy_first_warns() -> None:
     got = _probe("import numpy; import gaitsynth")
     assert got["status"].startswith("NumPy loaded before gaitsynth") and got["env"] is None
     assert got["warned"] and not got["exp_libm"]
+
+
+_AVX2 = {"avx2", "fma"} <= (portable.cpu_flags() or set())
+
+
+@pytest.mark.skipif(not _AVX2, reason="no AVX2 and FMA seen (or not Linux): nothing is pinned")
+def test_openblas_runs_its_haswell_kernels_and_user_settings_are_kept() -> None:
+    """Imported first on an AVX2 CPU, gaitsynth pins OpenBLAS's kernels to Haswell's
+    (what it runs, read from OpenBLAS where NumPy bundles it); a user's own choice and
+    GAITSYNTH_NATIVE_SIMD=1 are left alone."""
+    got = _probe("import gaitsynth")
+    assert got["blas_env"] == "Haswell" and got["blas_status"].startswith("OpenBLAS kernels")
+    assert got["blas_core"] in ("Haswell", None)
+    got = _probe("import gaitsynth", OPENBLAS_CORETYPE="Sandybridge")
+    assert got["blas_env"] == "Sandybridge" and got["blas_status"].startswith("OPENBLAS")
+    got = _probe("import gaitsynth", GAITSYNTH_NATIVE_SIMD="1")
+    assert got["blas_env"] is None and got["blas_status"].startswith("GAITSYNTH_NATIVE_SIMD")
+    got = _probe("import numpy; import gaitsynth")
+    assert got["blas_env"] is None and got["blas_status"].startswith("NumPy loaded before")
+
+
+def test_openblas_choice_by_cpu_and_settings(tmp_path) -> None:
+    """Haswell's kernels only where the CPU has AVX2 and FMA (elsewhere they would stop
+    the process), and never over the user's choice or once NumPy has loaded."""
+    info = tmp_path / "cpuinfo"
+    info.write_text("processor\t: 0\nflags\t\t: fpu sse2 avx avx2 fma\n")
+    flags = portable.cpu_flags(str(info))
+    assert flags == {"fpu", "sse2", "avx", "avx2", "fma"}
+    assert portable.cpu_flags(str(tmp_path / "none")) is None
+    choice = portable.openblas_choice
+    assert choice({}, False, flags)[0] == "Haswell"
+    assert choice({}, False, {"sse2", "avx"})[0] is None  # no AVX2: not pinned
+    assert choice({}, False, flags - {"fma"})[0] is None
+    assert choice({}, False, None)[0] is None  # flags not readable (not Linux)
+    assert choice({"OPENBLAS_CORETYPE": "Zen"}, False, flags) == (
+        None, "OPENBLAS_CORETYPE set by the user: 'Zen'")  # fmt: skip
+    assert choice({"GAITSYNTH_NATIVE_SIMD": "1"}, False, flags)[0] is None
+    assert choice({"GAITSYNTH_NATIVE_SIMD": "0"}, False, flags)[0] == "Haswell"
+    assert choice({}, True, flags)[0] is None  # OpenBLAS loaded with NumPy already

@@ -10,9 +10,16 @@ dispatch (``NPY_DISABLE_CPU_FEATURES``) when it is imported before NumPy, as its
 command line and its tests always are: every figure is then the one an AVX2 machine
 gives (``exp``, ``log``, ``arccos`` and ``arctan2`` equal to libm's, bit for bit).
 
-Set ``GAITSYNTH_NATIVE_SIMD=1`` to keep NumPy's own choice. Where NumPy loaded first
-(a notebook that imported it before gaitsynth) or the CPU is not x86-64, nothing can
-be switched; :func:`check` then warns once if ``exp`` is not libm's.
+OpenBLAS (NumPy's linear algebra: CMA-ES's eigendecompositions in ``experiment
+bound``) picks its kernels by the CPU too: its SkylakeX kernels on an AVX-512 CPU give
+other last bits than its Haswell ones, and CMA-ES then searches elsewhere (measured:
+``experiment bound``'s speed row 0.7455 against the documented 0.7665; with the Haswell
+kernels the report byte for byte). So on a Linux CPU with AVX2 and FMA gaitsynth also
+sets ``OPENBLAS_CORETYPE=Haswell`` (a user's own setting kept), before NumPy loads.
+
+Set ``GAITSYNTH_NATIVE_SIMD=1`` to keep NumPy's and OpenBLAS's own choice. Where NumPy
+loaded first (a notebook that imported it before gaitsynth) or the CPU is not x86-64,
+nothing can be switched; :func:`check` then warns once if ``exp`` is not libm's.
 """
 
 from __future__ import annotations
@@ -31,6 +38,9 @@ _AVX512_SINGLE = (
 )  # fmt: skip
 NATIVE_ENV = "GAITSYNTH_NATIVE_SIMD"
 DISABLE_ENV = "NPY_DISABLE_CPU_FEATURES"
+BLAS_ENV = "OPENBLAS_CORETYPE"
+#: OpenBLAS's kernels of AVX2 CPUs (Haswell and later, AMD Zen): the documented figures'
+BLAS_CORE = "Haswell"
 
 
 def avx512_targets(numpy_version: str) -> tuple[str, ...]:
@@ -62,6 +72,44 @@ def switch_off_avx512() -> str:
     return f"AVX-512 loops off: {DISABLE_ENV}={os.environ[DISABLE_ENV]!r}"
 
 
+def cpu_flags(path: str = "/proc/cpuinfo") -> set[str] | None:
+    """The CPU's feature flags (Linux's ``/proc/cpuinfo``); None where it cannot be read."""
+    try:
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        return None
+    return None
+
+
+def openblas_choice(env: dict[str, str], numpy_loaded: bool,
+                    flags: set[str] | None) -> tuple[str | None, str]:  # fmt: skip
+    """The ``OPENBLAS_CORETYPE`` to set (None: none) and why, in words: Haswell's kernels
+    where the CPU's ``flags`` have AVX2 and FMA (forced elsewhere they would stop the
+    process on an illegal instruction), unless the user set ``OPENBLAS_CORETYPE`` or
+    ``GAITSYNTH_NATIVE_SIMD=1`` in ``env``, or NumPy (and OpenBLAS) already loaded."""
+    if env.get(NATIVE_ENV, "") not in ("", "0"):
+        return None, f"{NATIVE_ENV} set: OpenBLAS's own kernels"
+    if BLAS_ENV in env:
+        return None, f"{BLAS_ENV} set by the user: {env[BLAS_ENV]!r}"
+    if numpy_loaded:
+        return None, "NumPy loaded before gaitsynth: OpenBLAS's kernels stay as they are"
+    if flags is None or not {"avx2", "fma"} <= flags:
+        return None, "no AVX2 and FMA seen: OpenBLAS's own kernels"
+    return BLAS_CORE, f"OpenBLAS kernels pinned: {BLAS_ENV}={BLAS_CORE}"
+
+
+def pin_openblas() -> str:
+    """Set :func:`openblas_choice`'s ``OPENBLAS_CORETYPE`` in ``os.environ`` (worker
+    processes inherit it); what was done, in words."""
+    core, status = openblas_choice(dict(os.environ), "numpy" in sys.modules, cpu_flags())
+    if core is not None:
+        os.environ[BLAS_ENV] = core
+    return status
+
+
 def exp_is_libm() -> bool:
     """Whether NumPy's float64 ``exp`` equals libm's (``math.exp``) on 2,048 arguments."""
     import numpy as np
@@ -85,3 +133,4 @@ def check() -> bool:
 
 
 STATUS = switch_off_avx512()
+BLAS_STATUS = pin_openblas()
