@@ -12,6 +12,7 @@ from gaitsynth.cli.common import RewardOpt, app, dump, progress, strokes
 from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, load_robot_config
+from gaitsynth.synth.rewards import CM_BOUND
 
 
 @app.command("rules")
@@ -52,7 +53,7 @@ def train_cmd(
     stance_threshold: Annotated[float, typer.Option(metavar="T", help="T(-2,-1)")] = -0.1,
     cm_bound: Annotated[
         float, typer.Option(metavar="M", help="Cm bound of the speed-margin reward, m")
-    ] = 0.05,
+    ] = CM_BOUND,
     learning: Annotated[
         bool, typer.Option(help="learn (--no-learning: every learning rate is zero)")
     ] = True,

@@ -41,6 +41,7 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import format_validation_error
+from gaitsynth.synth.rewards import CM_BOUND
 from gaitsynth.synth.synthesizer import SynthesizerConfig
 
 PARAMS: dict[str, type] = {
@@ -58,7 +59,7 @@ DEFAULTS: dict[str, Any] = {
     "swing_threshold": 0.1,
     "stance_threshold": -0.1,
     "reward": "speed",
-    "cm_bound": 0.05,
+    "cm_bound": CM_BOUND,
     "sessions": 3,
     "steps": 2000,
     "learning": True,

@@ -106,12 +106,18 @@ class StabilityReward(_Stopping):
         return np.where(stopped, -1.0, m / robot.cm_max), stopped
 
 
+#: m: the speed-margin reward's default bound on Cm, a quarter of the default stroke Sd
+#: (docs/decisions.md, "Speed-margin reward": the smallest bound in 0.05 m steps that
+#: a speed-trained robot does not already keep on nearly every step)
+CM_BOUND = 0.10
+
+
 class SpeedMarginReward(_Stopping):
     """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
 
     name = "speed-margin"
 
-    def __init__(self, bound: float = 0.05) -> None:
+    def __init__(self, bound: float = CM_BOUND) -> None:
         if not bound > 0:
             raise ConfigError(f"the Cm bound must be > 0, got {bound}")
         self.bound = bound
@@ -216,7 +222,7 @@ def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: fl
     )  # fmt: skip
 
 
-def make_reward(name: str, cm_bound: float = 0.05) -> Reward:
+def make_reward(name: str, cm_bound: float = CM_BOUND) -> Reward:
     if name == "speed":
         return SpeedReward()
     if name == "margin":

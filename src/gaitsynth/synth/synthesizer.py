@@ -24,7 +24,7 @@ from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth.lifting import priority_lift
-from gaitsynth.synth.rewards import REWARD_NAMES, RewardsByName, make_reward
+from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -48,7 +48,9 @@ class SynthesizerConfig(BaseModel):
         -0.1, ge=-2, le=2, description="T(-2,-1): a stance leg stays -2 if M < it"
     )
     reward: str = Field("speed", description="speed, margin, speed-margin or stability")
-    cm_bound: float = Field(0.05, gt=0, le=10, description="Cm bound of the speed-margin reward, m")
+    cm_bound: float = Field(
+        CM_BOUND, gt=0, le=10, description="Cm bound of the speed-margin reward, m"
+    )
     search_holes: bool = Field(
         True, description="a foot that finds no ground is lifted, moved back Sd/4, lowered"
     )
