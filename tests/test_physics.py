@@ -13,11 +13,17 @@ mujoco = pytest.importorskip("mujoco")
 from gaitsynth.cli import main  # noqa: E402
 from gaitsynth.gaits import FixedGaitController  # noqa: E402
 from gaitsynth.physics.mjcf import build_mjcf, joint_ranges  # noqa: E402
-from gaitsynth.physics.walk import walk  # noqa: E402
+from gaitsynth.physics.walk import stance_targets, walk  # noqa: E402
 from gaitsynth.robot.config import LegMount, RobotConfig  # noqa: E402
 from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import LegEvent, Simulator  # noqa: E402
-from gaitsynth.robot.terrain import flat_terrain, generate_rough_terrain  # noqa: E402
+from gaitsynth.robot.terrain import (  # noqa: E402
+    PIT_DEPTH,
+    Segment,
+    Terrain,
+    flat_terrain,
+    generate_rough_terrain,
+)
 from gaitsynth.trace import Trace  # noqa: E402
 
 FIVE_LEGS = RobotConfig(legs=tuple(m for m in RobotConfig().legs if m.name != "R1"))
@@ -51,6 +57,30 @@ def test_mujoco_places_the_tips_where_our_forward_kinematics_does(seed):
     want[:, :2] += robot.foot_xy_offset()
     want[:, 2] += robot.body_height - robot.hip_height  # leg frame -> world, body level
     assert np.allclose(got, want, atol=1e-12)
+
+
+def test_every_stance_foot_is_pressed_to_the_ground_touching_or_not():
+    """A stance-mode foot goes to the ground under it, whether or not it touches (a foot
+    the body's roll lifted would otherwise hang and the plan wait for it); a swing foot
+    keeps its planned tip; a stance foot over a hole deeper than reach is not pressed."""
+    from dataclasses import replace
+
+    sim = Simulator()
+    plan = sim.reset(np.zeros((1, 6)))
+    tip = plan.tip.copy()
+    tip[0, :, 2] += 0.03  # every tip 3 cm above the ground
+    mode = np.array([[-2, -1, -2, 2, 1, -2]], dtype=np.int8)
+    contact = np.array([[True, True, False, False, False, False]])
+    got = stance_targets(sim, replace(plan, tip=tip, mode=mode, contact=contact))
+    ground = sim.ground_z(tip[:, :, 0], plan.body_x)[0]
+    stance = np.array([True, True, True, False, False, True])
+    assert np.allclose(got[stance, 2], ground[stance])
+    assert np.allclose(got[~stance], tip[0, ~stance]) and np.allclose(got[:, :2], tip[0, :, :2])
+    pit = Segment(kind="pit", x=0.0, length=5.0, height=PIT_DEPTH)
+    deep = Simulator(terrain=Terrain(segments=(pit,)))
+    over = stance_targets(deep, replace(plan, tip=tip, mode=mode, contact=contact,
+                                        body_x=np.array([2.5])))  # fmt: skip
+    assert np.allclose(over, tip[0])  # no ground within reach: nothing pressed
 
 
 def test_joint_ranges_hold_every_tip_of_the_working_space():

@@ -171,14 +171,16 @@ class PhysicsWorld:
 
 
 def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
-    """Tip targets (n, 3) of robot 0: the plan's tips, with each supporting foot pressed to
-    the ground under it (where reachable). A foot that touched down early (the servos'
-    sag, the foot switch's travel) is held in the plan at its touchdown height, and the
-    body would sink by that much every cycle; the kinematic model's stance feet are on
+    """Tip targets (n, 3) of robot 0: the plan's tips, with each foot in a stance mode
+    pressed to the ground under it (where reachable). A foot that touched down early
+    (the servos' sag, the foot switch's travel) is held in the plan at its touchdown
+    height, and the body would sink by that much every cycle; a stance foot that the
+    body's roll has lifted off the ground would hang there, and the plan wait for it
+    (seen: a robot that stood from its start). The kinematic model's stance feet are on
     the ground, so are these."""
     r = sim.robot
     tip = plan.tip[0].copy()
-    stance = (((plan.mode == -2) | (plan.mode == -1)) & plan.contact)[0]
+    stance = ((plan.mode == -2) | (plan.mode == -1))[0]
     g = sim.ground_z(tip[None, :, 0], plan.body_x)[0]
     press = stance & (g >= r.z_bottom) & (g <= r.z_top)
     tip[press, 2] = g[press]
