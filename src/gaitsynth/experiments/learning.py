@@ -22,7 +22,7 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.synth.rewards import REWARD_NAMES
+from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES
 from gaitsynth.synth.search_training import (
     RESERVE_GRID,
     RESERVE_STARTS,
@@ -33,7 +33,7 @@ from gaitsynth.synth.search_training import (
     improve,
     improve_robot_steps,
 )
-from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
 
 SESSIONS = 3  # training sessions before the evaluation session
@@ -51,7 +51,6 @@ SEARCH = SearchConfig()  #: the search learner's settings
 ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
 RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
 STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), starts on each
-CM_BOUND = SynthesizerConfig().cm_bound  #: m: the speed-margin reward's bound on Cm
 #: each margin reward's own margin measure, read on an evaluation trace
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 

@@ -151,9 +151,11 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
     n = robot.n_legs
     pred, meas, inst_p, inst_m, no_int, loads = [], [], [], [], [], []
     window = {"k": 0, "pred": np.zeros((n, 3)), "meas": np.zeros((n, 3)),
-              "no_int": np.zeros((n, 3)), "legs": np.zeros(n, bool), "loads": 0}  # fmt: skip
+              "no_int": np.zeros((n, 3)), "legs": np.zeros(n, bool), "loads": 0,
+              "last": None}  # fmt: skip
 
     def each_physics_step(world: PhysicsWorld) -> None:
+        window["last"] = None  # this physics step's prediction, where there is one
         loaded = _loaded(world)
         if loaded.sum() < 3:
             return
@@ -162,6 +164,7 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
         if tau is None:
             return
         act = world.data.actuator_force.reshape(-1, 3)
+        window["last"] = (tau[loaded], act[loaded])
         window["k"] += 1
         window["pred"] += tau
         window["meas"] += act
@@ -176,14 +179,12 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
             meas.append(window["meas"][legs] / k)
             no_int.append(window["no_int"][legs] / k)
             loads.append(window["loads"] / k)
-        window.update(k=0, legs=np.zeros(n, bool), loads=0)
+        if window["last"] is not None:  # the step's last physics step: its end
+            inst_p.append(window["last"][0])
+            inst_m.append(window["last"][1].copy())
+        window.update(k=0, legs=np.zeros(n, bool), loads=0, last=None)
         for key in ("pred", "meas", "no_int"):
             window[key] = np.zeros((n, 3))
-        loaded = _loaded(world)
-        tau = _predicted(robot, _Pose.of(robot, world, links, p), links, loaded)
-        if tau is not None:
-            inst_p.append(tau[loaded])
-            inst_m.append(world.data.actuator_force.reshape(-1, 3)[loaded])
 
     walk(Simulator(robot=robot), FixedGaitController("tripod"), steps, p, record=False,
          progress=progress, observe=observe, each_physics_step=each_physics_step)  # fmt: skip
