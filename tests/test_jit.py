@@ -358,16 +358,21 @@ def test_sam_factors_compiled_equal_numpy(monkeypatch):
 @pytest.mark.parametrize("batch", [1, 3])
 def test_one_call_learning_step_equals_the_kernels_and_numpy(monkeypatch, batch, garic):
     """``learning_step`` (the whole learning step in one kernel, small batches) gives
-    the bits of the kernel-by-kernel step and of the NumPy code, and is what runs."""
+    the bits of the kernel-by-kernel step and of the NumPy code, and is what runs where
+    the compiled session loop (``synth.session``, last here) is switched off."""
     import gaitsynth.garic.learning_step as ls
+    from gaitsynth.synth.synthesizer import GaitSynthesizer
 
     calls = []
     real = ls.step
     monkeypatch.setattr(ls, "step", lambda *a: calls.append(1) or real(*a))
     runs = []
-    for on, below in ((False, 16), (True, 0), (True, 16)):
+    loop = GaitSynthesizer.compiled_steps
+    for on, below, session in ((False, 16, None), (True, 0, None), (True, 16, None),
+                               (True, 16, loop)):  # fmt: skip
         _jit(monkeypatch, on)
         monkeypatch.setattr(ls, "FUSED_BELOW", below)
+        monkeypatch.setattr(GaitSynthesizer, "compiled_steps", session)
         calls.clear()
         s = synthesizer(batch, reward="margin", garic=garic)
         res = train(s, 2, 150)
@@ -375,9 +380,13 @@ def test_one_call_learning_step_equals_the_kernels_and_numpy(monkeypatch, batch,
         arrays = [v for t in traces for _, v in sorted({**vars(t), **t.extras}.items())]
         state = s.garic.state_dict()  # and the signals r_hat, the value, sigma
         runs.append(_bits(*[v for v in arrays if isinstance(v, np.ndarray)], *state.values()))
-        assert bool(calls) == (on and below > 0)
-    assert runs[0] == runs[1] == runs[2]
-    assert len(calls) == 2 * 149  # every step of a session but its first
+        if session is None:
+            assert bool(calls) == (on and below > 0)
+            steps = len(calls)
+        else:
+            assert not calls  # the loop took every step it could
+    assert runs[0] == runs[1] == runs[2] == runs[3]
+    assert steps == 2 * 149  # every step of a session but its first
 
 
 @pytest.mark.parametrize("batch", [1, 2, 5])

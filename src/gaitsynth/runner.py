@@ -13,6 +13,9 @@ from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.trace import Recorder, Trace
 
+#: steps a compiled stretch takes between two updates of a progress bar
+_CHUNK = 1000
+
 
 @dataclass(frozen=True)
 class RunResult:
@@ -67,14 +70,27 @@ def run(
     state = sim.reset(controller.initial_tip_x(sim, batch, rng))
     controller.reset(sim, state)
     rec = Recorder(state, steps) if record else None
-    it = range(steps)
-    if progress:
-        it = tqdm(it, desc=f"{controller.name}", unit="step", leave=False)
-    for _ in it:
-        action = controller.act(state)
-        state = sim.step(state, action.modes, action.search, action.travel_reserve, action.stroke)
-        if rec is not None:
-            rec.record(state, action.task_share, action.extras)
+    # a controller may take many steps at once in compiled code, recording them itself
+    # (``GaitSynthesizer.compiled_steps``: the same bits), else 0 and it steps
+    fast = getattr(controller, "compiled_steps", None)
+    bar = tqdm(total=steps, desc=controller.name, unit="step", leave=False) if progress else None
+    done = 0
+    while done < steps:
+        k = 0
+        if fast is not None:
+            state, k = fast(sim, state, min(steps - done, _CHUNK if progress else steps), rec)
+        if k == 0:
+            action = controller.act(state)
+            state = sim.step(state, action.modes, action.search, action.travel_reserve,
+                             action.stroke)  # fmt: skip
+            if rec is not None:
+                rec.record(state, action.task_share, action.extras)
+            k = 1
+        done += k
+        if bar is not None:
+            bar.update(k)
+    if bar is not None:
+        bar.close()
     traces: tuple[Trace, ...] = ()
     if rec is not None:
         config = run_config(sim, controller, seed, steps, extra_config)

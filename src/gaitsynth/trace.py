@@ -253,6 +253,23 @@ class Recorder:
             self.task_share[k] = task_share
         self._k += 1
 
+    #: the arrays ``rows`` hands out, in its order (then the extras by name)
+    ROWS = ("body_x", "speed", "cm", "sm", "modes", "contact", "tip", "tip_velocity", "disabled",
+            "blocked", "task_share")  # fmt: skip
+
+    def rows(self, n: int, extras: tuple[str, ...]) -> tuple[int, tuple[np.ndarray, ...]]:
+        """The next ``n`` rows for a writer that fills them itself, as ``record`` would
+        (a compiled loop: ``synth.session``): their first row and the arrays ``ROWS``,
+        then the extras ``extras`` (made as ``record`` makes them where new)."""
+        k = self._k
+        if k + n > self._steps:
+            raise ValueError(f"{n} rows from row {k} overrun the recorder's {self._steps}")
+        for name in extras:
+            if name not in self.extras:
+                self.extras[name] = np.full((self._steps, self.body_x.shape[1]), np.nan)
+        self._k += n
+        return k, tuple(getattr(self, a) for a in self.ROWS) + tuple(self.extras[e] for e in extras)
+
     def trace(
         self, b: int, robot: RobotConfig, dt: float, terrain: Terrain, config: dict[str, Any]
     ) -> Trace:

@@ -23,6 +23,7 @@ from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
+from gaitsynth.synth import session
 from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
 from gaitsynth.synth.rules import (
@@ -63,12 +64,8 @@ class SynthesizerConfig(BaseModel):
         "stable (joint, the thesis) or one at a time in task-share order (priority, "
         "gaitsynth.synth.lifting)",
     )
-
     lift_margin: float = Field(
-        0.0,
-        ge=0,
-        le=10,
-        description="priority lift: the stability margin Sm the legs left must keep, m",
+        0.0, ge=0, le=10, description="priority lift: the margin Sm the legs left must keep, m"
     )
 
     @model_validator(mode="after")
@@ -170,6 +167,8 @@ class GaitSynthesizer:
         self._rewards = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
 
+    #: many steps in one compiled loop where it covers them (``runner.run``: the same bits)
+    compiled_steps = session.compiled_steps
     #: the per-robot settings (B,) that ``copies``, ``robots`` and ``tiled`` carry
     PER_ROBOT = (
         "travel_reserve", "stroke", "swing_threshold", "stance_threshold", "reward_name",

@@ -1,0 +1,218 @@
+"""The compiled learning loop (``synth.session``, ``session_jit``) gives the step by step
+loop's bits: the states, GARIC's networks, memory and generators, the synthesizer's last
+signals, on flat and rough ground, with holes searched, courses, a lost leg, a travel
+reserve, several rewards and per-robot settings in one batch; and it steps aside where
+it does not cover a run (which the step by step loop then walks)."""
+
+from __future__ import annotations
+
+import dataclasses
+from importlib.util import find_spec
+
+import numpy as np
+import pytest
+
+from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.events import LegEvent
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.robot.terrain import TerrainConfig, generate_rough_terrain
+from gaitsynth.runner import run
+from gaitsynth.synth import session
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")
+
+ROBOT = RobotConfig()
+STATE_FIELDS = ("tip", "mode", "contact", "body_x", "disabled", "blocked", "tip_velocity",
+                "speed", "cm", "sm", "search", "search_x", "swing_end")  # fmt: skip
+
+
+def _same(a, b) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    a, b = np.asarray(a), np.asarray(b)
+    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+def _walk(monkeypatch, fast: bool, make, sessions: int, steps: int, record: bool):
+    """Each session's result of the synthesizer ``make()`` returns (with its simulator),
+    run step by step or with the compiled loop; and the steps that loop took."""
+    taken = []
+    real = session.compiled_steps
+
+    def counting(ctrl, sim, state, n, recorder=None):
+        out = real(ctrl, sim, state, n, recorder)
+        taken.append(out[1])
+        return out
+
+    monkeypatch.setattr(GaitSynthesizer, "compiled_steps", counting if fast else None)
+    sim, ctrl = make()
+    results = [run(sim, ctrl, steps, batch=len(ctrl.seeds), record=record)
+               for _ in range(sessions)]  # fmt: skip
+    return results, ctrl, sum(taken)
+
+
+def _same_traces(a, b) -> bool:
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            if not _same(x, y):
+                return False
+        elif isinstance(x, dict) and f.name == "extras":
+            if list(x) != list(y) or not all(_same(x[k], y[k]) for k in x):
+                return False
+        elif x != y:
+            return False
+    return True
+
+
+def _assert_same_walks(
+    monkeypatch, make, sessions: int = 2, steps: int = 300, record: bool = False
+) -> int:
+    (fa, ca, n_fast), (fb, cb, _) = (_walk(monkeypatch, f, make, sessions, steps, record)
+                                     for f in (True, False))  # fmt: skip
+    for ra, rb in zip(fa, fb, strict=True):
+        sa, sb = ra.final, rb.final
+        assert sa.step == sb.step
+        for f in STATE_FIELDS:
+            assert _same(getattr(sa, f), getattr(sb, f)), f
+        assert len(ra.traces) == len(rb.traces) == (len(ca.seeds) if record else 0)
+        assert all(_same_traces(x, y) for x, y in zip(ra.traces, rb.traces, strict=True))
+    da, db = ca.garic.state_dict(), cb.garic.state_dict()
+    assert all(_same(da[k], db[k]) for k in da)
+    assert ca.last.keys() == cb.last.keys()
+    assert all(_same(ca.last[k], cb.last[k]) for k in ca.last)
+    ma, mb = ca.garic._mem, cb.garic._mem
+    for f in ("x", "y", "v", "recommended", "modified", "sigma", "counts", "run_len", "v_ref"):
+        assert _same(getattr(ma, f), getattr(mb, f)), f
+    assert _same(ma.selection.grad, mb.selection.grad)
+    assert _same(ma.selection.w, mb.selection.w)
+    states = [(g.bit_generator.state, h.bit_generator.state)
+              for g, h in zip(ca.garic.rngs, cb.garic.rngs, strict=True)]  # fmt: skip
+    assert all(x == y for x, y in states)
+    return n_fast
+
+
+def _synth(batch: int, sim: Simulator, **cfg) -> tuple[Simulator, GaitSynthesizer]:
+    return sim, GaitSynthesizer(ROBOT, SynthesizerConfig(**cfg), list(range(batch)))
+
+
+ROUGH = TerrainConfig()
+
+
+@pytest.mark.parametrize("batch", [1, 3, 31])
+def test_compiled_loop_equals_steps_on_flat_ground(monkeypatch, batch):
+    taken = _assert_same_walks(monkeypatch, lambda: _synth(batch, Simulator()))
+    assert taken == 2 * 299  # every step but each session's first (a start state)
+
+
+@pytest.mark.parametrize("batch", [1, 5])
+def test_compiled_loop_records_the_traces_steps_record(monkeypatch, batch):
+    """Recorded sessions (``gaitsynth train``'s): every trace the same, byte for byte
+    (states, task shares, reward, r_hat, value and sigma), on rough ground with a leg
+    lost midway."""
+    sim = Simulator(
+        terrain=generate_rough_terrain(1, ROUGH), events=(LegEvent(leg="L3", step=150),)
+    )
+    taken = _assert_same_walks(monkeypatch, lambda: _synth(batch, sim), 2, 400, record=True)
+    assert taken == 2 * (399 - 1)
+
+
+def test_recorder_rows_refuse_an_overrun():
+    from gaitsynth.trace import Recorder
+
+    rec = Recorder(Simulator().reset(np.zeros((2, ROBOT.n_legs))), 10)
+    k, arrays = rec.rows(4, ("reward",))
+    assert k == 0 and len(arrays) == len(Recorder.ROWS) + 1 and arrays[-1].shape == (10, 2)
+    assert np.isnan(arrays[-1]).all()
+    assert rec.rows(6, ())[0] == 4
+    with pytest.raises(ValueError, match="overrun"):
+        rec.rows(1, ())
+
+
+@pytest.mark.parametrize("reward", ["speed", "margin", "speed-margin"])
+def test_compiled_loop_equals_steps_on_rough_courses_with_holes(monkeypatch, reward):
+    courses = tuple(generate_rough_terrain(s, ROUGH) for s in range(4))
+    taken = _assert_same_walks(
+        monkeypatch, lambda: _synth(4, Simulator(courses=courses), reward=reward), steps=600
+    )
+    assert taken == 2 * 599
+
+
+def test_compiled_loop_searches_holes_deeper_than_a_leg(monkeypatch):
+    """One rough course whose walk starts searches (the loop carries their phases and
+    targets from step to step), searched and not."""
+    sim = Simulator(terrain=generate_rough_terrain(0, ROUGH))
+    _, ctrl = _synth(2, sim)
+    state = sim.reset(ctrl.initial_tip_x(sim, 2, np.random.default_rng(0)))
+    ctrl.reset(sim, state)
+    searching = blocked = 0
+    for _ in range(800):  # what these walks meet, step by step
+        a = ctrl.act(state)
+        state = sim.step(state, a.modes, a.search, a.travel_reserve, a.stroke)
+        searching += state.search is not None
+        blocked += bool(state.blocked.any())
+    assert searching > 50 and blocked > 0
+    for holes in (True, False):
+        _assert_same_walks(monkeypatch, lambda h=holes: _synth(2, sim, search_holes=h), 1, 800)
+
+
+def test_compiled_loop_stops_before_a_lost_leg(monkeypatch):
+    events = (LegEvent(leg="R1", step=120), LegEvent(leg="L2", kind="manipulator", step=200))
+    taken = _assert_same_walks(monkeypatch, lambda: _synth(2, Simulator(events=events)), 1, 300)
+    assert taken == 299 - 2  # the two event steps taken step by step
+
+
+def test_compiled_loop_with_settings_per_robot(monkeypatch):
+    """Rewards, thresholds, exploration scales and travel reserves that differ by robot,
+    and GARIC's other judgement of failure runs."""
+
+    def make():
+        sim, ctrl = _synth(4, Simulator(), garic=GaricConfig(failure_runs="hold"))
+        ctrl.reward_name[:] = ["speed", "margin", "speed-margin", "speed"]
+        ctrl.swing_threshold[:] = [0.1, 0.0, 0.2, 0.1]
+        ctrl.stance_threshold[:] = [-0.1, -0.3, 0.0, -0.1]
+        ctrl.alpha = np.array([0.15, 0.3, 0.05, 0.0])
+        ctrl.travel_reserve[:] = [0.0, 0.02, 0.05, 0.0]
+        return sim, ctrl
+
+    assert _assert_same_walks(monkeypatch, make) == 2 * 299
+
+
+@pytest.mark.parametrize(
+    "how",
+    ["stability", "priority", "evaluating", "traces", "batch32", "stroke", "numpy"],
+)
+def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
+    """What the loop leaves to the step by step code: it takes no step, and the walks
+    are the same."""
+    import gaitsynth.robot.stability as stab
+
+    if how == "numpy":
+        monkeypatch.setattr(stab, "USE_JIT", False)
+
+    def make():
+        kw: dict = {}
+        if how == "stability":
+            kw["reward"] = "stability"
+        if how == "priority":
+            kw["lift"] = "priority"
+        if how == "traces":
+            kw["garic"] = GaricConfig(actor_trace=0.5)
+        sim, ctrl = _synth(32 if how == "batch32" else 2, Simulator(), **kw)
+        if how == "evaluating":
+            ctrl.learn = ctrl.explore = False
+        if how == "stroke":
+            ctrl.stroke[:] = [ROBOT.stroke, 0.8 * ROBOT.stroke]
+        return sim, ctrl
+
+    assert _assert_same_walks(monkeypatch, make, 1, 120) == 0
+
+
+def test_steps_before_event():
+    sim = Simulator(events=(LegEvent(leg="R1", step=50), LegEvent(leg="L1", step=10)))
+    assert session.steps_before_event(sim, 0) == 10
+    assert session.steps_before_event(sim, 10) == 0
+    assert session.steps_before_event(sim, 11) == 39
+    assert session.steps_before_event(sim, 51) is None
