@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.robot import compiled_walk
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.simulator import Simulator
@@ -212,7 +213,62 @@ def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
 
 def test_steps_before_event():
     sim = Simulator(events=(LegEvent(leg="R1", step=50), LegEvent(leg="L1", step=10)))
-    assert session.steps_before_event(sim, 0) == 10
-    assert session.steps_before_event(sim, 10) == 0
-    assert session.steps_before_event(sim, 11) == 39
-    assert session.steps_before_event(sim, 51) is None
+    assert compiled_walk.steps_before_event(sim, 0) == 10
+    assert compiled_walk.steps_before_event(sim, 10) == 0
+    assert compiled_walk.steps_before_event(sim, 11) == 39
+    assert compiled_walk.steps_before_event(sim, 51) is None
+
+
+def _fixed_walks(monkeypatch, fast: bool, pattern: str, sim: Simulator, steps: int, **kw):
+    from gaitsynth.gaits import FixedGaitController
+
+    taken = []
+    real = FixedGaitController.compiled_steps
+
+    def counting(ctrl, sim, state, n, recorder=None):
+        out = real(ctrl, sim, state, n, recorder)
+        taken.append(out[1])
+        return out
+
+    monkeypatch.setattr(FixedGaitController, "compiled_steps", counting if fast else None)
+    ctrl = FixedGaitController(pattern, **kw)
+    out = [run(sim, ctrl, steps, batch=2, record=rec) for rec in (False, True)]
+    return out, (ctrl._group.tolist(), ctrl._phase.tolist()), sum(taken)
+
+
+@pytest.mark.parametrize("pattern", ["tripod", "tetrapod", "wave"])
+@pytest.mark.parametrize("ground", ["flat", "rough", "searched", "lost leg"])
+def test_compiled_fixed_gaits_equal_steps(monkeypatch, pattern, ground):
+    """``FixedGaitController.compiled_steps`` (``fixed_jit.walk``): the final states, the
+    group clock and the recorded traces of the step by step loop, byte for byte."""
+    terrain = generate_rough_terrain(5, ROUGH)  # holes the tripod and tetrapod search
+    sim = {
+        "flat": Simulator(),
+        "rough": Simulator(terrain=terrain),
+        "searched": Simulator(terrain=terrain),
+        "lost leg": Simulator(events=(LegEvent(leg="R2", step=90),)),
+    }[ground]
+    from gaitsynth.gaits import FixedGaitController
+
+    kw = {"search_holes": ground == "searched"}
+    steps = 1500 if ground == "searched" else 400
+    if ground == "searched" and pattern != "wave":  # searches under way, step by step
+        ctrl = FixedGaitController(pattern, **kw)
+        state = sim.reset(ctrl.initial_tip_x(sim, 2, None))
+        ctrl.reset(sim, state)
+        searching = 0
+        for _ in range(steps):
+            a = ctrl.act(state)
+            state = sim.step(state, a.modes, a.search)
+            searching += state.search is not None
+        assert searching > 50
+    (fast, clock_a, n_fast), (slow, clock_b, _) = (
+        _fixed_walks(monkeypatch, f, pattern, sim, steps, **kw) for f in (True, False)
+    )
+    assert clock_a == clock_b
+    for ra, rb in zip(fast, slow, strict=True):
+        assert all(_same(getattr(ra.final, f), getattr(rb.final, f)) for f in STATE_FIELDS)
+        assert ra.final.step == rb.final.step == steps
+        assert all(_same_traces(x, y) for x, y in zip(ra.traces, rb.traces, strict=True))
+    # every step in the loop, but the lost leg's step
+    assert n_fast == 2 * (steps - (1 if ground == "lost leg" else 0))

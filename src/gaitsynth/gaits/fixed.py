@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from gaitsynth.gaits.patterns import PATTERNS, GaitPattern
-from gaitsynth.robot import stability
+from gaitsynth.robot import compiled_walk, stability
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT, HexapodState, Simulator
 
@@ -51,6 +51,36 @@ class FixedGaitController:
             self._masks[g, idx] = True
         self._group = np.zeros(state.batch, dtype=np.int64)
         self._phase = np.full(state.batch, _LIFT, dtype=np.int64)
+
+    def compiled_steps(
+        self,
+        sim: Simulator,
+        state: HexapodState,
+        steps: int,
+        recorder: compiled_walk.Rows | None = None,
+    ) -> tuple[HexapodState, int]:
+        """Up to ``steps`` steps of this gait on ``sim`` from ``state`` in one compiled loop
+        (``fixed_jit.walk``: the same bits), recorded into ``recorder`` if given, stopping
+        before an event: the state after them and how many were taken (0: not covered,
+        the caller steps; ``runner.run`` asks)."""
+        steps = compiled_walk.room(sim, state, steps)
+        ok = type(self) is FixedGaitController and self._group.size == state.batch > 0
+        if steps < 1 or not (ok and compiled_walk.simulator_covered(sim, state)):
+            return state, 0
+        fixed_jit = stability.kernels("gaitsynth.gaits.fixed_jit")
+        sim_jit = stability.kernels("gaitsynth.robot.simulator_jit")
+
+        c = np.ascontiguousarray
+        self._group = c(self._group, dtype=np.int64)  # advanced in place, as by ``act``
+        self._phase = c(self._phase, dtype=np.int64)
+        b, n = state.mode.shape
+        row0, rows = (
+            (0, compiled_walk.no_rows(b, n, 0)) if recorder is None else recorder.rows(steps, ())
+        )
+        out = fixed_jit.walk(steps, compiled_walk.state_tuple(state), c(self._masks),
+                             self._group, self._phase, self.search_holes, sim_jit._tables(sim),
+                             rows, row0, recorder is not None)  # fmt: skip
+        return compiled_walk.next_state(out, state, steps), steps
 
     def act(self, state: HexapodState) -> Action:
         search = np.ones(state.mode.shape, bool) if self.search_holes else None

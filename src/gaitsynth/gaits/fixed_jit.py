@@ -4,13 +4,17 @@ Integer and boolean logic only, so the same result as the NumPy code by construc
 a robot's group advances while its group is done (every member landed after its swing,
 or no member in the gait), at most once per group and once more, as the NumPy loop,
 which stops when no robot's group is done (a robot whose group is not done is left as
-it is by later rounds). Compiled on first use and cached beside this file.
+it is by later rounds). ``walk``: many steps of the gait on the simulator in one loop
+(``FixedGaitController.compiled_steps``). Compiled on first use and cached beside this
+file.
 """
 
 from __future__ import annotations
 
 import numba
+import numpy as np
 
+from gaitsynth.robot.compiled_walk_jit import record_state, sim_step
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT
 
 _LIFT, _SWING = 0, 1
@@ -51,3 +55,22 @@ def act(masks, group, phase, mode, contact, off, desired):  # noqa: ANN001, ANN2
                 desired[b, i] = CANDIDATE if lift_now else SUPPORT
             else:
                 desired[b, i] = m
+
+
+@numba.njit(cache=True)
+def walk(n_steps, state, masks, group, phase, request_all, sim_t, rec_t, row0, recording):  # noqa: ANN001, ANN201, PLR0913
+    """``n_steps`` >= 1 steps of ``act`` and ``Simulator.step`` (no events in them) from
+    ``state`` (``compiled_walk_jit``'s tuple), every leg asking for a search if
+    ``request_all``, each step's state written into row ``row0`` + k of the recorder's
+    arrays ``rec_t`` if ``recording``; the group clock advanced in place. Returns the
+    state after the last step."""
+    nb, n = state[1].shape
+    request = np.full((nb, n), request_all, dtype=np.bool_)
+    no_reserve = np.zeros(nb)
+    for step in range(n_steps):
+        desired = np.empty((nb, n), dtype=np.int8)
+        act(masks, group, phase, state[1], state[2], state[4], desired)
+        state = sim_step(state, desired, request, request_all, no_reserve, False, sim_t)
+        if recording:
+            record_state(rec_t, row0 + step, state)
+    return state

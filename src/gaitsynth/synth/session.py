@@ -23,6 +23,7 @@ from gaitsynth.garic import asn as asn_mod
 from gaitsynth.garic import learning_step
 from gaitsynth.garic.agent import Garic, _Memory
 from gaitsynth.garic.asn import SelectionOutput
+from gaitsynth.robot import compiled_walk as walk
 from gaitsynth.robot import stability
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import check_reserve
@@ -31,13 +32,6 @@ from gaitsynth.synth.rules import label_arrays
 
 if TYPE_CHECKING:
     from gaitsynth.synth.synthesizer import GaitSynthesizer
-    from gaitsynth.trace import Recorder
-
-
-def steps_before_event(sim: Simulator, step: int) -> int | None:
-    """How many steps from ``step`` on have no event (None: none ever again)."""
-    later = [ev.step - step for ev in sim.events if ev.step >= step]
-    return min(later) if later else None
 
 
 def reward_kinds(ctrl: GaitSynthesizer) -> tuple[np.ndarray, float] | None:
@@ -79,7 +73,6 @@ def covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
         and ctrl.config.lift == "joint"
         and mem is not None
         and not ctrl._short()
-        and state.swing_end is None
         and state.mode.shape == (len(ctrl.seeds), n)
         and g.asn.rules.n_inputs == n
         and g.asn.params.shape[1] == n
@@ -92,27 +85,19 @@ def covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
 SIGNALS = ("reward", "r_hat", "value", "sigma")
 
 
-def _no_rows(b: int, n: int) -> tuple[np.ndarray, ...]:
-    """Stand-ins of ``Recorder.rows``'s arrays (one row) for a loop that records nothing."""
-    f, i8, flag = np.empty((1, b)), np.empty((1, b, n), np.int8), np.empty((1, b, n), np.bool_)
-    tip = np.empty((1, b, n, 3))
-    return (f, f, f, f, i8, flag, tip, tip, flag, flag, np.empty((1, b, n))) + (f,) * 4
-
-
 def compiled_steps(
     ctrl: GaitSynthesizer,
     sim: Simulator,
     state: HexapodState,
     steps: int,
-    recorder: Recorder | None = None,
+    recorder: walk.Rows | None = None,
 ) -> tuple[HexapodState, int]:
     """Up to ``steps`` steps of ``ctrl`` on ``sim`` from ``state`` in one compiled loop,
     each recorded into ``recorder`` if given (as ``Recorder.record`` records the state,
     the task shares and ``SIGNALS``): the state after them and how many were taken (0:
     not covered, the caller steps)."""
-    room = steps_before_event(sim, state.step)
-    steps = steps if room is None else min(steps, room)
-    if steps < 1 or not covered(ctrl, sim, state):
+    steps = walk.room(sim, state, steps)
+    if steps < 1 or not (walk.simulator_covered(sim, state) and covered(ctrl, sim, state)):
         return state, 0
     rewards = reward_kinds(ctrl)
     if rewards is None:
@@ -127,16 +112,7 @@ def compiled_steps(
     if reserve is not None:
         reserve = check_reserve(reserve, b)  # raises as Simulator.step would
 
-    def own(a: np.ndarray, dtype: type) -> np.ndarray:  # a writeable C-ordered copy
-        return np.array(a, dtype=dtype, order="C")
-
-    searching = state.search is not None
-    phases = own(state.search, np.int8) if searching else np.zeros((b, n), np.int8)
-    targets = own(state.search_x, float) if state.search_x is not None else np.zeros((b, n))
-    st = (own(state.tip, float), own(state.mode, np.int8), own(state.contact, np.bool_),
-          own(state.body_x, float), own(state.disabled, np.bool_), own(state.blocked, np.bool_),
-          own(state.tip_velocity, float), own(state.speed, float), own(state.cm, float),
-          phases, targets, searching)  # fmt: skip
+    own = walk.own
     me = (own(mem.x, float), own(mem.y, float), own(mem.v, float), own(mem.recommended, float),
           own(mem.modified, float), own(mem.sigma, float), own(mem.selection.grad, float),
           own(mem.counts, np.bool_), own(mem.run_len, np.int64), own(mem.v_ref, float))  # fmt: skip
@@ -144,16 +120,18 @@ def compiled_steps(
     kinds, bound = rewards
     reward_t = (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max))
     scal = learning_step._scalars(g.config, asn.k, asn.gate_floor, asn.fallback)
-    row0, rows = recorder.rows(steps, SIGNALS) if recorder is not None else (0, _no_rows(b, n))
+    recording = recorder is not None
+    row0, rows = recorder.rows(steps, SIGNALS) if recording else (0, walk.no_rows(b, n, 4))
     out_state, out_mem, out_nets, last = session_jit.learning_steps(
-        steps, st, me, nets, reward_t, label_arrays(ctrl.rule_base.labels),
+        steps, walk.state_tuple(state), me, nets, reward_t,
+        label_arrays(ctrl.rule_base.labels),
         (asn._ant_c, asn._gate, asn._cons_c, asn._label_rules), g._gens._compiled(),
         own(g.alpha, float), scal, g.config.failure_runs == "hold",
         g.config.exploration == "constant", own(ctrl.swing_threshold, float),
         own(ctrl.stance_threshold, float),
         (bool(cfg.search_holes), float(robot.z_top), float(robot.vertical_speed)),
         np.zeros(b) if reserve is None else own(reserve, float), reserve is not None,
-        sim_jit._tables(sim), rows, row0, recorder is not None,
+        sim_jit._tables(sim), rows, row0, recording,
     )  # fmt: skip
     aen.a, aen.b, aen.c, asn.params = out_nets
     learning_step._MADE[:] = list(out_nets)
@@ -162,9 +140,4 @@ def compiled_steps(
     g._mem = _Memory(x=x, y=y, v=v, recommended=rec, modified=mod, sigma=sigma, selection=sel,
                      counts=counts, run_len=run_len, v_ref=v_ref)  # fmt: skip
     ctrl.last = {"reward": last[0], "r_hat": last[1], "value": v, "sigma": last[2]}
-    tip, mode, contact, body_x, blocked, vel, speed, cm, sm, ph, tx, srch = out_state
-    nxt = HexapodState(tip=tip, mode=mode, contact=contact, body_x=body_x,
-                       disabled=state.disabled, blocked=blocked, tip_velocity=vel, speed=speed,
-                       cm=cm, sm=sm, step=state.step + steps, search=ph if srch else None,
-                       search_x=tx if srch else None, swing_end=None)  # fmt: skip
-    return nxt, steps
+    return walk.next_state(out_state, state, steps), steps
