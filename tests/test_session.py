@@ -12,6 +12,7 @@ from importlib.util import find_spec
 import numpy as np
 import pytest
 
+from gaitsynth.gaits import FixedGaitController
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot import compiled_walk
 from gaitsynth.robot.config import RobotConfig
@@ -25,6 +26,7 @@ from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")
 
 ROBOT = RobotConfig()
+FIXED_LOOP = FixedGaitController.compiled_steps
 STATE_FIELDS = ("tip", "mode", "contact", "body_x", "disabled", "blocked", "tip_velocity",
                 "speed", "cm", "sm", "search", "search_x", "swing_end")  # fmt: skip
 
@@ -36,18 +38,24 @@ def _same(a, b) -> bool:
     return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
-def _walk(monkeypatch, fast: bool, make, sessions: int, steps: int, record: bool):
-    """Each session's result of the synthesizer ``make()`` returns (with its simulator),
-    run step by step or with the compiled loop; and the steps that loop took."""
-    taken = []
-    real = session.compiled_steps
+def _count_loop(monkeypatch, cls: type, loop, fast: bool) -> list[int]:
+    """``cls.compiled_steps`` made ``loop`` noting the steps it takes (``fast``), or
+    none (the step by step loop); the list it notes them in."""
+    taken: list[int] = []
 
     def counting(ctrl, sim, state, n, recorder=None):
-        out = real(ctrl, sim, state, n, recorder)
+        out = loop(ctrl, sim, state, n, recorder)
         taken.append(out[1])
         return out
 
-    monkeypatch.setattr(GaitSynthesizer, "compiled_steps", counting if fast else None)
+    monkeypatch.setattr(cls, "compiled_steps", counting if fast else None)
+    return taken
+
+
+def _walk(monkeypatch, fast: bool, make, sessions: int, steps: int, record: bool):
+    """Each session's result of the synthesizer ``make()`` returns (with its simulator),
+    run step by step or with the compiled loop; and the steps that loop took."""
+    taken = _count_loop(monkeypatch, GaitSynthesizer, session.compiled_steps, fast)
     sim, ctrl = make()
     results = [run(sim, ctrl, steps, batch=len(ctrl.seeds), record=record)
                for _ in range(sessions)]  # fmt: skip
@@ -220,17 +228,7 @@ def test_steps_before_event():
 
 
 def _fixed_walks(monkeypatch, fast: bool, pattern: str, sim: Simulator, steps: int, **kw):
-    from gaitsynth.gaits import FixedGaitController
-
-    taken = []
-    real = FixedGaitController.compiled_steps
-
-    def counting(ctrl, sim, state, n, recorder=None):
-        out = real(ctrl, sim, state, n, recorder)
-        taken.append(out[1])
-        return out
-
-    monkeypatch.setattr(FixedGaitController, "compiled_steps", counting if fast else None)
+    taken = _count_loop(monkeypatch, FixedGaitController, FIXED_LOOP, fast)
     ctrl = FixedGaitController(pattern, **kw)
     out = [run(sim, ctrl, steps, batch=2, record=rec) for rec in (False, True)]
     return out, (ctrl._group.tolist(), ctrl._phase.tolist()), sum(taken)
@@ -248,8 +246,6 @@ def test_compiled_fixed_gaits_equal_steps(monkeypatch, pattern, ground):
         "searched": Simulator(terrain=terrain),
         "lost leg": Simulator(events=(LegEvent(leg="R2", step=90),)),
     }[ground]
-    from gaitsynth.gaits import FixedGaitController
-
     kw = {"search_holes": ground == "searched"}
     steps = 1500 if ground == "searched" else 400
     if ground == "searched" and pattern != "wave":  # searches under way, step by step
