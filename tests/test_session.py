@@ -140,7 +140,7 @@ def test_recorder_rows_refuse_an_overrun():
         rec.rows(1, ())
 
 
-@pytest.mark.parametrize("reward", ["speed", "margin", "speed-margin"])
+@pytest.mark.parametrize("reward", ["speed", "margin", "speed-margin", "stability"])
 def test_compiled_loop_equals_steps_on_rough_courses_with_holes(monkeypatch, reward):
     courses = tuple(generate_rough_terrain(s, ROUGH) for s in range(4))
     taken = _assert_same_walks(
@@ -173,6 +173,12 @@ def test_compiled_loop_stops_before_a_lost_leg(monkeypatch):
     assert taken == 299 - 2  # the two event steps taken step by step
 
 
+@pytest.mark.parametrize("margin", [0.0, 0.02])
+def test_compiled_loop_with_the_priority_lift(monkeypatch, margin):
+    make = lambda: _synth(3, Simulator(), lift="priority", lift_margin=margin)  # noqa: E731
+    assert _assert_same_walks(monkeypatch, make, 2, 400, record=True) == 2 * 399
+
+
 def test_compiled_loop_with_settings_per_robot(monkeypatch):
     """Rewards, thresholds, exploration scales and travel reserves that differ by robot,
     and GARIC's other judgement of failure runs."""
@@ -191,7 +197,7 @@ def test_compiled_loop_with_settings_per_robot(monkeypatch):
 
 @pytest.mark.parametrize(
     "how",
-    ["stability", "priority", "evaluating", "traces", "batch32", "stroke", "numpy"],
+    ["traces", "batch32", "stroke", "numpy", "plug-in"],
 )
 def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
     """What the loop leaves to the step by step code: it takes no step, and the walks
@@ -203,15 +209,11 @@ def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
 
     def make():
         kw: dict = {}
-        if how == "stability":
-            kw["reward"] = "stability"
-        if how == "priority":
-            kw["lift"] = "priority"
         if how == "traces":
             kw["garic"] = GaricConfig(actor_trace=0.5)
         sim, ctrl = _synth(32 if how == "batch32" else 2, Simulator(), **kw)
-        if how == "evaluating":
-            ctrl.learn = ctrl.explore = False
+        if how == "plug-in":  # a caller's own reward (a plain function of the state)
+            ctrl.reward = lambda state, robot: (state.speed * 2.0, state.speed <= 0)
         if how == "stroke":
             ctrl.stroke[:] = [ROBOT.stroke, 0.8 * ROBOT.stroke]
         return sim, ctrl
@@ -268,3 +270,59 @@ def test_compiled_fixed_gaits_equal_steps(monkeypatch, pattern, ground):
         assert all(_same_traces(x, y) for x, y in zip(ra.traces, rb.traces, strict=True))
     # every step in the loop, but the lost leg's step
     assert n_fast == 2 * (steps - (1 if ground == "lost leg" else 0))
+
+
+def _evaluating(batch: int, sim: Simulator, stroke: bool, critic: bool = True, **cfg):
+    """A synthesizer of trained-looking labels (perturbed), learning and exploration
+    off, optionally on gait strokes with travel reserves (the improved learner's)."""
+    _, ctrl = _synth(batch, sim, **cfg)
+    rng = np.random.default_rng(7)
+    ctrl.garic.asn.params[:] += rng.normal(0.0, 0.05, ctrl.garic.asn.params.shape)
+    if stroke:
+        ctrl.stroke[:] = np.linspace(0.55, 1.0, batch) * ROBOT.stroke
+        ctrl.travel_reserve[:] = np.linspace(0.0, 0.04, batch)
+    ctrl.learn = ctrl.explore = False
+    ctrl.critic = critic
+    return sim, ctrl
+
+
+@pytest.mark.parametrize("batch", [1, 7, 40])
+@pytest.mark.parametrize(("stroke", "lift"), [(False, "joint"), (True, "joint"),
+                                              (True, "priority")])  # fmt: skip
+def test_compiled_evaluation_equals_steps(monkeypatch, batch, stroke, lift):
+    """Recorded evaluating sessions (the critic on: r_hat and the value recorded) on
+    rough courses with searched holes, a lost leg midway, strokes and reserves per robot
+    (the improved learner's) and several rewards, the stability reward's too."""
+    courses = tuple(generate_rough_terrain(s, ROUGH) for s in range(batch))
+    sim = Simulator(courses=courses, events=(LegEvent(leg="R3", step=200),))
+
+    def make():
+        sim_, ctrl = _evaluating(batch, sim, stroke, lift=lift, lift_margin=0.01)
+        ctrl.reward_name[:] = np.resize(["speed", "stability", "speed-margin", "margin"], batch)
+        return sim_, ctrl
+
+    taken = _assert_same_walks(monkeypatch, make, 2, 500, record=True)
+    assert taken == 2 * (500 - 1)  # all but the lost leg's step
+
+
+@pytest.mark.parametrize("stroke", [False, True])
+@pytest.mark.parametrize("lift", ["joint", "priority"])
+def test_compiled_rollouts_equal_steps(monkeypatch, stroke, lift):
+    """``search_training.rollout_reward`` (the critic off, the rewards summed after a
+    warm-up) in compiled stretches: the same sums and generators' states, and a lost leg
+    between two stretches."""
+    from gaitsynth.synth.search_training import rollout_reward
+
+    sims = [Simulator(), Simulator(events=(LegEvent(leg="L1", step=150),))]
+    real = session.evaluating_steps
+    for sim in sims:
+        got = []
+        for fast in (True, False):
+            if not fast:
+                monkeypatch.setattr(session, "evaluating_steps", lambda c, s, st, *a: (st, 0))
+            _, ctrl = _evaluating(12, sim, stroke, lift=lift)
+            got.append([rollout_reward(ctrl, sim, 400, 100) for _ in range(2)])
+            assert ctrl.critic  # restored
+            monkeypatch.setattr(session, "evaluating_steps", real)
+        assert all(_same(a, b) for a, b in zip(*got, strict=True))
+        assert np.isfinite(got[0][0]).all() and np.ptp(got[0][0]) > 0

@@ -65,6 +65,7 @@ class FixedGaitController:
         the caller steps; ``runner.run`` asks)."""
         steps = compiled_walk.room(sim, state, steps)
         ok = type(self) is FixedGaitController and self._group.size == state.batch > 0
+        ok = ok and state.swing_end is None  # (a gait stroke's, which it never asks for)
         if steps < 1 or not (ok and compiled_walk.simulator_covered(sim, state)):
             return state, 0
         fixed_jit = stability.kernels("gaitsynth.gaits.fixed_jit")

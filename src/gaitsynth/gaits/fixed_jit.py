@@ -14,7 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from gaitsynth.robot.compiled_walk_jit import record_state, sim_step
+from gaitsynth.robot.compiled_walk_jit import full_stroke, record_state, sim_step
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT
 
 _LIFT, _SWING = 0, 1
@@ -66,11 +66,11 @@ def walk(n_steps, state, masks, group, phase, request_all, sim_t, rec_t, row0, r
     state after the last step."""
     nb, n = state[1].shape
     request = np.full((nb, n), request_all, dtype=np.bool_)
-    no_reserve = np.zeros(nb)
+    no_reserve, window = np.zeros(nb), full_stroke(nb, sim_t)
     for step in range(n_steps):
         desired = np.empty((nb, n), dtype=np.int8)
         act(masks, group, phase, state[1], state[2], state[4], desired)
-        state = sim_step(state, desired, request, request_all, no_reserve, False, sim_t)
+        state = sim_step(state, desired, request, request_all, no_reserve, False, window, sim_t)
         if recording:
             record_state(rec_t, row0 + step, state)
     return state

@@ -24,8 +24,9 @@ class Rows(Protocol):
 
 def simulator_covered(sim: Simulator, state: HexapodState) -> bool:
     """Whether the compiled loops step ``sim`` from ``state`` as ``Simulator.step``
-    would: numba there (``GAITSYNTH_JIT`` not 0), a plain ``Simulator``, no gait stroke."""
-    return stability.USE_JIT and type(sim) is Simulator and state.swing_end is None
+    would: numba there (``GAITSYNTH_JIT`` not 0), a plain ``Simulator``, a state of the
+    batch's shape."""
+    return stability.USE_JIT and type(sim) is Simulator and state.mode.ndim == 2
 
 
 def steps_before_event(sim: Simulator, step: int) -> int | None:

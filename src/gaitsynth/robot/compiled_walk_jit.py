@@ -16,11 +16,13 @@ from gaitsynth.robot.simulator_jit import step_jit
 
 
 @numba.njit(cache=True)
-def sim_step(state, desired, request, request_all, reserve, has_reserve, sim_t):  # noqa: ANN001, ANN201
+def sim_step(state, desired, request, request_all, reserve, has_reserve, window, sim_t):  # noqa: ANN001, ANN201, PLR0913
     """The state after one ``Simulator.step`` (no event in it) under the desired modes
     (B, n) int8, every leg's search requests ``request`` (B, n) bool (all True where
-    ``request_all``, else none), the travel reserve (B,) if ``has_reserve``, no gait
-    stroke; ``sim_t`` the simulator's tables (``simulator_jit._tables``). The search
+    ``request_all``, else none), the travel reserve (B,) if ``has_reserve``, and
+    ``window``: each robot's AEP' and PEP' (B,) each and whether they are a gait
+    stroke's (else the robot's AEP and PEP); ``sim_t`` the simulator's tables
+    (``simulator_jit._tables``). The search
     state as ``step_compiled`` carries it: phases and targets read only while a search
     is under way (zeros else), targets written only where a request or search is."""
     tip, mode, contact, body_x, disabled, blocked, vel, speed, cm, sm, ph, tx, srch = state
@@ -33,10 +35,10 @@ def sim_step(state, desired, request, request_all, reserve, has_reserve, sim_t):
     ph0 = ph if srch else np.zeros((nb, n), dtype=np.int8)  # (out of the call: numba's
     tx0 = tx if srch else zeros_f  # bytecode handles no conditionals among 46 arguments)
     wish = desired.astype(np.int64)
-    aep_row, pep_row = np.full(nb, sim_t[11]), np.full(nb, sim_t[10])
+    aep_row, pep_row, has_stroke = window
     step_jit(
         tip, mode, contact, body_x, disabled, blocked, wish, request, ph0, tx0, active,
-        aep_row, pep_row, False, reserve, has_reserve, sim_t[0], sim_t[1], sim_t[2],
+        aep_row, pep_row, has_stroke, reserve, has_reserve, sim_t[0], sim_t[1], sim_t[2],
         sim_t[3], sim_t[4], sim_t[5], sim_t[6], sim_t[7], sim_t[8], sim_t[9], sim_t[10],
         sim_t[11], sim_t[12], sim_t[13], sim_t[14], sim_t[15], sim_t[16], sim_t[17],
         sim_t[18], sim_t[19], sim_t[20], sim_t[21], sim_t[22], floats, rows, modes, flags,
@@ -56,3 +58,9 @@ def record_state(rec_t, k, state):  # noqa: ANN001, ANN201
     rec_t[0][k], rec_t[1][k], rec_t[2][k], rec_t[3][k] = body_x, speed, cm, sm
     rec_t[4][k], rec_t[5][k], rec_t[6][k], rec_t[7][k] = mode, contact, tip, vel
     rec_t[8][k], rec_t[9][k] = disabled, blocked
+
+
+@numba.njit(cache=True)
+def full_stroke(nb, sim_t):  # noqa: ANN001, ANN201
+    """``sim_step``'s ``window`` of robots on the full stroke: the robot's AEP and PEP."""
+    return np.full(nb, sim_t[11]), np.full(nb, sim_t[10]), False

@@ -35,6 +35,7 @@ from gaitsynth.garic.search import SearchConfig, search
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import Terrain, flat_terrain
+from gaitsynth.synth import session
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 
 MIN_SPREAD = 0.05  #: the smallest consequent spread a candidate gets (task share)
@@ -77,13 +78,20 @@ def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: i
     total = np.zeros(len(synth.seeds))
     critic, synth.critic = synth.critic, False  # nothing here reads r_hat or the value
     try:
-        for t in range(steps):
+        t = 0
+        while t < steps:  # in compiled stretches where they cover it (the same bits)
+            state, k = session.evaluating_steps(synth, sim, state, steps - t, None, total,
+                                                warmup - t)  # fmt: skip
+            if k:
+                t += k
+                continue
             action = synth.act(state)
             if t >= warmup:
                 total += action.extras["reward"]
             state = sim.step(
                 state, action.modes, action.search, action.travel_reserve, action.stroke
             )
+            t += 1
     finally:
         synth.critic = critic
     return total / (steps - warmup)
