@@ -110,13 +110,13 @@ def _synth(batch: int, sim: Simulator, **cfg) -> tuple[Simulator, GaitSynthesize
 ROUGH = TerrainConfig()
 
 
-@pytest.mark.parametrize("batch", [1, 3, 31])
+@pytest.mark.parametrize("batch", [1, 3, 31, 32, 50, 127])
 def test_compiled_loop_equals_steps_on_flat_ground(monkeypatch, batch):
     taken = _assert_same_walks(monkeypatch, lambda: _synth(batch, Simulator()))
     assert taken == 2 * 299  # every step but each session's first (a start state)
 
 
-@pytest.mark.parametrize("batch", [1, 5])
+@pytest.mark.parametrize("batch", [1, 5, 40])
 def test_compiled_loop_records_the_traces_steps_record(monkeypatch, batch):
     """Recorded sessions (``gaitsynth train``'s): every trace the same, byte for byte
     (states, task shares, reward, r_hat, value and sigma), on rough ground with a leg
@@ -197,7 +197,7 @@ def test_compiled_loop_with_settings_per_robot(monkeypatch):
 
 @pytest.mark.parametrize(
     "how",
-    ["traces", "batch32", "stroke", "numpy", "plug-in"],
+    ["traces", "batch128", "stroke", "numpy", "plug-in"],
 )
 def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
     """What the loop leaves to the step by step code: it takes no step, and the walks
@@ -211,7 +211,7 @@ def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
         kw: dict = {}
         if how == "traces":
             kw["garic"] = GaricConfig(actor_trace=0.5)
-        sim, ctrl = _synth(32 if how == "batch32" else 2, Simulator(), **kw)
+        sim, ctrl = _synth(128 if how == "batch128" else 2, Simulator(), **kw)
         if how == "plug-in":  # a caller's own reward (a plain function of the state)
             ctrl.reward = lambda state, robot: (state.speed * 2.0, state.speed <= 0)
         if how == "stroke":

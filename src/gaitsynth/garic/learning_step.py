@@ -36,11 +36,13 @@ StepParts = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, Se
                   np.ndarray, np.ndarray]  # fmt: skip
 
 
-def usable(g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | None) -> bool:
+def usable(
+    g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | None, below: int = 0
+) -> bool:
     """Whether :func:`step` covers this step of ``g`` (learning and exploration on, no
-    start state: the caller's part)."""
+    start state: the caller's part), for batches under ``below`` (0: ``FUSED_BELOW``)."""
     cfg, asn, aen = g.config, g.asn, g.aen
-    if not (asn_mod.USE_JIT and g._mem is not None and len(mu) < FUSED_BELOW):
+    if not (asn_mod.USE_JIT and g._mem is not None and len(mu) < (below or FUSED_BELOW)):
         return False
     a = aen.a
     made = bool(_MADE) and _MADE[0] is a and _MADE[1] is aen.b and _MADE[2] is aen.c

@@ -6,8 +6,8 @@ and, if so, runs it and leaves what the step by step loop leaves: the simulator'
 state, GARIC's networks and memory, and the synthesizer's ``last`` signals (the same
 bits). Covered: numba installed, ``GAITSYNTH_JIT`` not 0; a plain ``GaitSynthesizer``
 and ``Simulator``; learning and exploration on; GARIC's one-call step usable
-(``garic.learning_step.usable``: the thesis preset's updates, robots learning alone,
-fewer than 32 robots); every robot on the full stroke; built-in rewards; a step that
+(``garic.learning_step.usable``: the thesis preset's updates, robots learning alone;
+fewer than ``LOOP_BELOW`` robots); every robot on the full stroke; built-in rewards; a step that
 is not a start state. With learning and exploration off (a recorded evaluation, a
 search's rollout: ``evaluating_steps``): any batch, gait strokes and the critic on or
 off too. The loop stops before
@@ -39,6 +39,13 @@ from gaitsynth.synth.rules import label_arrays
 
 if TYPE_CHECKING:
     from gaitsynth.synth.synthesizer import GaitSynthesizer
+
+
+#: the learning loop below this batch: its one-call step, robot by robot, against the
+#: step by step code's kernels that keep the robots innermost (measured learning
+#: robot-steps/s, loop against steps: B = 32 142k / 89k, 64 151k / 107k, 128 143k /
+#: 150k; the one-call step alone, called step by step, pays below 32 only)
+LOOP_BELOW = 128
 
 
 def reward_kinds(ctrl: GaitSynthesizer) -> tuple[np.ndarray, float] | None:
@@ -83,7 +90,7 @@ def covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
         and state.mode.shape == (len(ctrl.seeds), n)
         and g.asn.rules.n_inputs == n
         and g.asn.params.shape[1] == n
-        and learning_step.usable(g, np.empty((len(ctrl.seeds), n, 0)), mem.x, None)
+        and learning_step.usable(g, np.empty((len(ctrl.seeds), n, 0)), mem.x, None, LOOP_BELOW)
         and (g.config.exploration == "constant" or not np.any(g.alpha < 0))
     )
 
