@@ -272,7 +272,9 @@ def test_compiled_fixed_gaits_equal_steps(monkeypatch, pattern, ground):
     assert n_fast == 2 * (steps - (1 if ground == "lost leg" else 0))
 
 
-def _evaluating(batch: int, sim: Simulator, stroke: bool, critic: bool = True, **cfg):
+def _evaluating(
+    batch: int, sim: Simulator, stroke: bool, critic: bool = True, explore: bool = False, **cfg
+):
     """A synthesizer of trained-looking labels (perturbed), learning and exploration
     off, optionally on gait strokes with travel reserves (the improved learner's)."""
     _, ctrl = _synth(batch, sim, **cfg)
@@ -281,7 +283,7 @@ def _evaluating(batch: int, sim: Simulator, stroke: bool, critic: bool = True, *
     if stroke:
         ctrl.stroke[:] = np.linspace(0.55, 1.0, batch) * ROBOT.stroke
         ctrl.travel_reserve[:] = np.linspace(0.0, 0.04, batch)
-    ctrl.learn = ctrl.explore = False
+    ctrl.learn, ctrl.explore = False, explore
     ctrl.critic = critic
     return sim, ctrl
 
@@ -303,6 +305,23 @@ def test_compiled_evaluation_equals_steps(monkeypatch, batch, stroke, lift):
 
     taken = _assert_same_walks(monkeypatch, make, 2, 500, record=True)
     assert taken == 2 * (500 - 1)  # all but the lost leg's step
+
+
+@pytest.mark.parametrize("batch", [1, 40])
+@pytest.mark.parametrize("garic", [{}, {"exploration": "constant", "failure_growth": 0.0}])
+def test_compiled_evaluation_with_exploration_equals_steps(monkeypatch, batch, garic):
+    """Learning off, the GMM exploring (fig5_1's walks): sigma from r_hat (or alpha
+    itself), widened by runs of failures, and every robot's draws, on strokes with the
+    priority lift, alpha per robot."""
+    sim = Simulator(terrain=generate_rough_terrain(4, ROUGH))
+
+    def make():
+        sim_, ctrl = _evaluating(batch, sim, True, explore=True, lift="priority",
+                                 garic=GaricConfig(**garic))  # fmt: skip
+        ctrl.alpha = np.linspace(0.05, 0.3, batch)
+        return sim_, ctrl
+
+    assert _assert_same_walks(monkeypatch, make, 2, 400, record=True) == 2 * 400
 
 
 @pytest.mark.parametrize("stroke", [False, True])

@@ -29,6 +29,7 @@ from gaitsynth.garic import learning_step
 from gaitsynth.garic.aen import _compiled_sums, _contiguous
 from gaitsynth.garic.agent import Garic, _Memory
 from gaitsynth.garic.asn import SelectionOutput
+from gaitsynth.garic.sam import R_HAT_CLIP
 from gaitsynth.robot import compiled_walk as walk
 from gaitsynth.robot import stability
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -143,7 +144,7 @@ def compiled_steps(
     each recorded into ``recorder`` if given (as ``Recorder.record`` records the state,
     the task shares and ``SIGNALS``): the state after them and how many were taken (0:
     not covered, the caller steps)."""
-    if not (ctrl.learn or ctrl.explore):
+    if not ctrl.learn:
         return evaluating_steps(ctrl, sim, state, steps, recorder, np.zeros(len(ctrl.seeds)), steps)
     go = _start(ctrl, sim, state, steps, covered)
     if go is None:
@@ -201,13 +202,25 @@ def evaluation_covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodStat
         asn_mod.USE_JIT
         and type(ctrl) is GaitSynthesizer
         and type(g) is Garic
-        and not (ctrl.learn or ctrl.explore)
+        and not ctrl.learn
+        and (not ctrl.explore or _explores(ctrl))
         and state.mode.shape == (b, n)
         and asn.rules.n_inputs == n
         and asn.params.shape[1] == n
         and asn._care_all
         and asn._gate_all
         and (not ctrl.critic or (_compiled_sums(aen.a, probe) and _contiguous(aen.b, aen.c)))
+    )
+
+
+def _explores(ctrl: GaitSynthesizer) -> bool:
+    """Whether ``evaluating_steps`` draws as ``Garic.step`` does for ``ctrl`` exploring:
+    the critic on, the compiled draws, and sigma worked out without a refusal."""
+    g = ctrl.garic
+    return (
+        ctrl.critic
+        and g._gens._compiled() is not None
+        and (g.config.exploration == "constant" or not np.any(g.alpha < 0))
     )
 
 
@@ -220,7 +233,7 @@ def evaluating_steps(
     total: np.ndarray,
     warmup: int,
 ) -> tuple[HexapodState, int]:
-    """``compiled_steps`` for a synthesizer that neither learns nor explores: up to
+    """``compiled_steps`` for a synthesizer that does not learn (the GMM exploring or not): up to
     ``steps`` steps, the rewards of those from ``warmup`` on added to ``total`` (B,) in
     place as ``search_training.rollout_reward`` adds them; (state, 0) where not covered."""
     go = _start(ctrl, sim, state, steps, evaluation_covered)
@@ -262,11 +275,13 @@ def evaluating_steps(
         tables, rows, row0, recording, warmup, total,
         np.zeros(0) if state.swing_end is None else own(state.swing_end, float),
         lift_terms(ctrl, aep_w[:, 0] if short else robot.aep),
+        (bool(ctrl.explore), g._gens._compiled(), own(g.alpha, float),
+         gc.exploration == "constant", R_HAT_CLIP),
     )  # fmt: skip
-    x, y, v, out, sigma, run_len, v_ref, mu, mu_pos = out_mem
+    x, y, v, out, modified, sigma, run_len, v_ref, mu, mu_pos = out_mem
     if ctrl.critic:  # Garic.step's memory; the pass again for its dF/dp closure
         sel = asn._forward_jit(mu, mu_pos, False)
-        g._mem = _Memory(x=x, y=y, v=v, recommended=sel.output, modified=out, sigma=sigma,
+        g._mem = _Memory(x=x, y=y, v=v, recommended=sel.output, modified=modified, sigma=sigma,
                          selection=sel, counts=np.ones(out.shape, bool), run_len=run_len,
                          v_ref=v_ref)  # fmt: skip
     else:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from gaitsynth.garic import aen_jit, asn_jit
+from gaitsynth.garic import aen_jit, asn_jit, sam_jit
 from gaitsynth.garic.step_jit import half_hidden, learn_and_select, value_from_tanh
 from gaitsynth.robot.compiled_walk_jit import full_stroke, record_state, sim_step
 from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
@@ -149,7 +149,7 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
 def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     n_steps, state, mem, critic, nets, reward_t, labels, asn_t, judge_t, t21, t_21,
     stroke_t, search_t, reserve, has_reserve, sim_t, rec_t, row0, recording, warmup, total,
-    end0, lift_t,
+    end0, lift_t, explore_t,
 ):  # noqa: ANN001
     # fmt: on
     """``n_steps`` >= 1 steps of ``GaitSynthesizer.act`` with learning and exploration
@@ -164,8 +164,10 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     (B,) each; the rest as ``learning_steps``. The rewards of steps ``warmup`` on are
     added to ``total`` (B,) in place, step after step (``search_training.rollout_reward``);
     ``end0`` the AEP' where the state's swings ended (the state's ``swing_end``, or (0,));
-    ``lift_t`` as ``_modes`` takes it.
-    Returns the state, the memory (x, y, v, F, sigma, run lengths, v_ref, the last
+    ``lift_t`` as ``_modes`` takes it; ``explore_t``: whether the GMM explores (the
+    critic on), each robot's generator, alpha (B,), whether sigma is alpha itself and
+    the clip of r_hat.
+    Returns the state, the memory (x, y, v, F, F', sigma, run lengths, v_ref, the last
     memberships gated and not), and the last reward, r_hat and value."""
     m_v, m_vref, m_run, has_mem = mem
     a, b, c, p_t = nets
@@ -173,6 +175,7 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     lab_c, lab_sl, lab_sr, lab_swing = labels
     ant, gate, cons, k, gate_floor, fallback = asn_t
     gamma, patience, hold, growth = judge_t
+    explore, gens, alpha, constant, clip = explore_t
     short, stroke, mid, sd, pep, robot_aep, aep_row, pep_row = stroke_t
     request_all, z_top, rho_z = search_t
     nb, n = state[1].shape
@@ -182,7 +185,7 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     nan, no_start = np.full(nb, np.nan), np.zeros(0, dtype=np.bool_)
     x_eval, y = np.zeros((nb, 8 * n + 1)), np.zeros((nb, c.shape[1]))
     r, r_hat, v, sigma = np.zeros(nb), nan, nan, np.zeros(nb)
-    out = np.zeros((nb, gate.size))
+    out = modified = np.zeros((nb, gate.size))
     mu, mu_pos = np.zeros((nb, n, lab_c.size)), np.zeros((nb, n, lab_c.size))
     for step in range(n_steps):
         tip, mode, _, _, disabled, _, vel, _, _, _, _, _, _ = state
@@ -217,21 +220,35 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
         _, out_t, _, _, _, _ = asn_jit.forward_gated(mu_t, gate_t, ant, gate, k, gate_floor,
                                                      p_t, cons, fallback, False)  # fmt: skip
         out = np.ascontiguousarray(out_t.T)
-        sigma = np.zeros(nb)
-        if critic and growth > 0:  # Garic._step's sigma, alpha 0 x (1 + run / growth)
+        # ----- Garic._step's sigma (0 without exploration) and F' (the SAM's draws)
+        if not explore:
+            sigma = np.zeros(nb)
+        elif constant:
+            sigma = alpha.copy()
+        else:
+            sigma = sam_jit.exploration_sigma(alpha, r_hat, clip)[0]
+        if critic and growth > 0:  # widened by the run of failures
             for i in range(nb):
                 sigma[i] = sigma[i] * (1.0 + m_run[i] / growth)
+        modified = out
+        if explore:
+            draws = np.empty((nb, out.shape[1]))
+            sam_jit.standard_normals(gens, draws)
+            modified = np.empty_like(out)
+            for i in range(nb):
+                for o in range(out.shape[1]):
+                    modified[i, o] = out[i, o] + sigma[i] * draws[i, o]
         if step >= warmup:
             for i in range(nb):
                 total[i] += r[i]
-        applied = _modes(state, out, t21, t_21, lift_t, sim_t)
+        applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
         state = sim_step(state, applied, request, request_all, reserve, has_reserve, window,
                          sim_t)  # fmt: skip
         end = aep_row if short else np.zeros(0)
         if recording:
             kk = row0 + step
             record_state(rec_t, kk, state)
-            rec_t[10][kk] = out
+            rec_t[10][kk] = modified
             rec_t[11][kk], rec_t[12][kk], rec_t[13][kk], rec_t[14][kk] = r, r_hat, v, sigma
-    out_mem = (x_eval, y, m_v, out, sigma, m_run, m_vref, mu, mu_pos)
+    out_mem = (x_eval, y, m_v, out, modified, sigma, m_run, m_vref, mu, mu_pos)
     return state, out_mem, (r, r_hat, v)
