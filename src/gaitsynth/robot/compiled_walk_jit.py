@@ -44,7 +44,11 @@ def sim_step(state, desired, request, request_all, reserve, has_reserve, window,
         sim_t[18], sim_t[19], sim_t[20], sim_t[21], sim_t[22], floats, rows, modes, flags,
         targets,
     )  # fmt: skip
-    searching = active and np.any(modes[1] != 0)
+    searching = False
+    if active:  # some phase under way (``step_compiled``'s test)
+        for b in range(nb):
+            for i in range(n):
+                searching |= modes[1, b, i] != 0
     return (floats[0], modes[0], flags[0], rows[0], disabled, flags[1], floats[1], rows[1],
             rows[2], rows[3], modes[1], targets, searching)  # fmt: skip
 
@@ -55,9 +59,42 @@ def record_state(rec_t, k, state):  # noqa: ANN001, ANN201
     ``rec_t`` (``Recorder.rows``: body x, speed, Cm, Sm, modes, contact, tip, tip
     velocity, disabled, blocked, ...)."""
     tip, mode, contact, body_x, disabled, blocked, vel, speed, cm, sm, _, _, _ = state
-    rec_t[0][k], rec_t[1][k], rec_t[2][k], rec_t[3][k] = body_x, speed, cm, sm
-    rec_t[4][k], rec_t[5][k], rec_t[6][k], rec_t[7][k] = mode, contact, tip, vel
-    rec_t[8][k], rec_t[9][k] = disabled, blocked
+    put_row(rec_t[0], k, body_x)
+    put_row(rec_t[1], k, speed)
+    put_row(rec_t[2], k, cm)
+    put_row(rec_t[3], k, sm)
+    put_rows(rec_t[4], k, mode)
+    put_rows(rec_t[5], k, contact)
+    put_tips(rec_t[6], k, tip)
+    put_tips(rec_t[7], k, vel)
+    put_rows(rec_t[8], k, disabled)
+    put_rows(rec_t[9], k, blocked)
+
+
+# Row k of a recorder's array from a state's, element by element: ``a[k] = x`` would
+# compile numba's broadcasting and its error messages, several seconds a signature.
+@numba.njit(cache=True)
+def put_row(a, k, x):  # noqa: ANN001, ANN201
+    """a[k, :] = x, x (B,)."""
+    for b in range(x.shape[0]):
+        a[k, b] = x[b]
+
+
+@numba.njit(cache=True)
+def put_rows(a, k, x):  # noqa: ANN001, ANN201
+    """a[k, :, :] = x, x (B, n)."""
+    for b in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            a[k, b, i] = x[b, i]
+
+
+@numba.njit(cache=True)
+def put_tips(a, k, x):  # noqa: ANN001, ANN201
+    """a[k, :, :, :] = x, x (B, n, 3)."""
+    for b in range(x.shape[0]):
+        for i in range(x.shape[1]):
+            for j in range(x.shape[2]):
+                a[k, b, i, j] = x[b, i, j]
 
 
 @numba.njit(cache=True)

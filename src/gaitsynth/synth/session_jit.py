@@ -19,7 +19,7 @@ import numpy as np
 
 from gaitsynth.garic import aen_jit, asn_jit, sam_jit
 from gaitsynth.garic.step_jit import half_hidden, learn_and_select, value_from_tanh
-from gaitsynth.robot.compiled_walk_jit import full_stroke, record_state, sim_step
+from gaitsynth.robot.compiled_walk_jit import full_stroke, put_row, put_rows, record_state, sim_step
 from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
 from gaitsynth.synth.lifting_jit import priority_lift_jit
 from gaitsynth.synth.synth_jit import (
@@ -126,7 +126,10 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
         if lift_t[0]:  # the priority lift: GaitSynthesizer.act's counts, two orders
             applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
             wished = _modes(state, rec, t21, t_21, lift_t, sim_t)
-            mask = (wished != applied) & ~disabled
+            mask = np.empty(mode.shape, dtype=np.bool_)
+            for b_ in range(nb):
+                for i in range(n):
+                    mask[b_, i] = wished[b_, i] != applied[b_, i] and not disabled[b_, i]
         else:
             applied, mask = counted(mode, rec, modified, t21, t_21, disabled)
         m_x, m_y, m_v, m_rec, m_mod, m_sigma, m_grad, m_counts, m_run, m_vref = (
@@ -137,8 +140,11 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
         if recording:
             k = row0 + step
             record_state(rec_t, k, state)
-            rec_t[10][k] = modified
-            rec_t[11][k], rec_t[12][k], rec_t[13][k], rec_t[14][k] = r, r_hat, v2, sigma
+            put_rows(rec_t[10], k, modified)
+            put_row(rec_t[11], k, r)
+            put_row(rec_t[12], k, r_hat)
+            put_row(rec_t[13], k, v2)
+            put_row(rec_t[14], k, sigma)
         r_last, r_hat_last, sigma_last, w_last = r, r_hat, sigma, w
     out_mem = (m_x, m_y, m_v, m_rec, m_mod, m_sigma, m_grad, m_counts, m_run, m_vref)
     return state, out_mem, (a, b, c, params), (r_last, r_hat_last, sigma_last, w_last)
@@ -248,7 +254,10 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
         if recording:
             kk = row0 + step
             record_state(rec_t, kk, state)
-            rec_t[10][kk] = modified
-            rec_t[11][kk], rec_t[12][kk], rec_t[13][kk], rec_t[14][kk] = r, r_hat, v, sigma
+            put_rows(rec_t[10], kk, modified)
+            put_row(rec_t[11], kk, r)
+            put_row(rec_t[12], kk, r_hat)
+            put_row(rec_t[13], kk, v)
+            put_row(rec_t[14], kk, sigma)
     out_mem = (x_eval, y, m_v, out, modified, sigma, m_run, m_vref, mu, mu_pos)
     return state, out_mem, (r, r_hat, v)
