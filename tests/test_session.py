@@ -179,6 +179,14 @@ def test_compiled_loop_with_the_priority_lift(monkeypatch, margin):
     assert _assert_same_walks(monkeypatch, make, 2, 400, record=True) == 2 * 399
 
 
+def test_two_refusals_in_a_row_end_the_compiled_stretches(monkeypatch):
+    """Legs lost at two steps in a row: the loop refuses both, ``runner.run`` asks it no
+    more and steps to the end (the same walk; the loop took only the steps before)."""
+    events = (LegEvent(leg="R1", step=100), LegEvent(leg="L1", step=101))
+    taken = _assert_same_walks(monkeypatch, lambda: _synth(2, Simulator(events=events)), 1, 300)
+    assert taken == 99
+
+
 def test_compiled_loop_with_settings_per_robot(monkeypatch):
     """Rewards, thresholds, exploration scales and travel reserves that differ by robot,
     and GARIC's other judgement of failure runs."""

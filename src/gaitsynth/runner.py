@@ -71,14 +71,18 @@ def run(
     controller.reset(sim, state)
     rec = Recorder(state, steps) if record else None
     # a controller may take many steps at once in compiled code, recording them itself
-    # (``GaitSynthesizer.compiled_steps``: the same bits), else 0 and it steps
+    # (``GaitSynthesizer.compiled_steps``: the same bits), else 0 and it steps; a loop
+    # refuses a start state or an event's step alone, so two refusals in a row mean it
+    # does not cover this run, and it is asked no more (its checks cost ~10 us a step)
     fast = getattr(controller, "compiled_steps", None)
     bar = tqdm(total=steps, desc=controller.name, unit="step", leave=False) if progress else None
-    done = 0
+    done, refused = 0, 0
     while done < steps:
         k = 0
         if fast is not None:
             state, k = fast(sim, state, min(steps - done, _CHUNK if progress else steps), rec)
+            refused = 0 if k else refused + 1
+            fast = None if refused >= 2 else fast
         if k == 0:
             action = controller.act(state)
             state = sim.step(state, action.modes, action.search, action.travel_reserve,

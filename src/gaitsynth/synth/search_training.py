@@ -78,13 +78,15 @@ def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: i
     total = np.zeros(len(synth.seeds))
     critic, synth.critic = synth.critic, False  # nothing here reads r_hat or the value
     try:
-        t = 0
-        while t < steps:  # in compiled stretches where they cover it (the same bits)
-            state, k = session.evaluating_steps(synth, sim, state, steps - t, None, total,
-                                                warmup - t)  # fmt: skip
-            if k:
-                t += k
-                continue
+        t, refused = 0, 0  # in compiled stretches where they cover it (the same bits;
+        while t < steps:  # two refusals in a row: not covered, as in ``runner.run``)
+            if refused < 2:
+                state, k = session.evaluating_steps(synth, sim, state, steps - t, None, total,
+                                                    warmup - t)  # fmt: skip
+                refused = 0 if k else refused + 1
+                if k:
+                    t += k
+                    continue
             action = synth.act(state)
             if t >= warmup:
                 total += action.extras["reward"]

@@ -53,6 +53,18 @@ def _rewards(kinds, state, end, reward_t, pep):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
+def _record(rec_t, k, state, modified, signals):  # noqa: ANN001, ANN202
+    """``Recorder.record`` of a synthesizer's step into row k: the state, the applied task
+    shares F' and the signals (reward, r_hat, value, sigma: ``session.SIGNALS``)."""
+    record_state(rec_t, k, state)
+    put_rows(rec_t[10], k, modified)
+    put_row(rec_t[11], k, signals[0])
+    put_row(rec_t[12], k, signals[1])
+    put_row(rec_t[13], k, signals[2])
+    put_row(rec_t[14], k, signals[3])
+
+
+@numba.njit(cache=True)
 def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
     """``GaitSynthesizer.modes``: the modes task shares ``share`` (B, n) ask for, then the
     priority lift's order where ``lift_t`` says so (whether, the legs' body-frame x and
@@ -138,13 +150,7 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
         state = sim_step(state, applied, request, request_all, reserve, has_reserve, window,
                          sim_t)  # fmt: skip
         if recording:
-            k = row0 + step
-            record_state(rec_t, k, state)
-            put_rows(rec_t[10], k, modified)
-            put_row(rec_t[11], k, r)
-            put_row(rec_t[12], k, r_hat)
-            put_row(rec_t[13], k, v2)
-            put_row(rec_t[14], k, sigma)
+            _record(rec_t, row0 + step, state, modified, (r, r_hat, v2, sigma))
         r_last, r_hat_last, sigma_last, w_last = r, r_hat, sigma, w
     out_mem = (m_x, m_y, m_v, m_rec, m_mod, m_sigma, m_grad, m_counts, m_run, m_vref)
     return state, out_mem, (a, b, c, params), (r_last, r_hat_last, sigma_last, w_last)
@@ -252,12 +258,6 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
                          sim_t)  # fmt: skip
         end = aep_row if short else np.zeros(0)
         if recording:
-            kk = row0 + step
-            record_state(rec_t, kk, state)
-            put_rows(rec_t[10], kk, modified)
-            put_row(rec_t[11], kk, r)
-            put_row(rec_t[12], kk, r_hat)
-            put_row(rec_t[13], kk, v)
-            put_row(rec_t[14], kk, sigma)
+            _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))
     out_mem = (x_eval, y, m_v, out, modified, sigma, m_run, m_vref, mu, mu_pos)
     return state, out_mem, (r, r_hat, v)
