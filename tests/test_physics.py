@@ -14,7 +14,7 @@ from gaitsynth.cli import main  # noqa: E402
 from gaitsynth.gaits import FixedGaitController  # noqa: E402
 from gaitsynth.physics.mjcf import build_mjcf, joint_ranges  # noqa: E402
 from gaitsynth.physics.walk import stance_targets, walk  # noqa: E402
-from gaitsynth.robot.config import LegMount, RobotConfig  # noqa: E402
+from gaitsynth.robot.config import LegMount, RobotConfig, SimulatorConfig  # noqa: E402
 from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import LegEvent, Simulator  # noqa: E402
 from gaitsynth.robot.terrain import (  # noqa: E402
@@ -225,3 +225,83 @@ def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
     assert res["tracking_rms_m"] < 0.005 and min(res["body_travel_xz_m"]) > 0.02
     assert res["torque_rel_rms"] < 0.15 and res["torque_samples"] > 1000
     assert res["steps_compared"] == 300  # every control step had three loaded feet
+
+
+def _standing_world(feedforward: bool):
+    from gaitsynth.physics.walk import PhysicsWorld
+
+    sim = Simulator()
+    world = PhysicsWorld(sim, PhysicsConfig(feedforward=feedforward))
+    plan = sim.reset(FixedGaitController("tripod").initial_tip_x(sim, 1, np.random.default_rng(0)))
+    world.place(plan.tip[0], 0.0)
+    world.contacts()
+    return sim, world, plan.tip[0]
+
+
+def test_the_feedforward_holds_the_body_at_its_planned_height():
+    # position servos alone sag under the weight; with the static joint torques added
+    # (the six feet carrying it, section 3.1) the body stands where the plan puts it
+    sag = {}
+    for ff in (False, True):
+        sim, world, tip = _standing_world(ff)
+        world.advance(tip, 1.0, world.feedforward(world.touch))
+        assert world.touch.all()
+        sag[ff] = sim.robot.height("normal") - world.data.xpos[world.torso][2]
+    assert sag[False] > 0.003 and abs(sag[True]) < 0.0015, sag
+
+
+def test_the_feedforward_asks_no_foot_to_pull():
+    from gaitsynth.physics.statics import MeasuredPose, servo_feedforward, static_torques
+
+    sim, world, _ = _standing_world(True)
+    robot, links = sim.robot, world._links
+    pose = MeasuredPose.of(robot, world, links, world.p)
+    every = np.ones(6, bool)
+    assert np.array_equal(servo_feedforward(robot, pose, links, every),
+                          static_torques(robot, pose, links, every))  # fmt: skip
+    assert not np.array_equal(servo_feedforward(robot, pose, links, every), pose.gravity)
+    # legs R1, R2, R3, L1, L2, L3: the CoG lies behind the triangle R1-L1-R2, so its
+    # weight distribution pulls on a foot; the right side's feet lie in a line
+    for loaded in ([0, 3, 1], [0, 1, 2], [0, 3]):
+        mask = np.isin(np.arange(6), loaded)
+        assert np.array_equal(servo_feedforward(robot, pose, links, mask), pose.gravity)
+    forces = pose.weight_forces(np.isin(np.arange(6), [0, 3, 1]))
+    assert forces is not None and forces[:, 2].min() < 0
+    assert world.feedforward(every) is not None
+    off = _standing_world(False)[1]
+    assert off.feedforward(every) is None
+
+
+def test_the_torque_check_compares_the_servos_alone():
+    from gaitsynth.physics.validate import torque_check
+
+    on = torque_check(steps=40, physics=PhysicsConfig(feedforward=True))
+    assert on == torque_check(steps=40, physics=PhysicsConfig(feedforward=False))
+    assert on["torque_rel_rms"] > 0.01  # the prediction is not handed to the servos
+
+
+def test_the_plan_goes_on_from_the_physical_body_x():
+    # the body slips behind the plan's advances; each step's plan starts where MuJoCo's
+    # body is (so on rough ground it looks up the ground under the physical feet)
+    sim = Simulator(terrain=generate_rough_terrain(9), config=SimulatorConfig(posture="lowered"))
+    body, start, advance = [], [], []
+
+    def observe(world, plan):
+        body.append(world.pose()[0])
+        advance.append(plan.speed[0] * sim.config.dt)
+        start.append(plan.body_x[0] - advance[-1])
+
+    run = walk(sim, FixedGaitController("tripod"), 300, observe=observe, record=False)
+    offset = np.array(start[1:]) - np.array(body[:-1])
+    assert np.abs(offset - offset[0]).max() < 1e-9
+    assert run.plan_distance == pytest.approx(sum(advance), abs=1e-9)
+    assert run.plan_distance - run.physics_distance > 0.01  # slip: what the offset absorbs
+
+
+def test_the_physics_report_states_the_kinematic_spread_over_starts():
+    from gaitsynth.experiments.physics import report
+
+    res = {"steps": 10, "flat": [], "rough": [], "summary": {"flat": {}, "rough": {}},
+           "kinematic_next_start": [0.9, 1.2, 1.0]}  # fmt: skip
+    text = "\n".join(report(res, seeds=3, terrains=1))
+    assert "1.000 [0.900, 1.200]" in text and "2/3 within [0.85, 1.15]" in text

@@ -9,7 +9,8 @@ seeded courses, lowered posture, R1 lost at step 500, the fixed tripod and the
 synthesizers (member k on course k mod seeds). Each walk runs twice with
 the same controller settings and seed: on the kinematic simulator alone (the promise)
 and tracked on physics; the report sets distance, falls, tilt, foot slip and contact
-agreement side by side."""
+agreement side by side, and for scale each thesis-preset synthesizer on the kinematic
+simulator alone from its next start against its own."""
 
 from __future__ import annotations
 
@@ -26,6 +27,7 @@ from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
+from gaitsynth.runner import run
 from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
 from gaitsynth.synth.training import train
 from gaitsynth.viz.plots import gait_diagram, save_figure
@@ -94,6 +96,15 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
             flat.append(_row(name, r, member=k))
             if k == 0 and name == "synthesizer":
                 save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
+    # for scale: the same synthesizer on the kinematic model alone from its next start
+    # (the next random leg positions) against its own start
+    floor = []
+    for k in range(seeds):
+        other = synth(k)
+        other.skip_starts(1)
+        own = run(Simulator(), synth(k), STEPS, seed=k, record=False).final.body_x[0]
+        floor.append(float(run(Simulator(), other, STEPS, seed=k, record=False).final.body_x[0]
+                           / own))  # fmt: skip
     rough: list[dict[str, Any]] = []
     lowered = SimulatorConfig(posture="lowered")
     lost = (LegEvent(leg="R1", step=LOST_AT),)
@@ -112,6 +123,7 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
         "steps": STEPS,
         "flat": flat,
         "rough": rough,
+        "kinematic_next_start": floor,
         "summary": {
             "flat": {n: _group([r for r in flat if r["controller"] == n])
                      for n in ("tripod", "tetrapod", "wave", *SYNTHS)},
@@ -131,8 +143,9 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
     )
     md = [
         f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
-        "and once tracked on MuJoCo (position servos on the joints; the controller sees "
-        'MuJoCo\'s foot contacts; settings in docs/decisions.md, "Physics"). '
+        "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
+        "static torques; each step's plan goes on from MuJoCo's foot contacts and body x; "
+        'settings in docs/decisions.md, "Physics"). '
         f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis preset "
         "(3 x 2000 steps), then walking with learning off and the GMM's exploration on (as "
         "`gaitsynth run --controller synth --no-learn` walks; the same noise sequence in "
@@ -141,8 +154,8 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "cm*: the same learner with the priority lift's margin at 2 cm instead of 0, "
         "searched again under it. A ratio is not "
         "meaningful where the kinematic run itself stands (distance near 0). The plan "
-        "tracked is the kinematic plan as it ran beside physics: kinematic minus plan is "
-        "lost waiting for contacts (a foot that the model would have landed or kept "
+        "tracked is the plan's advances summed as it ran beside physics: kinematic minus "
+        "plan is lost waiting for contacts (a foot that the model would have landed or kept "
         "loaded), plan minus physics is lost to slip. *Light legs*: links of 10 g, near "
         "the thesis's model, which lumps the legs' mass into the body at its centroid.",
         "",
@@ -163,6 +176,16 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
 
     for n, g in res["summary"]["flat"].items():
         md.append(line(n, g))
+    fl = np.array(res["kinematic_next_start"], dtype=float)
+    inside = int(np.sum((fl >= RATIO_BAND[0]) & (fl <= RATIO_BAND[1])))
+    md += [
+        "",
+        "For scale: each *synthesizer* (the thesis preset, exploring) on the kinematic "
+        "simulator alone from its next start (the next random leg positions) walks "
+        f"{np.median(fl):.3f} [{fl.min():.3f}, {fl.max():.3f}] (median [min, max]) of the "
+        f"distance it walks from its own, {inside}/{fl.size} within [0.85, 1.15]: the "
+        "kinematic promise of a learnt gait depends on where its legs start this much.",
+    ]
     md += [
         "",
         f"## Rough ground: {terrains} courses, lowered posture, R1 lost at step {LOST_AT}",

@@ -27,6 +27,12 @@ class PhysicsConfig(BaseModel):
     kp: float = Field(600.0, gt=0, le=1e6, description="position servo stiffness, N m / rad")
     kv: float = Field(12.0, ge=0, le=1e5, description="position servo damping, N m s / rad")
     max_torque: float = Field(60.0, gt=0, le=1e5, description="servo torque limit, N m")
+    feedforward: bool = Field(
+        True,
+        description="the position servos add the stance legs' static joint torques (the "
+        "feet that touch carrying the weight without internal forces, section 3.1, from the "
+        "measured pose) to their command, so that they hold the body at its planned height",
+    )  # fmt: skip
     joint_damping: float = Field(0.5, ge=0, le=1e4, description="passive joint damping")
     contact_tolerance: float = Field(
         0.005, ge=0, le=0.1,

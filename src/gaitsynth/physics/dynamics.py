@@ -104,15 +104,24 @@ class LinkMasses:
         )
 
 
-def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
-                        rot: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
-    """Joint torques (n, 3), N m, that hold each leg's links against gravity; ``rot``:
-    the body's rotation (body -> world), level if None."""
+def link_points(robot: RobotConfig, q: np.ndarray,
+                links: LinkMasses) -> list[tuple[np.ndarray, np.ndarray]]:  # fmt: skip
+    """``_point`` (position, Jacobian) of each of ``links``' points, legs' joint angles q."""
     side = robot.sides().astype(float)
+    return [_point(robot, q, side, a1, a2, a3) for a1, a2, a3 in links.points]
+
+
+def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
+                        rot: np.ndarray | None = None,
+                        points: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                        ) -> np.ndarray:  # fmt: skip
+    """Joint torques (n, 3), N m, that hold each leg's links against gravity; ``rot``:
+    the body's rotation (body -> world), level if None; ``points``: ``link_points``
+    where the caller has them."""
     up = np.array([0.0, 0.0, 1.0]) if rot is None else np.asarray(rot).T @ [0.0, 0.0, 1.0]
     tau = np.zeros((robot.n_legs, 3))
-    for (a1, a2, a3), m in zip(links.points, links.masses, strict=True):
-        _, jc = _point(robot, q, side, a1, a2, a3)
+    points = link_points(robot, q, links) if points is None else points
+    for (_, jc), m in zip(points, links.masses, strict=True):
         tau += np.einsum("nij,i->nj", jc, m * G * up)
     return tau
 

@@ -14,35 +14,17 @@ against MuJoCo.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.physics.config import PhysicsConfig
-from gaitsynth.physics.dynamics import (
-    G,
-    LinkMasses,
-    _point,
-    computed_torque,
-    distribute,
-    grasp_map,
-    joint_torques,
-    leg_gravity_torques,
-    leg_jacobian,
-)
+from gaitsynth.physics.dynamics import LinkMasses, computed_torque, grasp_map
+from gaitsynth.physics.statics import MeasuredPose, feet_and_cog, joint_state, static_torques
 from gaitsynth.physics.walk import PhysicsWorld, walk
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.kinematics import forward_kinematics
 from gaitsynth.robot.simulator import HexapodState, Simulator
-
-
-def _state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Measured joint angles (n, 3), body rotation (3, 3), body position (3,)."""
-    d = world.data
-    q = d.qpos[world.qadr.ravel()].reshape(-1, 3)
-    return q, d.xmat[world.torso].reshape(3, 3).copy(), d.xpos[world.torso].copy()
 
 
 def _loaded(world: PhysicsWorld) -> np.ndarray:
@@ -57,70 +39,7 @@ def _loaded(world: PhysicsWorld) -> np.ndarray:
     return on
 
 
-def _feet_and_cog(
-    robot: RobotConfig,
-    q: np.ndarray,
-    rot: np.ndarray,
-    pos: np.ndarray,
-    links: LinkMasses,
-    p: PhysicsConfig,
-) -> tuple[np.ndarray, np.ndarray, float]:
-    """Feet (n, 3) relative to the whole robot's CoG in world axes, that CoG, and the
-    total mass, from our kinematics and the measured pose."""
-    side = robot.sides().astype(float)
-    origin = np.concatenate(
-        [robot.foot_xy_offset(), np.full((robot.n_legs, 1), -robot.hip_height)], 1
-    )
-    tips_b = forward_kinematics(robot, q[None])[0] + origin
-    total, moment = p.body_mass, p.body_mass * pos
-    for (a1, a2, a3), m in zip(links.points, links.masses, strict=True):
-        pts, _ = _point(robot, q, side, a1, a2, a3)
-        world_pts = (pts + origin) @ rot.T + pos
-        total += m * robot.n_legs
-        moment = moment + m * world_pts.sum(axis=0)
-    cog = moment / total
-    return tips_b @ rot.T + pos - cog, cog, total
-
-
-@dataclass(frozen=True)
-class _Pose:
-    """What the torque check reads of one measured pose."""
-
-    q: np.ndarray  #: (n, 3) joint angles, rad
-    rot: np.ndarray  #: (3, 3) body rotation, body -> world
-    feet: np.ndarray  #: (n, 3) feet relative to the robot's CoG, world axes, m
-    mass: float  #: the whole robot's, kg
-    jac: np.ndarray  #: (n, 3, 3) leg Jacobians
-    gravity: np.ndarray  #: (n, 3) joint torques holding the links, N m
-
-    @classmethod
-    def of(cls, robot: RobotConfig, world: PhysicsWorld, links: LinkMasses,
-           p: PhysicsConfig) -> _Pose:  # fmt: skip
-        q, rot, pos = _state(world)
-        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
-        return cls(q, rot, feet, mass, leg_jacobian(robot, q),
-                   leg_gravity_torques(robot, q, links, rot))  # fmt: skip
-
-    def torques(self, robot: RobotConfig, links: LinkMasses, forces: np.ndarray) -> np.ndarray:
-        return joint_torques(robot, self.q, forces, links, self.rot, self.jac, self.gravity)
-
-
-def _predicted(robot: RobotConfig, pose: _Pose, links: LinkMasses,
-               loaded: np.ndarray) -> np.ndarray | None:  # fmt: skip
-    """Joint torques (n, 3) of the pose with the ``loaded`` feet carrying the robot's
-    weight without internal forces (links' weight in every leg); None where fewer than
-    three feet, or feet in a line, carry it (no static balance)."""
-    if loaded.sum() < 3:
-        return None
-    forces = np.zeros((robot.n_legs, 3))
-    try:
-        forces[loaded] = distribute(pose.feet[loaded], np.array([0, 0, pose.mass * G, 0, 0, 0]))
-    except ValueError:  # the loaded feet in a line
-        return None
-    return pose.torques(robot, links, forces)
-
-
-def _without_internal(robot: RobotConfig, pose: _Pose, links: LinkMasses, act: np.ndarray,
+def _without_internal(robot: RobotConfig, pose: MeasuredPose, links: LinkMasses, act: np.ndarray,
                       loaded: np.ndarray) -> np.ndarray:  # fmt: skip
     """Joint torques (n, 3) of MuJoCo's own foot forces (recovered from its actuator
     forces ``act`` (n, 3)) less their internal part (their projection on G's row space
@@ -144,8 +63,10 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
     instantaneous figure, at the step's end alone, is reported beside.
     ``internal_rel_rms``: the part of the error that internal forces make (MuJoCo's foot
     forces, recovered from its torques, less their projection on G's row space), which
-    no distribution without them can predict."""
-    p = physics or PhysicsConfig()
+    no distribution without them can predict. The servos run without the feedforward
+    (``PhysicsConfig.feedforward`` off, whatever ``physics`` says): with it they would
+    be handed the prediction itself."""
+    p = (physics or PhysicsConfig()).model_copy(update={"feedforward": False})
     robot = RobotConfig(swing_speed=0.05, vertical_speed=0.05)
     links = LinkMasses.of(robot, p)
     n = robot.n_legs
@@ -159,8 +80,8 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
         loaded = _loaded(world)
         if loaded.sum() < 3:
             return
-        pose = _Pose.of(robot, world, links, p)
-        tau = _predicted(robot, pose, links, loaded)
+        pose = MeasuredPose.of(robot, world, links, p)
+        tau = static_torques(robot, pose, links, loaded)
         if tau is None:
             return
         act = world.data.actuator_force.reshape(-1, 3)
@@ -232,7 +153,7 @@ def tracking_check(seconds: float = 6.0, physics: PhysicsConfig | None = None,
         x_d = np.array([amplitude[0] * np.sin(w * t), 0.0, h0 + amplitude[1] * np.sin(w * t)])
         v_d = np.array([amplitude[0] * w * np.cos(w * t), 0.0, amplitude[1] * w * np.cos(w * t)])
         a_d = -(w**2) * (x_d - [0.0, 0.0, h0])
-        q, rot, pos = _state(world)
+        q, rot, pos = joint_state(world)
         vel = d.qvel[:3].copy()
         omega = d.qvel[3:6].copy()  # free joint: angular velocity in the body frame
         acc = a_d + kv * (v_d - vel) + kp * (x_d - pos)  # eq. 3.36
@@ -241,7 +162,7 @@ def tracking_check(seconds: float = 6.0, physics: PhysicsConfig | None = None,
             [rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]]
         )
         ang = -kp * err_r - kv * (rot @ omega)
-        feet, _, mass = _feet_and_cog(robot, q, rot, pos, links, p)
+        feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p)
         tau, _ = computed_torque(robot, q, feet, np.ones(robot.n_legs, bool), mass,
                                  rot @ inertia @ rot.T, acc, ang, links, rot)  # fmt: skip
         d.ctrl[:] = np.clip(tau.ravel(), -p.max_torque, p.max_torque)

@@ -1,6 +1,8 @@
-"""Walk any controller on MuJoCo physics: the kinematic simulator plans each step (the
-controller deciding modes from the *physical* foot contacts), inverse kinematics turns
-the planned tips into joint targets, position servos track them for ``dt`` of physics.
+"""Walk any controller on MuJoCo physics: the kinematic simulator plans each step from
+the *physical* state (MuJoCo's foot contacts and body x; the plan's own tips, modes and
+searches), inverse kinematics turns the planned tips into joint targets, position
+servos track them for ``dt`` of physics (with the stance legs' static torques added:
+``PhysicsConfig.feedforward``).
 
 The kinematic plan's promises against physics: distance walked, falls (body tilt over
 30 deg or the body touching the ground), foot slip and contact agreement."""
@@ -17,7 +19,9 @@ from tqdm.auto import tqdm
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
+from gaitsynth.physics.dynamics import LinkMasses
 from gaitsynth.physics.mjcf import build_mjcf
+from gaitsynth.physics.statics import MeasuredPose, servo_feedforward
 from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -43,7 +47,7 @@ class PhysicsRun:
 
     kinematic_distance: float  #: the kinematic model alone (a separate run), else the plan
     physics_distance: float
-    plan_distance: float  #: the kinematic plan tracked in physics (it waits for contacts)
+    plan_distance: float  #: the plan's advances summed (it waits for contacts)
     fell: bool
     max_tilt_deg: float
     mean_foot_slip: float  #: m per step, feet in contact at both ends of the step
@@ -102,6 +106,8 @@ class PhysicsWorld:
             [r.foot_xy_offset(), np.full((r.n_legs, 1), -r.hip_height)], axis=1
         )
         self.target = np.zeros((r.n_legs, 3))
+        self.touch = np.zeros(r.n_legs, dtype=bool)
+        self._links = LinkMasses.of(r, physics)
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
@@ -120,11 +126,23 @@ class PhysicsWorld:
         d.ctrl[:] = self.target.ravel()
         self.mj.mj_forward(self.model, d)
 
-    def advance(self, tip: np.ndarray, seconds: float | None = None) -> None:
+    def feedforward(self, loaded: np.ndarray) -> np.ndarray | None:
+        """Joint torques (n, 3), N m, for the servos to add while the ``loaded`` (n,) feet
+        carry the body (``statics.servo_feedforward``, from the pose now); None with
+        ``PhysicsConfig.feedforward`` off."""
+        if not self.p.feedforward:
+            return None
+        pose = MeasuredPose.of(self.sim.robot, self, self._links, self.p)
+        return servo_feedforward(self.sim.robot, pose, self._links, loaded)
+
+    def advance(self, tip: np.ndarray, seconds: float | None = None,
+                feedforward: np.ndarray | None = None) -> None:  # fmt: skip
         """Servo towards the tips (n, 3) for one control step (or ``seconds``), calling
-        ``each_physics_step`` after every physics step where it is set."""
+        ``each_physics_step`` after every physics step where it is set; ``feedforward``
+        (n, 3), N m: torques the servos add (their command moved by tau / kp)."""
         self.target = self.targets_of(tip)
-        self.data.ctrl[:] = self.target.ravel()
+        ctrl = self.target if feedforward is None else self.target + feedforward / self.p.kp
+        self.data.ctrl[:] = ctrl.ravel()
         n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
         if self.each_physics_step is None:
             self.mj.mj_step(self.model, self.data, nstep=n)
@@ -155,6 +173,8 @@ class PhysicsWorld:
             if hit.size:
                 dist[hit[0]] = min(dist[hit[0]], float(c.dist))
         on = dist <= self.p.contact_tolerance
+        #: the last reading without the hysteresis: the feet that touch (the feedforward's)
+        self.touch = on.copy()
         if touching is not None:
             on |= touching & (dist <= self.p.contact_release)
         return on, body_down
@@ -170,6 +190,11 @@ class PhysicsWorld:
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
 
 
+def _stance(plan: HexapodState) -> np.ndarray:
+    """(n,) robot 0's legs in a stance mode (-2 or -1)."""
+    return ((plan.mode == -2) | (plan.mode == -1))[0]
+
+
 def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
     """Tip targets (n, 3) of robot 0: the plan's tips, with each foot in a stance mode
     pressed to the ground under it (where reachable). A foot that touched down early
@@ -180,7 +205,7 @@ def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
     the ground, so are these."""
     r = sim.robot
     tip = plan.tip[0].copy()
-    stance = ((plan.mode == -2) | (plan.mode == -1))[0]
+    stance = _stance(plan)
     g = sim.ground_z(tip[None, :, 0], plan.body_x)[0]
     press = stance & (g >= r.z_bottom) & (g <= r.z_top)
     tip[press, 2] = g[press]
@@ -224,10 +249,12 @@ def walk(
     controller.reset(sim, plan)
     world.place(plan.tip[0], float(plan.body_x[0]))
     if p.settle_s > 0:
-        world.advance(plan.tip[0], p.settle_s)
+        world.contacts()
+        world.advance(plan.tip[0], p.settle_s, world.feedforward(_stance(plan) & world.touch))
     world.each_physics_step = each_physics_step
     x0, _, feet_w, tips = world.pose()
     kin_x0 = float(plan.body_x[0])
+    x, commanded = x0, 0.0  # MuJoCo's body x; the sum of the plan's advances
     contact, _ = world.contacts()
     rec = Recorder(plan, steps) if record else None
     agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
@@ -236,10 +263,16 @@ def walk(
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
     for k in it:
-        seen = replace(plan, contact=contact[None] & ~plan.disabled)
+        # the plan goes on from the physical state: MuJoCo's contacts and body x (on
+        # rough ground the ground under the feet is where the body is, not the plan)
+        seen = replace(plan, contact=contact[None] & ~plan.disabled,
+                       body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         action = controller.act(seen)
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
-        world.advance(stance_targets(sim, plan))
+        commanded += float(plan.body_x[0] - seen.body_x[0])
+        # the legs in a stance mode that touch now (read at the last step's end) carry it
+        ff = world.feedforward(_stance(plan) & world.touch)
+        world.advance(stance_targets(sim, plan), feedforward=ff)
         x, tilt, new_feet_w, tips = world.pose()
         new_contact, body_down = world.contacts(contact)
         if observe is not None:
@@ -255,7 +288,7 @@ def walk(
             slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
             slip_n += int(both.sum())
         if rec is not None:
-            stance = ((plan.mode == -2) | (plan.mode == -1))[0] & new_contact
+            stance = _stance(plan) & new_contact
             feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
             sm = support_geometry(feet_xy, stance[None]).stability_margin
             phys = replace(
@@ -265,7 +298,7 @@ def walk(
             )  # fmt: skip
             err = np.abs(world.data.qpos[world.qadr.ravel()] - world.target.ravel()).max()
             rec.record(phys, action.task_share, {
-                "kinematic_body_x": plan.body_x, "tilt_deg": np.array([tilt]),
+                "kinematic_body_x": np.array([kin_x0 + commanded]), "tilt_deg": np.array([tilt]),
                 "body_z": np.array([world.data.xpos[world.torso][2]]),
                 "tracking_error_rad": np.array([err]),
             })  # fmt: skip
@@ -275,7 +308,7 @@ def walk(
         extra = {"physics": p.model_dump(mode="json"), **(extra_config or {})}
         config = run_config(sim, controller, seed, steps, extra)
         trace = rec.trace(0, sim.robot, sim.config.dt, sim.terrain, config)
-    plan_distance = float(plan.body_x[0]) - kin_x0
+    plan_distance = commanded
     return PhysicsRun(
         kinematic_distance=plan_distance if promised is None else promised - kin_x0,
         plan_distance=plan_distance,

@@ -1,0 +1,123 @@
+"""Static joint torques of a measured pose (section 3.1): the loaded feet carrying the
+robot's weight without internal forces (``dynamics.distribute``), plus the links' own
+weight in every leg (eq. 3.37 with q'' = q' = 0).
+
+Two users: ``gaitsynth dynamics``'s torque check predicts MuJoCo's servo torques with
+``static_torques``; the walks add ``servo_feedforward`` to the position servos'
+command, so that a stance leg carries its share of the weight without the servo's
+static error (without it the body sits 6-7 mm under its planned height, and a
+descending foot 1 cm above the ground in the plan is sensed touching a step early)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gaitsynth.physics.config import PhysicsConfig
+from gaitsynth.physics.dynamics import (
+    G,
+    LinkMasses,
+    distribute,
+    joint_torques,
+    leg_gravity_torques,
+    leg_jacobian,
+    link_points,
+)
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.kinematics import forward_kinematics
+
+if TYPE_CHECKING:
+    from gaitsynth.physics.walk import PhysicsWorld
+
+
+def joint_state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Measured joint angles (n, 3), body rotation (3, 3), body position (3,)."""
+    d = world.data
+    q = d.qpos[world.qadr.ravel()].reshape(-1, 3)
+    return q, d.xmat[world.torso].reshape(3, 3).copy(), d.xpos[world.torso].copy()
+
+
+def feet_and_cog(
+    robot: RobotConfig,
+    q: np.ndarray,
+    rot: np.ndarray,
+    pos: np.ndarray,
+    links: LinkMasses,
+    p: PhysicsConfig,
+    points: list[tuple[np.ndarray, np.ndarray]] | None = None,
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """Feet (n, 3) relative to the whole robot's CoG in world axes, that CoG, and the
+    total mass, from our kinematics and the measured pose; ``points``:
+    ``dynamics.link_points`` where the caller has them."""
+    origin = np.concatenate(
+        [robot.foot_xy_offset(), np.full((robot.n_legs, 1), -robot.hip_height)], 1
+    )
+    tips_b = forward_kinematics(robot, q[None])[0] + origin
+    total, moment = p.body_mass, p.body_mass * pos
+    points = link_points(robot, q, links) if points is None else points
+    for (pts, _), m in zip(points, links.masses, strict=True):
+        world_pts = (pts + origin) @ rot.T + pos
+        total += m * robot.n_legs
+        moment = moment + m * world_pts.sum(axis=0)
+    cog = moment / total
+    return tips_b @ rot.T + pos - cog, cog, total
+
+
+@dataclass(frozen=True)
+class MeasuredPose:
+    """What the static torques read of one measured pose."""
+
+    q: np.ndarray  #: (n, 3) joint angles, rad
+    rot: np.ndarray  #: (3, 3) body rotation, body -> world
+    feet: np.ndarray  #: (n, 3) feet relative to the robot's CoG, world axes, m
+    mass: float  #: the whole robot's, kg
+    jac: np.ndarray  #: (n, 3, 3) leg Jacobians
+    gravity: np.ndarray  #: (n, 3) joint torques holding the links, N m
+
+    @classmethod
+    def of(cls, robot: RobotConfig, world: PhysicsWorld, links: LinkMasses,
+           p: PhysicsConfig) -> MeasuredPose:  # fmt: skip
+        q, rot, pos = joint_state(world)
+        points = link_points(robot, q, links)
+        feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p, points)
+        return cls(q, rot, feet, mass, leg_jacobian(robot, q),
+                   leg_gravity_torques(robot, q, links, rot, points))  # fmt: skip
+
+    def torques(self, robot: RobotConfig, links: LinkMasses, forces: np.ndarray) -> np.ndarray:
+        return joint_torques(robot, self.q, forces, links, self.rot, self.jac, self.gravity)
+
+    def weight_forces(self, loaded: np.ndarray) -> np.ndarray | None:
+        """Foot forces (n, 3), N, world axes: the ``loaded`` feet carrying the robot's
+        weight without internal forces; None where fewer than three feet, or feet in a
+        line, carry it (no static balance)."""
+        if loaded.sum() < 3:
+            return None
+        forces = np.zeros((len(loaded), 3))
+        try:
+            forces[loaded] = distribute(self.feet[loaded], np.array([0, 0, self.mass * G, 0, 0, 0]))
+        except ValueError:  # the loaded feet in a line
+            return None
+        return forces
+
+
+def static_torques(robot: RobotConfig, pose: MeasuredPose, links: LinkMasses,
+                   loaded: np.ndarray) -> np.ndarray | None:  # fmt: skip
+    """Joint torques (n, 3), N m, of the pose with the ``loaded`` (n,) feet carrying the
+    robot's weight without internal forces (links' weight in every leg); None where
+    they cannot (``MeasuredPose.weight_forces``)."""
+    forces = pose.weight_forces(loaded)
+    return None if forces is None else pose.torques(robot, links, forces)
+
+
+def servo_feedforward(robot: RobotConfig, pose: MeasuredPose, links: LinkMasses,
+                      loaded: np.ndarray) -> np.ndarray:  # fmt: skip
+    """Joint torques (n, 3), N m, for the servos to add: ``static_torques`` where the
+    loaded feet hold the weight pushing on the ground (every normal force >= 0, i.e.
+    the CoG over their support polygon), else the links' weight alone (a foot cannot
+    pull, and a distribution that asks it to would throw the body)."""
+    forces = pose.weight_forces(loaded)
+    if forces is None or np.any(forces[loaded, 2] < 0.0):
+        return pose.gravity
+    return pose.torques(robot, links, forces)
