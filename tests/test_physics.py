@@ -227,11 +227,11 @@ def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
     assert res["steps_compared"] == 300  # every control step had three loaded feet
 
 
-def _standing_world(feedforward: bool):
+def _standing_world(feedforward: bool, **physics):
     from gaitsynth.physics.walk import PhysicsWorld
 
     sim = Simulator()
-    world = PhysicsWorld(sim, PhysicsConfig(feedforward=feedforward))
+    world = PhysicsWorld(sim, PhysicsConfig(feedforward=feedforward, **physics))
     plan = sim.reset(FixedGaitController("tripod").initial_tip_x(sim, 1, np.random.default_rng(0)))
     world.place(plan.tip[0], 0.0)
     world.contacts()
@@ -275,8 +275,8 @@ def test_the_feedforward_asks_no_foot_to_pull():
 def test_the_torque_check_compares_the_servos_alone():
     from gaitsynth.physics.validate import torque_check
 
-    on = torque_check(steps=40, physics=PhysicsConfig(feedforward=True))
-    assert on == torque_check(steps=40, physics=PhysicsConfig(feedforward=False))
+    on = torque_check(steps=40, physics=PhysicsConfig(feedforward=True, servo_ramp=True))
+    assert on == torque_check(steps=40, physics=PhysicsConfig(feedforward=False, servo_ramp=False))
     assert on["torque_rel_rms"] > 0.01  # the prediction is not handed to the servos
 
 
@@ -305,3 +305,33 @@ def test_the_physics_report_states_the_kinematic_spread_over_starts():
            "kinematic_next_start": [0.9, 1.2, 1.0]}  # fmt: skip
     text = "\n".join(report(res, seeds=3, terrains=1))
     assert "1.000 [0.900, 1.200]" in text and "2/3 within [0.85, 1.15]" in text
+
+
+@pytest.mark.parametrize("ramp", [False, True])
+def test_a_control_steps_command_ramps_to_the_new_target_or_jumps(ramp):
+    sim, world, tip = _standing_world(False, servo_ramp=ramp)
+    p = world.p
+    seen = []
+    world.each_physics_step = lambda w: seen.append(w.data.ctrl.copy())
+    start = world.data.ctrl.copy()
+    new = tip.copy()
+    new[:, 0] += 0.01  # every tip 1 cm ahead
+    world.advance(new)
+    end = world.target.ravel()
+    seen = np.array(seen)
+    assert len(seen) == world.substeps and not np.allclose(end, start)
+    if not ramp:
+        assert np.allclose(seen, end)
+        return
+    lead = p.kv / p.kp * (end - start) / sim.config.dt  # the damping's velocity feedforward
+    assert np.allclose(seen[-1], end + lead)
+    assert np.allclose(seen[0], start + (end - start) / 25 + lead)
+    assert np.allclose(np.diff(seen, axis=0), (end - start) / 25)
+
+
+def test_the_ramp_keeps_the_tripods_feet_from_slipping():
+    # a command stepped every 0.05 s yanks the stance legs; ramped, the feet hold
+    runs = {r: walk(Simulator(), FixedGaitController("tripod"), 400,
+                    PhysicsConfig(servo_ramp=r), record=False) for r in (False, True)}  # fmt: skip
+    assert runs[True].mean_foot_slip < 0.8 * runs[False].mean_foot_slip, runs
+    assert runs[True].physics_distance > runs[False].physics_distance

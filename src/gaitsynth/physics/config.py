@@ -33,6 +33,12 @@ class PhysicsConfig(BaseModel):
         "feet that touch carrying the weight without internal forces, section 3.1, from the "
         "measured pose) to their command, so that they hold the body at its planned height",
     )  # fmt: skip
+    servo_ramp: bool = Field(
+        True,
+        description="over a control step the servos' command moves linearly from the last "
+        "target to the new one, with the damping's velocity feedforward (a servo fed at the "
+        "physics rate); else it jumps to the new target at the step's start",
+    )  # fmt: skip
     joint_damping: float = Field(0.5, ge=0, le=1e4, description="passive joint damping")
     contact_tolerance: float = Field(
         0.005, ge=0, le=0.1,

@@ -63,10 +63,11 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
     instantaneous figure, at the step's end alone, is reported beside.
     ``internal_rel_rms``: the part of the error that internal forces make (MuJoCo's foot
     forces, recovered from its torques, less their projection on G's row space), which
-    no distribution without them can predict. The servos run without the feedforward
-    (``PhysicsConfig.feedforward`` off, whatever ``physics`` says): with it they would
-    be handed the prediction itself."""
-    p = (physics or PhysicsConfig()).model_copy(update={"feedforward": False})
+    no distribution without them can predict. The rig is the servos alone, their command
+    stepped each control step (``PhysicsConfig.feedforward`` and ``servo_ramp`` off,
+    whatever ``physics`` says): with the feedforward they would be handed the prediction
+    itself; with the ramp the same check gives 0.116 (docs/physics.md)."""
+    p = (physics or PhysicsConfig()).model_copy(update={"feedforward": False, "servo_ramp": False})
     robot = RobotConfig(swing_speed=0.05, vertical_speed=0.05)
     links = LinkMasses.of(robot, p)
     n = robot.n_legs

@@ -107,6 +107,7 @@ class PhysicsWorld:
         )
         self.target = np.zeros((r.n_legs, 3))
         self.touch = np.zeros(r.n_legs, dtype=bool)
+        self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
@@ -124,6 +125,7 @@ class PhysicsWorld:
         self.target = self.targets_of(tip)
         d.qpos[self.qadr.ravel()] = self.target.ravel()
         d.ctrl[:] = self.target.ravel()
+        self._command = self.target.ravel().copy()
         self.mj.mj_forward(self.model, d)
 
     def feedforward(self, loaded: np.ndarray) -> np.ndarray | None:
@@ -137,19 +139,35 @@ class PhysicsWorld:
 
     def advance(self, tip: np.ndarray, seconds: float | None = None,
                 feedforward: np.ndarray | None = None) -> None:  # fmt: skip
-        """Servo towards the tips (n, 3) for one control step (or ``seconds``), calling
-        ``each_physics_step`` after every physics step where it is set; ``feedforward``
-        (n, 3), N m: torques the servos add (their command moved by tau / kp)."""
+        """Servo towards the tips (n, 3) for one control step, or hold them for
+        ``seconds``, calling ``each_physics_step`` after every physics step where it is
+        set; ``feedforward`` (n, 3), N m: torques the servos add (their command moved by
+        tau / kp). With ``PhysicsConfig.servo_ramp`` a control step's command moves
+        linearly from the last one to the new, plus the damping's velocity feedforward
+        kv / kp * (new - last) / dt (a servo's damping acts on the joint's rate, which
+        the ramp asks to be (new - last) / dt); else it jumps to the new one."""
         self.target = self.targets_of(tip)
         ctrl = self.target if feedforward is None else self.target + feedforward / self.p.kp
-        self.data.ctrl[:] = ctrl.ravel()
+        end = ctrl.ravel()
         n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
-        if self.each_physics_step is None:
-            self.mj.mj_step(self.model, self.data, nstep=n)
+        if seconds is not None or not self.p.servo_ramp:
+            self.data.ctrl[:] = end
+            self._command = end.copy()
+            if self.each_physics_step is None:
+                self.mj.mj_step(self.model, self.data, nstep=n)
+                return
+            for _ in range(n):
+                self.mj.mj_step(self.model, self.data)
+                self.each_physics_step(self)
             return
-        for _ in range(n):
+        start, rate = self._command, (end - self._command) / (n * self.p.timestep)
+        lead = (self.p.kv / self.p.kp) * rate
+        for j in range(1, n + 1):
+            self.data.ctrl[:] = start + (end - start) * (j / n) + lead
             self.mj.mj_step(self.model, self.data)
-            self.each_physics_step(self)
+            if self.each_physics_step is not None:
+                self.each_physics_step(self)
+        self._command = end.copy()
 
     def contacts(self, touching: np.ndarray | None = None) -> tuple[np.ndarray, bool]:
         """(n,) bool foot on the ground, and whether the body touches the ground. A foot
