@@ -98,13 +98,14 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
                 save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
     # for scale: the same synthesizer on the kinematic model alone from its next start
     # (the next random leg positions) against its own start
+    # (its own start's kinematic distance: the flat walk's reference run above)
+    own = {r["member"]: r["kinematic_distance"] for r in flat if r["controller"] == "synthesizer"}
     floor = []
     for k in range(seeds):
         other = synth(k)
         other.skip_starts(1)
-        own = run(Simulator(), synth(k), STEPS, seed=k, record=False).final.body_x[0]
         floor.append(float(run(Simulator(), other, STEPS, seed=k, record=False).final.body_x[0]
-                           / own))  # fmt: skip
+                           / own[k]))  # fmt: skip
     rough: list[dict[str, Any]] = []
     lowered = SimulatorConfig(posture="lowered")
     lost = (LegEvent(leg="R1", step=LOST_AT),)

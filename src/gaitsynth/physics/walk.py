@@ -150,18 +150,14 @@ class PhysicsWorld:
         ctrl = self.target if feedforward is None else self.target + feedforward / self.p.kp
         end = ctrl.ravel()
         n = self.substeps if seconds is None else max(1, round(seconds / self.p.timestep))
-        if seconds is not None or not self.p.servo_ramp:
+        ramp = seconds is None and self.p.servo_ramp
+        if not ramp and self.each_physics_step is None:
             self.data.ctrl[:] = end
             self._command = end.copy()
-            if self.each_physics_step is None:
-                self.mj.mj_step(self.model, self.data, nstep=n)
-                return
-            for _ in range(n):
-                self.mj.mj_step(self.model, self.data)
-                self.each_physics_step(self)
+            self.mj.mj_step(self.model, self.data, nstep=n)
             return
-        start, rate = self._command, (end - self._command) / (n * self.p.timestep)
-        lead = (self.p.kv / self.p.kp) * rate
+        start = self._command if ramp else end  # not ramped: the command is end throughout
+        lead = (self.p.kv / self.p.kp) * (end - start) / (n * self.p.timestep)
         for j in range(1, n + 1):
             self.data.ctrl[:] = start + (end - start) * (j / n) + lead
             self.mj.mj_step(self.model, self.data)
