@@ -301,10 +301,48 @@ def test_the_plan_goes_on_from_the_physical_body_x():
 def test_the_physics_report_states_the_kinematic_spread_over_starts():
     from gaitsynth.experiments.physics import report
 
+    # two members from three starts: ratios to the median 0.9 1 1.2 | 1 0.8 1.5 (member 2:
+    # median 10), to the first start 10/9 12/9 | 8/10 15/10
+    starts = [[9.0, 10.0, 12.0], [10.0, 8.0, 15.0]]
     res = {"steps": 10, "flat": [], "rough": [], "summary": {"flat": {}, "rough": {}},
-           "kinematic_next_start": [0.9, 1.2, 1.0]}  # fmt: skip
-    text = "\n".join(report(res, seeds=3, terrains=1))
-    assert "1.000 [0.900, 1.200]" in text and "2/3 within [0.85, 1.15]" in text
+           "kinematic_starts": {"synthesizer": starts}}  # fmt: skip
+    text = "\n".join(report(res, seeds=2, terrains=1))
+    assert "| synthesizer | 1.000 [0.800, 1.500] | 3/6 | 1.222 [0.800, 1.500] | 1/4 |" in text
+
+
+def test_the_study_walks_a_member_from_its_nth_start_beside_its_kinematic_starts(
+    tmp_path, monkeypatch
+):
+    """experiment physics: a flat walk of member k from its s-th start, on physics beside
+    the kinematic model from the same start; the kinematic model's distances from each
+    member's first starts come from one batch of copies, the same bits as each alone."""
+    from gaitsynth.experiments import physics as study
+    from gaitsynth.synth.checkpoint import save_checkpoint
+    from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+    monkeypatch.setattr(study, "STEPS", 80)
+    synth = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), [4, 9])  # explores
+    ckpt = save_checkpoint(synth, tmp_path / "s.npz")
+    spread = study.kinematic_starts(ckpt, "synthesizer", 3)
+    assert spread.shape == (2, 3) and len(np.unique(spread)) == 6
+    row, trace = study._flat_walk(ckpt, "synthesizer", 1, 2, False)
+    assert (row["member"], row["start"], trace) == (1, 2, None)
+    assert row["kinematic_distance"] == spread[1, 2]
+    assert row["physics_distance"] > 0.5 * row["kinematic_distance"] > 0
+
+
+def test_a_physics_group_counts_both_ratios_in_the_band():
+    from gaitsynth.experiments.physics import _group
+
+    rows = [{"kinematic_distance": 10.0, "physics_distance": p, "plan_distance": p,
+             "distance_ratio": p / 10.0, "ratio_to_median": p / m, "fell": False,
+             "max_tilt_deg": 1.0, "mean_foot_slip": 0.001, "contact_agreement": 0.98}
+            for p, m in ((8.0, 9.0), (11.0, 12.0), (12.0, 10.0))]  # fmt: skip
+    g = _group(rows)
+    assert g["in_band"] == 1 and g["in_band_median"] == 2  # 0.8 1.1 1.2 | 0.889 0.917 1.2
+    assert g["to_median_max"] == pytest.approx(1.2) and g["ratio_min"] == pytest.approx(0.8)
+    rows = [{**r, "ratio_to_median": float("nan")} for r in rows]  # a rough group: none
+    assert _group(rows)["in_band_median"] == 0
 
 
 @pytest.mark.parametrize("ramp", [False, True])

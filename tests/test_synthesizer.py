@@ -242,6 +242,26 @@ def test_skipping_starts_draws_what_that_many_sessions_would():
     np.testing.assert_array_equal(a.initial_tip_x(sim, 2, rng), b.initial_tip_x(sim, 2, rng))
 
 
+def test_copies_explore_as_their_robot_from_its_next_starts(tmp_path):
+    """copies(k) of an exploring synthesizer: copy e walks as its robot walks alone after
+    skip_starts(e), the GMM's noise from the robot's own stream (trained: advanced), so a
+    batch of copies is the robot's walks from k starts; the original is not touched."""
+    sim = Simulator()
+    synth = GaitSynthesizer(sim.robot, SynthesizerConfig(), [3, 5])
+    train(synth, 1, 30)  # the exploration streams advance in training
+    synth.learn = False
+    path = save_checkpoint(synth, tmp_path / "s.npz")
+    before = [g.bit_generator.state for g in synth.garic.rngs]
+    walked = run(sim, synth.copies(3), 150, batch=6, record=False).final.body_x
+    assert [g.bit_generator.state for g in synth.garic.rngs] == before
+    for b in range(2):
+        for e in range(3):
+            one = load_checkpoint(path, learn=False, member=b)  # robot b alone
+            one.skip_starts(e)
+            assert walked[3 * b + e] == run(sim, one, 150, record=False).final.body_x[0]
+    assert len(set(walked.tolist())) == 6  # the starts (and so the walks) differ
+
+
 def _tripod_with(sim: Simulator, *extra) -> tuple:
     """The fixed tripod's last states after 300 steps of three robots without and with
     the ``extra`` arguments of ``Simulator.step``, asserted equal bit for bit."""

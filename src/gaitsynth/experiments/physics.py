@@ -9,8 +9,12 @@ seeded courses, lowered posture, R1 lost at step 500, the fixed tripod and the
 synthesizers (member k on course k mod seeds). Each walk runs twice with
 the same controller settings and seed: on the kinematic simulator alone (the promise)
 and tracked on physics; the report sets distance, falls, tilt, foot slip and contact
-agreement side by side, and for scale each thesis-preset synthesizer on the kinematic
-simulator alone from its next start against its own."""
+agreement side by side. On flat ground each synthesizer walks on physics from its first
+``FLAT_STARTS`` starts (random leg positions), and its distance is set against the
+kinematic model's from the same start and against the median of the kinematic model's
+from its first ``SPREAD_STARTS`` starts (a learnt gait's promise depends on its start:
+docs/decisions.md, "Physics"); for scale, the kinematic model against itself the same two
+ways."""
 
 from __future__ import annotations
 
@@ -21,6 +25,7 @@ import numpy as np
 
 from gaitsynth.experiments.common import synthesizer
 from gaitsynth.experiments.learners import Setting, prepare, searched
+from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
@@ -29,6 +34,7 @@ from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
 from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
+from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import train
 from gaitsynth.viz.plots import gait_diagram, save_figure
 
@@ -41,14 +47,78 @@ LIGHT_LEGS = PhysicsConfig(coxa_mass=0.01, femur_mass=0.01, tibia_mass=0.01)
 #: the improved learner's synthesizers walked: row name -> the priority lift's margin (m)
 IMPROVED = {"synthesizer, improved": 0.0, "synthesizer, improved, lift margin 2 cm": 0.02}
 SYNTHS = ("synthesizer", *IMPROVED)
+FLAT_STARTS = 5  #: each synthesizer's flat walks on physics: from its first 5 starts
+SPREAD_STARTS = 10  #: its kinematic promise: the median over its first 10 starts
+WORKERS = 2  #: processes the synthesizers' and the rough courses' walks run on
+ROUGH = ("tripod", "tripod, light legs", *SYNTHS)  #: the rows of a rough course
 
 
 def _row(name: str, r: PhysicsRun, **more: Any) -> dict[str, Any]:
     return {"controller": name, **more, **r.summary(), "distance_ratio": r.ratio}
 
 
+def _in_band(ratio: np.ndarray) -> int:
+    return int(np.sum((ratio >= RATIO_BAND[0]) & (ratio <= RATIO_BAND[1])))
+
+
+def _spread(a: np.ndarray) -> tuple[float, float, float]:
+    """Median, min and max of the finite values (nan where there are none)."""
+    a = a[np.isfinite(a)]
+    if not a.size:
+        return float("nan"), float("nan"), float("nan")
+    return float(np.median(a)), float(a.min()), float(a.max())
+
+
+def _synth(ckpt: Path, name: str, k: int, start: int = 0) -> GaitSynthesizer:
+    """Member k of a group's checkpoint, walking from its ``start``-th start: the thesis
+    preset as `gaitsynth run --controller synth --no-learn` walks it, the GMM's
+    exploration on (without it most trained robots stand in deadlocks:
+    docs/results/learning.md); the improved learner's without exploration."""
+    synth = load_checkpoint(ckpt, learn=False, explore=name == "synthesizer", member=k)
+    synth.skip_starts(start)
+    return synth
+
+
+def _flat_walk(ckpt: Path, name: str, k: int, start: int, record: bool,
+               ) -> tuple[dict[str, Any], Any]:  # fmt: skip
+    """One flat walk of member k from its ``start``-th start, on physics beside the
+    kinematic model alone: its row, and its trace if ``record``."""
+    r = walk(Simulator(), _synth(ckpt, name, k, start), STEPS,
+             reference=_synth(ckpt, name, k, start), seed=k, record=record)  # fmt: skip
+    return _row(name, r, member=k, start=start), r.trace
+
+
+def _rough_walk(course: int, name: str, ckpt: Path | None, seeds: int) -> dict[str, Any]:
+    """Rough course ``course``, lowered posture, R1 lost at step ``LOST_AT``: the fixed
+    tripod (with ``LIGHT_LEGS`` too) or member course mod seeds of a group, on physics
+    beside the kinematic model alone; its row."""
+    sim = Simulator(terrain=generate_rough_terrain(course),
+                    config=SimulatorConfig(posture="lowered"),
+                    events=(LegEvent(leg="R1", step=LOST_AT),))  # fmt: skip
+    if ckpt is None:  # a tripod row
+        light = LIGHT_LEGS if name == "tripod, light legs" else None
+        r = walk(sim, FixedGaitController("tripod"), STEPS, light,
+                 reference=FixedGaitController("tripod"))  # fmt: skip
+        return _row(name, r, course=course)
+    k = course % seeds
+    r = walk(sim, _synth(ckpt, name, k), STEPS, reference=_synth(ckpt, name, k), seed=course)
+    return _row(name, r, course=course, member=k)
+
+
+def kinematic_starts(ckpt: Path, name: str, starts: int) -> np.ndarray:
+    """(seeds, starts) m: each member's distance on the kinematic model alone from each of
+    its first ``starts`` starts, in one batch (``GaitSynthesizer.copies``: the same bits
+    as each walked alone)."""
+    group = load_checkpoint(ckpt, learn=False, explore=name == "synthesizer")
+    batch = group.copies(starts)
+    x = run(Simulator(), batch, STEPS, batch=len(batch.seeds), record=False).final.body_x
+    return np.asarray(x, dtype=float).reshape(len(group.seeds), starts)
+
+
 def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
     ratio = np.array([r["distance_ratio"] for r in rows], dtype=float)
+    to_median = np.array([r.get("ratio_to_median", np.nan) for r in rows], dtype=float)
+    med, lo, hi = _spread(to_median)
     return {
         "runs": len(rows),
         "kinematic_distance": float(np.mean([r["kinematic_distance"] for r in rows])),
@@ -57,7 +127,11 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "ratio_median": float(np.nanmedian(ratio)),
         "ratio_min": float(np.nanmin(ratio)),
         "ratio_max": float(np.nanmax(ratio)),
-        "in_band": int(np.sum((ratio >= RATIO_BAND[0]) & (ratio <= RATIO_BAND[1]))),
+        "in_band": _in_band(ratio),
+        "to_median_median": med,
+        "to_median_min": lo,
+        "to_median_max": hi,
+        "in_band_median": _in_band(to_median),
         "no_fall": int(sum(not r["fell"] for r in rows)),
         "max_tilt_deg": float(max(r["max_tilt_deg"] for r in rows)),
         "mean_foot_slip_mm": 1000 * float(np.mean([r["mean_foot_slip"] for r in rows])),
@@ -77,71 +151,67 @@ def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]
     for i, (n, st) in enumerate(settings.items()):
         ckpts[n] = save_checkpoint(searched(seeds, st), out / f"synthesizers_improved_{i}.npz")
 
-    def synth(k: int, name: str = "synthesizer"):
-        # the thesis preset as `gaitsynth run --controller synth --no-learn` walks it: the
-        # GMM's exploration on (without it most trained robots stand in deadlocks:
-        # docs/results/learning.md); the improved learner's without exploration
-        return load_checkpoint(ckpts[name], learn=False, explore=name == "synthesizer",
-                               member=k % seeds)  # fmt: skip
-
     flat: list[dict[str, Any]] = []
     for gait in ("tripod", "tetrapod", "wave"):
         r = walk(Simulator(), FixedGaitController(gait), STEPS, reference=FixedGaitController(gait))
-        flat.append(_row(gait, r))
+        # a fixed gait starts from its pattern: its one kinematic distance is its promise
+        flat.append(_row(gait, r, start=0, kinematic_median=r.kinematic_distance,
+                         ratio_to_median=r.ratio))  # fmt: skip
         if gait == "tripod":
             save_figure(gait_diagram(r.trace), out / "tripod_physics_gait.png")
-    for name in SYNTHS:
-        for k in range(seeds):
-            r = walk(Simulator(), synth(k, name), STEPS, reference=synth(k, name), seed=k)
-            flat.append(_row(name, r, member=k))
-            if k == 0 and name == "synthesizer":
-                save_figure(gait_diagram(r.trace), out / "synth_physics_gait.png")
-    # for scale: the same synthesizer on the kinematic model alone from its next start
-    # (the next random leg positions) against its own start
-    # (its own start's kinematic distance: the flat walk's reference run above)
-    own = {r["member"]: r["kinematic_distance"] for r in flat if r["controller"] == "synthesizer"}
-    floor = []
-    for k in range(seeds):
-        other = synth(k)
-        other.skip_starts(1)
-        floor.append(float(run(Simulator(), other, STEPS, seed=k, record=False).final.body_x[0]
-                           / own[k]))  # fmt: skip
-    rough: list[dict[str, Any]] = []
-    lowered = SimulatorConfig(posture="lowered")
-    lost = (LegEvent(leg="R1", step=LOST_AT),)
-    for c in range(terrains):
-        sim = Simulator(terrain=generate_rough_terrain(c), config=lowered, events=lost)
-        r = walk(sim, FixedGaitController("tripod"), STEPS,
-                 reference=FixedGaitController("tripod"))  # fmt: skip
-        rough.append(_row("tripod", r, course=c))
-        r = walk(sim, FixedGaitController("tripod"), STEPS, LIGHT_LEGS,
-                 reference=FixedGaitController("tripod"))  # fmt: skip
-        rough.append(_row("tripod, light legs", r, course=c))
-        for name in SYNTHS:
-            r = walk(sim, synth(c, name), STEPS, reference=synth(c, name), seed=c)
-            rough.append(_row(name, r, course=c, member=c % seeds))
+    # each synthesizer's promise: the kinematic model alone from its first starts
+    spread = {n: kinematic_starts(ckpts[n], n, SPREAD_STARTS) for n in SYNTHS}
+    tasks = [(ckpts[n], n, k, s, n == "synthesizer" and k == 0 and s == 0)
+             for n in SYNTHS for k in range(seeds) for s in range(FLAT_STARTS)]  # fmt: skip
+    done: dict[tuple, dict[str, Any]] = {}
+
+    def finish(task: tuple, got: tuple[dict[str, Any], Any]) -> None:
+        row, trace = got
+        median = float(np.median(spread[task[1]][task[2]]))
+        row.update(kinematic_median=median, ratio_to_median=row["physics_distance"] / median)
+        done[task[1:4]] = row
+        if trace is not None:
+            save_figure(gait_diagram(trace), out / "synth_physics_gait.png")
+
+    pool = {"executor": "processes" if WORKERS > 1 else "serial", "workers": WORKERS}
+    run_tasks(_flat_walk, tasks, finish, **pool)
+    flat += [done[t[1:4]] for t in tasks]  # in task order, whichever finished first
+    rough_tasks = [(c, n, ckpts.get(n), seeds) for c in range(terrains) for n in ROUGH]
+    got: dict[tuple, dict[str, Any]] = {}
+    run_tasks(_rough_walk, rough_tasks, lambda t, row: got.__setitem__(t[:2], row), **pool)
+    rough = [got[t[:2]] for t in rough_tasks]
     res: dict[str, Any] = {
         "steps": STEPS,
         "flat": flat,
         "rough": rough,
-        "kinematic_next_start": floor,
+        "kinematic_starts": {n: v.tolist() for n, v in spread.items()},
         "summary": {
             "flat": {n: _group([r for r in flat if r["controller"] == n])
                      for n in ("tripod", "tetrapod", "wave", *SYNTHS)},
-            "rough": {n: _group([r for r in rough if r["controller"] == n])
-                      for n in ("tripod", "tripod, light legs", *SYNTHS)},
+            "rough": {n: _group([r for r in rough if r["controller"] == n]) for n in ROUGH},
         },
     }  # fmt: skip
     return res, report(res, seeds, terrains)
 
 
+def _floor(starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A group's kinematic distances (seeds, K) from K starts as ratios: each start's to
+    its member's median, and starts 1..K-1 to start 0 (what physics would get if it were
+    the kinematic model itself, from another start)."""
+    starts = np.asarray(starts, dtype=float)
+    return (starts / np.median(starts, axis=1, keepdims=True)).ravel(), (
+        starts[:, 1:] / starts[:, :1]
+    ).ravel()
+
+
 def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
-    head = (
+    cols = (
         "| controller | runs | kinematic distance (m, mean) | plan tracked (m, mean) | "
         "physics distance (m, mean) | "
-        "physics / kinematic: median [min, max] | in [0.85, 1.15] | no fall | max tilt (deg) "
-        "| foot slip (mm/step) | contact agreement |"
+        "physics / kinematic: median [min, max] | in [0.85, 1.15] |"
     )
+    more = " physics / kinematic median of 10 starts: median [min, max] | in [0.85, 1.15] |"
+    tail = " no fall | max tilt (deg) | foot slip (mm/step) | contact agreement |"
     md = [
         f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
         "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
@@ -162,49 +232,75 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "",
         "## Flat ground",
         "",
-        head,
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        f"Each synthesizer walks on physics from each of its first {FLAT_STARTS} starts "
+        "(random leg positions, the same in both runs of a walk). Its physics distance is "
+        "set against the kinematic model's from the same start and against the median of "
+        f"the kinematic model's from its first {SPREAD_STARTS} starts: a learnt gait settles "
+        "into a stroke that depends on where its legs start and on small differences in "
+        "contact timing, so one kinematic run is one draw of its promise (the table after "
+        "this one). A fixed gait starts from its pattern: both columns are its one run.",
+        "",
+        cols + more + tail,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
-    def line(name: str, g: dict[str, Any]) -> str:
+    def line(name: str, g: dict[str, Any], median: bool) -> str:
+        to_median = (
+            f" {g['to_median_median']:.3f} [{g['to_median_min']:.3f}, "
+            f"{g['to_median_max']:.3f}] | {g['in_band_median']}/{g['runs']} |"
+        )
         return (
             f"| {name} | {g['runs']} | {g['kinematic_distance']:.2f} | {g['plan_distance']:.2f} | "
             f"{g['physics_distance']:.2f} | {g['ratio_median']:.3f} [{g['ratio_min']:.3f}, "
-            f"{g['ratio_max']:.3f}] | {g['in_band']}/{g['runs']} | {g['no_fall']}/{g['runs']} | "
-            f"{g['max_tilt_deg']:.1f} | {g['mean_foot_slip_mm']:.2f} | "
-            f"{g['contact_agreement']:.3f} |"
+            f"{g['ratio_max']:.3f}] | {g['in_band']}/{g['runs']} |{to_median if median else ''}"
+            f" {g['no_fall']}/{g['runs']} | {g['max_tilt_deg']:.1f} | "
+            f"{g['mean_foot_slip_mm']:.2f} | {g['contact_agreement']:.3f} |"
         )
 
     for n, g in res["summary"]["flat"].items():
-        md.append(line(n, g))
-    fl = np.array(res["kinematic_next_start"], dtype=float)
-    inside = int(np.sum((fl >= RATIO_BAND[0]) & (fl <= RATIO_BAND[1])))
+        md.append(line(n, g, True))
     md += [
         "",
-        "For scale: each *synthesizer* (the thesis preset, exploring) on the kinematic "
-        "simulator alone from its next start (the next random leg positions) walks "
-        f"{np.median(fl):.3f} [{fl.min():.3f}, {fl.max():.3f}] (median [min, max]) of the "
-        f"distance it walks from its own, {inside}/{fl.size} within [0.85, 1.15]: the "
-        "kinematic promise of a learnt gait depends on where its legs start this much.",
+        "For scale, the kinematic model against itself: each synthesizer on the kinematic "
+        f"simulator alone from each of its first {SPREAD_STARTS} starts, against its median "
+        "(what physics gets if it walks as the kinematic model does) and from starts 2 to "
+        f"{SPREAD_STARTS} against its first (what the same-start ratio gets if physics only "
+        "moved the start).",
+        "",
+        "| synthesizers | start / median: median [min, max] | in [0.85, 1.15] | "
+        "start / first start: median [min, max] | in [0.85, 1.15] |",
+        "|---|---|---|---|---|",
     ]
+    for n, starts in res["kinematic_starts"].items():
+        to_median, to_first = _floor(np.asarray(starts))
+        cells = [
+            f"{m:.3f} [{lo:.3f}, {hi:.3f}] | {_in_band(a)}/{a.size}"
+            for a in (to_median, to_first)
+            for m, lo, hi in (_spread(a),)
+        ]
+        md.append(f"| {n} | {cells[0]} | {cells[1]} |")
     md += [
         "",
         f"## Rough ground: {terrains} courses, lowered posture, R1 lost at step {LOST_AT}",
         "",
-        head,
+        cols + tail,
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n, g in res["summary"]["rough"].items():
-        md.append(line(n, g))
+        md.append(line(n, g, False))
     md += ["", "Per run (flat, synthesizers):", "",
-           "| controller | member | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
-           "|---|---|---|---|---|---|---|"]  # fmt: skip
+           "| controller | member | start | kinematic (m) | physics (m) | ratio | kinematic "
+           "median (m) | ratio to it | fell (step) | max tilt |",
+           "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in res["flat"]:
         if r["controller"] in SYNTHS:
             fell = f"yes ({r['first_fall_step']})" if r["fell"] else "no"
-            md.append(f"| {r['controller']} | {r['member']} | {r['kinematic_distance']:.2f} | "
-                      f"{r['physics_distance']:.2f} | {r['distance_ratio']:.3f} | {fell} | "
-                      f"{r['max_tilt_deg']:.1f} |")  # fmt: skip
+            md.append(
+                f"| {r['controller']} | {r['member']} | {r['start']} | "
+                f"{r['kinematic_distance']:.2f} | {r['physics_distance']:.2f} | "
+                f"{r['distance_ratio']:.3f} | {r['kinematic_median']:.2f} | "
+                f"{r['ratio_to_median']:.3f} | {fell} | {r['max_tilt_deg']:.1f} |"
+            )
     md += [
         "",
         "Per run (rough):",

@@ -228,8 +228,8 @@ class GaitSynthesizer:
 
     def copies(self, k: int) -> GaitSynthesizer:
         """A synthesizer of k copies of each robot (robot-major), their learnt parameters,
-        reserve and stroke; copy e starts from its robot's e-th next start. This one's
-        start streams are not touched."""
+        reserve, stroke and exploration stream's state; copy e starts from its robot's
+        e-th next start. This one's streams are not touched."""
         seeds = [s for s in self.seeds for _ in range(k)]
         out = GaitSynthesizer(self.robot, self.config, seeds, self.rule_base, start=self.start)
         out.garic.load_state_dict(
@@ -238,7 +238,8 @@ class GaitSynthesizer:
         for name in self.PER_ROBOT:
             setattr(out, name, np.repeat(getattr(self, name), k))
         r = self.robot
-        for i, g in enumerate(out._start_rngs):
+        for i, (g, e) in enumerate(zip(out._start_rngs, out.garic.rngs, strict=True)):
+            e.bit_generator.state = self.garic.rngs[i // k].bit_generator.state
             g.bit_generator.state = self._start_rngs[i // k].bit_generator.state
             for _ in range(i % k):  # the draws skip_starts makes
                 g.uniform(r.pep, r.aep, r.n_legs)
