@@ -2,6 +2,7 @@
 the fixed gaits walked on it within 15 % of the kinematic model's distance."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -331,15 +332,40 @@ def test_the_study_walks_a_member_from_its_nth_start_beside_its_kinematic_starts
     assert row["physics_distance"] > 0.5 * row["kinematic_distance"] > 0
 
 
+class _Standing(FixedGaitController):
+    """The tripod's start, every leg asked to support: the plan never advances."""
+
+    def act(self, state):
+        action = super().act(state)
+        return replace(action, modes=np.full_like(action.modes, -2))
+
+
+def test_a_walk_counts_the_steps_its_plan_stands_on_physics_and_alone():
+    from gaitsynth.physics.walk import longest_run
+
+    assert longest_run(np.array([1, 1, 0, 1, 1, 1, 0], bool)) == 3
+    assert longest_run(np.zeros(4, bool)) == 0
+    run = walk(Simulator(), _Standing("tripod"), 40, reference=_Standing("tripod"), record=False)
+    assert (run.longest_stand, run.kinematic_longest_stand) == (40, 40)
+    assert run.unsupported_stance_steps == 0  # every stance foot on flat ground touches
+    run = walk(Simulator(), FixedGaitController("tripod"), 40,
+               reference=FixedGaitController("tripod"), record=False)  # fmt: skip
+    assert run.longest_stand < 5 and run.kinematic_longest_stand < 5
+
+
 def test_a_physics_group_counts_both_ratios_in_the_band():
     from gaitsynth.experiments.physics import _group
 
     rows = [{"kinematic_distance": 10.0, "physics_distance": p, "plan_distance": p,
              "distance_ratio": p / 10.0, "ratio_to_median": p / m, "fell": False,
-             "max_tilt_deg": 1.0, "mean_foot_slip": 0.001, "contact_agreement": 0.98}
-            for p, m in ((8.0, 9.0), (11.0, 12.0), (12.0, 10.0))]  # fmt: skip
+             "max_tilt_deg": 1.0, "mean_foot_slip": 0.001, "contact_agreement": 0.98,
+             "longest_stand": st, "kinematic_longest_stand": kst,
+             "unsupported_stance_steps": un}
+            for p, m, st, kst, un in ((8.0, 9.0, 10, None, 0), (11.0, 12.0, 300, 299, 300),
+                                      (12.0, 10.0, 1500, 400, 12))]  # fmt: skip
     g = _group(rows)
     assert g["in_band"] == 1 and g["in_band_median"] == 2  # 0.8 1.1 1.2 | 0.889 0.917 1.2
+    assert (g["stood"], g["kinematic_stood"], g["unsupported"]) == (2, 1, 1)  # >= 300 steps
     assert g["to_median_max"] == pytest.approx(1.2) and g["ratio_min"] == pytest.approx(0.8)
     rows = [{**r, "ratio_to_median": float("nan")} for r in rows]  # a rough group: none
     assert _group(rows)["in_band_median"] == 0

@@ -51,6 +51,7 @@ FLAT_STARTS = 5  #: each synthesizer's flat walks on physics: from its first 5 s
 SPREAD_STARTS = 10  #: its kinematic promise: the median over its first 10 starts
 WORKERS = 2  #: processes the synthesizers' and the rough courses' walks run on
 ROUGH = ("tripod", "tripod, light legs", *SYNTHS)  #: the rows of a rough course
+STOOD = 300  #: a walk whose plan stands this many steps in a row (15 s) stood
 
 
 def _row(name: str, r: PhysicsRun, **more: Any) -> dict[str, Any]:
@@ -136,6 +137,9 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "max_tilt_deg": float(max(r["max_tilt_deg"] for r in rows)),
         "mean_foot_slip_mm": 1000 * float(np.mean([r["mean_foot_slip"] for r in rows])),
         "contact_agreement": float(np.mean([r["contact_agreement"] for r in rows])),
+        "stood": sum(r["longest_stand"] >= STOOD for r in rows),
+        "kinematic_stood": sum((r["kinematic_longest_stand"] or 0) >= STOOD for r in rows),
+        "unsupported": sum(r["unsupported_stance_steps"] >= STOOD for r in rows),
     }
 
 
@@ -211,7 +215,10 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "physics / kinematic: median [min, max] | in [0.85, 1.15] |"
     )
     more = " physics / kinematic median of 10 starts: median [min, max] | in [0.85, 1.15] |"
-    tail = " no fall | max tilt (deg) | foot slip (mm/step) | contact agreement |"
+    tail = (
+        " no fall | max tilt (deg) | foot slip (mm/step) | contact agreement | stood: "
+        "kinematic, physics | a stance foot unsupported |"
+    )
     md = [
         f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
         "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
@@ -228,7 +235,11 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "tracked is the plan's advances summed as it ran beside physics: kinematic minus "
         "plan is lost waiting for contacts (a foot that the model would have landed or kept "
         "loaded), plan minus physics is lost to slip. *Light legs*: links of 10 g, near "
-        "the thesis's model, which lumps the legs' mass into the body at its centroid.",
+        "the thesis's model, which lumps the legs' mass into the body at its centroid. "
+        f"*Stood*: walks whose plan stood {STOOD} steps in a row or more (15 s, the body "
+        "advanced less than 0.1 mm a step), on the kinematic model alone and on physics; "
+        f"*a stance foot unsupported*: walks with a leg in a stance mode whose foot did not "
+        f"touch in {STOOD} steps or more (such a leg can neither lift nor land).",
         "",
         "## Flat ground",
         "",
@@ -241,7 +252,7 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "this one). A fixed gait starts from its pattern: both columns are its one run.",
         "",
         cols + more + tail,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
     def line(name: str, g: dict[str, Any], median: bool) -> str:
@@ -254,7 +265,8 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
             f"{g['physics_distance']:.2f} | {g['ratio_median']:.3f} [{g['ratio_min']:.3f}, "
             f"{g['ratio_max']:.3f}] | {g['in_band']}/{g['runs']} |{to_median if median else ''}"
             f" {g['no_fall']}/{g['runs']} | {g['max_tilt_deg']:.1f} | "
-            f"{g['mean_foot_slip_mm']:.2f} | {g['contact_agreement']:.3f} |"
+            f"{g['mean_foot_slip_mm']:.2f} | {g['contact_agreement']:.3f} | "
+            f"{g['kinematic_stood']}, {g['stood']} | {g['unsupported']} |"
         )
 
     for n, g in res["summary"]["flat"].items():
@@ -284,7 +296,7 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         f"## Rough ground: {terrains} courses, lowered posture, R1 lost at step {LOST_AT}",
         "",
         cols + tail,
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for n, g in res["summary"]["rough"].items():
         md.append(line(n, g, False))
@@ -305,15 +317,16 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "",
         "Per run (rough):",
         "",
-        "| course | controller | kinematic (m) | physics (m) | ratio | fell (step) | max tilt |",
-        "|---|---|---|---|---|---|---|",
+        "| course | controller | kinematic (m) | physics (m) | ratio | fell (step) | max tilt | "
+        "longest stand (steps): kinematic, physics |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in res["rough"]:
         fell = f"yes ({r['first_fall_step']})" if r["fell"] else "no"
         md.append(
             f"| {r['course']} | {r['controller']} | {r['kinematic_distance']:.2f} | "
             f"{r['physics_distance']:.2f} | {r['distance_ratio']:.3f} | {fell} | "
-            f"{r['max_tilt_deg']:.1f} |"
+            f"{r['max_tilt_deg']:.1f} | {r['kinematic_longest_stand']}, {r['longest_stand']} |"
         )
     md += ["", "![tripod on physics](tripod_physics_gait.png)",
            "![synthesizer on physics](synth_physics_gait.png)"]  # fmt: skip

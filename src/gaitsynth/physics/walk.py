@@ -30,6 +30,7 @@ from gaitsynth.runner import run, run_config
 from gaitsynth.trace import Recorder, Trace
 
 FALL_TILT_DEG = 30.0
+STAND_STEP_M = 1e-4  #: a step whose plan advances the body less than this stands (m)
 
 
 def mujoco_module() -> Any:
@@ -56,6 +57,13 @@ class PhysicsRun:
     wall_s: float
     trace: Trace | None = None
     first_fall_step: int | None = None
+    #: the longest run of steps in which the plan stood (advanced < ``STAND_STEP_M``),
+    #: and the kinematic model's alone (the reference run's; None without one)
+    longest_stand: int = 0
+    kinematic_longest_stand: int | None = None
+    #: steps with a leg in a stance mode (-2/-1) that does not touch: it can neither lift
+    #: (only touching stance legs lift) nor land
+    unsupported_stance_steps: int = 0
     extras: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -71,6 +79,9 @@ class PhysicsRun:
             "distance_ratio": self.ratio,
             "fell": self.fell,
             "first_fall_step": self.first_fall_step,
+            "longest_stand": self.longest_stand,
+            "kinematic_longest_stand": self.kinematic_longest_stand,
+            "unsupported_stance_steps": self.unsupported_stance_steps,
             "max_tilt_deg": self.max_tilt_deg,
             "mean_foot_slip": self.mean_foot_slip,
             "contact_agreement": self.contact_agreement,
@@ -204,6 +215,15 @@ class PhysicsWorld:
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
 
 
+def longest_run(standing: np.ndarray) -> int:
+    """The longest run of True in a (T,) bool array."""
+    best = cur = 0
+    for s in standing:
+        cur = cur + 1 if s else 0
+        best = max(best, cur)
+    return best
+
+
 def _stance(plan: HexapodState) -> np.ndarray:
     """(n,) robot 0's legs in a stance mode (-2 or -1)."""
     return ((plan.mode == -2) | (plan.mode == -1))[0]
@@ -253,10 +273,13 @@ def walk(
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
     t0 = time.perf_counter()
-    promised = None
+    promised, kin_stand = None, None
     if reference is not None:
-        alone = run(sim, reference, steps, seed=seed, record=False).final
-        promised = float(alone.body_x[0])
+        alone = run(sim, reference, steps, seed=seed)
+        promised = float(alone.final.body_x[0])
+        tr = alone.traces[0]
+        bx = np.concatenate([[tr.body_x_initial], tr.body_x])
+        kin_stand = longest_run(np.abs(np.diff(bx)) < STAND_STEP_M)
     world = PhysicsWorld(sim, p)
     rng = np.random.default_rng(seed)
     plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
@@ -273,6 +296,7 @@ def walk(
     rec = Recorder(plan, steps) if record else None
     agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
     first_fall: int | None = None
+    stand, longest, unsupported = 0, 0, 0
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
@@ -283,7 +307,11 @@ def walk(
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         action = controller.act(seen)
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
-        commanded += float(plan.body_x[0] - seen.body_x[0])
+        advance = float(plan.body_x[0] - seen.body_x[0])
+        commanded += advance
+        stand = stand + 1 if abs(advance) < STAND_STEP_M else 0
+        longest = max(longest, stand)
+        unsupported += int((_stance(plan) & ~plan.contact[0] & ~plan.disabled[0]).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(_stance(plan) & world.touch)
         world.advance(stance_targets(sim, plan), feedforward=ff)
@@ -335,4 +363,7 @@ def walk(
         wall_s=time.perf_counter() - t0,
         trace=trace,
         first_fall_step=first_fall,
+        longest_stand=longest,
+        kinematic_longest_stand=kin_stand,
+        unsupported_stance_steps=unsupported,
     )
