@@ -32,7 +32,7 @@ ALLOWED: dict[str, set[str]] = {
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
     "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
     "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
-    "physics": BASE | {"robot", "trace", "runner", "gaits", "viz"},  # gaits: its checks
+    "physics": BASE | {"robot", "trace", "analysis", "runner", "gaits", "viz"},  # gaits: its checks
     "agents": BASE
     | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
     "experiments": BASE

@@ -341,10 +341,10 @@ class _Standing(FixedGaitController):
 
 
 def test_a_walk_counts_the_steps_its_plan_stands_on_physics_and_alone():
-    from gaitsynth.physics.walk import longest_run
+    from gaitsynth.physics.walk import longest_stand
 
-    assert longest_run(np.array([1, 1, 0, 1, 1, 1, 0], bool)) == 3
-    assert longest_run(np.zeros(4, bool)) == 0
+    assert longest_stand(np.array([0.0, 0.0, 0.01, 0.0, -5e-5, 0.0, 0.02])) == 3
+    assert longest_stand(np.full(4, 0.01)) == 0
     run = walk(Simulator(), _Standing("tripod"), 40, reference=_Standing("tripod"), record=False)
     assert (run.longest_stand, run.kinematic_longest_stand) == (40, 40)
     assert run.unsupported_stance_steps == 0  # every stance foot on flat ground touches

@@ -219,6 +219,18 @@ def first_cycle_end(trace: Trace) -> int:
     return int(moved[0]) if len(moved) else 0
 
 
+def runs_of(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first index, length) of each run of True in a 1-D boolean array."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return [(int(a), int(b - a)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
+def longest_run(mask: np.ndarray) -> int:
+    """The length of the longest run of True in a 1-D boolean array (0 if none)."""
+    return max((n for _, n in runs_of(mask)), default=0)
+
+
 def stalled_mask(trace: Trace) -> np.ndarray:
     """(T,) steps in which nothing moved: v_B = 0 and no tip moved relative to the body."""
     tips = np.concatenate([trace.tip_initial[None], trace.tip], axis=0)

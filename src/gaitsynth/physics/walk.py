@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
+from gaitsynth.analysis import longest_run
 from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
@@ -215,13 +216,10 @@ class PhysicsWorld:
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
 
 
-def longest_run(standing: np.ndarray) -> int:
-    """The longest run of True in a (T,) bool array."""
-    best = cur = 0
-    for s in standing:
-        cur = cur + 1 if s else 0
-        best = max(best, cur)
-    return best
+def longest_stand(advance: np.ndarray) -> int:
+    """The longest run of steps whose plan advanced the body (T,) m by less than
+    ``STAND_STEP_M``."""
+    return longest_run(np.abs(advance) < STAND_STEP_M)
 
 
 def _stance(plan: HexapodState) -> np.ndarray:
@@ -275,11 +273,9 @@ def walk(
     t0 = time.perf_counter()
     promised, kin_stand = None, None
     if reference is not None:
-        alone = run(sim, reference, steps, seed=seed)
-        promised = float(alone.final.body_x[0])
-        tr = alone.traces[0]
-        bx = np.concatenate([[tr.body_x_initial], tr.body_x])
-        kin_stand = longest_run(np.abs(np.diff(bx)) < STAND_STEP_M)
+        alone = run(sim, reference, steps, seed=seed).traces[0]
+        promised = float(alone.body_x[-1])
+        kin_stand = longest_stand(np.diff(alone.body_x, prepend=alone.body_x_initial))
     world = PhysicsWorld(sim, p)
     rng = np.random.default_rng(seed)
     plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
@@ -296,7 +292,7 @@ def walk(
     rec = Recorder(plan, steps) if record else None
     agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
     first_fall: int | None = None
-    stand, longest, unsupported = 0, 0, 0
+    advances, unsupported = np.zeros(steps), 0
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
@@ -307,13 +303,12 @@ def walk(
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         action = controller.act(seen)
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
-        advance = float(plan.body_x[0] - seen.body_x[0])
-        commanded += advance
-        stand = stand + 1 if abs(advance) < STAND_STEP_M else 0
-        longest = max(longest, stand)
-        unsupported += int((_stance(plan) & ~plan.contact[0] & ~plan.disabled[0]).any())
+        advances[k] = plan.body_x[0] - seen.body_x[0]
+        commanded += float(advances[k])
+        stance = _stance(plan)
+        unsupported += int((stance & ~plan.contact[0] & ~plan.disabled[0]).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
-        ff = world.feedforward(_stance(plan) & world.touch)
+        ff = world.feedforward(stance & world.touch)
         world.advance(stance_targets(sim, plan), feedforward=ff)
         x, tilt, new_feet_w, tips = world.pose()
         new_contact, body_down = world.contacts(contact)
@@ -330,9 +325,9 @@ def walk(
             slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
             slip_n += int(both.sum())
         if rec is not None:
-            stance = _stance(plan) & new_contact
+            loaded = stance & new_contact
             feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
-            sm = support_geometry(feet_xy, stance[None]).stability_margin
+            sm = support_geometry(feet_xy, loaded[None]).stability_margin
             phys = replace(
                 plan, tip=tips[None], contact=new_contact[None], body_x=np.array([x]),
                 speed=np.array([(x - (rec.body_x[k - 1, 0] if k else x0)) / sim.config.dt]),
@@ -363,7 +358,7 @@ def walk(
         wall_s=time.perf_counter() - t0,
         trace=trace,
         first_fall_step=first_fall,
-        longest_stand=longest,
+        longest_stand=longest_stand(advances),
         kinematic_longest_stand=kin_stand,
         unsupported_stance_steps=unsupported,
     )

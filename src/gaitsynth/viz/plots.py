@@ -31,6 +31,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
+from gaitsynth.analysis import runs_of
 from gaitsynth.fileio import atomic_write_bytes
 from gaitsynth.robot.terrain import Terrain
 from gaitsynth.trace import Trace
@@ -64,13 +65,6 @@ def _window(trace: Trace, start: int, stop: int | None) -> slice:
 def _time_limits(trace: Trace, w: slice) -> tuple[float, float]:
     """Start and end time (s) of the steps in window w."""
     return float(trace.t[w.start] - trace.dt), float(trace.t[w.stop - 1])
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first index, length) of each run of True in a 1-D boolean array."""
-    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
-    edges = np.flatnonzero(m[1:] != m[:-1])
-    return [(int(a), int(b - a)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
 
 
 def _side_order(trace: Trace) -> tuple[list[int], list[int]]:
@@ -184,10 +178,10 @@ def gait_diagram(trace: Trace, start: int = 0, stop: int | None = None) -> Figur
     for row, i in enumerate(order):
         y = len(order) - 1 - row
         name = trace.legs[i]
-        bars = [(t0 + a * dt, n * dt) for a, n in _runs(swing[:, i])]
+        bars = [(t0 + a * dt, n * dt) for a, n in runs_of(swing[:, i])]
         coll = ax.broken_barh(bars, (y - height / 2, height), facecolors=_SWING_COLOR)
         coll.set_gid(f"swing:{name}")
-        gaps = [(t0 + a * dt, n * dt) for a, n in _runs(off[:, i])]
+        gaps = [(t0 + a * dt, n * dt) for a, n in runs_of(off[:, i])]
         coll = ax.broken_barh(
             gaps,
             (y - height / 2, height),
