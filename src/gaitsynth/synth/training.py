@@ -50,7 +50,7 @@ def train(
     window: int = 500,
     progress: bool = False,
 ) -> list[list[SessionResult]]:
-    """Run ``sessions`` sessions; returns results[robot][session]."""
+    """Run ``sessions`` sessions; returns ``results[robot][session]``."""
     if sessions < 1:
         raise ConfigError(f"sessions must be >= 1, got {sessions}")
     if steps < 1:
