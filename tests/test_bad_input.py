@@ -127,11 +127,11 @@ def test_output_paths_that_cannot_be_written_are_refused_in_one_line(tmp_path, c
     taken = tmp_path / "taken"
     taken.write_text("a file, not a folder\n")
     run = ["run", "--steps", "3", "--no-plots", "--out"]
-    _refused(capsys, [*run, str(taken)], f"{taken}: File exists")
-    _refused(capsys, ["train", "--steps", "5", "--sessions", "1", "--out", str(taken)],
-             f"{taken}: File exists")  # fmt: skip
-    _refused(capsys, ["terrain", "--seed", "1", "--out", str(tmp_path)],
-             f"{tmp_path}: a folder, where a file is to be written")  # fmt: skip
+    is_a_file = f"'--out': dir '{taken}' is a file"  # refused as the options are read
+    _refused(capsys, [*run, str(taken)], is_a_file)
+    _refused(capsys, ["train", "--steps", "5", "--sessions", "1", "--out", str(taken)], is_a_file)
+    _refused(capsys, ["terrain", "--terrain-seed", "1", "--out", str(taken)], is_a_file)
+    _refused(capsys, ["render", str(taken), "--out", str(taken)], is_a_file)
     assert taken.read_text() == "a file, not a folder\n"
     assert [p.name for p in tmp_path.iterdir()] == ["taken"]  # no temporary file left
 

@@ -63,9 +63,13 @@ def test_run_with_lost_leg_and_manipulator(tmp_path, capsys):
 
 
 def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
-    f = tmp_path / "t.toml"
-    assert main(["terrain", "--seed", "4", "--out", str(f), "--plot", str(tmp_path / "t.png")]) == 0
-    assert Terrain.load(f).seed == 4 and (tmp_path / "t.png").stat().st_size > 1000
+    course = tmp_path / "course"
+    assert main(["terrain", "--terrain-seed", "4", "--out", str(course)]) == 0
+    f = course / "terrain.toml"
+    assert Terrain.load(f).seed == 4 and (course / "terrain.png").stat().st_size > 1000
+    bare = tmp_path / "bare"
+    assert main(["terrain", "--terrain-seed", "5", "--out", str(bare), "--no-plots"]) == 0
+    assert [p.name for p in bare.iterdir()] == ["terrain.toml"]
     a = _run_json(
         capsys, "--terrain", str(f), "--steps", "300", "--out", str(tmp_path / "a"), "--no-plots"
     )
@@ -99,7 +103,8 @@ def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
             ["run", "--controller", "synth", "--model", "m.npz", "--stroke", "0.1"],
             "--stroke applies to fixed gaits",
         ),
-        (["terrain", "--seed", "-1"], "--seed must be >= 0"),
+        (["terrain", "--terrain-seed", "-1"], "--terrain-seed must be >= 0"),
+        (["terrain", "--seed", "1"], "No such option: --seed"),
         (["rules", "--tripod-strokes", "4,9"], "--tripod-strokes must be distinct values in 1..4"),
         (["rules", "--tripod-strokes", "four"], "--tripod-strokes must be integers"),
     ],

@@ -153,9 +153,9 @@ def test_physics_settings_are_validated():
 def test_mujoco_engine_replays_a_physics_trace(tmp_path, capsys):
     out = tmp_path / "p"
     assert main(["physics", "--steps", "60", "--out", str(out), "--no-plots"]) == 0
-    gif = tmp_path / "run.gif"
-    rc = main(["render", str(out / "trace.npz"), "-o", str(gif), "--engine", "mujoco",
-               "--stride", "20", "--size", "160x120"])  # fmt: skip
+    gif = tmp_path / "r" / "replay.gif"
+    rc = main(["render", str(out / "trace.npz"), "--out", str(gif.parent), "--format", "gif",
+               "--engine", "mujoco", "--stride", "20", "--size", "160x120"])  # fmt: skip
     err = capsys.readouterr().err
     if rc == 2 and "cannot render here" in err:
         pytest.skip(f"no offscreen GL on this machine: {err.strip()}")
@@ -171,8 +171,8 @@ def test_mujoco_engine_replays_a_physics_trace(tmp_path, capsys):
 def test_mujoco_engine_refuses_html(tmp_path, capsys):
     out = tmp_path / "p"
     assert main(["physics", "--steps", "20", "--out", str(out), "--no-plots"]) == 0
-    assert main(["render", str(out / "trace.npz"), "-o", str(tmp_path / "x.html"),
-                 "--engine", "mujoco"]) == 2  # fmt: skip
+    assert main(["render", str(out / "trace.npz"), "--out", str(tmp_path / "x"),
+                 "--format", "html", "--engine", "mujoco"]) == 2  # fmt: skip
     assert "--engine mujoco" in capsys.readouterr().err
 
 

@@ -148,10 +148,12 @@ def test_bad_traces_give_one_line_errors(tmp_path, trace, capsys):
             if n != "joint.npy":
                 w.writestr(n, z.read(n))
     for bad, match in ((cut, "not a readable"), (nojoint, "missing arrays joint")):
-        for suffix in (".gif", ".html"):
-            assert main(["render", str(bad), "-o", str(tmp_path / f"o{suffix}")]) == 2
+        for fmt in ("gif", "html"):
+            assert main(["render", str(bad), "--out", str(tmp_path / "o"), "--format", fmt]) == 2
             err = capsys.readouterr().err.strip().splitlines()
             assert len(err) == 1 and match in err[0]
-    assert main(["render", str(good), "-o", str(tmp_path / "o.webm")]) == 2
-    assert "suffix must be" in capsys.readouterr().err
+    assert main(["render", str(good), "--out", str(tmp_path / "o"), "--format", "webm"]) == 2
+    assert "unknown --format 'webm'" in capsys.readouterr().err
+    assert main(["render", str(good), "--out", str(tmp_path / "o"), "--from-step", "99999"]) == 2
+    assert "--from-step/--to-step" in capsys.readouterr().err
     assert not any(p.name.startswith("o") for p in tmp_path.iterdir())

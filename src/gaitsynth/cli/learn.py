@@ -8,8 +8,21 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import RewardOpt, app, dump, progress, strokes
-from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
+from gaitsynth.cli.common import (
+    AsJsonOpt,
+    RewardOpt,
+    RobotOpt,
+    SeedsOpt,
+    TripodStrokesOpt,
+    app,
+    dump,
+    out_option,
+    progress,
+    seed_option,
+    strokes,
+    within,
+)
+from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, load_robot_config
 from gaitsynth.synth.rewards import CM_BOUND
@@ -17,12 +30,8 @@ from gaitsynth.synth.rewards import CM_BOUND
 
 @app.command("rules")
 def rules_cmd(
-    robot: Annotated[
-        Path | None, typer.Option(metavar="FILE", help="robot configuration JSON")
-    ] = None,
-    tripod_strokes: Annotated[
-        str, typer.Option(metavar="K,K,...", help="tripod strokes, quarters of Sd (1..4)")
-    ] = "4,3,2,1",
+    robot: RobotOpt = None,
+    tripod_strokes: TripodStrokesOpt = "4,3,2,1",
 ) -> None:
     """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
     from gaitsynth.synth.rules import build_rule_base, rule_table
@@ -36,40 +45,46 @@ def rules_cmd(
 def train_cmd(
     reward: RewardOpt = "speed",
     sessions: Annotated[
-        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="training sessions")
+        int, typer.Option(metavar="N", callback=within(1, MAX_ROBOTS), help="training sessions")
     ] = 3,
     steps: Annotated[
-        int, typer.Option(metavar="N", max=MAX_STEPS, help="steps per session")
+        int, typer.Option(metavar="N", callback=within(1, MAX_STEPS), help="steps per session")
     ] = 2000,
     seed: Annotated[
-        int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the first robot")
-    ] = 0,
-    seeds: Annotated[
         int,
-        typer.Option(metavar="K", max=MAX_ROBOTS, help="independent robots, trained as one batch"),
-    ] = 1,
+        seed_option(
+            "seed of the first robot; the --seeds robots, trained as one batch, take "
+            "seeds SEED..SEED+N-1"
+        ),  # fmt: skip
+    ] = 0,
+    seeds: SeedsOpt = 1,
+    robot: RobotOpt = None,
     alpha: Annotated[float, typer.Option(metavar="A", help="exploration scale alpha")] = 0.15,
     swing_threshold: Annotated[float, typer.Option(metavar="T", help="T(2,1)")] = 0.1,
     stance_threshold: Annotated[float, typer.Option(metavar="T", help="T(-2,-1)")] = -0.1,
     cm_bound: Annotated[
         float, typer.Option(metavar="M", help="Cm bound of the speed-margin reward, m")
     ] = CM_BOUND,
-    learning: Annotated[
-        bool, typer.Option(help="learn (--no-learning: every learning rate is zero)")
+    learn: Annotated[
+        bool,
+        typer.Option(
+            help="the synthesizer learns online in every session (--no-learn: every learning "
+            "rate is zero, a control run)"
+        ),
     ] = True,
     window: Annotated[
         int,
         typer.Option(
-            metavar="N", max=MAX_STEPS, help="steps at the end of a session whose gait is named"
+            metavar="N",
+            callback=within(1, MAX_STEPS),
+            help="steps at the end of a session whose gait is named",
         ),
     ] = 500,
     start: Annotated[
         str,
         typer.Option(metavar="random|tripod|tetrapod", help="initial tip positions per session"),
     ] = "random",
-    tripod_strokes: Annotated[
-        str, typer.Option(metavar="K,K,...", help="tripod strokes in the rule base, Sd/4")
-    ] = "4,3,2,1",
+    tripod_strokes: TripodStrokesOpt = "4,3,2,1",
     lift: Annotated[
         str,
         typer.Option(
@@ -85,11 +100,9 @@ def train_cmd(
             "improved learner, docs/garic.md); the sessions then run with learning off"
         ),
     ] = False,
-    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("train-out"),
+    out: Annotated[Path, out_option("model.npz, results.json and the traces")] = Path("train-out"),
     traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
-    as_json: Annotated[
-        bool, typer.Option("--json", help="print the results as one JSON line, last on stdout")
-    ] = False,
+    as_json: AsJsonOpt = False,
 ) -> None:
     """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
     results.json into OUT."""
@@ -98,16 +111,7 @@ def train_cmd(
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
     from gaitsynth.synth.training import train
 
-    for name, v in (
-        ("--sessions", sessions),
-        ("--steps", steps),
-        ("--seeds", seeds),
-        ("--window", window),
-    ):
-        if v < 1:
-            raise ConfigError(f"{name} must be >= 1, got {v}")
-    if seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {seed}")
+    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
     if alpha < 0:
         raise ConfigError(f"--alpha must be >= 0, got {alpha}")
     if stance_threshold >= swing_threshold:
@@ -120,7 +124,7 @@ def train_cmd(
     if lift not in ("joint", "priority"):
         raise ConfigError(f"unknown --lift {lift!r} (expected joint or priority)")
     base = GaricConfig(alpha=alpha)
-    if not learning or search:
+    if not learn or search:
         base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
     cfg = SynthesizerConfig(
         garic=base,
@@ -136,9 +140,9 @@ def train_cmd(
     if start != "random" and start not in PATTERNS:
         raise ConfigError(f"unknown --start {start!r} (expected random, tripod, tetrapod, wave)")
     synth = GaitSynthesizer(
-        RobotConfig(), cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
+        robot_cfg, cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
     )
-    if search and learning:
+    if search and learn:
         from gaitsynth.synth.search_training import improve
 
         improve(synth, progress=progress())
@@ -163,7 +167,7 @@ def train_cmd(
         "alpha": alpha,
         "swing_threshold": swing_threshold,
         "stance_threshold": stance_threshold,
-        "learning": learning,
+        "learning": learn,
         "lift": lift,
         "search": search,
         "sessions": sessions,

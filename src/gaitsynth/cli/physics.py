@@ -8,24 +8,29 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import app, dump, progress
-from gaitsynth.cli.walk import (
+from gaitsynth.cli.common import (
     AsJsonOpt,
+    PlotsOpt,
+    RobotOpt,
+    TerrainSeedOpt,
+    app,
+    dump,
+    progress,
+    within,
+)
+from gaitsynth.cli.walk import (
     ControllerOpt,
     DisableLegOpt,
-    LearnOpt,
     ManipulatorOpt,
     MemberOpt,
     ModelOpt,
-    PlotsOpt,
+    OutOpt,
     PostureOpt,
-    RobotOpt,
     SearchHolesOpt,
     SeedOpt,
     StepsOpt,
     StrokeOpt,
     TerrainOpt,
-    TerrainSeedOpt,
     setup_walk,
 )
 from gaitsynth.errors import ConfigError, FileFormatError
@@ -69,14 +74,19 @@ def physics_cmd(
     manipulator: ManipulatorOpt = None,
     posture: PostureOpt = None,
     robot: RobotOpt = None,
-    out: Annotated[
-        Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")
-    ] = Path("physics-out"),
+    out: OutOpt = Path("physics-out"),
     plots: PlotsOpt = True,
     as_json: AsJsonOpt = False,
     model: ModelOpt = None,
     member: MemberOpt = 0,
-    learn: LearnOpt = False,
+    learn: Annotated[
+        bool,
+        typer.Option(
+            help="the synthesizer keeps learning online while it walks (--controller synth); "
+            "off by default here, unlike run: the physics walk is set beside a kinematic walk "
+            "of the same plan, and learning would make the two plans differ"
+        ),
+    ] = False,
     search_holes: SearchHolesOpt = False,
     stroke: StrokeOpt = None,
     physics: PhysicsOpt = None,
@@ -88,7 +98,7 @@ def physics_cmd(
     from gaitsynth.analysis import summarise
     from gaitsynth.physics.walk import mujoco_module, walk
 
-    if steps < 1:
+    if steps < 1:  # the shared --steps takes 0 (run writes an empty trace)
         raise ConfigError(f"--steps must be >= 1, got {steps}")
     config = load_physics_config(physics)
     mujoco_module()
@@ -128,10 +138,16 @@ def physics_cmd(
 @app.command("dynamics")
 def dynamics_cmd(
     steps: Annotated[
-        int, typer.Option(metavar="N", min=50, max=100_000, help="control steps of the walk")
+        int,
+        typer.Option(
+            metavar="N", callback=within(50, 100_000), help="control steps of the walk, 50..100000"
+        ),
     ] = 1200,
     seconds: Annotated[
-        float, typer.Option(metavar="S", min=1.0, max=600.0, help="seconds of body tracking")
+        float,
+        typer.Option(
+            metavar="S", callback=within(1.0, 600.0), help="seconds of body tracking, 1..600"
+        ),
     ] = 6.0,
     as_json: AsJsonOpt = False,
     physics: PhysicsOpt = None,

@@ -9,7 +9,18 @@ from typing import Annotated
 
 import typer
 
-from gaitsynth.cli.common import LocalClusterOpt, RewardOpt, SchedulerOpt, app, progress
+from gaitsynth.cli.common import (
+    WORKERS,
+    LocalClusterOpt,
+    RewardOpt,
+    SchedulerOpt,
+    SeedsOpt,
+    WorkersOpt,
+    app,
+    out_option,
+    progress,
+    within,
+)
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 
@@ -17,8 +28,9 @@ LearnerOpt = Annotated[
     str,
     typer.Option(
         metavar="NAME",
-        help="the synthesizers' learner: improved (search under the priority lift; the "
-        "thesis preset runs beside it) or thesis (the thesis's online GARIC alone)",
+        help="the synthesizers' learner: improved (search under the priority lift; both "
+        "thesis presets run beside it), thesis (the thesis's online GARIC with its "
+        "mechanisms alone) or thesis-plus (the same with our additions on)",
     ),
 ]
 
@@ -30,14 +42,26 @@ def _check_learner(name: str) -> None:
         raise ConfigError(f"unknown --learner {name!r} (expected {', '.join(LEARNERS)})")
 
 
+#: how many rough courses (seeds 0..N-1), in `demo` and `experiment`
+TerrainsOpt = Annotated[
+    int,
+    typer.Option(
+        metavar="N",
+        callback=within(1, MAX_ROBOTS),
+        help="number of rough courses: course seeds 0..N-1",
+    ),
+]
+
+
 @app.command("demo")
 def demo_cmd(
-    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path("demo-out"),
-    terrains: Annotated[
-        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="number of rough courses")
-    ] = 10,
+    out: Annotated[Path, out_option("report.md, its figures and replays")] = Path("demo-out"),
+    terrains: TerrainsOpt = 10,
     steps: Annotated[
-        int, typer.Option(metavar="N", max=MAX_STEPS, help="steps per flat-ground run")
+        int,
+        typer.Option(
+            metavar="N", callback=within(100, MAX_STEPS), help="steps per flat-ground run, >= 100"
+        ),
     ] = 2000,
     learner: LearnerOpt = "improved",
 ) -> None:
@@ -46,10 +70,6 @@ def demo_cmd(
     from gaitsynth.experiments.demo import run_demo
 
     _check_learner(learner)
-    if terrains < 1:
-        raise ConfigError(f"--terrains must be >= 1, got {terrains}")
-    if steps < 100:
-        raise ConfigError(f"--steps must be >= 100, got {steps}")
     r = run_demo(out, terrains=terrains, steps=steps, progress=progress(), learner=learner)
     print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
 
@@ -59,27 +79,19 @@ def sweep_cmd(
     grid: Annotated[
         str, typer.Option(metavar="FILE", help="grid file (TOML), or fig5_1 for the built-in one")
     ],
-    seeds: Annotated[
-        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="seeds 0..N-1 per point")
-    ] = 20,
-    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
-        "sweep-out"
-    ),
+    seeds: SeedsOpt = 20,
+    out: Annotated[Path, out_option("results.csv and rows/ (a rerun resumes)")] = Path("sweep-out"),
     scheduler: SchedulerOpt = None,
     local_cluster: LocalClusterOpt = None,
-    workers: Annotated[
-        int, typer.Option(metavar="N", max=1024, help="local processes (default)")
-    ] = 2,
+    workers: WorkersOpt = WORKERS,
 ) -> None:
-    """Train the synthesizer at every grid point for every seed, one row per run, into
-    OUT/results.csv; a rerun skips the rows already done."""
+    """Train the synthesizer at every grid point for every seed (one run per point and
+    seed), one row per run, into OUT/results.csv; a rerun skips the rows already done."""
     from importlib.resources import files
 
     from gaitsynth.experiments.parallel import executor_of
     from gaitsynth.experiments.sweep import load_grid, sweep
 
-    if seeds < 1:
-        raise ConfigError(f"--seeds must be >= 1, got {seeds}")
     executor, n = executor_of(workers, local_cluster, scheduler)
     path = Path(grid)
     if grid == "fig5_1":
@@ -115,18 +127,16 @@ def experiment_cmd(
             "physics",
         ),
     ],
-    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder")] = Path(
+    out: Annotated[Path, out_option("NAME/report.md, results.json and figures")] = Path(
         "experiments-out"
     ),
-    seeds: Annotated[int, typer.Option(metavar="N", max=MAX_ROBOTS, help="synthesizer seeds")] = 10,
-    terrains: Annotated[
-        int, typer.Option(metavar="N", max=MAX_ROBOTS, help="rough courses (fig5_6)")
-    ] = 5,
+    seeds: SeedsOpt = 10,
+    terrains: TerrainsOpt = 5,
     learner: LearnerOpt = "improved",
 ) -> None:
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
-    results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 learn by
-    --learner."""
+    results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 and
+    fig5_12 learn by --learner."""
     from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_groups
 
     _check_learner(learner)
@@ -134,8 +144,6 @@ def experiment_cmd(
     names = THESIS if name == "all" else [name]
     if name != "all" and name not in EXPERIMENTS:
         raise ConfigError(f"unknown experiment {name!r} (expected {', '.join(EXPERIMENTS)}, all)")
-    if seeds < 1 or terrains < 1:
-        raise ConfigError("--seeds and --terrains must be >= 1")
     index = ["# gaitsynth experiments", ""]
     if name == "all":  # every group's searches in one go: larger batches, the same figures
         t0 = time.perf_counter()
@@ -159,15 +167,16 @@ def compare_cmd(
     ] = "garic-thesis,garic,cma,ppo",
     reward: RewardOpt = "speed",
     budget: Annotated[
-        int, typer.Option(metavar="N", max=MAX_STEPS, help="robot-steps of training per run")
+        int,
+        typer.Option(
+            metavar="N", callback=within(1, MAX_STEPS), help="robot-steps of training per run"
+        ),
     ] = 500_000,
-    seeds: Annotated[int, typer.Option(metavar="K", max=1000, help="runs per learner")] = 3,
-    out: Annotated[Path, typer.Option(metavar="DIR", help="output folder (rerun resumes)")] = Path(
-        "compare-out"
-    ),
-    workers: Annotated[
-        int, typer.Option(metavar="N", max=1024, help="local processes (1: in this process)")
-    ] = 1,
+    seeds: SeedsOpt = 3,
+    out: Annotated[
+        Path, out_option("results.json, report.md, curves.png and runs/ (a rerun resumes)")
+    ] = Path("compare-out"),
+    workers: WorkersOpt = WORKERS,
     scheduler: SchedulerOpt = None,
     local_cluster: LocalClusterOpt = None,
 ) -> None:
@@ -183,8 +192,6 @@ def compare_cmd(
             f"unknown --learners {unknown or learners!r} (expected {', '.join(LEARNERS)})"
         )
     make_reward(reward)
-    if budget < 1 or seeds < 1:
-        raise ConfigError("--budget and --seeds must be >= 1")
     from gaitsynth.experiments.parallel import executor_of
 
     executor, n_workers = executor_of(workers, local_cluster, scheduler)

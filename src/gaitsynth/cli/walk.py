@@ -10,12 +10,19 @@ import typer
 
 from gaitsynth.cli.common import (
     FIXED,
+    AsJsonOpt,
+    PlotsOpt,
+    RobotOpt,
+    TerrainSeedOpt,
     app,
     dump,
+    out_option,
     progress,
+    seed_option,
     terrain_of,
+    within,
 )
-from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, MAX_STEPS, ConfigError
+from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig, load_robot_config
 from gaitsynth.robot.simulator import LegEvent, Simulator
@@ -93,13 +100,10 @@ TerrainOpt = Annotated[
         help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
     ),
 ]
-TerrainSeedOpt = Annotated[
-    int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the rough terrain")
+StepsOpt = Annotated[
+    int, typer.Option(metavar="N", callback=within(0, MAX_STEPS), help="number of time steps")
 ]
-StepsOpt = Annotated[int, typer.Option(metavar="N", max=MAX_STEPS, help="number of time steps")]
-SeedOpt = Annotated[
-    int, typer.Option(metavar="N", max=MAX_SEED, help="seed of the run (controller randomness)")
-]
+SeedOpt = Annotated[int, seed_option("seed of the run (controller randomness)")]
 DisableLegOpt = Annotated[
     list[str] | None,
     typer.Option(
@@ -119,24 +123,23 @@ PostureOpt = Annotated[
         metavar="normal|lowered", help="normal or lowered (default: lowered off flat ground)"
     ),
 ]
-RobotOpt = Annotated[
-    Path | None,
-    typer.Option(metavar="FILE", help="robot configuration JSON (default: built-in hexapod)"),
-]
-OutOpt = Annotated[Path, typer.Option(metavar="DIR", help="output folder for the trace and plots")]
-PlotsOpt = Annotated[bool, typer.Option(help="write the plots (PNG and SVG)")]
-AsJsonOpt = Annotated[
-    bool, typer.Option("--json", help="print the summary as one JSON line, last on stdout")
-]
+OutOpt = Annotated[Path, out_option("trace.npz, summary.json and the plots")]
 ModelOpt = Annotated[
     Path | None,
     typer.Option(metavar="CKPT", help="trained synthesizer checkpoint (--controller synth)"),
 ]
 MemberOpt = Annotated[
     int,
-    typer.Option(metavar="K", max=MAX_ROBOTS, help="which robot of a multi-seed checkpoint"),
+    typer.Option(
+        metavar="K",
+        callback=within(0, MAX_ROBOTS),
+        help="which robot of a multi-seed checkpoint (0..N-1)",
+    ),
 ]
-LearnOpt = Annotated[bool, typer.Option(help="keep learning while walking (--controller synth)")]
+LearnOpt = Annotated[
+    bool,
+    typer.Option(help="the synthesizer keeps learning online while it walks (--controller synth)"),
+]
 SearchHolesOpt = Annotated[
     bool,
     typer.Option(
@@ -178,8 +181,6 @@ def run_cmd(
     from gaitsynth.analysis import summarise
     from gaitsynth.runner import run
 
-    if steps < 0:
-        raise ConfigError(f"--steps must be >= 0, got {steps}")
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
                            robot, model, member, learn, search_holes, stroke)  # fmt: skip
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
@@ -209,25 +210,19 @@ def run_cmd(
 
 @app.command("terrain")
 def terrain_cmd(
-    seed: Annotated[
-        int, typer.Option(metavar="N", max=MAX_SEED, help="generator seed (same seed, same course)")
-    ] = 0,
-    out: Annotated[Path, typer.Option(metavar="FILE", help="terrain file to write (TOML)")] = Path(
-        "terrain.toml"
-    ),
-    plot: Annotated[
-        Path | None, typer.Option(metavar="PNG", help="also draw the course into this PNG")
-    ] = None,
+    terrain_seed: TerrainSeedOpt = 0,
+    out: Annotated[Path, out_option("terrain.toml and terrain.png")] = Path("terrain-out"),
+    plots: PlotsOpt = True,
 ) -> None:
-    """Generate a seeded rough course and write it as a hand-editable TOML file."""
-    if seed < 0:
-        raise ConfigError(f"--seed must be >= 0, got {seed}")
-    ground = generate_rough_terrain(seed)
-    ground.save(out)
-    msg = f"wrote {out}: {len(ground.segments)} segments, course {ground.length:.1f} m"
-    if plot is not None:
+    """Generate a seeded rough course and write it as a hand-editable TOML file
+    (OUT/terrain.toml, for --terrain PATH), and its picture."""
+    ground = generate_rough_terrain(terrain_seed)
+    out.mkdir(parents=True, exist_ok=True)
+    ground.save(out / "terrain.toml")
+    msg = f"wrote {out}/terrain.toml: {len(ground.segments)} segments, course {ground.length:.1f} m"
+    if plots:
         from gaitsynth.viz.plots import save_figure, terrain_plot
 
-        save_figure(terrain_plot(ground), plot)
-        msg += f", plot {plot}"
+        save_figure(terrain_plot(ground), out / "terrain.png")
+        msg += ", and terrain.png"
     print(msg)
