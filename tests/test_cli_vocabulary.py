@@ -182,3 +182,11 @@ def test_train_takes_a_robot_file(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: robot configuration"), err
     assert "overlap" in err[0] and not (tmp_path / "b").exists()
+
+
+def test_learner_help_names_every_preset():
+    from gaitsynth.experiments.learners import LEARNERS
+
+    for c, p in _by_name()["--learner"]:
+        named = re.findall(r"([a-z][a-z-]*) \(", p.help)
+        assert set(LEARNERS) <= set(named), (c, p.help)
