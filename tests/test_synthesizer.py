@@ -179,10 +179,10 @@ def test_train_and_run_from_the_command_line(tmp_path, capsys):
 
 
 def test_short_tripod_strokes_lift_a_stance_group_when_the_other_lands_short_of_the_pep():
-    """The decision behind the shorter strokes (docs/decisions.md): with the legs drifted
-    forward, group A stands at x = 0 (label C) while group B lands at the AEP.  The
-    full-stroke rules keep A supporting (it is not at its PEP), so nothing swings and the
-    body cannot move; the stroke-2/4 rules say A lifts now."""
+    """The decision behind the shorter strokes (docs/decisions/short-tripod-strokes.md):
+    with the legs drifted forward, group A stands at x = 0 (label C) while group B lands
+    at the AEP.  The full-stroke rules keep A supporting (it is not at its PEP), so
+    nothing swings and the body cannot move; the stroke-2/4 rules say A lifts now."""
     from dataclasses import replace
 
     sim = Simulator()

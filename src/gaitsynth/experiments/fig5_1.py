@@ -4,7 +4,7 @@ reward, from random starts.
 With the improved learner (the default, ``gaitsynth.experiments.learners``) each row's
 labels are searched under the row's thresholds, and its sessions walk with the GMM's
 exploration at the row's alpha, learning off: alpha is then the noise of the gait, not
-of a learning signal (docs/decisions.md)."""
+of a learning signal (docs/decisions/fig5-1-alpha.md)."""
 
 from __future__ import annotations
 

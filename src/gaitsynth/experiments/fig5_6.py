@@ -128,7 +128,8 @@ def fig5_6(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     md += [
         "",
         "A foot of the synthesizer that finds no ground searches: it is lifted, moved back "
-        "Sd/4 and lowered again (docs/decisions.md). 'fixed tripod + search' is the fixed "
+        "Sd/4 and lowered again (docs/decisions/ground-search.md). "
+        "'fixed tripod + search' is the fixed "
         "tripod with the same search, to show what the search alone buys; 'fixed tripod' "
         "is the thesis's classical controller, which waits for good.",
         "",

@@ -40,7 +40,7 @@ SESSIONS = 3  # training sessions before the evaluation session
 STEPS = 2000  # steps per session
 WARMUP = 500  # evaluation steps not scored (the walk from the random start)
 #: evaluation walks per seed, from its next starts: a seed's score is their mean (one start
-#: decides much of a walk's margins, docs/decisions.md)
+#: decides much of a walk's margins, docs/decisions/eval-starts.md)
 EVAL_STARTS = 8
 #: GARIC settings of the gait synthesizer for the "traces" core
 TRACES: dict[str, Any] = {"beta": 0.05, "beta_h": 0.01, "eta": 0.002}
@@ -210,7 +210,7 @@ def above_speed(res: dict[str, Any]) -> None:
             sum(a > b for a, b in zip(mine, speed_on[key], strict=True))
         )
     # the speed-margin reward asks for Cm >= its bound, not for a high Cm: the share of
-    # steps that keep it, against the speed-trained robot's (docs/decisions.md)
+    # steps that keep it, against the speed-trained robot's (docs/decisions/bound-kept-measure.md)
     sm = res["rewards"]["speed-margin"]
     kept = list(zip(sm["on"]["cm_kept"], speed_on["cm_kept"], strict=True))
     sm["bound_kept_above_speed"] = int(sum(a > b for a, b in kept))

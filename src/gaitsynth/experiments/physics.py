@@ -13,7 +13,7 @@ agreement side by side. On flat ground each synthesizer walks on physics from it
 ``FLAT_STARTS`` starts (random leg positions), and its distance is set against the
 kinematic model's from the same start and against the median of the kinematic model's
 from its first ``SPREAD_STARTS`` starts (a learnt gait's promise depends on its start:
-docs/decisions.md, "Physics"); for scale, the kinematic model against itself the same two
+docs/decisions/kinematic-median.md); for scale, the kinematic model against itself the same two
 ways."""
 
 from __future__ import annotations
@@ -223,7 +223,7 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         f"Each walk is {res['steps']} steps of 0.05 s, once on the kinematic simulator alone "
         "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
         "static torques; each step's plan goes on from MuJoCo's foot contacts and body x; "
-        'settings in docs/decisions.md, "Physics"). '
+        'settings in docs/decisions/, "Physics"). '
         f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis preset "
         "(3 x 2000 steps), then walking with learning off and the GMM's exploration on (as "
         "`gaitsynth run --controller synth --no-learn` walks; the same noise sequence in "

@@ -34,7 +34,7 @@ from gaitsynth.garic.sam import (
 
 
 class GaricConfig(BaseModel):
-    """Learning and exploration settings of GARIC (defaults in docs/decisions.md)."""
+    """Learning and exploration settings of GARIC (defaults in docs/decisions/learning-rates.md)."""
 
     model_config = STRICT
 

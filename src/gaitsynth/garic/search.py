@@ -31,7 +31,7 @@ from gaitsynth.errors import STRICT
 
 
 class SearchConfig(BaseModel):
-    """Settings of the parameter-exploring learner (defaults in docs/decisions.md)."""
+    """Settings of the parameter-exploring learner (defaults: docs/decisions/search-learner.md)."""
 
     model_config = STRICT
 

@@ -1,4 +1,4 @@
-"""Physical parameters of the MuJoCo model (docs/decisions.md, "Physics", argues each).
+"""Physical parameters of the MuJoCo model (docs/decisions/, "Physics", argues each).
 
 The thesis (section 3.1) derives the dynamics without numbers; these make a robot of
 the kinematic model's size (body 1.1 x 0.3 m, legs 0.06 + 0.20 + 0.28 m) that its

@@ -1,7 +1,7 @@
 """Validated configuration of the robot and of the kinematic simulator.
 
 One pydantic model per concern, immutable, every default written down (and
-argued in ``docs/decisions.md``).  Lengths are metres, speeds metres per second,
+argued in ``docs/decisions/``).  Lengths are metres, speeds metres per second,
 times seconds.
 
 The thesis (Karalarli 2003, ch. 4) gives no dimensions.  The defaults make its

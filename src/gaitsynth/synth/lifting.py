@@ -16,7 +16,7 @@ supporting (-2). Two more cases the thesis leaves to the noise:
   the same order decides.
 
 The task shares still decide everything; they now decide an order as well as a
-threshold, so the learned consequents shape which legs go first. docs/decisions.md.
+threshold, so the learned consequents shape which legs go first. docs/decisions/priority-lift.md.
 """
 
 from __future__ import annotations

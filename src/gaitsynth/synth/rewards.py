@@ -107,7 +107,7 @@ class StabilityReward(_Stopping):
 
 
 #: m: the speed-margin reward's default bound on Cm, a quarter of the default stroke Sd
-#: (docs/decisions.md, "Speed-margin reward": the smallest bound in 0.05 m steps that
+#: (docs/decisions/speed-margin-bound.md: the smallest bound in 0.05 m steps that
 #: a speed-trained robot does not already keep on nearly every step)
 CM_BOUND = 0.10
 

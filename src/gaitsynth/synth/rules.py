@@ -19,7 +19,7 @@ swing labels, giving 2 (s + 1) rules whose Transition says "lift when the other
 group reaches the AEP" wherever the stance group is.  Under the velocity law the
 mean tip x of the legs never decreases (the stance legs give back exactly what the
 swing legs take, and lose less when Cm stops the body), so a robot whose legs have
-drifted forward can only walk a stroke that ends at the AEP; docs/decisions.md.
+drifted forward can only walk a stroke that ends at the AEP; docs/decisions/short-tripod-strokes.md.
 
 The family: every split of the six legs into two triples (tripods) and into three
 left-right pairs in either cyclic order (tetrapods); kept only if the support
