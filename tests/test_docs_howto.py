@@ -1,0 +1,120 @@
+"""The documentation site cannot rot: every ``python`` block of the how-to pages runs
+(the blocks of a page in order, in one namespace, as a reader would paste them), every
+page the site's nav names exists, and the results index lists every results page with
+the command its third line names."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+HOWTO = sorted((DOCS / "how-to").glob("*.md"))
+FENCE = re.compile(r"^```python\n(.*?)^```", re.M | re.S)
+#: pages the site's build writes itself (docs/hooks), not files in docs/
+GENERATED = {"reference/cli.md"}
+
+
+def python_blocks(page: Path) -> list[str]:
+    """The page's ```python blocks, in order."""
+    return FENCE.findall(page.read_text())
+
+
+def test_every_howto_page_has_code():
+    assert [p.name for p in HOWTO] == [
+        "new-reward.md", "new-robot.md", "new-rule-base.md", "new-terrain.md",
+    ]  # fmt: skip
+    for page in HOWTO:
+        assert python_blocks(page), f"{page.name} has no python block"
+
+
+@pytest.mark.parametrize("page", HOWTO, ids=[p.stem for p in HOWTO])
+def test_howto_code_runs(page, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # files a page writes land here
+    namespace: dict = {"__name__": f"howto_{page.stem.replace('-', '_')}"}
+    for k, code in enumerate(python_blocks(page)):
+        exec(compile(code, f"{page.name} block {k + 1}", "exec"), namespace)
+    assert capsys.readouterr().out.strip(), f"{page.name} printed nothing"
+
+
+def nav_files(nav: list) -> list[str]:
+    """Every file the mkdocs nav names (entries ``title: file``, bare files, sections)."""
+    out: list[str] = []
+    for entry in nav:
+        items = entry.values() if isinstance(entry, dict) else [entry]
+        for v in items:
+            out += nav_files(v) if isinstance(v, list) else [v]
+    return out
+
+
+def load_mkdocs() -> dict:
+    yaml = pytest.importorskip("yaml")  # PyYAML comes with mkdocs (the docs extra)
+    return yaml.safe_load((ROOT / "mkdocs.yml").read_text())
+
+
+def test_every_nav_page_exists():
+    files = nav_files(load_mkdocs()["nav"])
+    assert "index.md" in files and "reference/cli.md" in files
+    missing = [f for f in files if f not in GENERATED and not (DOCS / f).is_file()]
+    assert not missing, f"nav names pages that do not exist: {missing}"
+
+
+def test_nav_walker_finds_nested_entries():
+    nav = [{"A": "a.md"}, "b.md", {"S": [{"C": "c.md"}, {"T": ["d.md"]}]}]
+    assert nav_files(nav) == ["a.md", "b.md", "c.md", "d.md"]
+
+
+def results_pages() -> dict[str, str]:
+    """Every generated results page (relative to docs/results) and the command its
+    third line names (``Regenerate: `COMMAND` ...``)."""
+    out = {}
+    for page in sorted((DOCS / "results").rglob("*.md")):
+        rel = page.relative_to(DOCS / "results").as_posix()
+        if rel == "index.md":
+            continue
+        lines = page.read_text().splitlines()
+        m = re.match(r"Regenerate: `([^`]+)`", lines[2] if len(lines) > 2 else "")
+        assert m, f"docs/results/{rel}: the third line does not name its command"
+        out[rel] = m.group(1)
+    return out
+
+
+def test_results_index_lists_every_page_with_its_command():
+    index = (DOCS / "results" / "index.md").read_text()
+    rows = dict(re.findall(r"^\| \[[^\]]+\]\(([^)]+)\) \| `([^`]+)` \|", index, re.M))
+    assert rows == results_pages()
+
+
+def getting_started_commands() -> list[list[str]]:
+    """The ``gaitsynth ...`` command lines of the getting-started page's bash blocks
+    (comments dropped), as tokens."""
+    text = (DOCS / "getting-started.md").read_text()
+    out = []
+    for block in re.findall(r"^```bash\n(.*?)^```", text, re.M | re.S):
+        for line in block.splitlines():
+            tokens = line.split("#")[0].split()
+            if tokens[:1] == ["gaitsynth"]:
+                out.append(tokens[1:])
+    return out
+
+
+def test_getting_started_names_only_real_commands_and_options():
+    import typer
+
+    from gaitsynth.cli import app
+
+    root = typer.main.get_command(app)
+    ctx = root.context_class(root, info_name="gaitsynth")
+    lines = getting_started_commands()
+    assert len(lines) >= 8
+    for tokens in lines:
+        if tokens == ["--version"]:
+            continue
+        cmd = root.get_command(ctx, tokens[0])
+        assert cmd is not None, f"gaitsynth {tokens[0]}: no such command"
+        known = {o for p in cmd.params for o in (*p.opts, *p.secondary_opts)}
+        unknown = [t for t in tokens[1:] if t.startswith("-") and t not in known]
+        assert not unknown, f"gaitsynth {' '.join(tokens)}: unknown options {unknown}"
