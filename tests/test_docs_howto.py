@@ -118,3 +118,56 @@ def test_getting_started_names_only_real_commands_and_options():
         known = {o for p in cmd.params for o in (*p.opts, *p.secondary_opts)}
         unknown = [t for t in tokens[1:] if t.startswith("-") and t not in known]
         assert not unknown, f"gaitsynth {' '.join(tokens)}: unknown options {unknown}"
+
+
+def load_hook(name: str):
+    """A module of docs/hooks (the site's build scripts), imported from its file."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        f"docs_hook_{name}", DOCS / "hooks" / f"{name}.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_cli_page_renders_every_command_help():
+    pytest.importorskip("mkdocs")
+    import typer
+
+    from gaitsynth.cli import app
+
+    page = load_hook("cli").render()
+    root = typer.main.get_command(app)
+    names = root.list_commands(root.context_class(root, info_name="gaitsynth"))
+    assert len(names) >= 10
+    for name in names:
+        assert f"## `gaitsynth {name}`" in page
+        assert f"Usage: gaitsynth {name} [OPTIONS]" in page
+
+
+def test_docstring_rst_becomes_markdown():
+    pytest.importorskip("griffe")
+    md = load_hook("griffe_rst").markdown
+    text = """Arrays::
+
+    x = 1
+
+============  ==========
+key           meaning
+============  ==========
+legs          leg names,
+              in order
+extra_<name>  a signal
+============  ==========
+See :func:`run` and :class:`~gaitsynth.trace.Trace`."""
+    out = md(text).splitlines()
+    assert out[0] == "Arrays:" and out[2] == "    x = 1"
+    assert out[4:8] == [
+        "| key | meaning |",
+        "| --- | --- |",
+        "| legs | leg names, in order |",
+        "| extra_&lt;name> | a signal |",
+    ]
+    assert out[-1] == "See `run` and `gaitsynth.trace.Trace`."
