@@ -2,23 +2,46 @@
 
 import json
 
+import pytest
+
 from gaitsynth.cli import main
 
 
-def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys):
+@pytest.mark.slow
+def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch):
+    """fig5_12 at a tiny scale: each learner's and fixed gait's row as results.json
+    holds it, moving counted at 20 % of the intact speed, the figures written."""
+    from gaitsynth.experiments import fig5_12, learning
+    from gaitsynth.experiments.fig5_12 import moving
+
+    _tiny_search(monkeypatch, learning)
+    monkeypatch.setattr(fig5_12, "AFTER", 300)
     assert main(["experiment", "fig5_12", "--seeds", "2", "--out", str(tmp_path)]) == 0
     folder = tmp_path / "fig5_12"
     res = json.loads((folder / "results.json").read_text())
     report = (folder / "report.md").read_text()
-    for case in ("R1 manipulator from the start", "R1 lost at step 500"):
-        syn = res[case]["synthesizer"]
-        assert 0 <= syn["moving"] <= 2 and syn["violations"] >= 0
-        assert f"| {case} | synthesizer | {syn['moving']}/2 | {syn['mean_speed']:.4f} |" in report
-    assert (folder / "lost_synth_gait.png").stat().st_size > 1000
+    assert "at least 20 % of the same robot's intact speed" in report
+    assert res["moving_share"] == 0.2
+    rows = [(res[n][c], f"| {c} |") for n in ("improved", "thesis", "thesis-plus")
+            for c in ("R1 manipulator from the start", "R1 lost at step 500")]  # fmt: skip
+    rows += [(x, f"| {c} | {g} |") for g, by in res["fixed"].items() for c, x in by.items()]
+    assert len(rows) == 6 + 6
+    for x, lead in rows:
+        assert 0 <= x["moving"] <= x["robots"] and x["violations"] >= 0
+        assert (
+            f"{lead} {x['moving']}/{x['robots']} | {x['mean_speed']:.4f} | "
+            f"{x['intact_speed']:.4f} |" in report
+        )
+        if x["share_of_intact"] is not None and x["robots"] == 1:  # one robot: its own share
+            assert bool(x["moving"]) == bool(moving([x["mean_speed"]], [x["intact_speed"]])[0])
+    for sub in ("", "thesis/", "thesis-plus/"):
+        assert (folder / f"{sub}lost_synth_gait.png").stat().st_size > 1000
+    assert (folder / "lost_tripod_gait.png").stat().st_size > 1000
     assert (folder / "replay_lost" / "replay.html").exists()
     assert ("agrees" in report) or ("does not agree" in report)
 
 
+@pytest.mark.slow
 def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, monkeypatch):
     """fig5_2 with the improved learner (a search of one generation) and the thesis
     preset beside it: the fixed gaits' table once, each learner's figures as measured."""
@@ -49,7 +72,7 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, 
         speeds = [row[k]["mean_speed"] for k in ("4/4", "3/4", "2/4", "1/4")]
         cms = [row[k]["mean_cm"] for k in ("4/4", "3/4", "2/4", "1/4")]
         assert speeds == sorted(speeds, reverse=True) and cms == sorted(cms)
-    for learner in ("improved", "thesis"):
+    for learner in ("improved", "thesis", "thesis-plus"):
         x = res[learner]
         assert (
             f"margin-trained gait has the higher Cm, whatever the gait: {x['margin_cm_higher']}/2"
@@ -63,11 +86,13 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, 
                 in report
             )
             assert 0 <= r["mean_sm_margin"] <= r["mean_cm"] + 1e-12  # Sm within the front margin
-    # the claims side by side: the improved learner's figure first
-    for ci, ct in zip(res["improved"]["claims"], res["thesis"]["claims"], strict=True):
+    # the claims side by side: the improved learner's figure first, then both presets'
+    names = ("improved", "thesis", "thesis-plus")
+    for row in zip(*(res[n]["claims"] for n in names), strict=True):
         cells = [f"{c['figure']}: {'agrees' if c['agrees'] else 'does not agree'}"
-                 for c in (ci, ct)]  # fmt: skip
-        assert f"| {ci['claim']} | {cells[0]} | {cells[1]} |" in report
+                 for c in row]  # fmt: skip
+        assert f"| {row[0]['claim']} | {' | '.join(cells)} |" in report
+    assert (folder / "thesis-plus" / "margin_gait.png").exists()
 
 
 def test_unknown_experiment(tmp_path, capsys):
@@ -258,6 +283,7 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()
 
 
+@pytest.mark.slow
 def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monkeypatch):
     from gaitsynth.experiments import learning
     from gaitsynth.experiments.demo import run_demo
@@ -416,10 +442,12 @@ def test_settings_train_in_one_batch_as_each_alone():
 def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
     for cmd in (["demo"], ["experiment", "fig5_1"]):
         assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2
-        assert "unknown --learner 'ppo' (expected improved, thesis)" in capsys.readouterr().err
+        err = capsys.readouterr().err
+        assert "unknown --learner 'ppo' (expected improved, thesis, thesis-plus)" in err
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_groups_beside_each_other_write_what_they_write_one_after_another(tmp_path, monkeypatch):
     """``run_groups`` (``experiment all``) on two processes gives the same reports and
     numbers as every group here, in turn; the second process has this one's searches."""

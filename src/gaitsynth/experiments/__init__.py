@@ -35,7 +35,15 @@ from gaitsynth.experiments import (
     physics,
 )
 from gaitsynth.experiments.learners import DEFAULT as DEFAULT_LEARNER
-from gaitsynth.experiments.learners import WORKERS, Setting, adopt, check_learner, learnt, prepare
+from gaitsynth.experiments.learners import (
+    WORKERS,
+    Setting,
+    adopt,
+    check_learner,
+    learnt,
+    online,
+    prepare,
+)
 from gaitsynth.fileio import atomic_write_text
 
 
@@ -77,7 +85,12 @@ EXPERIMENTS: dict[str, Experiment] = {
         uses_terrains=True,
         work=3.0,
     ),
-    "fig5_12": Experiment("Figs. 5.12-5.13: R1 as a manipulator, and lost", fig5_12.fig5_12),
+    "fig5_12": Experiment(
+        "Figs. 5.12-5.13: R1 as a manipulator, and lost",
+        fig5_12.fig5_12,
+        learners=True,
+        settings=fig5_12.SETTINGS,
+    ),
     "learning_off": Experiment(
         "Study: the Fig. 5.1 settings over 10 sessions, learning on against learning off",
         learning_off.learning_off,
@@ -127,8 +140,8 @@ def prepare_searches(names: list[str], seeds: int, learner: str = DEFAULT_LEARNE
     """Run, before the groups ``names``, the improved learner's searches they need, all
     in one call: settings that can share a batch search in one (``learners.prepare``),
     across groups too, which the groups then reuse. The figures are the same as each
-    group searching its own; nothing runs for the thesis preset."""
-    if check_learner(learner) == "improved":
+    group searching its own; nothing runs for a thesis preset alone."""
+    if not online(learner):
         prepare(seeds, [s for n in names for s in EXPERIMENTS[n].settings])
 
 
@@ -136,8 +149,9 @@ def run_experiment(
     name: str, out: Path, seeds: int = 10, terrains: int = 5, learner: str = DEFAULT_LEARNER
 ) -> dict[str, Any]:
     """Run one experiment into out/name; returns its results (also in results.json).
-    ``learner``: for the groups that take one (fig5_1-fig5_3), ``improved`` (with the
-    thesis preset beside it) or ``thesis`` alone; the others ignore it."""
+    ``learner``: for the groups that take one (fig5_1-fig5_3, fig5_12), ``improved``
+    (with the thesis presets beside it) or one preset alone
+    (``gaitsynth.experiments.learners``); the others ignore it."""
     exp = EXPERIMENTS[name]
     check_learner(learner)
     folder = out / name

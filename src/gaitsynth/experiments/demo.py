@@ -4,8 +4,8 @@ It shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and t
 fixed-tripod baseline of section 5.3) on flat ground, on seeded rough courses and with
 a leg lost mid-walk; then gait synthesizers trained on flat ground, walked over rough
 courses and with a lost leg: by the improved learner (the default,
-``gaitsynth.experiments.learners``) with the thesis preset beside it, or by the thesis
-preset alone. Every figure is over all robots it ran.
+``gaitsynth.experiments.learners``) with the thesis preset (the thesis's mechanisms
+alone) beside it, or by one learner alone. Every figure is over all robots it ran.
 """
 
 from __future__ import annotations
@@ -23,6 +23,8 @@ from gaitsynth.experiments.learners import (
     TITLES,
     Setting,
     check_learner,
+    online,
+    sim_config,
     trained,
 )
 from gaitsynth.fileio import atomic_write_text
@@ -48,12 +50,12 @@ def run_demo(
 ) -> dict:
     """Run the demo into ``out``; returns the figures it reports. Its parts (the fixed
     gaits; the synthesizers of each learner: ``improved`` with the thesis preset beside
-    it, or ``thesis`` alone) are independent and run on two processes when ``workers``
+    it, or one learner alone) are independent and run on two processes when ``workers``
     > 1: the figures are the same either way (a search's robots get the same bits in
     any batch of two or more)."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    learners = ["improved", "thesis"] if check_learner(learner) == "improved" else ["thesis"]
+    learners = [learner, "thesis"] if check_learner(learner) == DEFAULT else [learner]
     synth: dict[str, Any] = {}
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
@@ -150,7 +152,7 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str
         "flat_mean_speed": float(np.mean([runs[-1].mean_speed for runs in sessions])),
     }
     rough = []
-    lowered = SimulatorConfig(posture="lowered")
+    lowered = sim_config(learner, posture="lowered")
     # the three courses in one batch: course k's walkers are copies of the trained robots
     courses = tuple(generate_rough_terrain(k) for k in range(3) for _ in range(seeds))
     sim = Simulator(courses=courses, config=lowered)
@@ -169,7 +171,7 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str
             replays(trs[0], out / f"rough_synth_seed0_{learner}")
     res["rough"] = rough
     lost = LegEvent(leg="R1", step=steps // 4)
-    sim = Simulator(events=(lost,))
+    sim = Simulator(events=(lost,), config=sim_config(learner))
     walkers = copy.deepcopy(synth)
     trs = run(sim, walkers, steps // 4 + 1000, batch=seeds).traces
     after = [float(np.mean(t.speed[steps // 4 :])) for t in trs]
@@ -258,7 +260,7 @@ def _synth_lines(learner: str, sy: dict[str, Any], steps: int) -> list[str]:
     n = sy["seeds"]
     how = (
         "learning on, from the flat-trained weights"
-        if learner == "thesis"
+        if online(learner)
         else "the searched labels, learning and exploration off"
     )
     return [

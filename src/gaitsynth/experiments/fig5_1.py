@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.experiments.common import distribution, mean_of, step_length
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
+from gaitsynth.experiments.learners import DEFAULT, Setting, online, side_by_side, trained_all
 from gaitsynth.viz.plots import (
     save_figure,
     speed_plot,
@@ -92,7 +92,7 @@ def _fig5_1(
     ]
     how = (
         f"{sessions} sessions x 2000 steps from random starts, learning on"
-        if learner == "thesis"
+        if online(learner)
         else f"labels searched under each row's thresholds, then {sessions} sessions x 2000 "
         "steps from random starts, learning off, exploration at the row's alpha"
     )

@@ -15,7 +15,7 @@ from gaitsynth.analysis import (
     sm_margin,
 )
 from gaitsynth.experiments.common import distribution
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
+from gaitsynth.experiments.learners import DEFAULT, Setting, online, side_by_side, trained_all
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
@@ -129,7 +129,7 @@ def _fig5_2(
         tr = r[0][-1].trace
         for tag, f in (("gait", gait_diagram), ("speed", speed_plot), ("cm", cm_plot)):
             save_figure(f(tr, start=tr.steps - 500), out / f"{name}_{tag}.png")
-    how = "learning on" if learner == "thesis" else "searched labels, learning and exploration off"
+    how = "learning on" if online(learner) else "searched labels, learning and exploration off"
     md = [
         f"{seeds} seeds, {sessions} sessions x {steps} steps ({how}); last 500 steps of the "
         "last session.",

@@ -14,7 +14,7 @@ from gaitsynth.analysis import (
     analyse_gait,
 )
 from gaitsynth.experiments.common import mean_of, step_length
-from gaitsynth.experiments.learners import DEFAULT, Setting, side_by_side, trained_all
+from gaitsynth.experiments.learners import DEFAULT, Setting, online, side_by_side, trained_all
 from gaitsynth.gaits.patterns import TRIPOD
 from gaitsynth.viz.plots import (
     cm_plot,
@@ -67,7 +67,7 @@ def _fig5_3(out: Path, learner: str, prefix: str, *, seeds: int) -> tuple[dict, 
         "figure": f"step {steps[0]} m against speed's {steps[1]} m, "
         f"periodic {m['periodic']}/{seeds}",
     }]  # fmt: skip
-    how = "learning on" if learner == "thesis" else "searched labels, learning and exploration off"
+    how = "learning on" if online(learner) else "searched labels, learning and exploration off"
     md = [
         f"Starting from a tripod, {seeds} seeds, 3 sessions x 2000 steps ({how}; last session).",
         "",

@@ -1,45 +1,80 @@
-"""The learner behind the chapter-5 figure groups fig5_1-fig5_3 and the demo (issue 11).
+"""The learners behind the chapter-5 figure groups fig5_1-fig5_3, fig5_12 and the demo.
 
 * ``improved`` (the default): experiment learning's learner. The gait stroke is picked
   by a grid search, the consequent labels learnt on it by parameter-exploring search
   on noise-free rollouts under the priority lift, then the travel reserve picked by a
   grid search (``gaitsynth.synth.search_training.improve``, the study's ``STROKES``,
   ``SEARCH``, ``ROLLOUT`` and ``RESERVE``); the figure's sessions then run with
-  learning off.
-* ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions.
+  learning off. It keeps every addition of ours.
+* ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions,
+  with the thesis's mechanisms alone: every addition that can be switched off is off
+  (``THESIS_OFF``: no failure growth of sigma, plain eq. 2.11 without output gating, no
+  ground search, no elevator reflex, full-stroke tripods only).
+* ``thesis-plus``: the same online GARIC with our additions on (the library's defaults;
+  docs/decisions/thesis-presets.md says why each exists).
 
-A group run with the improved learner runs the thesis preset beside it, and its report
-sets both side by side (``side_by_side``). The searches a group needs run first, on two
-processes (each search's seeds split in halves), and are kept for the rest of the
-process: the speed reward's labels from random starts serve fig5_1 E, fig5_2 and fig5_3
-alike (a search's rollouts start at random whatever the sessions' start).
+A group run with the improved learner runs both thesis presets beside it, and its report
+sets the three side by side (``side_by_side``). The searches a group needs run first, on
+two processes (each search's seeds split in halves), and are kept for the rest of the
+process: the speed reward's labels from random starts serve fig5_1 E, fig5_2, fig5_3 and
+fig5_12 alike (a search's rollouts start at random whatever the sessions' start).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from gaitsynth.experiments import learning
-from gaitsynth.experiments.common import synthesizer
+from gaitsynth.experiments.common import garic_config
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.search import SearchConfig
-from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.synth.search_training import improve
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, train
 
-LEARNERS = ("improved", "thesis")
-DEFAULT = "improved"
-TITLES = {
-    "improved": "improved learner (search, priority lift)",
-    "thesis": "thesis preset (online GARIC, joint lift)",
+#: the thesis's mechanisms alone: each of our additions that can be switched off, off
+#: (GaricConfig, SynthesizerConfig and SimulatorConfig settings; the library's defaults
+#: have them on)
+THESIS_OFF: dict[str, dict[str, Any]] = {
+    "garic": {"failure_growth": 0.0, "gate_floor": 1.0},
+    "synthesizer": {"search_holes": False, "tripod_strokes": (4,)},
+    "simulator": {"elevator_reflex": False},
 }
+
+
+@dataclass(frozen=True)
+class Preset:
+    """A learner: how it learns (``searched``: the improved learner's search, learning
+    off in the sessions; else online GARIC, learning on) and the settings it overrides
+    (``garic``: GaricConfig; ``synthesizer``: SynthesizerConfig; ``simulator``:
+    SimulatorConfig, the walks' own)."""
+
+    title: str
+    searched: bool = False
+    garic: dict[str, Any] = field(default_factory=dict)
+    synthesizer: dict[str, Any] = field(default_factory=dict)
+    simulator: dict[str, Any] = field(default_factory=dict)
+
+
+PRESETS: dict[str, Preset] = {
+    "improved": Preset(
+        "improved learner (search, priority lift)", True, synthesizer={"lift": "priority"}
+    ),
+    "thesis": Preset("thesis preset (online GARIC, the thesis's mechanisms alone)", **THESIS_OFF),
+    "thesis-plus": Preset("thesis-plus preset (online GARIC with our additions)"),
+}
+LEARNERS = tuple(PRESETS)
+DEFAULT = "improved"
+#: the learners a run of the default learner sets beside it
+BESIDE = ("thesis", "thesis-plus")
+TITLES = {name: p.title for name, p in PRESETS.items()}
 WORKERS = 2  #: processes the searches run on
 
 #: what the improved learner learns per robot: labels (B, legs, 3, 3), travel reserves
@@ -69,12 +104,32 @@ def check_learner(name: str) -> str:
     return name
 
 
+def online(learner: str) -> bool:
+    """Whether ``learner`` learns in the sessions (the thesis presets) rather than
+    searching first (the improved learner)."""
+    return not PRESETS[check_learner(learner)].searched
+
+
+def sim_config(learner: str, **settings: Any) -> SimulatorConfig:
+    """The simulator settings ``learner``'s robots walk under: ``settings`` (e.g.
+    posture), then the preset's own (the thesis preset: no elevator reflex)."""
+    return SimulatorConfig(**{**settings, **PRESETS[check_learner(learner)].simulator})
+
+
 def synthesizers(learner: str, seeds: int, s: Setting) -> GaitSynthesizer:
-    """``seeds`` untrained synthesizers of setting ``s`` for ``learner``."""
-    if check_learner(learner) == "thesis":
-        return synthesizer(seeds, s.alpha, s.t21, s.t_21, s.reward, start=s.start)
-    return synthesizer(seeds, s.alpha, s.t21, s.t_21, s.reward, start=s.start,
-                       lift="priority", lift_margin=s.lift_margin)  # fmt: skip
+    """``seeds`` untrained synthesizers (seeds 0..seeds-1) of setting ``s`` for
+    ``learner``: the setting's reward, alpha and thresholds, then the preset's settings."""
+    p = PRESETS[check_learner(learner)]
+    lift = p.synthesizer.get("lift", "joint")
+    cfg = SynthesizerConfig(
+        garic=garic_config(s.alpha, garic=p.garic),
+        swing_threshold=s.t21,
+        stance_threshold=s.t_21,
+        reward=s.reward,
+        lift_margin=s.lift_margin if lift == "priority" else 0.0,
+        **p.synthesizer,
+    )
+    return GaitSynthesizer(RobotConfig(), cfg, list(range(seeds)), start=s.start)
 
 
 def _key(synth: GaitSynthesizer) -> tuple:
@@ -195,13 +250,14 @@ def trained(
     progress: bool = False,
 ) -> tuple[GaitSynthesizer, list[list[SessionResult]]]:
     """The synthesizers after ``sessions`` sessions of ``steps`` steps, and the sessions'
-    results[robot][session]. ``thesis``: the online GARIC learning through them;
-    ``improved``: ``searched``'s, learning off."""
-    if check_learner(learner) == "improved":
-        synth = searched(seeds, s, explore)
-    else:
+    results[robot][session], on the preset's simulator settings (``sim_config``). The
+    thesis presets: the online GARIC learning through them; ``improved``:
+    ``searched``'s, learning off."""
+    if online(learner):
         synth = synthesizers(learner, seeds, s)
-    return synth, train(synth, sessions, steps, progress=progress)
+    else:
+        synth = searched(seeds, s, explore)
+    return synth, train(synth, sessions, steps, sim_config=sim_config(learner), progress=progress)
 
 
 def trained_all(
@@ -217,9 +273,7 @@ def trained_all(
     differ) train as one batch. Each robot's results are, bit for bit, what its
     setting's own batch gives, its traces keeping its own settings (``train``)."""
     synths = [
-        searched(seeds, s, explore)
-        if check_learner(learner) == "improved"
-        else synthesizers(learner, seeds, s)
+        synthesizers(learner, seeds, s) if online(learner) else searched(seeds, s, explore)
         for s in settings
     ]
     groups: list[list[int]] = []
@@ -233,7 +287,8 @@ def trained_all(
     out: list[list[list[SessionResult]]] = [[] for _ in settings]
     for g in groups:
         parts = [synths[i] for i in g]
-        res = train(GaitSynthesizer.merged(parts) if len(g) > 1 else parts[0], sessions, steps)
+        res = train(GaitSynthesizer.merged(parts) if len(g) > 1 else parts[0], sessions, steps,
+                    sim_config=sim_config(learner))  # fmt: skip
         at = 0
         for i, part in zip(g, parts, strict=True):
             mine = res[at : at + len(part.seeds)]
@@ -253,44 +308,70 @@ def side_by_side(
     """A figure group's results and report for ``learner``: ``run(folder, learner, prefix)``
     (picklable: a module-level function or a partial of one) gives one learner's (res
     with ``claims``: [{"claim", "figure", "agrees"}], report lines naming its figures
-    with ``prefix``, their folder relative to ``out``). The thesis preset alone: its
-    results and report as they are. The improved learner: both, its figures in ``out``
-    and the thesis preset's in ``out/thesis``, a table of the claims side by side first;
-    with ``workers`` > 1 the thesis preset runs on a process of its own meanwhile, while
-    the searches of ``settings`` (``prepare``) and then the improved learner's run take
-    the others (the figures are the same either way)."""
-    if check_learner(learner) == "thesis":
-        res, md = run(out, "thesis", "")
-        return {"learner": "thesis", **res}, md
-    (out / "thesis").mkdir(exist_ok=True)
+    with ``prefix``, their folder relative to ``out``). A thesis preset alone: its
+    results and report as they are. The improved learner: it and the presets of
+    ``BESIDE``, its figures in ``out`` and each preset's in ``out/<name>``, a table of
+    the claims side by side first, then the claims on which the two thesis presets
+    differ; with ``workers`` > 1 the presets run one after the other on a process of
+    their own meanwhile, while the searches of ``settings`` (``prepare``) and then the
+    improved learner's run take the others (the figures are the same either way)."""
+    if online(learner):
+        res, md = run(out, learner, "")
+        return {"learner": learner, **res}, md
+    for name in BESIDE:
+        (out / name).mkdir(exist_ok=True)
+    got: dict[str, tuple[dict[str, Any], list[str]]] = {}
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
         with ProcessPoolExecutor(max_workers=1) as pool:
-            job = pool.submit(run, out / "thesis", "thesis", "thesis/")
+            jobs = {n: pool.submit(run, out / n, n, f"{n}/") for n in BESIDE}
             prepare(seeds, settings, workers)
-            ri, mi = run(out, "improved", "")
-            rt, mt = job.result()
+            got[DEFAULT] = run(out, DEFAULT, "")
+            got.update({n: job.result() for n, job in jobs.items()})
     else:
         prepare(seeds, settings, workers)
-        ri, mi = run(out, "improved", "")
-        rt, mt = run(out / "thesis", "thesis", "thesis/")
+        got[DEFAULT] = run(out, DEFAULT, "")
+        got.update({n: run(out / n, n, f"{n}/") for n in BESIDE})
+    names = (DEFAULT, *BESIDE)
     md = [
-        f"Learners: the {TITLES['improved']}, the default, and beside it the "
-        f"{TITLES['thesis']} (`--learner thesis` runs it alone). The improved learner "
-        "picks its gait stroke from a grid, learns the consequent labels on it by search on "
-        "noise-free rollouts and then picks its travel reserve from a grid (experiment "
-        "learning's, docs/garic.md), then walks these "
-        "sessions with learning off; its figures are in this folder, the thesis preset's "
-        "in `thesis/`.",
+        f"Learners: the {TITLES[DEFAULT]}, the default, and beside it the "
+        f"{TITLES['thesis']} and the {TITLES['thesis-plus']} (`--learner NAME` runs one "
+        "alone). The improved learner picks its gait stroke from a grid, learns the "
+        "consequent labels on it by search on noise-free rollouts and then picks its travel "
+        "reserve from a grid (experiment learning's, docs/garic.md), then walks these "
+        "sessions with learning off. The thesis preset is the thesis's online GARIC under "
+        "its joint lift with the thesis's mechanisms alone: no failure growth of sigma, "
+        "plain eq. 2.11 (no output gating), no ground search, no elevator reflex, "
+        "full-stroke tripods only. The thesis-plus preset is the same online GARIC with "
+        "these additions on (docs/decisions/thesis-presets.md). The improved learner's "
+        "figures are in this folder, the presets' in `thesis/` and `thesis-plus/`.",
         "",
-        f"| thesis claim | {TITLES['improved']} | {TITLES['thesis']} |",
-        "|---|---|---|",
+        "| thesis claim | " + " | ".join(TITLES[n] for n in names) + " |",
+        "|---|" + "---|" * len(names),
     ]
-    for a, b in zip(ri["claims"], rt["claims"], strict=True):
-        md.append(
-            f"| {a['claim']} | {a['figure']}: {'agrees' if a['agrees'] else 'does not agree'} "
-            f"| {b['figure']}: {'agrees' if b['agrees'] else 'does not agree'} |"
-        )
-    md += ["", f"## The {TITLES['improved']}", "", *mi, "", f"## The {TITLES['thesis']}", "", *mt]
-    return {"learner": "improved", "improved": ri, "thesis": rt}, md
+    claims = [got[n][0]["claims"] for n in names]
+    for row in zip(*claims, strict=True):
+        md.append(f"| {row[0]['claim']} | " + " | ".join(_verdict(c) for c in row) + " |")
+    md += ["", *_differences(claims[1], claims[2])]
+    for n in names:
+        md += ["", f"## The {TITLES[n]}", "", *got[n][1]]
+    return {"learner": DEFAULT, **{n: got[n][0] for n in names}}, md
+
+
+def _verdict(c: dict[str, Any]) -> str:
+    """A claim's table cell: the figure and whether it agrees."""
+    return f"{c['figure']}: {'agrees' if c['agrees'] else 'does not agree'}"
+
+
+def _differences(thesis: list[dict[str, Any]], plus: list[dict[str, Any]]) -> list[str]:
+    """The report's line on the claims whose verdict the two thesis presets differ on."""
+    diff = [
+        f"{a['claim'].split(':')[0]} (thesis {'agrees' if a['agrees'] else 'does not agree'}, "
+        f"thesis-plus {'agrees' if b['agrees'] else 'does not agree'})"
+        for a, b in zip(thesis, plus, strict=True)
+        if a["agrees"] != b["agrees"]
+    ]
+    if not diff:
+        return ["The two thesis presets give every claim the same verdict."]
+    return ["The two thesis presets' verdicts differ on: " + "; ".join(diff) + "."]

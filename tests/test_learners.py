@@ -1,0 +1,182 @@
+"""The learners of the chapter-5 groups (``gaitsynth.experiments.learners``): ``thesis``
+has the thesis's mechanisms alone, ``thesis-plus`` our additions, and fig5_12 counts a
+robot as moving only at 20 % of its intact speed."""
+
+import numpy as np
+import pytest
+
+from gaitsynth.experiments import learners
+from gaitsynth.experiments.learners import Setting, check_learner, sim_config, synthesizers
+from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.synth.synthesizer import SynthesizerConfig
+
+#: every setting that switches a mechanism, with the thesis's value: a field of these
+#: configs that is in neither this nor ``PARAMETERS`` fails the test below, so a new
+#: addition must be classified (and switched off in the thesis preset)
+THESIS_MECHANISMS = {
+    "garic": {
+        "failure_runs": "bootstrap",  # eq. 2.4 at every step (hold: ours)
+        "failure_growth": 0.0,  # no failure growth of sigma
+        "gate_floor": 1.0,  # plain eq. 2.11, no output gating
+        "actor_trace": 0.0,  # eq. 3.43's one-step estimate
+        "critic_trace": 0.0,  # eqs. 2.5-2.7
+        "critic_step": "plain",
+        "shared": False,
+        "exploration": "r_hat",  # sigma = alpha e^-r_hat
+    },
+    "synthesizer": {
+        "search_holes": False,  # no ground search
+        "tripod_strokes": (4,),  # full-stroke tripods only
+        "lift": "joint",
+        "lift_margin": 0.0,
+    },
+    "simulator": {"elevator_reflex": False, "stability_threshold": 0.0},
+}
+#: numeric settings and the figure's own (reward, thresholds), which switch nothing on
+#: (``failure_patience`` is read only by ``failure_runs="hold"``)
+PARAMETERS = {
+    "garic": {
+        "alpha",
+        "gamma",
+        "beta",
+        "beta_h",
+        "eta",
+        "hidden",
+        "softmin_k",
+        "init_scale",
+        "failure_patience",
+    },  # fmt: skip
+    "synthesizer": {"garic", "swing_threshold", "stance_threshold", "reward", "cm_bound"},
+    "simulator": {"dt", "posture"},
+}
+MODELS = {"garic": GaricConfig, "synthesizer": SynthesizerConfig, "simulator": SimulatorConfig}
+#: the settings whose thesis-plus value is an addition of ours (the others are the thesis's)
+ADDITIONS = {
+    "garic": ("failure_growth", "gate_floor"),
+    "synthesizer": ("search_holes", "tripod_strokes"),
+    "simulator": ("elevator_reflex",),
+}
+
+
+def _configs(learner: str, s: Setting) -> dict[str, object]:
+    synth = synthesizers(learner, 3, s)
+    return {"garic": synth.config.garic, "synthesizer": synth.config,
+            "simulator": sim_config(learner)}  # fmt: skip
+
+
+def test_every_setting_is_a_mechanism_or_a_parameter():
+    for part, model in MODELS.items():
+        fields = set(model.model_fields)
+        assert fields == set(THESIS_MECHANISMS[part]) | PARAMETERS[part], part
+
+
+@pytest.mark.parametrize(
+    "s", [Setting(), Setting(reward="margin", alpha=0.5, t21=0.5, t_21=-0.5, lift_margin=0.05)]
+)
+def test_the_thesis_preset_switches_every_addition_off(s):
+    synth = synthesizers("thesis", 3, s)
+    configs = _configs("thesis", s)
+    for part, values in THESIS_MECHANISMS.items():
+        for name, value in values.items():
+            assert getattr(configs[part], name) == value, (part, name)
+    # the figure's own settings are kept
+    cfg = synth.config
+    assert (cfg.reward, cfg.garic.alpha, cfg.swing_threshold, cfg.stance_threshold) == (
+        s.reward, s.alpha, s.t21, s.t_21)  # fmt: skip
+    # the improved learner's stroke and reserve are not used: full stroke, no reserve
+    assert np.all(synth.travel_reserve == 0) and np.all(synth.stroke == RobotConfig().stroke)
+    # full-stroke tripods only: 10 tripod rules + 54 of six tetrapods
+    assert synth.rule_base.rules.n_rules == 64
+    assert all(stroke == 4 for _, stroke in synth.rule_base.variants)
+    assert learners.online("thesis") and synth.learn
+
+
+def test_the_thesis_plus_preset_has_every_addition_on():
+    configs = _configs("thesis-plus", Setting())
+    for part, names in ADDITIONS.items():
+        for name in names:
+            assert getattr(configs[part], name) != THESIS_MECHANISMS[part][name], (part, name)
+    assert configs["garic"].failure_growth > 0 and configs["garic"].gate_floor < 1
+    assert configs["synthesizer"].search_holes and configs["simulator"].elevator_reflex
+    assert len(configs["synthesizer"].tripod_strokes) > 1
+    # the rest is the thesis's: the online GARIC under the joint lift
+    for part, values in THESIS_MECHANISMS.items():
+        for name, value in values.items():
+            if name not in ADDITIONS[part]:
+                assert getattr(configs[part], name) == value, (part, name)
+    assert learners.online("thesis-plus")
+
+
+def test_the_improved_learner_keeps_its_additions_and_searches():
+    configs = _configs("improved", Setting(lift_margin=0.05))
+    assert configs["synthesizer"].lift == "priority" and configs["synthesizer"].lift_margin == 0.05
+    assert configs["garic"].failure_growth > 0 and configs["simulator"].elevator_reflex
+    assert not learners.online("improved")
+
+
+def test_check_learner_names_the_learners():
+    assert learners.LEARNERS == ("improved", "thesis", "thesis-plus")
+    assert learners.DEFAULT == "improved" and set(learners.TITLES) == set(learners.LEARNERS)
+    for name in learners.LEARNERS:
+        assert check_learner(name) == name
+    with pytest.raises(ValueError, match=r"unknown learner 'thesis\+' \(expected improved, "
+                       r"thesis, thesis-plus\)"):  # fmt: skip
+        check_learner("thesis+")
+    with pytest.raises(ValueError, match="unknown learner"):
+        synthesizers("garic", 2, Setting())
+
+
+def test_the_cli_rejects_an_unknown_learner(tmp_path, capsys):
+    from gaitsynth.cli import main
+
+    out = tmp_path / "o"
+    assert main(["experiment", "fig5_1", "--learner", "plus", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "unknown --learner 'plus'" in err and "thesis-plus" in err
+    assert not out.exists()
+
+
+def test_moving_needs_a_fifth_of_the_intact_speed():
+    from gaitsynth.experiments.fig5_12 import MOVING_SHARE, moving
+
+    assert MOVING_SHARE == 0.2
+    speed = np.array([0.0007, 0.0199, 0.0201, 0.05, 0.0, 0.001])
+    intact = np.array([0.1, 0.1, 0.1, 0.04, 0.0, 0.0])
+    assert moving(speed, intact).tolist() == [False, False, True, True, False, True]
+
+
+def test_a_crawling_controller_is_not_moving():
+    """A fixed tripod that loses R1 crawls on (mean speed above zero, which the old
+    criterion counted as moving) at a few per cent of its intact speed: not moving; the
+    fixed tetrapod, which keeps most of its speed, is."""
+    from gaitsynth.experiments.fig5_12 import summary
+    from gaitsynth.gaits import FixedGaitController
+    from gaitsynth.robot.simulator import LegEvent, Simulator
+    from gaitsynth.runner import run
+
+    def walk(gait: str) -> dict:
+        lost = Simulator(events=(LegEvent(leg="R1", step=100),))
+        tr = run(lost, FixedGaitController(gait), 400).traces
+        intact = run(Simulator(), FixedGaitController(gait), 400).traces
+        return summary(tr, intact, 100)
+
+    crawl = walk("tripod")
+    assert 0 < crawl["mean_speed"] < 0.2 * crawl["intact_speed"]
+    assert crawl["moving"] == 0 and crawl["share_of_intact"] < 0.2
+    walker = walk("tetrapod")
+    assert walker["moving"] == 1 and walker["share_of_intact"] >= 0.2
+
+
+@pytest.mark.parametrize("learner", ["thesis", "thesis-plus"])
+def test_the_sessions_walk_under_the_presets_settings(learner):
+    """``trained`` and ``trained_all`` (every group's sessions) walk each preset under its
+    own simulator and synthesizer settings, as the traces record them."""
+    s = Setting(reward="margin")
+    _, one = learners.trained(learner, 2, s, sessions=1, steps=30)
+    [many] = learners.trained_all(learner, 2, [s], sessions=1, steps=30)
+    want = _configs(learner, s)
+    for runs in (*one, *many):
+        cfg = runs[0].trace.config
+        assert cfg["simulator"] == want["simulator"].model_dump(mode="json")
+        assert cfg["synthesizer"] == want["synthesizer"].model_dump(mode="json")
