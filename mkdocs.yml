@@ -8,6 +8,8 @@ site_description: >-
 site_dir: site
 docs_dir: docs
 strict: true
+validation:  # a link to a missing heading fails the build too
+  anchors: warn
 exclude_docs: |  # the build's own scripts, not pages
   hooks/
   *.py

@@ -1,7 +1,8 @@
-"""The documentation site cannot rot: every ``python`` block of the how-to pages runs
-(the blocks of a page in order, in one namespace, as a reader would paste them), every
-page the site's nav names exists, and the results index lists every results page with
-the command its third line names."""
+"""The documentation site cannot rot: every ``python`` block of the how-to pages and of
+getting started runs (a page's blocks in order, in one namespace, as a reader would
+paste them), getting started names only real commands and options, every page the
+nav names exists, the results index lists every results page with the command its
+third line names, and the site's hooks render what they should."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 HOWTO = sorted((DOCS / "how-to").glob("*.md"))
+#: pages whose python blocks must run: the how-to pages and getting started
+RUNNABLE = [*HOWTO, DOCS / "getting-started.md"]
 FENCE = re.compile(r"^```python\n(.*?)^```", re.M | re.S)
 #: pages the site's build writes itself (docs/hooks), not files in docs/
 GENERATED = {"reference/cli.md"}
@@ -31,8 +34,8 @@ def test_every_howto_page_has_code():
         assert python_blocks(page), f"{page.name} has no python block"
 
 
-@pytest.mark.parametrize("page", HOWTO, ids=[p.stem for p in HOWTO])
-def test_howto_code_runs(page, tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("page", RUNNABLE, ids=[p.stem for p in RUNNABLE])
+def test_page_code_runs(page, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)  # files a page writes land here
     namespace: dict = {"__name__": f"howto_{page.stem.replace('-', '_')}"}
     for k, code in enumerate(python_blocks(page)):
