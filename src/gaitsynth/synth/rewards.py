@@ -223,6 +223,8 @@ def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: fl
 
 
 def make_reward(name: str, cm_bound: float = CM_BOUND) -> Reward:
+    """The built-in reward ``name`` (one of ``REWARD_NAMES``; ``cm_bound``, m: the
+    speed-margin reward's bound); ConfigError naming the choices otherwise."""
     if name == "speed":
         return SpeedReward()
     if name == "margin":
