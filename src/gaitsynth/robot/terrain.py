@@ -148,6 +148,7 @@ class Terrain(BaseModel):
 
     # ----- files --------------------------------------------------------------------------
     def to_toml(self) -> str:
+        """The course as the TOML text of its file format (see the module docstring)."""
         lines = [f'format = "{FORMAT}"', f"name = {_toml_str(self.name)}"]
         if self.seed is not None:
             lines.append(f"seed = {self.seed}")
@@ -173,6 +174,7 @@ class Terrain(BaseModel):
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Terrain:
+        """A course from TOML text; FileFormatError naming ``source`` and the field."""
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -190,6 +192,7 @@ class Terrain(BaseModel):
 
     @classmethod
     def load(cls, path: str | Path) -> Terrain:
+        """Read a course file (``from_toml``); FileFormatError if missing or malformed."""
         p = Path(path)
         try:
             text = p.read_text()

@@ -19,6 +19,8 @@ from gaitsynth.robot.stability import sm_margin
 
 
 class Reward(Protocol):
+    """A reward plug-in: a ``name`` and a call over the batch (module docstring)."""
+
     name: str
 
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:

@@ -79,6 +79,7 @@ TRIPOD_STROKES = (4, 3, 2, 1)
 
 
 def tripod_family() -> list[GaitPattern]:
+    """Every split of the six legs into two triples (10 tripods), R1's triple first."""
     legs = ("R1", "R2", "R3", "L1", "L2", "L3")
     out = []
     for trio in itertools.combinations(legs, 3):
@@ -90,6 +91,8 @@ def tripod_family() -> list[GaitPattern]:
 
 
 def tetrapod_family() -> list[GaitPattern]:
+    """Every split of the legs into three left-right pairs (R1, R2, R3 each with a left
+    leg), in either cyclic order (12 tetrapods)."""
     out = []
     for perm in itertools.permutations(("L1", "L2", "L3")):
         pairs = [("R1", perm[0]), ("R2", perm[1]), ("R3", perm[2])]
