@@ -6,11 +6,17 @@ this rewrites, in its text only (the source files are untouched):
 
 * simple tables (``=====  =====`` borders) into pipe tables;
 * roles (``:func:`name```, ``:class:`~pkg.Name```, ``:mod:``, ``:meth:``...) into code;
-* a paragraph ending in ``::`` (a literal block follows) into one ending in ``:``.
+* a paragraph ending in ``::`` (a literal block follows) into one ending in ``:``;
+
+and gives attributes with no docstring one: the ``#:`` comment on or above their line
+(the package's way to document an attribute; griffe reads only docstrings), or, for a
+field of a pydantic model, its ``Field(description=...)`` (or its default), so the
+reference lists every setting and every array of a state.
 """
 
 from __future__ import annotations
 
+import ast
 import re
 from typing import Any
 
@@ -85,9 +91,77 @@ def markdown(text: str) -> str:
     return LITERAL.sub(r"\1:", text)
 
 
+def field_doc(value: str | None) -> str:
+    """A pydantic field's docstring from its value's source: ``Field(...)``'s
+    ``description`` (with its default), else the default itself, else "Required."."""
+    if value is None:
+        return "Required."
+    try:
+        call = ast.parse(value, mode="eval").body
+    except SyntaxError:
+        return f"Default: `{value}`."
+    if not (isinstance(call, ast.Call) and ast.unparse(call.func).endswith("Field")):
+        return f"Default: `{value}`."
+    kw = {k.arg: k.value for k in call.keywords if k.arg}
+    desc = kw.get("description")
+    text = desc.value if isinstance(desc, ast.Constant) and isinstance(desc.value, str) else ""
+    if call.args:
+        default = f"Default: `{ast.unparse(call.args[0])}`."
+    elif "default" in kw:
+        default = f"Default: `{ast.unparse(kw['default'])}`."
+    elif "default_factory" in kw:
+        default = f"Default: `{ast.unparse(kw['default_factory'])}()`."
+    else:
+        default = "Required."
+    return f"{text[:1].upper()}{text[1:]}. {default}" if text else default
+
+
+def comment_doc(obj: griffe.Object) -> str | None:
+    """The ``#:`` comment of an attribute: trailing its first line, or the run of ``#:``
+    lines just above it; None if there is none."""
+    if obj.lineno is None or obj.filepath is None:
+        return None
+    try:
+        lines = obj.lines_collection[obj.filepath]
+    except KeyError:
+        return None
+    first = lines[obj.lineno - 1]
+    if "#:" in first:
+        return first.split("#:", 1)[1].strip() or None
+    above: list[str] = []
+    k = obj.lineno - 2
+    while k >= 0 and lines[k].strip().startswith("#:"):
+        above.insert(0, lines[k].strip()[2:].strip())
+        k -= 1
+    return " ".join(above) or None
+
+
+def document_attributes(parent: griffe.Object, pydantic: bool) -> None:
+    """Give ``parent``'s public attributes without a docstring one (``comment_doc``,
+    then, in a pydantic model, ``field_doc``)."""
+    for name, member in parent.members.items():
+        if member.is_alias or not member.is_attribute or member.docstring is not None:
+            continue
+        if name.startswith("_") or name == "model_config" or "property" in member.labels:
+            continue
+        text = comment_doc(member)
+        if text is None and pydantic and member.annotation is not None:
+            text = field_doc(None if member.value is None else str(member.value))
+        if text is not None:
+            member.docstring = griffe.Docstring(markdown(text), parent=member)
+
+
 class RstToMarkdown(griffe.Extension):
-    """Rewrite each docstring's reST bits as Markdown when griffe loads it."""
+    """Rewrite each docstring's reST bits as Markdown when griffe loads it, and document
+    the fields of pydantic models from their ``Field`` descriptions."""
 
     def on_instance(self, *, obj: griffe.Object, **kwargs: Any) -> None:
         if obj.docstring is not None:
             obj.docstring.value = markdown(obj.docstring.value)
+
+    def on_class_members(self, *, cls: griffe.Class, **kwargs: Any) -> None:
+        pydantic = any(str(b).split(".")[-1] == "BaseModel" for b in cls.bases)
+        document_attributes(cls, pydantic)
+
+    def on_module_members(self, *, mod: griffe.Module, **kwargs: Any) -> None:
+        document_attributes(mod, pydantic=False)
