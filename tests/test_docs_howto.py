@@ -174,3 +174,17 @@ See :func:`run` and :class:`~gaitsynth.trace.Trace`."""
         "| extra_&lt;name> | a signal |",
     ]
     assert out[-1] == "See `run` and `gaitsynth.trace.Trace`."
+
+
+def test_reference_documents_fields_and_commented_attributes():
+    griffe = pytest.importorskip("griffe")
+    ext = griffe.load_extensions(str(DOCS / "hooks" / "griffe_rst.py"))
+    src = [str(ROOT / "src")]
+    config = griffe.load("gaitsynth.robot.config", search_paths=src, extensions=ext)
+    coxa = config["RobotConfig"]["coxa"].docstring.value
+    assert coxa == "Coxa link length, m. Default: `0.06`."
+    assert config["LegMount"]["name"].docstring.value.endswith("Required.")
+    sim = griffe.load("gaitsynth.robot.simulator", search_paths=src, extensions=ext)
+    assert sim["HexapodState"]["tip"].docstring.value == "(B, n, 3) tip positions in leg frames"
+    trace = griffe.load("gaitsynth.trace", search_paths=src, extensions=ext)
+    assert "| body_x | (T,) |" in trace.docstring.value  # the reST table, as Markdown
