@@ -19,6 +19,7 @@ theme:
   name: material
   features:
     - navigation.sections
+    - navigation.indexes  # reference/index.md is the Reference section's own page
     - navigation.top
     - content.code.copy
   palette:
@@ -74,7 +75,6 @@ nav:
       - GARIC, the learners: garic.md
       - Physics: physics.md
       - Learners compared: compare.md
-      - Architecture: architecture.md
   - How-to:
       - A new reward: how-to/new-reward.md
       - A new rule base: how-to/new-rule-base.md
@@ -82,6 +82,7 @@ nav:
       - A new robot: how-to/new-robot.md
   - Reference:
       - reference/index.md
+      - Architecture: architecture.md
       - Top level: reference/gaitsynth.md
       - Robot: reference/robot.md
       - Gaits: reference/gaits.md
