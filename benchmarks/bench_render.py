@@ -1,4 +1,5 @@
-"""Render time of a 2000-step trace at stride 10 (200 frames) for each format.
+"""Render time of a 2000-step trace at stride 10 (200 frames) for each format, and of
+the GIF drawn by MuJoCo (where it is installed and can render here).
 
 Usage: python benchmarks/bench_render.py [--steps 2000] [--stride 10]
 
@@ -12,7 +13,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from gaitsynth.errors import ConfigError
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.render import render_mujoco
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
@@ -29,18 +32,23 @@ def main() -> None:
     sim = Simulator(terrain=generate_rough_terrain(3), config=SimulatorConfig(posture="lowered"))
     trace = run(sim, FixedGaitController("tripod"), args.steps).traces[0]
     with tempfile.TemporaryDirectory() as d:
-        for suffix in (".gif", ".mp4", ".html"):
-            out = Path(d) / f"replay{suffix}"
+        for name in ("gif", "mp4", "html", "mujoco gif"):
+            out = Path(d) / f"{name.replace(' ', '_')}.{name.split()[-1]}"
             t0 = time.perf_counter()
-            if suffix == ".html":
+            if name == "html":
                 render_html(trace, out, stride=args.stride)
+            elif name == "mujoco gif":
+                try:
+                    render_mujoco(trace, out, stride=args.stride)
+                except ConfigError as exc:
+                    print(f"{name:>10}: skipped ({exc})")
+                    continue
             else:
                 render_video(trace, out, stride=args.stride)
             dt = time.perf_counter() - t0
             mb = out.stat().st_size / 1e6
-            print(
-                f"{suffix[1:]:>4}: {dt:6.1f} s  ({args.steps // args.stride} frames, {mb:.1f} MB)"
-            )
+            n = len(range(0, args.steps, args.stride))
+            print(f"{name:>10}: {dt:6.1f} s  ({n} frames, {mb:.1f} MB)")
 
 
 if __name__ == "__main__":

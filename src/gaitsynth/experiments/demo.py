@@ -10,6 +10,7 @@ alone) beside it, or by one learner alone. Every figure is over all robots it ra
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -29,12 +30,12 @@ from gaitsynth.experiments.learners import (
 )
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
 from gaitsynth.viz.plots import save_run_plots
-from gaitsynth.viz.render import replays
 
 GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
 
@@ -75,6 +76,11 @@ def run_demo(
             synth[n] = _synthesizer(out, synth_seeds, steps, progress, n)
     results["synth"] = synth
     results["learner"] = learner
+    drawn = results.get("replays", []) + [d for sy in synth.values() for d in sy["replays"]]
+    results["replays"] = sorted(set(drawn))  # who drew the replay GIFs
+    for d in results["replays"]:
+        if d != "mujoco":
+            print(f"note: replay GIFs drawn by {d}", file=sys.stderr)
     results["wall_time_s"] = time.perf_counter() - t0
     atomic_write_text(out / "report.md", _report(results, steps, terrains))
     return results
@@ -118,7 +124,7 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
             )
             if gait == "tripod" and not s["reached_goal"] and not shown:
                 save_run_plots(tr, out / f"rough_tripod_seed{seed}", formats=("png",))
-                replays(tr, out / f"rough_tripod_seed{seed}")
+                results["replays"] = [replays(tr, out / f"rough_tripod_seed{seed}")]
                 shown = True
             bar.update()
     for gait in ("tripod", "tetrapod", "wave"):
@@ -133,7 +139,7 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
         }
         if gait == "wave":
             save_run_plots(tr, out / "lost_R1_wave", formats=("png",))
-            replays(tr, out / "lost_R1_wave")
+            results.setdefault("replays", []).append(replays(tr, out / "lost_R1_wave"))
         bar.update()
     bar.close()
     return results
@@ -168,7 +174,7 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str
             }
         )
         if k == 0:
-            replays(trs[0], out / f"rough_synth_seed0_{learner}")
+            res["replays"] = [replays(trs[0], out / f"rough_synth_seed0_{learner}")]
     res["rough"] = rough
     lost = LegEvent(leg="R1", step=steps // 4)
     sim = Simulator(events=(lost,), config=sim_config(learner))
@@ -181,7 +187,7 @@ def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str
         "mean_speed_after": float(np.mean(after)),
         "violations": sum(stability_violations(t) for t in trs),
     }
-    replays(trs[0], out / f"lost_R1_synth_{learner}")
+    res.setdefault("replays", []).append(replays(trs[0], out / f"lost_R1_synth_{learner}"))
     return res
 
 
@@ -248,6 +254,8 @@ def _report(r: dict[str, Any], steps: int, terrains: int) -> str:
         "gait walks on after R1 is lost). The rough run and the lost leg each have a "
         "`replay.html` (open it in a browser: play, pause, speed, time slider) and a "
         "`replay.gif`.",
+        "",
+        "Replay GIFs drawn by " + "; ".join(r["replays"]) + ".",
         "",
         f"Wall time: {r['wall_time_s']:.1f} s.",
         "",

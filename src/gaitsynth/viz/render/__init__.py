@@ -14,6 +14,7 @@ __all__ = ["STANCE_COLOR", "SWING_COLOR", "Scene", "render_html", "render_video"
 
 def replays(tr: Trace, folder: Path) -> None:
     """An interactive page (``replay.html``, every 10th step) and a GIF (``replay.gif``,
-    every 20th step) of a run, into ``folder``."""
+    every 20th step) of a run, into ``folder``, both drawn here (plotly, matplotlib);
+    ``gaitsynth.physics.render.replays`` has MuJoCo draw the GIF where it can."""
     render_html(tr, folder / "replay.html", stride=10)
     render_video(tr, folder / "replay.gif", stride=20, size=(640, 480))

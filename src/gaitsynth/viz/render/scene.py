@@ -1,6 +1,12 @@
 """World-frame geometry of a trace, frame by frame, for the replays.
 
-Everything in metres, world frame: x along the course, y to the left, z up.
+Everything in metres, world frame: x along the course, y to the left, z up.  The body
+is a box (the robot's length and width, ``BODY_THICKNESS`` high, centred at the coxa
+joints' height), each leg three octagonal tubes of radius ``LEG_RADIUS`` (coxa, femur,
+tibia), all given as quads for the renderers to fill and shade.  The ground is the
+terrain's own height function (``Terrain.height``: the left track's height for y >= 0,
+the right track's for y < 0, as in the MuJoCo model) over everything the trace's body
+and legs cover, plus ``GROUND_MARGIN``: past the goal line too.
 """
 
 from __future__ import annotations
@@ -16,27 +22,84 @@ from gaitsynth.trace import Trace
 STANCE_COLOR = "#1f4fd8"  # blue: supporting legs (the thesis's rendering)
 SWING_COLOR = "#e040a0"  # pink: swinging legs
 OFF_COLOR = "#8a8a8a"  # grey: legs out of the gait
-BODY_COLOR = "#303030"
+BODY_COLOR = "#505058"
 SUPPORT_COLOR = "#20a040"
 COG_COLOR = "#e08000"
 GROUND_COLOR = "#c8b89a"
-TRACK_WIDTH = 0.24  # m: width of a foot track drawn under each side
+GOAL_COLOR = "#c01010"
 PIT_DRAW_DEPTH = 0.3  # m: holes deeper than this are drawn cut off
+BODY_THICKNESS = 0.08  # m: the drawn body box's height (the MuJoCo model's default)
+LEG_RADIUS = 0.02  # m: the drawn links' radius (the MuJoCo model's default)
+TUBE_SIDES = 8  # a link's cross-section: a regular octagon of circumradius LEG_RADIUS
+GROUND_MARGIN = 0.3  # m: ground drawn beyond what the body and legs cover along x
+GROUND_SIDE = 1.0  # m: and to each side (the picture's width)
+GROUND_BAND = 0.5  # m: the ground's light and dark bands along x (to see it move)
+GROUND_TILE = 0.25  # m: the ground's faces are at most this wide across the course
+LIGHT = np.array([0.3, -0.5, 1.0]) / np.linalg.norm([0.3, -0.5, 1.0])  # towards the light
+
+# the body box's corners (+-x, +-y, +-z half extents) and its six faces, outward
+_BOX_CORNERS = np.array(
+    [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float
+)
+_BOX_FACES = np.array(
+    [[0, 2, 6, 4], [1, 5, 7, 3], [0, 4, 5, 1], [2, 3, 7, 6], [0, 1, 3, 2], [4, 6, 7, 5]]
+)  # bottom, top, right (-y), left (+y), back (-x), front (+x)
+
+
+def _tube_faces(n_links: int, sides: int = TUBE_SIDES) -> np.ndarray:
+    """Quads (F, 4) of ``n_links`` closed tubes whose vertices are laid out link by link,
+    ring 0 (``sides`` points) then ring 1, counter-clockwise about the link's axis."""
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    side = np.stack([i, j, sides + j, sides + i], axis=1)  # outward normals
+    fan = np.array([[0, k, k + 1, k + 2] for k in range(1, sides - 2, 2)])
+    if sides % 2:  # an odd polygon ends with a triangle (a repeated vertex)
+        fan = np.vstack([fan, [0, sides - 2, sides - 1, sides - 1]])
+    far = sides + fan  # ring 1's cap faces along the axis
+    near = np.array([0, *range(sides - 1, 0, -1)])[fan]  # ring 0's faces against it
+    one = np.vstack([side, far, near])
+    return np.concatenate([one + 2 * sides * k for k in range(n_links)])
+
+
+_LEG_FACES = _tube_faces(3)
+
+
+@dataclass(frozen=True)
+class Solid:
+    """A closed solid: vertices (V, 3) m and quads (F, 4) of vertex indices, wound
+    counter-clockwise seen from outside."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+    def polygons(self) -> np.ndarray:
+        """The faces as corner coordinates (F, 4, 3), m."""
+        return self.vertices[self.faces]
+
+    def triangles(self) -> np.ndarray:
+        """The faces split into triangles (2F, 3) of vertex indices."""
+        f = self.faces
+        return np.concatenate([f[:, [0, 1, 2]], f[:, [0, 2, 3]]])
 
 
 @dataclass(frozen=True)
 class Frame:
     """One step's geometry: legs (n, 4, 3) coxa/femur/knee/tip, leg class per leg
-    ("stance", "swing", "off"), body outline (5, 3), support polygon (k, 3) closed
-    (empty with fewer than 3 feet), CoG projection (3,), time (s) and step index."""
+    ("stance", "swing", "off"), body outline (5, 3) (the box's top edge), the body box
+    and the legs as solids, support polygon (k, 3) closed (empty with fewer than 3
+    feet), CoG (3,) and its projection (3,) onto the support's mean height, time (s)
+    and step index."""
 
     step: int
     t: float
     legs: np.ndarray
     leg_class: tuple[str, ...]
     body: np.ndarray
+    body_solid: Solid
+    leg_solids: tuple[Solid, ...]
     support: np.ndarray
     cog: np.ndarray
+    cog_body: np.ndarray
 
 
 class Scene:
@@ -49,12 +112,22 @@ class Scene:
         self.robot = trace.robot
         self.posture = trace.simulator.posture
         r = self.robot
+        self.body_height = r.height(self.posture)
+        z = trace.extras.get("body_z")  # a physics trace's body height, per step
+        self._body_z = (
+            np.full(trace.steps, self.body_height)
+            if z is None or not np.all(np.isfinite(z))
+            else np.asarray(z, dtype=float)
+        )
         off = r.foot_xy_offset()
         self._offset = np.concatenate(
             [off, np.full((r.n_legs, 1), r.leg_origin_z(self.posture))], axis=1
-        )  # (n, 3) leg-frame origins in the body frame
-        self._pts = joint_positions(r, trace.joint)  # (T, n, 4, 3) leg frames
-        self.body_height = r.height(self.posture)
+        )  # (n, 3) leg-frame origins in the body frame at the posture's height
+        pts = joint_positions(r, trace.joint)  # (T, n, 4, 3) leg frames
+        shift = np.stack(
+            [trace.body_x, np.zeros(trace.steps), self._body_z - self.body_height], axis=1
+        )
+        self._world = pts + self._offset[None, :, None, :] + shift[:, None, None, :]
 
     @property
     def steps(self) -> int:
@@ -62,58 +135,115 @@ class Scene:
 
     def frame(self, k: int) -> Frame:
         tr = self.trace
-        bx = tr.body_x[k]
-        legs = self._pts[k] + self._offset[:, None, :] + np.array([bx, 0.0, 0.0])
+        bx, bz = float(tr.body_x[k]), float(self._body_z[k])
+        legs = self._world[k]
         mode = tr.modes[k]
         cls = tuple(
             "off" if tr.disabled[k, i] else ("swing" if mode[i] in (1, 2) else "stance")
             for i in range(len(mode))
         )
-        half_l, half_w = self.robot.body_length / 2, self.robot.body_width / 2
-        z = self.body_height
-        body = np.array(
-            [
-                [bx + half_l, half_w, z],
-                [bx - half_l, half_w, z],
-                [bx - half_l, -half_w, z],
-                [bx + half_l, -half_w, z],
-                [bx + half_l, half_w, z],
-            ]
-        )
+        r = self.robot
+        half = np.array([r.body_length / 2, r.body_width / 2, BODY_THICKNESS / 2])
+        box = Solid(_BOX_CORNERS * half + np.array([bx, 0.0, bz]), _BOX_FACES)
+        top = box.vertices[[7, 3, 1, 5, 7]]  # front-left, back-left, back-right, front-right
         feet = legs[:, -1, :]
         sup = np.array([c == "stance" for c in cls]) & tr.contact[k]
         support = _hull(feet[sup]) if sup.sum() >= 3 else np.zeros((0, 3))
-        ground_c = float(np.mean(feet[sup, 2])) if sup.any() else 0.0
-        cog = np.array([bx, 0.0, ground_c])
+        ground_c = float(np.mean(feet[sup, 2])) if sup.any() else self.ground_height(bx, 0.0)
         return Frame(
-            step=k, t=float(tr.t[k]), legs=legs, leg_class=cls, body=body, support=support, cog=cog
+            step=k,
+            t=float(tr.t[k]),
+            legs=legs,
+            leg_class=cls,
+            body=top,
+            body_solid=box,
+            leg_solids=tuple(Solid(v, _LEG_FACES) for v in _tubes(legs, LEG_RADIUS)),
+            support=support,
+            cog=np.array([bx, 0.0, ground_c]),
+            cog_body=np.array([bx, 0.0, bz]),
         )
 
-    def ground_strips(self, x0: float, x1: float) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Per side (left, right): x breakpoints (m) and ground heights (m) over [x0, x1]
-        of the foot track, heights clipped at -PIT_DRAW_DEPTH."""
-        from gaitsynth.viz.plots import terrain_profile
+    # ----- ground ---------------------------------------------------------------------
+    def ground_height(self, x: float, y: float) -> float:
+        """The terrain's height (m) at world (x, y): the left track's for y >= 0."""
+        return float(self.trace.terrain.height(np.array([x]), np.array([y >= 0]))[0])
 
+    def ground_extent(self) -> tuple[float, float, float, float]:
+        """x0, x1, y0, y1 (m): what the body and every joint of every leg cover over the
+        whole trace, plus GROUND_MARGIN along x and GROUND_SIDE across, y symmetric."""
+        w = self._world
+        r = self.robot
+        bx = self.trace.body_x
+        x0 = min(float(w[..., 0].min()), float(bx.min()) - r.body_length / 2)
+        x1 = max(float(w[..., 0].max()), float(bx.max()) + r.body_length / 2)
+        y = max(float(np.abs(w[..., 1]).max()), r.body_width / 2) + GROUND_SIDE
+        return x0 - GROUND_MARGIN, x1 + GROUND_MARGIN, -y, y
+
+    def ground_strips(self, x0: float, x1: float) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Per side (left, right): the ground's outline over [x0, x1] as x breakpoints (m)
+        and heights (m), each piece's start and end (``terrain_profile``'s layout), split
+        at the terrain's edges and at every GROUND_BAND; heights from ``Terrain.height``,
+        clipped at -PIT_DRAW_DEPTH."""
+        terrain = self.trace.terrain
+        band = GROUND_BAND * np.arange(np.ceil(x0 / GROUND_BAND), np.floor(x1 / GROUND_BAND) + 1)
         out = []
         for left in (True, False):
-            gx, gz = terrain_profile(self.trace.terrain, left, x0, x1)
-            out.append((gx, np.maximum(gz, -PIT_DRAW_DEPTH)))
+            side = "left" if left else "right"
+            edges = [e for s in terrain.segments if s.side in (side, "both")
+                     for e in (s.x, s.x + s.length)]  # fmt: skip
+            xs = np.unique(np.concatenate([[x0, x1], edges, band]))
+            xs = xs[(xs >= x0) & (xs <= x1)]
+            mids = (xs[:-1] + xs[1:]) / 2
+            hs = terrain.height(mids, np.full(mids.shape, left))
+            out.append((np.repeat(xs, 2)[1:-1], np.maximum(np.repeat(hs, 2), -PIT_DRAW_DEPTH)))
         return out
 
-    def ground_quads(self, x0: float, x1: float) -> list[list[tuple[float, float, float]]]:
-        """The ground over [x0, x1] as quads (4 corners, m): the floor of each piece of
-        both foot tracks and a vertical wall at every change of height."""
+    def ground(
+        self, x0: float, x1: float, y_half: float | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The ground over [x0, x1] x [-y_half, y_half] (default: the extent's) as quads
+        (Q, 4, 3) m, wound counter-clockwise seen from the open side, and a shade per quad
+        (Q,) in (0, 1.2]: each side's floor pieces, the walls across a side where its
+        height changes, and the walls along y = 0 where the two sides differ.  Floors
+        darken with depth and alternate by GROUND_BAND; walls are shaded by the light."""
+        yh = self.ground_extent()[3] if y_half is None else y_half
         quads: list[list[tuple[float, float, float]]] = []
-        for (gx, gz), yc in zip(self.ground_strips(x0, x1), self.track_y(), strict=True):
-            y0, y1 = yc - TRACK_WIDTH / 2, yc + TRACK_WIDTH / 2
-            for a, b, z in zip(gx[:-1:2], gx[1::2], gz[::2], strict=True):
-                quads.append([(a, y0, z), (b, y0, z), (b, y1, z), (a, y1, z)])
-            for k in range(1, len(gx) - 1, 2):
-                za, zb = gz[k - 1], gz[k + 1]
-                if za != zb:
-                    x = gx[k]
-                    quads.append([(x, y0, za), (x, y1, za), (x, y1, zb), (x, y0, zb)])
-        return quads
+        shade: list[float] = []
+        strips = self.ground_strips(x0, x1)
+        n_tiles = max(1, int(np.ceil(yh / GROUND_TILE)))
+        tiles = np.linspace(0.0, yh, n_tiles + 1)
+        for (gx, gz), ys in zip(strips, (tiles, -tiles[::-1]), strict=True):
+            # tiles across each side: small faces keep a painter's depth order right
+            for ya, yb in zip(ys[:-1], ys[1:], strict=True):
+                for a, b, z in zip(gx[:-1:2], gx[1::2], gz[::2], strict=True):
+                    quads.append([(a, ya, z), (b, ya, z), (b, yb, z), (a, yb, z)])
+                    band = 0.93 if int(np.floor((a + b) / 2 / GROUND_BAND)) % 2 else 1.0
+                    shade.append(float(np.clip(1.0 + 1.5 * z, 0.45, 1.15)) * band)
+                for k in range(1, len(gx) - 1, 2):
+                    za, zb = gz[k - 1], gz[k + 1]
+                    if za != zb:  # faces the lower side: +x where the ground steps down
+                        x = gx[k]
+                        lo, hi = min(za, zb), max(za, zb)
+                        q = [(x, ya, lo), (x, yb, lo), (x, yb, hi), (x, ya, hi)]
+                        quads.append(q if za > zb else q[::-1])
+                        shade.append(_lit(np.array([1.0 if za > zb else -1.0, 0, 0])))
+        # walls along the centre line where the left and right heights differ
+        (lx, lz), (rx, rz) = strips
+        xs = np.unique(np.concatenate([lx, rx]))
+        mids = (xs[:-1] + xs[1:]) / 2
+        hl = _piece_heights(lx, lz, mids)
+        hr = _piece_heights(rx, rz, mids)
+        for a, b, zl, zr in zip(xs[:-1], xs[1:], hl, hr, strict=True):
+            if zl != zr and b > a:
+                lo, hi = min(zl, zr), max(zl, zr)
+                q = [(a, 0.0, lo), (b, 0.0, lo), (b, 0.0, hi), (a, 0.0, hi)]  # faces -y
+                quads.append(q if zl > zr else q[::-1])
+                shade.append(_lit(np.array([0, -1.0 if zl > zr else 1.0, 0])))
+        return np.array(quads, dtype=float).reshape(-1, 4, 3), np.array(shade)
+
+    def ground_quads(self, x0: float, x1: float) -> np.ndarray:
+        """The ground's quads (Q, 4, 3) over [x0, x1] (see ``ground``)."""
+        return self.ground(x0, x1)[0]
 
     def track_y(self) -> tuple[float, float]:
         """Lateral world y (m) of the left and right foot tracks."""
@@ -125,6 +255,45 @@ class Scene:
         xs = self.trace.body_x[start:stop]
         reach = self.robot.body_length / 2 + self.robot.stroke
         return float(xs.min() - reach), float(xs.max() + reach)
+
+
+def _piece_heights(gx: np.ndarray, gz: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Heights of a profile (``ground_strips`` layout) at points x inside its range."""
+    starts = gx[::2]
+    i = np.clip(np.searchsorted(starts, x, side="right") - 1, 0, len(starts) - 1)
+    return gz[::2][i]
+
+
+def _lit(normal: np.ndarray) -> float:
+    """Lambert shade (0.6..1.0) of a face with this outward unit normal."""
+    return 0.6 + 0.4 * max(float(normal @ LIGHT), 0.0)
+
+
+def shade_faces(polygons: np.ndarray) -> np.ndarray:
+    """Lambert shade (F,) in 0.6..1.0 of faces (F, 4, 3) wound counter-clockwise seen
+    from outside (their normal from the diagonals' cross product)."""
+    n = np.cross(polygons[:, 2] - polygons[:, 0], polygons[:, 3] - polygons[:, 1])
+    norm = np.linalg.norm(n, axis=1)
+    n = n / np.where(norm > 0, norm, 1.0)[:, None]
+    return 0.6 + 0.4 * np.clip(n @ LIGHT, 0.0, None)
+
+
+def _tubes(legs: np.ndarray, radius: float, sides: int = TUBE_SIDES) -> np.ndarray:
+    """Vertices (n, 3 * 2 * sides, 3) of each leg's three links as tubes: per link a
+    ring of ``sides`` points at each end, counter-clockwise about the link's axis."""
+    p0, p1 = legs[:, :-1], legs[:, 1:]  # (n, 3, 3) link ends
+    d = p1 - p0
+    length = np.linalg.norm(d, axis=-1, keepdims=True)
+    d = np.where(length > 1e-12, d / np.where(length > 1e-12, length, 1.0), [0.0, 0.0, 1.0])
+    ref = np.where(np.abs(d[..., 2:3]) < 0.9, [0.0, 0.0, 1.0], [1.0, 0.0, 0.0])
+    u = np.cross(d, ref)
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    v = np.cross(d, u)  # (u, v, d) right-handed
+    a = 2 * np.pi * np.arange(sides) / sides
+    ring = radius * (np.cos(a)[:, None, None, None] * u + np.sin(a)[:, None, None, None] * v)
+    ring = np.moveaxis(ring, 0, 2)  # (n, 3, sides, 3)
+    ends = np.stack([p0[:, :, None, :] + ring, p1[:, :, None, :] + ring], axis=2)
+    return ends.reshape(legs.shape[0], -1, 3)  # link, end, ring point
 
 
 def _hull(points: np.ndarray) -> np.ndarray:

@@ -1,7 +1,9 @@
 """GIF and MP4 replays of a trace, drawn with matplotlib's 3-D axes.
 
-Body, the three links of every leg (stance blue, swing pink), the support polygon,
-the CoG projection, and the ground under both foot tracks (holes and bumps drawn).
+The body as a box and the legs as shaded tubes (stance blue, swing pink, out grey),
+the support polygon filled on the ground, the CoG's ground projection with a drop line
+from the body, and the ground wherever the robot goes (holes, steps and the goal line
+drawn; past the goal line the terrain's own flat ground).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib import font_manager
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from mpl_toolkits.mplot3d import proj3d
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -25,6 +28,7 @@ from gaitsynth.trace import Trace
 from gaitsynth.viz.render.scene import (
     BODY_COLOR,
     COG_COLOR,
+    GOAL_COLOR,
     GROUND_COLOR,
     OFF_COLOR,
     STANCE_COLOR,
@@ -32,13 +36,19 @@ from gaitsynth.viz.render.scene import (
     SWING_COLOR,
     Scene,
     frame_indices,
+    shade_faces,
 )
 
 COLORS = {"stance": STANCE_COLOR, "swing": SWING_COLOR, "off": OFF_COLOR}
+_RGB = {k: np.array(to_rgb(v)) for k, v in COLORS.items()}
 
 
 class VideoRenderer:
-    """Draws frames of a scene into RGB arrays (H, W, 3) uint8."""
+    """Draws frames of a scene into RGB arrays (H, W, 3) uint8.
+
+    Painter's order, fixed: ground, support polygon, CoG marks, then the robot's faces
+    sorted by depth among themselves (the robot stands above the ground it is drawn on).
+    """
 
     def __init__(
         self,
@@ -58,42 +68,67 @@ class VideoRenderer:
         self.fig = Figure(figsize=(self.size[0] / dpi, self.size[1] / dpi), dpi=dpi)
         FigureCanvasAgg(self.fig)
         self.ax = self.fig.add_axes((0, 0, 1, 1), projection="3d")
+        self.ax.computed_zorder = False
         self.ax.set_proj_type("persp")
         self.ax.view_init(elev=24, azim=-62)
         self.ax.set_axis_off()
         x0, x1 = x_range or scene.x_range(0, scene.steps)
         self._x_all = (x0, x1)
-        self._draw_ground(x0, x1)
-        self.legs = [
-            self.ax.plot([], [], [], lw=3.0, solid_capstyle="round")[0]
-            for _ in range(scene.robot.n_legs)
-        ]
-        (self.body,) = self.ax.plot([], [], [], color=BODY_COLOR, lw=2.5)
-        (self.support,) = self.ax.plot([], [], [], color=SUPPORT_COLOR, lw=1.5, ls="--")
-        (self.cog,) = self.ax.plot([], [], [], "o", color=COG_COLOR, ms=5)
+        self._extent = scene.ground_extent()
+        self._ground_rgb = np.array(to_rgb(GROUND_COLOR))
+        self.ground = Poly3DCollection(np.zeros((0, 4, 3)), lw=0.5, zorder=1)
+        self.ax.add_collection3d(self.ground)
+        self._ground_at: tuple[float, float] | None = None
+        length = scene.trace.terrain.length
+        ex0, ex1, ey0, ey1 = self._extent
+        if ex0 <= length <= ex1:  # the goal line, where it is within the ground
+            z = scene.ground_height(length, 0.0)
+            self.ax.plot([length, length], [ey0, ey1], [z, z], color=GOAL_COLOR, lw=2.0,
+                         zorder=1.5)  # fmt: skip
+        self.support = Poly3DCollection(
+            np.zeros((0, 3, 3)), facecolor=SUPPORT_COLOR, alpha=0.35, lw=0.0, zorder=2
+        )
+        self.ax.add_collection3d(self.support)
+        (self.support_edge,) = self.ax.plot([], [], [], color=SUPPORT_COLOR, lw=1.5, zorder=2.1)
+        (self.cog_drop,) = self.ax.plot([], [], [], color=COG_COLOR, lw=1.0, ls=":", zorder=3)
+        (self.cog,) = self.ax.plot([], [], [], "o", color=COG_COLOR, ms=6, mec="black",
+                                   mew=0.6, zorder=3.1)  # fmt: skip
+        self.robot = Poly3DCollection(np.zeros((0, 4, 3)), lw=0.3, zorder=4)
+        self.ax.add_collection3d(self.robot)
+        for art in (self.ground, self.support, self.robot):
+            art.set_clip_on(False)  # the 3-D axes clip to a square: draw to the picture's edges
+        n = scene.robot.n_legs
+        f0 = scene.frame(0)
+        self._n_body = len(f0.body_solid.faces)
+        self._n_leg = len(f0.leg_solids[0].faces)
+        self._body_rgb = np.array(to_rgb(BODY_COLOR))
+        self._n_legs = n
         # the title is drawn onto each frame with PIL (matplotlib's text layout and glyph
         # rendering took a quarter of a frame's time), in matplotlib's own font and size
         path = font_manager.findfont(font_manager.FontProperties(family="DejaVu Sans"))
         self._font = ImageFont.truetype(path, size=round(10 * dpi / 72))  # 10 pt
         self._title_at = (0.02 * self.size[0], 0.04 * self.size[1])  # left, baseline
 
-    def _draw_ground(self, x0: float, x1: float) -> None:
-        coll = Poly3DCollection(
-            self.scene.ground_quads(x0, x1),
-            facecolor=GROUND_COLOR,
-            edgecolor="#9a8a6a",
-            lw=0.3,
-            alpha=0.9,
-        )
-        self.ax.add_collection3d(coll)
-
-    def _limits(self, bx: float) -> None:
+    def _view(self, bx: float) -> tuple[float, float]:
         r = self.scene.robot
         half = r.body_length / 2 + r.stroke / 2 + 0.25
-        if self.camera == "follow":
-            x0, x1 = bx - half, bx + half
-        else:
-            x0, x1 = self._x_all
+        return (bx - half, bx + half) if self.camera == "follow" else self._x_all
+
+    def _draw_ground(self, x0: float, x1: float) -> None:
+        """The ground over the view [x0, x1] widened by a margin, cut to the extent."""
+        ex0, ex1, _, _ = self._extent
+        pad = 0.6
+        a, b = max(x0 - pad, ex0), min(x1 + pad, ex1)
+        if self._ground_at == (a, b) or b <= a:
+            return
+        quads, shade = self.scene.ground(a, b)
+        self.ground.set_verts(quads)
+        rgb = np.clip(shade[:, None] * self._ground_rgb, 0, 1)
+        self.ground.set_facecolor(rgb)
+        self.ground.set_edgecolor(rgb)  # hides the seams between neighbouring quads
+        self._ground_at = (a, b)
+
+    def _limits(self, x0: float, x1: float) -> None:
         y_half = max(abs(y) for y in self.scene.track_y()) + 0.2
         z0, z1 = -0.25, self.scene.body_height + 0.2
         self.ax.set_xlim(x0, x1)
@@ -103,23 +138,34 @@ class VideoRenderer:
 
     def draw(self, k: int) -> np.ndarray:
         f = self.scene.frame(k)
-        for line, pts, cls in zip(self.legs, f.legs, f.leg_class, strict=True):
-            line.set_data_3d(pts[:, 0], pts[:, 1], pts[:, 2])
-            line.set_color(COLORS[cls])
-        self.body.set_data_3d(f.body[:, 0], f.body[:, 1], f.body[:, 2])
+        x0, x1 = self._view(float(self.scene.trace.body_x[k]))
+        self._draw_ground(x0, x1)
+        polys = np.concatenate([f.body_solid.polygons(), *(s.polygons() for s in f.leg_solids)])
+        base = np.concatenate(
+            [np.repeat(self._body_rgb[None], self._n_body, axis=0)]
+            + [np.repeat(_RGB[c][None], self._n_leg, axis=0) for c in f.leg_class]
+        )
+        rgb = np.clip(base * shade_faces(polys)[:, None], 0, 1)
+        self.robot.set_verts(polys)
+        self.robot.set_facecolor(rgb)
+        self.robot.set_edgecolor(rgb * 0.85)
         if len(f.support):
-            self.support.set_data_3d(f.support[:, 0], f.support[:, 1], f.support[:, 2])
+            self.support.set_verts([f.support[:-1]])
+            self.support_edge.set_data_3d(f.support[:, 0], f.support[:, 1], f.support[:, 2])
         else:
-            self.support.set_data_3d([], [], [])
+            self.support.set_verts(np.zeros((0, 3, 3)))
+            self.support_edge.set_data_3d([], [], [])
+        bottom = float(f.body_solid.vertices[:, 2].min())
+        self.cog_drop.set_data_3d([f.cog[0]] * 2, [f.cog[1]] * 2, [f.cog[2], bottom])
         self.cog.set_data_3d([f.cog[0]], [f.cog[1]], [f.cog[2]])
-        self._limits(float(self.scene.trace.body_x[k]))
+        self._limits(x0, x1)
         self.fig.canvas.draw()
         rgba = np.asarray(self.fig.canvas.buffer_rgba())
-        rgb = np.empty(rgba.shape[:2] + (3,), dtype=np.uint8)
+        out = np.empty(rgba.shape[:2] + (3,), dtype=np.uint8)
         for ch in range(3):  # plane by plane: 5x faster than a strided copy of [..., :3]
-            rgb[..., ch] = rgba[..., ch]
+            out[..., ch] = rgba[..., ch]
         title = f"t = {f.t:6.2f} s   step {f.step}   v = {self.scene.trace.speed[k]:.3f} m/s"
-        img = Image.fromarray(rgb)
+        img = Image.fromarray(out)
         ImageDraw.Draw(img).text(
             self._title_at, title, fill=(0, 0, 0), font=self._font, anchor="ls"
         )

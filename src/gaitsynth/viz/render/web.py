@@ -17,12 +17,14 @@ from gaitsynth.trace import Trace
 from gaitsynth.viz.render.scene import (
     BODY_COLOR,
     COG_COLOR,
+    GOAL_COLOR,
     GROUND_COLOR,
     OFF_COLOR,
     STANCE_COLOR,
     SUPPORT_COLOR,
     SWING_COLOR,
     Scene,
+    Solid,
     frame_indices,
 )
 
@@ -44,46 +46,66 @@ _JUMP_JS = """
 """
 
 
-def _lines(segments: list[np.ndarray]) -> tuple[list, list, list]:
-    xs: list = []
-    ys: list = []
-    zs: list = []
-    for s in segments:
-        xs += list(s[:, 0]) + [None]
-        ys += list(s[:, 1]) + [None]
-        zs += list(s[:, 2]) + [None]
-    return xs, ys, zs
+_LIGHTING = dict(ambient=0.75, diffuse=0.35, specular=0.05, roughness=0.9, fresnel=0.0)
+
+
+def _mesh(solids: list[Solid], color: str, name: str, legend: bool = True) -> dict:
+    """One mesh3d trace of solids (flat-shaded, lit), or an empty one."""
+    xs: list[np.ndarray] = []
+    tri: list[np.ndarray] = []
+    n = 0
+    for s in solids:
+        xs.append(s.vertices)
+        tri.append(s.triangles() + n)
+        n += len(s.vertices)
+    v = np.concatenate(xs) if xs else np.zeros((0, 3))
+    t = np.concatenate(tri) if tri else np.zeros((0, 3), dtype=int)
+    return dict(
+        type="mesh3d",
+        x=v[:, 0].round(4).tolist(),
+        y=v[:, 1].round(4).tolist(),
+        z=v[:, 2].round(4).tolist(),
+        i=t[:, 0].tolist(),
+        j=t[:, 1].tolist(),
+        k=t[:, 2].tolist(),
+        color=color,
+        flatshading=True,
+        lighting=_LIGHTING,
+        name=name,
+        showlegend=legend,
+        hoverinfo="skip",
+    )
 
 
 def _frame_traces(scene: Scene, k: int) -> list[dict]:
+    """The moving traces of step k: legs by class, body, support polygon (filled and
+    outlined), CoG drop line and projection, then the two cursors."""
     f = scene.frame(k)
     out = []
     for cls, color in (("stance", STANCE_COLOR), ("swing", SWING_COLOR), ("off", OFF_COLOR)):
-        legs = [f.legs[i] for i, c in enumerate(f.leg_class) if c == cls]
-        x, y, z = _lines(legs) if legs else ([None], [None], [None])
-        out.append(
-            dict(
-                type="scatter3d",
-                mode="lines",
-                x=x,
-                y=y,
-                z=z,
-                line=dict(color=color, width=8),
-                name=f"{cls} legs",
-            )
-        )
+        legs = [f.leg_solids[i] for i, c in enumerate(f.leg_class) if c == cls]
+        out.append(_mesh(legs, color, f"{cls} legs"))
+    out.append(_mesh([f.body_solid], BODY_COLOR, "body"))
+    sup = f.support[:-1] + np.array([0.0, 0.0, 0.003])  # just above the ground it lies on
+    n = len(sup)
+    fan = [(0, a, a + 1) for a in range(1, n - 1)]
     out.append(
         dict(
-            type="scatter3d",
-            mode="lines",
-            x=list(f.body[:, 0]),
-            y=list(f.body[:, 1]),
-            z=list(f.body[:, 2]),
-            line=dict(color=BODY_COLOR, width=6),
-            name="body",
+            type="mesh3d",
+            x=sup[:, 0].tolist() or [None],
+            y=sup[:, 1].tolist() or [None],
+            z=sup[:, 2].tolist() or [None],
+            i=[a for a, _, _ in fan],
+            j=[b for _, b, _ in fan],
+            k=[c for _, _, c in fan],
+            color=SUPPORT_COLOR,
+            opacity=0.45,
+            name="support polygon",
+            showlegend=False,
+            hoverinfo="skip",
         )
     )
-    sx, sy, sz = (list(f.support[:, i]) for i in range(3)) if len(f.support) else ([None],) * 3
+    sx, sy, sz = (list(sup[[*range(n), 0], i]) for i in range(3)) if n else ([None],) * 3
     out.append(
         dict(
             type="scatter3d",
@@ -91,19 +113,21 @@ def _frame_traces(scene: Scene, k: int) -> list[dict]:
             x=sx,
             y=sy,
             z=sz,
-            line=dict(color=SUPPORT_COLOR, width=4, dash="dash"),
+            line=dict(color=SUPPORT_COLOR, width=5),
             name="support polygon",
         )
     )
+    bottom = float(f.body_solid.vertices[:, 2].min())
     out.append(
         dict(
             type="scatter3d",
-            mode="markers",
-            x=[f.cog[0]],
-            y=[f.cog[1]],
-            z=[f.cog[2]],
-            marker=dict(color=COG_COLOR, size=5),
-            name="CoG",
+            mode="lines+markers",
+            x=[f.cog[0], f.cog[0]],
+            y=[f.cog[1], f.cog[1]],
+            z=[f.cog[2] + 0.003, bottom],
+            line=dict(color=COG_COLOR, width=3, dash="dot"),
+            marker=dict(color=COG_COLOR, size=[6, 0], line=dict(color="black", width=1)),
+            name="CoG (ground projection)",
         )
     )
     t = f.t
@@ -135,31 +159,47 @@ def _frame_traces(scene: Scene, k: int) -> list[dict]:
     return out
 
 
-def _ground_mesh(scene: Scene, x0: float, x1: float) -> dict:
-    xs, ys, zs, ii, jj, kk = [], [], [], [], [], []
-    for q in scene.ground_quads(x0, x1):
-        n = len(xs)
-        for p in q:
-            xs.append(p[0])
-            ys.append(p[1])
-            zs.append(p[2])
-        ii += [n, n]
-        jj += [n + 1, n + 2]
-        kk += [n + 2, n + 3]
-    return dict(
-        type="mesh3d",
-        x=xs,
-        y=ys,
-        z=zs,
-        i=ii,
-        j=jj,
-        k=kk,
-        color=GROUND_COLOR,
-        opacity=1.0,
-        flatshading=True,
-        name="ground",
-        hoverinfo="skip",
-    )
+def _ground_mesh(scene: Scene) -> list[dict]:
+    """The ground over the scene's whole extent (one mesh3d, a colour per face) and the
+    goal line across it."""
+    x0, x1, _, y1 = scene.ground_extent()
+    quads, shade = scene.ground(x0, x1)
+    v = quads.reshape(-1, 3)
+    n = np.arange(len(quads)) * 4
+    rgb = np.clip(np.outer(shade, [int(GROUND_COLOR[i : i + 2], 16) for i in (1, 3, 5)]), 0, 255)
+    # the triangles are every quad's first half, then every quad's second half
+    face = [f"rgb({r:.0f},{g:.0f},{b:.0f})" for r, g, b in np.tile(rgb, (2, 1))]
+    out = [
+        dict(
+            type="mesh3d",
+            x=v[:, 0].round(4).tolist(),
+            y=v[:, 1].round(4).tolist(),
+            z=v[:, 2].round(4).tolist(),
+            i=np.concatenate([n, n]).tolist(),
+            j=np.concatenate([n + 1, n + 2]).tolist(),
+            k=np.concatenate([n + 2, n + 3]).tolist(),
+            facecolor=face,
+            flatshading=True,
+            lighting=dict(ambient=1.0, diffuse=0.0, specular=0.0, fresnel=0.0),
+            name="ground",
+            hoverinfo="skip",
+        )
+    ]
+    length = scene.trace.terrain.length
+    if x0 <= length <= x1:
+        z = scene.ground_height(length, 0.0) + 0.003
+        out.append(
+            dict(
+                type="scatter3d",
+                mode="lines",
+                x=[length, length],
+                y=[-y1, y1],
+                z=[z, z],
+                line=dict(color=GOAL_COLOR, width=5),
+                name="goal line",
+            )
+        )
+    return out
 
 
 def render_html(
@@ -194,9 +234,12 @@ def render_html(
         specs=[[{"type": "scene", "rowspan": 2}, {"type": "xy"}], [None, {"type": "xy"}]],
         subplot_titles=("", "gait diagram (swing)", "body speed (m/s)"),
     )
-    fig.add_trace(_ground_mesh(scene, x0, x1), row=1, col=1)
+    static = _ground_mesh(scene)
+    for tr in static:
+        fig.add_trace(tr, row=1, col=1)
     first = _frame_traces(scene, int(frames_k[0]))
-    for tr in first[:6]:
+    n_dyn = len(first) - 2  # the 3-D traces that move; the last two are the cursors
+    for tr in first[:n_dyn]:
         fig.add_trace(tr, row=1, col=1)
     # gait diagram: one row per leg, a bar where it swings
     legs = list(trace.legs)
@@ -228,11 +271,9 @@ def render_html(
         row=2,
         col=2,
     )
-    cursor_gait = fig.add_trace(first[6], row=1, col=2)
-    del cursor_gait
-    fig.add_trace(first[7], row=2, col=2)
-    n_static = 1
-    dyn = list(range(n_static, n_static + 6))
+    fig.add_trace(first[n_dyn], row=1, col=2)
+    fig.add_trace(first[n_dyn + 1], row=2, col=2)
+    dyn = list(range(len(static), len(static) + n_dyn))
     cursors = [len(fig.data) - 2, len(fig.data) - 1]
     r = scene.robot
     half = r.body_length / 2 + r.stroke / 2 + 0.3
