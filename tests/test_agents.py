@@ -24,7 +24,9 @@ def small(monkeypatch):
     monkeypatch.setattr(learning, "WARMUP", 100)
 
 
-@pytest.mark.parametrize("name", ["garic-thesis", "garic", "cma"])
+@pytest.mark.parametrize(
+    "name", [pytest.param("garic-thesis", marks=pytest.mark.slow), "garic", "cma"]
+)
 def test_rule_base_learners_give_a_curve_and_held_out_scores(small, name):
     if name == "cma":
         pytest.importorskip("cma")
@@ -35,6 +37,7 @@ def test_rule_base_learners_give_a_curve_and_held_out_scores(small, name):
     assert sum(r.gaits.values()) == 3 and r.wall_s > 0
 
 
+@pytest.mark.slow
 def test_ppo_learns_at_a_tiny_budget(small):
     pytest.importorskip("stable_baselines3")
     r = learn("ppo", "speed", 8192, seed=0)
@@ -82,6 +85,7 @@ def test_compare_refuses_unknown_learners(capsys):
     assert set(LEARNERS) == {"garic-thesis", "garic", "cma", "ppo"}
 
 
+@pytest.mark.slow
 def test_compare_on_two_processes_gives_the_serial_results(small, tmp_path):
     from gaitsynth.agents.compare import compare
 
@@ -98,6 +102,7 @@ def test_compare_refuses_a_scheduler_with_a_local_cluster(capsys):
     assert "not both" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_ppo_tuning_pass_writes_its_table_and_resumes(small, tmp_path, monkeypatch):
     pytest.importorskip("stable_baselines3")
     from gaitsynth.agents import ppo_tuning

@@ -107,6 +107,7 @@ def test_the_actor_trace_credits_earlier_actions():
     assert moved[0.5] == pytest.approx(noise * 0.5**2)  # the first one's, two steps back
 
 
+@pytest.mark.slow
 def test_does_it_learn_from_a_weak_rule_base():
     """Four learners from consequents at 30 % of scale, up to 100 trials of at most 2000
     steps: with the traces preset at least three balance 2000 steps; the same starts and

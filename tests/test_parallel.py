@@ -10,7 +10,9 @@ def square_plus(x: int, y: int) -> int:
     return x * x + y
 
 
-@pytest.mark.parametrize("executor", ["serial", "processes", "local-cluster"])
+@pytest.mark.parametrize(
+    "executor", ["serial", "processes", pytest.param("local-cluster", marks=pytest.mark.slow)]
+)
 def test_each_executor_returns_every_result_once(executor):
     if executor == "local-cluster":
         pytest.importorskip("dask.distributed")

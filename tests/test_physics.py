@@ -91,6 +91,7 @@ def test_joint_ranges_hold_every_tip_of_the_working_space():
     assert np.allclose(wide - rng, np.radians([[-15, 15]] * 3))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gait", ["tripod", "tetrapod", "wave"])
 def test_fixed_gaits_walk_on_physics_as_far_as_the_kinematic_model_promises(gait):
     run = walk(Simulator(), FixedGaitController(gait), 1000,
@@ -104,6 +105,7 @@ def test_fixed_gaits_walk_on_physics_as_far_as_the_kinematic_model_promises(gait
     assert tr.body_x[-1] - tr.body_x[0] == pytest.approx(run.physics_distance, abs=0.05)
 
 
+@pytest.mark.slow
 def test_a_lost_leg_leaves_the_ground_and_the_walk_goes_on():
     sim = Simulator(events=(LegEvent(leg="R1", step=100),))
     run = walk(sim, FixedGaitController("wave"), 400, reference=FixedGaitController("wave"))
@@ -112,6 +114,7 @@ def test_a_lost_leg_leaves_the_ground_and_the_walk_goes_on():
     assert tr.body_x[-1] - tr.body_x[150] > 0.1 and not run.fell
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_physics_bit_for_bit():
     a = walk(Simulator(), FixedGaitController("tripod"), 200)
     b = walk(Simulator(), FixedGaitController("tripod"), 200)
@@ -150,6 +153,7 @@ def test_physics_settings_are_validated():
         PhysicsConfig(contact_tolerance=0.02, contact_release=0.01)
 
 
+@pytest.mark.slow
 def test_mujoco_engine_replays_a_physics_trace(tmp_path, capsys):
     out = tmp_path / "p"
     assert main(["physics", "--steps", "60", "--out", str(out), "--no-plots"]) == 0
@@ -220,6 +224,7 @@ def test_the_grasp_map_closed_form():
     assert np.allclose(skew(p[0]) @ f, np.cross(p[0], f))
 
 
+@pytest.mark.slow
 def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
     assert main(["dynamics", "--steps", "300", "--seconds", "2", "--json"]) == 0
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -273,6 +278,7 @@ def test_the_feedforward_asks_no_foot_to_pull():
     assert off.feedforward(every) is None
 
 
+@pytest.mark.slow
 def test_the_torque_check_compares_the_servos_alone():
     from gaitsynth.physics.validate import torque_check
 
@@ -281,6 +287,7 @@ def test_the_torque_check_compares_the_servos_alone():
     assert on["torque_rel_rms"] > 0.01  # the prediction is not handed to the servos
 
 
+@pytest.mark.slow
 def test_the_plan_goes_on_from_the_physical_body_x():
     # the body slips behind the plan's advances; each step's plan starts where MuJoCo's
     # body is (so on rough ground it looks up the ground under the physical feet)
@@ -393,6 +400,7 @@ def test_a_control_steps_command_ramps_to_the_new_target_or_jumps(ramp):
     assert np.allclose(np.diff(seen, axis=0), (end - start) / 25)
 
 
+@pytest.mark.slow
 def test_the_ramp_keeps_the_tripods_feet_from_slipping():
     # a command stepped every 0.05 s yanks the stance legs; ramped, the feet hold
     runs = {r: walk(Simulator(), FixedGaitController("tripod"), 400,

@@ -5,6 +5,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gaitsynth.robot.terrain import flat_terrain
 from gaitsynth.trace import Trace
@@ -15,6 +16,7 @@ soak = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(soak)
 
 
+@pytest.mark.slow
 def test_soak_of_1e5_robot_steps_finds_no_violation():
     out = soak.soak(100_000, 32, 400, seed=0, progress=False)
     assert out["robot_steps"] >= 100_000
@@ -39,6 +41,7 @@ def test_the_audit_catches_what_it_checks():
     assert got["workspace_violations"] == 1 and got["non_finite"] == 1
 
 
+@pytest.mark.slow
 def test_long_learning_reports_norms_and_r_hat_per_session():
     out = soak.long_learning(600, 2, seed=0, progress=False)
     assert out["steps_per_robot"] == 600 and out["non_finite"] == 0

@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import csv
-import os
 import signal
 import subprocess
 import sys
-import time
 from importlib.resources import files
 from pathlib import Path
 
@@ -63,6 +61,7 @@ def test_grid_points_and_products(tmp_path):
             load_grid(_grid(tmp_path, text))
 
 
+@pytest.mark.slow
 def test_sweep_rows_resume_and_dask_agree(tmp_path):
     pts = load_grid(_grid(tmp_path))[:3]
     a = sweep(pts, range(2), tmp_path / "a", executor="processes", workers=2)
@@ -80,27 +79,43 @@ def test_sweep_rows_resume_and_dask_agree(tmp_path):
     assert len(table) == 6 and {"gait", "mean_speed", "seed", "alpha"} <= set(table[0])
 
 
+# The killed run: the driver kills itself and its Dask workers (its process group) from
+# the sweep's progress callback, right after the KILL_AFTER-th row is written, so the
+# kill comes mid-sweep on a machine of any speed.
+KILL_AFTER = 3
+KILLED_SWEEP = """
+import os, signal, sys
+from pathlib import Path
+from gaitsynth.experiments.sweep import load_grid, sweep
+
+def kill_after(done, total):
+    if done >= {k}:
+        os.killpg(0, signal.SIGKILL)
+
+sweep(load_grid(sys.argv[1]), range(4), Path(sys.argv[2]), executor="local-cluster",
+      workers=2, progress=kill_after)
+"""
+
+
+@pytest.mark.slow
 def test_killed_sweep_resumes_with_every_row_once(tmp_path):
-    grid = _grid(tmp_path, GRID.replace("steps = 120", "steps = 400"))
+    grid = _grid(tmp_path)
     out = tmp_path / "s"
-    args = ["sweep", "--grid", str(grid), "--seeds", "4", "--out", str(out)]
-    args += ["--local-cluster", "2"]
-    cmd = [sys.executable, "-m", "gaitsynth", *args]
+    code = KILLED_SWEEP.format(k=KILL_AFTER)
     proc = subprocess.Popen(
-        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+        [sys.executable, "-c", code, str(grid), str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        start_new_session=True,
     )
+    _, err = proc.communicate(timeout=600)  # a guard against a hang, not the thing tested
+    assert proc.returncode == -signal.SIGKILL, err.decode()[-2000:]
     rows_dir = out / "rows"
-    deadline = time.time() + 120
-    while time.time() < deadline:
-        if rows_dir.exists() and len(list(rows_dir.glob("*.json"))) >= 3:
-            break
-        time.sleep(0.2)
-    os.killpg(proc.pid, signal.SIGKILL)  # the driver and its workers, mid-sweep
-    proc.wait(timeout=30)
     before = {f.name: f.read_text() for f in rows_dir.glob("*.json")}
-    assert 3 <= len(before) < 20
+    assert len(before) == KILL_AFTER  # the rows finished before the kill, 17 still to do
     assert not list(rows_dir.glob("*.tmp"))  # no half-written row is visible as a row
-    assert main(args) == 0
+    args = ["sweep", "--grid", str(grid), "--seeds", "4", "--out", str(out)]
+    assert main([*args, "--local-cluster", "2"]) == 0
     after = {f.name: f.read_text() for f in rows_dir.glob("*.json")}
     assert len(after) == 20
     assert all(after[k] == v for k, v in before.items())  # finished rows kept as they were
