@@ -200,7 +200,9 @@ def draw_frames(
     model = mujoco.MjModel.from_xml_string(_checkered(build_mjcf(robot, terrain, posture)))
     w, h = size
     model.vis.global_.offwidth, model.vis.global_.offheight = max(w, 640), max(h, 480)
-    model.vis.quality.offsamples = 0  # no multisampling: most of a frame's time in software GL
+    # software GL spends most of a frame on multisampling and the shadow map: neither
+    # (a smaller shadow map speckles the ground; the support polygon shows the contacts)
+    model.vis.quality.offsamples = 0
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, h, w)
     cam = mujoco.MjvCamera()
@@ -240,6 +242,7 @@ def draw_frames(
         if camera != "follow":
             cam.distance = 2.6 + abs(trace.body_x[frames[-1]] - trace.body_x[frames[0]])
         renderer.update_scene(data, camera=cam)
+        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         lift = np.array([0.0, 0.0, 0.004 - foot_r])  # onto MuJoCo's ground, foot_r lower
         sup = f.support + lift
         for a, b in zip(sup[:-1], sup[1:], strict=True):

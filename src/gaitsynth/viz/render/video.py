@@ -115,10 +115,11 @@ class VideoRenderer:
         return (bx - half, bx + half) if self.camera == "follow" else self._x_all
 
     def _draw_ground(self, x0: float, x1: float) -> None:
-        """The ground over the view [x0, x1] widened by a margin, cut to the extent."""
+        """The ground over the view [x0, x1] widened by 0.5 to 1 m, cut to the extent."""
         ex0, ex1, _, _ = self._extent
-        pad = 0.6
-        a, b = max(x0 - pad, ex0), min(x1 + pad, ex1)
+        step = 0.5  # the window snaps to 0.5 m: rebuilt every 0.5 m walked, not every frame
+        a = max(np.floor((x0 - 0.5) / step) * step, ex0)
+        b = min(np.ceil((x1 + 0.5) / step) * step, ex1)
         if self._ground_at == (a, b) or b <= a:
             return
         quads, shade = self.scene.ground(a, b)

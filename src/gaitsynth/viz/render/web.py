@@ -126,7 +126,7 @@ def _frame_traces(scene: Scene, k: int) -> list[dict]:
             y=[f.cog[1], f.cog[1]],
             z=[f.cog[2] + 0.003, bottom],
             line=dict(color=COG_COLOR, width=3, dash="dot"),
-            marker=dict(color=COG_COLOR, size=[6, 0], line=dict(color="black", width=1)),
+            marker=dict(color=COG_COLOR, size=[8, 0], line=dict(color="black", width=1)),
             name="CoG (ground projection)",
         )
     )
