@@ -42,6 +42,45 @@ def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch
 
 
 @pytest.mark.slow
+def test_fig5_6_sets_each_learner_beside_the_fixed_gaits_as_measured(tmp_path, monkeypatch):
+    """fig5_6 at a tiny scale (2 seeds, 2 courses, short walks): a row for each learner
+    and fixed gait as results.json holds it, the thesis preset without the ground search
+    and the others with it, each learner's figures in its folder."""
+    from gaitsynth.experiments import fig5_6, learning
+
+    _tiny_search(monkeypatch, learning)
+    for name, value in (("STEPS", 800), ("SESSIONS", 1), ("SESSION_STEPS", 300)):
+        monkeypatch.setattr(fig5_6, name, value)
+    args = ["experiment", "fig5_6", "--seeds", "2", "--terrains", "2", "--out", str(tmp_path)]
+    assert main(args) == 0
+    folder = tmp_path / "fig5_6"
+    res = json.loads((folder / "results.json").read_text())
+    report = (folder / "report.md").read_text()
+    assert res["learner"] == "improved"
+    names = {"improved": "improved learner", "thesis": "thesis preset",
+             "thesis-plus": "thesis-plus preset"}  # fmt: skip
+    rows = [(res[n], f"synthesizer, {label}", 4) for n, label in names.items()]
+    rows += [(x, name, 2) for name, x in res["fixed"].items()]
+    assert len(rows) == 6
+    for x, name, runs in rows:
+        assert x["runs"] == runs and 0 <= x["stuck_for_good"] <= runs
+        ttc = f"{x['mean_time_to_cross']:.1f}" if x["mean_time_to_cross"] is not None else "-"
+        assert (
+            f"| {name} | {runs} | {x['crossed']} | {x['stuck_for_good']} | "
+            f"{x['foot_in_hole']} | {ttc} | {x['mean_speed']:.4f} |" in report
+        )
+    assert [res[n]["search_holes"] for n in names] == [True, False, True]
+    assert "mechanisms alone), without the search, crosses" in report
+    assert ("two thesis presets give every claim the same verdict" in report) or (
+        "two thesis presets' verdicts differ on: Figs. 5.6-5.11" in report
+    )
+    for sub in ("", "thesis/", "thesis-plus/"):
+        assert (folder / f"{sub}synth_gait.png").stat().st_size > 1000
+    assert (folder / "tripod_gait.png").stat().st_size > 1000
+    assert (folder / "replay_synth" / "replay.html").exists()
+
+
+@pytest.mark.slow
 def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, monkeypatch):
     """fig5_2 with the improved learner (a search of one generation) and the thesis
     preset beside it: the fixed gaits' table once, each learner's figures as measured."""
@@ -146,13 +185,15 @@ def test_the_studies_report_what_results_json_holds(tmp_path, monkeypatch):
 
 def test_every_results_page_names_the_command_that_writes_it():
     """Each page in docs/results is a report as written: its title is the experiment's,
-    and its third line is the command (with options this CLI takes) that regenerates it."""
+    and its third line is the command (with options this CLI takes) that regenerates it.
+    An index page (``index.md``) is written by hand and skipped."""
     import re
     from pathlib import Path
 
     from gaitsynth.experiments import EXPERIMENTS, command
 
     pages = sorted((Path(__file__).resolve().parents[1] / "docs" / "results").glob("*.md"))
+    pages = [p for p in pages if p.name != "index.md"]
     assert pages
     for page in pages:
         lines = page.read_text().splitlines()

@@ -180,3 +180,54 @@ def test_the_sessions_walk_under_the_presets_settings(learner):
         cfg = runs[0].trace.config
         assert cfg["simulator"] == want["simulator"].model_dump(mode="json")
         assert cfg["synthesizer"] == want["synthesizer"].model_dump(mode="json")
+
+
+def test_fig5_6_with_the_thesis_learner_walks_every_addition_off(tmp_path, monkeypatch):
+    """``experiment fig5_6 --learner thesis`` (a few steps): the synthesizers that walk
+    the rough courses, and their flat sessions, have every addition off, as their traces
+    record; the courses are walked lowered and learning on; the page is the preset's."""
+    from gaitsynth.cli import main
+    from gaitsynth.experiments import fig5_6
+
+    for name, value in (("STEPS", 40), ("SESSIONS", 1), ("SESSION_STEPS", 30)):
+        monkeypatch.setattr(fig5_6, name, value)
+    walked = []
+    real_run = fig5_6.run
+
+    def spy(sim, controller, steps, **kw):
+        got = real_run(sim, controller, steps, **kw)
+        walked.append((controller, got.traces))
+        return got
+
+    monkeypatch.setattr(fig5_6, "run", spy)
+    sessions = []
+    real_train = learners.train
+
+    def spy_train(synth, *a, **kw):
+        got = real_train(synth, *a, **kw)
+        sessions.append(got)
+        return got
+
+    monkeypatch.setattr(learners, "train", spy_train)
+    args = ["experiment", "fig5_6", "--learner", "thesis", "--seeds", "2", "--terrains", "2"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    synths = [(c, trs) for c, trs in walked if hasattr(c, "garic")]
+    assert len(synths) == 1 and len(sessions) == 1
+    controller, trs = synths[0]
+    assert len(trs) == 4 and controller.learn
+    want = _configs("thesis", fig5_6.SETTINGS[0])
+    for tr in [*trs, *(r.trace for runs in sessions[0] for r in runs)]:
+        cfg = tr.config
+        garic = cfg["synthesizer"]["garic"]
+        for part, values in THESIS_MECHANISMS.items():
+            got = garic if part == "garic" else cfg[part]
+            for name, value in values.items():
+                assert got[name] == (list(value) if isinstance(value, tuple) else value), name
+        assert cfg["synthesizer"] == want["synthesizer"].model_dump(mode="json")
+    assert {tr.config["simulator"]["posture"] for tr in trs} == {"lowered"}
+    report = (tmp_path / "fig5_6" / "report.md").read_text()
+    assert report.splitlines()[2].startswith(
+        "Regenerate: `gaitsynth experiment fig5_6 --seeds 2 --terrains 2 --learner thesis "
+    )
+    assert "| synthesizer, thesis preset | 4 |" in report and "thesis-plus" not in report
+    assert "has no ground search" in report

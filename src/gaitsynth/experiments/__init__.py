@@ -83,6 +83,8 @@ EXPERIMENTS: dict[str, Experiment] = {
         "Figs. 5.6-5.11: rough ground, fixed gaits against the synthesizer",
         fig5_6.fig5_6,
         uses_terrains=True,
+        learners=True,
+        settings=fig5_6.SETTINGS,
         work=3.0,
     ),
     "fig5_12": Experiment(
@@ -149,7 +151,7 @@ def run_experiment(
     name: str, out: Path, seeds: int = 10, terrains: int = 5, learner: str = DEFAULT_LEARNER
 ) -> dict[str, Any]:
     """Run one experiment into out/name; returns its results (also in results.json).
-    ``learner``: for the groups that take one (fig5_1-fig5_3, fig5_12), ``improved``
+    ``learner``: for the groups that take one (fig5_1-fig5_3, fig5_6, fig5_12), ``improved``
     (with the thesis presets beside it) or one preset alone
     (``gaitsynth.experiments.learners``); the others ignore it."""
     exp = EXPERIMENTS[name]
