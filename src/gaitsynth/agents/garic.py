@@ -1,4 +1,5 @@
-"""GARIC learners under a robot-step budget: ``garic-thesis`` (the thesis's preset) and
+"""GARIC learners under a robot-step budget: ``garic-thesis`` (the thesis's GARIC with the
+library's defaults, our additions on: the chapter-5 groups' ``thesis-plus``) and
 ``garic`` (the ``traces`` preset with the learning study's rates), each as ONE learner
 fed by a batch of robots (``GaricConfig.shared``), as PPO is fed by its environments."""
 

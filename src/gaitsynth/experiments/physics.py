@@ -1,8 +1,9 @@
 """Study: the kinematic model's promises against MuJoCo physics (issue 13).
 
 Flat ground: the fixed tripod, tetrapod and wave, and ``seeds`` synthesizers trained for
-speed: by the thesis preset (3 sessions x 2000 steps, then walking with learning off,
-exploration on) and by the improved learner (``gaitsynth.experiments.learners``: the
+speed: by the thesis-plus preset (the online GARIC with our additions on, the library's
+defaults; 3 sessions x 2000 steps, then walking with learning off, exploration on) and
+by the improved learner (``gaitsynth.experiments.learners``: the
 labels searched under the priority lift, walking with learning and exploration off),
 with the study's lift margin of 0 and with one of 2 cm; rough ground: ``terrains``
 seeded courses, lowered posture, R1 lost at step 500, the fixed tripod and the
@@ -71,8 +72,8 @@ def _spread(a: np.ndarray) -> tuple[float, float, float]:
 
 
 def _synth(ckpt: Path, name: str, k: int, start: int = 0) -> GaitSynthesizer:
-    """Member k of a group's checkpoint, walking from its ``start``-th start: the thesis
-    preset as `gaitsynth run --controller synth --no-learn` walks it, the GMM's
+    """Member k of a group's checkpoint, walking from its ``start``-th start: the
+    thesis-plus preset as `gaitsynth run --controller synth --no-learn` walks it, the GMM's
     exploration on (without it most trained robots stand in deadlocks:
     docs/results/learning.md); the improved learner's without exploration."""
     synth = load_checkpoint(ckpt, learn=False, explore=name == "synthesizer", member=k)
@@ -145,9 +146,9 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     mujoco_module()
-    thesis = synthesizer(seeds)
-    train(thesis, 3, 2000)
-    ckpt = save_checkpoint(thesis, out / "synthesizers.npz")
+    plus = synthesizer(seeds)  # the thesis-plus preset: the library's defaults
+    train(plus, 3, 2000)
+    ckpt = save_checkpoint(plus, out / "synthesizers.npz")
 
     settings = {n: Setting(lift_margin=m) for n, m in IMPROVED.items()}
     prepare(seeds, list(settings.values()))
@@ -224,8 +225,9 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
         "static torques; each step's plan goes on from MuJoCo's foot contacts and body x; "
         'settings in docs/decisions/, "Physics"). '
-        f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis preset "
-        "(3 x 2000 steps), then walking with learning off and the GMM's exploration on (as "
+        f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis-plus "
+        "preset (the online GARIC with our additions on, 3 x 2000 steps), then walking with "
+        "learning off and the GMM's exploration on (as "
         "`gaitsynth run --controller synth --no-learn` walks; the same noise sequence in "
         "both runs). *improved*: the labels searched under the priority lift (experiment "
         "learning's learner), walking with learning and exploration off; *lift margin 2 "
