@@ -231,3 +231,12 @@ def test_fig5_6_with_the_thesis_learner_walks_every_addition_off(tmp_path, monke
     )
     assert "| synthesizer, thesis preset | 4 |" in report and "thesis-plus" not in report
     assert "has no ground search" in report
+
+
+def test_every_thesis_group_takes_the_learner():
+    """``experiment all --learner thesis`` runs the thesis preset in every thesis group:
+    each takes ``--learner`` (none falls back to the library's defaults)."""
+    from gaitsynth.experiments import EXPERIMENTS, THESIS
+
+    assert THESIS == ["fig5_1", "fig5_2", "fig5_3", "fig5_6", "fig5_12"]
+    assert all(EXPERIMENTS[n].learners for n in THESIS)
