@@ -37,9 +37,12 @@ ALLOWED: dict[str, set[str]] = {
     | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
     "experiments": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "physics"},
+    "benchmark": BASE
+    | {"robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
+    | {"physics"},  # the rescue suite: walks every controller, trains the learners
     "cli": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"agents", "physics"},
+    | {"agents", "physics", "benchmark"},
     "__main__": {"cli"},
     "": BASE | PORTABLE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

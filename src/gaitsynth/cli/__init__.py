@@ -12,7 +12,7 @@ import sys
 import typer
 from pydantic import ValidationError
 
-from gaitsynth.cli import learn, physics, replay, studies, walk  # noqa: F401  (each registers its commands)
+from gaitsynth.cli import benchmark, learn, physics, replay, studies, walk  # noqa: F401  (each registers its commands)
 from gaitsynth.cli.common import CLICK_ERROR, app
 from gaitsynth.errors import GaitsynthError
 from gaitsynth.robot.config import format_validation_error

@@ -5,7 +5,14 @@ servos track them for ``dt`` of physics (with the stance legs' static torques ad
 ``PhysicsConfig.feedforward``).
 
 The kinematic plan's promises against physics: distance walked, falls (body tilt over
-30 deg or the body touching the ground), foot slip and contact agreement."""
+30 deg or the body touching the ground), foot slip and contact agreement.
+
+Every walk reads MuJoCo's warning counters (``mjData.warning``) after each control step:
+a simulation that went unstable (a non-finite or huge position, velocity or
+acceleration; MuJoCo then resets the state) ends the walk there and is flagged
+(``PhysicsRun.unstable``), its distance not a number. MuJoCo's warning text is kept in
+the run (``PhysicsRun.warning_messages``) and nothing is written to the working folder
+(docs/decisions/mujoco-warnings.md)."""
 
 from __future__ import annotations
 
@@ -21,7 +28,9 @@ from gaitsynth.analysis import longest_run
 from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
+from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
 from gaitsynth.physics.mjcf import build_mjcf
+from gaitsynth.physics.sensing import ContactNoise
 from gaitsynth.physics.statics import MeasuredPose, servo_feedforward
 from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
@@ -32,15 +41,6 @@ from gaitsynth.trace import Recorder, Trace
 
 FALL_TILT_DEG = 30.0
 STAND_STEP_M = 1e-4  #: a step whose plan advances the body less than this stands (m)
-
-
-def mujoco_module() -> Any:
-    """The mujoco package, or a ConfigError saying how to install it."""
-    try:
-        import mujoco
-    except ImportError:
-        raise ConfigError("physics needs MuJoCo: pip install 'gaitsynth[physics]'") from None
-    return mujoco
 
 
 @dataclass
@@ -66,6 +66,14 @@ class PhysicsRun:
     #: (only touching stance legs lift) nor land
     unsupported_stance_steps: int = 0
     extras: dict[str, Any] = field(default_factory=dict)
+    #: MuJoCo reported an instability (``UNSTABLE``): the walk ended at
+    #: ``unstable_step`` and is no walk (``physics_distance`` is nan)
+    unstable: bool = False
+    unstable_step: int | None = None
+    #: MuJoCo's warning counters over the walk, by name (those that fired)
+    warnings: dict[str, int] = field(default_factory=dict)
+    #: the warning text MuJoCo gave (it prints only a warning's first occurrence)
+    warning_messages: list[str] = field(default_factory=list)
 
     @property
     def ratio(self) -> float:
@@ -88,6 +96,9 @@ class PhysicsRun:
             "contact_agreement": self.contact_agreement,
             "steps": self.steps,
             "wall_s": self.wall_s,
+            "unstable": self.unstable,
+            "unstable_step": self.unstable_step,
+            "warnings": dict(self.warnings),
         }
 
 
@@ -244,6 +255,7 @@ def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
     return tip
 
 
+@keeping_warnings
 def walk(
     sim: Simulator,
     controller: Controller,
@@ -257,6 +269,8 @@ def walk(
     reference: Controller | None = None,
     observe: Callable[[PhysicsWorld, HexapodState], None] | None = None,
     each_physics_step: Callable[[PhysicsWorld], None] | None = None,
+    stop: Callable[[PhysicsWorld, HexapodState, bool], bool] | None = None,
+    contact_noise: ContactNoise | None = None,
 ) -> PhysicsRun:
     """Walk one robot ``steps`` control steps on physics (module docstring).
 
@@ -266,7 +280,11 @@ def walk(
     distance stands in, which hides a plan that stalls waiting for contacts.
     ``observe(world, plan)``: called after every control step (measurements such as
     ``gaitsynth dynamics``'s); ``each_physics_step(world)``: after every physics step of
-    the walk (not of the settling before it)."""
+    the walk (not of the settling before it); ``stop(world, plan, fell)``: after every
+    control step, True ends the walk there (``steps`` then counts the steps walked);
+    ``contact_noise``: the foot switches that the plan and the controller read are wrong
+    so often (default: right). An instability that MuJoCo reports ends the walk too
+    (module docstring)."""
     if steps < 1:
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
@@ -293,13 +311,18 @@ def walk(
     agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
     first_fall: int | None = None
     advances, unsupported = np.zeros(steps), 0
+    unstable_step: int | None = None
+    walked = steps
+    noise = contact_noise if contact_noise is not None and contact_noise.error > 0 else None
+    errors = noise.stream() if noise is not None else None
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
     for k in it:
         # the plan goes on from the physical state: MuJoCo's contacts and body x (on
         # rough ground the ground under the feet is where the body is, not the plan)
-        seen = replace(plan, contact=contact[None] & ~plan.disabled,
+        read = contact if noise is None else noise.read(contact, errors)  # type: ignore[arg-type]
+        seen = replace(plan, contact=read[None] & ~plan.disabled,
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         action = controller.act(seen)
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
@@ -340,25 +363,35 @@ def walk(
                 "tracking_error_rad": np.array([err]),
             })  # fmt: skip
         contact, feet_w = new_contact, new_feet_w
+        if unstable(world.mj, world.data):
+            unstable_step, walked = k, k + 1
+            break
+        if stop is not None and stop(world, plan, first_fall is not None):
+            walked = k + 1
+            break
+    advances = advances[:walked]
     trace = None
     if rec is not None:
         extra = {"physics": p.model_dump(mode="json"), **(extra_config or {})}
-        config = run_config(sim, controller, seed, steps, extra)
+        config = run_config(sim, controller, seed, walked, extra)
         trace = rec.trace(0, sim.robot, sim.config.dt, sim.terrain, config)
     plan_distance = commanded
     return PhysicsRun(
         kinematic_distance=plan_distance if promised is None else promised - kin_x0,
         plan_distance=plan_distance,
-        physics_distance=world.pose()[0] - x0,
+        physics_distance=float("nan") if unstable_step is not None else world.pose()[0] - x0,
         fell=first_fall is not None,
         max_tilt_deg=max_tilt,
         mean_foot_slip=slip / slip_n if slip_n else 0.0,
         contact_agreement=agree / active_total if active_total else float("nan"),
-        steps=steps,
+        steps=walked,
         wall_s=time.perf_counter() - t0,
         trace=trace,
         first_fall_step=first_fall,
         longest_stand=longest_stand(advances),
         kinematic_longest_stand=kin_stand,
         unsupported_stance_steps=unsupported,
+        unstable=unstable_step is not None,
+        unstable_step=unstable_step,
+        warnings=warning_counts(world.mj, world.data),
     )

@@ -1,0 +1,224 @@
+"""A benchmark run end to end: train the learners, walk every task, write
+``OUT/benchmark/results.json``, ``report.md`` and ``leaderboard.png`` (atomically)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm.auto import tqdm
+
+from gaitsynth.benchmark import controllers, suite
+from gaitsynth.benchmark.metrics import WalkRecord, aggregate, scenario_table
+from gaitsynth.benchmark.runs import walk_task
+from gaitsynth.experiments.parallel import run_tasks
+from gaitsynth.fileio import atomic_write_text
+
+FIGURE = "leaderboard.png"
+
+
+def run_benchmark(
+    out: Path,
+    engine: str,
+    names: list[str],
+    courses: int,
+    workers: int = 1,
+    progress: bool = False,
+    command: str = "",
+) -> dict[str, Any]:
+    """Run suite ``suite.SUITE`` on ``engine`` for controllers ``names`` over evaluation
+    courses 0..courses-1 of every scenario that applies; write the results into
+    ``out/benchmark`` and return them. The figures do not depend on ``workers``."""
+    if engine not in suite.ENGINES:
+        raise ValueError(f"unknown engine {engine!r} (expected {', '.join(suite.ENGINES)})")
+    if engine == "mujoco":
+        from gaitsynth.physics.walk import mujoco_module
+
+        mujoco_module()
+    controllers.check(names)
+    t0 = time.perf_counter()
+    folder = out / "benchmark"
+    folder.mkdir(parents=True, exist_ok=True)
+    trained = {
+        n: controllers.train_learner(n, folder / "checkpoints", progress)
+        for n in names
+        if n in controllers.SYNTHS
+    }
+    scenarios = [s for s in suite.SCENARIOS if suite.applies(s, engine)]
+    tasks = [
+        (engine, n, trained[n].checkpoint if n in trained else None, s.name, k)
+        for s in scenarios
+        for n in names
+        for k in range(courses)
+    ]
+    got: dict[tuple, WalkRecord] = {}
+    bar = tqdm(total=len(tasks), desc=f"benchmark {engine}", unit="walk", disable=not progress)
+
+    def finish(task: tuple, rec: WalkRecord) -> None:
+        got[task] = rec
+        bar.update()
+
+    executor = "processes" if workers > 1 else "serial"
+    run_tasks(walk_task, tasks, finish, executor=executor, workers=workers)
+    bar.close()
+    records = [got[t] for t in tasks]  # in task order, whichever finished first
+    table = scenario_table(records)
+    res: dict[str, Any] = {
+        "suite": suite.SUITE,
+        "engine": engine,
+        "courses": courses,
+        "eval_seeds": [suite.eval_seed(k) for k in range(courses)],
+        "train_seeds": [suite.TRAIN_SEEDS.start, suite.TRAIN_SEEDS.stop - 1],
+        "time_limit_steps": suite.TIME_LIMIT_STEPS,
+        "dt_s": suite.DT,
+        "course_length_m": suite.LENGTH,
+        "falls_modelled": engine == "mujoco",
+        "controllers": names,
+        "training": {n: {"budget": t.budget, "robot_steps_per_robot": t.robot_steps}
+                     for n, t in trained.items()},  # fmt: skip
+        "not_run": dict(controllers.NOT_RUN),
+        "not_applicable": [s.name for s in suite.SCENARIOS if not suite.applies(s, engine)],
+        "not_in_v0": dict(suite.NOT_IN_V0),
+        "scenarios": table,
+        "aggregate": aggregate(table),
+        "runs": [r.as_dict() for r in records],
+        "command": command,
+        "wall_time_s": time.perf_counter() - t0,
+    }
+    atomic_write_text(folder / "results.json", json.dumps(res, indent=2) + "\n")
+    save_leaderboard(res, folder / FIGURE)
+    atomic_write_text(folder / "report.md", "\n".join(report(res)) + "\n")
+    return res
+
+
+def _f(v: float | None, fmt: str = ".1f") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def report(res: dict[str, Any]) -> list[str]:
+    """The report's lines; its third names the command that wrote it."""
+    eng, names = res["engine"], res["controllers"]
+    agg = res["aggregate"]
+    md = [
+        f"# Rescue benchmark {res['suite']} on the {eng} engine",
+        "",
+        f"Regenerate: `{res['command']}` writes this page as OUT/benchmark/report.md.",
+        "",
+        f"Suite {res['suite']}: every controller walks the same {res['courses']} held-out "
+        f"evaluation courses of each scenario (seeds {res['eval_seeds'][0]}.."
+        f"{res['eval_seeds'][-1]}; learners train on seeds {res['train_seeds'][0]}.."
+        f"{res['train_seeds'][1]} only), {suite.LENGTH:g} m to the goal line (1 m flat, "
+        f"6 m rough, 1 m smooth), lowered posture, at most {res['time_limit_steps']} steps "
+        f"of {res['dt_s']} s ({res['time_limit_steps'] * res['dt_s']:g} s). Today's courses "
+        "are two tracks along x, one under the left feet and one under the right, not the "
+        "plane: covering the plane waits for the heightfield issue (39). "
+        "docs/decisions/rescue-suite.md describes the suite.",
+        "",
+        "*Crossed*: reached the goal line within the time limit, without a fall or a "
+        "flagged instability. *Fell*: tilt past 30 deg or the body on the ground (the walk "
+        "ends there)"
+        + ("" if res["falls_modelled"] else "; the kinematic model cannot fall, so it is 0 "
+           "here by construction, not by merit")
+        + ". *Stuck*: neither, and less than "
+        f"{suite.STUCK_ADVANCE * 100:g} cm advanced in the walk's last {suite.STUCK_STEPS} "
+        "steps. *Flagged*: MuJoCo reported an instability; the run is no walk (neither "
+        "crossed, fell nor stuck; no distance). Shares are over all runs. *Stability "
+        "violations*: steps in which the body moved with the CoG outside the polygon of "
+        "its loaded feet (MuJoCo: measured feet and contacts), up to the goal. *Cost of "
+        "transport* (MuJoCo, crossed runs): the servos' mechanical work, the sum of "
+        "|torque x joint rate| dt, over (m g distance). **Score** of a controller on a "
+        "scenario: crossed share minus fell share; its aggregate score: the mean over the "
+        "scenarios run on this engine; ties go to the shorter mean time to cross.",
+        "",
+        "## Leaderboard",
+        "",
+        "| rank | controller | score | crossed | fell | stuck | flagged | mean time to "
+        "cross (s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c in sorted(names, key=lambda c: agg[c]["rank"]):
+        a = agg[c]
+        md.append(
+            f"| {a['rank']} | {c} | {a['score']:.3f} | {a['crossed_share']:.1%} | "
+            f"{a['fell_share']:.1%} | {a['stuck_share']:.1%} | {a['flagged']} | "
+            f"{_f(a['time_to_cross_s'])} |"
+        )
+    md += ["", f"![leaderboard]({FIGURE})", "", "## Per scenario", ""]
+    for s in suite.SCENARIOS:
+        if s.name not in res["scenarios"]:
+            continue
+        md += [
+            f"### {s.name}: {s.title}",
+            "",
+            "| controller | crossed | fell | stuck | flagged | time to cross (s) | "
+            "distance (m) | stability violations | cost of transport |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+        for c in names:
+            v = res["scenarios"][s.name][c]
+            n = v["runs"]
+            md.append(
+                f"| {c} | {v['crossed']}/{n} | {v['fell']}/{n} | {v['stuck']}/{n} | "
+                f"{v['flagged']}/{n} | {_f(v['time_to_cross_s'])} | {_f(v['distance_m'], '.2f')}"
+                f" | {v['stability_violations']} | {_f(v['cost_of_transport'], '.3f')} |"
+            )
+        md.append("")
+    md += ["## Not applicable, not run, not in v0", ""]
+    for n in res["not_applicable"]:
+        md.append(f"- {n}: not applicable on the {eng} engine (the kinematic model has no "
+                  "friction); it is not counted, never a pass.")  # fmt: skip
+    for n, why in res["not_run"].items():
+        md.append(f"- controller {n}: not yet run ({why}).")
+    for n, why in res["not_in_v0"].items():
+        md.append(f"- {n}: not in v0 ({why}).")
+    md += ["", "## Training", "",
+           "Every learner trains on the kinematic engine (the only engine that trains "
+           "today), on training seeds only:", ""]  # fmt: skip
+    for n, t in res["training"].items():
+        md.append(f"- {n}: {t['budget']}.")
+    if not res["training"]:
+        md.append("- (no learner in this run)")
+    md += ["", "Fixed gaits need no training. The synthesizers walk with learning off; the "
+           "thesis presets with the GMM's exploration on (as `gaitsynth run --controller "
+           "synth --no-learn` walks), the improved learner's off. Member k mod "
+           f"{controllers.MEMBERS} walks evaluation course k."]  # fmt: skip
+    return md
+
+
+def save_leaderboard(res: dict[str, Any], path: Path) -> Path:
+    """A heat map of the score (crossed share minus fell share), controllers x scenarios,
+    each cell annotated crossed/runs (and falls); scenarios not applicable are grey."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from gaitsynth.viz.plots import save_figure
+
+    names = sorted(res["controllers"], key=lambda c: res["aggregate"][c]["rank"])
+    cols = [s.name for s in suite.SCENARIOS]
+    grid = np.full((len(names), len(cols)), np.nan)
+    fig, ax = plt.subplots(figsize=(1.1 * len(cols) + 3, 0.55 * len(names) + 1.8))
+    for j, sc in enumerate(cols):
+        for i, c in enumerate(names):
+            v = res["scenarios"].get(sc, {}).get(c)
+            if v is None:
+                ax.text(j, i, "n/a", ha="center", va="center", fontsize=8, color="0.4")
+                continue
+            grid[i, j] = v["score"]
+            text = f"{v['crossed']}/{v['runs']}" + (f"\nfell {v['fell']}" if v["fell"] else "")
+            ax.text(j, i, text, ha="center", va="center", fontsize=7)
+    cmap = plt.get_cmap("RdYlGn").with_extremes(bad="0.85")
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap=cmap, vmin=-1, vmax=1, aspect="auto")
+    ax.set_xticks(range(len(cols)), cols, rotation=35, ha="right", fontsize=8)
+    labels = [f"{c} ({res['aggregate'][c]['score']:.2f})" for c in names]
+    ax.set_yticks(range(len(names)), labels, fontsize=8)
+    ax.set_title(f"{res['suite']} on {res['engine']}: crossed minus fell share", fontsize=9)
+    fig.colorbar(im, ax=ax, fraction=0.03, label="score")
+    fig.tight_layout()
+    out = save_figure(fig, path)
+    plt.close(fig)
+    return out

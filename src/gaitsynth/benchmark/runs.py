@@ -1,0 +1,152 @@
+"""One benchmark walk: a controller over one evaluation course of one scenario, on the
+kinematic simulator or on MuJoCo, reduced to a ``WalkRecord``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from gaitsynth.analysis import support_feet
+from gaitsynth.benchmark import controllers, suite
+from gaitsynth.benchmark.metrics import WalkRecord
+from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.stability import cog_in_support
+from gaitsynth.runner import run
+
+G = 9.81  #: m/s^2
+
+
+def simulator(name: str, s: suite.Scenario, k: int) -> Simulator:
+    """The kinematic simulator of evaluation course k of ``s`` for controller ``name``."""
+    seed = suite.eval_seed(k)
+    return Simulator(terrain=suite.course(s, seed), config=controllers.sim_config(name),
+                     events=suite.events(s, seed))  # fmt: skip
+
+
+def stuck(x: np.ndarray) -> bool:
+    """Whether body x (T,) m ends with ``suite.STUCK_STEPS`` steps that advanced it less
+    than ``suite.STUCK_ADVANCE`` in all (a walk shorter than that is not judged)."""
+    if len(x) <= suite.STUCK_STEPS:
+        return False
+    return bool(x[-1] - x[-1 - suite.STUCK_STEPS] < suite.STUCK_ADVANCE)
+
+
+def kinematic_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> WalkRecord:
+    """Controller ``name`` over evaluation course k of ``scenario`` on the kinematic
+    simulator, for the suite's time limit. Stability violations count up to the goal."""
+    s = suite.BY_NAME[scenario]
+    if not suite.applies(s, "kinematic"):
+        raise ValueError(f"scenario {scenario} is not run on the kinematic engine")
+    sim = simulator(name, s, k)
+    seed = suite.eval_seed(k)
+    ctrl = controllers.make(name, checkpoint, k, s)
+    tr = run(sim, ctrl, suite.TIME_LIMIT_STEPS, seed=seed).traces[0]
+    goal = sim.terrain.length
+    at = np.flatnonzero(tr.body_x >= goal)
+    crossed = bool(at.size)
+    end = int(at[0]) + 1 if crossed else tr.steps
+    start, stop_, support = support_feet(tr)
+    ok = cog_in_support(start, support, 1e-9) & cog_in_support(stop_, support, 1e-9)
+    violations = int(np.sum(((tr.speed > 0) & ~ok)[:end]))
+    x = tr.body_x[:end]
+    return WalkRecord(
+        scenario=scenario, controller=name, course=k, seed=seed, crossed=crossed,
+        fell=False, stuck=not crossed and stuck(x), flagged=False, steps=end,
+        time_to_cross_s=float(tr.t[at[0]]) if crossed else None,
+        distance_m=float(min(x[-1], goal) - tr.body_x_initial),
+        stability_violations=violations,
+        events=[e.model_dump(mode="json") for e in sim.events],
+    )  # fmt: skip
+
+
+class _Probe:
+    """What a MuJoCo walk measures beyond ``PhysicsRun``: body x per control step, the
+    servos' mechanical work, stability violations; it sets the slippery stretch's foot
+    friction each physics step and ends the walk at the goal or a fall."""
+
+    def __init__(self, goal: float, slippery: bool) -> None:
+        self.goal, self.slippery = goal, slippery
+        self.x: list[float] = []
+        self.work = 0.0  #: J: sum over physics steps of |tau . qdot| dt
+        self.violations = 0
+        self.crossed_step: int | None = None
+        self.mass = 0.0  #: kg, the MuJoCo model's (robot) mass
+        self._grounded = False
+
+    def physics_step(self, world) -> None:  # type: ignore[no-untyped-def]
+        m, d = world.model, world.data
+        self.mass = self.mass or float(m.body_mass.sum())
+        self.work += float(np.abs(d.actuator_force * d.actuator_velocity).sum()) * m.opt.timestep
+        if not self.slippery:
+            return
+        if not self._grounded:  # the ground's friction at the stretch's, below every foot's
+            m.geom_friction[world.ground, 0] = suite.SLIPPERY_FRICTION
+            self._normal = float(m.geom_friction[world.foot[0], 0])
+            self._grounded = True
+        fx = d.geom_xpos[world.foot, 0]
+        a, b = suite.SLIPPERY_X
+        m.geom_friction[world.foot, 0] = np.where(
+            (fx >= a) & (fx < b), suite.SLIPPERY_FRICTION, self._normal
+        )  # a contact's friction is the larger of its two geoms'
+
+    def control_step(self, world, plan: HexapodState) -> None:  # type: ignore[no-untyped-def]
+        x, _, _, tips = world.pose()
+        moved = bool(self.x) and x > self.x[-1]
+        self.x.append(x)
+        loaded = ((plan.mode[0] == -2) | (plan.mode[0] == -1)) & world.touch
+        feet = (tips[:, :2] + world.leg_origin[:, :2])[None]
+        if moved and not cog_in_support(feet, loaded[None], 1e-9)[0]:
+            self.violations += 1
+        if self.crossed_step is None and x >= self.goal:
+            self.crossed_step = len(self.x) - 1
+
+    def stop(self, world, plan: HexapodState, fell: bool) -> bool:  # type: ignore[no-untyped-def]
+        return fell or self.crossed_step is not None
+
+
+def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> WalkRecord:
+    """Controller ``name`` over evaluation course k of ``scenario`` on MuJoCo
+    (``gaitsynth.physics.walk``, default physics), ending at the goal, at a fall, at a
+    flagged instability or at the time limit."""
+    from gaitsynth.physics.config import PhysicsConfig
+    from gaitsynth.physics.sensing import ContactNoise
+    from gaitsynth.physics.walk import walk
+
+    s = suite.BY_NAME[scenario]
+    sim = simulator(name, s, k)
+    seed = suite.eval_seed(k)
+    ctrl = controllers.make(name, checkpoint, k, s, "mujoco")
+    probe = _Probe(sim.terrain.length, s.slippery)
+    noise = ContactNoise(error=s.contact_error, seed=seed)
+    r = walk(sim, ctrl, suite.TIME_LIMIT_STEPS, PhysicsConfig(), seed=seed, record=False,
+             observe=probe.control_step, each_physics_step=probe.physics_step,
+             stop=probe.stop, contact_noise=noise)  # fmt: skip
+    flagged = r.unstable
+    fell = r.fell and not flagged
+    crossed = probe.crossed_step is not None and not fell and not flagged
+    if crossed and r.first_fall_step is not None and r.first_fall_step <= probe.crossed_step:
+        crossed = False  # pragma: no cover (a fall ends the walk first)
+    distance = None if flagged else float(r.physics_distance)
+    cot = None
+    if crossed and distance is not None and distance > 0:
+        cot = probe.work / (probe.mass * G * distance)
+    return WalkRecord(
+        scenario=scenario, controller=name, course=k, seed=seed, crossed=crossed, fell=fell,
+        stuck=not crossed and not fell and not flagged and stuck(np.asarray(probe.x)),
+        flagged=flagged, steps=r.steps,
+        time_to_cross_s=(probe.crossed_step + 1) * sim.config.dt if crossed else None,
+        distance_m=distance, stability_violations=probe.violations, cost_of_transport=cot,
+        fall_step=r.first_fall_step if fell else None, warnings=dict(r.warnings),
+        events=[e.model_dump(mode="json") for e in sim.events],
+    )  # fmt: skip
+
+
+def walk_task(engine: str, name: str, checkpoint: Path | None, scenario: str, k: int,
+              ) -> WalkRecord:  # fmt: skip
+    """One task of a benchmark run (module-level: it is pickled to a worker)."""
+    if engine == "kinematic":
+        return kinematic_walk(name, checkpoint, scenario, k)
+    if engine == "mujoco":
+        return mujoco_walk(name, checkpoint, scenario, k)
+    raise ValueError(f"unknown engine {engine!r}")

@@ -1,0 +1,70 @@
+"""``gaitsynth benchmark``: every controller over the rescue suite's held-out courses."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from gaitsynth.cli.common import WORKERS, AsJsonOpt, WorkersOpt, app, out_option, progress, within
+from gaitsynth.errors import MAX_ROBOTS, ConfigError
+
+SUITES = ("rescue",)
+
+
+@app.command("benchmark")
+def benchmark_cmd(
+    suite_name: Annotated[
+        str, typer.Option("--suite", metavar="NAME", help="the suite: rescue (rescue-v0)")
+    ] = "rescue",
+    engine: Annotated[
+        str, typer.Option(metavar="NAME", help="kinematic (the simulator) or mujoco (physics)")
+    ] = "kinematic",
+    names: Annotated[
+        str,
+        typer.Option(
+            "--controllers",
+            metavar="A,B,...",
+            help="controllers: tripod, tripod-search, tetrapod-search, wave-search, "
+            "synth-thesis, synth-thesis-plus, synth (the default learner)",
+        ),
+    ] = "tripod,tripod-search,tetrapod-search,wave-search,synth-thesis,synth",
+    courses: Annotated[
+        int,
+        typer.Option(
+            metavar="K",
+            callback=within(1, MAX_ROBOTS),
+            help="held-out evaluation courses per scenario: courses 0..K-1 (seeds 10000+k)",
+        ),
+    ] = 10,
+    out: Annotated[
+        Path, out_option("benchmark/results.json, report.md and leaderboard.png")
+    ] = Path("benchmark-out"),
+    workers: WorkersOpt = WORKERS,
+    as_json: AsJsonOpt = False,
+) -> None:
+    """Walk each controller over the suite's scenarios (the same held-out courses for
+    every controller) and write OUT/benchmark/results.json, report.md and a leaderboard
+    figure."""
+    from gaitsynth.benchmark import controllers, suite
+    from gaitsynth.benchmark.report import run_benchmark
+
+    if suite_name not in SUITES:
+        raise ConfigError(f"unknown --suite {suite_name!r} (expected {', '.join(SUITES)})")
+    if engine not in suite.ENGINES:
+        raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(suite.ENGINES)})")
+    chosen = controllers.check([n.strip() for n in names.split(",") if n.strip()])
+    command = (
+        f"gaitsynth benchmark --suite {suite_name} --engine {engine} --controllers "
+        f"{','.join(chosen)} --courses {courses} --out OUT"
+    )
+    res = run_benchmark(out, engine, chosen, courses, workers, progress(), command)
+    if as_json:
+        keep = ("suite", "engine", "courses", "scenarios", "aggregate", "not_run",
+                "not_applicable", "not_in_v0")  # fmt: skip
+        print(json.dumps({k: res[k] for k in keep}, default=float))
+    else:
+        print(f"benchmark {res['suite']} on {engine} finished in {res['wall_time_s']:.0f} s; "
+              f"report: {out / 'benchmark' / 'report.md'}")  # fmt: skip

@@ -1,0 +1,196 @@
+"""The rescue benchmark (gaitsynth.benchmark): metrics and score on made-up walks, the
+suite's held-out courses, MuJoCo's instability flag; smoke runs of the CLI (slow)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitsynth.benchmark import controllers, runs, suite
+from gaitsynth.benchmark.metrics import WalkRecord, aggregate, cell, scenario_table
+from gaitsynth.cli import main
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator import Simulator
+from gaitsynth.robot.terrain import flat_terrain
+from gaitsynth.runner import run
+
+
+def rec(scenario: str = "flat", controller: str = "a", **kw) -> WalkRecord:
+    """A made-up walk: by default one that crossed in 50 s."""
+    base = dict(scenario=scenario, controller=controller, course=0, seed=10_000,
+                crossed=True, fell=False, stuck=False, flagged=False, steps=1000,
+                time_to_cross_s=50.0, distance_m=8.0, stability_violations=0)  # fmt: skip
+    base.update(kw)
+    if not base["crossed"] and "time_to_cross_s" not in kw:
+        base["time_to_cross_s"] = None
+    return WalkRecord(**base)  # type: ignore[arg-type]
+
+
+def test_a_fallen_run_is_not_crossed_and_a_flagged_run_is_no_walk():
+    with pytest.raises(ValueError, match="crossed run"):
+        rec(crossed=True, fell=True)
+    with pytest.raises(ValueError, match="flagged"):
+        rec(crossed=False, flagged=True, fell=True, distance_m=None)
+    with pytest.raises(ValueError, match="no distance"):
+        rec(crossed=False, flagged=True, distance_m=3.0)
+    fell = rec(crossed=False, fell=True, distance_m=2.0)
+    flagged = rec(crossed=False, flagged=True, distance_m=None)
+    c = cell([rec(), fell, flagged, rec(time_to_cross_s=70.0)])
+    assert (c["runs"], c["crossed"], c["fell"], c["stuck"], c["flagged"]) == (4, 2, 1, 0, 1)
+    assert c["crossed_share"] == 0.5 and c["fell_share"] == 0.25  # over all runs
+    assert c["score"] == 0.25  # crossed share minus fell share
+    assert c["time_to_cross_s"] == 60.0  # crossed runs only
+    assert c["distance_m"] == pytest.approx((8 + 2 + 8) / 3)  # the flagged run has none
+
+
+def test_the_aggregate_is_the_mean_of_the_scenarios_scores_ties_to_the_faster():
+    walks = [
+        rec("flat", "a"), rec("flat", "a"),
+        rec("rough", "a", crossed=False, fell=True), rec("rough", "a", crossed=False, stuck=True),
+        rec("flat", "b", time_to_cross_s=40.0), rec("flat", "b", crossed=False, stuck=True),
+        rec("rough", "b", time_to_cross_s=40.0), rec("rough", "b", crossed=False, stuck=True),
+        rec("flat", "c", time_to_cross_s=90.0), rec("flat", "c", crossed=False, stuck=True),
+        rec("rough", "c", time_to_cross_s=90.0), rec("rough", "c", crossed=False, stuck=True),
+    ]  # fmt: skip
+    table = scenario_table(walks)
+    assert list(table) == ["flat", "rough"] and list(table["flat"]) == ["a", "b", "c"]
+    agg = aggregate(table)
+    assert agg["a"]["score"] == pytest.approx((1.0 + (0 - 0.5)) / 2)
+    assert agg["b"]["score"] == agg["c"]["score"] == 0.5
+    assert agg["a"]["crossed_share"] == 0.5 and agg["a"]["fell_share"] == 0.25
+    # b and c tie on the score; b crosses faster
+    assert [agg[c]["rank"] for c in "abc"] == [3, 1, 2]
+
+
+def test_training_and_evaluation_courses_come_from_disjoint_seeds():
+    evaluation = {suite.eval_seed(k) for k in range(1000)}
+    assert not evaluation & set(suite.TRAIN_SEEDS)
+    assert set(controllers.TRAIN_COURSES) <= set(suite.TRAIN_SEEDS)
+    medium = suite.BY_NAME["rough-medium"]
+    assert suite.course(medium, suite.eval_seed(0)) != suite.course(medium, 0)
+    with pytest.raises(ValueError):
+        suite.eval_seed(-1)
+
+
+def test_every_controller_walks_the_same_courses_and_mishaps():
+    for s in suite.SCENARIOS:
+        for k in range(3):
+            sims = [runs.simulator(n, s, k) for n in ("tripod", "synth", "synth-thesis")]
+            assert all(x.terrain == sims[0].terrain for x in sims)
+            assert all(x.events == sims[0].events for x in sims)
+            assert sims[0].terrain.length == suite.LENGTH
+    lost = [suite.events(suite.BY_NAME["leg-lost"], suite.eval_seed(k)) for k in range(20)]
+    assert len({e[0].leg for e in lost}) > 1  # any leg, drawn from the course seed
+    assert all(suite.LOSS_STEPS[0] <= e[0].step < suite.LOSS_STEPS[1] for e in lost)
+
+
+def test_two_lost_legs_are_never_neighbours():
+    pairs = suite.non_adjacent_pairs(RobotConfig())
+    assert ("R1", "R2") not in pairs and ("R1", "L1") not in pairs and ("R2", "L2") not in pairs
+    assert ("R1", "R3") in pairs and ("R1", "L2") in pairs
+    assert len(pairs) == 15 - 7  # 6 legs: 15 pairs, 7 of them neighbours
+    for k in range(20):
+        a, b = suite.events(suite.BY_NAME["two-legs-lost"], suite.eval_seed(k))
+        assert (a.leg, b.leg) in pairs and a.step == b.step
+
+
+def test_the_kinematic_engine_runs_no_slippery_stretch():
+    assert not suite.applies(suite.BY_NAME["slippery"], "kinematic")
+    with pytest.raises(ValueError, match="not run on the kinematic"):
+        runs.kinematic_walk("tripod", None, "slippery", 0)
+
+
+def test_noisy_contacts_flip_a_share_of_the_readings_seeded():
+    sim = Simulator(terrain=flat_terrain(), config=controllers.sim_config("tripod"))
+    walks = []
+    for error in (0.0, 0.05, 0.05):
+        c = controllers.NoisyContacts(FixedGaitController("tripod"), error, [7, 2])
+        tr = run(sim, c, 400).traces[0]
+        walks.append((c.flipped, tr.body_x.copy()))
+    plain = run(sim, FixedGaitController("tripod"), 400).traces[0]
+    assert walks[0][0] == 0 and np.array_equal(walks[0][1], plain.body_x)  # off: no change
+    assert 0.03 * 400 * 6 < walks[1][0] < 0.07 * 400 * 6
+    assert walks[1][0] == walks[2][0] and np.array_equal(walks[1][1], walks[2][1])
+
+
+def test_unknown_and_not_yet_run_controllers_are_one_error_line(tmp_path, capsys):
+    for name, what in (("ppo", "not in rescue-v0 yet"), ("nope", "unknown controller")):
+        assert main(["benchmark", "--controllers", name, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: ") and what in err[0]
+    assert main(["benchmark", "--engine", "bullet", "--out", str(tmp_path)]) == 2
+    assert not (tmp_path / "benchmark").exists()
+
+
+def _check_results(out, engine: str, names: list[str], courses: int) -> dict:
+    res = json.loads((out / "benchmark" / "results.json").read_text())
+    assert (res["suite"], res["engine"]) == (suite.SUITE, engine)
+    ran = [s.name for s in suite.SCENARIOS if suite.applies(s, engine)]
+    assert list(res["scenarios"]) == ran
+    for by in res["scenarios"].values():
+        assert list(by) == names
+        for v in by.values():
+            assert {"runs", "crossed", "fell", "stuck", "time_to_cross_s",
+                    "cost_of_transport", "flagged", "stability_violations"} <= set(v)  # fmt: skip
+            assert v["runs"] == courses
+            assert v["crossed"] + v["fell"] + v["stuck"] + v["flagged"] <= v["runs"]
+    assert set(res["aggregate"]) == set(names)
+    for a in res["aggregate"].values():
+        assert {"crossed_share", "fell_share", "score"} <= set(a)
+    lines = (out / "benchmark" / "report.md").read_text().splitlines()
+    assert lines[2].startswith("Regenerate: `gaitsynth benchmark --suite rescue --engine")
+    assert (out / "benchmark" / "leaderboard.png").read_bytes()[:4] == b"\x89PNG"
+    return res
+
+
+@pytest.mark.slow
+def test_benchmark_cli_on_the_kinematic_engine(tmp_path, capsys):
+    names = ["tripod", "tripod-search"]
+    args = ["benchmark", "--engine", "kinematic", "--controllers", ",".join(names),
+            "--courses", "1", "--out", str(tmp_path), "--json"]  # fmt: skip
+    assert main(args) == 0
+    printed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    res = _check_results(tmp_path, "kinematic", names, 1)
+    assert printed["aggregate"] == res["aggregate"]
+    assert res["falls_modelled"] is False and res["not_applicable"] == ["slippery"]
+    assert all(v["fell"] == 0 for by in res["scenarios"].values() for v in by.values())
+    # the fixed tripod crosses flat ground: 8 m at 0.146 m/s
+    assert res["scenarios"]["flat"]["tripod"]["crossed"] == 1
+
+
+@pytest.mark.slow
+def test_benchmark_cli_on_mujoco(tmp_path, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)
+    args = ["benchmark", "--engine", "mujoco", "--controllers", "tripod-search",
+            "--courses", "1", "--out", "out"]  # fmt: skip
+    assert main(args) == 0
+    res = _check_results(tmp_path / "out", "mujoco", ["tripod-search"], 1)
+    assert res["falls_modelled"] is True and "slippery" in res["scenarios"]
+    flat = res["scenarios"]["flat"]["tripod-search"]
+    assert flat["crossed"] == 1 and flat["cost_of_transport"] > 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no MUJOCO_LOG.TXT
+
+
+def test_an_unstable_simulation_is_flagged_and_writes_no_file(tmp_path, monkeypatch, capfd):
+    mujoco = pytest.importorskip("mujoco")
+    from gaitsynth.physics import PhysicsConfig
+    from gaitsynth.physics.walk import walk
+
+    monkeypatch.chdir(tmp_path)
+    before = mujoco.get_mju_user_warning()
+    # one physics step per control step, stiff servos without damping: it blows up
+    unstable = PhysicsConfig(timestep=0.05, kp=1e6, kv=0.0, joint_damping=0.0)
+    r = walk(Simulator(), FixedGaitController("tripod"), 100, unstable, record=False)
+    assert r.unstable and r.unstable_step is not None and r.steps == r.unstable_step + 1
+    assert np.isnan(r.physics_distance)
+    assert r.warnings.get("mjWARN_BADQACC", 0) + r.warnings.get("mjWARN_BADQVEL", 0) >= 1
+    assert r.warning_messages and "unstable" in r.warning_messages[0]
+    assert list(tmp_path.iterdir()) == []  # no MUJOCO_LOG.TXT
+    assert "unstable" not in capfd.readouterr().out  # nor printed
+    assert mujoco.get_mju_user_warning() is before  # the handler put back
+    fine = walk(Simulator(), FixedGaitController("tripod"), 20, record=False)
+    assert not fine.unstable and fine.warnings == {} and np.isfinite(fine.physics_distance)
