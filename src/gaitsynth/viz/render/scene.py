@@ -269,13 +269,17 @@ def _lit(normal: np.ndarray) -> float:
     return 0.6 + 0.4 * max(float(normal @ LIGHT), 0.0)
 
 
-def shade_faces(polygons: np.ndarray) -> np.ndarray:
-    """Lambert shade (F,) in 0.6..1.0 of faces (F, 4, 3) wound counter-clockwise seen
-    from outside (their normal from the diagonals' cross product)."""
+def face_normals(polygons: np.ndarray) -> np.ndarray:
+    """Unit normals (F, 3) of faces (F, 4, 3) wound counter-clockwise seen from outside,
+    from the diagonals' cross product (zero for a degenerate face)."""
     n = np.cross(polygons[:, 2] - polygons[:, 0], polygons[:, 3] - polygons[:, 1])
     norm = np.linalg.norm(n, axis=1)
-    n = n / np.where(norm > 0, norm, 1.0)[:, None]
-    return 0.6 + 0.4 * np.clip(n @ LIGHT, 0.0, None)
+    return n / np.where(norm > 0, norm, 1.0)[:, None]
+
+
+def shade(normals: np.ndarray) -> np.ndarray:
+    """Lambert shade (F,) in 0.6..1.0 of faces with these outward unit normals (F, 3)."""
+    return 0.6 + 0.4 * np.clip(normals @ LIGHT, 0.0, None)
 
 
 def _tubes(legs: np.ndarray, radius: float, sides: int = TUBE_SIDES) -> np.ndarray:

@@ -35,8 +35,9 @@ from gaitsynth.viz.render.scene import (
     SUPPORT_COLOR,
     SWING_COLOR,
     Scene,
+    face_normals,
     frame_indices,
-    shade_faces,
+    shade,
 )
 
 COLORS = {"stance": STANCE_COLOR, "swing": SWING_COLOR, "off": OFF_COLOR}
@@ -81,10 +82,10 @@ class VideoRenderer:
         self._ground_at: tuple[float, float] | None = None
         length = scene.trace.terrain.length
         ex0, ex1, ey0, ey1 = self._extent
-        if ex0 <= length <= ex1:  # the goal line, where it is within the ground
-            z = scene.ground_height(length, 0.0)
-            self.ax.plot([length, length], [ey0, ey1], [z, z], color=GOAL_COLOR, lw=2.0,
-                         zorder=1.5)  # fmt: skip
+        z = scene.ground_height(length, 0.0)
+        (self.goal,) = self.ax.plot([length, length], [ey0, ey1], [z, z], color=GOAL_COLOR,
+                                    lw=2.0, zorder=1.5, clip_on=False)  # fmt: skip
+        self.goal.set_visible(False)  # shown where the ground drawn reaches it
         self.support = Poly3DCollection(
             np.zeros((0, 3, 3)), facecolor=SUPPORT_COLOR, alpha=0.35, lw=0.0, zorder=2
         )
@@ -127,6 +128,7 @@ class VideoRenderer:
         rgb = np.clip(shade[:, None] * self._ground_rgb, 0, 1)
         self.ground.set_facecolor(rgb)
         self.ground.set_edgecolor(rgb)  # hides the seams between neighbouring quads
+        self.goal.set_visible(a <= self.scene.trace.terrain.length <= b)
         self._ground_at = (a, b)
 
     def _limits(self, x0: float, x1: float) -> None:
@@ -146,7 +148,9 @@ class VideoRenderer:
             [np.repeat(self._body_rgb[None], self._n_body, axis=0)]
             + [np.repeat(_RGB[c][None], self._n_leg, axis=0) for c in f.leg_class]
         )
-        rgb = np.clip(base * shade_faces(polys)[:, None], 0, 1)
+        # every face, back faces too: culling them changes the edges' blending and made
+        # the GIFs far larger
+        rgb = np.clip(base * shade(face_normals(polys))[:, None], 0, 1)
         self.robot.set_verts(polys)
         self.robot.set_facecolor(rgb)
         self.robot.set_edgecolor(rgb * 0.85)
