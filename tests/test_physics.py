@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gaitsynth.physics import PhysicsConfig  # first: it sets MUJOCO_GL before mujoco loads
+from gaitsynth.physics import PhysicsConfig
 
 mujoco = pytest.importorskip("mujoco")
 

@@ -135,8 +135,8 @@ def experiment_cmd(
     learner: LearnerOpt = "improved",
 ) -> None:
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
-    results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3 and
-    fig5_12 learn by --learner."""
+    results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3, fig5_6
+    and fig5_12 learn by --learner."""
     from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_groups
 
     _check_learner(learner)

@@ -1,4 +1,4 @@
-"""The learners behind the chapter-5 figure groups fig5_1-fig5_3, fig5_12 and the demo.
+"""The learners behind the chapter-5 figure groups fig5_1-fig5_3, fig5_6, fig5_12 and the demo.
 
 * ``improved`` (the default): experiment learning's learner. The gait stroke is picked
   by a grid search, the consequent labels learnt on it by parameter-exploring search
