@@ -124,9 +124,8 @@ def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> Wa
              stop=probe.stop, contact_noise=noise)  # fmt: skip
     flagged = r.unstable
     fell = r.fell and not flagged
+    # the walk ends at the first fall or crossing: a fall in the crossing step wins
     crossed = probe.crossed_step is not None and not fell and not flagged
-    if crossed and r.first_fall_step is not None and r.first_fall_step <= probe.crossed_step:
-        crossed = False  # pragma: no cover (a fall ends the walk first)
     distance = None if flagged else float(r.physics_distance)
     cot = None
     if crossed and distance is not None and distance > 0:
