@@ -237,6 +237,16 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm
 
 
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` as a read-only view: a kernel's inputs typed alike (numba compiles one
+    specialization per read-only flag), whichever caller made them."""
+    if not a.flags.writeable:
+        return a
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
 def _tables(sim: Simulator) -> tuple:
     """The simulator's constants as the kernel reads them (its arguments from ``off_x``
     to ``others``), worked out once per simulator: the legs' offsets, sides and
@@ -255,7 +265,7 @@ def _tables(sim: Simulator) -> tuple:
     c = np.ascontiguousarray
     legs = (c(sim._offset[:, 0]), c(sim._offset[:, 1]), c(sim._left), float(sim._origin_z),
             c(sim._off_targets()))  # fmt: skip
-    ground_t = (c(prof[0][0]), c(prof[0][1]), c(prof[1][0]), c(prof[1][1]), per_robot)
+    ground_t = (*(read_only(c(a)) for a in (*prof[0], *prof[1])), per_robot)
     r, cfg, n = sim.robot, sim.config, sim.robot.n_legs
     numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
                cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
@@ -273,8 +283,9 @@ def _constants(sim: Simulator, b: int, n: int) -> tuple[np.ndarray, ...]:
     hit = cache.get((b, n))
     if hit is None:
         r = sim.robot
-        hit = (np.zeros((b, n), np.bool_), np.zeros((b, n), np.int8), np.zeros((b, n)),
-               np.zeros(b), np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
+        hit = (read_only(np.zeros((b, n), np.bool_)), np.zeros((b, n), np.int8), np.zeros((b, n)),
+               np.zeros(b), read_only(np.full(b, float(r.aep))),
+               read_only(np.full(b, float(r.pep))))  # fmt: skip
         cache[(b, n)] = hit
     return hit
 
@@ -298,8 +309,8 @@ def step_compiled(
         if request.shape != (b, n):
             request = np.broadcast_to(request, (b, n))
     if stroke:  # one AEP' and PEP' per robot, (B, 1)
-        aep_row = c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float)
-        pep_row = c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float)
+        aep_row = read_only(c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float))
+        pep_row = read_only(c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float))
     floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
     modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
     active = request is not None or state.search is not None
@@ -308,7 +319,7 @@ def step_compiled(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
         c(np.asarray(desired), dtype=np.int64),
-        no_request if request is None else c(request),
+        no_request if request is None else read_only(c(request)),
         zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
         zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
         aep_row, pep_row, stroke,
