@@ -27,7 +27,7 @@ _GATHER_FROM = 16
 #: from this batch the rule strengths take each label's exponential once (faster there)
 _BY_LABEL_FROM = 16
 #: the compiled forward pass (``asn_jit``, the ``fast`` extra: numba) where numba is
-#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/test_jit.py)
+#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/garic/test_jit.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
 #: the compiled pass from this batch (all: for one robot NumPy lays the gated weights out
 #: rules innermost and sums them pairwise, which the loop copies, ``asn_jit._pairwise``)

@@ -7,7 +7,7 @@ A rule whose smallest membership is 0 takes each term's exponential from its lab
 as the NumPy code does from 16 robots (exp(-k (mu - 0)) is exp(-k mu)). NumPy adds a
 sum's terms here one after the other from the first (a softmin's six inputs along the
 last axis, an output's 86 rules along axis 1; measured for batches of 2 to 2048), and
-so does the loop below (``tests/test_jit.py``); the softmin's numerator starts at 0.0
+so does the loop below (``tests/garic/test_jit.py``); the softmin's numerator starts at 0.0
 (0.0 + x is x but for x = -0.0, whose sum NumPy's makes 0.0: a rule whose memberships
 are all -0.0 has strength 0.0, not -0.0); for one robot NumPy's gather of the
 gate lays the gated weights out rules innermost, and their sum over the rules is NumPy's

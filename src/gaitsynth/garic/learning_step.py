@@ -5,7 +5,7 @@ A step of the thesis preset at one robot was about fifteen kernels and NumPy cal
 between). Here the critic's hidden sums, then its sigmoid (NumPy's tanh, as
 ``aen.sigmoid``), then one kernel for the rest up to the SAM's draws, then the sigmoid
 and the value under the new weights: the same kernels' arithmetic in the same order,
-so the same bits (``tests/test_jit.py`` runs both paths). Used where everything it
+so the same bits (``tests/garic/test_jit.py`` runs both paths). Used where everything it
 covers is the plain case: numba there, learning and exploration on, no traces, a plain
 critic step, robots learning alone, a rule base the compiled pass takes, compiled
 critic sums and draws; else ``Garic.step`` runs its NumPy-level code.

@@ -22,7 +22,7 @@ _EPS = 1e-12
 
 #: the compiled path of the robot's and the synthesizer's kernels (``*_jit`` modules of
 #: ``robot`` and ``synth``, the ``fast`` extra: numba) where numba is installed, unless
-#: GAITSYNTH_JIT=0; the same bits either way (tests/test_stability.py, test_jit_*.py)
+#: GAITSYNTH_JIT=0; the same bits either way (tests/robot/test_stability.py, test_jit_*.py)
 USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
 
 

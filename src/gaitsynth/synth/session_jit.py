@@ -6,7 +6,7 @@ one-call step (``garic.step_jit``), the joint lift's counts and the simulator's 
 with the Python between them. Each call's arguments and returned arrays cost about as
 much as its arithmetic at one robot, so this loop calls the same kernels in the same
 order with the same operands from compiled code: the same bits as the step by step
-loop (``tests/test_session.py`` runs both). The critic's sigmoid is NumPy's tanh,
+loop (``tests/synth/test_session.py`` runs both). The critic's sigmoid is NumPy's tanh,
 called from the loop (numba's ``objmode``, about 2 us), as the step by step code calls
 it: NumPy's tanh is its own vector code, not libm's. ``synth.session`` decides when
 this loop covers a run and makes the objects the step by step code leaves.

@@ -129,7 +129,7 @@ def test_robot_is_taken_where_a_robot_is_built_from_a_file():
 
 def _numeric(p) -> bool:
     """A count, steps or seed option: a whole number. (A float option is a setting whose
-    model validates it by field name, tests/test_bad_input.py.)"""
+    model validates it by field name, tests/cli/test_bad_input.py.)"""
     return not p.is_flag and "int" in str(p.type_descriptor.annotation)
 
 

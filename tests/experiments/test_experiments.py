@@ -192,7 +192,7 @@ def test_every_results_page_names_the_command_that_writes_it():
 
     from gaitsynth.experiments import EXPERIMENTS, command
 
-    pages = sorted((Path(__file__).resolve().parents[1] / "docs" / "results").glob("*.md"))
+    pages = sorted((Path(__file__).resolve().parents[2] / "docs" / "results").glob("*.md"))
     pages = [p for p in pages if p.name != "index.md"]
     assert pages
     for page in pages:
