@@ -86,7 +86,7 @@ def _fig5_1(
         ),
         (
             "E",
-            "tripod by the third session (goal: >= 90 % of seeds)",
+            "tripod by the third training session (goal: >= 90 % of seeds)",
             e["last_session"]["tripod"] >= 0.9 * seeds,
         ),
     ]

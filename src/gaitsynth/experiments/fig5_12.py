@@ -27,12 +27,12 @@ from gaitsynth.experiments.learners import (
     trained,
 )
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.runner import run
 from gaitsynth.trace import Trace
 from gaitsynth.viz.plots import gait_diagram, save_figure
-from gaitsynth.viz.render import replays
 
 #: a robot is moving if its mean speed after the event is at least this share of its
 #: intact speed (and above zero)
@@ -97,7 +97,7 @@ def _fig5_12(
         res[case] = summary(trs, intact, lo)
         figs.append(prefix + save_figure(gait_diagram(trs[0]), out / f"{tag}_synth_gait.png").name)
         if lo and not prefix:
-            replays(trs[0], out / "replay_lost")
+            replays(trs[0], out / "replay_lost", engine="matplotlib")
             figs.append("replay_lost/replay.html")
     how = (
         f"{sessions} sessions x {steps} steps from random starts, learning on, also while it walks"

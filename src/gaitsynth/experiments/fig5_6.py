@@ -33,6 +33,7 @@ from gaitsynth.experiments.learners import (
     trained,
 )
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
@@ -44,7 +45,6 @@ from gaitsynth.viz.plots import (
     tip_x_plot,
     tip_xz_plot,
 )
-from gaitsynth.viz.render import replays
 
 STEPS = 6000  #: steps walked on each course
 SESSIONS = 3  #: flat-ground sessions before the courses
@@ -142,7 +142,7 @@ def _walk(out: Path, learner: str, prefix: str, *, seeds: int, terrains: int
     ]
     figs = [prefix + f for f in figs]
     if not prefix:
-        replays(trs[0], out / "replay_synth")
+        replays(trs[0], out / "replay_synth", engine="matplotlib")
         figs.append("replay_synth/replay.html")
     res = _row(ss)
     smooth = [s["smooth_gait"] for s in ss if s["smooth_gait"] is not None]
