@@ -238,13 +238,21 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
-    """``a`` as a read-only view: a kernel's inputs typed alike (numba compiles one
-    specialization per read-only flag), whichever caller made them."""
+    """``a`` as a read-only view. numba compiles one specialization per read-only flag
+    of an argument: the simulator's tables reach the kernel read-only, from this module
+    and from the compiled loops alike (they share ``_tables``)."""
     if not a.flags.writeable:
         return a
     v = a.view()
     v.flags.writeable = False
     return v
+
+
+def writable(a: np.ndarray) -> np.ndarray:
+    """``a``, or a writable copy of it: the per-step inputs (requests, AEP'/PEP' rows)
+    reach the kernel writable, as the compiled loops make theirs, so both share one
+    specialization."""
+    return a if a.flags.writeable else a.copy()
 
 
 def _tables(sim: Simulator) -> tuple:
@@ -283,9 +291,8 @@ def _constants(sim: Simulator, b: int, n: int) -> tuple[np.ndarray, ...]:
     hit = cache.get((b, n))
     if hit is None:
         r = sim.robot
-        hit = (read_only(np.zeros((b, n), np.bool_)), np.zeros((b, n), np.int8), np.zeros((b, n)),
-               np.zeros(b), read_only(np.full(b, float(r.aep))),
-               read_only(np.full(b, float(r.pep))))  # fmt: skip
+        hit = (np.zeros((b, n), np.bool_), np.zeros((b, n), np.int8), np.zeros((b, n)),
+               np.zeros(b), np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
         cache[(b, n)] = hit
     return hit
 
@@ -309,8 +316,8 @@ def step_compiled(
         if request.shape != (b, n):
             request = np.broadcast_to(request, (b, n))
     if stroke:  # one AEP' and PEP' per robot, (B, 1)
-        aep_row = read_only(c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float))
-        pep_row = read_only(c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float))
+        aep_row = writable(c(np.broadcast_to(np.reshape(aep, -1), (b,)), dtype=float))
+        pep_row = writable(c(np.broadcast_to(np.reshape(pep, -1), (b,)), dtype=float))
     floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
     modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
     active = request is not None or state.search is not None
@@ -319,7 +326,7 @@ def step_compiled(
         c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
         c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
         c(np.asarray(desired), dtype=np.int64),
-        no_request if request is None else read_only(c(request)),
+        no_request if request is None else writable(c(request)),
         zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
         zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
         aep_row, pep_row, stroke,
