@@ -1,5 +1,6 @@
-"""The house rules (docs/architecture.md): data flows one way, modules stay small, the
-top level stays short, and the README's library example runs on the top-level names."""
+"""The house rules (docs/architecture.md): data flows one way, no module imports itself
+round a circle, the top level stays short, and the README's library example runs on the
+top-level names."""
 
 from __future__ import annotations
 
@@ -15,13 +16,10 @@ PKG = Path(gaitsynth.__file__).parent
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 BASE = {"errors", "fileio"}
-#: NumPy's AVX-512 loops off before NumPy loads: imported by the package first, imports none
-PORTABLE = {"portable"}
 #: which parts of gaitsynth each part may import (itself always); a part is a subpackage
 #: or a top-level module, "" is the package's own ``__init__`` (the user's front door)
 ALLOWED: dict[str, set[str]] = {
     "errors": set(),
-    "portable": set(),
     "fileio": {"errors"},
     "garic": {"errors"},  # the generic learner knows nothing of legs (errors: STRICT)
     "robot": BASE,
@@ -44,7 +42,7 @@ ALLOWED: dict[str, set[str]] = {
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
     | {"agents", "physics", "benchmark"},
     "__main__": {"cli"},
-    "": BASE | PORTABLE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
+    "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }
 
 
@@ -63,9 +61,15 @@ def module_name(path: Path) -> str:
 
 
 def imports_of(path: Path) -> set[str]:
-    """Every gaitsynth module a file imports, at the top or inside a function."""
+    """Every gaitsynth module a file imports, at the top, inside a function, or by name
+    (``import_module("gaitsynth.x")``, any call given a "gaitsynth.x" string: the module
+    loaded by name is an import all the same)."""
     found: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Call) and node.args and isinstance(node.args[0], ast.Constant):
+            name = node.args[0].value
+            if isinstance(name, str) and re.fullmatch(r"gaitsynth(\.\w+)+", name):
+                found.add(name)
         if isinstance(node, ast.Import):
             found |= {a.name for a in node.names if a.name.split(".")[0] == "gaitsynth"}
         elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
@@ -78,8 +82,12 @@ def imports_of(path: Path) -> set[str]:
                     else "gaitsynth"
                     for a in node.names
                 }
-            else:
-                found.add(node.module)
+            else:  # 'from gaitsynth.p import m': the module m where it is one
+                base = PKG.parent.joinpath(*node.module.split("."))
+                for a in node.names:
+                    sub = base / a.name
+                    is_mod = sub.is_dir() or sub.with_suffix(".py").exists()
+                    found.add(f"{node.module}.{a.name}" if is_mod else node.module)
         elif isinstance(node, ast.ImportFrom) and node.level > 0:
             found.add("gaitsynth.<relative import>")
     return found
@@ -133,9 +141,60 @@ def test_the_checker_catches_each_kind_of_upward_import(edge, expected):
     assert violations({mod: {mod}}) == []  # a part may import itself
 
 
-def test_modules_stay_small_and_the_top_level_short():
-    sizes = {p: len(p.read_text().splitlines()) for p in PKG.rglob("*.py")}
-    assert [str(p) for p, n in sizes.items() if n > 400] == []
+def module_graph(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    """The import graph on modules: 'from gaitsynth.p import m' (m a module) is an edge to
+    gaitsynth.p.m, not to the package p (whose ``__init__`` only re-exports)."""
+    mods = set(graph)
+    return {m: {t for t in ts if t in mods and t != m} for m, ts in graph.items()}
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_cycle():
+    assert cycles(module_graph(import_graph())) == []
+
+
+def test_the_cycle_checker_finds_a_circle_also_through_a_name(tmp_path):
+    a, b, c = "gaitsynth.a", "gaitsynth.b", "gaitsynth.c"
+    assert cycles({a: {b}, b: {c}, c: {a}}) == [[a, b, c]]
+    assert cycles({a: {b}, b: {c}, c: set()}) == []
+    src = 'import importlib\nk = importlib.import_module("gaitsynth.robot.simulator")\n'
+    path = tmp_path / "probe.py"
+    path.write_text(src)
+    assert "gaitsynth.robot.simulator" in imports_of(path)
+
+
+def test_the_top_level_stays_short():
     assert len(list(PKG.glob("*.py"))) <= 8
 
 

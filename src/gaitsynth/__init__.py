@@ -11,7 +11,6 @@ The names a user starts with; everything else lives in its package (see
 
 from importlib.util import find_spec as _find_spec
 
-from gaitsynth import portable as _portable  # first: it must run before NumPy loads
 from gaitsynth.analysis import summarise
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot import LegEvent, RobotConfig, Simulator, SimulatorConfig, Terrain
@@ -20,9 +19,6 @@ from gaitsynth.synth import GaitSynthesizer, SynthesizerConfig, load_checkpoint,
 from gaitsynth.trace import Trace
 
 __version__ = "0.1.0"
-
-if not _portable.STATUS.startswith(_portable.NATIVE_ENV):  # see gaitsynth.portable
-    _portable.check()
 
 if _find_spec("gymnasium") is not None:  # the gym extra: register gaitsynth/Hexapod-v0
     import gaitsynth.envs  # noqa: F401

@@ -18,7 +18,7 @@ OUT = Path(__file__).with_name("labels.png")
 
 
 def main() -> None:
-    import numpy as np  # after gaitsynth (gaitsynth.portable)
+    import numpy as np
     from matplotlib.figure import Figure
 
     robot, cfg = RobotConfig(), SynthesizerConfig()

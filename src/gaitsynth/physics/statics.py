@@ -11,7 +11,7 @@ descending foot 1 cm above the ground in the plan is sensed touching a step earl
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -28,8 +28,14 @@ from gaitsynth.physics.dynamics import (
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.kinematics import forward_kinematics
 
-if TYPE_CHECKING:
-    from gaitsynth.physics.walk import PhysicsWorld
+
+class PhysicsWorld(Protocol):
+    """What the statics read of a MuJoCo world (``physics.walk.PhysicsWorld``): its data,
+    the legs' joint addresses (n, 3) in qpos and the torso's body id."""
+
+    data: Any
+    qadr: np.ndarray
+    torso: int
 
 
 def joint_state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,6 +16,7 @@ the run (``PhysicsRun.warning_messages``) and nothing is written to the working 
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -221,7 +222,7 @@ class PhysicsWorld:
         d = self.data
         x = d.xpos[self.torso]
         rot = d.xmat[self.torso].reshape(3, 3)
-        tilt = float(np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0))))
+        tilt = math.degrees(math.acos(min(1.0, max(-1.0, float(rot[2, 2])))))  # libm's acos
         feet_w = d.site_xpos[self.tip_site].copy()
         feet_b = (feet_w - x) @ rot  # body frame: R^T (p - x)
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin

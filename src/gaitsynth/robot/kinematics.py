@@ -33,6 +33,9 @@ point of the working space lies strictly inside the annulus
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 from gaitsynth.robot.config import RobotConfig
@@ -59,22 +62,38 @@ def inverse_kinematics(
     if side is None:
         side = robot.sides().astype(float)
     x, u, z = _coxa_relative(robot, tip, np.asarray(side, dtype=float))
-    l1, l2, l3 = robot.coxa, robot.femur, robot.tibia
-    q1 = np.arctan2(x, u)
-    r = np.hypot(x, u) - l1  # horizontal distance femur joint -> tip
-    d2 = r * r + z * z
-    cos_q3 = (d2 - l2 * l2 - l3 * l3) / (2 * l2 * l3)
-    ok = (np.abs(cos_q3) < 1.0) & (r > 0) & (u > 0)
+    shape = x.shape
+    r = np.hypot(x, u) - robot.coxa  # horizontal distance femur joint -> tip
+    flat = (np.ascontiguousarray(a, dtype=float).ravel() for a in (x, u, z, r))
+    q, ok = _leg_angles(*flat, float(robot.femur), float(robot.tibia))
+    q, ok = q.reshape(shape + (3,)), ok.reshape(shape)
     if check and not np.all(ok):
         bad = np.argwhere(~ok)[0]
         raise ValueError(f"tip position {tip[tuple(bad)].tolist()} is out of reach")
-    with np.errstate(invalid="ignore"):
-        q3 = -np.arccos(np.clip(cos_q3, -1.0, 1.0))
-    q2 = np.arctan2(z, r) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
-    q = np.stack([q1, q2, q3], axis=-1)
-    if not check:
-        q[~ok] = np.nan
     return q
+
+
+@numba.njit(cache=True)
+def _leg_angles(x, u, z, r, l2, l3):  # noqa: ANN001, ANN202 - numba types
+    """Joint angles (N, 3) and reachability (N,) of coxa-relative tips x, u, z (N,) each,
+    r (N,) the horizontal distance from the femur joint: q1 = atan2(x, u); q3 on the
+    knee-up branch from the law of cosines; q2 from the femur joint's view of the tip;
+    NaN where out of reach. libm's acos and atan2 (compiled): NumPy's arccos takes other
+    SIMD loops on an AVX-512 CPU, and the angles must be the same bits on every machine."""
+    n = x.size
+    q = np.empty((n, 3))
+    ok = np.empty(n, dtype=np.bool_)
+    for k in range(n):
+        cos_q3 = (r[k] * r[k] + z[k] * z[k] - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        ok[k] = abs(cos_q3) < 1.0 and r[k] > 0 and u[k] > 0
+        if ok[k]:
+            q3 = -math.acos(cos_q3)
+            q[k, 0] = math.atan2(x[k], u[k])
+            q[k, 1] = math.atan2(z[k], r[k]) - math.atan2(l3 * math.sin(q3), l2 + l3 * math.cos(q3))
+            q[k, 2] = q3
+        else:
+            q[k, 0] = q[k, 1] = q[k, 2] = np.nan
+    return q, ok
 
 
 def forward_kinematics(
