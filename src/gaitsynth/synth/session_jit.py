@@ -21,7 +21,7 @@ from gaitsynth.garic import aen_jit, asn_jit, sam_jit
 from gaitsynth.garic.step_jit import half_hidden, learn_and_select, value_from_tanh
 from gaitsynth.robot.compiled_walk_jit import full_stroke, put_row, put_rows, record_state, sim_step
 from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
-from gaitsynth.synth.lifting_jit import priority_lift_jit
+from gaitsynth.synth.lifting import priority_lift_jit
 from gaitsynth.synth.synth_jit import (
     counted,
     memberships_and_inputs,
