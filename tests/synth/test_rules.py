@@ -155,3 +155,31 @@ def test_both_memberships_at_once_equal_the_triangles():
     bad = (replace(labels[0], s_left=0.0), *labels[1:])
     with pytest.raises(ValueError, match="spreads"):
         leg_memberships_both(bad, x, mode, off)
+
+
+@pytest.mark.parametrize("batch", [1, 9, 64])
+def test_memberships_on_the_corners_of_the_labels_equal_the_reference(batch):
+    """The memberships kernel against the NumPy reference (``tests/oracles/rules.py``):
+    tips on a label's centre and corners (memberships of exactly 1 and 0), lost legs,
+    every mode."""
+    from gaitsynth.synth.rules import leg_memberships_both
+    from oracles import rules as oracle
+
+    labels = position_labels(ROBOT)
+    rng = np.random.default_rng(batch)
+    n = ROBOT.n_legs
+    x = rng.uniform(ROBOT.pep - 0.02, ROBOT.aep + 0.02, (batch, n))
+    corners = np.array(
+        [v for lab in labels for v in (lab.c, lab.c - lab.s_left, lab.c + lab.s_right)]
+    )
+    pick = rng.random((batch, n)) < 0.4
+    x[pick] = rng.choice(corners, int(pick.sum()))
+    x[:, 0], x[:, 1] = labels[2].c, labels[2].c + labels[2].s_right  # 1 and 0 for sure
+    mode = rng.choice(np.array([-2, -1, 1, 2, 0], np.int8), (batch, n))
+    mode[:, :2] = -2
+    disabled = mode == 0
+    got = leg_memberships_both(labels, x, mode, disabled)
+    want = oracle.leg_memberships_both(labels, x, mode, disabled)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)
+    assert (got[1] == 1.0).any() and (got[1] == 0.0).any()  # the corners were met

@@ -525,3 +525,102 @@ def test_rewards_follow_names_changed_in_place():
     np.testing.assert_array_equal(synth.rewards(state)[0], margin)
     synth.reward_name[:] = "speed"
     np.testing.assert_array_equal(synth.rewards(state)[0], speed)
+
+
+MODES = np.array([-2, -1, 1, 2, 0], np.int8)
+
+
+@pytest.mark.parametrize("kind", ["scalar", "robot", "row"])
+def test_modes_from_task_shares_on_the_thresholds_equal_the_reference(kind):
+    """``modes_from_share`` against the NumPy reference (``tests/oracles/synthesizer.py``):
+    shares on the thresholds, every mode, thresholds scalar and one per robot ((B, 1) and
+    (B,)); a threshold per leg is refused."""
+    from oracles import synthesizer as oracle
+
+    rng = np.random.default_rng(3)
+    b, n = 40, 6
+    mode = rng.choice(MODES, (b, n))
+    share = rng.normal(0, 0.2, (b, n))
+    on = rng.random((b, n)) < 0.3
+    share[on] = rng.choice([0.1, -0.1, 0.2, -0.2], int(on.sum()))  # on the thresholds
+    up, down = rng.choice([0.1, 0.2], (b, 1)), -rng.choice([0.1, 0.2], (b, 1))
+    t21, t_21 = {"scalar": (0.1, -0.1), "robot": (up, down), "row": (up[:, 0], down[:, 0])}[kind]
+    got = modes_from_share(mode, share, t21, t_21)
+    want = oracle.modes_from_share(mode, share, up if kind != "scalar" else 0.1,
+                                   down if kind != "scalar" else -0.1)  # fmt: skip
+    assert got.dtype == np.int8 and np.array_equal(got, want)
+    assert set(np.unique(got)) == {-2, -1, 0, 1, 2}
+    with pytest.raises(ValueError, match="one per robot"):
+        modes_from_share(mode, share, np.full(n, 0.1), np.full(n, -0.1))
+
+
+def test_gem_inputs_of_a_walked_state_equal_the_reference():
+    """``evaluation_inputs`` against the NumPy reference (``tests/oracles/synthesizer.py``)
+    on a state walked with random modes (docs/decisions/gem-input.md)."""
+    from gaitsynth.synth.synthesizer import evaluation_inputs
+    from oracles import synthesizer as oracle
+
+    sim = Simulator()
+    robot = sim.robot
+    rng = np.random.default_rng(5)
+    state = sim.reset(rng.uniform(robot.pep, robot.aep, (7, robot.n_legs)))
+    for _ in range(30):
+        state = sim.step(state, rng.choice(np.array([-2, -1, 1, 2]), (7, robot.n_legs)))
+    got = evaluation_inputs(state, robot)
+    np.testing.assert_allclose(got, oracle.evaluation_inputs(state, robot), rtol=1e-12, atol=0)
+    assert got.shape == (7, 8 * robot.n_legs + 1) and np.all(got[:, -1] == 1.0)
+
+
+def test_counts_are_where_the_recommended_and_applied_modes_differ():
+    """The joint lift's applied modes and the outputs whose perturbation changed a mode
+    (``GaitSynthesizer.act``'s counts, ``counted_of``): two ``modes_from_share`` and where
+    they differ on the legs in the gait."""
+    from gaitsynth.synth.synthesizer import counted_of
+
+    rng = np.random.default_rng(4)
+    b, n = 30, 6
+    mode = rng.choice(MODES, (b, n))
+    rec, mod = rng.normal(0, 0.2, (b, n)), rng.normal(0, 0.2, (b, n))
+    t21, t_21 = rng.choice([0.1, 0.2], b), -rng.choice([0.1, 0.2], b)
+    disabled = rng.random((b, n)) < 0.2
+    applied = modes_from_share(mode, mod, t21, t_21)
+    mask = (modes_from_share(mode, rec, t21, t_21) != applied) & ~disabled
+    got_applied, got_mask = counted_of(mode, rec.T.copy().T, mod, t21, t_21, disabled)
+    assert np.array_equal(got_applied, applied) and np.array_equal(got_mask, mask)
+    assert mask.any() and not mask.all()
+
+
+def test_memberships_and_gem_inputs_in_one_call():
+    """``observed``: the label memberships (phase gated and not) and the GEM's inputs of
+    a walked state, lost legs too, as ``leg_memberships_both`` and ``evaluation_inputs``
+    give them."""
+    from dataclasses import replace
+
+    from gaitsynth.synth.rules import label_arrays, leg_memberships_both, position_labels
+    from gaitsynth.synth.synthesizer import evaluation_inputs, observed
+
+    rng = np.random.default_rng(6)
+    sim = Simulator()
+    robot = sim.robot
+    state = sim.reset(rng.uniform(robot.pep, robot.aep, (5, robot.n_legs)))
+    for _ in range(25):
+        state = sim.step(state, rng.choice(np.array([-2, -1, 1, 2]), (5, robot.n_legs)))
+    state = replace(state, disabled=rng.random((5, robot.n_legs)) < 0.2)
+    labels = position_labels(robot)
+    x = state.tip[..., 0]
+    want = (*leg_memberships_both(labels, x, state.mode, state.disabled),
+            evaluation_inputs(state, robot))  # fmt: skip
+    got = observed(label_arrays(labels), x, state, robot)
+    assert all(np.array_equal(a, b) for a, b in zip(want, got, strict=True))
+    assert (want[0] != want[1]).any()  # the phase gate mattered
+
+
+def test_action_made_is_the_dataclass_and_needs_every_field():
+    from gaitsynth.robot.controller import Action
+
+    m = np.zeros((1, 6), np.int8)
+    fields = dict(modes=m, task_share=None, extras={"r": np.ones(1)}, search=None,
+                  travel_reserve=None, stroke=None)  # fmt: skip
+    assert Action.made(**fields) == Action(**fields)
+    with pytest.raises(TypeError, match="every field"):
+        Action.made(modes=m)

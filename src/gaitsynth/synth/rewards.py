@@ -9,10 +9,10 @@ from __future__ import annotations
 
 from typing import Protocol
 
+import numba
 import numpy as np
 
 from gaitsynth.errors import ConfigError
-from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import HexapodState
 from gaitsynth.robot.stability import sm_margin
@@ -33,79 +33,102 @@ def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     down) towards a foothold.  A tip that rests (at the top, or at the bottom of a hole
     it cannot reach through) is not waiting: standing still then is a failure.  With a
     gait stroke (``HexapodState.swing_end``) its swings end, and legs wait, at its AEP'."""
-    descending = (state.mode == 1) & (state.tip_velocity[..., 2] < 0)
-    end = robot.aep if state.swing_end is None else state.swing_end[:, None]
-    return np.any(descending & (state.tip[..., 0] >= end - 1e-12), axis=1)
+    c = np.ascontiguousarray
+    return waiting(c(state.mode), c(state.tip_velocity, dtype=float), c(state.tip, dtype=float),
+                   _swing_end(state), robot.aep)  # fmt: skip
 
 
-def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
-    """(B,) the robot stands (Cm = 0 or v_B = 0) while no leg waits at its AEP: a failure.
-    Compiled (``synth_jit.stopped``) where numba is, the same booleans."""
-    if stability.USE_JIT:
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
+def _swing_end(state: HexapodState) -> np.ndarray:
+    """Each robot's AEP' (B,) for the kernels, or (0,) where every robot's is the AEP."""
+    end = state.swing_end
+    return np.zeros(0) if end is None else np.ascontiguousarray(end, dtype=float)
 
-        c, b = np.ascontiguousarray, state.mode.shape[0]
-        end = np.full(b, robot.aep) if state.swing_end is None else c(state.swing_end, dtype=float)
-        return synth_jit.stopped(c(state.mode), c(state.tip_velocity[..., 2], dtype=float),
-                                 c(state.tip[..., 0], dtype=float), end,
-                                 c(state.cm, dtype=float), c(state.speed, dtype=float))  # fmt: skip
-    return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
+
+@numba.njit(cache=True)
+def waits(mode, vel, tip, b, end):  # noqa: ANN001, ANN201
+    """Whether a swinging leg of robot b waits at its AEP ``end`` (m): mode 1, tip moving
+    down (``vel`` (B, n, 3), m/s), tip x (``tip`` (B, n, 3), m) >= end - 1e-12."""
+    for i in range(mode.shape[1]):
+        if mode[b, i] == 1 and vel[b, i, 2] < 0 and tip[b, i, 0] >= end - 1e-12:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def waiting(mode, vel, tip, end, aep):  # noqa: ANN001, ANN201
+    """``waits`` (B,) of every robot: ``end`` (B,) each robot's AEP', or (0,) for ``aep``."""
+    nb = mode.shape[0]
+    out = np.empty(nb, dtype=np.bool_)
+    for b in range(nb):
+        out[b] = waits(mode, vel, tip, b, end[b] if end.size else aep)
+    return out
+
+
+@numba.njit(cache=True)
+def mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, margin, v_scale, cm_max, bound):  # noqa: ANN001, ANN201
+    """Each robot's built-in reward by its kind (B,) (``BuiltinReward.kind``): 0 speed
+    (v_B / ``v_scale``), 1 margin (Cm / ``cm_max``), 2 speed-margin (v_B / ``v_scale``, a
+    failure also where Cm < ``bound``), 3 stability (min(Sm, kinematic margins)
+    ``margin`` (B,) / ``cm_max``). r = -1 at a failure: Cm <= 0 or v_B <= 0 while no
+    swinging leg ``waits`` at its AEP (``end`` (B,) each robot's AEP', or (0,) for
+    ``aep``). r and the failure flags (B,) each; a robot's reward reads its own row only."""
+    nb = mode.shape[0]
+    r = np.empty(nb)
+    failure = np.empty(nb, dtype=np.bool_)
+    for b in range(nb):
+        bad = (cm[b] <= 0 or speed[b] <= 0) and not waits(
+            mode, vel, tip, b, end[b] if end.size else aep
+        )
+        kind = kinds[b]
+        if kind == 2:
+            bad = bad or cm[b] < bound
+        failure[b] = bad
+        if bad:
+            r[b] = -1.0
+        elif kind == 1:
+            r[b] = cm[b] / cm_max
+        elif kind == 3:
+            r[b] = margin[b] / cm_max
+        else:
+            r[b] = speed[b] / v_scale
+    return r, failure
 
 
 _Pair = tuple[np.ndarray, np.ndarray]  #: (r (B,), failure (B,) bool)
 
 
-class _Stopping:
-    """A reward of this module: r and the failure flags from the state and the failure
-    rule's verdict ``stopped`` (``_stopped``), which ``RewardsByName`` works out once
-    for all the rewards of a batch."""
+class BuiltinReward:
+    """A reward of this module: ``mixed_rewards`` of its ``kind`` for every robot. The
+    failure rule (module docstring) is common to all."""
 
     name: str
+    kind: int
+    bound = 0.0  #: m: the speed-margin reward's Cm bound (unused by the others)
 
-    def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        kind = _KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
-        if stability.USE_JIT and kind >= 0:  # the same bits, one kernel
-            kinds = np.full(state.mode.shape[0], kind, dtype=np.int8)
-            return _mixed(kinds, state, robot, getattr(self, "bound", 0.0))
-        return self.given(state, robot, _stopped(state, robot))
-
-    def given(
-        self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
+    def __call__(self, state: HexapodState, robot: RobotConfig) -> _Pair:
+        return _mixed(np.full(state.mode.shape[0], self.kind, dtype=np.int8), state, robot,
+                      self.bound)  # fmt: skip
 
 
-class SpeedReward(_Stopping):
+class SpeedReward(BuiltinReward):
     """r = v_B / rho (eq. 5.1): the tripod's speed earns 1."""
 
-    name = "speed"
-
-    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
-        return np.where(stopped, -1.0, state.speed / robot.swing_speed), stopped
+    name, kind = "speed", 0
 
 
-class MarginReward(_Stopping):
+class MarginReward(BuiltinReward):
     """r = Cm / Cm_max, Cm_max = Sd (section 5.2)."""
 
-    name = "margin"
-
-    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
-        return np.where(stopped, -1.0, state.cm / robot.cm_max), stopped
+    name, kind = "margin", 1
 
 
-class StabilityReward(_Stopping):
+class StabilityReward(BuiltinReward):
     """r = min(Sm, kinematic margins of the support legs) / Cm_max: Cm with the stability
     margin Sm (distance to any edge of the support polygon) in place of the front margin,
     the thesis's words for Cm in 5.2 ("the minimum of stability margin and kinematic
     margin").  Unlike ``margin`` it also sees the side edges of the support polygon."""
 
-    name = "stability"
-
-    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
-        m = sm_margin(
-            state.sm, state.tip[..., 0], state.mode, state.contact, state.disabled, robot.pep
-        )
-        return np.where(stopped, -1.0, m / robot.cm_max), stopped
+    name, kind = "stability", 3
 
 
 #: m: the speed-margin reward's default bound on Cm, a quarter of the default stroke Sd
@@ -114,34 +137,30 @@ class StabilityReward(_Stopping):
 CM_BOUND = 0.10
 
 
-class SpeedMarginReward(_Stopping):
+class SpeedMarginReward(BuiltinReward):
     """r = v_B / rho, and r = -1 whenever Cm is below ``bound`` (m) (section 5.2, Fig. 5.3)."""
 
-    name = "speed-margin"
+    name, kind = "speed-margin", 2
 
     def __init__(self, bound: float = CM_BOUND) -> None:
         if not bound > 0:
             raise ConfigError(f"the Cm bound must be > 0, got {bound}")
         self.bound = bound
 
-    def given(self, state: HexapodState, robot: RobotConfig, stopped: np.ndarray) -> _Pair:
-        bad = stopped | (state.cm < self.bound)
-        return np.where(bad, -1.0, state.speed / robot.swing_speed), bad
 
-
-#: the rewards ``synth_jit.mixed_rewards`` computes, by its kind
-_KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2,
-                           StabilityReward: 3}  # fmt: skip
+#: the rewards ``mixed_rewards`` computes, by its kind (these classes exactly: a
+#: subclass may have its own call)
+_KINDS: dict[type, int] = {k: k.kind for k in (SpeedReward, MarginReward, SpeedMarginReward,
+                                               StabilityReward)}  # fmt: skip
 
 
 class RewardsByName:
-    """Each robot's reward by its own name ((B,) names): every reward the batch names
-    taken over the batch, each robot's picked (a reward is robot by robot, so a robot
-    gets the same bits as in a batch of its own); the caller's ``default`` plug-in for
-    ``default_name``, alone and unmasked when every robot names it. The names' groups
-    are kept while the names' bits stand (compared, not tracked: the array is the
-    caller's; ``np.unique`` over strings every step cost 2 % of ``experiment all``), and
-    the failure rule is worked out once for this module's rewards."""
+    """Each robot's reward by its own name ((B,) names): the caller's ``default``
+    plug-in for ``default_name``, alone when every robot names it; built-in rewards
+    only, in one ``mixed_rewards``; else every reward the batch names taken over the
+    batch, each robot's picked (a reward is robot by robot, so a robot gets the same bits
+    as in a batch of its own). The names' groups are kept while the names' bits stand
+    (compared, not tracked: the array is the caller's)."""
 
     def __init__(self, default_name: str, cm_bound: float) -> None:
         self.default_name, self.cm_bound = default_name, cm_bound
@@ -159,18 +178,24 @@ class RewardsByName:
             self._kept = (key, groups)
         return self._kept[1]
 
+    def _reward(self, name: str, default: Reward) -> Reward:
+        """The reward of robots that name ``name``: ``default`` for ``default_name``."""
+        if name == self.default_name:
+            return default
+        if (reward := self._made.get(name)) is None:
+            reward = self._made[name] = make_reward(name, self.cm_bound)
+        return reward
+
     def _kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
-        """Each robot's ``synth_jit.mixed_rewards`` kind (B,) int8 (kept with the groups),
-        or None where a group's reward is not one of this module's exactly (a plug-in, a
+        """Each robot's ``mixed_rewards`` kind (B,) int8 (kept with the groups), or None
+        where a group's reward is not one of this module's exactly (a plug-in, a
         subclass) or a speed-margin reward's bound is not ``cm_bound``."""
         hit = self._kinds_kept
         if hit is not None and hit[0] is groups and hit[1] is default:
             return hit[2]
         kinds: np.ndarray | None = np.zeros(groups[0][1].shape, dtype=np.int8)
         for name, m in groups:
-            reward = default if name == self.default_name else self._made.get(name)
-            if reward is None:
-                reward = self._made[name] = make_reward(name, self.cm_bound)
+            reward = self._reward(name, default)
             kind = _KINDS.get(type(reward), -1)
             if kind < 0 or (kind == 2 and reward.bound != self.cm_bound):  # type: ignore[attr-defined]
                 kinds = None
@@ -181,46 +206,33 @@ class RewardsByName:
 
     def __call__(
         self, names: np.ndarray, state: HexapodState, robot: RobotConfig, default: Reward
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> _Pair:
         groups = self.groups(names)
         if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
             return default(state, robot)
-        if stability.USE_JIT and (kinds := self._kinds(groups, default)) is not None:
+        if (kinds := self._kinds(groups, default)) is not None:
             return _mixed(kinds, state, robot, self.cm_bound)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
-        stopped = None
         for name, m in groups:
-            if name == self.default_name:
-                reward = default
-            elif (reward := self._made.get(name)) is None:
-                reward = self._made[name] = make_reward(name, self.cm_bound)
-            if isinstance(reward, _Stopping):
-                stopped = _stopped(state, robot) if stopped is None else stopped
-                rr, ff = reward.given(state, robot, stopped)
-            else:  # a plug-in of the caller's
-                rr, ff = reward(state, robot)
+            rr, ff = self._reward(name, default)(state, robot)
             np.copyto(r, rr, where=m)  # r[m] = rr[m] without the two temporaries
             np.copyto(failure, ff, where=m)
         return r, failure
 
 
 def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: float) -> _Pair:
-    """The built-in rewards of robots of several kinds (``RewardsByName._kinds``) in one
-    kernel (``synth_jit.mixed_rewards``), the stability reward's margin only if some
-    robot learns from it: each robot's the bits of its own reward."""
-    synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
+    """``mixed_rewards`` of robots of the built-in ``kinds`` (B,) int8, the stability
+    reward's margin worked out only if some robot learns from it."""
     c = np.ascontiguousarray
-    end = np.zeros(0) if state.swing_end is None else c(state.swing_end, dtype=float)
     margin = np.zeros(0)
     if (kinds == 3).any():
         margin = c(sm_margin(state.sm, state.tip[..., 0], state.mode, state.contact,
                              state.disabled, robot.pep), dtype=float)  # fmt: skip
-    return synth_jit.mixed_rewards(
+    return mixed_rewards(
         kinds, c(state.mode), c(state.tip_velocity, dtype=float), c(state.tip, dtype=float),
-        end, robot.aep, c(state.cm, dtype=float), c(state.speed, dtype=float), margin,
-        robot.swing_speed, robot.cm_max, bound,
+        _swing_end(state), robot.aep, c(state.cm, dtype=float), c(state.speed, dtype=float),
+        margin, robot.swing_speed, robot.cm_max, bound,
     )  # fmt: skip
 
 

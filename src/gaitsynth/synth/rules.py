@@ -33,15 +33,16 @@ import functools
 import itertools
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.asn import RuleBase
-from gaitsynth.garic.fuzzy import check_spreads, triangular_unchecked
-from gaitsynth.robot import stability
+from gaitsynth.garic.fuzzy import check_spreads
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.stability import support_geometry
+from gaitsynth.robot.stability_jit import np_clip
 
 STANCE, TRANSITION, SWING = 0, 1, 2
 CONSEQUENT_NAMES = ("St", "Tr", "Sw")
@@ -288,6 +289,31 @@ def label_arrays(labels: tuple[PositionLabel, ...]) -> tuple[np.ndarray, ...]:
     return arrays
 
 
+@numba.njit(cache=True)
+def memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label):  # noqa: ANN001, ANN201
+    """Phase-gated and free memberships (B, n, L) each of tip x (B, n, m) to the labels
+    (centres c, spreads sL, sR (m) and swing flags: (L,) each), legs' modes (B, n) and
+    lost legs (B, n) (``leg_memberships``); arrays in C order."""
+    nb, n = tip_x.shape
+    n_lab = c.size
+    gated = np.empty((nb, n, n_lab))
+    free = np.empty((nb, n, n_lab))
+    for b in range(nb):
+        for i in range(n):
+            m = mode[b, i]
+            in_stance = m == -2 or m == -1 or m == 1
+            in_swing = m == 2 or m == 1 or m == -1
+            off = disabled[b, i]
+            x = tip_x[b, i]
+            for lab in range(n_lab):
+                d = x - c[lab]
+                mu = np_clip(1.0 + d / sl[lab] if d < 0 else 1.0 - d / sr[lab], 0.0, 1.0)
+                match = in_swing if swing_label[lab] else in_stance
+                gated[b, i, lab] = 1.0 if off else (mu if match else 0.0)
+                free[b, i, lab] = 1.0 if off else mu
+    return gated, free
+
+
 def leg_memberships_both(
     labels: tuple[PositionLabel, ...],
     tip_x: np.ndarray,
@@ -295,20 +321,10 @@ def leg_memberships_both(
     disabled: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
-    labels' triangles."""
-    c, sl, sr, swing_label = label_arrays(labels)
-    if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
-        x = np.ascontiguousarray(tip_x, dtype=float)
-        m, off = np.ascontiguousarray(mode), np.ascontiguousarray(disabled, dtype=bool)
-        return synth_jit.memberships_both(x, m, off, c, sl, sr, swing_label)
-    mu = triangular_unchecked(np.asarray(tip_x, dtype=float)[..., None], c, sl, sr)  # (B, n, L)
-    in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
-    in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
-    match = np.where(swing_label, in_swing, in_stance)
-    off = disabled[..., None]
-    return np.where(off, 1.0, np.where(match, mu, 0.0)), np.where(off, 1.0, mu)
+    labels' triangles (``memberships_both``)."""
+    c = np.ascontiguousarray
+    return memberships_both(c(tip_x, dtype=float), c(mode), c(disabled, dtype=bool),
+                            *label_arrays(labels))  # fmt: skip
 
 
 def leg_memberships(

@@ -22,13 +22,9 @@ from gaitsynth.garic.step_jit import half_hidden, learn_and_select, value_from_t
 from gaitsynth.robot.compiled_walk_jit import full_stroke, put_row, put_rows, record_state, sim_step
 from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
 from gaitsynth.synth.lifting import priority_lift_jit
-from gaitsynth.synth.synth_jit import (
-    counted,
-    memberships_and_inputs,
-    memberships_both,
-    mixed_rewards,
-    modes_from_share,
-)
+from gaitsynth.synth.rewards import mixed_rewards
+from gaitsynth.synth.rules import memberships_both
+from gaitsynth.synth.synthesizer import counted, memberships_and_inputs, modes_from_share
 
 
 @numba.njit(cache=True)

@@ -12,13 +12,14 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numba
 import numpy as np
+from numba.extending import overload
 from pydantic import BaseModel, Field, model_validator
 
 from gaitsynth.errors import STRICT
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
-from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -33,6 +34,7 @@ from gaitsynth.synth.rules import (
     check_tripod_strokes,
     label_arrays,
     leg_memberships_both,
+    memberships_both,
 )
 
 
@@ -83,36 +85,126 @@ _NAMES_DTYPE = f"<U{max(map(len, REWARD_NAMES))}"
 
 def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
-    tip, vel, mode = state.tip, state.tip_velocity, state.mode
-    if stability.USE_JIT:  # the same bits, compiled
-        evaluation_inputs_of = stability.kernels("gaitsynth.synth.synth_jit").evaluation_inputs_of
+    c, r = np.ascontiguousarray, robot
+    return _evaluation_inputs(
+        c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), c(state.mode), r.aep,
+        r.z_top, r.swing_speed, r.vertical_speed,
+    )  # fmt: skip
 
-        return evaluation_inputs_of(tip, vel, mode, robot)
-    feats = [
-        tip[..., 0] / robot.aep,
-        tip[..., 2] / robot.z_top,
-        vel[..., 0] / robot.swing_speed,
-        vel[..., 2] / robot.vertical_speed,
-    ] + [(mode == m).astype(float) for m in (-2, -1, 2, 1)]
-    x = np.stack(feats, axis=-1).reshape(state.batch, -1)
-    return np.concatenate([x, np.ones((state.batch, 1))], axis=1)
+
+@numba.njit(cache=True)
+def _evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed, vertical_speed):  # noqa: ANN001, ANN202
+    """``evaluation_inputs`` (B, 8 n + 1) of the tips and tip velocities (B, n, 3) in leg
+    frames and the modes (B, n): per leg x / AEP, z / z_top, vx / rho, vz / vertical
+    speed, a one-hot of modes -2, -1, 2, 1; then the bias 1."""
+    nb, n = mode.shape
+    out = np.empty((nb, N_EVAL_PER_LEG * n + 1))
+    for b in range(nb):
+        for i in range(n):
+            k, m = N_EVAL_PER_LEG * i, mode[b, i]
+            out[b, k] = tip[b, i, 0] / aep
+            out[b, k + 1] = tip[b, i, 2] / z_top
+            out[b, k + 2] = vel[b, i, 0] / swing_speed
+            out[b, k + 3] = vel[b, i, 2] / vertical_speed
+            out[b, k + 4] = 1.0 if m == -2 else 0.0
+            out[b, k + 5] = 1.0 if m == -1 else 0.0
+            out[b, k + 6] = 1.0 if m == 2 else 0.0
+            out[b, k + 7] = 1.0 if m == 1 else 0.0
+        out[b, N_EVAL_PER_LEG * n] = 1.0
+    return out
 
 
 def modes_from_share(
     mode: np.ndarray, share: np.ndarray, t21: float | np.ndarray, t_21: float | np.ndarray
 ) -> np.ndarray:
-    """Operation modes wished for by task shares M (section 3.2.2, typos corrected);
-    thresholds scalars or broadcasting against ``share`` (per robot: (B, 1))."""
-    if stability.USE_JIT:  # the same bits, compiled, for thresholds one per robot
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
+    """Operation modes (B, n) int8 wished for by task shares M (B, n) (section 3.2.2,
+    typos corrected): a stance leg (-2, -1) -2 if M < T(-2,-1) ``t_21`` else -1, a swing
+    leg (2, 1) 2 if M > T(2,1) ``t21`` else 1, others as they are. Thresholds scalars or
+    one per robot ((B,) or (B, 1)); in compiled code (B,) each."""
+    b = np.shape(mode)[0]
+    c = np.ascontiguousarray
+    return _modes_from_share(c(mode), c(share, dtype=float), _threshold_row(t21, b),
+                             _threshold_row(t_21, b))  # fmt: skip
 
-        if (out := synth_jit.modes_from_share_of(mode, share, t21, t_21)) is not None:
-            return out
-    stance = (mode == -2) | (mode == -1)  # np.isin costs 100x more here
-    swing = (mode == 1) | (mode == 2)
-    out = np.where(stance, np.where(share < t_21, -2, -1), mode)
-    out = np.where(swing, np.where(share > t21, 2, 1), out)
-    return out.astype(np.int8)
+
+@numba.njit(cache=True)
+def _modes_from_share(mode, share, t21, t_21):  # noqa: ANN001, ANN202
+    """``modes_from_share`` of thresholds (B,) each."""
+    nb, n = mode.shape
+    out = np.empty((nb, n), dtype=np.int8)
+    for b in range(nb):
+        for i in range(n):
+            m, s = mode[b, i], share[b, i]
+            if m == -2 or m == -1:
+                out[b, i] = -2 if s < t_21[b] else -1
+            elif m == 1 or m == 2:
+                out[b, i] = 2 if s > t21[b] else 1
+            else:
+                out[b, i] = m
+    return out
+
+
+@overload(modes_from_share)
+def _compiled_modes_from_share(mode, share, t21, t_21):  # noqa: ANN001, ANN202
+    """``modes_from_share`` called from compiled code: thresholds (B,) each."""
+    return lambda mode, share, t21, t_21: _modes_from_share(mode, share, t21, t_21)
+
+
+def _threshold_row(t: float | np.ndarray, b: int) -> np.ndarray:
+    """A threshold, scalar, (B,) or (B, 1), as a (B,) row; ValueError for other shapes."""
+    a = t if isinstance(t, np.ndarray) else np.asarray(t, dtype=float)
+    if a.ndim == 0:
+        return np.full(b, float(a))
+    if a.shape in ((b,), (b, 1)):
+        return np.ascontiguousarray(a.reshape(-1), dtype=float)
+    raise ValueError(f"a threshold is a scalar or one per robot ((B,) or (B, 1)), got {a.shape}")
+
+
+@numba.njit(cache=True)
+def counted(mode, rec, mod, t21, t_21, disabled):  # noqa: ANN001, ANN201
+    """The joint lift's modes of the applied task shares ``mod`` (B, n) and where those
+    of the recommended ``rec`` differ from them on the legs in the gait (the outputs
+    whose perturbation mattered, ``GaitSynthesizer.act``'s counts): two
+    ``modes_from_share`` and their comparison, thresholds (B,) each."""
+    applied = _modes_from_share(mode, mod, t21, t_21)
+    wished = _modes_from_share(mode, rec, t21, t_21)
+    mask = np.empty(mode.shape, dtype=np.bool_)
+    for b in range(mode.shape[0]):
+        for i in range(mode.shape[1]):
+            mask[b, i] = wished[b, i] != applied[b, i] and not disabled[b, i]
+    return applied, mask
+
+
+def counted_of(
+    mode: np.ndarray, rec: np.ndarray, mod: np.ndarray, t21: np.ndarray, t_21: np.ndarray,
+    disabled: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """``counted`` of a state's modes and lost legs, thresholds (B,) each."""
+    c = np.ascontiguousarray
+    return counted(c(mode), c(rec, dtype=float), c(mod, dtype=float), c(t21, dtype=float),
+                   c(t_21, dtype=float), c(disabled, dtype=bool))  # fmt: skip
+
+
+@numba.njit(cache=True)
+def memberships_and_inputs(tip_x, mode, disabled, c, sl, sr, swing_label, tip, vel, aep,  # noqa: ANN001, ANN201
+                           z_top, swing_speed, vertical_speed):  # fmt: skip
+    """``rules.memberships_both`` and ``evaluation_inputs`` in one call."""
+    gated, free = memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label)
+    return gated, free, _evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed,
+                                           vertical_speed)  # fmt: skip
+
+
+def observed(
+    labels: tuple[np.ndarray, ...], tip_x: np.ndarray, state: HexapodState, robot: RobotConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The label memberships of tip x (B, n), phase gated and not (the label arrays
+    ``rules.label_arrays``), and the GEM's inputs of ``state``, by one kernel."""
+    c, r = np.ascontiguousarray, robot
+    return memberships_and_inputs(
+        c(tip_x, dtype=float), c(state.mode), c(state.disabled, dtype=bool), *labels,
+        c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), r.aep, r.z_top,
+        r.swing_speed, r.vertical_speed,
+    )  # fmt: skip
 
 
 class GaitSynthesizer:
@@ -343,8 +435,7 @@ class GaitSynthesizer:
         lift order of ``SynthesizerConfig.lift``); ``aep``: where each robot's swings end
         (m, scalar or (B, 1); default: from its gait stroke)."""
         cfg = self.config
-        t21, t_21 = self.swing_threshold[:, None], self.stance_threshold[:, None]
-        wish = modes_from_share(state.mode, share, t21, t_21)
+        wish = modes_from_share(state.mode, share, self.swing_threshold, self.stance_threshold)
         if cfg.lift == "joint":
             return wish
         feet = self._foot_offset[None] + state.tip[..., :2]
@@ -359,23 +450,22 @@ class GaitSynthesizer:
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
-        if self.critic and stability.USE_JIT:  # both in one kernel, the same bits
-            mu, mu_pos, x_eval = stability.kernels("gaitsynth.synth.synth_jit").observed(
-                label_arrays(self.rule_base.labels), x, state, robot)  # fmt: skip
+        if self.critic:  # the memberships and the GEM's inputs in one kernel
+            mu, mu_pos, x_eval = observed(label_arrays(self.rule_base.labels), x, state, robot)
         else:
             mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
-            x_eval = evaluation_inputs(state, robot) if self.critic else None
+            x_eval = None
 
         applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
-            if cfg.lift == "joint" and stability.USE_JIT:  # the same modes, one kernel
-                applied["shares"] = mod
-                applied["modes"], mask = stability.kernels("gaitsynth.synth.synth_jit").counted_of(
+            applied["shares"] = mod
+            if cfg.lift == "joint":  # both shares' modes and where they differ, one kernel
+                applied["modes"], mask = counted_of(
                     state.mode, rec, mod, self.swing_threshold, self.stance_threshold,
                     state.disabled)  # fmt: skip
                 return mask
-            applied["shares"], applied["modes"] = mod, self.modes(state, mod, aep)
+            applied["modes"] = self.modes(state, mod, aep)
             return (self.modes(state, rec, aep) != applied["modes"]) & ~state.disabled
 
         step = self.garic.step(mu, x_eval, r, failure,
