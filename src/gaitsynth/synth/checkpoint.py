@@ -35,7 +35,7 @@ def save_checkpoint(synth: GaitSynthesizer, path: str | Path) -> Path:
         "seeds": synth.seeds,
         # generator states, so that a loaded model continues exactly where it stopped
         "rng_explore": [g.bit_generator.state for g in synth.garic.rngs],
-        "rng_start": [g.bit_generator.state for g in synth._start_rngs],
+        "rng_start": [g.bit_generator.state for g in synth.start_rngs],
     }
     arrays = dict(synth.garic.state_dict())
     arrays["travel_reserve"] = np.asarray(synth.travel_reserve, dtype=float)
@@ -108,7 +108,7 @@ def load_checkpoint(
         synth.garic.load_state_dict(params)
         for g, st in zip(synth.garic.rngs, rng_explore, strict=True):
             g.bit_generator.state = st
-        for g, st in zip(synth._start_rngs, rng_start, strict=True):
+        for g, st in zip(synth.start_rngs, rng_start, strict=True):
             g.bit_generator.state = st
     except (ValueError, TypeError, KeyError) as exc:
         raise FileFormatError(f"checkpoint {p}: {exc}") from None

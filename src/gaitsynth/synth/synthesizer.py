@@ -231,7 +231,8 @@ class GaitSynthesizer:
         self.reward = make_reward(config.reward, config.cm_bound)
         n_eval = N_EVAL_PER_LEG * robot.n_legs + 1
         self.garic = Garic(self.rule_base.rules, n_eval, config.garic, self.seeds)
-        self._start_rngs = [
+        #: each robot's generator of random starts (``initial_tip_x``), kept by checkpoints
+        self.start_rngs = [
             np.random.default_rng(np.random.SeedSequence(s).spawn(3)[2]) for s in self.seeds
         ]
         self._foot_offset = robot.foot_xy_offset()
@@ -306,7 +307,7 @@ class GaitSynthesizer:
         r = sim.robot
         if self.start is not None:
             return np.tile(self.start.initial_tip_x(r), (batch, 1))
-        x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
+        x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self.start_rngs])
         return onto_stroke(r, x, self.stroke) if self._short() else x
 
     def skip_starts(self, sessions: int) -> None:
@@ -314,7 +315,7 @@ class GaitSynthesizer:
         sessions would draw), so that the next session starts where it would after them."""
         if self.start is None:
             r = self.robot
-            for g in self._start_rngs:
+            for g in self.start_rngs:
                 for _ in range(sessions):
                     g.uniform(r.pep, r.aep, r.n_legs)
 
@@ -330,9 +331,9 @@ class GaitSynthesizer:
         for name in self.PER_ROBOT:
             setattr(out, name, np.repeat(getattr(self, name), k))
         r = self.robot
-        for i, (g, e) in enumerate(zip(out._start_rngs, out.garic.rngs, strict=True)):
+        for i, (g, e) in enumerate(zip(out.start_rngs, out.garic.rngs, strict=True)):
             e.bit_generator.state = self.garic.rngs[i // k].bit_generator.state
-            g.bit_generator.state = self._start_rngs[i // k].bit_generator.state
+            g.bit_generator.state = self.start_rngs[i // k].bit_generator.state
             for _ in range(i % k):  # the draws skip_starts makes
                 g.uniform(r.pep, r.aep, r.n_legs)
         out.learn, out.explore = self.learn, self.explore
@@ -408,7 +409,7 @@ class GaitSynthesizer:
             setattr(out, name, np.concatenate([getattr(p, name) for p in parts]))
         for new, old in (
             (out.garic.rngs, [g for p in parts for g in p.garic.rngs]),
-            (out._start_rngs, [g for p in parts for g in p._start_rngs]),
+            (out.start_rngs, [g for p in parts for g in p.start_rngs]),
         ):
             for g, o in zip(new, old, strict=True):
                 g.bit_generator.state = o.bit_generator.state
