@@ -15,11 +15,11 @@ from pathlib import Path
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.physics.render import render_mujoco
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
+from gaitsynth.viz.render.replays import render_mujoco
 from gaitsynth.viz.render.video import render_video
 from gaitsynth.viz.render.web import render_html
 

@@ -28,9 +28,10 @@ ALLOWED: dict[str, set[str]] = {
     "runner": BASE | {"robot", "trace"},
     "gaits": BASE | {"robot"},
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
-    "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
+    # reads traces, never runs a robot (physics: the MJCF that a MuJoCo replay draws)
+    "viz": BASE | {"robot", "trace", "analysis", "physics"},
     "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
-    "physics": BASE | {"robot", "trace", "analysis", "runner", "gaits", "viz"},  # gaits: its checks
+    "physics": BASE | {"robot", "trace", "analysis", "runner"},  # the plant alone
     "agents": BASE
     | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
     "experiments": BASE

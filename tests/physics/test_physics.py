@@ -280,7 +280,7 @@ def test_the_feedforward_asks_no_foot_to_pull():
 
 @pytest.mark.slow
 def test_the_torque_check_compares_the_servos_alone():
-    from gaitsynth.physics.validate import torque_check
+    from gaitsynth.experiments.dynamics_check import torque_check
 
     on = torque_check(steps=40, physics=PhysicsConfig(feedforward=True, servo_ramp=True))
     assert on == torque_check(steps=40, physics=PhysicsConfig(feedforward=False, servo_ramp=False))

@@ -284,7 +284,7 @@ def test_support_polygon_is_the_stance_feet_hull_and_the_cog_is_projected(past_g
 
 
 def test_mujoco_course_reaches_past_the_goal_line_with_the_same_heights(past_goal):
-    from gaitsynth.physics.render import course_for
+    from gaitsynth.viz.render.replays import course_for
 
     scene = Scene(past_goal)
     course = course_for(scene)
@@ -298,7 +298,7 @@ def test_mujoco_course_reaches_past_the_goal_line_with_the_same_heights(past_goa
 def test_mujoco_draws_a_kinematic_trace(tmp_path, past_goal):
     pytest.importorskip("mujoco", reason="mujoco is not installed (the physics extra)")
     from gaitsynth.errors import ConfigError
-    from gaitsynth.physics.render import render_mujoco
+    from gaitsynth.viz.render.replays import render_mujoco
 
     try:
         gif = render_mujoco(past_goal, tmp_path / "m.gif", start=100, stride=50, size=(200, 150))
@@ -324,7 +324,7 @@ def test_mujoco_draws_a_kinematic_trace(tmp_path, past_goal):
 
 
 def test_replays_fall_back_to_matplotlib_without_mujoco(tmp_path, trace, monkeypatch):
-    from gaitsynth.physics import render
+    from gaitsynth.viz.render import replays as render
 
     monkeypatch.setattr(render, "mujoco_available", lambda: False)
     monkeypatch.setattr(render, "_failed", None)
@@ -341,7 +341,7 @@ def test_importing_the_mujoco_renderer_sets_no_environment():
 
     env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
     code = (
-        "import os, gaitsynth.physics.render, gaitsynth.physics.walk; "
+        "import os, gaitsynth.viz.render.replays, gaitsynth.physics.walk; "
         "print(os.environ.get('MUJOCO_GL'), os.environ.get('PYOPENGL_PLATFORM'))"
     )
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)

@@ -159,7 +159,7 @@ def dynamics_cmd(
 
     config = load_physics_config(physics)
     mujoco_module()
-    from gaitsynth.physics.validate import torque_check, tracking_check
+    from gaitsynth.experiments.dynamics_check import torque_check, tracking_check
 
     res = {**torque_check(steps, config, progress()), **tracking_check(seconds, config)}
     if as_json:

@@ -105,7 +105,7 @@ def render_cmd(
 
             render_html(tr, output, **opts)
         elif engine == "mujoco":
-            from gaitsynth.physics.render import render_mujoco
+            from gaitsynth.viz.render.replays import render_mujoco
 
             render_mujoco(tr, output, progress=progress(), **opts)
         else:

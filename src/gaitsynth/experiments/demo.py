@@ -30,12 +30,12 @@ from gaitsynth.experiments.learners import (
 )
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 from gaitsynth.runner import run
 from gaitsynth.viz.plots import save_run_plots
+from gaitsynth.viz.render.replays import replays
 
 GROUP_SIZE = {"tripod": 3, "tetrapod": 2, "wave": 1}
 

@@ -27,12 +27,12 @@ from gaitsynth.experiments.learners import (
     trained,
 )
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.runner import run
 from gaitsynth.trace import Trace
 from gaitsynth.viz.plots import gait_diagram, save_figure
+from gaitsynth.viz.render.replays import replays
 
 #: a robot is moving if its mean speed after the event is at least this share of its
 #: intact speed (and above zero)

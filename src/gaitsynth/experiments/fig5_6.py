@@ -33,7 +33,6 @@ from gaitsynth.experiments.learners import (
     trained,
 )
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.physics.render import replays
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
@@ -45,6 +44,7 @@ from gaitsynth.viz.plots import (
     tip_x_plot,
     tip_xz_plot,
 )
+from gaitsynth.viz.render.replays import replays
 
 STEPS = 6000  #: steps walked on each course
 SESSIONS = 3  #: flat-ground sessions before the courses

@@ -9,7 +9,7 @@ and its joint angles, ``mj_forward``, drawn offscreen.  Legs are coloured by cla
 projection are drawn into the scene.
 
 MuJoCo picks its GL backend (``MUJOCO_GL``) when it is first imported, for the whole
-process.  So the drawing runs in a child process (``python -m gaitsynth.physics.render
+process.  So the drawing runs in a child process (``python -m gaitsynth.viz.render.replays
 JOB``) whose environment alone gets ``MUJOCO_GL``: the user's value where set, else
 ``egl`` and then ``osmesa``.  This process's environment is never changed, and a GL
 driver that crashes takes only the child down (docs/decisions/mujoco-replays.md).
@@ -122,7 +122,7 @@ def render_mujoco(
             err = Path(d) / "error.txt"
             err.unlink(missing_ok=True)
             proc = subprocess.run(
-                [sys.executable, "-m", "gaitsynth.physics.render", str(job)],
+                [sys.executable, "-m", "gaitsynth.viz.render.replays", str(job)],
                 env=env,
                 stdout=subprocess.DEVNULL,
                 stderr=None if progress else subprocess.PIPE,
