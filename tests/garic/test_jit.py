@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 import gaitsynth.garic.asn as asn_mod
-import gaitsynth.robot.stability as stab
 from gaitsynth.experiments.common import synthesizer
 from gaitsynth.garic.asn import ActionSelectionNetwork
 from gaitsynth.synth.training import train
@@ -22,7 +21,6 @@ pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast 
 
 def _jit(monkeypatch: pytest.MonkeyPatch, on: bool) -> None:
     monkeypatch.setattr(asn_mod, "USE_JIT", on)
-    monkeypatch.setattr(stab, "USE_JIT", on)
 
 
 def _bits(*arrays: np.ndarray) -> str:
@@ -276,25 +274,6 @@ def test_aen_keeps_einsum_where_the_kernels_disagree(monkeypatch):
     v_kernel, _ = net.value(x)
     assert calls == []
     assert _bits(v_einsum) == _bits(v_kernel)
-
-
-@pytest.mark.parametrize("n", [3, 4, 6, 8])
-def test_cog_in_support_compiled_equals_numpy(monkeypatch, n):
-    """The support-polygon audit compiled gives NumPy's booleans: feet on a coarse grid
-    (the origin on edges and corners), the tolerance from 0 to 1 cm, NaN feet."""
-    rng = np.random.default_rng(n)
-    feet = rng.normal(0.0, 0.3, (3000, n, 2))
-    feet[::3] = np.round(feet[::3] * 4) / 4  # on a 0.25 m grid: the origin on edges
-    feet[5::97, 1] = np.nan
-    support = rng.random((3000, n)) < 0.7
-    for tol in (0.0, 1e-12, 1e-9, 0.01):
-        got = []
-        for on in (False, True):
-            monkeypatch.setattr(stab, "USE_JIT", on)
-            got.append(stab.cog_in_support(feet, support, tol))
-        assert got[0].dtype == got[1].dtype == bool
-        assert np.array_equal(got[0], got[1]), tol
-        assert 0 < got[1].sum() < len(feet)  # both answers occur
 
 
 @pytest.mark.parametrize("runs", ["hold", "bootstrap"])

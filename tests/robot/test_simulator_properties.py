@@ -137,6 +137,6 @@ def test_elevator_reflex_lifts_a_descending_tip_blocked_by_higher_ground():
         contact = np.array([[False, False, True, True, True, True]])
         blocked = np.array([[True, False, False, False, False, False]])
         state = replace(state, mode=mode, contact=contact, blocked=blocked)
-        new = sim.switch_modes(state, np.array([[1, 1, -2, -2, -2, -2]]))
+        new = sim.step(state, np.array([[1, 1, -2, -2, -2, -2]])).mode
         assert new[0, 0] == expect  # the blocked one
         assert new[0, 1] == 1  # an unblocked descending tip goes on descending

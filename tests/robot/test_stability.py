@@ -1,3 +1,9 @@
+"""The support polygon's margins (``robot.stability``): against scipy's Qhull, a ray
+march, closed forms, and a plain NumPy reference (tests/oracles/stability.py) on
+degenerate polygons; the critical margin the simulator reports; NumPy's tie rules."""
+
+from __future__ import annotations
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -5,12 +11,18 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.spatial import ConvexHull, QhullError
 
+from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.stability import (
     cog_in_support,
-    critical_margin,
     margin_exceeds,
+    np_clip,
+    np_max,
+    np_min,
+    sm_margin,
     support_geometry,
 )
+from gaitsynth.robot.terrain import Segment, Terrain
+from oracles import stability as oracle
 
 coord = st.floats(-1.0, 1.0, allow_nan=False, width=64).map(lambda v: round(v, 3))
 feet_st = arrays(np.float64, (6, 2), elements=coord)
@@ -99,11 +111,31 @@ def test_batch_axis_is_independent():
 
 
 def test_critical_margin_is_the_minimum_of_front_and_kinematic_margins():
-    front = np.array([0.3, 0.05])
-    tip_x = np.array([[0.1, -0.1, 0.2], [0.2, 0.2, 0.2]])
-    stance = np.array([[True, True, False], [True, False, True]])
-    cm = critical_margin(front, tip_x, stance, pep=-0.2)
-    np.testing.assert_allclose(cm, [0.1, 0.05])
+    """The simulator's Cm (a state's ``cm``): min(front margin of the support legs, x - PEP
+    of the support legs and of the swing legs held by an obstacle), clipped at 0, on
+    thin walls that block swings, with and without gait strokes (Cm stays the margin
+    to the PEP, not to the stroke's PEP')."""
+    walls = Terrain(name="walls", segments=tuple(
+        Segment(kind="bump_high", x=0.2 + 0.05 * k, length=0.002, height=0.02 + 0.01 * (k % 4))
+        for k in range(60)))  # fmt: skip
+    sim = Simulator(terrain=walls)
+    r = sim.robot
+    rng = np.random.default_rng(0)
+    blocked = 0
+    for stroke in (None, np.array([r.stroke, 0.6 * r.stroke, 0.8 * r.stroke])):
+        state = sim.reset(rng.uniform(r.pep, r.aep, (3, r.n_legs)))
+        for _ in range(400):
+            desired = rng.choice(np.array([-2, -1, 1, 2], np.int8), (3, r.n_legs))
+            nxt = sim.step(state, desired, np.ones((3, r.n_legs), bool), stroke=stroke)
+            support = np.isin(nxt.mode, (-2, -1)) & state.contact & ~nxt.disabled
+            front = oracle.support_geometry(sim.feet_xy(state.tip), support)[1]
+            limited = support | nxt.blocked
+            km = np.where(limited, state.tip[..., 0] - r.pep, np.inf).min(axis=1)
+            np.testing.assert_allclose(nxt.cm, np.maximum(np.minimum(front, km), 0.0),
+                                       rtol=0, atol=1e-12)  # fmt: skip
+            blocked += int(nxt.blocked.any())
+            state = nxt
+    assert blocked > 0
 
 
 @settings(max_examples=300, deadline=None)
@@ -120,46 +152,6 @@ def test_the_lift_check_refuses_a_margin_of_zero():
         margin_exceeds(feet, np.ones((1, 3), bool), 0.0)
 
 
-def test_hull_edges_skip_only_the_pairs_own_feet():
-    """``_hull_edges`` tests each ordered pair's line against the other feet only: the
-    pair's own feet give a cross product of exactly 0 (never outside), so the edges equal
-    those of the test over every foot, also with repeated and collinear feet."""
-    from gaitsynth.robot.stability import _hull_edges, _pairs
-
-    rng = np.random.default_rng(4)
-    p = rng.uniform(-0.5, 0.5, (400, 6, 2))
-    p[:50, 3] = p[:50, 1]  # a repeated foot
-    p[50:100, :, 1] = 0.2 * p[50:100, :, 0] + 0.1  # all six on one line
-    p[100:150] = np.round(p[100:150], 1)  # a coarse grid: many collinear triples
-    support = rng.random((400, 6)) < 0.7
-    *_, edge, _, _ = _hull_edges(p, support)
-    i, j = _pairs(6)
-    px, py = p[..., 0], p[..., 1]
-    dx, dy = px[:, j] - px[:, i], py[:, j] - py[:, i]
-    length = np.hypot(dx, dy)
-    cross = dx[..., None] * (py[:, None, :] - py[:, i, None]) - dy[..., None] * (
-        px[:, None, :] - px[:, i, None]
-    )
-    ok = (cross >= -1e-9 * np.maximum(length, 1e-12)[..., None]) | ~support[:, None, :]
-    full = support[:, i] & support[:, j] & (length > 1e-12) & ok.all(axis=2)
-    assert np.array_equal(edge, full)
-    assert edge[:50].any() and edge[150:].any()  # the data has edges to compare
-
-
-def _both_paths(monkeypatch, fn):
-    """fn() with the NumPy code and with the compiled one (numba), in that order."""
-    import gaitsynth.robot.stability as stab
-
-    monkeypatch.setattr(stab, "USE_JIT", False)
-    a = fn()
-    monkeypatch.setattr(stab, "USE_JIT", True)
-    return a, fn()
-
-
-def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
-    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
-
-
 def _degenerate_feet(rng: np.random.Generator, batch: int, n: int = 6) -> tuple:
     p = rng.uniform(-0.5, 0.5, (batch, n, 2))
     q = batch // 8
@@ -171,40 +163,98 @@ def _degenerate_feet(rng: np.random.Generator, batch: int, n: int = 6) -> tuple:
     return p, rng.random((batch, n)) < 0.7
 
 
-@pytest.mark.skipif(__import__("importlib").util.find_spec("numba") is None,
-                    reason="numba (the fast extra) not installed")  # fmt: skip
+def _assert_margins_as_the_reference(feet, support, cog=None) -> None:
+    got = support_geometry(feet, support, cog)
+    want = oracle.support_geometry(feet, support, cog)
+    names = ("stability_margin", "front_margin", "rear_margin")
+    for name, w in zip(names, want, strict=False):
+        np.testing.assert_allclose(getattr(got, name), w, rtol=0, atol=1e-12, err_msg=name)
+    np.testing.assert_array_equal(got.n_feet, want[3])
+
+
 @pytest.mark.parametrize("batch", [1, 2, 17, 400])
-def test_compiled_margins_equal_the_numpy_code_bit_for_bit(monkeypatch, batch):
-    """support_geometry and margin_exceeds compiled (stability_jit) give the NumPy code's
-    bits: every margin and the foot count, on degenerate polygons and a CoG outside too."""
+def test_margins_equal_the_reference_on_degenerate_polygons(batch):
+    """Repeated and collinear feet, the CoG on edges or outside, zeros of both signs, 3, 4
+    and 6 legs, an offset CoG: the margins and the foot count of the plain reference
+    (every foot tested against every pair's line); the lift check is Sm > need."""
     rng = np.random.default_rng(batch)
     for n in (3, 4, 6):
         feet, support = _degenerate_feet(rng, batch, n)
         cog = rng.uniform(-0.05, 0.05, (batch, 2))
-        need = rng.choice([1e-9, 0.02, 0.1], batch)
-        a, b = _both_paths(monkeypatch, lambda: support_geometry(feet, support, cog))  # noqa: B023
-        for f in ("stability_margin", "front_margin", "rear_margin", "n_feet"):
-            assert _same_bits(getattr(a, f), getattr(b, f)), (n, f)
-        a, b = _both_paths(monkeypatch, lambda: margin_exceeds(feet, support, need))  # noqa: B023
-        assert _same_bits(a, b), n
-        a, b = _both_paths(monkeypatch, lambda: margin_exceeds(feet, support, 0.05))  # noqa: B023
-        assert _same_bits(a, b), n
+        _assert_margins_as_the_reference(feet, support, cog)
+        _assert_margins_as_the_reference(feet, support)
+        sm = oracle.support_geometry(feet, support)[0]
+        for need in (rng.choice([1e-9, 0.02, 0.1], batch), 0.05):
+            clear = np.abs(sm - need) > 1e-12
+            got = margin_exceeds(feet, support, need)
+            assert got.dtype == bool and got.shape == (batch,)
+            np.testing.assert_array_equal(got[clear], (sm > need)[clear])
 
 
-@pytest.mark.skipif(__import__("importlib").util.find_spec("numba") is None,
-                    reason="numba (the fast extra) not installed")  # fmt: skip
 @settings(max_examples=300, deadline=None)
 @given(feet_st, mask_st)
-def test_compiled_margins_equal_the_numpy_code_on_any_feet(feet, mask):
-    import gaitsynth.robot.stability as stab
+def test_margins_equal_the_reference_on_any_feet(feet, mask):
+    _assert_margins_as_the_reference(feet[None], mask[None])
 
-    saved = stab.USE_JIT
-    try:
-        stab.USE_JIT = False
-        a = support_geometry(feet[None], mask[None])
-        stab.USE_JIT = True
-        b = support_geometry(feet[None], mask[None])
-    finally:
-        stab.USE_JIT = saved
-    for f in ("stability_margin", "front_margin", "rear_margin", "n_feet"):
-        assert _same_bits(getattr(a, f), getattr(b, f)), f
+
+@pytest.mark.parametrize("n", [3, 4, 6, 8])
+def test_the_audit_equals_the_reference(n):
+    """``cog_in_support`` gives the reference's booleans: feet on a coarse grid (the
+    origin on edges and corners), the tolerance from 0 to 1 cm, NaN feet."""
+    rng = np.random.default_rng(n)
+    feet = rng.normal(0.0, 0.3, (3000, n, 2))
+    feet[::3] = np.round(feet[::3] * 4) / 4  # on a 0.25 m grid: the origin on edges
+    feet[5::97, 1] = np.nan
+    support = rng.random((3000, n)) < 0.7
+    for tol in (0.0, 1e-12, 1e-9, 0.01):
+        got = cog_in_support(feet, support, tol)
+        assert got.dtype == bool
+        np.testing.assert_array_equal(got, oracle.cog_in_support(feet, support, tol))
+        assert 0 < got.sum() < len(feet)  # both answers occur
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_sm_margin_equals_the_reference(seed):
+    """``sm_margin`` on random rows: Sm -inf (under three feet), NaN and ties with the
+    legs' margins, tips at the PEP (margin +0.0), NaN tips, rows with no support leg
+    (+inf), modes of every kind, int8 and int64 modes."""
+    pep = -0.2
+    rng = np.random.default_rng(seed)
+    t, n = 400, 6
+    tip = rng.uniform(pep, 0.2, (t, n))
+    tip[rng.random((t, n)) < 0.1] = pep
+    tip[rng.random((t, n)) < 0.01] = np.nan
+    mode = rng.choice(np.array([-2, -1, 0, 1, 2], np.int8), (t, n))
+    mode[:20] = 2  # no support leg
+    contact = rng.random((t, n)) < 0.8
+    disabled = rng.random((t, n)) < 0.05
+    sm = rng.uniform(-0.1, 0.4, t)
+    sm[rng.random(t) < 0.1] = -np.inf
+    sm[rng.random(t) < 0.02] = np.nan
+    sm[:5] = np.inf  # with no support leg: +inf
+    tie = rng.random(t) < 0.1
+    sm[tie] = tip[tie, 0] - pep  # a tie where leg 0 supports
+    want = oracle.sm_margin(sm, tip, mode, contact, disabled, pep)
+    for m in (mode, mode.astype(np.int64)):
+        got = sm_margin(sm, tip, m, contact, disabled, pep)
+        assert got.dtype == np.float64
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    assert np.isnan(want).any() and np.isinf(want).any() and (want == 0).any()
+
+
+def test_minimum_maximum_clip_keep_numpys_signed_zeros():
+    """NumPy's minimum and maximum return the second operand on a tie, and its clip with
+    scalar bounds keeps x on one: the kernels' helpers do the same (the sign of a zero,
+    which the simulator's bits depend on)."""
+    vals = [-0.0, 0.0, -1.5, 2.0, np.inf, -np.inf]
+    for a in vals:
+        for b in vals:
+            for ours, theirs in ((np_min, np.minimum), (np_max, np.maximum)):
+                want = theirs(np.array([a] * 8), np.array([b] * 8))[0]
+                got = ours(a, b)
+                assert got == want and np.signbit(got) == np.signbit(want), (ours, a, b)
+            for hi in (0.0, -0.0, 3.0):
+                if b <= hi:
+                    want = np.clip(np.array([a] * 8), b, hi)[0]
+                    got = np_clip(a, b, hi)
+                    assert got == want and np.signbit(got) == np.signbit(want), (a, b, hi)

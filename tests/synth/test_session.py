@@ -210,10 +210,10 @@ def test_compiled_loop_with_settings_per_robot(monkeypatch):
 def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
     """What the loop leaves to the step by step code: it takes no step, and the walks
     are the same."""
-    import gaitsynth.robot.stability as stab
+    import gaitsynth.garic.asn as asn_mod
 
     if how == "numpy":
-        monkeypatch.setattr(stab, "USE_JIT", False)
+        monkeypatch.setattr(asn_mod, "USE_JIT", False)
 
     def make():
         kw: dict = {}
@@ -247,7 +247,7 @@ def _fixed_walks(monkeypatch, fast: bool, pattern: str, sim: Simulator, steps: i
 @pytest.mark.parametrize("pattern", ["tripod", "tetrapod", "wave"])
 @pytest.mark.parametrize("ground", ["flat", "rough", "searched", "lost leg"])
 def test_compiled_fixed_gaits_equal_steps(monkeypatch, pattern, ground):
-    """``FixedGaitController.compiled_steps`` (``fixed_jit.walk``): the final states, the
+    """``FixedGaitController.compiled_steps`` (``fixed.walk``): the final states, the
     group clock and the recorded traces of the step by step loop, byte for byte."""
     terrain = generate_rough_terrain(5, ROUGH)  # holes the tripod and tetrapod search
     sim = {

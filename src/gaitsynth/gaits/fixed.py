@@ -9,14 +9,19 @@ is how the fixed tripod gets stuck over a hole deeper than its legs reach.
 The stroke is set by the starting tip positions (``stroke``, default Sd, ending at
 the AEP): under the velocity law the swing legs' forward travel is the stance legs'
 backward travel, so the gait keeps it.
+
+The group clock (``act``) and many steps of the gait on the simulator (``walk``) are
+kernels (numba, compiled on first use and cached beside this file).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from gaitsynth.gaits.patterns import PATTERNS, GaitPattern
-from gaitsynth.robot import compiled_walk, stability
+from gaitsynth.robot import compiled_walk
+from gaitsynth.robot.compiled_walk import full_stroke, record_state, sim_step
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT, HexapodState, Simulator
 
@@ -60,17 +65,14 @@ class FixedGaitController:
         recorder: compiled_walk.Rows | None = None,
     ) -> tuple[HexapodState, int]:
         """Up to ``steps`` steps of this gait on ``sim`` from ``state`` in one compiled loop
-        (``fixed_jit.walk``: the same bits), recorded into ``recorder`` if given, stopping
-        before an event: the state after them and how many were taken (0: not covered,
-        the caller steps; ``runner.run`` asks)."""
+        (``walk``: the bits of ``act`` and ``Simulator.step`` step by step), recorded into
+        ``recorder`` if given, stopping before an event: the state after them and how many
+        were taken (0: not covered, the caller steps; ``runner.run`` asks)."""
         steps = compiled_walk.room(sim, state, steps)
         ok = type(self) is FixedGaitController and self._group.size == state.batch > 0
         ok = ok and state.swing_end is None  # (a gait stroke's, which it never asks for)
-        if steps < 1 or not (ok and compiled_walk.simulator_covered(sim, state)):
+        if steps < 1 or not ok:
             return state, 0
-        fixed_jit = stability.kernels("gaitsynth.gaits.fixed_jit")
-        sim_jit = stability.kernels("gaitsynth.robot.simulator_jit")
-
         c = np.ascontiguousarray
         self._group = c(self._group, dtype=np.int64)  # advanced in place, as by ``act``
         self._phase = c(self._phase, dtype=np.int64)
@@ -78,44 +80,78 @@ class FixedGaitController:
         row0, rows = (
             (0, compiled_walk.no_rows(b, n, 0)) if recorder is None else recorder.rows(steps, ())
         )
-        out = fixed_jit.walk(steps, compiled_walk.state_tuple(state), c(self._masks),
-                             self._group, self._phase, self.search_holes, sim_jit._tables(sim),
-                             rows, row0, recorder is not None)  # fmt: skip
+        out = walk(steps, compiled_walk.state_tuple(state), c(self._masks), self._group,
+                   self._phase, self.search_holes, sim.tables(), rows, row0,
+                   recorder is not None)  # fmt: skip
         return compiled_walk.next_state(out, state, steps), steps
 
     def act(self, state: HexapodState) -> Action:
+        """The desired modes: the current group's stance legs asked for mode -1 until the
+        group has lifted, the others' modes kept; the group clock advanced in place."""
         search = np.ones(state.mode.shape, bool) if self.search_holes else None
-        if stability.USE_JIT:  # the group clock compiled (gaits.fixed_jit): the same result
-            fixed_jit = stability.kernels("gaitsynth.gaits.fixed_jit")
+        c = np.ascontiguousarray
+        self._group = c(self._group, dtype=np.int64)
+        self._phase = c(self._phase, dtype=np.int64)
+        desired = np.empty(state.mode.shape, np.int8)
+        act(self._masks, self._group, self._phase, c(state.mode, dtype=np.int8),
+            c(state.contact, dtype=bool), c(state.disabled, dtype=bool), desired)  # fmt: skip
+        return Action(modes=desired, search=search)
 
-            c = np.ascontiguousarray
-            # the group clock is the controller's own: advanced in place
-            self._group = c(self._group, dtype=np.int64)
-            self._phase = c(self._phase, dtype=np.int64)
-            desired = np.empty(state.mode.shape, np.int8)
-            fixed_jit.act(self._masks, self._group, self._phase, c(state.mode, dtype=np.int8),
-                          c(state.contact, dtype=bool), c(state.disabled, dtype=bool),
-                          desired)  # fmt: skip
-            return Action(modes=desired, search=search)
-        mode, contact, off = state.mode, state.contact, state.disabled
-        for _ in range(len(self._groups) + 1):
-            members = self._masks[self._group] & ~off  # (B, n)
-            lifted = (mode == RECOVER) | (mode == DESCEND)
-            landed = members & ((mode == SUPPORT) | (mode == CANDIDATE) | (lifted & contact))
-            all_lifted = np.all(~members | (lifted & ~contact), axis=1)
-            all_landed = np.all(~members | landed, axis=1)
-            # a group with every leg out of the gait is skipped
-            empty = ~members.any(axis=1)
-            to_swing = (self._phase == _LIFT) & all_lifted & ~empty
-            self._phase = np.where(to_swing, _SWING, self._phase)
-            done = ((self._phase == _SWING) & all_landed) | empty
-            if not done.any():
+
+# ----- the kernels ---------------------------------------------------------------------------
+@numba.njit(cache=True)
+def act(masks, group, phase, mode, contact, off, desired):  # noqa: ANN001, ANN201
+    """The desired modes into ``desired`` (B, n) int8, each robot's group (B,) and phase
+    (B,) advanced in place, from the pattern's group masks (G, n) and the legs' modes,
+    contacts and whether they are out of the gait (B, n). A robot's group advances while
+    it is done (every member landed after its swing, or no member in the gait: a group
+    out of the gait is skipped), at most once per group and once more. (Filled rather
+    than returned: numba boxes a returned array at about a microsecond.)"""
+    n_groups = masks.shape[0]
+    nb, n = mode.shape
+    for b in range(nb):
+        for _ in range(n_groups + 1):
+            g = group[b]
+            all_lifted, all_landed, empty = True, True, True
+            for i in range(n):
+                if masks[g, i] and not off[b, i]:
+                    empty = False
+                    m = mode[b, i]
+                    lifted = m == RECOVER or m == DESCEND
+                    if not (lifted and not contact[b, i]):
+                        all_lifted = False
+                    if not (m == SUPPORT or m == CANDIDATE or (lifted and contact[b, i])):
+                        all_landed = False
+            if phase[b] == _LIFT and all_lifted and not empty:
+                phase[b] = _SWING
+            if not ((phase[b] == _SWING and all_landed) or empty):
                 break
-            self._group = np.where(done, (self._group + 1) % len(self._groups), self._group)
-            self._phase = np.where(done, _LIFT, self._phase)
-        members = self._masks[self._group] & ~off
-        lift_now = members & (self._phase == _LIFT)[:, None]
-        stance = (mode == SUPPORT) | (mode == CANDIDATE)
-        desired = np.where(stance, np.where(lift_now, CANDIDATE, SUPPORT), mode)
-        # a landed tip of the swinging group stays in mode 1 so contact makes it -2
-        return Action(modes=desired.astype(np.int8), search=search)
+            group[b] = (g + 1) % n_groups
+            phase[b] = _LIFT
+        g = group[b]
+        for i in range(n):
+            m = mode[b, i]
+            if m == SUPPORT or m == CANDIDATE:
+                lift_now = masks[g, i] and not off[b, i] and phase[b] == _LIFT
+                desired[b, i] = CANDIDATE if lift_now else SUPPORT
+            else:
+                desired[b, i] = m
+
+
+@numba.njit(cache=True)
+def walk(n_steps, state, masks, group, phase, request_all, sim_t, rec_t, row0, recording):  # noqa: ANN001, ANN201, PLR0913
+    """``n_steps`` >= 1 steps of ``act`` and ``Simulator.step`` (no events in them) from
+    ``state`` (``compiled_walk.state_tuple``), every leg asking for a search if
+    ``request_all``, each step's state written into row ``row0`` + k of the recorder's
+    arrays ``rec_t`` if ``recording``; the group clock advanced in place. Returns the
+    state after the last step."""
+    nb, n = state[1].shape
+    request = np.full((nb, n), request_all, dtype=np.bool_)
+    no_reserve, window = np.zeros(nb), full_stroke(nb, sim_t)
+    for step in range(n_steps):
+        desired = np.empty((nb, n), dtype=np.int8)
+        act(masks, group, phase, state[1], state[2], state[4], desired)
+        state = sim_step(state, desired, request, request_all, no_reserve, window, sim_t)
+        if recording:
+            record_state(rec_t, row0 + step, state)
+    return state

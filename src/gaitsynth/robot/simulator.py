@@ -18,20 +18,34 @@ ask for, ours: 0 is the thesis's law) -> motion and contact.
 
 A swinging tip whose path forward is blocked by higher ground is held where it is
 in the world (temporarily out of the gait, thesis section 4.4) and keeps rising.
+
+The step after its events is one compiled kernel (``step_jit``, numba, compiled on first
+use and cached beside this file) that goes robot by robot. Its minima, maxima and clips
+keep NumPy's tie rules (``stability.np_min``, ``np_max``, ``np_clip``: the sign of a
+zero), its sums add the legs one after the other from +0, and the ground's height is its
+profile's step at the number of breakpoints <= x (``searchsorted`` 'right').
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 
 from gaitsynth.errors import ConfigError
-from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.events import LegEvent
-from gaitsynth.robot.stability import critical_margin, margin_exceeds, support_geometry
+from gaitsynth.robot.stability import (
+    exceeds_row,
+    geometry_row,
+    np_clip,
+    np_max,
+    np_min,
+    others,
+    pairs,
+)
 from gaitsynth.robot.terrain import Terrain, flat_terrain
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
 
@@ -97,6 +111,8 @@ class Simulator:
         self._rest[:, 2] = r.z_top
         self._manip = self._rest.copy()
         self._manip[:, 0] = r.aep
+        self._kernel_tables: tuple | None = None  # ``tables()``, worked out on first use
+        self._kernel_constants: dict[tuple[int, int], tuple[np.ndarray, ...]] = {}
 
     # ----- terrain in leg frames ------------------------------------------------------------
     def world_x(self, tip_x: np.ndarray, body_x: np.ndarray) -> np.ndarray:
@@ -177,46 +193,6 @@ class Simulator:
                 target[self.robot.leg_index(ev.leg)] = self._manip[0]
         return target
 
-    # ----- mode switches ------------------------------------------------------------------
-    def switch_modes(
-        self, state: HexapodState, desired: np.ndarray, aep: np.ndarray | float | None = None
-    ) -> np.ndarray:
-        """Operation modes in force this step: the controller's wish, then physical checks.
-
-        A stance leg (-2/-1) becomes -2 if ``desired`` is -2, else -1; a swing leg (2/1)
-        becomes 2 if ``desired`` is 2, else 1.  Then: 2 -> 1 at the AEP, 1 -> -2 on
-        contact, 1 -> 2 while a descending tip is blocked by higher ground (the elevator
-        reflex, if on), and every -1 leg -> 2 if the mode -2 legs alone keep static
-        stability.  ``aep``: where swings end (m, scalar or (B, 1); default the AEP).
-        """
-        r = self.robot
-        aep = r.aep if aep is None else aep
-        desired = np.asarray(desired)
-        mode = state.mode
-        stance = (mode == SUPPORT) | (mode == CANDIDATE)
-        swing = (mode == RECOVER) | (mode == DESCEND)
-        new = np.where(stance, np.where(desired == SUPPORT, SUPPORT, CANDIDATE), mode)
-        new = np.where(swing, np.where(desired == RECOVER, RECOVER, DESCEND), new)
-        new = np.where((new == RECOVER) & (state.tip[..., 0] >= aep - _EPS), DESCEND, new)
-        new = np.where((new == DESCEND) & state.contact, SUPPORT, new)
-        if self.config.elevator_reflex:
-            # a descending tip that ran into higher ground last step rises over it
-            new = np.where((new == DESCEND) & state.blocked & ~state.contact, RECOVER, new)
-        new = np.where(state.disabled, OFF, new).astype(np.int8)
-        cand = new == CANDIDATE
-        rows = np.nonzero(cand.any(axis=1))[0]
-        if rows.size:
-            # a CoG on the boundary (to rounding) is not stable: keep a 1 nm guard; the
-            # check runs on the robots with candidates only (row by row: the same bits)
-            lift = np.zeros(cand.shape[0], bool)
-            lift[rows] = margin_exceeds(
-                self.feet_xy(state.tip[rows]),
-                (new[rows] == SUPPORT) & state.contact[rows],
-                self.config.stability_threshold + 1e-9,
-            )
-            new = np.where(cand & lift[:, None], RECOVER, new).astype(np.int8)
-        return new
-
     # ----- one step -------------------------------------------------------------------------
     def step(
         self,
@@ -228,166 +204,342 @@ class Simulator:
     ) -> HexapodState:
         """Advance all robots one time step under the controller's desired modes (B, n).
 
-        ``search`` (B, n) bool, optional: the legs whose controller asks for a search
-        when their foot finds no ground (see ``_search``).  ``reserve`` (B,) m, optional:
-        the travel reserve, the critical margin the body keeps while it travels: it
-        advances at most Cm - reserve in a step and waits while Cm <= reserve (None:
-        zero, the thesis's law).  ``stroke`` (B,) m, optional: the gait stroke Sd' <= Sd,
-        centred in the working range (``travel.stroke_window``): swings end at its AEP'
-        and the body travels only while the support legs are ahead of its PEP' (None: Sd,
-        the thesis's law); the state's ``cm`` stays the critical margin to the PEP."""
-        if reserve is not None:
-            reserve = check_reserve(reserve, state.body_x.shape[0])
+        Each step: the legs lost or taken as manipulators at this step leave the gait;
+        the mode switches (a stance leg -2/-1 becomes -2 if ``desired`` is -2, else -1; a
+        swing leg 2/1 becomes 2 if ``desired`` is 2, else 1; then 2 -> 1 at the AEP,
+        1 -> -2 on contact, 1 -> 2 while a descending tip is blocked by higher ground (the
+        elevator reflex, if on), and every -1 leg -> 2 if the mode -2 legs alone keep the
+        stability margin above the threshold, with a 1 nm guard); the velocity law; the
+        motion and contact.
+
+        ``search`` (B, n) bool, optional (a row (n,) asks it of every robot): the legs
+        whose controller asks for a search when their foot finds no ground: a foot that
+        hangs at the bottom of its working space without contact (over a hole deeper than
+        reach) is lifted, moved back by Sd/4 (not behind the PEP) and lowered there; if
+        that finds no ground either, the next request starts again.  ``reserve`` (B,) m,
+        optional: the travel reserve, the critical margin the body keeps while it
+        travels: it advances at most Cm - reserve in a step and waits while Cm <= reserve
+        (None: zero, the thesis's law).  ``stroke`` (B,) m, optional: the gait stroke
+        Sd' <= Sd, centred in the working range (``travel.stroke_window``): swings end at
+        its AEP' and the body travels only while the support legs are ahead of its PEP'
+        (None: Sd, the thesis's law); the state's ``cm`` stays the critical margin to the
+        PEP."""
+        b = state.body_x.shape[0]
+        c = np.ascontiguousarray
         r = self.robot
-        aep: np.ndarray | float = r.aep
-        pep: np.ndarray | float = r.pep
-        if stroke is not None:
-            pep, aep = stroke_window(r, check_stroke(stroke, state.body_x.shape[0], r.stroke))
+        no_request, zeros_i8, zeros_f, zero_row, aep_row, pep_row = self._constants(b, r.n_legs)
+        if reserve is not None:
+            reserve = check_reserve(reserve, b)
+        swing_end = None
+        if stroke is not None:  # one AEP' and PEP' per robot
+            pep, aep = stroke_window(r, check_stroke(stroke, b, r.stroke))
+            swing_end = aep[:, 0]
+            aep_row, pep_row = c(aep[:, 0]), c(pep[:, 0])
         state = self._apply_events(state)
-        if stability.USE_JIT:  # the same bits, compiled (robot.simulator_jit), searches too
-            step_compiled = stability.kernels("gaitsynth.robot.simulator_jit").step_compiled
-
-            return step_compiled(self, state, desired, search, aep, pep, reserve,
-                                 stroke is not None)  # fmt: skip
-        dt = self.config.dt
-        rho, rho_z = r.swing_speed, r.vertical_speed
-        phase, search_to = self._search(state, search)  # (None, None): no search under way
-        active = phase is not None
-        searching = phase > 0 if active else np.zeros(state.mode.shape, bool)
-        mode = self.switch_modes(state, desired, aep)
-        if active:
-            mode = np.where(searching, DESCEND, mode).astype(np.int8)
-        tip = state.tip
-        x, z = tip[..., 0], tip[..., 2]
-        bx = state.body_x
-        support = ((mode == SUPPORT) | (mode == CANDIDATE)) & state.contact
-        swing = ((mode == RECOVER) | (mode == DESCEND)) & ~searching
-        n_st = support.sum(axis=1)
-
-        # eq. 4.1: swing tips advance at rho until the AEP (last step cut at the AEP)
-        vx = np.where(swing, np.clip((aep - x) / dt, 0.0, rho), 0.0)
-        # eq. 4.2 (p_z corrected): mode 2 rises, mode 1 descends until contact
-        z_new = np.where(mode == RECOVER, np.minimum(z + rho_z * dt, r.z_top), z)
-        # a searching tip rises (1), moves back to its target (2), lowers (3)
-        lowering = (mode == DESCEND) & ~state.contact
-        vx_search: np.ndarray | float = 0.0
-        if active:
-            lowering &= ~searching | (phase == 3)
-            z_new = np.where(phase == 1, np.minimum(z + rho_z * dt, r.z_top), z_new)
-            vx_search = np.where(phase == 2, -np.clip((x - search_to) / dt, 0.0, rho), 0.0)
-        z_new = np.where(lowering, np.maximum(z - rho_z * dt, r.z_bottom), z_new)
-        geo = support_geometry(self.feet_xy(tip), support)
-        cm_support = critical_margin(geo.front_margin, x, support, r.pep)
-        # the travel limit: Cm, or with a gait stroke the margins to its PEP'
-        lim_support = (
-            cm_support if stroke is None else critical_margin(geo.front_margin, x, support, pep)
-        )
-
-        def body_speed(moving: np.ndarray, cm: np.ndarray) -> np.ndarray:
-            total = np.where(moving, vx, 0.0).sum(axis=1)
-            v = np.where(n_st > 0, total / np.maximum(n_st, 1), 0.0)  # eq. 3.39: v_B = -nu
-            if reserve is not None:
-                cm = cm - reserve
-            return np.where(cm > _EPS, np.minimum(v, np.maximum(cm, 0.0) / dt), 0.0)
-
-        # pass 1: would any swinging tip run into higher ground?  A tip in the air moves
-        # (vx + v_B) dt in the world, so even one resting at the AEP is carried forward.
-        v1 = body_speed(swing, lim_support)
-        wx = self.world_x(x, bx)
-        left = np.broadcast_to(self._left, wx.shape)
-        air = swing | (searching & (phase != 2)) if active else swing
-        moves = air & ((vx > 0) | (v1[:, None] > 0))
-        blocked = np.zeros_like(swing)
-        if moves.any():
-            ahead = wx + (vx + v1[:, None]) * dt
-            z_check = np.where(mode == RECOVER, z_new, z) + self._origin_z
-            hmax = self._ground.max_height(
-                np.where(moves, wx, 0.0), np.where(moves, ahead, 0.0), left
-            )
-            blocked = moves & (hmax > z_check + _EPS)
-        # pass 2: blocked tips stay put in the world and limit the travel like stance legs
-        if blocked.any():
-            cm = critical_margin(cm_support, x, blocked, r.pep)
-            lim = cm if stroke is None else critical_margin(lim_support, x, blocked, pep)
-            v_b = body_speed(swing & ~blocked, lim)
-        else:
-            cm = cm_support
-            v_b = v1
-        dx_body = v_b * dt
-        held = support | blocked
-        vx_eff = np.where(held, -v_b[:, None], np.where(swing, vx, vx_search))
-        x_new = np.clip(x + vx_eff * dt, r.pep, r.aep)
-        new_bx = bx + dx_body
-
-        # touchdown of descending tips
-        g_new = self.ground_z(x_new, new_bx)
-        touch = lowering & (z_new <= g_new + _EPS) & (g_new >= r.z_bottom - _EPS)
-        z_new = np.where(touch, g_new, z_new)
-        contact = np.where(support | touch | ((mode == DESCEND) & state.contact), True, False)
-
-        # legs out of the gait move to their pose (z first, then x), no contact
-        off = mode == OFF
-        if off.any():
-            target = self._off_targets()[None]
-            z_off = np.where(off, np.minimum(z + rho_z * dt, target[..., 2]), z_new)
-            dz_done = z_off >= target[..., 2] - _EPS
-            step_x = np.clip(target[..., 0] - x, -rho * dt, rho * dt)
-            x_off = np.where(off & dz_done, x + step_x, x_new)
-            x_new = np.where(off, x_off, x_new)
-            z_new = np.where(off, z_off, z_new)
-            contact = contact & ~off
-            vx_eff = np.where(off, (x_new - x) / dt, vx_eff)
-
-        if active:  # search phases advance: risen -> move back -> lower; touchdown ends it
-            phase = np.where((phase == 1) & (z_new >= r.z_top - _EPS), 2, phase)
-            phase = np.where((phase == 2) & (x_new <= search_to + _EPS), 3, phase)
-            done = touch | off | (phase == 3) & (z_new <= r.z_bottom + _EPS)
-            phase = np.where(done, 0, phase)
-            if not phase.any():
-                phase = search_to = None
-        new_tip = np.stack([x_new, tip[..., 1], z_new], axis=-1)
-        vel = np.stack([vx_eff, np.zeros_like(vx_eff), (z_new - z) / dt], axis=-1)
-        nxt = HexapodState(
-            tip=new_tip,
-            mode=mode,
-            contact=contact,
-            body_x=new_bx,
+        n = state.mode.shape[1]
+        if search is not None:  # (B, n) bool, as NumPy broadcasts it
+            search = np.asarray(search, dtype=bool)
+            if search.shape != (b, n):
+                search = np.broadcast_to(search, (b, n))
+        floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
+        modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
+        active = search is not None or state.search is not None
+        targets = np.empty((b, n)) if active else zeros_f  # zeros_f: neither read nor written
+        step_jit(
+            c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
+            c(state.body_x, dtype=float), c(state.disabled), c(state.blocked),
+            writable(c(np.asarray(desired), dtype=np.int64)),
+            no_request if search is None else writable(c(search)),
+            zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
+            zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
+            aep_row, pep_row, zero_row if reserve is None else writable(c(reserve)),
+            *self.tables(), floats, rows, modes, flags, targets,
+        )  # fmt: skip
+        ph = modes[1]
+        searching = active and (any(ph.ravel().tolist()) if ph.size < 64 else bool(ph.any()))
+        # a HexapodState made as its __init__ makes it, every field set, without the frozen
+        # dataclass's __setattr__ per field
+        nxt = object.__new__(HexapodState)
+        nxt.__dict__.update(
+            tip=floats[0],
+            mode=modes[0],
+            contact=flags[0],
+            body_x=rows[0],
             disabled=state.disabled,
-            blocked=blocked,
-            tip_velocity=vel,
-            speed=v_b,
-            cm=np.maximum(cm, 0.0),
-            sm=geo.stability_margin,
+            blocked=flags[1],
+            tip_velocity=floats[1],
+            speed=rows[1],
+            cm=rows[2],
+            sm=rows[3],
             step=state.step + 1,
-            search=None if phase is None else phase.astype(np.int8),
-            search_x=search_to,
-            swing_end=None if stroke is None else aep[:, 0],
+            search=ph if searching else None,
+            search_x=targets if searching else None,
+            swing_end=swing_end,
         )
         return nxt
 
-    def _search(
-        self, state: HexapodState, request: np.ndarray | None
-    ) -> tuple[np.ndarray, np.ndarray] | tuple[None, None]:
-        """Search phases (B, n) and targets for this step, (None, None) if there is none.
+    # ----- the kernel's inputs --------------------------------------------------------------
+    def tables(self) -> tuple:
+        """The simulator's constants as ``step_jit`` reads them (its arguments from
+        ``off_x`` to ``others``), worked out once: the legs' offsets, sides and out-of-gait
+        poses, the ground's profiles (one per robot with courses, else one for all, read
+        only), the robot's and the configuration's numbers and the support polygon's
+        pairs. The compiled loops (``robot.compiled_walk``) pass them on."""
+        if self._kernel_tables is not None:
+            return self._kernel_tables
+        ground = self._ground
+        # the profiles' breakpoints and heights, as the terrains keep them
+        if isinstance(ground, Courses):
+            prof = [ground._tables[side] for side in ("left", "right")]
+            per_robot = True
+        else:
+            prof = [tuple(a[None] for a in ground._profile(side)) for side in ("left", "right")]
+            per_robot = False
+        c = np.ascontiguousarray
+        legs = (c(self._offset[:, 0]), c(self._offset[:, 1]), c(self._left),
+                float(self._origin_z), c(self._off_targets()))  # fmt: skip
+        ground_t = (*(read_only(c(a)) for a in (*prof[0], *prof[1])), per_robot)
+        r, cfg, n = self.robot, self.config, self.robot.n_legs
+        numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
+                   cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
+        self._kernel_tables = (*legs, *ground_t, *numbers, *pairs(n), others(n))
+        return self._kernel_tables
 
-        A foot whose controller asks for it and that hangs at the bottom of its working
-        space without contact (over a hole deeper than reach) is lifted, moved back by
-        Sd/4 (not behind the PEP) and lowered there; if that finds no ground either, the
-        next request starts again."""
-        r = self.robot
-        x, z = state.tip[..., 0], state.tip[..., 2]
-        start = None
-        if request is not None:
-            hang = (state.mode == DESCEND) & ~state.contact & (z <= r.z_bottom + _EPS)
-            start = np.asarray(request, bool) & hang & (x > r.pep + _EPS)
-        if state.search is None and (start is None or not start.any()):
-            return None, None
-        shape = state.mode.shape
-        phase = np.zeros(shape, np.int8) if state.search is None else state.search.copy()
-        target = np.zeros(shape) if state.search_x is None else state.search_x.copy()
-        phase = np.where(state.disabled, 0, phase).astype(np.int8)  # a lost leg stops searching
-        if start is not None:
-            start &= phase == 0
-            phase = np.where(start, 1, phase).astype(np.int8)
-            target = np.where(start, np.maximum(r.pep, x - r.stroke / 4), target)
-        return phase, target
+    def _constants(self, b: int, n: int) -> tuple[np.ndarray, ...]:
+        """``step_jit``'s inputs that are the same every step for B = b robots of n legs
+        (it reads them, never writes them): no search requests, phases or targets
+        (zeros), a row of zeros (no reserve), and the robot's AEP and PEP per robot (no
+        gait stroke)."""
+        hit = self._kernel_constants.get((b, n))
+        if hit is None:
+            r = self.robot
+            hit = (np.zeros((b, n), np.bool_), np.zeros((b, n), np.int8), np.zeros((b, n)),
+                   np.zeros(b), np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
+            self._kernel_constants[(b, n)] = hit
+        return hit
+
+
+def read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` as a read-only view. numba compiles one specialization per read-only flag
+    of an argument: the simulator's tables reach the kernel read-only, from ``step`` and
+    from the compiled loops alike (they share ``Simulator.tables``)."""
+    if not a.flags.writeable:
+        return a
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+def writable(a: np.ndarray) -> np.ndarray:
+    """``a``, or a writable copy of it: the per-step inputs (desired modes, search
+    requests, travel reserves) reach the kernel writable, as the compiled loops make
+    theirs, so both share one specialization."""
+    return a if a.flags.writeable else a.copy()
+
+
+# ----- the kernel ----------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _count(xs, row, x):  # noqa: ANN001, ANN202
+    """The number of breakpoints xs[row] (sorted, +inf padded) <= x."""
+    lo, hi = 0, xs.shape[1]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if xs[row, mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(cache=True)
+def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
+    """The smallest kinematic margins x - PEP of the ``limited`` legs (tip x ``x``, m) to
+    the PEP and to the stroke's PEP' (+inf where no leg is limited; folded from the first
+    leg, ties as NumPy's ``min``); the critical margin is the front margin's minimum with
+    them (docs/decisions/critical-margin.md)."""
+    km, km_s = np.inf, np.inf
+    for i in range(x.size):
+        a, c = (x[i] - robot_pep, x[i] - pep) if limited[i] else (np.inf, np.inf)
+        km = a if i == 0 else np_min(km, a)
+        km_s = c if i == 0 else np_min(km_s, c)
+    return km, km_s
+
+
+@numba.njit(cache=True)
+def _speed(vx, moving, n_st, cm, reserve, dt):  # noqa: ANN001, ANN202
+    """The body's speed: eq. 3.39's mean over the moving legs (``n_st`` support legs),
+    limited by cm less the travel reserve (0: cm itself, to the bit)."""
+    total = 0.0
+    for i in range(vx.size):
+        total += vx[i] if moving[i] else 0.0
+    v = total / max(n_st, 1) if n_st > 0 else 0.0
+    cm = cm - reserve
+    return np_min(v, np_max(cm, 0.0) / dt) if cm > _EPS else 0.0
+
+
+# fmt: off
+@numba.njit(cache=True)
+def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
+    tip, mode0, contact0, body_x, disabled, blocked0, desired,  # noqa: ANN001
+    request, search0, search_x0, active,  # noqa: ANN001 - search requests, phases, targets
+    aep, pep, reserve,  # noqa: ANN001 - (B,) each
+    off_x, off_y, left, origin_z, off_target,  # noqa: ANN001 - the robot's legs
+    xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
+    robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
+    quarter, pi, pj, others,  # noqa: ANN001
+    floats, rows, modes, flags, targets,  # noqa: ANN001 - the outputs, filled
+):
+    # fmt: on
+    """One step of every robot, as ``Simulator.step`` describes it, after its events:
+    the search requests, the state's phases ``search0`` and targets ``search_x0`` (B, n)
+    each are read only if ``active`` (some request or search under way); ``aep``, ``pep``
+    where swings end and the travel stops (B,) (the robot's, or a gait stroke's AEP' and
+    PEP'), ``reserve`` the travel reserve (B,) (zeros: none). Written into the caller's
+    arrays (numba boxes each returned array at about a microsecond): ``floats``
+    (2, B, n, 3) the new tip and tip velocity, ``rows`` (4, B) body x, speed, Cm (>= 0)
+    and Sm, ``modes`` (2, B, n) int8 the mode and search phase, ``flags`` (2, B, n) bool
+    contact and blocked, ``targets`` (B, n) the searches' targets of this step (neither
+    read nor written unless ``active``)."""
+    nb, n = mode0.shape
+    tip_out, vel = floats[0], floats[1]
+    bx_out, speed, cm_out, sm_out = rows[0], rows[1], rows[2], rows[3]
+    mode_out, phase_out = modes[0], modes[1]
+    contact, blocked = flags[0], flags[1]
+    blocked[:] = False
+    # scratch rows, one allocation per dtype: the support polygon's pairs, then the legs
+    pair_f, leg_f = np.empty((6, pi.size)), np.empty((4, n))
+    leg_b, leg_i8 = np.empty((6, n), dtype=np.bool_), np.empty((2, n), dtype=np.int8)
+    e_x, e_y, e_dx, e_dy, e_len, e_s = (pair_f[0], pair_f[1], pair_f[2], pair_f[3], pair_f[4],
+                                        pair_f[5])  # fmt: skip
+    px, py, vx, z_new = leg_f[0], leg_f[1], leg_f[2], leg_f[3]
+    sup, support, swing, searching = leg_b[0], leg_b[1], leg_b[2], leg_b[3]
+    lowering, moving = leg_b[4], leg_b[5]
+    mode, ph0 = leg_i8[0], leg_i8[1]
+    for b in range(nb):
+        row = b if per_robot else 0
+        # ----- the search phases: a lost leg stops searching; a
+        # requested foot hanging at the bottom without contact (ahead of the PEP) starts
+        ph0[:] = 0
+        for i in range(n if active else 0):
+            ph, to = (0 if disabled[b, i] else search0[b, i]), search_x0[b, i]
+            x, z = tip[b, i, 0], tip[b, i, 2]
+            hang = mode0[b, i] == DESCEND and not contact0[b, i] and z <= z_bottom + _EPS
+            if request[b, i] and hang and x > robot_pep + _EPS and ph == 0:
+                ph, to = 1, np_max(robot_pep, x - quarter)
+            ph0[i], targets[b, i] = ph, to
+        # ----- the mode switches
+        any_cand = False
+        for i in range(n):
+            m, d = mode0[b, i], desired[b, i]
+            new = m
+            if m == SUPPORT or m == CANDIDATE:
+                new = SUPPORT if d == SUPPORT else CANDIDATE
+            if m == RECOVER or m == DESCEND:
+                new = RECOVER if d == RECOVER else DESCEND
+            if new == RECOVER and tip[b, i, 0] >= aep[b] - _EPS:
+                new = DESCEND
+            if new == DESCEND and contact0[b, i]:
+                new = SUPPORT
+            if elevator and new == DESCEND and blocked0[b, i] and not contact0[b, i]:
+                new = RECOVER
+            if disabled[b, i]:
+                new = OFF
+            mode[i] = new
+            any_cand |= new == CANDIDATE
+            px[i], py[i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
+        if any_cand:
+            for i in range(n):
+                sup[i] = mode[i] == SUPPORT and contact0[b, i]
+            if exceeds_row(px, py, sup, threshold, pi, pj, others):
+                for i in range(n):
+                    if mode[i] == CANDIDATE:
+                        mode[i] = RECOVER
+        # ----- the motion
+        n_st = np.int64(0)  # (not a literal 0: one specialization of _speed)
+        for i in range(n):
+            ph = ph0[i]
+            searching[i] = ph > 0
+            if searching[i]:
+                mode[i] = DESCEND
+            m = mode[i]
+            support[i] = (m == SUPPORT or m == CANDIDATE) and contact0[b, i]
+            swing[i] = (m == RECOVER or m == DESCEND) and not searching[i]
+            n_st += support[i]
+            x, z = tip[b, i, 0], tip[b, i, 2]
+            vx[i] = np_clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
+            z_new[i] = np_min(z + rho_z * dt, z_top) if m == RECOVER else z
+            lowering[i] = m == DESCEND and not contact0[b, i]
+            lowering[i] = lowering[i] and (not searching[i] or ph == 3)
+            if ph == 1:
+                z_new[i] = np_min(z + rho_z * dt, z_top)
+            if lowering[i]:
+                z_new[i] = np_max(z - rho_z * dt, z_bottom)
+        sm, front, _, _ = geometry_row(
+            px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
+        )
+        km, km_s = _kinematic(tip[b, :, 0], support, robot_pep, pep[b])
+        cm_support = np_min(front, km)
+        lim_support = np_min(front, km_s)  # km_s is km on the full stroke
+        v1 = _speed(vx, swing, n_st, lim_support, reserve[b], dt)
+        any_blocked = False
+        for i in range(n):
+            x = tip[b, i, 0]
+            air = swing[i] or (searching[i] and ph0[i] != 2)
+            if air and (vx[i] > 0 or v1 > 0):
+                wx = body_x[b] + off_x[i] + x
+                ahead = wx + (vx[i] + v1) * dt
+                z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
+                lo, hi = np_min(wx, ahead), np_max(wx, ahead)
+                xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
+                ia, ib = _count(xs, row, lo), _count(xs, row, hi)
+                best = hs[row, ia]
+                for k in range(ia + 1, ib + 1):
+                    best = np_max(best, hs[row, k])
+                blocked[b, i] = best > z_check + _EPS
+                any_blocked |= blocked[b, i]
+        if any_blocked:
+            kb, kb_s = _kinematic(tip[b, :, 0], blocked[b], robot_pep, pep[b])
+            for i in range(n):
+                moving[i] = swing[i] and not blocked[b, i]
+            cm = np_min(cm_support, kb)
+            lim = np_min(lim_support, kb_s)
+            v_b = _speed(vx, moving, n_st, lim, reserve[b], dt)
+        else:
+            cm, v_b = cm_support, v1
+        new_bx = body_x[b] + v_b * dt
+        for i in range(n):
+            x, z, ph = tip[b, i, 0], tip[b, i, 2], ph0[i]
+            if support[i] or blocked[b, i]:
+                v_eff = -v_b
+            elif swing[i]:
+                v_eff = vx[i]
+            elif ph == 2:
+                v_eff = -np_clip((x - targets[b, i]) / dt, 0.0, rho)
+            else:
+                v_eff = 0.0
+            x_new = np_clip(x + v_eff * dt, robot_pep, robot_aep)
+            xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
+            g_new = hs[row, _count(xs, row, new_bx + off_x[i] + x_new)] - origin_z
+            touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
+            zn = g_new if touch else z_new[i]
+            c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i])
+            off = mode[i] == OFF
+            if off:  # a leg out of the gait moves to its pose (z first, then x)
+                tx, tz = off_target[i, 0], off_target[i, 2]
+                zn = np_min(z + rho_z * dt, tz)
+                if zn >= tz - _EPS:
+                    x_new = x + np_clip(tx - x, -rho * dt, rho * dt)
+                c = False
+                v_eff = (x_new - x) / dt
+            # search phases: risen -> move back -> lower; touchdown ends it
+            if ph == 1 and zn >= z_top - _EPS:
+                ph = 2
+            if ph == 2 and x_new <= targets[b, i] + _EPS:
+                ph = 3
+            if touch or off or (ph == 3 and zn <= z_bottom + _EPS):
+                ph = 0
+            phase_out[b, i] = ph
+            tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, tip[b, i, 1], zn
+            vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
+            mode_out[b, i], contact[b, i] = mode[i], c
+        bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm

@@ -1,36 +1,25 @@
 """Static stability measures of a walking robot (thesis section 2.2.3, terms 8-12).
 
-All functions are vectorised over a leading batch axis of robots: foot positions
-``feet`` (B, n, 2) are horizontal projections in the body frame (CoG at the
-origin, x along the motion) and ``support`` (B, n) marks the feet that carry the
-body.  Distances are metres.
+All functions work on a leading batch axis of robots: foot positions ``feet`` (B, n, 2)
+are horizontal projections in the body frame (CoG at the origin, x along the motion) and
+``support`` (B, n) marks the feet that carry the body. Distances are metres.
+
+The kernels (numba, compiled on first use and cached beside this file) go robot by
+robot; the simulator's step (``robot.simulator``) and the synthesizer's loops call the
+row kernels (``geometry_row``, ``exceeds_row``) and NumPy's tie rules (``np_min``,
+``np_max``, ``np_clip``) directly.
 """
 
 from __future__ import annotations
 
-import os
-import sys
+import math
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import import_module
-from importlib.util import find_spec
-from types import ModuleType
 
+import numba
 import numpy as np
 
 _EPS = 1e-12
-
-#: the compiled path of the robot's and the synthesizer's kernels (``*_jit`` modules of
-#: ``robot`` and ``synth``, the ``fast`` extra: numba) where numba is installed, unless
-#: GAITSYNTH_JIT=0; the same bits either way (tests/robot/test_stability.py, test_jit_*.py)
-USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
-
-
-def kernels(name: str) -> ModuleType:
-    """The compiled kernels' module ``name`` (a ``*_jit`` module), imported on first use:
-    numba is optional. A function-level import costs about 1.6 us a call even when the
-    module is loaded, a dozen times a learning step; this is a dictionary lookup."""
-    return sys.modules.get(name) or import_module(name)
 
 
 @dataclass(frozen=True)
@@ -55,89 +44,39 @@ class SupportGeometry:
 
 
 @lru_cache(maxsize=16)
-def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+def pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ordered pairs (i, j), i != j, of n feet: (P,) int64 each, P = n (n - 1)."""
     i, j = np.nonzero(~np.eye(n, dtype=bool))
     return i, j
 
 
 @lru_cache(maxsize=16)
-def _others(n: int) -> np.ndarray:
-    """(P, n - 2): for each ordered pair of ``_pairs(n)``, the other feet, in order."""
-    i, j = _pairs(n)
+def others(n: int) -> np.ndarray:
+    """(P, n - 2) int64, read only: for each ordered pair of ``pairs(n)``, the other feet,
+    in order."""
+    i, j = pairs(n)
     k = np.array([[f for f in range(n) if f not in (a, b)] for a, b in zip(i, j, strict=True)],
                  dtype=np.int64).reshape(len(i), max(n - 2, 0))  # fmt: skip
     k.flags.writeable = False  # shared by every call
     return k
 
 
-def _hull_edges(
-    p: np.ndarray, support: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The ordered foot pairs' start points (pix, piy) and vectors (dx, dy) (B, P) each,
-    which of them are hull edges (B, P), their safe lengths, and the CoG's signed
-    distance s (B, P) from each pair's line (> 0 on its left); ``p``: feet relative to
-    the CoG (B, n, 2). Lengths, and what follows from them, are worked out for pairs of
-    supporting feet only (elsewhere 0, safe length 1): nothing reads them off an edge.
-    x and y are kept apart (contiguous arrays: the same arithmetic as on (..., 2)
-    arrays, faster)."""
-    n = p.shape[1]
-    i, j = _pairs(n)
-    k = _others(n)  # (P, n - 2): feet i and j lie on their own line (cross exactly 0)
-    px, py = p[..., 0], p[..., 1]  # (B, n)
-    pix, piy = px[:, i], py[:, i]  # (B, P)
-    dx, dy = px[:, j] - pix, py[:, j] - piy
-    pair = support[:, i] & support[:, j]  # only these can be edges: every use is masked
-    length = np.hypot(dx, dy, out=np.zeros_like(dx), where=pair)  # (hypot is slow)
-    relx = px[:, k] - pix[:, :, None]  # (B, P, n - 2)
-    rely = py[:, k] - piy[:, :, None]
-    cross = dx[..., None] * rely - dy[..., None] * relx  # (B, P, n - 2)
-    tol = 1e-9 * np.maximum(length, _EPS)[..., None]
-    left_ok = (cross >= -tol) | ~support[:, k]
-    edge = pair & (length > _EPS) & left_ok.all(axis=2)
-    safe_len = np.where(length > _EPS, length, 1.0)
-    # signed distance of the CoG (origin) from each edge line, > 0 on the inner side
-    s = (dx * (-piy) - dy * (-pix)) / safe_len
-    return pix, piy, dx, dy, edge, safe_len, s
-
-
 def support_geometry(
     feet: np.ndarray, support: np.ndarray, cog: np.ndarray | None = None
 ) -> SupportGeometry:
-    """Stability, front and rear margins of the support polygon (convex hull of the feet).
+    """Stability, front and rear margins of the support polygon (convex hull of the feet),
+    CoG at ``cog`` (B, 2) m (default the origin).
 
     The hull edges are the ordered foot pairs (i, j) with every other supporting foot
     on their left (counter-clockwise hull); the CoG is inside when it lies strictly left
     of every hull edge.
     """
     feet = np.asarray(feet, dtype=float)
-    support = np.asarray(support, dtype=bool)
     p = feet if cog is None else feet - np.asarray(cog, dtype=float)[:, None, :]
-    if USE_JIT:  # the same bits, compiled (any batch: no sums, nothing laid out)
-        support_geometry_jit = kernels("gaitsynth.robot.stability_jit").support_geometry_jit
-
-        n = p.shape[1]
-        px, py = np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1])
-        sm, front, rear, n_feet = support_geometry_jit(
-            px, py, np.ascontiguousarray(support), *_pairs(n), _others(n)
-        )
-        return SupportGeometry(sm, front, rear, n_feet)
-    pix, piy, dx, dy, edge, safe_len, s = _hull_edges(p, support)
-    big = np.inf
-    s_edges = np.where(edge, s, big)
-    s_min = s_edges.min(axis=1)
-    n_feet = support.sum(axis=1)
-    inside = (n_feet >= 3) & edge.any(axis=1) & (s_min > 0)
-    # outside: minus the distance to the nearest hull segment
-    t = np.clip(-(pix * dx + piy * dy) / safe_len**2, 0.0, 1.0)
-    dist = np.hypot(pix + t * dx, piy + t * dy, out=np.full_like(t, big), where=edge).min(axis=1)
-    sm = np.where(inside, s_min, -dist)
-    sm = np.where(n_feet >= 3, sm, -np.inf)
-    # along-axis margins: outward normal n = (dy, -dx)/|d|; exit distance s / n_x
-    nx = dy / safe_len
-    front = np.where(edge & (nx > _EPS), s / np.where(nx > _EPS, nx, 1.0), big).min(axis=1)
-    rear = np.where(edge & (nx < -_EPS), s / np.where(nx < -_EPS, -nx, 1.0), big).min(axis=1)
-    front = np.where(inside, front, sm)
-    rear = np.where(inside, rear, sm)
+    n = p.shape[1]
+    px, py = np.ascontiguousarray(p[..., 0]), np.ascontiguousarray(p[..., 1])
+    sup = np.ascontiguousarray(support, dtype=bool)
+    sm, front, rear, n_feet = support_geometry_jit(px, py, sup, *pairs(n), others(n))
     return SupportGeometry(sm, front, rear, n_feet)
 
 
@@ -149,37 +88,11 @@ def margin_exceeds(feet: np.ndarray, support: np.ndarray, need: float | np.ndarr
     if not np.all(need > 0):
         raise ValueError("margin_exceeds needs a margin > 0; use support_geometry")
     feet = np.asarray(feet, dtype=float)
-    support = np.asarray(support, dtype=bool)
-    if USE_JIT:
-        margin_exceeds_jit = kernels("gaitsynth.robot.stability_jit").margin_exceeds_jit
-
-        n = feet.shape[1]
-        px, py = np.ascontiguousarray(feet[..., 0]), np.ascontiguousarray(feet[..., 1])
-        need_b = np.ascontiguousarray(np.broadcast_to(need, feet.shape[:1]))
-        return margin_exceeds_jit(
-            px, py, np.ascontiguousarray(support), need_b, *_pairs(n), _others(n)
-        )
-    *_, edge, _, s = _hull_edges(feet, support)
-    s_min = np.where(edge, s, np.inf).min(axis=1)
-    return (support.sum(axis=1) >= 3) & edge.any(axis=1) & (s_min > 0) & (s_min > need)
-
-
-def kinematic_margins(tip_x: np.ndarray, pep: float | np.ndarray) -> np.ndarray:
-    """Kinematic margin of each leg, x - PEP (B, n), m: travel left before the PEP
-    (scalar, or (B, 1): one per robot)."""
-    return np.asarray(tip_x, dtype=float) - pep
-
-
-def critical_margin(
-    front_margin: np.ndarray, tip_x: np.ndarray, limited: np.ndarray, pep: float | np.ndarray
-) -> np.ndarray:
-    """Cm = min(front stability margin, kinematic margins of the ``limited`` legs), (B,), m.
-
-    Not clipped: Cm <= 0 means the body cannot move.  The thesis's legs that limit the
-    travel are the stance legs; the simulator adds legs whose swing is blocked.
-    """
-    km = np.where(limited, kinematic_margins(tip_x, pep), np.inf).min(axis=1)
-    return np.minimum(front_margin, km)
+    n = feet.shape[1]
+    px, py = np.ascontiguousarray(feet[..., 0]), np.ascontiguousarray(feet[..., 1])
+    need_b = _kernel_array(need, feet.shape[:1], float)
+    sup = np.ascontiguousarray(support, dtype=bool)
+    return margin_exceeds_jit(px, py, sup, need_b, *pairs(n), others(n))
 
 
 def sm_margin(
@@ -190,25 +103,15 @@ def sm_margin(
     disabled: np.ndarray,
     pep: float,
 ) -> np.ndarray:
-    """min(stability margin Sm, kinematic margins of the support legs), >= 0, m: Cm with
-    Sm in place of the front margin (the thesis's words in 5.2, "the minimum of stability
-    margin and kinematic margin").  Support legs: modes -2 / -1 in contact, in the gait.
-    Works on a state's (B, n) or a trace's (T, n) arrays; compiled where numba is (the
-    same bits: ``stability_jit.sm_margin_jit``)."""
+    """min(stability margin Sm, kinematic margins x - PEP of the support legs), >= 0, m:
+    the critical margin with Sm in place of the front margin (the thesis's words in 5.2,
+    "the minimum of stability margin and kinematic margin"). Support legs: modes -2 / -1
+    in contact, in the gait. Works on a state's (B, n) or a trace's (T, n) legs, with
+    Sm (B,) or (T,); NaN propagates."""
     shape = np.shape(mode)
-    if (
-        USE_JIT
-        and len(shape) == 2
-        and np.shape(sm) == shape[:1]
-        and (np.shape(tip_x) == np.shape(contact) == np.shape(disabled) == shape)
-    ):
-        c = np.ascontiguousarray
-        return kernels("gaitsynth.robot.stability_jit").sm_margin_jit(
-            c(sm, dtype=float), c(tip_x, dtype=float), c(mode), c(contact, dtype=bool),
-            c(disabled, dtype=bool), float(pep),
-        )  # fmt: skip
-    support = ((mode == -2) | (mode == -1)) & contact & ~disabled
-    return np.maximum(critical_margin(sm, tip_x, support, pep), 0.0)
+    a = _kernel_array
+    return sm_margin_jit(a(sm, shape[:1], float), a(tip_x, shape, float), a(mode, shape, np.int8),
+                         a(contact, shape, bool), a(disabled, shape, bool), float(pep))  # fmt: skip
 
 
 def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) -> np.ndarray:
@@ -218,35 +121,197 @@ def cog_in_support(feet: np.ndarray, support: np.ndarray, tol: float = 1e-12) ->
 
     A CoG strictly inside the hull may lie on an edge of every such triangle (the
     centre of a square), so the test is not strict.  Independent of
-    :func:`support_geometry`; used to audit traces and in tests. Compiled
-    (``stability_jit.cog_in_support_jit``, the same booleans) for feet (B, n, 2).
+    :func:`support_geometry`; used to audit traces and in tests.
     """
-    feet = np.asarray(feet, dtype=float)
-    support = np.asarray(support, dtype=bool)
-    b, n, _ = feet.shape
-    if USE_JIT and feet.shape[2] == 2 and support.shape == (b, n):  # the same booleans
-        cog_in_support_jit = kernels("gaitsynth.robot.stability_jit").cog_in_support_jit
+    feet = _kernel_array(feet, np.shape(feet), float)
+    return cog_in_support_jit(feet, _kernel_array(support, feet.shape[:2], bool), float(tol))
 
-        c = np.ascontiguousarray
-        return cog_in_support_jit(c(feet), c(support), float(tol))
-    out = np.zeros(b, dtype=bool)
-    for a in range(n):
-        for c in range(a + 1, n):
-            for e in range(c + 1, n):
-                ok = support[:, a] & support[:, c] & support[:, e]
-                pa, pc, pe = feet[:, a], feet[:, c], feet[:, e]
-                d1 = _cross(pc - pa, -pa)
-                d2 = _cross(pe - pc, -pc)
-                d3 = _cross(pa - pe, -pe)
-                area = _cross(pc - pa, pe - pa)
-                sign = np.sign(area)
-                e1 = tol * np.hypot(*(pc - pa).T)
-                e2 = tol * np.hypot(*(pe - pc).T)
-                e3 = tol * np.hypot(*(pa - pe).T)
-                inside = (sign != 0) & (d1 * sign >= -e1) & (d2 * sign >= -e2) & (d3 * sign >= -e3)
-                out |= ok & inside
+
+def _kernel_array(a: np.ndarray, shape: tuple[int, ...], dtype: type) -> np.ndarray:
+    """``a`` broadcast to ``shape`` as a writable C-ordered array of ``dtype`` (a copy only
+    where it is not one already): a kernel's argument of one type, whatever the caller
+    passes (numba compiles one specialization per read-only flag)."""
+    a = np.asarray(a, dtype=dtype)
+    if a.shape != shape:
+        a = np.broadcast_to(a, shape)
+    a = np.ascontiguousarray(a)
+    return a if a.flags.writeable else a.copy()
+
+
+# ----- the kernels ---------------------------------------------------------------------------
+
+
+# NumPy's tie rules, where the sign of a zero depends on them (the simulator's step keeps
+# them: tests/robot/test_stability.py pins them against NumPy)
+@numba.njit(cache=True)
+def np_min(a, b):  # noqa: ANN001, ANN201
+    return a if a < b else b  # np.minimum: the second on a tie
+
+
+@numba.njit(cache=True)
+def np_max(a, b):  # noqa: ANN001, ANN201
+    return a if a > b else b  # np.maximum: the second on a tie
+
+
+@numba.njit(cache=True)
+def np_clip(x, lo, hi):  # noqa: ANN001, ANN201
+    return lo if x < lo else (hi if x > hi else x)  # np.clip with scalar bounds
+
+
+@numba.njit(cache=True)
+def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
+    """One ordered pair (i, j) of one robot's feet (px, py, sup: (n,) each): (pix, piy,
+    dx, dy, edge, safe_len, s); s only on an edge (its safe length is then its length,
+    > 1e-12)."""
+    pix, piy = px[i], py[i]
+    dx, dy = px[j] - pix, py[j] - piy
+    if not (sup[i] and sup[j]):
+        return pix, piy, dx, dy, False, 1.0, 0.0
+    length = math.hypot(dx, dy)
+    if not length > _EPS:
+        return pix, piy, dx, dy, False, 1.0, 0.0
+    tol = 1e-9 * length  # np.maximum(length, 1e-12): length > 1e-12 here
+    for q in range(ks.size):
+        k = ks[q]
+        if sup[k]:
+            cross = dx * (py[k] - piy) - dy * (px[k] - pix)
+            if not cross >= -tol:
+                return pix, piy, dx, dy, False, 1.0, 0.0
+    s = (dx * (-piy) - dy * (-pix)) / length
+    return pix, piy, dx, dy, True, length, s
+
+
+@numba.njit(cache=True)
+def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN201, PLR0913
+    """One robot (px, py, sup: (n,) each): Sm, front and rear margins and the number of
+    supporting feet; e_*: scratch arrays of one entry per ordered pair. The distance to
+    the nearest hull segment is worked out only outside the polygon, the front and rear
+    margins only inside it: where they are read."""
+    big = np.inf
+    n_feet = 0
+    for f in range(sup.size):
+        n_feet += sup[f]
+    s_min, m = big, 0
+    for p in range(pi.size):
+        pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, pi[p], pj[p], others[p])
+        if edge:
+            e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
+            m += 1
+            s_min = min(s_min, s)
+    if n_feet < 3:
+        return -np.inf, -np.inf, -np.inf, n_feet
+    if m > 0 and s_min > 0:  # inside
+        fr, re = big, big
+        for q in range(m):
+            nx = e_dy[q] / e_len[q]
+            if nx > _EPS:
+                fr = min(fr, e_s[q] / nx)
+            if nx < -_EPS:
+                re = min(re, e_s[q] / -nx)
+        return s_min, fr, re, n_feet
+    dist = big  # outside: minus the distance to the nearest hull segment
+    for q in range(m):
+        x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
+        t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
+        dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+    return -dist, -dist, -dist, n_feet
+
+
+@numba.njit(cache=True)
+def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
+    """Sm, front and rear margins (B,) each and the number of supporting feet (B,)."""
+    nb = sup.shape[0]
+    sm, front, rear = np.empty(nb), np.empty(nb), np.empty(nb)
+    n_feet = np.zeros(nb, dtype=np.int64)
+    npairs = pi.size
+    e_x, e_y = np.empty(npairs), np.empty(npairs)
+    e_dx, e_dy = np.empty(npairs), np.empty(npairs)
+    e_len, e_s = np.empty(npairs), np.empty(npairs)
+    for b in range(nb):
+        sm[b], front[b], rear[b], n_feet[b] = geometry_row(
+            px[b], py[b], sup[b], pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
+        )
+    return sm, front, rear, n_feet
+
+
+@numba.njit(cache=True)
+def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
+    """One robot (px, py, sup: (n,) each): Sm > need (> 0), as ``margin_exceeds``."""
+    n_feet = 0
+    for f in range(sup.size):
+        n_feet += sup[f]
+    if n_feet < 3:
+        return False
+    s_min, any_edge = np.inf, False
+    for p in range(pi.size):
+        _, _, _, _, edge, _, s = _edge(px, py, sup, pi[p], pj[p], others[p])
+        if edge:
+            any_edge = True
+            s_min = min(s_min, s)
+    return any_edge and s_min > 0 and s_min > need
+
+
+@numba.njit(cache=True)
+def margin_exceeds_jit(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
+    """(B,) bool: Sm > need[b] (need > 0), as ``margin_exceeds``."""
+    out = np.zeros(sup.shape[0], dtype=np.bool_)
+    for b in range(sup.shape[0]):
+        out[b] = exceeds_row(px[b], py[b], sup[b], need[b], pi, pj, others)
     return out
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+@numba.njit(cache=True)
+def cog_in_support_jit(feet, support, tol):  # noqa: ANN001, ANN201
+    """``cog_in_support`` robot by robot: feet (B, n, 2), support (B, n) bool; a
+    robot's search stops at the first triangle that holds the origin."""
+    nb, n = support.shape
+    out = np.zeros(nb, dtype=np.bool_)
+    for b in range(nb):
+        for a in range(n):
+            for c in range(a + 1, n):
+                for e in range(c + 1, n):
+                    if out[b] or not (support[b, a] and support[b, c] and support[b, e]):
+                        continue
+                    ax, ay = feet[b, a, 0], feet[b, a, 1]
+                    cx, cy = feet[b, c, 0], feet[b, c, 1]
+                    ex, ey = feet[b, e, 0], feet[b, e, 1]
+                    ux, uy = cx - ax, cy - ay  # pc - pa
+                    vx, vy = ex - cx, ey - cy  # pe - pc
+                    wx, wy = ax - ex, ay - ey  # pa - pe
+                    d1 = ux * -ay - uy * -ax
+                    d2 = vx * -cy - vy * -cx
+                    d3 = wx * -ey - wy * -ex
+                    area = ux * (ey - ay) - uy * (ex - ax)
+                    if area != area:  # np.sign(nan) is nan: no comparison holds
+                        continue
+                    sign = 1.0 if area > 0 else (-1.0 if area < 0 else 0.0)
+                    e1 = tol * math.hypot(ux, uy)
+                    e2 = tol * math.hypot(vx, vy)
+                    e3 = tol * math.hypot(wx, wy)
+                    out[b] = (
+                        sign != 0.0 and d1 * sign >= -e1 and d2 * sign >= -e2
+                        and d3 * sign >= -e3
+                    )  # fmt: skip
+    return out
+
+
+@numba.njit(cache=True)
+def sm_margin_jit(sm, tip_x, mode, contact, disabled, pep):  # noqa: ANN001, ANN201
+    """``sm_margin`` (T,) of (T,) Sm and (T, n) legs: the support legs'
+    smallest tip x - pep (+inf where none supports), its minimum with Sm, then with 0
+    its maximum, each as NumPy's ``min``, ``minimum`` and ``maximum`` (a NaN wins; the
+    values' minimum does not depend on the order; ties keep NumPy's operand)."""
+    nt, n = mode.shape
+    out = np.empty(nt)
+    for t in range(nt):
+        km = np.inf
+        for i in range(n):
+            m = mode[t, i]
+            if (m == -2 or m == -1) and contact[t, i] and not disabled[t, i]:
+                a = tip_x[t, i] - pep
+                if km == km:  # a NaN, once met, stays
+                    km = a if (a < km or a != a) else km
+        s = sm[t]
+        cm = s if (s < km or s != s) else km  # np.minimum(sm, km): km on a tie
+        out[t] = cm if (cm > 0.0 or cm != cm) else 0.0  # np.maximum(cm, 0.0)
+    return out

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from gaitsynth.robot.stability_jit import exceeds_row
+from gaitsynth.robot.stability import exceeds_row
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER = -2, -1, 1, 2
 _EPS = 1e-12

@@ -12,10 +12,10 @@ from typing import Protocol
 import numpy as np
 
 from gaitsynth.errors import ConfigError
-from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import HexapodState
 from gaitsynth.robot.stability import sm_margin
+from gaitsynth.synth import synth_jit
 
 
 class Reward(Protocol):
@@ -40,16 +40,12 @@ def waiting_at_aep(state: HexapodState, robot: RobotConfig) -> np.ndarray:
 
 def _stopped(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """(B,) the robot stands (Cm = 0 or v_B = 0) while no leg waits at its AEP: a failure.
-    Compiled (``synth_jit.stopped``) where numba is, the same booleans."""
-    if stability.USE_JIT:
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
-        c, b = np.ascontiguousarray, state.mode.shape[0]
-        end = np.full(b, robot.aep) if state.swing_end is None else c(state.swing_end, dtype=float)
-        return synth_jit.stopped(c(state.mode), c(state.tip_velocity[..., 2], dtype=float),
-                                 c(state.tip[..., 0], dtype=float), end,
-                                 c(state.cm, dtype=float), c(state.speed, dtype=float))  # fmt: skip
-    return ((state.cm <= 0) | (state.speed <= 0)) & ~waiting_at_aep(state, robot)
+    Compiled (``synth_jit.stopped``)."""
+    c, b = np.ascontiguousarray, state.mode.shape[0]
+    end = np.full(b, robot.aep) if state.swing_end is None else c(state.swing_end, dtype=float)
+    return synth_jit.stopped(c(state.mode), c(state.tip_velocity[..., 2], dtype=float),
+                             c(state.tip[..., 0], dtype=float), end,
+                             c(state.cm, dtype=float), c(state.speed, dtype=float))  # fmt: skip
 
 
 _Pair = tuple[np.ndarray, np.ndarray]  #: (r (B,), failure (B,) bool)
@@ -64,7 +60,7 @@ class _Stopping:
 
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
         kind = _KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
-        if stability.USE_JIT and kind >= 0:  # the same bits, one kernel
+        if kind >= 0:  # the same bits, one kernel
             kinds = np.full(state.mode.shape[0], kind, dtype=np.int8)
             return _mixed(kinds, state, robot, getattr(self, "bound", 0.0))
         return self.given(state, robot, _stopped(state, robot))
@@ -185,7 +181,7 @@ class RewardsByName:
         groups = self.groups(names)
         if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
             return default(state, robot)
-        if stability.USE_JIT and (kinds := self._kinds(groups, default)) is not None:
+        if (kinds := self._kinds(groups, default)) is not None:
             return _mixed(kinds, state, robot, self.cm_bound)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
@@ -209,8 +205,6 @@ def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: fl
     """The built-in rewards of robots of several kinds (``RewardsByName._kinds``) in one
     kernel (``synth_jit.mixed_rewards``), the stability reward's margin only if some
     robot learns from it: each robot's the bits of its own reward."""
-    synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
     c = np.ascontiguousarray
     end = np.zeros(0) if state.swing_end is None else c(state.swing_end, dtype=float)
     margin = np.zeros(0)

@@ -38,10 +38,10 @@ import numpy as np
 from gaitsynth.errors import ConfigError
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.asn import RuleBase
-from gaitsynth.garic.fuzzy import check_spreads, triangular_unchecked
-from gaitsynth.robot import stability
+from gaitsynth.garic.fuzzy import check_spreads
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.stability import support_geometry
+from gaitsynth.synth.synth_jit import memberships_both
 
 STANCE, TRANSITION, SWING = 0, 1, 2
 CONSEQUENT_NAMES = ("St", "Tr", "Sw")
@@ -297,18 +297,9 @@ def leg_memberships_both(
     """``leg_memberships`` phase gated and not, (B, n, L) each, from one evaluation of the
     labels' triangles."""
     c, sl, sr, swing_label = label_arrays(labels)
-    if stability.USE_JIT:  # the same bits, compiled (synth.synth_jit)
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
-        x = np.ascontiguousarray(tip_x, dtype=float)
-        m, off = np.ascontiguousarray(mode), np.ascontiguousarray(disabled, dtype=bool)
-        return synth_jit.memberships_both(x, m, off, c, sl, sr, swing_label)
-    mu = triangular_unchecked(np.asarray(tip_x, dtype=float)[..., None], c, sl, sr)  # (B, n, L)
-    in_stance = ((mode == -2) | (mode == -1) | (mode == 1))[..., None]
-    in_swing = ((mode == 2) | (mode == 1) | (mode == -1))[..., None]
-    match = np.where(swing_label, in_swing, in_stance)
-    off = disabled[..., None]
-    return np.where(off, 1.0, np.where(match, mu, 0.0)), np.where(off, 1.0, mu)
+    x = np.ascontiguousarray(tip_x, dtype=float)
+    m, off = np.ascontiguousarray(mode), np.ascontiguousarray(disabled, dtype=bool)
+    return memberships_both(x, m, off, c, sl, sr, swing_label)
 
 
 def leg_memberships(

@@ -31,9 +31,9 @@ from gaitsynth.garic.agent import Garic, _Memory
 from gaitsynth.garic.asn import SelectionOutput
 from gaitsynth.garic.sam import R_HAT_CLIP
 from gaitsynth.robot import compiled_walk as walk
-from gaitsynth.robot import stability
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
+from gaitsynth.synth import session_jit
 from gaitsynth.synth.lifting import _GUARD
 from gaitsynth.synth.rewards import _KINDS
 from gaitsynth.synth.rules import label_arrays
@@ -77,8 +77,7 @@ def covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
     mem = g._mem
     n = ctrl.robot.n_legs
     return (
-        stability.USE_JIT
-        and asn_mod.USE_JIT
+        asn_mod.USE_JIT
         and type(ctrl) is GaitSynthesizer
         and type(sim) is Simulator
         and type(g) is Garic
@@ -120,13 +119,12 @@ def _start(
     module and the simulator's tables; None where the simulator, ``check`` or the
     rewards say the loop does not cover them."""
     steps = walk.room(sim, state, steps)
-    if steps < 1 or not (walk.simulator_covered(sim, state) and check(ctrl, sim, state)):
+    if steps < 1 or not check(ctrl, sim, state):
         return None
     rewards = reward_kinds(ctrl)
     if rewards is None:
         return None
-    tables = stability.kernels("gaitsynth.robot.simulator_jit")._tables(sim)
-    return steps, rewards, stability.kernels("gaitsynth.synth.session_jit"), tables
+    return steps, rewards, session_jit, sim.tables()
 
 
 #: the synthesizer's signals a recorded step keeps (``GaitSynthesizer.last``'s, in order)

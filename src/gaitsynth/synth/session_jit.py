@@ -19,8 +19,8 @@ import numpy as np
 
 from gaitsynth.garic import aen_jit, asn_jit, sam_jit
 from gaitsynth.garic.step_jit import half_hidden, learn_and_select, value_from_tanh
-from gaitsynth.robot.compiled_walk_jit import full_stroke, put_row, put_rows, record_state, sim_step
-from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
+from gaitsynth.robot.compiled_walk import full_stroke, put_row, put_rows, record_state, sim_step
+from gaitsynth.robot.stability import np_clip, sm_margin_jit
 from gaitsynth.synth.lifting_jit import priority_lift_jit
 from gaitsynth.synth.synth_jit import (
     counted,
@@ -93,14 +93,14 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
     # fmt: on
     """``n_steps`` >= 1 steps of ``GaitSynthesizer.act`` (learning, exploring, the joint
     lift, the full stroke) and ``Simulator.step`` (no events in them), from
-    ``state`` (``compiled_walk_jit``'s tuple); ``mem`` GARIC's
+    ``state`` (``compiled_walk.state_tuple``); ``mem`` GARIC's
     memory of the last step (x, y, v, F, F', sigma, dF/dp, counts, run lengths, v_ref);
     ``nets`` its A, B, C and consequent parameters; ``reward_t`` each robot's reward
     kind (``synth_jit.mixed_rewards``), the speed-margin bound, the AEP, rho and
     Cm_max; ``labels`` the label arrays; ``asn_t`` the ASN's antecedents, gates,
     consequents and labels' rules; ``search_t`` whether every leg requests a search and
     the robot's z_top and vertical speed for the GEM; ``sim_t`` the simulator's tables
-    (``simulator_jit._tables``); ``recording``: step k's state, F' and signals written
+    (``Simulator.tables``); ``recording``: step k's state, F' and signals written
     into row ``row0`` + k of the recorder's arrays ``rec_t`` (``Recorder.rows``);
     ``lift_t`` the lift as ``_modes`` takes it (the joint lift: ``synth_jit.counted``). Returns
     the state after the last step, the memory, the networks, and
@@ -147,8 +147,7 @@ def learning_steps(  # noqa: ANN201, PLR0913, PLR0915
         m_x, m_y, m_v, m_rec, m_mod, m_sigma, m_grad, m_counts, m_run, m_vref = (
             x_eval, y2, v2, rec, modified, sigma, grad, mask, run, v_ref)  # fmt: skip
         # ----- Simulator.step, then Recorder.record (the state, F', the signals)
-        state = sim_step(state, applied, request, request_all, reserve, has_reserve, window,
-                         sim_t)  # fmt: skip
+        state = sim_step(state, applied, request, request_all, reserve, window, sim_t)
         if recording:
             _record(rec_t, row0 + step, state, modified, (r, r_hat, v2, sigma))
         r_last, r_hat_last, sigma_last, w_last = r, r_hat, sigma, w
@@ -166,7 +165,7 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     # fmt: on
     """``n_steps`` >= 1 steps of ``GaitSynthesizer.act`` with learning and exploration
     off (the joint lift) and ``Simulator.step`` (no events in them), from ``state``
-    (``compiled_walk_jit``'s tuple): the critic evaluated if ``critic`` (r_hat judged
+    (``compiled_walk.state_tuple``): the critic evaluated if ``critic`` (r_hat judged
     against ``mem``: v, v_ref, run lengths and whether there is one, else a start
     state), else r_hat and the value NaN; ``nets`` the AEN's A, B, C and the ASN's
     consequents as ``asn_jit.params_t`` lays them out; ``asn_t`` its antecedents, gates,
@@ -192,7 +191,7 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
     request_all, z_top, rho_z = search_t
     nb, n = state[1].shape
     request = np.full((nb, n), request_all, dtype=np.bool_)
-    window = (aep_row, pep_row, True) if short else full_stroke(nb, sim_t)
+    window = (aep_row, pep_row) if short else full_stroke(nb, sim_t)
     end = end0
     nan, no_start = np.full(nb, np.nan), np.zeros(0, dtype=np.bool_)
     x_eval, y = np.zeros((nb, 8 * n + 1)), np.zeros((nb, c.shape[1]))
@@ -254,8 +253,7 @@ def evaluating_steps(  # noqa: ANN201, PLR0913, PLR0915
             for i in range(nb):
                 total[i] += r[i]
         applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
-        state = sim_step(state, applied, request, request_all, reserve, has_reserve, window,
-                         sim_t)  # fmt: skip
+        state = sim_step(state, applied, request, request_all, reserve, window, sim_t)
         end = aep_row if short else np.zeros(0)
         if recording:
             _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))

@@ -15,7 +15,7 @@ import numba
 import numpy as np
 
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.stability_jit import np_clip
+from gaitsynth.robot.stability import np_clip
 
 if TYPE_CHECKING:
     from gaitsynth.robot.simulator import HexapodState

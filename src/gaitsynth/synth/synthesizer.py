@@ -18,12 +18,11 @@ from pydantic import BaseModel, Field, model_validator
 from gaitsynth.errors import STRICT
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
-from gaitsynth.robot import stability
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
-from gaitsynth.synth import session
+from gaitsynth.synth import session, synth_jit
 from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
 from gaitsynth.synth.rules import (
@@ -84,18 +83,7 @@ _NAMES_DTYPE = f"<U{max(map(len, REWARD_NAMES))}"
 def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
     """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
     tip, vel, mode = state.tip, state.tip_velocity, state.mode
-    if stability.USE_JIT:  # the same bits, compiled
-        evaluation_inputs_of = stability.kernels("gaitsynth.synth.synth_jit").evaluation_inputs_of
-
-        return evaluation_inputs_of(tip, vel, mode, robot)
-    feats = [
-        tip[..., 0] / robot.aep,
-        tip[..., 2] / robot.z_top,
-        vel[..., 0] / robot.swing_speed,
-        vel[..., 2] / robot.vertical_speed,
-    ] + [(mode == m).astype(float) for m in (-2, -1, 2, 1)]
-    x = np.stack(feats, axis=-1).reshape(state.batch, -1)
-    return np.concatenate([x, np.ones((state.batch, 1))], axis=1)
+    return synth_jit.evaluation_inputs_of(tip, vel, mode, robot)
 
 
 def modes_from_share(
@@ -103,11 +91,8 @@ def modes_from_share(
 ) -> np.ndarray:
     """Operation modes wished for by task shares M (section 3.2.2, typos corrected);
     thresholds scalars or broadcasting against ``share`` (per robot: (B, 1))."""
-    if stability.USE_JIT:  # the same bits, compiled, for thresholds one per robot
-        synth_jit = stability.kernels("gaitsynth.synth.synth_jit")
-
-        if (out := synth_jit.modes_from_share_of(mode, share, t21, t_21)) is not None:
-            return out
+    if (out := synth_jit.modes_from_share_of(mode, share, t21, t_21)) is not None:
+        return out  # compiled, for thresholds one per robot
     stance = (mode == -2) | (mode == -1)  # np.isin costs 100x more here
     swing = (mode == 1) | (mode == 2)
     out = np.where(stance, np.where(share < t_21, -2, -1), mode)
@@ -359,8 +344,8 @@ class GaitSynthesizer:
         short = self._short()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
-        if self.critic and stability.USE_JIT:  # both in one kernel, the same bits
-            mu, mu_pos, x_eval = stability.kernels("gaitsynth.synth.synth_jit").observed(
+        if self.critic:  # both in one kernel, the same bits
+            mu, mu_pos, x_eval = synth_jit.observed(
                 label_arrays(self.rule_base.labels), x, state, robot)  # fmt: skip
         else:
             mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
@@ -369,9 +354,9 @@ class GaitSynthesizer:
         applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
 
         def counts(rec: np.ndarray, mod: np.ndarray) -> np.ndarray:
-            if cfg.lift == "joint" and stability.USE_JIT:  # the same modes, one kernel
+            if cfg.lift == "joint":  # the same modes, one kernel
                 applied["shares"] = mod
-                applied["modes"], mask = stability.kernels("gaitsynth.synth.synth_jit").counted_of(
+                applied["modes"], mask = synth_jit.counted_of(
                     state.mode, rec, mod, self.swing_threshold, self.stance_threshold,
                     state.disabled)  # fmt: skip
                 return mask

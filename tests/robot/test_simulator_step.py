@@ -1,0 +1,113 @@
+"""The simulator's compiled step (``Simulator.step``, ``step_jit``): the walks that reach
+its branches, its search requests, one compiled specialization for every caller, and
+the package run without compiling (NUMBA_DISABLE_JIT=1)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import gaitsynth
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.robot import compiled_walk, simulator
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.events import LegEvent
+from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.terrain import generate_rough_terrain
+from gaitsynth.runner import run
+
+ROBOT = RobotConfig()
+ROUGH = tuple(generate_rough_terrain(k) for k in (0, 3, 5))
+LOWERED = SimulatorConfig(posture="lowered")
+
+
+def _bits(s: HexapodState) -> bytes:
+    return b"".join(
+        np.ascontiguousarray(v).tobytes() if isinstance(v, np.ndarray) else repr(v).encode()
+        for _, v in sorted(vars(s).items())
+    )
+
+
+def test_walks_reach_the_branches():
+    """The tripod on rough courses with every leg searching meets searches, blocked
+    swings and stopped bodies."""
+    sim = Simulator(courses=ROUGH, config=LOWERED)
+    state = sim.reset(np.zeros((3, ROBOT.n_legs)))
+    tripod = FixedGaitController("tripod")
+    tripod.reset(sim, state)
+    seen = {"search": 0, "blocked": 0, "stopped": 0}
+    for _ in range(2500):
+        state = sim.step(state, tripod.act(state).modes, np.ones((3, ROBOT.n_legs), bool))
+        seen["search"] += state.search is not None
+        seen["blocked"] += int(state.blocked.any())
+        seen["stopped"] += int((state.speed == 0).any())
+    assert all(v > 0 for v in seen.values()), seen
+
+
+def test_search_requests_broadcast_as_numpy_does():
+    """A search request of one row (n,) asks it of every robot; a request of another
+    shape is refused."""
+    sim = Simulator(courses=ROUGH, config=LOWERED)
+    got = {}
+    for how in ("row", "full"):
+        state = sim.reset(np.zeros((3, ROBOT.n_legs)))
+        tripod = FixedGaitController("tripod")
+        tripod.reset(sim, state)
+        row = np.array([True, False, True, True, False, True])
+        req = row if how == "row" else np.broadcast_to(row, (3, ROBOT.n_legs)).copy()
+        bits, searched = [], 0
+        for _ in range(1500):
+            state = sim.step(state, tripod.act(state).modes, req)
+            bits.append(_bits(state))
+            searched += state.search is not None
+        got[how] = bits
+        assert searched > 0
+    with pytest.raises(ValueError):
+        sim.step(state, tripod.act(state).modes, np.ones((2, ROBOT.n_legs), bool))
+    assert got["row"] == got["full"]
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") != "0", reason="not compiled")
+def test_one_specialization_serves_every_caller():
+    """``step_jit`` is compiled once for the step by step code (with and without search
+    requests, travel reserves, gait strokes, courses, read-only requests) and the fixed
+    gaits' loop alike, and ``sim_step`` once (none where a cached loop holds it)."""
+    rng = np.random.default_rng(1)
+    for sim in (Simulator(), Simulator(courses=ROUGH[:2], config=LOWERED),
+                Simulator(events=(LegEvent(leg="R1", step=5),))):  # fmt: skip
+        b = len(sim.courses) or 2
+        state = sim.reset(rng.uniform(ROBOT.pep, ROBOT.aep, (b, ROBOT.n_legs)))
+        request = np.ones((b, ROBOT.n_legs), bool)
+        request.flags.writeable = False
+        desired = np.full((b, ROBOT.n_legs), -2, np.int64)
+        desired.flags.writeable = False
+        for kw in ({}, {"search": request}, {"reserve": np.full(b, 0.01)},
+                   {"stroke": np.full(b, 0.8 * ROBOT.stroke)}):  # fmt: skip
+            state = sim.step(state, desired, **kw)
+        run(sim, FixedGaitController("tripod", search_holes=True), 30, batch=b)
+    assert len(simulator.step_jit.signatures) == 1, simulator.step_jit.signatures
+    assert len(compiled_walk.sim_step.signatures) <= 1, compiled_walk.sim_step.signatures
+
+
+def test_a_walk_runs_without_compiling(tmp_path):
+    """``gaitsynth run`` under NUMBA_DISABLE_JIT=1 (the kernels as plain Python): a short
+    tripod walk, the distance of the compiled one."""
+    src = str(Path(gaitsynth.__file__).resolve().parents[1])
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")])}
+    out = {}
+    for flag in ("1", "0"):
+        cmd = [sys.executable, "-m", "gaitsynth", "run", "--controller", "tripod", "--steps",
+               "50", "--no-plots", "--json", "--out", str(tmp_path / flag)]  # fmt: skip
+        done = subprocess.run(cmd, env={**env, "NUMBA_DISABLE_JIT": flag}, capture_output=True,
+                              text=True, timeout=300, check=False)  # fmt: skip
+        assert done.returncode == 0, done.stderr[-2000:]
+        out[flag] = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["1"]["steps"] == 50
+    assert abs(out["1"]["distance"] - out["0"]["distance"]) < 1e-9
+    assert out["1"]["distance"] > 0.3
