@@ -288,7 +288,8 @@ class Simulator:
         if self._kernel_tables is not None:
             return self._kernel_tables
         ground = self._ground
-        # the profiles' breakpoints and heights, as the terrains keep them
+        # the profiles' breakpoints and heights, as the terrains keep them: Terrain and
+        # Courses have no public view of them yet (robot.terrain, robot.courses)
         if isinstance(ground, Courses):
             prof = [ground._tables[side] for side in ("left", "right")]
             per_robot = True
