@@ -27,21 +27,24 @@ ALLOWED: dict[str, set[str]] = {
     "analysis": BASE | {"robot", "trace"},
     "runner": BASE | {"robot", "trace"},
     "gaits": BASE | {"robot"},
-    "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
+    "task": BASE | {"robot"},  # rewards, the failure rule, task shares to modes
+    "synth": BASE | {"garic", "robot", "gaits", "task", "trace", "analysis", "runner"},
     # reads traces, never runs a robot (physics: the MJCF that a MuJoCo replay draws)
     "viz": BASE | {"robot", "trace", "analysis", "physics"},
-    "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
+    "envs": BASE | {"robot", "task", "synth", "trace", "viz"},  # Gymnasium's view of the robot
     "physics": BASE | {"robot", "trace", "analysis", "runner"},  # the plant alone
     "agents": BASE
-    | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
+    | {"garic", "robot", "task", "synth", "trace", "analysis", "runner", "envs", "experiments"}
+    | {"viz"},
     "experiments": BASE
-    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "physics"},
+    | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
+    | {"physics"},
     "benchmark": BASE
-    | {"robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
+    | {"robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz", "experiments"}
     | {"physics"},  # the rescue suite: walks every controller, trains the learners
     "cli": BASE
-    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"agents", "physics", "benchmark"},
+    | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
+    | {"experiments", "agents", "physics", "benchmark"},
     "__main__": {"cli"},
     "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

@@ -226,8 +226,8 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     import numpy as np
 
     from gaitsynth.experiments import learning, run_experiment
-    from gaitsynth.synth.rewards import REWARD_NAMES
     from gaitsynth.synth.rules import CONSEQUENT_INIT
+    from gaitsynth.task.rewards import REWARD_NAMES
 
     monkeypatch.setattr(learning, "SESSIONS", 1)
     monkeypatch.setattr(learning, "STEPS", 300)

@@ -12,8 +12,8 @@ import pytest
 
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import HexapodState, Simulator
-from gaitsynth.synth import rewards
-from gaitsynth.synth.rewards import (
+from gaitsynth.task import rewards
+from gaitsynth.task.rewards import (
     REWARD_NAMES,
     RewardsByName,
     SpeedMarginReward,

@@ -15,15 +15,16 @@ from gaitsynth.gaits.patterns import TRIPOD
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
 from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
-from gaitsynth.synth.rewards import (
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.synth.training import train
+from gaitsynth.task.modes import modes_from_share
+from gaitsynth.task.rewards import (
     MarginReward,
     SpeedMarginReward,
     SpeedReward,
     StabilityReward,
     waiting_at_aep,
 )
-from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
-from gaitsynth.synth.training import train
 
 
 def test_modes_from_task_shares_section_3_2_2():
@@ -500,7 +501,7 @@ def test_rewards_follow_names_changed_in_place():
     changed in place (the same array) is seen at the next call, each robot's reward is
     the one it names, and all robots back on the config's reward take it unmasked."""
     from gaitsynth.robot.config import RobotConfig
-    from gaitsynth.synth.rewards import make_reward
+    from gaitsynth.task.rewards import make_reward
 
     robot = RobotConfig()
     synth = GaitSynthesizer(robot, SynthesizerConfig(), [1, 2, 3])
@@ -557,7 +558,7 @@ def test_modes_from_task_shares_on_the_thresholds_equal_the_reference(kind):
 def test_gem_inputs_of_a_walked_state_equal_the_reference():
     """``evaluation_inputs`` against the NumPy reference (``tests/oracles/synthesizer.py``)
     on a state walked with random modes (docs/decisions/gem-input.md)."""
-    from gaitsynth.synth.synthesizer import evaluation_inputs
+    from gaitsynth.synth.inputs import evaluation_inputs
     from oracles import synthesizer as oracle
 
     sim = Simulator()
@@ -575,7 +576,7 @@ def test_counts_are_where_the_recommended_and_applied_modes_differ():
     """The joint lift's applied modes and the outputs whose perturbation changed a mode
     (``GaitSynthesizer.act``'s counts, ``counted_of``): two ``modes_from_share`` and where
     they differ on the legs in the gait."""
-    from gaitsynth.synth.synthesizer import counted_of
+    from gaitsynth.task.modes import counted_of
 
     rng = np.random.default_rng(4)
     b, n = 30, 6
@@ -596,8 +597,8 @@ def test_memberships_and_gem_inputs_in_one_call():
     give them."""
     from dataclasses import replace
 
+    from gaitsynth.synth.inputs import evaluation_inputs, observed
     from gaitsynth.synth.rules import label_arrays, leg_memberships_both, position_labels
-    from gaitsynth.synth.synthesizer import evaluation_inputs, observed
 
     rng = np.random.default_rng(6)
     sim = Simulator()

@@ -16,9 +16,10 @@ from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.runner import run
-from gaitsynth.synth.rewards import make_reward
-from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig, modes_from_share
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, session_summary
+from gaitsynth.task.modes import modes_from_share
+from gaitsynth.task.rewards import make_reward
 
 #: held-out evaluation: robots seeded EVAL_SEED, EVAL_SEED + 1, ..., none of which any
 #: learner trains on, each from its own random start, scored as `experiment learning`

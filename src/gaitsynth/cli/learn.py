@@ -25,7 +25,7 @@ from gaitsynth.cli.common import (
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.robot.config import RobotConfig, load_robot_config
-from gaitsynth.synth.rewards import CM_BOUND
+from gaitsynth.task.rewards import CM_BOUND
 
 
 @app.command("rules")
@@ -116,7 +116,7 @@ def train_cmd(
         raise ConfigError(f"--alpha must be >= 0, got {alpha}")
     if stance_threshold >= swing_threshold:
         raise ConfigError("--stance-threshold must be below --swing-threshold")
-    from gaitsynth.synth.rewards import make_reward
+    from gaitsynth.task.rewards import make_reward
 
     if cm_bound <= 0:
         raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")

@@ -183,7 +183,7 @@ def compare_cmd(
     """Learners side by side on one reward: learning curves (PNG), results.json and
     report.md in OUT; each finished run is kept in OUT/runs, so a rerun resumes."""
     from gaitsynth.agents import LEARNERS
-    from gaitsynth.synth.rewards import make_reward
+    from gaitsynth.task.rewards import make_reward
 
     names = [n.strip() for n in learners.split(",") if n.strip()]
     unknown = [n for n in names if n not in LEARNERS]

@@ -27,8 +27,8 @@ from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.simulator import HexapodState, LegEvent, Simulator
 from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
-from gaitsynth.synth.rewards import make_reward
-from gaitsynth.synth.synthesizer import modes_from_share
+from gaitsynth.task.modes import modes_from_share
+from gaitsynth.task.rewards import make_reward
 from gaitsynth.trace import Recorder
 
 OBS_PER_LEG = 8

@@ -28,10 +28,10 @@ from gaitsynth.experiments.learning import (
 )
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.synth.rewards import REWARD_NAMES
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.search_training import consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+from gaitsynth.task.rewards import REWARD_NAMES
 
 GENERATIONS = 12
 POPSIZE = 8

@@ -22,7 +22,6 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES
 from gaitsynth.synth.search_training import (
     RESERVE_GRID,
     RESERVE_STARTS,
@@ -35,6 +34,7 @@ from gaitsynth.synth.search_training import (
 )
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
+from gaitsynth.task.rewards import CM_BOUND, REWARD_NAMES
 
 SESSIONS = 3  # training sessions before the evaluation session
 STEPS = 2000  # steps per session

@@ -41,8 +41,8 @@ from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import format_validation_error
-from gaitsynth.synth.rewards import CM_BOUND
 from gaitsynth.synth.synthesizer import SynthesizerConfig
+from gaitsynth.task.rewards import CM_BOUND
 
 PARAMS: dict[str, type] = {
     "alpha": float,

@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from gaitsynth.robot import stability
-from gaitsynth.robot.stability_jit import exceeds_row
+from gaitsynth.robot.stability import exceeds_row
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER = -2, -1, 1, 2
 _GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
@@ -63,7 +63,7 @@ def priority_lift(
         c(wish, dtype=np.int8), c(share, dtype=float), c(mode, dtype=np.int8),
         c(contact, dtype=bool), c(tip_x, dtype=float), c(feet_xy[..., 0], dtype=float),
         c(feet_xy[..., 1], dtype=float), c(aep_b), need,
-        *stability._pairs(n), stability._others(n),
+        *stability.pairs(n), stability.others(n),
     )  # fmt: skip
 
 

@@ -41,8 +41,7 @@ from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.asn import RuleBase
 from gaitsynth.garic.fuzzy import check_spreads
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.stability import support_geometry
-from gaitsynth.robot.stability_jit import np_clip
+from gaitsynth.robot.stability import np_clip, support_geometry
 
 STANCE, TRANSITION, SWING = 0, 1, 2
 CONSEQUENT_NAMES = ("St", "Tr", "Sw")

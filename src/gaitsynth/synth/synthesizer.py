@@ -12,9 +12,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numba
 import numpy as np
-from numba.extending import overload
 from pydantic import BaseModel, Field, model_validator
 
 from gaitsynth.errors import STRICT
@@ -25,8 +23,8 @@ from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth import session
+from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
 from gaitsynth.synth.lifting import priority_lift
-from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -34,8 +32,9 @@ from gaitsynth.synth.rules import (
     check_tripod_strokes,
     label_arrays,
     leg_memberships_both,
-    memberships_both,
 )
+from gaitsynth.task.modes import counted_of, modes_from_share
+from gaitsynth.task.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
 
 
 class SynthesizerConfig(BaseModel):
@@ -77,134 +76,9 @@ class SynthesizerConfig(BaseModel):
         return self
 
 
-N_EVAL_PER_LEG = 8  # x, z, vx, vz (normalised) and a one-hot of the four modes
 #: the dtype of ``reward_name``: room for every name (a narrower one truncates a name
 #: written into it in place, "speed" -> "margin" giving "margi")
 _NAMES_DTYPE = f"<U{max(map(len, REWARD_NAMES))}"
-
-
-def evaluation_inputs(state: HexapodState, robot: RobotConfig) -> np.ndarray:
-    """GEM input (B, 6 * 8 + 1): tip positions and velocities in leg frames, modes, bias."""
-    c, r = np.ascontiguousarray, robot
-    return _evaluation_inputs(
-        c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), c(state.mode), r.aep,
-        r.z_top, r.swing_speed, r.vertical_speed,
-    )  # fmt: skip
-
-
-@numba.njit(cache=True)
-def _evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed, vertical_speed):  # noqa: ANN001, ANN202
-    """``evaluation_inputs`` (B, 8 n + 1) of the tips and tip velocities (B, n, 3) in leg
-    frames and the modes (B, n): per leg x / AEP, z / z_top, vx / rho, vz / vertical
-    speed, a one-hot of modes -2, -1, 2, 1; then the bias 1."""
-    nb, n = mode.shape
-    out = np.empty((nb, N_EVAL_PER_LEG * n + 1))
-    for b in range(nb):
-        for i in range(n):
-            k, m = N_EVAL_PER_LEG * i, mode[b, i]
-            out[b, k] = tip[b, i, 0] / aep
-            out[b, k + 1] = tip[b, i, 2] / z_top
-            out[b, k + 2] = vel[b, i, 0] / swing_speed
-            out[b, k + 3] = vel[b, i, 2] / vertical_speed
-            out[b, k + 4] = 1.0 if m == -2 else 0.0
-            out[b, k + 5] = 1.0 if m == -1 else 0.0
-            out[b, k + 6] = 1.0 if m == 2 else 0.0
-            out[b, k + 7] = 1.0 if m == 1 else 0.0
-        out[b, N_EVAL_PER_LEG * n] = 1.0
-    return out
-
-
-def modes_from_share(
-    mode: np.ndarray, share: np.ndarray, t21: float | np.ndarray, t_21: float | np.ndarray
-) -> np.ndarray:
-    """Operation modes (B, n) int8 wished for by task shares M (B, n) (section 3.2.2,
-    typos corrected): a stance leg (-2, -1) -2 if M < T(-2,-1) ``t_21`` else -1, a swing
-    leg (2, 1) 2 if M > T(2,1) ``t21`` else 1, others as they are. Thresholds scalars or
-    one per robot ((B,) or (B, 1)); in compiled code (B,) each."""
-    b = np.shape(mode)[0]
-    c = np.ascontiguousarray
-    return _modes_from_share(c(mode), c(share, dtype=float), _threshold_row(t21, b),
-                             _threshold_row(t_21, b))  # fmt: skip
-
-
-@numba.njit(cache=True)
-def _modes_from_share(mode, share, t21, t_21):  # noqa: ANN001, ANN202
-    """``modes_from_share`` of thresholds (B,) each."""
-    nb, n = mode.shape
-    out = np.empty((nb, n), dtype=np.int8)
-    for b in range(nb):
-        for i in range(n):
-            m, s = mode[b, i], share[b, i]
-            if m == -2 or m == -1:
-                out[b, i] = -2 if s < t_21[b] else -1
-            elif m == 1 or m == 2:
-                out[b, i] = 2 if s > t21[b] else 1
-            else:
-                out[b, i] = m
-    return out
-
-
-@overload(modes_from_share)
-def _compiled_modes_from_share(mode, share, t21, t_21):  # noqa: ANN001, ANN202
-    """``modes_from_share`` called from compiled code: thresholds (B,) each."""
-    return lambda mode, share, t21, t_21: _modes_from_share(mode, share, t21, t_21)
-
-
-def _threshold_row(t: float | np.ndarray, b: int) -> np.ndarray:
-    """A threshold, scalar, (B,) or (B, 1), as a (B,) row; ValueError for other shapes."""
-    a = t if isinstance(t, np.ndarray) else np.asarray(t, dtype=float)
-    if a.ndim == 0:
-        return np.full(b, float(a))
-    if a.shape in ((b,), (b, 1)):
-        return np.ascontiguousarray(a.reshape(-1), dtype=float)
-    raise ValueError(f"a threshold is a scalar or one per robot ((B,) or (B, 1)), got {a.shape}")
-
-
-@numba.njit(cache=True)
-def counted(mode, rec, mod, t21, t_21, disabled):  # noqa: ANN001, ANN201
-    """The joint lift's modes of the applied task shares ``mod`` (B, n) and where those
-    of the recommended ``rec`` differ from them on the legs in the gait (the outputs
-    whose perturbation mattered, ``GaitSynthesizer.act``'s counts): two
-    ``modes_from_share`` and their comparison, thresholds (B,) each."""
-    applied = _modes_from_share(mode, mod, t21, t_21)
-    wished = _modes_from_share(mode, rec, t21, t_21)
-    mask = np.empty(mode.shape, dtype=np.bool_)
-    for b in range(mode.shape[0]):
-        for i in range(mode.shape[1]):
-            mask[b, i] = wished[b, i] != applied[b, i] and not disabled[b, i]
-    return applied, mask
-
-
-def counted_of(
-    mode: np.ndarray, rec: np.ndarray, mod: np.ndarray, t21: np.ndarray, t_21: np.ndarray,
-    disabled: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """``counted`` of a state's modes and lost legs, thresholds (B,) each."""
-    c = np.ascontiguousarray
-    return counted(c(mode), c(rec, dtype=float), c(mod, dtype=float), c(t21, dtype=float),
-                   c(t_21, dtype=float), c(disabled, dtype=bool))  # fmt: skip
-
-
-@numba.njit(cache=True)
-def memberships_and_inputs(tip_x, mode, disabled, c, sl, sr, swing_label, tip, vel, aep,  # noqa: ANN001, ANN201
-                           z_top, swing_speed, vertical_speed):  # fmt: skip
-    """``rules.memberships_both`` and ``evaluation_inputs`` in one call."""
-    gated, free = memberships_both(tip_x, mode, disabled, c, sl, sr, swing_label)
-    return gated, free, _evaluation_inputs(tip, vel, mode, aep, z_top, swing_speed,
-                                           vertical_speed)  # fmt: skip
-
-
-def observed(
-    labels: tuple[np.ndarray, ...], tip_x: np.ndarray, state: HexapodState, robot: RobotConfig
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The label memberships of tip x (B, n), phase gated and not (the label arrays
-    ``rules.label_arrays``), and the GEM's inputs of ``state``, by one kernel."""
-    c, r = np.ascontiguousarray, robot
-    return memberships_and_inputs(
-        c(tip_x, dtype=float), c(state.mode), c(state.disabled, dtype=bool), *labels,
-        c(state.tip, dtype=float), c(state.tip_velocity, dtype=float), r.aep, r.z_top,
-        r.swing_speed, r.vertical_speed,
-    )  # fmt: skip
 
 
 class GaitSynthesizer:
