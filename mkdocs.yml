@@ -86,6 +86,7 @@ nav:
       - Top level: reference/gaitsynth.md
       - Robot: reference/robot.md
       - Gaits: reference/gaits.md
+      - Task: reference/task.md
       - Synthesizer: reference/synth.md
       - GARIC: reference/garic.md
       - Environments: reference/envs.md
