@@ -32,17 +32,20 @@ ALLOWED: dict[str, set[str]] = {
     "synth": BASE | {"garic", "robot", "gaits", "trace", "analysis", "runner"},
     "viz": BASE | {"robot", "trace", "analysis"},  # reads traces, never runs a robot
     "envs": BASE | {"robot", "synth", "trace", "viz"},  # Gymnasium's view of the robot
+    "learners": BASE | {"garic", "synth"},  # the registry of learners: names and settings
     "physics": BASE | {"robot", "trace", "analysis", "runner", "gaits", "viz"},  # gaits: its checks
     "agents": BASE
-    | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"},
+    | {"garic", "robot", "synth", "trace", "analysis", "runner", "envs", "experiments", "viz"}
+    | {"learners"},
     "experiments": BASE
-    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "physics"},
+    | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "physics"}
+    | {"learners"},
     "benchmark": BASE
     | {"robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"physics"},  # the rescue suite: walks every controller, trains the learners
+    | {"physics", "learners"},  # the rescue suite: walks every controller, trains the learners
     "cli": BASE
     | {"garic", "robot", "gaits", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"agents", "physics", "benchmark"},
+    | {"agents", "physics", "benchmark", "learners"},
     "__main__": {"cli"},
     "": BASE | PORTABLE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

@@ -18,10 +18,11 @@ COMMANDS = typer.main.get_command(app).commands  # every registered command, new
 #: options that are one thing wherever they appear: the same help text in every command
 SHARED = ("--terrain-seed", "--seeds", "--workers", "--robot", "--reward", "--json",
           "--tripod-strokes", "--scheduler", "--local-cluster", "--terrains",
-          "--plots")  # fmt: skip
+          "--plots", "--learner", "--mechanisms")  # fmt: skip
 
 #: names the vocabulary replaced, which no command may take again
-RETIRED = ("-o", "--output", "--learning", "--no-learning", "--plot", "--file")
+RETIRED = ("-o", "--output", "--learning", "--no-learning", "--plot", "--file", "--search",
+           "--no-search")  # fmt: skip
 
 #: what each command needs besides the option under test (its required parameters)
 REQUIRED = {
@@ -168,7 +169,8 @@ def test_train_takes_a_robot_file(tmp_path, capsys):
     robot = tmp_path / "robot.json"
     robot.write_text(json.dumps(cfg.model_dump(mode="json")))
     out = tmp_path / "t"
-    args = ["train", "--sessions", "1", "--steps", "30", "--no-traces", "--out", str(out)]
+    args = ["train", "--learner", "thesis", "--sessions", "1", "--steps", "30", "--no-traces",
+            "--out", str(out)]  # fmt: skip
     assert main([*args, "--robot", str(robot)]) == 0
     trained = load_checkpoint(out / "model.npz").robot
     assert trained == RobotConfig.model_validate(cfg.model_dump(mode="json"))
@@ -184,9 +186,58 @@ def test_train_takes_a_robot_file(tmp_path, capsys):
     assert "overlap" in err[0] and not (tmp_path / "b").exists()
 
 
-def test_learner_help_names_every_preset():
-    from gaitsynth.experiments.learners import LEARNERS
+def test_one_learner_vocabulary_in_every_command():
+    """train, demo and experiment take ``--learner`` of the registry's learners that learn
+    a gait synthesizer (its default the registry's); compare's ``--learners`` names every
+    learner of the registry and defaults to all of them (docs/decisions/learner-registry.md)."""
+    from gaitsynth import learners as registry
 
-    for c, p in _by_name()["--learner"]:
+    table = _by_name()
+    assert {c for c, _ in table["--learner"]} == {"train", "demo", "experiment"}
+    for c, p in table["--learner"]:
         named = re.findall(r"([a-z][a-z-]*) \(", p.help)
-        assert set(LEARNERS) <= set(named), (c, p.help)
+        assert named == list(registry.SYNTHESIZER_LEARNERS), (c, p.help)
+        assert p.default == registry.DEFAULT == "search", c
+    assert {c for c, _ in table["--mechanisms"]} == {"demo", "experiment"}
+    assert {p.default for _, p in table["--mechanisms"]} == {"library"}
+    [(_, lift)] = table["--lift"]
+    assert lift.default is None and "the learner's" in lift.help
+    [(_, many)] = table["--learners"]
+    assert many.default.split(",") == list(registry.NAMES)
+    assert re.findall(r"([a-z][a-z-]*) \(", many.help) == list(registry.NAMES)
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["train", "--learner", "ppo"], "--learner 'ppo' learns no gait synthesizer"),
+        (["train", "--learner", "improved"], "unknown --learner 'improved'"),
+        (["train", "--learner", "thesis", "--lift", "up"], "unknown --lift 'up'"),
+        (["experiment", "fig5_1", "--learner", "garic"], "unknown --learner 'garic'"),
+        (["experiment", "fig5_1", "--mechanisms", "plus"], "unknown --mechanisms 'plus'"),
+        (["experiment", "fig5_1", "--mechanisms", "thesis"], "--mechanisms library only"),
+        (["experiment", "learning", "--learner", "thesis", "--mechanisms", "thesis"],
+         "experiment learning takes --mechanisms library only"),
+        (["demo", "--learner", "cma"], "--learner 'cma' learns no gait synthesizer"),
+        (["compare", "--learners", "search,garic-thesis"], "garic-thesis"),
+    ],
+)
+def test_a_learner_a_command_cannot_take_is_one_error_line(tmp_path, capsys, args, says):
+    out = tmp_path / "o"
+    assert main([*args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and says in err[0], err
+    assert not out.exists()
+
+
+def test_train_records_its_learner_and_lift(tmp_path):
+    """``train --learner thesis`` is the thesis's online GARIC under the joint lift
+    (train's default before the registry: the same bits, /work/fp's fingerprint); the
+    learner's default lift applies unless --lift is given."""
+    out = tmp_path / "t"
+    base = ["train", "--sessions", "1", "--steps", "20", "--no-traces", "--out", str(out)]
+    for extra, lift in (([], "joint"), (["--lift", "priority"], "priority")):
+        assert main([*base, "--learner", "thesis", *extra]) == 0
+        res = json.loads((out / "results.json").read_text())
+        assert (res["learner"], res["lift"], res["learning"]) == ("thesis", lift, True)
+        assert "search" not in res

@@ -11,10 +11,10 @@ from gaitsynth.cli import main
 def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch):
     """fig5_12 at a tiny scale: each learner's and fixed gait's row as results.json
     holds it, moving counted at 20 % of the intact speed, the figures written."""
-    from gaitsynth.experiments import fig5_12, learning
+    from gaitsynth.experiments import fig5_12
     from gaitsynth.experiments.fig5_12 import moving
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     monkeypatch.setattr(fig5_12, "AFTER", 300)
     assert main(["experiment", "fig5_12", "--seeds", "2", "--out", str(tmp_path)]) == 0
     folder = tmp_path / "fig5_12"
@@ -22,7 +22,7 @@ def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch
     report = (folder / "report.md").read_text()
     assert "at least 20 % of the same robot's intact speed" in report
     assert res["moving_share"] == 0.2
-    rows = [(res[n][c], f"| {c} |") for n in ("improved", "thesis", "thesis-plus")
+    rows = [(res[n][c], f"| {c} |") for n in ("search", "thesis-thesis", "thesis")
             for c in ("R1 manipulator from the start", "R1 lost at step 500")]  # fmt: skip
     rows += [(x, f"| {c} | {g} |") for g, by in res["fixed"].items() for c, x in by.items()]
     assert len(rows) == 6 + 6
@@ -34,7 +34,7 @@ def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch
         )
         if x["share_of_intact"] is not None and x["robots"] == 1:  # one robot: its own share
             assert bool(x["moving"]) == bool(moving([x["mean_speed"]], [x["intact_speed"]])[0])
-    for sub in ("", "thesis/", "thesis-plus/"):
+    for sub in ("", "thesis-thesis/", "thesis/"):
         assert (folder / f"{sub}lost_synth_gait.png").stat().st_size > 1000
     assert (folder / "lost_tripod_gait.png").stat().st_size > 1000
     assert (folder / "replay_lost" / "replay.html").exists()
@@ -43,12 +43,13 @@ def test_fig5_12_writes_report_results_and_figures(tmp_path, capsys, monkeypatch
 
 @pytest.mark.slow
 def test_fig5_6_sets_each_learner_beside_the_fixed_gaits_as_measured(tmp_path, monkeypatch):
-    """fig5_6 at a tiny scale (2 seeds, 2 courses, short walks): a row for each learner
-    and fixed gait as results.json holds it, the thesis preset without the ground search
-    and the others with it, each learner's figures in its folder."""
-    from gaitsynth.experiments import fig5_6, learning
+    """fig5_6 at a tiny scale (2 seeds, 2 courses, short walks): a row for each preset
+    and fixed gait as results.json holds it, the thesis learner under the thesis's
+    mechanisms without the ground search and the others with it, each preset's figures
+    in its folder."""
+    from gaitsynth.experiments import fig5_6
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     for name, value in (("STEPS", 800), ("SESSIONS", 1), ("SESSION_STEPS", 300)):
         monkeypatch.setattr(fig5_6, name, value)
     args = ["experiment", "fig5_6", "--seeds", "2", "--terrains", "2", "--out", str(tmp_path)]
@@ -56,9 +57,10 @@ def test_fig5_6_sets_each_learner_beside_the_fixed_gaits_as_measured(tmp_path, m
     folder = tmp_path / "fig5_6"
     res = json.loads((folder / "results.json").read_text())
     report = (folder / "report.md").read_text()
-    assert res["learner"] == "improved"
-    names = {"improved": "improved learner", "thesis": "thesis preset",
-             "thesis-plus": "thesis-plus preset"}  # fmt: skip
+    assert res["learner"] == "search" and res["mechanisms"] == "library"
+    names = {"search": "search learner with the library's mechanisms",
+             "thesis-thesis": "thesis learner with the thesis's mechanisms alone",
+             "thesis": "thesis learner with the library's mechanisms"}  # fmt: skip
     rows = [(res[n], f"synthesizer, {label}", 4) for n, label in names.items()]
     rows += [(x, name, 2) for name, x in res["fixed"].items()]
     assert len(rows) == 6
@@ -70,11 +72,11 @@ def test_fig5_6_sets_each_learner_beside_the_fixed_gaits_as_measured(tmp_path, m
             f"{x['foot_in_hole']} | {ttc} | {x['mean_speed']:.4f} |" in report
         )
     assert [res[n]["search_holes"] for n in names] == [True, False, True]
-    assert "mechanisms alone), without the search, crosses" in report
-    assert ("two thesis presets give every claim the same verdict" in report) or (
-        "two thesis presets' verdicts differ on: Figs. 5.6-5.11" in report
+    assert "joint lift), without the search, crosses" in report
+    assert ("gives every claim the same verdict under both mechanisms" in report) or (
+        "verdicts under the two mechanisms differ on: Figs. 5.6-5.11" in report
     )
-    for sub in ("", "thesis/", "thesis-plus/"):
+    for sub in ("", "thesis-thesis/", "thesis/"):
         assert (folder / f"{sub}synth_gait.png").stat().st_size > 1000
     assert (folder / "tripod_gait.png").stat().st_size > 1000
     assert (folder / "replay_synth" / "replay.html").exists()
@@ -82,18 +84,18 @@ def test_fig5_6_sets_each_learner_beside_the_fixed_gaits_as_measured(tmp_path, m
 
 @pytest.mark.slow
 def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, monkeypatch):
-    """fig5_2 with the improved learner (a search of one generation) and the thesis
-    preset beside it: the fixed gaits' table once, each learner's figures as measured."""
-    from gaitsynth.experiments import fig5_2, learning
+    """fig5_2 with the search learner (a search of one generation) and the thesis
+    learner beside it: the fixed gaits' table once, each preset's figures as measured."""
+    from gaitsynth.experiments import fig5_2
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     monkeypatch.setattr(fig5_2, "SESSIONS", 1)
     monkeypatch.setattr(fig5_2, "STEPS", 600)
     assert main(["experiment", "fig5_2", "--seeds", "2", "--out", str(tmp_path)]) == 0
     folder = tmp_path / "fig5_2"
     res = json.loads((folder / "results.json").read_text())
     report = (folder / "report.md").read_text()
-    assert res["learner"] == "improved" and (folder / "thesis" / "margin_gait.png").exists()
+    assert res["learner"] == "search" and (folder / "thesis" / "margin_gait.png").exists()
     fixed = res["fixed_by_stroke"]
     assert set(fixed) == {"tripod", "tetrapod", "wave"}
     for gait, row in fixed.items():
@@ -111,7 +113,7 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, 
         speeds = [row[k]["mean_speed"] for k in ("4/4", "3/4", "2/4", "1/4")]
         cms = [row[k]["mean_cm"] for k in ("4/4", "3/4", "2/4", "1/4")]
         assert speeds == sorted(speeds, reverse=True) and cms == sorted(cms)
-    for learner in ("improved", "thesis", "thesis-plus"):
+    for learner in ("search", "thesis-thesis", "thesis"):
         x = res[learner]
         assert (
             f"margin-trained gait has the higher Cm, whatever the gait: {x['margin_cm_higher']}/2"
@@ -125,13 +127,13 @@ def test_fig5_2_reports_the_fixed_gaits_by_stroke_as_measured(tmp_path, capsys, 
                 in report
             )
             assert 0 <= r["mean_sm_margin"] <= r["mean_cm"] + 1e-12  # Sm within the front margin
-    # the claims side by side: the improved learner's figure first, then both presets'
-    names = ("improved", "thesis", "thesis-plus")
+    # the claims side by side: the search learner's figure first, then the thesis learner's
+    names = ("search", "thesis-thesis", "thesis")
     for row in zip(*(res[n]["claims"] for n in names), strict=True):
         cells = [f"{c['figure']}: {'agrees' if c['agrees'] else 'does not agree'}"
                  for c in row]  # fmt: skip
         assert f"| {row[0]['claim']} | {' | '.join(cells)} |" in report
-    assert (folder / "thesis-plus" / "margin_gait.png").exists()
+    assert (folder / "thesis-thesis" / "margin_gait.png").exists()
 
 
 def test_unknown_experiment(tmp_path, capsys):
@@ -210,13 +212,15 @@ def test_every_results_page_names_the_command_that_writes_it():
         assert "Wall time" not in page.read_text(), page.name
 
 
-def _tiny_search(monkeypatch, learning) -> None:
+def _tiny_search(monkeypatch) -> None:
+    """The search learner's settings (the registry's) at a tiny scale."""
+    from gaitsynth import learners as registry
     from gaitsynth.garic.search import SearchConfig
 
-    monkeypatch.setattr(learning, "SEARCH", SearchConfig(generations=1, pairs=1, validation=1))
-    monkeypatch.setattr(learning, "ROLLOUT", (60, 20))
-    monkeypatch.setattr(learning, "RESERVE", ((0.0, 0.1), 1))
-    monkeypatch.setattr(learning, "STROKES", ((1.0, 0.5), 1))
+    monkeypatch.setattr(registry, "SEARCH", SearchConfig(generations=1, pairs=1, validation=1))
+    monkeypatch.setattr(registry, "ROLLOUT", (60, 20))
+    monkeypatch.setattr(registry, "RESERVE", ((0.0, 0.1), 1))
+    monkeypatch.setattr(registry, "STROKES", ((1.0, 0.5), 1))
 
 
 def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, monkeypatch):
@@ -233,7 +237,7 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     monkeypatch.setattr(learning, "STEPS", 300)
     monkeypatch.setattr(learning, "WARMUP", 100)
     monkeypatch.setattr(learning, "EVAL_STARTS", 2)
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     res = run_experiment("learning", tmp_path, seeds=2)
     assert res["learner"] == "search" and res["settings"]["lift"] == "priority"
     report = (tmp_path / "learning" / "report.md").read_text()
@@ -303,7 +307,7 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
     monkeypatch.setattr(learning, "WARMUP", 100)
     monkeypatch.setattr(bound, "GENERATIONS", 2)
     monkeypatch.setattr(bound, "POPSIZE", 2)
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     x0 = np.concatenate([CONSEQUENT_INIT.reshape(-1), [0.0, 0.0]])
     other = x0 + 0.3  # a travel reserve of 1.5 cm, a gait stroke of 0.925 Sd
     alone = bound.score([other], "speed", 2)
@@ -319,17 +323,16 @@ def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path,
         assert x["bound"] >= x["start"] and x["evaluations"] == 4 and x["best_reserve"] >= 0
         assert 0.1 <= x["best_stroke"] <= 0.4
         assert 0 <= x["held_out_better"] <= 2
-        assert list(x["held_out"]) == ["untrained", "garic thesis", "search", "bound"]
+        assert list(x["held_out"]) == ["untrained", "thesis", "search", "bound"]
     assert res["lift"] == "priority"
     assert "| speed |" in (tmp_path / "bound" / "report.md").read_text()
 
 
 @pytest.mark.slow
 def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monkeypatch):
-    from gaitsynth.experiments import learning
     from gaitsynth.experiments.demo import run_demo
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     a = run_demo(tmp_path / "a", terrains=1, steps=200, synth_seeds=2, workers=1)
     b = run_demo(tmp_path / "b", terrains=1, steps=200, synth_seeds=2, workers=2)
     a.pop("wall_time_s")
@@ -337,44 +340,44 @@ def test_the_demo_gives_the_same_figures_on_one_or_two_processes(tmp_path, monke
     assert json.dumps(a, sort_keys=True, default=float) == json.dumps(b, sort_keys=True,
                                                                       default=float)  # fmt: skip
     report = (tmp_path / "b" / "report.md").read_text()
-    for name in ("improved learner (search, priority lift)", "thesis preset (online GARIC"):
+    for name in ("search learner with the library's mechanisms (search, priority lift)",
+                 "thesis learner with the thesis's mechanisms alone (online GARIC"):  # fmt: skip
         assert f"## The gait synthesizer, {name}" in report
-    for learner in ("improved", "thesis"):
+    for learner in ("search", "thesis-thesis"):
         assert (tmp_path / "b" / f"lost_R1_synth_{learner}").is_dir()
         s = b["synth"][learner]
         lost = s["lost_R1"]
         assert f"{lost['moving_after']}/2, mean speed {lost['mean_speed_after']:.3f} m/s" in report
     assert (tmp_path / "b" / "flat_tripod").is_dir()
-    # --learner thesis: the thesis preset alone, with the figures it has beside the other
+    # --learner thesis --mechanisms thesis: that preset alone, with the figures it has
+    # beside the other
     c = run_demo(tmp_path / "c", terrains=1, steps=200, synth_seeds=2, workers=1,
-                 learner="thesis")  # fmt: skip
-    assert list(c["synth"]) == ["thesis"] and c["synth"]["thesis"] == b["synth"]["thesis"]
+                 preset="thesis-thesis")  # fmt: skip
+    assert list(c["synth"]) == ["thesis-thesis"]
+    assert c["synth"]["thesis-thesis"] == b["synth"]["thesis-thesis"]
 
 
-def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
+def test_the_search_learner_searches_each_setting_once_in_halves(monkeypatch):
     """``learners.prepare`` splits a search's seeds in halves over two processes and keeps
     the labels and travel reserves: they equal one batch's, and ``trained`` walks them
     with learning off; a second request runs no search."""
     import numpy as np
 
     from gaitsynth.experiments import learners, learning
-    from gaitsynth.synth.search_training import improve
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     monkeypatch.setattr(learners, "_LEARNT", {})
     setting = learners.Setting(reward="margin")
     learners.prepare(3, [setting, setting])
     assert len(learners._LEARNT) == 1
-    whole = learners.synthesizers("improved", 3, setting)
-    improve(whole, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
-            grid=learning.RESERVE[0], starts=learning.RESERVE[1], strokes=learning.STROKES[0],
-            stroke_starts=learning.STROKES[1])  # fmt: skip
+    whole = learners.synthesizers("search", 3, setting)
+    learning.search(whole)
     labels, reserve, stroke = next(iter(learners._LEARNT.values()))
     np.testing.assert_allclose(labels, whole.garic.asn.params, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(reserve, whole.travel_reserve)
     np.testing.assert_array_equal(stroke, whole.stroke)
     monkeypatch.setattr(learners, "improve", None)  # a second search would fail
-    synth, runs = learners.trained("improved", 3, setting, sessions=1, steps=50)
+    synth, runs = learners.trained("search", 3, setting, sessions=1, steps=50)
     assert synth.config.lift == "priority" and not synth.learn and not synth.explore
     np.testing.assert_array_equal(synth.garic.asn.params, whole.garic.asn.params)
     np.testing.assert_array_equal(synth.travel_reserve, whole.travel_reserve)
@@ -382,11 +385,11 @@ def test_the_improved_learner_searches_each_setting_once_in_halves(monkeypatch):
     assert len(runs) == 3 and len(runs[0]) == 1
     thesis, _ = learners.trained("thesis", 2, setting, sessions=1, steps=50)
     assert thesis.config.lift == "joint" and thesis.learn
-    with __import__("pytest").raises(ValueError, match="unknown learner 'x'"):
+    with __import__("pytest").raises(ValueError, match="unknown preset 'x'"):
         learners.trained("x", 2, setting)
 
 
-def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(monkeypatch):
+def test_the_search_learner_searches_settings_of_other_rewards_in_one_batch(monkeypatch):
     """Settings that differ only in their reward, thresholds and exploration scale
     search in one batch per half (two tasks of three settings, where one of another lift
     margin makes two of its own), each robot on its own setting: its labels, reserve and
@@ -394,9 +397,8 @@ def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(mo
     import numpy as np
 
     from gaitsynth.experiments import learners, learning
-    from gaitsynth.synth.search_training import improve
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     monkeypatch.setattr(learners, "_LEARNT", {})
     a = learners.Setting(alpha=0.5, t21=0.5, t_21=-0.5)
     b = learners.Setting(t21=0.1, t_21=-0.5)
@@ -414,10 +416,8 @@ def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(mo
     assert sorted(sizes) == [1, 1, 3, 3]
     got = {}
     for s in (a, b, c, d):
-        alone = learners.synthesizers("improved", 3, s)
-        improve(alone, learning.SEARCH, steps=learning.ROLLOUT[0], warmup=learning.ROLLOUT[1],
-                grid=learning.RESERVE[0], starts=learning.RESERVE[1],
-                strokes=learning.STROKES[0], stroke_starts=learning.STROKES[1])  # fmt: skip
+        alone = learners.synthesizers("search", 3, s)
+        learning.search(alone)
         got[s] = learners._LEARNT[learners._key(alone)]
         mine = (alone.garic.asn.params, alone.travel_reserve, alone.stroke)
         for x, y in zip(got[s], mine, strict=True):
@@ -431,10 +431,10 @@ def test_the_improved_learner_searches_settings_of_other_rewards_in_one_batch(mo
 def test_experiment_all_searches_every_groups_settings_in_one_call(monkeypatch):
     """``prepare_searches``: the searches fig5_1-fig5_3 need (eight settings, the speed
     reward's shared) in one call of two tasks, one per half; the groups then find them
-    done; the thesis preset needs none."""
-    from gaitsynth.experiments import THESIS, fig5_3, learners, learning, prepare_searches
+    done; the thesis learner needs none."""
+    from gaitsynth.experiments import THESIS, fig5_3, learners, prepare_searches
 
-    _tiny_search(monkeypatch, learning)
+    _tiny_search(monkeypatch)
     monkeypatch.setattr(learners, "_LEARNT", {})
     calls = []
     serial = learners.run_tasks
@@ -453,7 +453,7 @@ def test_experiment_all_searches_every_groups_settings_in_one_call(monkeypatch):
 
 
 def test_settings_train_in_one_batch_as_each_alone():
-    """``learners.trained_all``: the thesis preset's settings of other exploration
+    """``learners.trained_all``: the thesis learner's settings of other exploration
     scales, thresholds and rewards train as one batch, one of another start apart; every
     robot's sessions equal its setting's own ``trained``, bit for bit, and its traces
     record its own setting."""
@@ -482,9 +482,9 @@ def test_settings_train_in_one_batch_as_each_alone():
 
 def test_unknown_learner_is_a_one_line_error(tmp_path, capsys):
     for cmd in (["demo"], ["experiment", "fig5_1"]):
-        assert main([*cmd, "--learner", "ppo", "--out", str(tmp_path / "x")]) == 2
+        assert main([*cmd, "--learner", "sac", "--out", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err
-        assert "unknown --learner 'ppo' (expected improved, thesis, thesis-plus)" in err
+        assert "unknown --learner 'sac' (expected search, thesis, traces)" in err
     assert not (tmp_path / "x").exists()
 
 
@@ -518,7 +518,7 @@ def test_a_second_process_adopts_this_ones_searches():
     from gaitsynth.experiments import fig5_2, learners
 
     s = fig5_2.SETTINGS[0]
-    key = learners._key(learners.synthesizers("improved", 2, s))
+    key = learners._key(learners.synthesizers("search", 2, s))
     rng = np.random.default_rng(5)
     labels = np.abs(rng.normal(0.5, 0.2, (2, 6, 3, 3)))
     value = (labels, np.array([0.02, 0.04]), np.array([0.1, 0.08]))

@@ -1,19 +1,20 @@
-"""The learners of the chapter-5 groups (``gaitsynth.experiments.learners``): ``thesis``
-has the thesis's mechanisms alone, ``thesis-plus`` our additions, and fig5_12 counts a
-robot as moving only at 20 % of its intact speed."""
+"""The presets of the chapter-5 groups (``gaitsynth.experiments.learners``): the thesis
+learner under the thesis's mechanisms alone (``thesis-thesis``) has every addition off,
+under the library's (``thesis``) our additions on, and fig5_12 counts a robot as moving
+only at 20 % of its intact speed."""
 
 import numpy as np
 import pytest
 
 from gaitsynth.experiments import learners
-from gaitsynth.experiments.learners import Setting, check_learner, sim_config, synthesizers
+from gaitsynth.experiments.learners import Setting, check_preset, sim_config, synthesizers
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.synth.synthesizer import SynthesizerConfig
 
 #: every setting that switches a mechanism, with the thesis's value: a field of these
 #: configs that is in neither this nor ``PARAMETERS`` fails the test below, so a new
-#: addition must be classified (and switched off in the thesis preset)
+#: addition must be classified (and switched off under the thesis's mechanisms)
 THESIS_MECHANISMS = {
     "garic": {
         "failure_runs": "bootstrap",  # eq. 2.4 at every step (hold: ours)
@@ -51,7 +52,8 @@ PARAMETERS = {
     "simulator": {"dt", "posture"},
 }
 MODELS = {"garic": GaricConfig, "synthesizer": SynthesizerConfig, "simulator": SimulatorConfig}
-#: the settings whose thesis-plus value is an addition of ours (the others are the thesis's)
+#: the settings whose value under the library's mechanisms is an addition of ours (the
+#: others are the thesis's)
 ADDITIONS = {
     "garic": ("failure_growth", "gate_floor"),
     "synthesizer": ("search_holes", "tripod_strokes"),
@@ -74,9 +76,9 @@ def test_every_setting_is_a_mechanism_or_a_parameter():
 @pytest.mark.parametrize(
     "s", [Setting(), Setting(reward="margin", alpha=0.5, t21=0.5, t_21=-0.5, lift_margin=0.05)]
 )
-def test_the_thesis_preset_switches_every_addition_off(s):
-    synth = synthesizers("thesis", 3, s)
-    configs = _configs("thesis", s)
+def test_the_thesis_mechanisms_switch_every_addition_off(s):
+    synth = synthesizers("thesis-thesis", 3, s)
+    configs = _configs("thesis-thesis", s)
     for part, values in THESIS_MECHANISMS.items():
         for name, value in values.items():
             assert getattr(configs[part], name) == value, (part, name)
@@ -84,16 +86,16 @@ def test_the_thesis_preset_switches_every_addition_off(s):
     cfg = synth.config
     assert (cfg.reward, cfg.garic.alpha, cfg.swing_threshold, cfg.stance_threshold) == (
         s.reward, s.alpha, s.t21, s.t_21)  # fmt: skip
-    # the improved learner's stroke and reserve are not used: full stroke, no reserve
+    # the search learner's stroke and reserve are not used: full stroke, no reserve
     assert np.all(synth.travel_reserve == 0) and np.all(synth.stroke == RobotConfig().stroke)
     # full-stroke tripods only: 10 tripod rules + 54 of six tetrapods
     assert synth.rule_base.rules.n_rules == 64
     assert all(stroke == 4 for _, stroke in synth.rule_base.variants)
-    assert learners.online("thesis") and synth.learn
+    assert learners.online("thesis-thesis") and synth.learn
 
 
-def test_the_thesis_plus_preset_has_every_addition_on():
-    configs = _configs("thesis-plus", Setting())
+def test_the_library_mechanisms_have_every_addition_on():
+    configs = _configs("thesis", Setting())
     for part, names in ADDITIONS.items():
         for name in names:
             assert getattr(configs[part], name) != THESIS_MECHANISMS[part][name], (part, name)
@@ -105,26 +107,48 @@ def test_the_thesis_plus_preset_has_every_addition_on():
         for name, value in values.items():
             if name not in ADDITIONS[part]:
                 assert getattr(configs[part], name) == value, (part, name)
-    assert learners.online("thesis-plus")
+    assert learners.online("thesis")
 
 
-def test_the_improved_learner_keeps_its_additions_and_searches():
-    configs = _configs("improved", Setting(lift_margin=0.05))
+def test_the_search_learner_keeps_its_additions_and_searches():
+    configs = _configs("search", Setting(lift_margin=0.05))
     assert configs["synthesizer"].lift == "priority" and configs["synthesizer"].lift_margin == 0.05
     assert configs["garic"].failure_growth > 0 and configs["simulator"].elevator_reflex
-    assert not learners.online("improved")
+    assert not learners.online("search")
 
 
-def test_check_learner_names_the_learners():
-    assert learners.LEARNERS == ("improved", "thesis", "thesis-plus")
-    assert learners.DEFAULT == "improved" and set(learners.TITLES) == set(learners.LEARNERS)
-    for name in learners.LEARNERS:
-        assert check_learner(name) == name
-    with pytest.raises(ValueError, match=r"unknown learner 'thesis\+' \(expected improved, "
-                       r"thesis, thesis-plus\)"):  # fmt: skip
-        check_learner("thesis+")
-    with pytest.raises(ValueError, match="unknown learner"):
-        synthesizers("garic", 2, Setting())
+def test_the_traces_learner_is_the_registry_s_under_either_mechanisms():
+    from gaitsynth import learners as registry
+
+    for name, mechanisms in (("traces", "library"), ("traces-thesis", "thesis")):
+        configs = _configs(name, Setting())
+        for field, value in registry.LEARNERS["traces"].garic.items():
+            assert getattr(configs["garic"], field) == value, (name, field)
+        assert configs["synthesizer"].search_holes == (mechanisms == "library")
+        assert learners.online(name) and learners.PRESETS[name].mechanisms == mechanisms
+
+
+def test_the_presets_are_the_registry_s_learners_under_each_mechanisms():
+    """One preset per learner that learns a synthesizer and mechanisms (the search
+    learner under the library's only), named by ``key``; the old names are gone."""
+    from gaitsynth import learners as registry
+    from gaitsynth.errors import ConfigError
+
+    assert tuple(learners.PRESETS) == ("search", "thesis", "thesis-thesis", "traces",
+                                       "traces-thesis")  # fmt: skip
+    assert learners.DEFAULT == "search" and learners.BESIDE == ("thesis-thesis", "thesis")
+    assert set(learners.TITLES) == set(learners.PRESETS)
+    for name, p in learners.PRESETS.items():
+        assert check_preset(name) == name == learners.key(p.learner, p.mechanisms)
+        assert p.lift == registry.LEARNERS[p.learner].lift
+        assert p.title.startswith(f"{p.learner} learner with ")
+    for old in ("improved", "thesis-plus", "garic"):
+        with pytest.raises(ConfigError, match=f"unknown preset '{old}'"):
+            check_preset(old)
+    with pytest.raises(ConfigError, match="--mechanisms library only"):
+        learners.key("search", "thesis")
+    with pytest.raises(ConfigError, match="unknown --learner 'garic'"):
+        learners.key("garic")
 
 
 def test_the_cli_rejects_an_unknown_learner(tmp_path, capsys):
@@ -133,7 +157,8 @@ def test_the_cli_rejects_an_unknown_learner(tmp_path, capsys):
     out = tmp_path / "o"
     assert main(["experiment", "fig5_1", "--learner", "plus", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ") and "unknown --learner 'plus'" in err and "thesis-plus" in err
+    assert err.startswith("error: ") and "unknown --learner 'plus'" in err
+    assert "(expected search, thesis, traces)" in err
     assert not out.exists()
 
 
@@ -168,7 +193,7 @@ def test_a_crawling_controller_is_not_moving():
     assert walker["moving"] == 1 and walker["share_of_intact"] >= 0.2
 
 
-@pytest.mark.parametrize("learner", ["thesis", "thesis-plus"])
+@pytest.mark.parametrize("learner", ["thesis-thesis", "thesis"])
 def test_the_sessions_walk_under_the_presets_settings(learner):
     """``trained`` and ``trained_all`` (every group's sessions) walk each preset under its
     own simulator and synthesizer settings, as the traces record them."""
@@ -182,8 +207,9 @@ def test_the_sessions_walk_under_the_presets_settings(learner):
         assert cfg["synthesizer"] == want["synthesizer"].model_dump(mode="json")
 
 
-def test_fig5_6_with_the_thesis_learner_walks_every_addition_off(tmp_path, monkeypatch):
-    """``experiment fig5_6 --learner thesis`` (a few steps): the synthesizers that walk
+def test_fig5_6_with_the_thesis_mechanisms_walks_every_addition_off(tmp_path, monkeypatch):
+    """``experiment fig5_6 --learner thesis --mechanisms thesis`` (a few steps): the
+    synthesizers that walk
     the rough courses, and their flat sessions, have every addition off, as their traces
     record; the courses are walked lowered and learning on; the page is the preset's."""
     from gaitsynth.cli import main
@@ -209,13 +235,14 @@ def test_fig5_6_with_the_thesis_learner_walks_every_addition_off(tmp_path, monke
         return got
 
     monkeypatch.setattr(learners, "train", spy_train)
-    args = ["experiment", "fig5_6", "--learner", "thesis", "--seeds", "2", "--terrains", "2"]
+    args = ["experiment", "fig5_6", "--learner", "thesis", "--mechanisms", "thesis", "--seeds",
+            "2", "--terrains", "2"]  # fmt: skip
     assert main([*args, "--out", str(tmp_path)]) == 0
     synths = [(c, trs) for c, trs in walked if hasattr(c, "garic")]
     assert len(synths) == 1 and len(sessions) == 1
     controller, trs = synths[0]
     assert len(trs) == 4 and controller.learn
-    want = _configs("thesis", fig5_6.SETTINGS[0])
+    want = _configs("thesis-thesis", fig5_6.SETTINGS[0])
     for tr in [*trs, *(r.trace for runs in sessions[0] for r in runs)]:
         cfg = tr.config
         garic = cfg["synthesizer"]["garic"]
@@ -228,14 +255,17 @@ def test_fig5_6_with_the_thesis_learner_walks_every_addition_off(tmp_path, monke
     report = (tmp_path / "fig5_6" / "report.md").read_text()
     assert report.splitlines()[2].startswith(
         "Regenerate: `gaitsynth experiment fig5_6 --seeds 2 --terrains 2 --learner thesis "
+        "--mechanisms thesis "
     )
-    assert "| synthesizer, thesis preset | 4 |" in report and "thesis-plus" not in report
+    label = "thesis learner with the thesis's mechanisms alone"
+    assert f"| synthesizer, {label} | 4 |" in report and "library's mechanisms" not in report
     assert "has no ground search" in report
 
 
 def test_every_thesis_group_takes_the_learner():
-    """``experiment all --learner thesis`` runs the thesis preset in every thesis group:
-    each takes ``--learner`` (none falls back to the library's defaults)."""
+    """``experiment all --learner thesis --mechanisms thesis`` runs that preset in every
+    thesis group: each takes ``--learner`` and ``--mechanisms`` (none falls back to the
+    library's defaults)."""
     from gaitsynth.experiments import EXPERIMENTS, THESIS
 
     assert THESIS == ["fig5_1", "fig5_2", "fig5_3", "fig5_6", "fig5_12"]

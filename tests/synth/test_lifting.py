@@ -101,7 +101,8 @@ def test_train_on_the_command_line_under_the_priority_lift(tmp_path):
     from gaitsynth.cli import main
 
     out = tmp_path / "t"
-    args = ["train", "--lift", "priority", "--sessions", "1", "--steps", "200", "--seeds", "2"]
+    args = ["train", "--learner", "thesis", "--lift", "priority", "--sessions", "1", "--steps",
+            "200", "--seeds", "2"]  # fmt: skip
     assert main([*args, "--no-traces", "--out", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())
-    assert res["lift"] == "priority" and res["search"] is False and len(res["seeds"]) == 2
+    assert res["lift"] == "priority" and res["learner"] == "thesis" and len(res["seeds"]) == 2

@@ -64,5 +64,5 @@ def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnR
         params = np.broadcast_to(consequents(es.mean), (6, 3, 3))
         out.final, out.gaits = evaluate_rule_base(params, reward)
         out.curve.append((done, float(np.mean(out.final))))
-    out.wall_s = wall
+    out.wall_s, out.robot_steps = wall, done
     return out

@@ -33,7 +33,9 @@ Policy = Callable[[np.ndarray], np.ndarray]
 @dataclass
 class LearnResult:
     """One learner's run: its learning curve [(robot-steps, held-out mean reward)], the
-    final held-out reward per robot and the gaits, wall time, and settings."""
+    final held-out reward per robot and the gaits, wall time, settings, and the
+    robot-steps its final policy trained for (at most the budget for the search learner,
+    which may stop short of it; at least one unit of the others' updates)."""
 
     learner: str
     reward: str
@@ -43,6 +45,7 @@ class LearnResult:
     gaits: dict[str, int] = field(default_factory=dict)
     wall_s: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
+    robot_steps: int = 0
 
     @property
     def final_reward(self) -> float:
@@ -65,14 +68,27 @@ def _gaits(results: list[SessionResult]) -> dict[str, int]:
     return d
 
 
-def evaluate_rule_base(params: np.ndarray, reward: str) -> tuple[list[float], dict[str, int]]:
+def evaluate_rule_base(
+    params: np.ndarray,
+    reward: str,
+    *,
+    lift: str = "joint",
+    stroke: float | None = None,
+    travel_reserve: float = 0.0,
+) -> tuple[list[float], dict[str, int]]:
     """Held-out scores and gaits of consequent parameters (legs, labels, 3) on the
-    synthesizer, learning and exploration off."""
+    synthesizer under ``lift``, learning and exploration off; every robot on gait stroke
+    ``stroke`` (m; None: Sd) with travel reserve ``travel_reserve`` (m)."""
     seeds = list(range(EVAL_SEED, EVAL_SEED + EVAL_ROBOTS))
     synth = GaitSynthesizer(
-        RobotConfig(), SynthesizerConfig(reward=reward), seeds, learn=False, explore=False
-    )
+        RobotConfig(), SynthesizerConfig(reward=reward, lift=lift), seeds, learn=False,
+        explore=False,
+    )  # fmt: skip
     synth.garic.asn.params[:] = params
+    if stroke is not None:
+        synth.stroke = np.full(EVAL_ROBOTS, float(stroke))
+    if travel_reserve:
+        synth.travel_reserve = np.full(EVAL_ROBOTS, float(travel_reserve))
     return _scored(synth)
 
 

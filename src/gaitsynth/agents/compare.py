@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
+from gaitsynth import learners as registry
 from gaitsynth.agents import LEARNERS, LearnResult, learn, run_settings
 from gaitsynth.agents.common import (
     EVAL_ROBOTS,
@@ -68,6 +69,7 @@ def summary(runs: list[dict[str, Any]]) -> dict[str, Any]:
         "final_reward": float(np.mean([r["final_reward"] for r in runs])),
         "final_per_seed": [r["final_reward"] for r in runs],
         "wall_s": float(np.mean([r["wall_s"] for r in runs])),
+        "robot_steps": float(np.mean([r.get("robot_steps", 0) for r in runs])),
         "gait": gait_of(gaits),
         "gaits": gaits,
         "settings": runs[0]["settings"],
@@ -93,6 +95,8 @@ def compare(
     unknown = [n for n in learners if n not in LEARNERS]
     if unknown:
         raise ConfigError(f"unknown learners {unknown} (expected {', '.join(LEARNERS)})")
+    for n in learners:  # a missing extra: one line naming it, before any work
+        registry.require(n)
     jobs = [(n, s) for n in learners for s in range(seeds)]
     found = {(n, s): _done(out, n, reward, budget, s) for n, s in jobs}
     todo = [(n, reward, budget, s) for (n, s), d in found.items() if d is None]
@@ -154,23 +158,29 @@ def report(res: dict[str, Any], learners: list[str]) -> list[str]:
         f"robots (seeds {EVAL_SEED}.., new random starts, learning and exploration off, "
         "mean reward over steps 500..2000, as `experiment learning` scores). "
         "Robot-steps to 90 %: the first curve point whose median reaches 90 % of the best "
-        "learner's final reward. Wall time: training only, mean over seeds.",
+        "learner's final reward. Robot-steps trained: those the final policy trained "
+        "for, mean over seeds (the search learner stops when its searches are done, or "
+        "when the next phase would overrun the budget). Wall time: training only, mean "
+        "over seeds.",
         "",
-        "| learner | final reward (mean over seeds) | per seed | robot-steps to 90 % | "
-        "wall s | gait of the evaluation robots |",
-        "|---|---|---|---|---|---|",
+        "| learner | how it trains | final reward (mean over seeds) | per seed | robot-steps "
+        "to 90 % | robot-steps trained | wall s | gait of the evaluation robots |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for name, x in res["learners"].items():
         per = ", ".join(f"{v:.3f}" for v in x["final_per_seed"])
         gaits = ", ".join(f"{g} {c}" for g, c in sorted(x["gaits"].items()))
         s90 = x["steps_to_90"] if x["steps_to_90"] is not None else "not reached"
+        how = f"{registry.LEARNERS[name].trains}, {registry.LEARNERS[name].lift} lift"
         md.append(
-            f"| {name} | {x['final_reward']:.4f} | {per} | {s90} | {x['wall_s']:.0f} | {gaits} |"
+            f"| {name} | {how} | {x['final_reward']:.4f} | {per} | {s90} | "
+            f"{x.get('robot_steps', 0):.0f} | {x['wall_s']:.0f} | {gaits} |"
         )
     u = res["untrained"]
     gaits = ", ".join(f"{g} {c}" for g, c in sorted(u["gaits"].items()))
     md.append(
-        f"| untrained rule base (no learning) | {u['final_reward']:.4f} | - | - | - | {gaits} |"
+        f"| untrained rule base (no learning, joint lift) | - | {u['final_reward']:.4f} | - "
+        f"| - | - | - | {gaits} |"
     )
     md += ["", "![curves](curves.png)"]
     return md

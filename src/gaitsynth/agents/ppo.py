@@ -117,5 +117,5 @@ def learn(
         done = int(model.num_timesteps)
         out.final, out.gaits = evaluate_policy(policy, reward)
         out.curve.append((done, float(np.mean(out.final))))
-    out.wall_s = wall
+    out.wall_s, out.robot_steps = wall, done
     return out

@@ -3,12 +3,13 @@
 Fixed gaits (``gaitsynth.gaits``): ``tripod`` (the thesis's classical controller, which
 waits for ground), and ``tripod-search``, ``tetrapod-search``, ``wave-search``, whose
 feet search for ground when they find none. Synthesizers
-(``gaitsynth.experiments.learners``): ``synth`` (the default, improved learner) and
-``synth-thesis`` (the thesis preset: the thesis's mechanisms alone), ``synth-thesis-plus``
-(with our additions). Every learner trains on the kinematic engine (the only engine
-that trains today), on training courses only (``suite.TRAIN_SEEDS``); ``MEMBERS``
-robots each, member k mod ``MEMBERS`` walking evaluation course k. ``ppo`` and ``cma``
-(``gaitsynth.agents``) are not trained for the suite yet: they are listed as not run.
+(``gaitsynth.experiments.learners``): ``synth`` (the default, the search learner) and
+``synth-thesis`` (the thesis learner with the thesis's mechanisms alone),
+``synth-thesis-plus`` (the thesis learner with the library's mechanisms). Every learner
+trains on the kinematic engine (the only engine that trains today), on training courses
+only (``suite.TRAIN_SEEDS``); ``MEMBERS`` robots each, member k mod ``MEMBERS`` walking
+evaluation course k. ``ppo`` and ``cma`` (``gaitsynth.agents``) are not trained for the
+suite yet: they are listed as not run.
 """
 
 from __future__ import annotations
@@ -19,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from gaitsynth import learners as registry
 from gaitsynth.benchmark import suite
 from gaitsynth.errors import ConfigError
-from gaitsynth.experiments import learners, learning
+from gaitsynth.experiments import learners
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.controller import Action, Controller
@@ -38,7 +40,8 @@ FIXED = {
     "wave-search": ("wave", True),
 }
 #: synthesizer controller -> learner preset (learners.PRESETS)
-SYNTHS = {"synth": learners.DEFAULT, "synth-thesis": "thesis", "synth-thesis-plus": "thesis-plus"}
+SYNTHS = {"synth": learners.DEFAULT, "synth-thesis": learners.key("thesis", "thesis"),
+          "synth-thesis-plus": learners.key("thesis")}  # fmt: skip
 DEFAULT_CONTROLLERS = ("tripod", "tripod-search", "tetrapod-search", "wave-search",
                        "synth-thesis", "synth")  # fmt: skip
 #: asked for by the issue, not trained for the suite in v0 (never a placeholder figure)
@@ -88,7 +91,7 @@ class Trained:
 
 def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
     """Train learner ``name`` (a key of ``SYNTHS``) for the suite and save its checkpoint
-    in ``folder``. The improved learner: its search (flat ground: the only ground its
+    in ``folder``. The search learner: its search (flat ground: the only ground its
     search walks today). The online presets: GARIC learning through one session on flat
     ground and one on each of ``TRAIN_COURSES`` (medium density), lowered posture."""
     preset = SYNTHS[name]
@@ -110,11 +113,11 @@ def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
     else:
         synth = learners.searched(MEMBERS, learners.Setting())
         steps = improve_robot_steps(
-            learning.SEARCH, learning.ROLLOUT[0], learning.RESERVE[0], learning.RESERVE[1],
-            learning.STROKES[0], learning.STROKES[1],
+            registry.SEARCH, registry.ROLLOUT[0], registry.RESERVE[0], registry.RESERVE[1],
+            registry.STROKES[0], registry.STROKES[1],
         )  # fmt: skip
         budget = (
-            f"the improved learner's search, {MEMBERS} robots, on flat ground (its search "
+            f"the search learner's search, {MEMBERS} robots, on flat ground (its search "
             f"walks no other ground today): at most {steps:,} robot-steps per robot"
         )
     folder.mkdir(parents=True, exist_ok=True)
@@ -157,7 +160,7 @@ def make(name: str, checkpoint: Path | None, k: int, scenario: suite.Scenario,
     """Controller ``name`` for evaluation course k of ``scenario``: a fixed gait, or member
     k mod ``MEMBERS`` of a learner's checkpoint with learning off (the thesis presets
     with the GMM's exploration on, as `gaitsynth run --controller synth --no-learn`
-    walks; the improved learner's off); on the kinematic engine wrapped in
+    walks; the search learner's off); on the kinematic engine wrapped in
     ``NoisyContacts`` where the scenario says."""
     ctrl: Any
     if name in FIXED:

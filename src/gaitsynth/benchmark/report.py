@@ -183,7 +183,7 @@ def report(res: dict[str, Any]) -> list[str]:
         md.append("- (no learner in this run)")
     md += ["", "Fixed gaits need no training. The synthesizers walk with learning off; the "
            "thesis presets with the GMM's exploration on (as `gaitsynth run --controller "
-           "synth --no-learn` walks), the improved learner's off. Member k mod "
+           "synth --no-learn` walks), the search learner's off. Member k mod "
            f"{controllers.MEMBERS} walks evaluation course k."]  # fmt: skip
     return md
 

@@ -12,6 +12,7 @@ from typing import Annotated, Any
 
 import typer
 
+from gaitsynth import learners as registry
 from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, ConfigError
 from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
 
@@ -137,6 +138,39 @@ LocalClusterOpt = Annotated[
     int | None,
     typer.Option(
         metavar="N", callback=within(1, MAX_WORKERS), help="start a Dask LocalCluster of N workers"
+    ),
+]
+
+
+#: the default learner of train, demo and experiment (the registry's)
+DEFAULT = registry.DEFAULT
+#: a learner of the registry that learns a gait synthesizer (gaitsynth.learners)
+LearnerOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="NAME",
+        help="the learner: "
+        + ", ".join(
+            f"{n} ({registry.LEARNERS[n].summary}; {registry.LEARNERS[n].lift} lift)"
+            for n in registry.SYNTHESIZER_LEARNERS
+        ),
+    ),
+]
+LiftOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="joint|priority",
+        help="which candidates lift: all together if the rest hold the CoG (joint, the "
+        "thesis's) or one at a time by task share (priority); default: the learner's",
+    ),
+]
+MechanismsOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="library|thesis",
+        help="the synthesizers' mechanisms: library (our additions on) or thesis (the "
+        "thesis's alone: no failure growth of sigma, no output gating, no ground search, no "
+        "elevator reflex, full-stroke tripods); the search learner takes library only",
     ),
 ]
 

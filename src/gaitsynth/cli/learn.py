@@ -9,7 +9,10 @@ from typing import Annotated
 import typer
 
 from gaitsynth.cli.common import (
+    DEFAULT,
     AsJsonOpt,
+    LearnerOpt,
+    LiftOpt,
     RewardOpt,
     RobotOpt,
     SeedsOpt,
@@ -65,11 +68,13 @@ def train_cmd(
     cm_bound: Annotated[
         float, typer.Option(metavar="M", help="Cm bound of the speed-margin reward, m")
     ] = CM_BOUND,
+    learner: LearnerOpt = DEFAULT,
     learn: Annotated[
         bool,
         typer.Option(
-            help="the synthesizer learns online in every session (--no-learn: every learning "
-            "rate is zero, a control run)"
+            help="the learner learns: online in every session, or by its searches before "
+            "them (--no-learn: every learning rate is zero and nothing is searched, a "
+            "control run)"
         ),
     ] = True,
     window: Annotated[
@@ -85,21 +90,7 @@ def train_cmd(
         typer.Option(metavar="random|tripod|tetrapod", help="initial tip positions per session"),
     ] = "random",
     tripod_strokes: TripodStrokesOpt = "4,3,2,1",
-    lift: Annotated[
-        str,
-        typer.Option(
-            metavar="joint|priority",
-            help="which candidates lift: all together (the thesis) or one at a time by task share",
-        ),
-    ] = "joint",
-    search: Annotated[
-        bool,
-        typer.Option(
-            help="first pick the gait stroke by a grid search, learn the labels on it by "
-            "parameter-exploring search, then pick the travel reserve by a grid search (the "
-            "improved learner, docs/garic.md); the sessions then run with learning off"
-        ),
-    ] = False,
+    lift: LiftOpt = None,
     out: Annotated[Path, out_option("model.npz, results.json and the traces")] = Path("train-out"),
     traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
     as_json: AsJsonOpt = False,
@@ -121,10 +112,12 @@ def train_cmd(
     if cm_bound <= 0:
         raise ConfigError(f"--cm-bound must be > 0, got {cm_bound}")
     make_reward(reward, cm_bound)  # an unknown name fails before any work
-    if lift not in ("joint", "priority"):
-        raise ConfigError(f"unknown --lift {lift!r} (expected joint or priority)")
-    base = GaricConfig(alpha=alpha)
-    if not learn or search:
+    from gaitsynth import learners as registry
+
+    x = registry.learner(learner, registry.SYNTHESIZER_LEARNERS)
+    lift = registry.lift_of(learner, lift)
+    base = GaricConfig(**{"alpha": alpha, **x.garic})
+    if not learn or not x.online:
         base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
     cfg = SynthesizerConfig(
         garic=base,
@@ -142,10 +135,10 @@ def train_cmd(
     synth = GaitSynthesizer(
         robot_cfg, cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
     )
-    if search and learn:
-        from gaitsynth.synth.search_training import improve
+    if not x.online and learn:
+        from gaitsynth.experiments.learning import search
 
-        improve(synth, progress=progress())
+        search(synth, progress=progress())
     results = train(synth, sessions, steps, window=window, progress=progress())
     out.mkdir(parents=True, exist_ok=True)
     save_checkpoint(synth, out / "model.npz")
@@ -168,8 +161,8 @@ def train_cmd(
         "swing_threshold": swing_threshold,
         "stance_threshold": stance_threshold,
         "learning": learn,
+        "learner": learner,
         "lift": lift,
-        "search": search,
         "sessions": sessions,
         "steps": steps,
         "window": window,

@@ -9,9 +9,13 @@ from typing import Annotated
 
 import typer
 
+from gaitsynth import learners as registry
 from gaitsynth.cli.common import (
+    DEFAULT,
     WORKERS,
+    LearnerOpt,
     LocalClusterOpt,
+    MechanismsOpt,
     RewardOpt,
     SchedulerOpt,
     SeedsOpt,
@@ -23,24 +27,6 @@ from gaitsynth.cli.common import (
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-
-LearnerOpt = Annotated[
-    str,
-    typer.Option(
-        metavar="NAME",
-        help="the synthesizers' learner: improved (search under the priority lift; both "
-        "thesis presets run beside it), thesis (the thesis's online GARIC with its "
-        "mechanisms alone) or thesis-plus (the same with our additions on)",
-    ),
-]
-
-
-def _check_learner(name: str) -> None:
-    from gaitsynth.experiments.learners import LEARNERS
-
-    if name not in LEARNERS:
-        raise ConfigError(f"unknown --learner {name!r} (expected {', '.join(LEARNERS)})")
-
 
 #: how many rough courses (seeds 0..N-1), in `demo` and `experiment`
 TerrainsOpt = Annotated[
@@ -63,14 +49,17 @@ def demo_cmd(
             metavar="N", callback=within(100, MAX_STEPS), help="steps per flat-ground run, >= 100"
         ),
     ] = 2000,
-    learner: LearnerOpt = "improved",
+    learner: LearnerOpt = DEFAULT,
+    mechanisms: MechanismsOpt = registry.DEFAULT_MECHANISMS,
 ) -> None:
     """The main job: walk the robot on flat and rough ground and with a lost leg; write a
-    report with figures into OUT."""
+    report with figures into OUT. The default learner's synthesizers walk with the thesis
+    learner's, under the thesis's mechanisms alone, beside them."""
     from gaitsynth.experiments.demo import run_demo
+    from gaitsynth.experiments.learners import key
 
-    _check_learner(learner)
-    r = run_demo(out, terrains=terrains, steps=steps, progress=progress(), learner=learner)
+    preset = key(learner, mechanisms)
+    r = run_demo(out, terrains=terrains, steps=steps, progress=progress(), preset=preset)
     print(f"demo finished in {r['wall_time_s']:.1f} s; report: {out / 'report.md'}")
 
 
@@ -132,29 +121,36 @@ def experiment_cmd(
     ),
     seeds: SeedsOpt = 10,
     terrains: TerrainsOpt = 5,
-    learner: LearnerOpt = "improved",
+    learner: LearnerOpt = DEFAULT,
+    mechanisms: MechanismsOpt = registry.DEFAULT_MECHANISMS,
 ) -> None:
     """Rerun a thesis figure group, or a study of one, over many seeds: figures,
     results.json and report.md in OUT/NAME. The synthesizers of fig5_1-fig5_3, fig5_6
-    and fig5_12 learn by --learner."""
-    from gaitsynth.experiments import EXPERIMENTS, THESIS, prepare_searches, run_groups
-
-    _check_learner(learner)
+    and fig5_12 learn by --learner under --mechanisms (the default learner with the
+    thesis learner beside it under both); the learning study takes --learner."""
+    from gaitsynth.experiments import (
+        EXPERIMENTS,
+        THESIS,
+        check_options,
+        prepare_searches,
+        run_groups,
+    )
 
     names = THESIS if name == "all" else [name]
     if name != "all" and name not in EXPERIMENTS:
         raise ConfigError(f"unknown experiment {name!r} (expected {', '.join(EXPERIMENTS)}, all)")
+    check_options(name, learner, mechanisms)
     index = ["# gaitsynth experiments", ""]
     if name == "all":  # every group's searches in one go: larger batches, the same figures
         t0 = time.perf_counter()
-        prepare_searches(names, seeds, learner)
-        if learner == "improved":
-            print(f"searches of the improved learner: {time.perf_counter() - t0:.0f} s")
+        prepare_searches(names, seeds, learner, mechanisms)
+        if learner == DEFAULT:
+            print(f"searches of the {DEFAULT} learner: {time.perf_counter() - t0:.0f} s")
 
     def done(n: str, r: dict) -> None:
         print(f"{n}: {r['wall_time_s']:.0f} s -> {out / n / 'report.md'}", flush=True)
 
-    run_groups(names, out, seeds, terrains, learner, done)
+    run_groups(names, out, seeds, terrains, learner, done, mechanisms)
     index += [f"- [{EXPERIMENTS[n].title}]({n}/report.md)" for n in names]
     if name == "all":
         atomic_write_text(out / "report.md", "\n".join(index) + "\n")
@@ -163,8 +159,16 @@ def experiment_cmd(
 @app.command("compare")
 def compare_cmd(
     learners: Annotated[
-        str, typer.Option(metavar="A,B,...", help="garic-thesis, garic, cma, ppo")
-    ] = "garic-thesis,garic,cma,ppo",
+        str,
+        typer.Option(
+            metavar="A,B,...",
+            help="learners of the registry: "
+            + ", ".join(
+                f"{n} ({x.summary}{f'; the {x.extra} extra' if x.extra else ''})"
+                for n, x in registry.LEARNERS.items()
+            ),
+        ),
+    ] = ",".join(registry.NAMES),
     reward: RewardOpt = "speed",
     budget: Annotated[
         int,
@@ -182,27 +186,20 @@ def compare_cmd(
 ) -> None:
     """Learners side by side on one reward: learning curves (PNG), results.json and
     report.md in OUT; each finished run is kept in OUT/runs, so a rerun resumes."""
-    from gaitsynth.agents import LEARNERS
     from gaitsynth.synth.rewards import make_reward
 
     names = [n.strip() for n in learners.split(",") if n.strip()]
-    unknown = [n for n in names if n not in LEARNERS]
+    unknown = [n for n in names if n not in registry.NAMES]
     if not names or unknown:
         raise ConfigError(
-            f"unknown --learners {unknown or learners!r} (expected {', '.join(LEARNERS)})"
+            f"unknown --learners {unknown or learners!r} (expected {', '.join(registry.NAMES)})"
         )
     make_reward(reward)
     from gaitsynth.experiments.parallel import executor_of
 
     executor, n_workers = executor_of(workers, local_cluster, scheduler)
-    if "ppo" in names:
-        try:
-            import stable_baselines3  # noqa: F401
-            import torch  # noqa: F401
-        except ImportError:
-            raise ConfigError(
-                "learner ppo needs the rl extra: pip install 'gaitsynth[rl]'"
-            ) from None
+    for n in names:  # a missing extra: one line naming it, before any work
+        registry.require(n)
     from gaitsynth.agents.compare import compare
 
     res = compare(names, reward, budget, seeds, out, progress=progress(), executor=executor,

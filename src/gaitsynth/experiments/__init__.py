@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gaitsynth import learners as registry
+from gaitsynth.errors import ConfigError
 from gaitsynth.experiments import (
     bound,
     consequent_scan,
@@ -34,12 +36,11 @@ from gaitsynth.experiments import (
     margin_settings,
     physics,
 )
-from gaitsynth.experiments.learners import DEFAULT as DEFAULT_LEARNER
 from gaitsynth.experiments.learners import (
     WORKERS,
     Setting,
     adopt,
-    check_learner,
+    key,
     learnt,
     online,
     prepare,
@@ -55,8 +56,11 @@ class Experiment:
     run: Callable[[Path, int, int], tuple[dict, list[str]]]
     uses_terrains: bool = False
     thesis: bool = True  # a thesis figure group: part of ``experiment all``
-    learners: bool = False  # takes ``learner`` (gaitsynth.experiments.learners)
-    settings: tuple[Setting, ...] = ()  # whose improved-learner searches it needs
+    #: takes a preset, ``--learner`` under ``--mechanisms`` (gaitsynth.experiments.learners)
+    learners: bool = False
+    #: takes ``--learner`` alone (a learner of the registry that learns a synthesizer)
+    learner: bool = False
+    settings: tuple[Setting, ...] = ()  # whose search-learner searches it needs
     work: float = 1.0  # about how long a default run takes, relative: run_groups' order
 
 
@@ -107,6 +111,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         "Study: learning on against learning off, paired over seeds, for every reward",
         learning.learning,
         thesis=False,
+        learner=True,
     ),
     "bound": Experiment(
         "Study: what the learnable consequents can reach, CMA-ES",
@@ -128,45 +133,79 @@ EXPERIMENTS: dict[str, Experiment] = {
 THESIS = [name for name, e in EXPERIMENTS.items() if e.thesis]
 
 
-def command(name: str, seeds: int, terrains: int, learner: str = DEFAULT_LEARNER) -> str:
+DEFAULT_LEARNER = registry.DEFAULT
+DEFAULT_MECHANISMS = registry.DEFAULT_MECHANISMS
+
+
+def command(
+    name: str, seeds: int, terrains: int, learner: str = DEFAULT_LEARNER,
+    mechanisms: str = DEFAULT_MECHANISMS,
+) -> str:  # fmt: skip
     """The command line that reruns ``name`` with these options."""
     opts = f" --seeds {seeds}"
     if EXPERIMENTS[name].uses_terrains:
         opts += f" --terrains {terrains}"
-    if EXPERIMENTS[name].learners and learner != DEFAULT_LEARNER:
+    exp = EXPERIMENTS[name]
+    if (exp.learners or exp.learner) and learner != DEFAULT_LEARNER:
         opts += f" --learner {learner}"
+    if exp.learners and mechanisms != DEFAULT_MECHANISMS:
+        opts += f" --mechanisms {mechanisms}"
     return f"gaitsynth experiment {name}{opts} --out OUT"
 
 
-def prepare_searches(names: list[str], seeds: int, learner: str = DEFAULT_LEARNER) -> None:
-    """Run, before the groups ``names``, the improved learner's searches they need, all
-    in one call: settings that can share a batch search in one (``learners.prepare``),
+def check_options(name: str, learner: str, mechanisms: str) -> None:
+    """ConfigError unless experiment ``name`` (or ``all``) can take ``learner`` under
+    ``mechanisms``: the groups take a preset (``learners.key``), the learning study a
+    learner of the registry under the library's mechanisms."""
+    registry.learner(learner, registry.SYNTHESIZER_LEARNERS)
+    registry.check_mechanisms(mechanisms)
+    names = THESIS if name == "all" else [name]
+    for n in names:
+        exp = EXPERIMENTS[n]
+        if exp.learners:
+            key(learner, mechanisms)
+        elif exp.learner:
+            registry.learner(learner, learning.LEARNERS)
+            if mechanisms != DEFAULT_MECHANISMS:
+                raise ConfigError(f"experiment {n} takes --mechanisms library only")
+
+
+def prepare_searches(
+    names: list[str], seeds: int, learner: str = DEFAULT_LEARNER,
+    mechanisms: str = DEFAULT_MECHANISMS,
+) -> None:  # fmt: skip
+    """Run, before the groups ``names``, the search learner's searches they need, all in
+    one call: settings that can share a batch search in one (``learners.prepare``),
     across groups too, which the groups then reuse. The figures are the same as each
-    group searching its own; nothing runs for a thesis preset alone."""
-    if not online(learner):
+    group searching its own; nothing runs for an online preset alone."""
+    if not online(key(learner, mechanisms)):
         prepare(seeds, [s for n in names for s in EXPERIMENTS[n].settings])
 
 
 def run_experiment(
-    name: str, out: Path, seeds: int = 10, terrains: int = 5, learner: str = DEFAULT_LEARNER
-) -> dict[str, Any]:
+    name: str, out: Path, seeds: int = 10, terrains: int = 5, learner: str = DEFAULT_LEARNER,
+    mechanisms: str = DEFAULT_MECHANISMS,
+) -> dict[str, Any]:  # fmt: skip
     """Run one experiment into out/name; returns its results (also in results.json).
-    ``learner``: for the groups that take one (fig5_1-fig5_3, fig5_6, fig5_12), ``improved``
-    (with the thesis presets beside it) or one preset alone
-    (``gaitsynth.experiments.learners``); the others ignore it."""
+    ``learner`` under ``mechanisms``: for the groups that take them (fig5_1-fig5_3,
+    fig5_6, fig5_12), the search learner (with the thesis learner beside it under both
+    mechanisms) or one preset alone (``gaitsynth.experiments.learners``); the learning
+    study takes ``learner`` alone; the others ignore them."""
     exp = EXPERIMENTS[name]
-    check_learner(learner)
+    check_options(name, learner, mechanisms)
     folder = out / name
     folder.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     if exp.learners:
+        res, md = exp.run(folder, seeds, terrains, key(learner, mechanisms))  # type: ignore[call-arg]
+    elif exp.learner:
         res, md = exp.run(folder, seeds, terrains, learner)  # type: ignore[call-arg]
     else:
         res, md = exp.run(folder, seeds, terrains)
     res["wall_time_s"] = time.perf_counter() - t0
     res["seeds"], res["terrains"] = seeds, terrains
     atomic_write_text(folder / "results.json", json.dumps(res, indent=1, default=float) + "\n")
-    cmd = command(name, seeds, terrains, learner)
+    cmd = command(name, seeds, terrains, learner, mechanisms)
     head = [f"# {exp.title}", "", f"Regenerate: `{cmd}` writes this page as OUT/{name}/report.md."]
     atomic_write_text(folder / "report.md", "\n".join([*head, "", *md, ""]))
     return res
@@ -175,6 +214,7 @@ def run_experiment(
 def run_groups(
     names: list[str], out: Path, seeds: int = 10, terrains: int = 5,
     learner: str = DEFAULT_LEARNER, done: Callable[[str, dict[str, Any]], None] | None = None,
+    mechanisms: str = DEFAULT_MECHANISMS,
 ) -> None:  # fmt: skip
     """``run_experiment`` for each of ``names``, ``done(name, results)`` as each ends;
     with ``WORKERS`` > 1 on two processes, this one and a second that gets this one's
@@ -184,7 +224,8 @@ def run_groups(
     todo = sorted(names, key=lambda n: -EXPERIMENTS[n].work)
 
     def here(n: str) -> None:
-        res = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner)
+        res = run_experiment(n, out, seeds=seeds, terrains=terrains, learner=learner,
+                             mechanisms=mechanisms)  # fmt: skip
         if done is not None:
             done(n, res)
 
@@ -195,7 +236,7 @@ def run_groups(
     with ProcessPoolExecutor(1, initializer=adopt, initargs=(learnt(),)) as pool:
 
         def beside(n: str) -> tuple[str, Future]:
-            return n, pool.submit(run_experiment, n, out, seeds, terrains, learner)
+            return n, pool.submit(run_experiment, n, out, seeds, terrains, learner, mechanisms)
 
         side: tuple[str, Future] | None = beside(todo.pop(0))
         while side is not None:

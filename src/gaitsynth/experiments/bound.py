@@ -38,7 +38,6 @@ POPSIZE = 8
 SIGMA0 = 0.5
 HELD_OUT = 1000  #: the held-out seeds are HELD_OUT, HELD_OUT + 1, ...
 LIFT = lift_of(LEARNER)  #: the bound is for the synthesizer the study's learner runs
-HELD_NAMES = {"thesis": "garic thesis"}  #: learners' names in the held-out figures
 RESERVE_UNIT = 0.05  #: m of travel reserve per unit of the tenth coordinate (sigma0: 2.5 cm)
 STROKE_UNIT = 0.25  #: Sd of gait stroke per unit of the eleventh coordinate (sigma0: Sd / 8)
 STROKE_MIN = 0.25  #: the shortest gait stroke a candidate gets, a fraction of Sd
@@ -106,7 +105,7 @@ def search(reward: str, seeds: int, seed: int = 0) -> dict[str, Any]:
     return {
         "held_out": {
             "untrained": float(held[0].mean()),
-            **{HELD_NAMES.get(n, n): float(np.mean(v)) for n, v in learners.items()},
+            **{n: float(np.mean(v)) for n, v in learners.items()},  # the registry's names
             "bound": float(held[1].mean()),
         },
         "held_out_better": int((held[1] > held[0]).sum()),

@@ -3,9 +3,9 @@
 It shows the kinematic hexapod and the classical fixed gaits (thesis ch. 4 and the
 fixed-tripod baseline of section 5.3) on flat ground, on seeded rough courses and with
 a leg lost mid-walk; then gait synthesizers trained on flat ground, walked over rough
-courses and with a lost leg: by the improved learner (the default,
-``gaitsynth.experiments.learners``) with the thesis preset (the thesis's mechanisms
-alone) beside it, or by one learner alone. Every figure is over all robots it ran.
+courses and with a lost leg: by the search learner (the default,
+``gaitsynth.experiments.learners``) with the thesis learner under the thesis's
+mechanisms alone beside it, or by one preset alone. Every figure is over all robots it ran.
 """
 
 from __future__ import annotations
@@ -20,10 +20,12 @@ from tqdm.auto import tqdm
 
 from gaitsynth.analysis import predicted_speed, stability_violations, summarise, velocity_law_check
 from gaitsynth.experiments.learners import (
+    BESIDE,
     DEFAULT,
+    PRESETS,
     TITLES,
     Setting,
-    check_learner,
+    check_preset,
     online,
     sim_config,
     trained,
@@ -47,22 +49,22 @@ def run_demo(
     progress: bool = False,
     synth_seeds: int = 10,
     workers: int = 2,
-    learner: str = DEFAULT,
+    preset: str = DEFAULT,
 ) -> dict:
     """Run the demo into ``out``; returns the figures it reports. Its parts (the fixed
-    gaits; the synthesizers of each learner: ``improved`` with the thesis preset beside
-    it, or one learner alone) are independent and run on two processes when ``workers``
-    > 1: the figures are the same either way (a search's robots get the same bits in
-    any batch of two or more)."""
+    gaits; the synthesizers of each preset, ``gaitsynth.experiments.learners``: the
+    search learner with ``thesis-thesis`` beside it, or one preset alone) are
+    independent and run on two processes when ``workers`` > 1: the figures are the same
+    either way (a search's robots get the same bits in any batch of two or more)."""
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    learners = [learner, "thesis"] if check_learner(learner) == DEFAULT else [learner]
+    learners = [preset, BESIDE[0]] if check_preset(preset) == DEFAULT else [preset]
     synth: dict[str, Any] = {}
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
         # two chains of about equal length on two processes: the first learner's part in
-        # a worker (the improved learner's: its search, serially as one batch, then its
+        # a worker (the search learner's: its search, serially as one batch, then its
         # walks, the longest chain), the other learner's part and the fixed gaits here
         with ProcessPoolExecutor(max_workers=1) as pool:
             job = pool.submit(_synthesizer, out, synth_seeds, steps, False, learners[0])
@@ -75,7 +77,7 @@ def run_demo(
         for n in learners:
             synth[n] = _synthesizer(out, synth_seeds, steps, progress, n)
     results["synth"] = synth
-    results["learner"] = learner
+    results["learner"], results["mechanisms"] = PRESETS[preset].learner, PRESETS[preset].mechanisms
     drawn = results.get("replays", []) + [d for sy in synth.values() for d in sy["replays"]]
     results["replays"] = sorted(set(drawn))  # who drew the replay GIFs
     for d in results["replays"]:
@@ -146,8 +148,8 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
 
 
 def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str) -> dict[str, Any]:
-    """Train synthesizers on flat ground (``learner``), walk them over rough courses and
-    lose R1; the replays go to ``out/<folder>_<learner>``."""
+    """Train synthesizers on flat ground (preset ``learner``), walk them over rough
+    courses and lose R1; the replays go to ``out/<folder>_<learner>``."""
     import copy
 
     synth, sessions = trained(learner, seeds, Setting(), 3, steps, progress=progress)

@@ -1,7 +1,7 @@
 """Thesis Fig. 5.1: exploration scale alpha and the thresholds T(2,1), T(-2,-1), speed
 reward, from random starts.
 
-With the improved learner (the default, ``gaitsynth.experiments.learners``) each row's
+With the search learner (the default, ``gaitsynth.experiments.learners``) each row's
 labels are searched under the row's thresholds, and its sessions walk with the GMM's
 exploration at the row's alpha, learning off: alpha is then the noise of the gait, not
 of a learning signal (docs/decisions/fig5-1-alpha.md)."""

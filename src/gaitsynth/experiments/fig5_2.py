@@ -1,5 +1,5 @@
 """Thesis Fig. 5.2: speed against margin reward; and what a margin reward could reach at
-all (each fixed gait at strokes of 4/4 .. 1/4 Sd). The improved learner (the default,
+all (each fixed gait at strokes of 4/4 .. 1/4 Sd). The search learner (the default,
 ``gaitsynth.experiments.learners``) walks its sessions with exploration off: the gait
 the learnt labels give, not their noise."""
 

@@ -1,5 +1,5 @@
 """Thesis Figs. 5.3-5.5: speed with punishment below a Cm bound, starting from a tripod.
-The improved learner (the default, ``gaitsynth.experiments.learners``) walks its
+The search learner (the default, ``gaitsynth.experiments.learners``) walks its
 sessions with exploration off; its labels are searched from random starts, as always."""
 
 from __future__ import annotations

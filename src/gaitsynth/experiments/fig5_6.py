@@ -1,8 +1,8 @@
 """Thesis Figs. 5.6-5.11: rough ground, the fixed gaits against the synthesizer.
 
-Each learner's synthesizers (``gaitsynth.experiments.learners``; speed reward from random
+Each preset's synthesizers (``gaitsynth.experiments.learners``; speed reward from random
 starts, trained on flat ground first) walk every seeded rough course in the lowered
-posture, the thesis presets learning on as they walk, the improved learner with its
+posture, the online presets learning on as they walk, the search learner with its
 searched labels and learning off. The fixed tripod (the thesis's classical controller),
 the fixed tetrapod and the fixed tripod with the ground search walk the same courses.
 """
@@ -24,7 +24,7 @@ from gaitsynth.experiments.common import mean_of
 from gaitsynth.experiments.learners import (
     BESIDE,
     DEFAULT,
-    PRESETS,
+    LABELS,
     TITLES,
     Setting,
     online,
@@ -219,7 +219,7 @@ def fig5_6(out: Path, seeds: int, terrains: int, learner: str = DEFAULT
         "20 steps or more.",
         "",
         *COLUMNS,
-        *(_line(f"synthesizer, {PRESETS[n].title.split(' (')[0]}", synth[n]) for n in names),
+        *(_line(f"synthesizer, {LABELS[n]}", synth[n]) for n in names),
         *(_line(name, x) for name, x in fixed.items()),
         "",
     ]
@@ -252,7 +252,7 @@ def fig5_6(out: Path, seeds: int, terrains: int, learner: str = DEFAULT
         "'fixed tripod + search' is the fixed tripod with the same search, to show what the "
         "search alone buys; 'fixed tripod' is the thesis's classical controller, which waits "
         "for good. The fixed gaits walk with the library's simulator settings (the elevator "
-        "reflex on, as every learner but the thesis preset).",
+        "reflex on, as every preset but those with the thesis's mechanisms alone).",
         "",
         f"Courses with a pit: {len(pits)}/{terrains}; a fixed-tripod foot lowered into a "
         f"hole deeper than reach on {ft['foot_in_hole']}/{terrains}, and the fixed tripod is "

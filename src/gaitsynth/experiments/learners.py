@@ -1,19 +1,20 @@
-"""The learners behind the chapter-5 figure groups fig5_1-fig5_3, fig5_6, fig5_12 and the demo.
+"""The learners behind the chapter-5 figure groups fig5_1-fig5_3, fig5_6, fig5_12 and the
+demo: a learner of the registry that learns a gait synthesizer (``gaitsynth.learners``)
+under the synthesizer's mechanisms (``library``, the default, or ``thesis``), one
+``Preset`` each, named ``key(learner, mechanisms)``: the learner's name under the
+library's mechanisms, ``LEARNER-MECHANISMS`` under others.
 
-* ``improved`` (the default): experiment learning's learner. The gait stroke is picked
-  by a grid search, the consequent labels learnt on it by parameter-exploring search
-  on noise-free rollouts under the priority lift, then the travel reserve picked by a
-  grid search (``gaitsynth.synth.search_training.improve``, the study's ``STROKES``,
-  ``SEARCH``, ``ROLLOUT`` and ``RESERVE``); the figure's sessions then run with
-  learning off. It keeps every addition of ours.
-* ``thesis``: the thesis's online GARIC under its joint lift, learning in the sessions,
-  with the thesis's mechanisms alone: every addition that can be switched off is off
-  (``THESIS_OFF``: no failure growth of sigma, plain eq. 2.11 without output gating, no
-  ground search, no elevator reflex, full-stroke tripods only).
-* ``thesis-plus``: the same online GARIC with our additions on (the library's defaults;
-  docs/decisions/thesis-presets.md says why each exists).
+* ``search`` (the default): the gait stroke by a grid search, the labels on it by
+  parameter-exploring search on noise-free rollouts under the priority lift, then the
+  travel reserve by a grid search (``gaitsynth.synth.search_training.improve``, the
+  registry's settings); the figure's sessions then run with learning off.
+* ``thesis-thesis``: the thesis learner (online GARIC under the joint lift, learning in
+  the sessions) with every addition that can be switched off, off (the registry's
+  ``THESIS_OFF``).
+* ``thesis``: the same with the library's mechanisms (docs/decisions/thesis-presets.md);
+  ``traces`` and ``traces-thesis`` likewise for the traces learner.
 
-A group run with the improved learner runs both thesis presets beside it, and its report
+A group run with the default runs the presets of ``BESIDE`` beside it, and its report
 sets the three side by side (``side_by_side``). The searches a group needs run first, on
 two processes (each search's seeds split in halves), and are kept for the rest of the
 process: the speed reward's labels from random starts serve fig5_1 E, fig5_2, fig5_3 and
@@ -29,7 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments import learning
+from gaitsynth import learners as registry
+from gaitsynth.errors import ConfigError
 from gaitsynth.experiments.common import garic_config
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits.patterns import GaitPattern
@@ -39,45 +41,62 @@ from gaitsynth.synth.search_training import improve
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, train
 
-#: the thesis's mechanisms alone: each of our additions that can be switched off, off
-#: (GaricConfig, SynthesizerConfig and SimulatorConfig settings; the library's defaults
-#: have them on)
-THESIS_OFF: dict[str, dict[str, Any]] = {
-    "garic": {"failure_growth": 0.0, "gate_floor": 1.0},
-    "synthesizer": {"search_holes": False, "tripod_strokes": (4,)},
-    "simulator": {"elevator_reflex": False},
-}
+#: the phrase of each mechanisms' name in a title
+_UNDER = {"library": "the library's mechanisms", "thesis": "the thesis's mechanisms alone"}
+_HOW = {"search": "search, priority lift", "thesis": "online GARIC, joint lift",
+        "traces": "online GARIC with eligibility traces, joint lift"}  # fmt: skip
 
 
 @dataclass(frozen=True)
 class Preset:
-    """A learner: how it learns (``searched``: the improved learner's search, learning
-    off in the sessions; else online GARIC, learning on) and the settings it overrides
-    (``garic``: GaricConfig; ``synthesizer``: SynthesizerConfig; ``simulator``:
-    SimulatorConfig, the walks' own)."""
+    """A learner under mechanisms: how it learns (``searched``: the search learner's
+    search, learning off in the sessions; else online GARIC, learning on), its lift, and
+    the settings it overrides (``garic``: GaricConfig; ``synthesizer``:
+    SynthesizerConfig; ``simulator``: SimulatorConfig, the walks' own)."""
 
+    learner: str
+    mechanisms: str
     title: str
     searched: bool = False
+    lift: str = "joint"
     garic: dict[str, Any] = field(default_factory=dict)
     synthesizer: dict[str, Any] = field(default_factory=dict)
     simulator: dict[str, Any] = field(default_factory=dict)
 
 
+def key(learner: str, mechanisms: str = registry.DEFAULT_MECHANISMS) -> str:
+    """The name of ``learner`` under ``mechanisms``: the learner's own under the
+    library's, ``LEARNER-MECHANISMS`` under others; ConfigError if there is none (the
+    search learner searches under the library's mechanisms only: its rollouts walk them)."""
+    registry.learner(learner, registry.SYNTHESIZER_LEARNERS)
+    registry.check_mechanisms(mechanisms)
+    if learner == "search" and mechanisms != "library":
+        raise ConfigError("the search learner runs under --mechanisms library only")
+    return learner if mechanisms == registry.DEFAULT_MECHANISMS else f"{learner}-{mechanisms}"
+
+
+def _preset(learner: str, mechanisms: str) -> Preset:
+    x, m = registry.LEARNERS[learner], registry.MECHANISMS[mechanisms]
+    title = f"{learner} learner with {_UNDER[mechanisms]} ({_HOW[learner]})"
+    return Preset(learner, mechanisms, title, not x.online, x.lift, {**x.garic, **m["garic"]},
+                  dict(m["synthesizer"]), dict(m["simulator"]))  # fmt: skip
+
+
 PRESETS: dict[str, Preset] = {
-    "improved": Preset(
-        "improved learner (search, priority lift)", True, synthesizer={"lift": "priority"}
-    ),
-    "thesis": Preset("thesis preset (online GARIC, the thesis's mechanisms alone)", **THESIS_OFF),
-    "thesis-plus": Preset("thesis-plus preset (online GARIC with our additions)"),
+    key(n, m): _preset(n, m)
+    for n in registry.SYNTHESIZER_LEARNERS
+    for m in registry.MECHANISMS
+    if n != "search" or m == "library"
 }
-LEARNERS = tuple(PRESETS)
-DEFAULT = "improved"
-#: the learners a run of the default learner sets beside it
-BESIDE = ("thesis", "thesis-plus")
+DEFAULT = key(registry.DEFAULT)
+#: the presets a run of the default sets beside it: the thesis learner with the
+#: thesis's mechanisms alone and with the library's
+BESIDE = (key("thesis", "thesis"), key("thesis"))
 TITLES = {name: p.title for name, p in PRESETS.items()}
+LABELS = {name: p.title.split(" (")[0] for name, p in PRESETS.items()}  #: the titles, short
 WORKERS = 2  #: processes the searches run on
 
-#: what the improved learner learns per robot: labels (B, legs, 3, 3), travel reserves
+#: what the search learner learns per robot: labels (B, legs, 3, 3), travel reserves
 #: (B,) m, gait strokes (B,) m
 Learnt = tuple[np.ndarray, np.ndarray, np.ndarray]
 _LEARNT: dict[tuple, Learnt] = {}  #: search results of this process, by _key
@@ -87,7 +106,7 @@ _LEARNT: dict[tuple, Learnt] = {}  #: search results of this process, by _key
 class Setting:
     """One group of synthesizers that a figure trains: reward, exploration scale alpha,
     thresholds T(2,1) and T(-2,-1), the sessions' start (None: random), and the
-    priority lift's margin (m; the improved learner's)."""
+    priority lift's margin (m; the search learner's)."""
 
     reward: str = "speed"
     alpha: float = 0.15
@@ -97,50 +116,46 @@ class Setting:
     lift_margin: float = 0.0
 
 
-def check_learner(name: str) -> str:
-    """``name`` if it is a learner of ``LEARNERS``, else ValueError."""
-    if name not in LEARNERS:
-        raise ValueError(f"unknown learner {name!r} (expected {', '.join(LEARNERS)})")
+def check_preset(name: str) -> str:
+    """``name`` if it is a preset of ``PRESETS``, else ConfigError."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r} (expected {', '.join(PRESETS)})")
     return name
 
 
-def online(learner: str) -> bool:
-    """Whether ``learner`` learns in the sessions (the thesis presets) rather than
-    searching first (the improved learner)."""
-    return not PRESETS[check_learner(learner)].searched
+def online(preset: str) -> bool:
+    """Whether ``preset`` learns in the sessions (the online learners) rather than
+    searching first (the search learner)."""
+    return not PRESETS[check_preset(preset)].searched
 
 
-def sim_config(learner: str, **settings: Any) -> SimulatorConfig:
-    """The simulator settings ``learner``'s robots walk under: ``settings`` (e.g.
-    posture), then the preset's own (the thesis preset: no elevator reflex)."""
-    return SimulatorConfig(**{**settings, **PRESETS[check_learner(learner)].simulator})
+def sim_config(preset: str, **settings: Any) -> SimulatorConfig:
+    """The simulator settings ``preset``'s robots walk under: ``settings`` (e.g.
+    posture), then the preset's own (the thesis's mechanisms: no elevator reflex)."""
+    return SimulatorConfig(**{**settings, **PRESETS[check_preset(preset)].simulator})
 
 
-def synthesizers(learner: str, seeds: int, s: Setting) -> GaitSynthesizer:
+def synthesizers(preset: str, seeds: int, s: Setting) -> GaitSynthesizer:
     """``seeds`` untrained synthesizers (seeds 0..seeds-1) of setting ``s`` for
-    ``learner``: the setting's reward, alpha and thresholds, then the preset's settings."""
-    p = PRESETS[check_learner(learner)]
-    lift = p.synthesizer.get("lift", "joint")
+    ``preset``: the setting's reward, alpha and thresholds, then the preset's settings."""
+    p = PRESETS[check_preset(preset)]
     cfg = SynthesizerConfig(
         garic=garic_config(s.alpha, garic=p.garic),
         swing_threshold=s.t21,
         stance_threshold=s.t_21,
         reward=s.reward,
-        lift_margin=s.lift_margin if lift == "priority" else 0.0,
+        lift=p.lift,
+        lift_margin=s.lift_margin if p.lift == "priority" else 0.0,
         **p.synthesizer,
     )
     return GaitSynthesizer(RobotConfig(), cfg, list(range(seeds)), start=s.start)
 
 
 def _key(synth: GaitSynthesizer) -> tuple:
-    return (
-        synth.config.model_dump_json(),
-        tuple(synth.seeds),
-        learning.SEARCH.model_dump_json(),
-        tuple(learning.ROLLOUT),
-        (tuple(learning.RESERVE[0]), learning.RESERVE[1]),
-        (tuple(learning.STROKES[0]), learning.STROKES[1]),
-    )
+    r = registry  # the search learner's settings, as they are now
+    return (synth.config.model_dump_json(), tuple(synth.seeds), r.SEARCH.model_dump_json(),
+            tuple(r.ROLLOUT), (tuple(r.RESERVE[0]), r.RESERVE[1]),
+            (tuple(r.STROKES[0]), r.STROKES[1]))  # fmt: skip
 
 
 def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: str,
@@ -169,7 +184,7 @@ def _search_task(parts: tuple[tuple[str, tuple[int, ...]], ...], search_json: st
 
 
 def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None:
-    """Run the improved learner's searches for ``settings`` that this process has not
+    """Run the search learner's searches for ``settings`` that this process has not
     run yet. Settings that differ only in their reward, thresholds and exploration
     scale search in one batch (a batch of many robots runs faster per robot); with ``workers`` > 1
     every search's seeds are split in halves, the halves on ``workers`` processes. A
@@ -178,7 +193,7 @@ def prepare(seeds: int, settings: list[Setting], workers: int = WORKERS) -> None
     are), so the figures are the same either way."""
     todo: dict[tuple, GaitSynthesizer] = {}
     for s in settings:
-        synth = synthesizers("improved", seeds, s)
+        synth = synthesizers(DEFAULT, seeds, s)
         if _key(synth) not in _LEARNT:
             todo.setdefault(_key(synth), synth)
     groups: dict[str, list[tuple]] = {}
@@ -226,10 +241,10 @@ def adopt(results: dict[tuple, Learnt]) -> None:
 
 
 def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
-    """The improved learner's synthesizers of setting ``s`` before any session: the
+    """The search learner's synthesizers of setting ``s`` before any session: the
     learnt labels, travel reserves and gait strokes (``prepare``d, or learnt here),
     learning off, the GMM's exploration on only if ``explore``."""
-    synth = synthesizers("improved", seeds, s)
+    synth = synthesizers(DEFAULT, seeds, s)
     if _key(synth) not in _LEARNT:
         prepare(seeds, [s], workers=1)
     labels, reserve, stroke = _LEARNT[_key(synth)]
@@ -241,7 +256,7 @@ def searched(seeds: int, s: Setting, explore: bool = False) -> GaitSynthesizer:
 
 
 def trained(
-    learner: str,
+    preset: str,
     seeds: int,
     s: Setting,
     sessions: int = 3,
@@ -251,17 +266,17 @@ def trained(
 ) -> tuple[GaitSynthesizer, list[list[SessionResult]]]:
     """The synthesizers after ``sessions`` sessions of ``steps`` steps, and the sessions'
     results[robot][session], on the preset's simulator settings (``sim_config``). The
-    thesis presets: the online GARIC learning through them; ``improved``:
-    ``searched``'s, learning off."""
-    if online(learner):
-        synth = synthesizers(learner, seeds, s)
+    online presets: the GARIC learning through them; the search learner: ``searched``'s,
+    learning off."""
+    if online(preset):
+        synth = synthesizers(preset, seeds, s)
     else:
         synth = searched(seeds, s, explore)
-    return synth, train(synth, sessions, steps, sim_config=sim_config(learner), progress=progress)
+    return synth, train(synth, sessions, steps, sim_config=sim_config(preset), progress=progress)
 
 
 def trained_all(
-    learner: str,
+    preset: str,
     seeds: int,
     settings: list[Setting],
     sessions: int = 3,
@@ -273,7 +288,7 @@ def trained_all(
     differ) train as one batch. Each robot's results are, bit for bit, what its
     setting's own batch gives, its traces keeping its own settings (``train``)."""
     synths = [
-        synthesizers(learner, seeds, s) if online(learner) else searched(seeds, s, explore)
+        synthesizers(preset, seeds, s) if online(preset) else searched(seeds, s, explore)
         for s in settings
     ]
     groups: list[list[int]] = []
@@ -288,7 +303,7 @@ def trained_all(
     for g in groups:
         parts = [synths[i] for i in g]
         res = train(GaitSynthesizer.merged(parts) if len(g) > 1 else parts[0], sessions, steps,
-                    sim_config=sim_config(learner))  # fmt: skip
+                    sim_config=sim_config(preset))  # fmt: skip
         at = 0
         for i, part in zip(g, parts, strict=True):
             mine = res[at : at + len(part.seeds)]
@@ -299,25 +314,26 @@ def trained_all(
 
 def side_by_side(
     out: Path,
-    learner: str,
+    preset: str,
     run: Callable[[Path, str, str], tuple[dict[str, Any], list[str]]],
     seeds: int,
     settings: list[Setting],
     workers: int = WORKERS,
 ) -> tuple[dict[str, Any], list[str]]:
-    """A figure group's results and report for ``learner``: ``run(folder, learner, prefix)``
-    (picklable: a module-level function or a partial of one) gives one learner's (res
+    """A figure group's results and report for ``preset``: ``run(folder, preset, prefix)``
+    (picklable: a module-level function or a partial of one) gives one preset's (res
     with ``claims``: [{"claim", "figure", "agrees"}], report lines naming its figures
-    with ``prefix``, their folder relative to ``out``). A thesis preset alone: its
-    results and report as they are. The improved learner: it and the presets of
-    ``BESIDE``, its figures in ``out`` and each preset's in ``out/<name>``, a table of
-    the claims side by side first, then the claims on which the two thesis presets
+    with ``prefix``, their folder relative to ``out``). An online preset alone: its
+    results and report as they are. The search learner: it and the presets of
+    ``BESIDE``, its figures in ``out`` and each other preset's in ``out/<name>``, a table
+    of the claims side by side first, then the claims on which the two thesis presets
     differ; with ``workers`` > 1 the presets run one after the other on a process of
     their own meanwhile, while the searches of ``settings`` (``prepare``) and then the
-    improved learner's run take the others (the figures are the same either way)."""
-    if online(learner):
-        res, md = run(out, learner, "")
-        return {"learner": learner, **res}, md
+    search learner's run take the others (the figures are the same either way)."""
+    if online(preset):
+        res, md = run(out, preset, "")
+        p = PRESETS[preset]
+        return {"learner": p.learner, "mechanisms": p.mechanisms, **res}, md
     for name in BESIDE:
         (out / name).mkdir(exist_ok=True)
     got: dict[str, tuple[dict[str, Any], list[str]]] = {}
@@ -334,18 +350,19 @@ def side_by_side(
         got[DEFAULT] = run(out, DEFAULT, "")
         got.update({n: run(out / n, n, f"{n}/") for n in BESIDE})
     names = (DEFAULT, *BESIDE)
+    alone, lib = BESIDE
     md = [
         f"Learners: the {TITLES[DEFAULT]}, the default, and beside it the "
-        f"{TITLES['thesis']} and the {TITLES['thesis-plus']} (`--learner NAME` runs one "
-        "alone). The improved learner picks its gait stroke from a grid, learns the "
+        f"{TITLES[alone]} and the {TITLES[lib]} (`--learner NAME --mechanisms M` runs one "
+        "alone). The search learner picks its gait stroke from a grid, learns the "
         "consequent labels on it by search on noise-free rollouts and then picks its travel "
         "reserve from a grid (experiment learning's, docs/garic.md), then walks these "
-        "sessions with learning off. The thesis preset is the thesis's online GARIC under "
-        "its joint lift with the thesis's mechanisms alone: no failure growth of sigma, "
-        "plain eq. 2.11 (no output gating), no ground search, no elevator reflex, "
-        "full-stroke tripods only. The thesis-plus preset is the same online GARIC with "
-        "these additions on (docs/decisions/thesis-presets.md). The improved learner's "
-        "figures are in this folder, the presets' in `thesis/` and `thesis-plus/`.",
+        "sessions with learning off. The thesis learner is the thesis's online GARIC under "
+        "its joint lift; with the thesis's mechanisms alone it has no failure growth of "
+        "sigma, plain eq. 2.11 (no output gating), no ground search, no elevator reflex, "
+        "full-stroke tripods only; with the library's mechanisms these additions are on "
+        "(docs/decisions/thesis-presets.md). The search learner's figures are in this "
+        f"folder, the thesis learner's in `{alone}/` and `{lib}/`.",
         "",
         "| thesis claim | " + " | ".join(TITLES[n] for n in names) + " |",
         "|---|" + "---|" * len(names),
@@ -356,7 +373,8 @@ def side_by_side(
     md += ["", *_differences(claims[1], claims[2])]
     for n in names:
         md += ["", f"## The {TITLES[n]}", "", *got[n][1]]
-    return {"learner": DEFAULT, **{n: got[n][0] for n in names}}, md
+    return {"learner": registry.DEFAULT, "mechanisms": registry.DEFAULT_MECHANISMS,
+            **{n: got[n][0] for n in names}}, md  # fmt: skip
 
 
 def _verdict(c: dict[str, Any]) -> str:
@@ -364,14 +382,17 @@ def _verdict(c: dict[str, Any]) -> str:
     return f"{c['figure']}: {'agrees' if c['agrees'] else 'does not agree'}"
 
 
-def _differences(thesis: list[dict[str, Any]], plus: list[dict[str, Any]]) -> list[str]:
-    """The report's line on the claims whose verdict the two thesis presets differ on."""
+def _differences(alone: list[dict[str, Any]], lib: list[dict[str, Any]]) -> list[str]:
+    """The report's line on the claims whose verdict the thesis learner's two mechanisms
+    differ on."""
     diff = [
-        f"{a['claim'].split(':')[0]} (thesis {'agrees' if a['agrees'] else 'does not agree'}, "
-        f"thesis-plus {'agrees' if b['agrees'] else 'does not agree'})"
-        for a, b in zip(thesis, plus, strict=True)
+        f"{a['claim'].split(':')[0]} (the thesis's mechanisms "
+        f"{'agree' if a['agrees'] else 'do not agree'}, the library's "
+        f"{'agree' if b['agrees'] else 'do not agree'})"
+        for a, b in zip(alone, lib, strict=True)
         if a["agrees"] != b["agrees"]
     ]
     if not diff:
-        return ["The two thesis presets give every claim the same verdict."]
-    return ["The two thesis presets' verdicts differ on: " + "; ".join(diff) + "."]
+        return ["The thesis learner gives every claim the same verdict under both mechanisms."]
+    return ["The thesis learner's verdicts under the two mechanisms differ on: "
+            + "; ".join(diff) + "."]  # fmt: skip

@@ -3,11 +3,12 @@ trained with learning on and with learning off, for every reward, then one evalu
 session each with learning and exploration off (so that neither side is scored with
 its noise), from the start that follows the training sessions' starts.
 
-Learners: ``search`` (the default: the consequent labels learnt by parameter-exploring
-search, then the travel reserve by a grid search, ``gaitsynth.synth.search_training``,
-with the priority lift), and the online
-GARIC learners ``traces`` and ``thesis`` (SESSIONS sessions of STEPS steps, the thesis's
-joint lift). Learning off: the untrained rule base under the same lift rule."""
+Learners (``gaitsynth.learners``, the registry): ``search`` (the default: the gait
+stroke by a grid search, the consequent labels by parameter-exploring search, then the
+travel reserve by a grid search, ``gaitsynth.synth.search_training``, under the priority
+lift), and the online GARIC learners ``traces`` and ``thesis`` (SESSIONS sessions of
+STEPS steps, the thesis's joint lift). Learning off: the untrained rule base under the
+same lift rule."""
 
 from __future__ import annotations
 
@@ -16,23 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from gaitsynth import learners as registry
 from gaitsynth.analysis import sm_margin
 from gaitsynth.experiments.common import distribution, synthesizer
 from gaitsynth.experiments.parallel import run_tasks
-from gaitsynth.garic.agent import PRESETS, GaricConfig
-from gaitsynth.garic.search import SearchConfig
+from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rewards import CM_BOUND, REWARD_NAMES
-from gaitsynth.synth.search_training import (
-    RESERVE_GRID,
-    RESERVE_STARTS,
-    ROLLOUT_STEPS,
-    ROLLOUT_WARMUP,
-    STROKE_GRID,
-    STROKE_STARTS,
-    improve,
-    improve_robot_steps,
-)
+from gaitsynth.synth.search_training import improve, improve_robot_steps
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import SessionResult, train
 
@@ -42,31 +34,23 @@ WARMUP = 500  # evaluation steps not scored (the walk from the random start)
 #: evaluation walks per seed, from its next starts: a seed's score is their mean (one start
 #: decides much of a walk's margins, docs/decisions/eval-starts.md)
 EVAL_STARTS = 8
-#: GARIC settings of the gait synthesizer for the "traces" core
-TRACES: dict[str, Any] = {"beta": 0.05, "beta_h": 0.01, "eta": 0.002}
-LEARNERS = ("search", "traces", "thesis")
-LEARNER = "search"  #: the study's learner
+#: the study's learners: those of the registry that learn a gait synthesizer
+LEARNERS = registry.SYNTHESIZER_LEARNERS
+LEARNER = registry.DEFAULT  #: the study's learner
 WORKERS = 2  #: processes the study's rewards run on
-SEARCH = SearchConfig()  #: the search learner's settings
-ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
-RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
-STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), starts on each
 #: each margin reward's own margin measure, read on an evaluation trace
 MARGIN_OF = {"margin": "mean_cm", "speed-margin": "mean_cm", "stability": "mean_sm_margin"}
 
 
 def learner_overrides(name: str = "traces") -> dict[str, Any]:
     """GARIC settings (over GaricConfig's defaults) of the synthesizer for learner ``name``
-    (a key of garic.PRESETS; the traces learner with this study's rates; ``search``
-    learns no GARIC rate, so its settings are the thesis's)."""
-    if name == "search":
-        return {}
-    return {**PRESETS[name], **(TRACES if name != "thesis" else {})}
+    (the registry's; ``search`` learns no GARIC rate, so its settings are the thesis's)."""
+    return dict(registry.learner(name, LEARNERS).garic)
 
 
 def lift_of(name: str) -> str:
-    """The lift rule (SynthesizerConfig.lift) learner ``name`` runs under."""
-    return "priority" if name == "search" else "joint"
+    """The lift rule (SynthesizerConfig.lift) learner ``name`` runs under: its default."""
+    return registry.lift_of(name)
 
 
 def settings(name: str = LEARNER) -> dict[str, Any]:
@@ -76,13 +60,22 @@ def settings(name: str = LEARNER) -> dict[str, Any]:
         "lift": lift_of(name),
     }
     if name == "search":
-        out["search"] = SEARCH.model_dump()
-        out["rollout_steps"], out["rollout_warmup"] = ROLLOUT
-        out["stroke_grid"], out["stroke_starts"] = list(STROKES[0]), STROKES[1]
-        out["reserve_grid"], out["reserve_starts"] = list(RESERVE[0]), RESERVE[1]
+        out["search"] = registry.SEARCH.model_dump()
+        out["rollout_steps"], out["rollout_warmup"] = registry.ROLLOUT
+        out["stroke_grid"], out["stroke_starts"] = list(registry.STROKES[0]), registry.STROKES[1]
+        out["reserve_grid"], out["reserve_starts"] = list(registry.RESERVE[0]), registry.RESERVE[1]
     else:
         out["sessions"], out["steps"] = SESSIONS, STEPS
     return out
+
+
+def search(synth: GaitSynthesizer, progress: bool = False) -> None:
+    """The search learner's searches on ``synth``'s robots, with the registry's settings
+    (``gaitsynth.synth.search_training.improve``)."""
+    (steps, warmup), (grid, starts), (strokes, k) = (registry.ROLLOUT, registry.RESERVE,
+                                                     registry.STROKES)  # fmt: skip
+    improve(synth, registry.SEARCH, steps=steps, warmup=warmup, grid=grid, starts=starts,
+            strokes=strokes, stroke_starts=k, progress=progress)  # fmt: skip
 
 
 def trained(
@@ -91,8 +84,7 @@ def trained(
     """``seeds`` synthesizers (seeds first_seed, ...) trained by learner ``name`` (or left
     untrained, ``learning=False``), their start streams past the SESSIONS training
     starts, so that the next session starts where this study evaluates."""
-    if name not in LEARNERS:
-        raise ValueError(f"unknown learner {name!r} (expected {', '.join(LEARNERS)})")
+    registry.learner(name, LEARNERS)
     synth = synthesizer(
         seeds,
         reward=reward,
@@ -105,8 +97,7 @@ def trained(
         train(synth, SESSIONS, STEPS)
         return synth
     if learning:
-        improve(synth, SEARCH, steps=ROLLOUT[0], warmup=ROLLOUT[1], grid=RESERVE[0],
-                starts=RESERVE[1], strokes=STROKES[0], stroke_starts=STROKES[1])  # fmt: skip
+        search(synth)
     synth.skip_starts(SESSIONS)
     return synth
 
@@ -138,7 +129,7 @@ def scores(results: list[SessionResult], cm_bound: float = CM_BOUND) -> dict[str
 
 
 def learner_scores(reward: str, seeds: int, name: str, first_seed: int = 0) -> list[float]:
-    """Evaluation reward per seed of learner ``name`` (a key of garic.PRESETS) trained and
+    """Evaluation reward per seed of learner ``name`` (the registry's) trained and
     scored as this study does, on seeds first_seed, first_seed + 1, ..."""
     return scores(evaluate(trained(reward, seeds, name, first_seed=first_seed)))["reward"]
 
@@ -222,17 +213,18 @@ def report(res: dict[str, Any], seeds: int, name: str = LEARNER) -> list[str]:
     speed_on = res["rewards"]["speed"]["on"]
     walks = f"{seeds * EVAL_STARTS} walks"
     if name == "search":
-        sc, (n, w) = SEARCH, ROLLOUT
+        sc, (n, w) = registry.SEARCH, registry.ROLLOUT
+        strokes, reserve = registry.STROKES, registry.RESERVE
         how = (
-            f"per seed, first the gait stroke from {', '.join(f'{v:g}' for v in STROKES[0])} "
-            f"Sd, the best mean score on {STROKES[1]} fresh starts, kept if it beats Sd on "
-            f"{STROKES[1]} more; then {sc.generations} generations of {sc.pairs} antithetic "
+            f"per seed, first the gait stroke from {', '.join(f'{v:g}' for v in strokes[0])} "
+            f"Sd, the best mean score on {strokes[1]} fresh starts, kept if it beats Sd on "
+            f"{strokes[1]} more; then {sc.generations} generations of {sc.pairs} antithetic "
             f"pairs of deterministic rollouts on that stroke ({n} steps from fresh random "
             f"starts, scored over steps {w}..{n}), then the learnt labels against the "
             f"untrained ones on {sc.validation * sc.pairs} fresh starts, the untrained kept "
             f"unless beaten; then the travel reserve from "
-            f"{', '.join(f'{v:g}' for v in RESERVE[0])} m as the stroke was picked (at most "
-            f"{improve_robot_steps(SEARCH, n, *RESERVE, *STROKES):,} robot-steps in all), "
+            f"{', '.join(f'{v:g}' for v in reserve[0])} m as the stroke was picked (at most "
+            f"{improve_robot_steps(sc, n, *reserve, *strokes):,} robot-steps in all), "
             "under the priority lift (gaitsynth.synth.lifting)"
         )
     else:

@@ -1,10 +1,11 @@
 """Study: the kinematic model's promises against MuJoCo physics (issue 13).
 
 Flat ground: the fixed tripod, tetrapod and wave, and ``seeds`` synthesizers trained for
-speed: by the thesis-plus preset (the online GARIC with our additions on, the library's
-defaults; 3 sessions x 2000 steps, then walking with learning off, exploration on) and
-by the improved learner (``gaitsynth.experiments.learners``: the
-labels searched under the priority lift, walking with learning and exploration off),
+speed: by the thesis learner with the library's mechanisms (the online GARIC with our
+additions on, the library's defaults; 3 sessions x 2000 steps, then walking with
+learning off, exploration on) and by the search learner
+(``gaitsynth.experiments.learners``: the labels searched under the priority lift,
+walking with learning and exploration off),
 with the study's lift margin of 0 and with one of 2 cm; rough ground: ``terrains``
 seeded courses, lowered posture, R1 lost at step 500, the fixed tripod and the
 synthesizers (member k on course k mod seeds). Each walk runs twice with
@@ -45,9 +46,9 @@ RATIO_BAND = (0.85, 1.15)
 #: the diagnosis: legs of 10 g a link, close to the thesis's model (leg mass lumped in
 #: the body at its centroid)
 LIGHT_LEGS = PhysicsConfig(coxa_mass=0.01, femur_mass=0.01, tibia_mass=0.01)
-#: the improved learner's synthesizers walked: row name -> the priority lift's margin (m)
-IMPROVED = {"synthesizer, improved": 0.0, "synthesizer, improved, lift margin 2 cm": 0.02}
-SYNTHS = ("synthesizer", *IMPROVED)
+#: the search learner's synthesizers walked: row name -> the priority lift's margin (m)
+SEARCHED = {"synthesizer, search": 0.0, "synthesizer, search, lift margin 2 cm": 0.02}
+SYNTHS = ("synthesizer", *SEARCHED)
 FLAT_STARTS = 5  #: each synthesizer's flat walks on physics: from its first 5 starts
 SPREAD_STARTS = 10  #: its kinematic promise: the median over its first 10 starts
 WORKERS = 2  #: processes the synthesizers' and the rough courses' walks run on
@@ -73,9 +74,9 @@ def _spread(a: np.ndarray) -> tuple[float, float, float]:
 
 def _synth(ckpt: Path, name: str, k: int, start: int = 0) -> GaitSynthesizer:
     """Member k of a group's checkpoint, walking from its ``start``-th start: the
-    thesis-plus preset as `gaitsynth run --controller synth --no-learn` walks it, the GMM's
+    thesis learner as `gaitsynth run --controller synth --no-learn` walks it, the GMM's
     exploration on (without it most trained robots stand in deadlocks:
-    docs/results/learning.md); the improved learner's without exploration."""
+    docs/results/learning.md); the search learner's without exploration."""
     synth = load_checkpoint(ckpt, learn=False, explore=name == "synthesizer", member=k)
     synth.skip_starts(start)
     return synth
@@ -146,15 +147,15 @@ def _group(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def physics_study(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     mujoco_module()
-    plus = synthesizer(seeds)  # the thesis-plus preset: the library's defaults
+    plus = synthesizer(seeds)  # the thesis learner with the library's mechanisms
     train(plus, 3, 2000)
     ckpt = save_checkpoint(plus, out / "synthesizers.npz")
 
-    settings = {n: Setting(lift_margin=m) for n, m in IMPROVED.items()}
+    settings = {n: Setting(lift_margin=m) for n, m in SEARCHED.items()}
     prepare(seeds, list(settings.values()))
     ckpts = {"synthesizer": ckpt}
     for i, (n, st) in enumerate(settings.items()):
-        ckpts[n] = save_checkpoint(searched(seeds, st), out / f"synthesizers_improved_{i}.npz")
+        ckpts[n] = save_checkpoint(searched(seeds, st), out / f"synthesizers_search_{i}.npz")
 
     flat: list[dict[str, Any]] = []
     for gait in ("tripod", "tetrapod", "wave"):
@@ -225,14 +226,15 @@ def report(res: dict[str, Any], seeds: int, terrains: int) -> list[str]:
         "and once tracked on MuJoCo (position servos on the joints, adding the stance legs' "
         "static torques; each step's plan goes on from MuJoCo's foot contacts and body x; "
         'settings in docs/decisions/, "Physics"). '
-        f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis-plus "
-        "preset (the online GARIC with our additions on, 3 x 2000 steps), then walking with "
+        f"Synthesizers: {seeds} seeds trained for speed. *synthesizer*: the thesis "
+        "learner with the library's mechanisms (the online GARIC with our additions on, 3 x "
+        "2000 steps), then walking with "
         "learning off and the GMM's exploration on (as "
         "`gaitsynth run --controller synth --no-learn` walks; the same noise sequence in "
-        "both runs). *improved*: the labels searched under the priority lift (experiment "
-        "learning's learner), walking with learning and exploration off; *lift margin 2 "
-        "cm*: the same learner with the priority lift's margin at 2 cm instead of 0, "
-        "searched again under it. A ratio is not "
+        "both runs). *search*: the search learner, the labels searched under the priority "
+        "lift (experiment learning's learner), walking with learning and exploration off; "
+        "*lift margin 2 cm*: the same learner with the priority lift's margin at 2 cm "
+        "instead of 0, searched again under it. A ratio is not "
         "meaningful where the kinematic run itself stands (distance near 0). The plan "
         "tracked is the plan's advances summed as it ran beside physics: kinematic minus "
         "plan is lost waiting for contacts (a foot that the model would have landed or kept "
