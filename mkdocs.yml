@@ -88,6 +88,7 @@ nav:
       - Gaits: reference/gaits.md
       - Synthesizer: reference/synth.md
       - GARIC: reference/garic.md
+      - Learners: reference/learners.md
       - Environments: reference/envs.md
       - Physics: reference/physics.md
       - Runs, traces, analysis, plots: reference/trace.md
