@@ -3,7 +3,7 @@
 Usage: python benchmarks/bench_training.py [--seeds 20] [--sessions 3] [--steps 2000]
 
 Issue 3 asks for under two minutes on the 2-core CI machine.  Traces are recorded (as
-``gaitsynth train`` does) but not written to disk.
+``gaitsynth train --learner thesis`` does) but not written to disk.
 """
 
 from __future__ import annotations
