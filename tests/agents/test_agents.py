@@ -288,3 +288,26 @@ def test_a_missing_extra_is_one_line_naming_it(tmp_path, capsys, monkeypatch):
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["error: learner ppo needs the rl extra: pip install 'gaitsynth[rl]'"]
     assert not out.exists()
+
+
+def test_every_learner_says_how_it_trains_its_settings_and_its_score():
+    """Each entry of the registry: how it trains, its default lift, its settings
+    (JSON-ready, and those a compare run records), how it is scored, and the extra it
+    needs; the extras' learners need theirs, the others none."""
+    from gaitsynth import learners as registry
+    from gaitsynth.agents import run_settings
+
+    trains = {"search": "search", "thesis": "online", "traces": "online", "cma": "CMA-ES",
+              "ppo": "PPO"}  # fmt: skip
+    assert {n: x.trains for n, x in registry.LEARNERS.items()} == trains
+    for name, x in registry.LEARNERS.items():
+        s = json.loads(json.dumps(x.settings(), default=float))
+        assert (s["trains"], s["lift"]) == (x.trains, x.lift) and x.lift in registry.LIFTS
+        assert x.lift == ("priority" if name == "search" else "joint") and x.lift_why
+        assert "held-out robots" in x.scored
+        recorded = run_settings(name)
+        own = {k: v for k, v in s.items() if k not in ("trains", "lift", "garic")}
+        assert own.items() <= recorded.items(), name
+        assert (x.extra is None) == (not x.needs) == x.synthesizer
+    assert registry.LEARNERS["traces"].settings()["garic"]["actor_trace"] == 0.95
+    assert registry.LEARNERS["thesis"].settings()["garic"] == {}

@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
 from gaitsynth.experiments.bound import SIGMA0
 from gaitsynth.robot.config import RobotConfig
@@ -16,9 +17,9 @@ from gaitsynth.synth.search_training import MIN_SPREAD, consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
 
-POPSIZE = 8
-ROBOTS = 4  #: robots per candidate
-EPISODE = 1000  #: steps per candidate robot (the first 250 not scored)
+#: candidates a generation, robots per candidate, steps per candidate robot (the first
+#: quarter not scored): the registry's
+POPSIZE, ROBOTS, EPISODE = (registry.CMA[k] for k in ("popsize", "robots", "episode"))
 
 
 def _score(xs: list[np.ndarray], reward: str, seeds: list[int]) -> list[float]:

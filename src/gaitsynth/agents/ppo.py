@@ -16,12 +16,13 @@ from typing import Any
 
 import numpy as np
 
+from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_policy
 
-ENVS = 16
-#: what differs from SB3's PPO defaults (n_steps 2048, batch 64, log_std_init 0, ...);
-#: docs/results/ppo-tuning.md has the tuning pass that chose it
-SETTINGS: dict[str, Any] = {"n_steps": 256, "batch_size": 256, "learning_rate": 1e-3}
+ENVS: int = registry.PPO["envs"]
+#: what differs from SB3's PPO defaults (n_steps 2048, batch 64, log_std_init 0, ...):
+#: the registry's; docs/results/ppo-tuning.md has the tuning pass that chose it
+SETTINGS: dict[str, Any] = {k: v for k, v in registry.PPO.items() if k != "envs"}
 
 
 def run_settings(tuned: dict[str, Any] | None = None) -> dict[str, Any]:

@@ -45,6 +45,12 @@ SEARCH = SearchConfig()  #: the search learner's parameter-exploring search
 ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
 RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
 STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), starts on each
+#: the cma learner's CMA-ES: candidates a generation, robots per candidate, steps per
+#: candidate robot (the first quarter not scored)
+CMA: dict[str, int] = {"popsize": 8, "robots": 4, "episode": 1000}
+#: the ppo learner's environments, and what differs from SB3's PPO defaults (chosen by
+#: the tuning pass, docs/results/ppo-tuning.md)
+PPO: dict[str, Any] = {"envs": 16, "n_steps": 256, "batch_size": 256, "learning_rate": 1e-3}
 
 #: the held-out score every learner is compared by (``gaitsynth.agents.compare``)
 HELD_OUT = (
@@ -78,8 +84,8 @@ class Learner:
         return self.trains == "online"
 
     def settings(self) -> dict[str, Any]:
-        """What it learns with, JSON-ready (its search's settings; GARIC's for the online
-        learners; the rest keep theirs in ``gaitsynth.agents``)."""
+        """What it learns with, JSON-ready: its searches' settings, the online learners'
+        GARIC settings (over GaricConfig's defaults), CMA-ES's or PPO's."""
         out: dict[str, Any] = {"trains": self.trains, "lift": self.lift}
         if self.trains == "search":
             out["search"] = SEARCH.model_dump()
@@ -88,6 +94,8 @@ class Learner:
             out["reserve_grid"], out["reserve_starts"] = list(RESERVE[0]), RESERVE[1]
         elif self.online:
             out["garic"] = dict(self.garic)
+        else:
+            out.update(CMA if self.trains == "CMA-ES" else PPO)
         return out
 
 
