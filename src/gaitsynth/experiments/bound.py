@@ -139,8 +139,8 @@ def bound(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
         f"exploration off, mean reward over steps {WARMUP}..{STEPS} (as "
         "`experiment learning` scores).",
         "",
-        "| reward | untrained rule base | bound (best found) | held out: untrained / GARIC "
-        f"thesis (joint lift) / {LEARNER} / best found | held out: best found better | candidates "
+        "| reward | untrained rule base | bound (best found) | held out: untrained / thesis "
+        f"(joint lift) / {LEARNER} / best found | held out: best found better | candidates "
         "scored | best (c, sL, sR) of St / Tr / Sw | best travel reserve (m) | best gait "
         "stroke (m) |",
         "|---|---|---|---|---|---|---|---|---|",
