@@ -89,6 +89,7 @@ nav:
       - Task: reference/task.md
       - Synthesizer: reference/synth.md
       - GARIC: reference/garic.md
+      - Learners: reference/learners.md
       - Environments: reference/envs.md
       - Physics: reference/physics.md
       - Runs, traces, analysis, plots: reference/trace.md

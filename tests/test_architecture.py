@@ -32,19 +32,20 @@ ALLOWED: dict[str, set[str]] = {
     # reads traces, never runs a robot (physics: the MJCF that a MuJoCo replay draws)
     "viz": BASE | {"robot", "trace", "analysis", "physics"},
     "envs": BASE | {"robot", "task", "synth", "trace", "viz"},  # Gymnasium's view of the robot
+    "learners": BASE | {"garic", "synth"},  # the registry of learners: names and settings
     "physics": BASE | {"robot", "trace", "analysis", "runner"},  # the plant alone
     "agents": BASE
     | {"garic", "robot", "task", "synth", "trace", "analysis", "runner", "envs", "experiments"}
-    | {"viz"},
+    | {"viz", "learners"},
     "experiments": BASE
     | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
-    | {"physics"},
+    | {"physics", "learners"},
     "benchmark": BASE
     | {"robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"physics"},  # the rescue suite: walks every controller, trains the learners
+    | {"physics", "learners"},  # the rescue suite: walks every controller, trains the learners
     "cli": BASE
     | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
-    | {"experiments", "agents", "physics", "benchmark"},
+    | {"experiments", "agents", "physics", "benchmark", "learners"},
     "__main__": {"cli"},
     "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

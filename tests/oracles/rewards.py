@@ -1,4 +1,4 @@
-"""NumPy references of the built-in rewards and their failure rule (``synth.rewards``),
+"""NumPy references of the built-in rewards and their failure rule (``task.rewards``),
 as arrays over the batch: the compiled ``mixed_rewards``'s test oracle."""
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ turned into operation modes by the thesis's thresholds T(2,1), T(-2,-1); the
 simulator's physical checks have the last word, as for the synthesizer.  Observation
 (8 per leg, float32 in [-1, 1]): tip x scaled to the stroke ([PEP, AEP] -> [-1, 1]), tip z
 scaled to the vertical range, a one-hot of the four modes (-2, -1, 2, 1), foot contact,
-and the last task share / 2.  Reward: a ``synth.rewards`` plug-in (speed, margin,
+and the last task share / 2.  Reward: a ``task.rewards`` plug-in (speed, margin,
 speed-margin, stability; -1 on a failure step).  An episode ends (terminated) when the
 body passes the course's end and is truncated after ``max_steps`` steps.  Each reset
 starts from random tip positions in [PEP, AEP], every leg supporting (thesis 5.1).
