@@ -32,20 +32,21 @@ ALLOWED: dict[str, set[str]] = {
     # reads traces, never runs a robot (physics: the MJCF that a MuJoCo replay draws)
     "viz": BASE | {"robot", "trace", "analysis", "physics"},
     "envs": BASE | {"robot", "task", "synth", "trace", "viz"},  # Gymnasium's view of the robot
-    "learners": BASE | {"garic", "synth"},  # the registry of learners: names and settings
+    "learners": BASE | {"garic", "robot", "gaits", "synth"},  # the registry: names, settings
+    "scoring": BASE | {"robot", "task", "synth", "trace", "analysis", "runner"},  # held-out
     "physics": BASE | {"robot", "trace", "analysis", "runner"},  # the plant alone
     "agents": BASE
-    | {"garic", "robot", "task", "synth", "trace", "analysis", "runner", "envs", "experiments"}
-    | {"viz", "learners"},
+    | {"garic", "robot", "task", "synth", "trace", "analysis", "runner", "envs", "viz"}
+    | {"scoring", "learners", "experiments"},  # experiments: its parallel runs
     "experiments": BASE
     | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
-    | {"physics", "learners"},
+    | {"scoring", "learners", "physics"},
     "benchmark": BASE
     | {"robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"physics", "learners"},  # the rescue suite: walks every controller, trains the learners
+    | {"scoring", "learners", "physics"},  # the rescue suite: walks and trains every controller
     "cli": BASE
     | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
-    | {"experiments", "agents", "physics", "benchmark", "learners"},
+    | {"scoring", "learners", "experiments", "agents", "physics", "benchmark"},
     "__main__": {"cli"},
     "": BASE | {"robot", "gaits", "synth", "trace", "analysis", "runner", "envs"},
 }

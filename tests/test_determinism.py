@@ -107,12 +107,21 @@ def test_golden_kinematic_walk(tmp_path, capsys):
     assert got["blocked_steps"] == 6
 
 
-def test_golden_learnt_speed(tmp_path, capsys):
-    got = _json_of(capsys, ["train", "--seeds", "4", "--steps", "1500", "--sessions", "2",
-                            "--no-traces", "--out", str(tmp_path), "--json"])  # fmt: skip
+@pytest.mark.parametrize(
+    ("learner", "speed"),
+    [
+        # measured: 0.14049, 0.13459, 0.14406, 0.13891 m/s (the default, search)
+        ("search", 0.13951),
+        # measured: 0.13265, 0.11258, 0.14015, 0.12165 m/s (online GARIC)
+        ("thesis", 0.12676),
+    ],
+)
+def test_golden_learnt_speed(tmp_path, capsys, learner, speed):
+    got = _json_of(capsys, ["train", "--learner", learner, "--seeds", "4", "--steps", "1500",
+                            "--sessions", "2", "--no-traces", "--out", str(tmp_path),
+                            "--json"])  # fmt: skip
     last = [s["sessions"][-1]["mean_speed"] for s in got["seeds"]]
-    # measured: 0.13265, 0.11258, 0.14015, 0.12165 m/s (mean 0.12676)
-    assert float(np.mean(last)) == pytest.approx(0.12676, abs=TOL_LEARNT)
+    assert float(np.mean(last)) == pytest.approx(speed, abs=TOL_LEARNT)
 
 
 @pytest.mark.slow

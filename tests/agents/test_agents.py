@@ -16,13 +16,13 @@ from gaitsynth.cli import main  # noqa: E402
 @pytest.fixture
 def small(monkeypatch):
     """Held-out evaluation on 3 robots x 300 steps, 2 curve points."""
-    from gaitsynth.experiments import learning
+    from gaitsynth import scoring
 
     monkeypatch.setattr(common, "EVAL_ROBOTS", 3)
     monkeypatch.setattr(common, "CURVE_POINTS", 2)
     monkeypatch.setattr(common, "STEPS", 300)
     monkeypatch.setattr(common, "WARMUP", 100)
-    monkeypatch.setattr(learning, "WARMUP", 100)
+    monkeypatch.setattr(scoring, "WARMUP", 100)
 
 
 @pytest.mark.parametrize(

@@ -229,13 +229,15 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     off; counts and table agree; learning off leaves the rule base untrained."""
     import numpy as np
 
+    from gaitsynth import scoring
     from gaitsynth.experiments import learning, run_experiment
     from gaitsynth.synth.rules import CONSEQUENT_INIT
     from gaitsynth.task.rewards import REWARD_NAMES
 
     monkeypatch.setattr(learning, "SESSIONS", 1)
-    monkeypatch.setattr(learning, "STEPS", 300)
-    monkeypatch.setattr(learning, "WARMUP", 100)
+    for module in (learning, scoring):  # the study's sessions, and its held-out walks
+        monkeypatch.setattr(module, "STEPS", 300)
+        monkeypatch.setattr(module, "WARMUP", 100)
     monkeypatch.setattr(learning, "EVAL_STARTS", 2)
     _tiny_search(monkeypatch)
     res = run_experiment("learning", tmp_path, seeds=2)
@@ -256,40 +258,40 @@ def test_the_learning_study_pairs_seeds_and_reports_what_it_measured(tmp_path, m
     np.testing.assert_array_equal(off.garic.asn.params[:, 0], [CONSEQUENT_INIT] * 2)
     assert off.config.lift == "priority"
     # the online learners' learning off: the same robot with every rate zero
-    from gaitsynth.experiments.common import synthesizer
+    from gaitsynth.learners import synthesizer
 
     off = synthesizer(2, learning=False, garic=learning.learner_overrides()).config.garic
     assert off.eta == off.beta == off.beta_h == 0.0 and off.actor_trace == 0.95
 
 
 def test_the_study_evaluates_each_seed_from_its_next_starts(monkeypatch):
-    """learning.evaluate with several starts: walk e of a robot is its walk from its e-th
+    """scoring.evaluate with several starts: walk e of a robot is its walk from its e-th
     next start (what evaluating after skipping e starts gives), its learnt stroke and
     reserve kept; the robots' own start streams are not touched."""
     import numpy as np
 
-    from gaitsynth.experiments import learning
-    from gaitsynth.experiments.common import synthesizer
+    from gaitsynth import scoring
+    from gaitsynth.learners import synthesizer
 
-    monkeypatch.setattr(learning, "STEPS", 120)
+    monkeypatch.setattr(scoring, "STEPS", 120)
     synth = synthesizer(2, reward="stability", lift="priority", learning=False)
     synth.stroke = np.array([0.2, 0.4])
     synth.travel_reserve = np.array([0.0, 0.04])
-    walks = learning.evaluate(synth, 3)
+    walks = scoring.evaluate(synth, 3)
     assert len(walks) == 6
     for e in range(3):
         one = synthesizer(2, reward="stability", lift="priority", learning=False)
         one.stroke, one.travel_reserve = synth.stroke.copy(), synth.travel_reserve.copy()
         one.skip_starts(e)
-        alone = learning.evaluate(one)
+        alone = scoring.evaluate(one)
         for b in range(2):
             got, want = walks[3 * b + e].trace, alone[b].trace
             np.testing.assert_allclose(got.tip, want.tip, rtol=0, atol=1e-12)
             np.testing.assert_array_equal(got.modes, want.modes)
-    again = learning.evaluate(synth)  # the streams were not advanced by the 3 walks
+    again = scoring.evaluate(synth)  # the streams were not advanced by the 3 walks
     np.testing.assert_array_equal(again[1].trace.modes, walks[3].trace.modes)
     with __import__("pytest").raises(ValueError, match="starts"):
-        learning.evaluate(synth, 0)
+        scoring.evaluate(synth, 0)
 
 
 def test_the_bound_search_scores_candidates_as_the_learning_study_does(tmp_path, monkeypatch):

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import gaitsynth.garic.asn as asn_mod
-from gaitsynth.experiments.common import synthesizer
 from gaitsynth.garic.asn import ActionSelectionNetwork
+from gaitsynth.learners import synthesizer
 from gaitsynth.synth.training import train
 
 pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")

@@ -10,7 +10,7 @@ import numpy as np
 
 from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
-from gaitsynth.experiments.bound import SIGMA0
+from gaitsynth.learners import SIGMA0
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.search_training import MIN_SPREAD, consequents

@@ -10,12 +10,11 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.analysis import analyse_gait
-from gaitsynth.experiments.common import outcome
-from gaitsynth.experiments.learning import STEPS, WARMUP, scores
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.runner import run
+from gaitsynth.scoring import STEPS, WARMUP, outcome, scores
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import SessionResult, session_summary
 from gaitsynth.task.modes import modes_from_share

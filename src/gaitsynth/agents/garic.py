@@ -11,7 +11,7 @@ import numpy as np
 
 from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
-from gaitsynth.experiments.common import garic_config, synthesizer
+from gaitsynth.learners import garic_config, synthesizer
 from gaitsynth.synth.training import train
 
 ROBOTS = 16  #: robots feeding the one learner

@@ -22,7 +22,7 @@ import numpy as np
 
 from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
-from gaitsynth.experiments.common import synthesizer
+from gaitsynth.learners import synthesizer
 from gaitsynth.synth.search_training import reserve_search, search_train, stroke_search
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 

@@ -15,19 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.learning import (
-    LEARNER,
-    SESSIONS,
-    STEPS,
-    WARMUP,
-    WORKERS,
-    evaluate,
-    learner_scores,
-    lift_of,
-    scores,
-)
+from gaitsynth.experiments.learning import LEARNER, SESSIONS, WORKERS, learner_scores, lift_of
 from gaitsynth.experiments.parallel import run_tasks
+from gaitsynth.learners import SIGMA0
 from gaitsynth.robot.config import RobotConfig
+from gaitsynth.scoring import STEPS, WARMUP, evaluate, scores
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.search_training import consequents
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
@@ -35,7 +27,6 @@ from gaitsynth.task.rewards import REWARD_NAMES
 
 GENERATIONS = 12
 POPSIZE = 8
-SIGMA0 = 0.5
 HELD_OUT = 1000  #: the held-out seeds are HELD_OUT, HELD_OUT + 1, ...
 LIFT = lift_of(LEARNER)  #: the bound is for the synthesizer the study's learner runs
 RESERVE_UNIT = 0.05  #: m of travel reserve per unit of the tenth coordinate (sigma0: 2.5 cm)

@@ -10,8 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import distribution, synthesizer
+from gaitsynth.learners import synthesizer
 from gaitsynth.robot.config import RobotConfig
+from gaitsynth.scoring import distribution
 from gaitsynth.synth.rules import CONSEQUENT_INIT, CONSEQUENT_NAMES, build_rule_base
 from gaitsynth.synth.training import train
 

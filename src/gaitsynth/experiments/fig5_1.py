@@ -14,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import distribution, mean_of, step_length
+from gaitsynth.experiments.common import mean_of, step_length
 from gaitsynth.experiments.learners import DEFAULT, Setting, online, side_by_side, trained_all
+from gaitsynth.scoring import distribution
 from gaitsynth.viz.plots import (
     save_figure,
     speed_plot,

@@ -14,12 +14,12 @@ import numpy as np
 from gaitsynth.analysis import (
     sm_margin,
 )
-from gaitsynth.experiments.common import distribution
 from gaitsynth.experiments.learners import DEFAULT, Setting, online, side_by_side, trained_all
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
+from gaitsynth.scoring import distribution
 from gaitsynth.synth.training import SessionResult
 from gaitsynth.viz.plots import (
     cm_plot,

@@ -32,10 +32,10 @@ import numpy as np
 
 from gaitsynth import learners as registry
 from gaitsynth.errors import ConfigError
-from gaitsynth.experiments.common import garic_config
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.search import SearchConfig
+from gaitsynth.learners import garic_config
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.synth.search_training import improve
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig

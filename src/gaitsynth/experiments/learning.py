@@ -18,19 +18,17 @@ from typing import Any
 import numpy as np
 
 from gaitsynth import learners as registry
-from gaitsynth.analysis import sm_margin
-from gaitsynth.experiments.common import distribution, synthesizer
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.learners import synthesizer
 from gaitsynth.robot.config import RobotConfig
+from gaitsynth.scoring import STEPS, WARMUP, distribution, evaluate, scores
 from gaitsynth.synth.search_training import improve, improve_robot_steps
 from gaitsynth.synth.synthesizer import GaitSynthesizer
-from gaitsynth.synth.training import SessionResult, train
+from gaitsynth.synth.training import train
 from gaitsynth.task.rewards import CM_BOUND, REWARD_NAMES
 
 SESSIONS = 3  # training sessions before the evaluation session
-STEPS = 2000  # steps per session
-WARMUP = 500  # evaluation steps not scored (the walk from the random start)
 #: evaluation walks per seed, from its next starts: a seed's score is their mean (one start
 #: decides much of a walk's margins, docs/decisions/eval-starts.md)
 EVAL_STARTS = 8
@@ -100,32 +98,6 @@ def trained(
         search(synth)
     synth.skip_starts(SESSIONS)
     return synth
-
-
-def evaluate(synth: GaitSynthesizer, starts: int = 1) -> list[SessionResult]:
-    """One more session per robot and start with learning and exploration off, from each
-    robot's next ``starts`` starts (B * starts results, robot-major), all in one batch
-    (``GaitSynthesizer.copies``); ``synth`` itself is not touched."""
-    if starts < 1:
-        raise ValueError(f"starts must be >= 1, got {starts}")
-    walk = synth.copies(starts)
-    walk.learn, walk.explore = False, False
-    return [runs[0] for runs in train(walk, 1, STEPS)]
-
-
-def scores(results: list[SessionResult], cm_bound: float = CM_BOUND) -> dict[str, list[float]]:
-    """Per walk, over the evaluation steps after WARMUP: mean reward, Cm, Sm margin, speed,
-    and the share of steps with Cm >= ``cm_bound`` (m; the speed-margin reward's bound)."""
-    keys = ("reward", "mean_cm", "mean_sm_margin", "speed", "cm_kept")
-    out: dict[str, list[float]] = {k: [] for k in keys}
-    for r in results:
-        tr = r.trace
-        out["reward"].append(float(tr.extras["reward"][WARMUP:].mean()))
-        out["mean_cm"].append(float(tr.cm[WARMUP:].mean()))
-        out["mean_sm_margin"].append(float(sm_margin(tr)[WARMUP:].mean()))
-        out["speed"].append(float(tr.speed[WARMUP:].mean()))
-        out["cm_kept"].append(float((tr.cm[WARMUP:] >= cm_bound).mean()))
-    return out
 
 
 def learner_scores(reward: str, seeds: int, name: str, first_seed: int = 0) -> list[float]:

@@ -9,8 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import distribution, synthesizer
 from gaitsynth.experiments.fig5_1 import FIG5_1
+from gaitsynth.learners import synthesizer
+from gaitsynth.scoring import distribution
 from gaitsynth.synth.training import train
 
 STEPS = 2000  # steps per session

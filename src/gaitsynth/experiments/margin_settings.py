@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import distribution, synthesizer
+from gaitsynth.learners import synthesizer
+from gaitsynth.scoring import distribution
 from gaitsynth.synth.training import SessionResult, train
 
 STEPS = 2000  # steps per session

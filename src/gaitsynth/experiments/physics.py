@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from gaitsynth.experiments.common import synthesizer
 from gaitsynth.experiments.learners import Setting, prepare, searched
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.learners import synthesizer
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.walk import PhysicsRun, mujoco_module, walk
 from gaitsynth.robot.config import SimulatorConfig

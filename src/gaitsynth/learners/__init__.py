@@ -27,8 +27,11 @@ from importlib.util import find_spec
 from typing import Any, Literal
 
 from gaitsynth.errors import ConfigError
-from gaitsynth.garic.agent import PRESETS
+from gaitsynth.gaits.patterns import GaitPattern
+from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.synth.rules import GaitRuleBase
 from gaitsynth.synth.search_training import (
     RESERVE_GRID,
     RESERVE_STARTS,
@@ -37,6 +40,7 @@ from gaitsynth.synth.search_training import (
     STROKE_GRID,
     STROKE_STARTS,
 )
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
 LIFTS = ("joint", "priority")
 #: the traces learner's GARIC rates (over the ``traces`` preset of ``garic.PRESETS``)
@@ -48,6 +52,7 @@ STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), s
 #: the cma learner's CMA-ES: candidates a generation, robots per candidate, steps per
 #: candidate robot (the first quarter not scored)
 CMA: dict[str, int] = {"popsize": 8, "robots": 4, "episode": 1000}
+SIGMA0 = 0.5  #: CMA-ES's initial step over the consequent parameters (cma and experiment bound)
 #: the ppo learner's environments, and what differs from SB3's PPO defaults (chosen by
 #: the tuning pass, docs/results/ppo-tuning.md)
 PPO: dict[str, Any] = {"envs": 16, "n_steps": 256, "batch_size": 256, "learning_rate": 1e-3}
@@ -212,3 +217,45 @@ def check_mechanisms(name: str) -> str:
     if name not in MECHANISMS:
         raise ConfigError(f"unknown --mechanisms {name!r} (expected {', '.join(MECHANISMS)})")
     return name
+
+
+# ----- the synthesizers the learners train ------------------------------------------------
+def garic_config(
+    alpha: float = 0.15, learning: bool = True, garic: dict[str, Any] | None = None
+) -> GaricConfig:
+    """The GARIC settings of ``synthesizer``: the thesis's, alpha given, ``garic``
+    overriding; ``learning=False`` sets every learning rate to zero."""
+    g = GaricConfig(**{"alpha": alpha, **(garic or {})})
+    if not learning:
+        g = g.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    return g
+
+
+def synthesizer(
+    seeds: int,
+    alpha: float = 0.15,
+    t21: float = 0.1,
+    t_21: float = -0.1,
+    reward: str = "speed",
+    learning: bool = True,
+    start: GaitPattern | None = None,
+    garic: dict[str, Any] | None = None,
+    rule_base: GaitRuleBase | None = None,
+    first_seed: int = 0,
+    lift: str = "joint",
+    lift_margin: float = 0.0,
+) -> GaitSynthesizer:
+    """``seeds`` gait synthesizers (seeds first_seed, first_seed + 1, ...) with the
+    thesis's settings unless given; ``learning=False`` sets every learning rate to zero;
+    ``garic`` overrides GARIC settings; ``lift``, ``lift_margin`` (m): SynthesizerConfig's."""
+    g = garic_config(alpha, learning, garic)
+    cfg = SynthesizerConfig(
+        garic=g,
+        swing_threshold=t21,
+        stance_threshold=t_21,
+        reward=reward,
+        lift=lift,
+        lift_margin=lift_margin,
+    )
+    seed_list = list(range(first_seed, first_seed + seeds))
+    return GaitSynthesizer(RobotConfig(), cfg, seed_list, rule_base, start=start)
