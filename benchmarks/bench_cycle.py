@@ -8,9 +8,8 @@ GMM + simulator, as `gaitsynth train` runs it); the synthesizer evaluating (lear
 and exploration off, the critic on, as a recorded session); a search's rollout
 (`search_training.rollout_reward`: evaluating without the critic, what the improved
 learner's searches run). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
-robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1. With numba
-installed (the ``fast`` extra) the compiled kernels run; ``GAITSYNTH_JIT=0`` gives the
-NumPy code alone, the same bits, for a pair of runs back to back.
+robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1. Compare two trees
+back to back, warm (numba compiles on a first run and caches).
 """
 
 from __future__ import annotations

@@ -195,73 +195,6 @@ def test_garic_learns_a_one_dimensional_plant():
     assert np.mean(agent.asn.params[:, 0, 2, 0]) < 0 < np.mean(agent.asn.params[:, 0, 0, 0])
 
 
-def _bits(a: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(a).view(np.int64)
-
-
-@pytest.mark.parametrize("n", [1, 3, 6, 9])
-def test_softmin_unchecked_is_the_masked_form_bit_for_bit(n):
-    """The ASN's fast path when no rule has a don't-care: the same bits and the same
-    result layout as the masked form with the ASN's mask (one row, broadcast along the
-    batch), on a C array and on a gathered (rules-outer) one: later sums over the rule
-    strengths add in memory order."""
-    from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
-
-    rng = np.random.default_rng(n)
-    for mu in (rng.random((40, 86, n)), rng.random((86, n, 40)).transpose(2, 0, 1)):
-        mu[rng.random(mu.shape) < 0.3] = 0.0
-        fast = softmin_unchecked(mu, 30.0)
-        ref = softmin_masked(mu, 30.0, np.ones((1, *mu.shape[1:]), bool))
-        assert np.array_equal(_bits(fast), _bits(ref))
-        assert fast.strides == ref.strides
-
-
-@pytest.mark.parametrize("batch", [1, 2, 15, 16, 17, 64])
-def test_asn_label_sums_equal_einsum_bit_for_bit(batch):
-    """The gradient's per-label sums over the rules (a gather from B = 16) add the same
-    terms in the same order as the one-hot einsum, for the gait rule base's tables."""
-    from gaitsynth.robot.config import RobotConfig
-    from gaitsynth.synth.rules import build_rule_base
-
-    rules = build_rule_base(RobotConfig()).rules
-    asn = ActionSelectionNetwork(rules, batch=batch, k=30.0)
-    rng = np.random.default_rng(batch)
-    shape = (batch, rules.n_rules, rules.n_outputs)
-    for x in (rng.random(shape), rng.random(shape[::-1]).transpose(2, 1, 0)):
-        x = x * (rng.random(shape) < 0.4) * np.exp(rng.normal(0, 4, shape))
-        ref = np.einsum("bro,rol->bol", x, asn._onehot)
-        assert np.array_equal(_bits(asn._label_sums(x)), _bits(ref))
-
-
-@pytest.mark.parametrize("batch", [1, 2, 17, 64])
-def test_asn_rule_strengths_by_label_equal_the_softmin_bit_for_bit(batch):
-    """The forward pass takes each label's exponential once where a rule's smallest
-    membership is 0: the same bits and layout as ``softmin_unchecked`` over the rules'
-    gathered memberships, with rules whose memberships are all positive (taken per
-    rule), zeros of either sign, and the gait rule base's tables."""
-    from gaitsynth.garic.fuzzy import softmin_unchecked
-    from gaitsynth.robot.config import RobotConfig
-    from gaitsynth.synth.rules import build_rule_base
-
-    rules = build_rule_base(RobotConfig()).rules
-    asn = ActionSelectionNetwork(rules, batch=batch, k=10.0)
-    rng = np.random.default_rng(batch)
-    n_labels = int(np.max(rules.antecedents)) + 1
-    shape = (batch, rules.n_inputs, n_labels)
-    for zeros in (0.0, 0.3, 0.7):
-        mu = rng.random(shape)
-        mu[rng.random(shape) < zeros] = rng.choice([0.0, -0.0])
-        mu[rng.random(shape) < 0.1] = 1.0
-        per_rule = asn._per_rule(mu)
-        if zeros == 0.0:
-            assert np.all(per_rule.min(axis=-1) > 0)  # every rule taken per rule
-        ref = softmin_unchecked(per_rule, asn.k)
-        got = asn._softmin_by_label(per_rule, mu)
-        assert np.array_equal(_bits(asn.firing(mu)), _bits(ref))
-        assert np.array_equal(_bits(got), _bits(ref))
-        assert got.strides == ref.strides
-
-
 def test_asn_sees_parameters_written_in_place():
     """The forward pass reuses its gathered consequents only while the parameters' bits
     are unchanged: a learner that writes ``params[:]`` gets its new labels' outputs."""
@@ -297,9 +230,9 @@ def test_a_step_without_the_critic_recommends_the_same_and_learns_nothing():
     for _ in range(3):
         a = on.step(mu, xe, r, fail, learn=False, explore=False)
         b = off.step(mu, xe, r, fail, learn=False, explore=False, critic=False)
-        assert _bits(a.modified).tolist() == _bits(b.modified).tolist()
+        assert a.modified.view(np.int64).tolist() == b.modified.view(np.int64).tolist()
         assert np.isfinite(a.value).all() and np.isnan(b.value).all() and np.isnan(b.r_hat).all()
-    assert off._mem is None
+    assert off.memory is None
     for learn, explore in ((True, False), (False, True)):
         with pytest.raises(ValueError, match="critic=False"):
             off.step(mu, xe, r, fail, learn=learn, explore=explore, critic=False)

@@ -1,19 +1,19 @@
-"""The compiled learning loop (``synth.session``, ``session_jit``) gives the step by step
-loop's bits: the states, GARIC's networks, memory and generators, the synthesizer's last
-signals, on flat and rough ground, with holes searched, courses, a lost leg, a travel
-reserve, several rewards and per-robot settings in one batch; and it steps aside where
-it does not cover a run (which the step by step loop then walks)."""
+"""The synthesizer's compiled loop (``synth.session.walk``) gives the step by step
+loop's bits (``GaitSynthesizer.act`` and ``Simulator.step``): the states, GARIC's
+networks, memory and generators, the synthesizer's last signals, on flat and rough
+ground, with holes searched, courses, a lost leg, a travel reserve, gait strokes, the
+learners' traces, several rewards and per-robot settings in one batch; and it steps
+aside where it does not cover a run (which the step by step loop then walks)."""
 
 from __future__ import annotations
 
 import dataclasses
-from importlib.util import find_spec
 
 import numpy as np
 import pytest
 
 from gaitsynth.gaits import FixedGaitController
-from gaitsynth.garic.agent import GaricConfig
+from gaitsynth.garic.agent import GaricConfig, preset
 from gaitsynth.robot import compiled_walk
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.events import LegEvent
@@ -22,8 +22,6 @@ from gaitsynth.robot.terrain import TerrainConfig, generate_rough_terrain
 from gaitsynth.runner import run
 from gaitsynth.synth import session
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
-
-pytestmark = pytest.mark.skipif(find_spec("numba") is None, reason="numba (fast extra) absent")
 
 ROBOT = RobotConfig()
 FIXED_LOOP = FixedGaitController.compiled_steps
@@ -92,7 +90,7 @@ def _assert_same_walks(
     assert all(_same(da[k], db[k]) for k in da)
     assert ca.last.keys() == cb.last.keys()
     assert all(_same(ca.last[k], cb.last[k]) for k in ca.last)
-    ma, mb = ca.garic._mem, cb.garic._mem
+    ma, mb = ca.garic.memory, cb.garic.memory
     for f in ("x", "y", "v", "recommended", "modified", "sigma", "counts", "run_len", "v_ref"):
         assert _same(getattr(ma, f), getattr(mb, f)), f
     assert _same(ma.selection.grad, mb.selection.grad)
@@ -110,10 +108,10 @@ def _synth(batch: int, sim: Simulator, **cfg) -> tuple[Simulator, GaitSynthesize
 ROUGH = TerrainConfig()
 
 
-@pytest.mark.parametrize("batch", [1, 3, 31, 32, 50, 127])
+@pytest.mark.parametrize("batch", [1, 3, 32, 130])
 def test_compiled_loop_equals_steps_on_flat_ground(monkeypatch, batch):
     taken = _assert_same_walks(monkeypatch, lambda: _synth(batch, Simulator()))
-    assert taken == 2 * 299  # every step but each session's first (a start state)
+    assert taken == 2 * 300  # every step, each session's first (a start state) too
 
 
 @pytest.mark.parametrize("batch", [1, 5, 40])
@@ -125,7 +123,7 @@ def test_compiled_loop_records_the_traces_steps_record(monkeypatch, batch):
         terrain=generate_rough_terrain(1, ROUGH), events=(LegEvent(leg="L3", step=150),)
     )
     taken = _assert_same_walks(monkeypatch, lambda: _synth(batch, sim), 2, 400, record=True)
-    assert taken == 2 * (399 - 1)
+    assert taken == 2 * (400 - 1)  # all but the lost leg's step
 
 
 def test_recorder_rows_refuse_an_overrun():
@@ -146,7 +144,7 @@ def test_compiled_loop_equals_steps_on_rough_courses_with_holes(monkeypatch, rew
     taken = _assert_same_walks(
         monkeypatch, lambda: _synth(4, Simulator(courses=courses), reward=reward), steps=600
     )
-    assert taken == 2 * 599
+    assert taken == 2 * 600
 
 
 def test_compiled_loop_searches_holes_deeper_than_a_leg(monkeypatch):
@@ -170,13 +168,13 @@ def test_compiled_loop_searches_holes_deeper_than_a_leg(monkeypatch):
 def test_compiled_loop_stops_before_a_lost_leg(monkeypatch):
     events = (LegEvent(leg="R1", step=120), LegEvent(leg="L2", kind="manipulator", step=200))
     taken = _assert_same_walks(monkeypatch, lambda: _synth(2, Simulator(events=events)), 1, 300)
-    assert taken == 299 - 2  # the two event steps taken step by step
+    assert taken == 300 - 2  # the two event steps taken step by step
 
 
 @pytest.mark.parametrize("margin", [0.0, 0.02])
 def test_compiled_loop_with_the_priority_lift(monkeypatch, margin):
     make = lambda: _synth(3, Simulator(), lift="priority", lift_margin=margin)  # noqa: E731
-    assert _assert_same_walks(monkeypatch, make, 2, 400, record=True) == 2 * 399
+    assert _assert_same_walks(monkeypatch, make, 2, 400, record=True) == 2 * 400
 
 
 def test_two_refusals_in_a_row_end_the_compiled_stretches(monkeypatch):
@@ -184,7 +182,7 @@ def test_two_refusals_in_a_row_end_the_compiled_stretches(monkeypatch):
     more and steps to the end (the same walk; the loop took only the steps before)."""
     events = (LegEvent(leg="R1", step=100), LegEvent(leg="L1", step=101))
     taken = _assert_same_walks(monkeypatch, lambda: _synth(2, Simulator(events=events)), 1, 300)
-    assert taken == 99
+    assert taken == 100
 
 
 def test_compiled_loop_with_settings_per_robot(monkeypatch):
@@ -200,30 +198,38 @@ def test_compiled_loop_with_settings_per_robot(monkeypatch):
         ctrl.travel_reserve[:] = [0.0, 0.02, 0.05, 0.0]
         return sim, ctrl
 
-    assert _assert_same_walks(monkeypatch, make) == 2 * 299
+    assert _assert_same_walks(monkeypatch, make) == 2 * 300
 
 
-@pytest.mark.parametrize(
-    "how",
-    ["traces", "batch128", "stroke", "numpy", "plug-in"],
-)
-def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
-    """What the loop leaves to the step by step code: it takes no step, and the walks
-    are the same."""
-    import gaitsynth.robot.stability as stab
-
-    if how == "numpy":
-        monkeypatch.setattr(stab, "USE_JIT", False)
+@pytest.mark.parametrize("how", ["traces", "shared", "stroke"])
+def test_compiled_loop_covers_every_learner(monkeypatch, how):
+    """The traces preset's learner, a shared one, and robots learning on gait strokes of
+    their own with travel reserves: every step in the loop, the same walks."""
 
     def make():
-        kw: dict = {}
-        if how == "traces":
-            kw["garic"] = GaricConfig(actor_trace=0.5)
-        sim, ctrl = _synth(128 if how == "batch128" else 2, Simulator(), **kw)
-        if how == "plug-in":  # a caller's own reward (a plain function of the state)
-            ctrl.reward = lambda state, robot: (state.speed * 2.0, state.speed <= 0)
+        garic = {"traces": dict(preset("traces")), "shared": {"shared": True}}.get(how, {})
+        sim, ctrl = _synth(3, Simulator(), garic=GaricConfig(**garic))
         if how == "stroke":
-            ctrl.stroke[:] = [ROBOT.stroke, 0.8 * ROBOT.stroke]
+            ctrl.stroke[:] = [ROBOT.stroke, 0.8 * ROBOT.stroke, 0.6 * ROBOT.stroke]
+            ctrl.travel_reserve[:] = [0.0, 0.02, 0.04]
+        return sim, ctrl
+
+    assert _assert_same_walks(monkeypatch, make, 2, 200, record=True) == 2 * 200
+
+
+@pytest.mark.parametrize("how", ["subclass", "plug-in"])
+def test_compiled_loop_steps_aside_where_it_does_not_cover(monkeypatch, how):
+    """What the loop leaves to the step by step code (a subclass's own act, a caller's
+    own reward): it takes no step, and the walks are the same."""
+
+    class Mine(GaitSynthesizer):
+        pass
+
+    def make():
+        if how == "subclass":
+            return Simulator(), Mine(ROBOT, SynthesizerConfig(), [0, 1])
+        sim, ctrl = _synth(2, Simulator())
+        ctrl.reward = lambda state, robot: (state.speed * 2.0, state.speed <= 0)
         return sim, ctrl
 
     assert _assert_same_walks(monkeypatch, make, 1, 120) == 0

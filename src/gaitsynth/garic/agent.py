@@ -20,17 +20,11 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from gaitsynth.errors import STRICT
-from gaitsynth.garic import asn as asn_mod
 from gaitsynth.garic import learning_step
-from gaitsynth.garic.aen import ActionEvaluationNetwork, internal_reinforcement
-from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput
-from gaitsynth.garic.sam import (
-    Generators,
-    exploration_sigma,
-    gradient_coefficient,
-    gradient_estimate,
-    perturb,
-)
+from gaitsynth.garic.aen import ActionEvaluationNetwork
+from gaitsynth.garic.asn import ActionSelectionNetwork, RuleBase, SelectionOutput, forward_pass
+from gaitsynth.garic.learning_step import Memory, Nets, Settings
+from gaitsynth.garic.sam import R_HAT_CLIP, Generators
 
 
 class GaricConfig(BaseModel):
@@ -131,20 +125,6 @@ def preset(name: str, **overrides: object) -> GaricConfig:
     return GaricConfig(**{**PRESETS[name], **overrides})  # type: ignore[arg-type]
 
 
-@dataclass
-class _Memory:
-    x: np.ndarray
-    y: np.ndarray
-    v: np.ndarray
-    recommended: np.ndarray
-    modified: np.ndarray
-    sigma: np.ndarray
-    selection: SelectionOutput  # its grad: dF/dp of the recommendation (read when learning)
-    counts: np.ndarray
-    run_len: np.ndarray
-    v_ref: np.ndarray
-
-
 Counts = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
@@ -155,25 +135,46 @@ class Garic:
         self, rules: RuleBase, n_eval_inputs: int, config: GaricConfig, seeds: list[int]
     ) -> None:
         self.rules = rules
-        self.config = config
         self.seeds = list(seeds)
         streams = [np.random.SeedSequence(s).spawn(2) for s in self.seeds]
         init_rngs = [np.random.default_rng(s[0]) for s in streams]
-        #: each robot's exploration generator (``rngs``), with perturb's compiled view
-        self._gens = Generators([np.random.default_rng(s[1]) for s in streams])
+        #: each robot's exploration generator (``rngs``), with numba's view of them
+        self.generators = Generators([np.random.default_rng(s[1]) for s in streams])
         self.asn = ActionSelectionNetwork(
             rules, len(self.seeds), k=config.softmin_k, gate_floor=config.gate_floor
         )
         self.aen = ActionEvaluationNetwork(
             n_eval_inputs, config.hidden, init_rngs, config.init_scale
         )
+        self.config = config
         #: (B,) each robot's exploration scale alpha: the config's for every robot, unless
         #: a caller batches robots of several settings
         self.alpha = np.full(len(self.seeds), float(config.alpha))
-        self._mem: _Memory | None = None
+        #: the last step, which the next learns from (None: the next is a start state)
+        self.memory: Memory | None = None
         # eligibility traces (only with actor_trace / critic_trace > 0), batch first
-        self._z_asn = np.zeros_like(self.asn.params)
-        self._z_aen = [np.zeros_like(w) for w in (self.aen.a, self.aen.b, self.aen.c)]
+        self._z_params = np.zeros_like(self.asn.params)
+        self._z_a, self._z_b, self._z_c = (np.zeros_like(w) for w in (self.aen.a, self.aen.b,
+                                                                      self.aen.c))  # fmt: skip
+
+    @property
+    def config(self) -> GaricConfig:
+        return self._config
+
+    @config.setter
+    def config(self, config: GaricConfig) -> None:
+        self._config = config
+        asn = self.asn
+        #: the settings as the compiled step reads them (``learning_step.Settings``)
+        self.settings = Settings(
+            gamma=config.gamma, patience=config.failure_patience,
+            hold=config.failure_runs == "hold", beta=config.beta, beta_h=config.beta_h,
+            eta=config.eta, min_spread=1e-3, actor_decay=config.gamma * config.actor_trace,
+            critic_decay=config.gamma * config.critic_trace,
+            normalised=config.critic_step == "normalised", shared=config.shared,
+            constant=config.exploration == "constant", growth=config.failure_growth,
+            clip=R_HAT_CLIP, k=asn.k, gate_floor=asn.gate_floor, fallback=asn.fallback,
+        )  # fmt: skip
 
     @property
     def batch(self) -> int:
@@ -182,21 +183,31 @@ class Garic:
     @property
     def rngs(self) -> list[np.random.Generator]:
         """Each robot's exploration generator (B,), the SAM's."""
-        return self._gens.rngs
+        return self.generators.rngs
 
     @rngs.setter
     def rngs(self, rngs: list[np.random.Generator]) -> None:
-        self._gens = Generators(list(rngs))
+        self.generators = Generators(list(rngs))
+
+    def nets(self) -> Nets:
+        """The networks' arrays and their traces as the compiled step takes them."""
+        c = np.ascontiguousarray
+        aen = self.aen
+        return Nets(c(aen.a, dtype=float), c(aen.b, dtype=float), c(aen.c, dtype=float),
+                    c(self.asn.params, dtype=float), self._z_params, self._z_a, self._z_b,
+                    self._z_c)  # fmt: skip
+
+    def set_nets(self, nets: Nets) -> None:
+        """Keep the networks and traces a compiled step returned."""
+        self.aen.a, self.aen.b, self.aen.c, self.asn.params = nets.a, nets.b, nets.c, nets.params
+        self._z_params, self._z_a, self._z_b, self._z_c = nets[4:]
 
     def begin(self) -> None:
         """The next step is a start state: r_hat = 0, nothing to learn from."""
-        self._mem = None
-        self._clear_traces(np.ones(self.batch, bool))
-
-    def _clear_traces(self, which: np.ndarray) -> None:
-        self._z_asn[which] = 0.0
-        for z in self._z_aen:
-            z[which] = 0.0
+        self.memory = None
+        self._z_params, self._z_a, self._z_b, self._z_c = (
+            np.zeros_like(z) for z in (self._z_params, self._z_a, self._z_b, self._z_c)
+        )
 
     def step(
         self,
@@ -222,109 +233,50 @@ class Garic:
         exploration off): the AEN is not evaluated, r_hat and the value are NaN, and the
         next step is a start state (``x_eval`` is not read: None will do).
         """
+        b = self.batch
         if not critic:
             if learn or explore:
                 raise ValueError("critic=False needs learning and exploration off")
-            self._mem = None
+            self.memory = None
             sel = self.asn.forward(mu, mu_gate, grad=False)
-            nan = np.full(self.batch, np.nan)
+            nan = np.full(b, np.nan)
             return GaricStep(recommended=sel.output, modified=sel.output.copy(),
-                             sigma=np.zeros(self.batch), r_hat=nan, value=nan, w=sel.w)  # fmt: skip
+                             sigma=np.zeros(b), r_hat=nan, value=nan, w=sel.w)  # fmt: skip
         if x_eval is None:
             raise ValueError("x_eval (the AEN's state vector) is needed with the critic on")
-        if learn and explore and start is None and learning_step.usable(self, mu, x_eval, mu_gate):
-            fused = learning_step.step(self, mu, x_eval, reward, failure, mu_gate)
-        else:
-            fused = self._step(mu, x_eval, reward, failure, learn, explore, mu_gate, start)
-        v, y, r_hat, run_len, v_ref, sel, sigma, modified = fused
-        mask = (
-            np.ones(modified.shape, bool)
-            if counts is None
-            else np.asarray(counts(sel.output, modified), bool)
-        )
-        self._mem = _Memory(x=np.asarray(x_eval, float), y=y, v=v, recommended=sel.output,
-                            modified=modified, sigma=sigma, selection=sel, counts=mask,
-                            run_len=run_len, v_ref=v_ref)  # fmt: skip
+        c = np.ascontiguousarray
+        x = c(x_eval, dtype=float)
+        if x.shape != self.aen.b.shape:
+            raise ValueError(f"x_eval of shape {self.aen.b.shape} expected, got {x.shape}")
+        asn, mem = self.asn, self.memory
+        mu = asn.memberships(mu)
+        gate = mu if mu_gate is None else asn.memberships(mu_gate)
+        st = np.zeros(0, bool) if start is None else c(np.broadcast_to(start, (b,)), dtype=bool)
+        v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, negative = (
+            learning_step.step(
+                x, mu, gate, c(np.broadcast_to(reward, (b,)), dtype=float),
+                c(np.broadcast_to(failure, (b,)), dtype=bool), st,
+                learning_step.no_memory() if mem is None else mem.arrays(learn), mem is not None,
+                self.nets(), asn.tables, self.generators.typed(), c(self.alpha, dtype=float),
+                self.settings, learn, explore,
+            )
+        )  # fmt: skip
+        if negative:
+            raise ValueError(f"alpha must be >= 0, got {self.alpha}")
+        self.set_nets(nets)
+        if learn:
+            grad = lambda: dfdp  # noqa: E731
+        else:  # the pass again, should dF/dp be read after all
+            args = (mu, gate, nets.params, asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
+            grad = lambda: forward_pass(*args)[2]  # noqa: E731
+        sel = SelectionOutput(w=w.T, output=rec, grad=grad)
+        mask = np.ones(modified.shape, bool) if counts is None else counts(rec, modified)
+        self.memory = Memory(x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma,
+                             selection=sel, counts=np.asarray(mask, bool), run_len=run,
+                             v_ref=v_ref)  # fmt: skip
         return GaricStep(
-            recommended=sel.output, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
+            recommended=rec, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
         )
-
-    def _step(
-        self, mu: np.ndarray, x_eval: np.ndarray, reward: np.ndarray, failure: np.ndarray,
-        learn: bool, explore: bool, mu_gate: np.ndarray | None, start: np.ndarray | None,
-    ) -> learning_step.StepParts:  # fmt: skip
-        """``step``'s evaluation, learning, recommendation and draws, kernel by kernel
-        (any settings; ``learning_step`` does the plain case in one call)."""
-        cfg = self.config
-        v, y = self.aen.value(x_eval)
-        mem = self._mem
-        fail = np.asarray(failure, bool)
-        if mem is None:
-            r_hat = np.zeros(self.batch)
-            in_run = np.zeros(self.batch, bool)
-            run_len = np.zeros(self.batch, dtype=np.int64)
-            v_ref = v
-        else:
-            r_hat, run_len, in_run, v_ref = _judge(cfg, np.asarray(reward, float), v, mem,
-                                                   fail, start)  # fmt: skip
-            if learn:
-                r_learn = np.where(in_run, 0.0, r_hat)
-                self._learn_aen(r_learn, mem)
-                if cfg.actor_trace > 0:
-                    ones = np.ones(self.batch)
-                    inc = gradient_estimate(ones, mem.modified, mem.recommended, mem.sigma,
-                                            mem.selection.grad, mem.counts)  # fmt: skip
-                    self._z_asn = cfg.gamma * cfg.actor_trace * self._z_asn + inc
-                    dp = r_learn[:, None, None, None] * self._z_asn
-                    self.asn.update(cfg.eta * dp)
-                else:  # eq. 3.43's estimate, applied as it is formed
-                    coef = gradient_coefficient(
-                        r_learn, mem.modified, mem.recommended, mem.sigma, mem.counts
-                    )
-                    self.asn.step_along(mem.selection, coef, cfg.eta)
-                if cfg.shared:
-                    self._pool()
-                v, y = self.aen.value(x_eval)  # v(t, t): the state under the new weights
-            if start is not None:  # a new trial: no credit to the last one's actions
-                self._clear_traces(np.asarray(start, bool))
-        sel = self.asn.forward(mu, mu_gate, grad=learn)
-        if not explore:
-            sigma = np.zeros(self.batch)
-        elif cfg.exploration == "constant":
-            sigma = self.alpha.copy()
-        else:
-            sigma = exploration_sigma(self.alpha, r_hat)
-        if cfg.failure_growth > 0:
-            # exploration widens the longer a run of failures lasts (steps / growth)
-            sigma = sigma * (1.0 + run_len / cfg.failure_growth)
-        modified = perturb(sel.output, sigma, self._gens) if explore else sel.output.copy()
-        return v, y, r_hat, run_len, v_ref, sel, sigma, modified
-
-    def _pool(self) -> None:
-        """Every robot's parameters to the batch mean (``GaricConfig.shared``)."""
-        self.asn.params[:] = self.asn.params.mean(axis=0, keepdims=True)
-        for w in (self.aen.a, self.aen.b, self.aen.c):
-            w[:] = w.mean(axis=0, keepdims=True)
-
-    def _learn_aen(self, r_learn: np.ndarray, mem: _Memory) -> None:
-        """The AEN's step from r_hat: eqs. 2.5-2.7 as given, or with TD(lambda) traces
-        and / or a normalised step (GaricConfig.critic_trace, critic_step)."""
-        cfg = self.config
-        if cfg.critic_trace == 0 and cfg.critic_step == "plain":
-            self.aen.update(r_learn, mem.x, mem.y, cfg.beta, cfg.beta_h)
-            return
-        g_a, g_b, g_c = self.aen.gradient(mem.x, mem.y)
-        if cfg.critic_trace > 0:
-            decay = cfg.gamma * cfg.critic_trace
-            self._z_aen = [decay * z + g for z, g in zip(self._z_aen, (g_a, g_b, g_c), strict=True)]
-            z_a, z_b, z_c = self._z_aen
-        else:
-            z_a, z_b, z_c = g_a, g_b, g_c
-        r = r_learn
-        if cfg.critic_step == "normalised":
-            norm = (mem.x**2).sum(axis=1) + (mem.y**2).sum(axis=1)
-            r = r / np.where(norm > 0, norm, 1.0)
-        self.aen.step(r, z_a, z_b, z_c, cfg.beta, cfg.beta_h)
 
     # ----- parameters -----------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
@@ -352,42 +304,3 @@ class Garic:
         self.aen.b = np.array(d["aen_b"], dtype=float)
         self.aen.c = np.array(d["aen_c"], dtype=float)
 
-
-def _judge(
-    cfg: GaricConfig,
-    reward: np.ndarray,
-    v: np.ndarray,
-    mem: _Memory,
-    fail: np.ndarray,
-    start: np.ndarray | None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """r_hat (eq. 2.4), the runs of failures' lengths, whether inside one, and v_ref (B,)
-    each, for the step after ``mem``. A run of failures (the robot stands still): eq.
-    2.4's failure case keeps judging against the evaluation before the run began, and
-    nothing is learnt inside the run, so exploration stays wide until the robot moves
-    again -- the counterpart of GARIC's restart after a failure. ``start`` (B,) bool:
-    start states (r_hat 0, no run). Compiled (``aen_jit.judged``), the same bits."""
-    hold = cfg.failure_runs == "hold"
-    if asn_mod.USE_JIT:
-        aen_jit = asn_mod.kernels("gaitsynth.garic.aen_jit")
-
-        c = np.ascontiguousarray
-        st = np.zeros(0, bool) if start is None else c(start, dtype=bool)
-        return aen_jit.judged(c(reward), c(v, dtype=float), c(mem.v, dtype=float),
-                              c(mem.v_ref, dtype=float), c(mem.run_len, dtype=np.int64),
-                              c(fail), cfg.gamma, cfg.failure_patience, hold, st)  # fmt: skip
-    zeros = np.zeros(len(v), bool)
-    r_hat = internal_reinforcement(reward, v, mem.v, cfg.gamma, start=zeros, failure=fail)
-    run_len = np.where(fail, mem.run_len + 1, 0)
-    in_run = run_len > cfg.failure_patience
-    if not hold:
-        in_run[:] = False
-    v_ref = np.where(run_len > 1, mem.v_ref, mem.v)
-    r_hat = np.where(in_run, reward - v_ref, r_hat)
-    if start is not None:
-        st = np.asarray(start, bool)
-        r_hat = np.where(st, 0.0, r_hat)
-        in_run = in_run & ~st
-        run_len = np.where(st, 0, run_len)
-        v_ref = np.where(st, v, v_ref)
-    return r_hat, run_len, in_run, v_ref

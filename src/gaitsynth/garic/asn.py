@@ -5,43 +5,25 @@ softmin, (4) consequent labels with per-rule defuzzification, (5) a weighted
 average per output (eqs. 2.8-2.11, 3.40).  It knows nothing of legs: the rule base
 is data, and layer 2 comes from an *encoder* that maps a plant's observation to
 memberships mu (B, n_inputs, n_antecedent_labels).
+
+The pass is one compiled kernel (:func:`forward_pass`, numba), the robot axis
+innermost. Its sums add in NumPy's order, so that its bits are those of the NumPy
+formulas in ``tests/oracles/asn.py``: a softmin's terms one after the other from 0.0;
+an output's sums over the rules one after the other, but NumPy's pairwise sum
+(:func:`pairwise`) where NumPy lays the terms out rules innermost (one output; and the
+gated weights of one robot); dF/dp's per-label sums in rule order, from 0.0.
 """
 
 from __future__ import annotations
 
-import os
-import sys
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from importlib import import_module
-from importlib.util import find_spec
-from types import ModuleType
+from typing import NamedTuple
 
+import numba
 import numpy as np
-
-from gaitsynth.garic.fuzzy import softmin_masked, softmin_unchecked
-
-#: below this batch ``np.einsum`` sums the gradient's labels faster than the gather
-_GATHER_FROM = 16
-#: from this batch the rule strengths take each label's exponential once (faster there)
-_BY_LABEL_FROM = 16
-#: the compiled forward pass (``asn_jit``, the ``fast`` extra: numba) where numba is
-#: installed, unless GAITSYNTH_JIT=0; the same bits either way (tests/garic/test_jit.py)
-USE_JIT = find_spec("numba") is not None and os.environ.get("GAITSYNTH_JIT", "1") != "0"
-#: the compiled pass from this batch (all: for one robot NumPy lays the gated weights out
-#: rules innermost and sums them pairwise, which the loop copies, ``asn_jit._pairwise``)
-_JIT_FROM = 1
-#: from this batch the compiled pass forms dF/dp's label sums as it goes (faster there
-#: than keeping the gated weights and summing them after; slower below: benchmarks)
-_SUMS_FROM = 128
-
-
-def kernels(name: str) -> ModuleType:
-    """The learner's compiled module ``name`` (``asn_jit``, ``aen_jit``, ``sam_jit``) on
-    first use, then from ``sys.modules`` (``robot.stability.kernels``'s twin: the core
-    imports nothing of the robot); an import inside a function costs 1.6 us a call."""
-    return sys.modules.get(name) or import_module(name)
 
 
 @dataclass(frozen=True)
@@ -120,6 +102,27 @@ class SelectionOutput:
         return self._grad()
 
 
+class Tables(NamedTuple):
+    """A rule base as :func:`forward_pass` reads it."""
+
+    #: (R, n_in) int64: the antecedent label of each rule for each input (-1: don't care)
+    antecedents: np.ndarray
+    #: (n_out,) int64: the input whose membership gates each output (-1: none)
+    gates: np.ndarray
+    #: (R, n_out) int64: the consequent label of each rule for each output
+    consequents: np.ndarray
+    #: whether the rule base has an output gate at all (the gate floor applies)
+    gated: bool
+
+    @classmethod
+    def of(cls, rules: RuleBase) -> Tables:
+        ant = np.ascontiguousarray(rules.antecedents, dtype=np.int64)
+        cons = np.ascontiguousarray(rules.consequents, dtype=np.int64)
+        gate = rules.output_gate
+        gates = np.full(rules.n_outputs, -1, np.int64) if gate is None else np.array(gate, np.int64)
+        return cls(ant, gates, cons, gate is not None)
+
+
 class ActionSelectionNetwork:
     """GARIC's ASN over a batch: learnable consequent parameters (B, n_out, L, 3)."""
 
@@ -139,105 +142,27 @@ class ActionSelectionNetwork:
         self.gate_floor = float(gate_floor)
         init = np.asarray(rules.consequent_init, dtype=float)
         self.params = np.broadcast_to(init, (batch, rules.n_outputs, *init.shape)).copy()
-        ant = np.asarray(rules.antecedents)
-        self._ant = np.where(ant < 0, 0, ant)
-        self._care = ant >= 0
-        self._care_all = bool(self._care.all())  # no don't-cares: softmin needs no mask
-        self._inputs = np.arange(rules.n_inputs)[None, :]
-        cons = np.asarray(rules.consequents)
-        self._onehot = np.zeros((rules.n_rules, rules.n_outputs, rules.n_consequent_labels))
-        r_idx, o_idx = np.indices(cons.shape)
-        self._onehot[r_idx, o_idx, cons] = 1.0
-        self._cons = cons
-        gate = rules.output_gate
-        self._gate = None if gate is None else np.asarray(gate, dtype=np.int64)
-        self._gate_all = gate is not None and min(gate) >= 0
-        self._label_rules = _label_rule_table(cons, rules.n_consequent_labels)
-        self._padded = self._label_rules[..., -1] == rules.n_rules  # (n_out, L): padded
-        self._o_idx = np.arange(rules.n_outputs)
-        self._cached: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
-        self._cached_t: tuple[np.ndarray, np.ndarray] | None = None
+        #: the rule base as the compiled pass reads it
+        self.tables = Tables.of(rules)
 
     @property
     def batch(self) -> int:
         return self.params.shape[0]
 
-    def _per_rule(self, mu: np.ndarray) -> np.ndarray:
-        mu = np.asarray(mu, dtype=float)
-        b, n_in, _ = mu.shape
-        if n_in != self.rules.n_inputs:
-            raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {n_in}")
-        per_rule = mu[:, self._inputs, self._ant]  # (B, R, n_in)
-        if self._care_all:
-            return per_rule
-        return np.where(self._care[None], per_rule, 1.0)  # don't-care: 1 (ignored by softmin)
-
-    def _softmin(self, per_rule: np.ndarray, mu: np.ndarray | None = None) -> np.ndarray:
-        """Rule strengths from ``per_rule`` (B, R, n_in); given the memberships ``mu``
-        that ``per_rule`` was gathered from, by ``_softmin_by_label`` from B = 16."""
-        if not self._care_all:
-            return softmin_masked(per_rule, self.k, self._care[None])  # RuleBase checked it
-        if mu is None or per_rule.shape[0] < _BY_LABEL_FROM:  # the masked form's arithmetic
-            return softmin_unchecked(per_rule, self.k)  # with every entry taking part
-        return self._softmin_by_label(per_rule, mu)
-
-    def _softmin_by_label(self, per_rule: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        """``softmin_unchecked(per_rule, k)`` bit for bit, with each label's exponential
-        taken once: a rule whose smallest membership is 0 (most rules, the labels being
-        triangles of compact support) has e_i = exp(-k (mu_i - 0)) = exp(-k mu_i), the
-        exponential of its label's membership; only the other rules' are taken per rule.
-        ``e`` is gathered as ``per_rule`` is, so it is laid out alike and the sums below
-        add in the same order."""
-        k = self.k
-        lo = per_rule.min(axis=-1, keepdims=True)
-        e = np.exp(-k * mu)[:, self._inputs, self._ant]
-        b, r = np.nonzero(lo[..., 0] != 0.0)
-        if b.size:
-            e[b, r] = np.exp(-k * (per_rule[b, r] - lo[b, r]))
-        return (per_rule * e).sum(axis=-1) / e.sum(axis=-1)
+    def memberships(self, mu: np.ndarray) -> np.ndarray:
+        """``mu`` as the pass takes it, (B, n_in, L_a) C-ordered float; ValueError for
+        another number of inputs or robots."""
+        mu = np.ascontiguousarray(mu, dtype=float)
+        if mu.ndim != 3 or mu.shape[1] != self.rules.n_inputs:
+            got = mu.shape[1] if mu.ndim == 3 else f"shape {mu.shape}"
+            raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {got}")
+        if mu.shape[0] != self.batch:
+            raise ValueError(f"memberships of {mu.shape[0]} robots for a batch of {self.batch}")
+        return mu
 
     def firing(self, mu: np.ndarray) -> np.ndarray:
         """Rule strengths w (B, R) from antecedent memberships mu (B, n_in, L_a) (eq. 2.9)."""
-        return self._softmin(self._per_rule(mu), np.asarray(mu, dtype=float))
-
-    def _consequents(self) -> tuple[np.ndarray, np.ndarray]:
-        """Each rule's consequent centre c and half spread difference 0.5 (sR - sL) per
-        output (B, R, n_out), gathered again only when the parameters' bits changed
-        (they are written in place by learners, so compared, not tracked)."""
-        p = self.params
-        hit = self._cached
-        if self._params_stand(hit):
-            return hit[1], hit[2]
-        c = p[:, self._o_idx[None, :], self._cons, 0]  # (B, R, n_out)
-        sl = p[:, self._o_idx[None, :], self._cons, 1]
-        sr = p[:, self._o_idx[None, :], self._cons, 2]
-        half = 0.5 * (sr - sl)
-        c.flags.writeable = half.flags.writeable = False  # reused while the bits stand
-        self._cached = (p.copy(), c, half)
-        return c, half
-
-    def _params_stand(self, hit: tuple[np.ndarray, ...] | None) -> bool:
-        """Whether the parameters have the bits of ``hit[0]``, a cache's copy of them."""
-        p = self.params
-        return (
-            hit is not None
-            and hit[0].shape == p.shape
-            and p.flags.c_contiguous
-            and np.array_equal(hit[0].view(np.int64), p.view(np.int64))
-        )
-
-    def _label_sums(self, x: np.ndarray) -> np.ndarray:
-        """sum over the rules r of x (B, R, n_out) with consequent label l for output o,
-        (B, n_out, L): ``einsum('bro,rol->bol', x, onehot)``, bit for bit (both add the
-        rules in order), by a gather where that is faster."""
-        b = x.shape[0]
-        if b < _GATHER_FROM:
-            return np.einsum("bro,rol->bol", x, self._onehot)
-        r, o = x.shape[1], x.shape[2]
-        xt = np.empty((r + 1, o, b))
-        xt[:r] = x.transpose(1, 2, 0)
-        xt[r] = 0.0  # the padding rule
-        return xt[self._label_rules, self._o_idx[:, None, None]].sum(axis=2).transpose(2, 0, 1)
+        return self.forward(mu, grad=False).w
 
     def forward(
         self, mu: np.ndarray, mu_gate: np.ndarray | None = None, grad: bool = True
@@ -246,139 +171,206 @@ class ActionSelectionNetwork:
 
         ``mu_gate`` (like ``mu``), optional: the memberships the output gate reads
         (default ``mu``). ``grad=False``: dF/dp will hardly be read (a session that does
-        not learn), so the compiled pass keeps no gated weights for it and works them
-        out again if it is read after all; the same bits either way."""
-        if USE_JIT and self._care_all and self._gate_all and len(mu) >= _JIT_FROM:
-            return self._forward_jit(mu, mu if mu_gate is None else mu_gate, grad)
-        per_rule = self._per_rule(mu)
-        gate_rule = per_rule if mu_gate is None else self._per_rule(mu_gate)
-        w = self._softmin(per_rule, np.asarray(mu, dtype=float))  # (B, R)
-        c, half = self._consequents()  # (B, R, n_out)
-        one_minus = (1.0 - w)[..., None]
-        inv = c + half * one_minus  # (B, R, n_out): eq. 2.10, c + 0.5 (sR - sL)(1 - w)
-        weight = np.broadcast_to(w[..., None], inv.shape)  # (B, R, n_out)
-        if self._gate is not None:
-            # the layout of the gathered gate is part of the arithmetic (the sums below
-            # add in memory order): keep the gather, drop only what adds nothing
-            if self._gate_all:  # every output gated: no defaults to fill in
-                gate = gate_rule[:, :, self._gate]
+        not learn), so the pass leaves it out and is run again if it is read after all."""
+        mu = self.memberships(mu)
+        gate = mu if mu_gate is None else self.memberships(mu_gate)
+        p = np.ascontiguousarray(self.params, dtype=float)
+        args = (mu, gate, p, self.tables, self.k, self.gate_floor, self.fallback)
+        w, out, dfdp = forward_pass(*args, grad)
+        if grad:
+            return SelectionOutput(w=w.T, output=out, grad=lambda: dfdp)
+        return SelectionOutput(w=w.T, output=out, grad=lambda: forward_pass(*args, True)[2])
+
+
+# ----- kernels ------------------------------------------------------------------------------
+@numba.njit(cache=True)
+def pairwise(a):  # noqa: ANN001, ANN201
+    """sum(a) of a contiguous float64 run as NumPy adds it (``pairwise_sum``): under 8
+    terms one by one from 0; up to 128, eight running sums of every eighth term, added
+    ((0 + 1) + (2 + 3)) + ((4 + 5) + (6 + 7)), then the rest one by one; above, the two
+    halves (split at a multiple of 8) apart."""
+    n = a.size
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res = res + a[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3, r4, r5, r6, r7 = a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]
+        i = 8
+        while i < n - (n % 8):
+            r0, r1, r2, r3 = r0 + a[i], r1 + a[i + 1], r2 + a[i + 2], r3 + a[i + 3]
+            r4, r5, r6, r7 = r4 + a[i + 4], r5 + a[i + 5], r6 + a[i + 6], r7 + a[i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res = res + a[i]
+            i += 1
+        return res
+    half = n // 2
+    half -= half % 8
+    return pairwise(a[:half]) + pairwise(a[half:])
+
+
+@numba.njit(cache=True, inline="always")
+def _gated(x, floor):  # noqa: ANN001, ANN202
+    """A gate's membership x with the floor under it: floor + (1 - floor) x (x if 0)."""
+    return x if floor == 0.0 else floor + (1.0 - floor) * x
+
+
+@numba.njit(cache=True, inline="always")
+def _terms(w, g, c, h, om):  # noqa: ANN001, ANN202
+    """A rule's gated weight w g for an output, its term w g (c + h (1 - w)) of the
+    weighted sum (eqs. 2.10-2.11; h = 0.5 (sR - sL), om = 1 - w) and of dF/dp's spread
+    sum, w g 0.5 (1 - w)."""
+    wg = w * g
+    return wg, wg * (c + h * om), wg * (0.5 * om)
+
+
+@numba.njit(cache=True, inline="always")
+def _in_order(a):  # noqa: ANN001, ANN202
+    """sum(a) one term after the other, from 0.0."""
+    s = 0.0
+    for i in range(a.size):
+        s = s + a[i]
+    return s
+
+
+@numba.njit(cache=True)
+def forward_pass(mu, mu_gate, params, tables, k, gate_floor, fallback, grad):  # noqa: ANN001, ANN201, PLR0912, PLR0915, C901
+    """The ASN's pass: rule strengths w (R, B) (eq. 2.9), outputs F (B, n_out) (eqs.
+    2.10-2.11) and, if ``grad``, dF/dp (B, n_out, L, 3) (else (0, n_out, L, 3)).
+
+    ``mu``, ``mu_gate`` (B, n_in, L_a) memberships, the rules' and the gates'; ``params``
+    (B, n_out, L, 3) each output's consequent labels (c, sL, sR); ``tables`` the rule
+    base (:class:`Tables`); k the softmin's hardness; ``gate_floor`` the least weight a
+    gate leaves; ``fallback`` the output where an output's weights vanish (sum <= 1e-12).
+    A rule whose least membership is 0 takes each term's exponential from its label's
+    (exp(-k (mu - 0)) is exp(-k mu)); dF/dp of output o's label l is (a, -s, s) with a
+    the sum of the gated weights of l's rules and s of their w 0.5 (1 - w), over o's sum
+    of gated weights. The robot axis is innermost; one robot's terms are kept and summed
+    after the rules (NumPy lays them out in a row there)."""
+    ant, gates, cons, gated = tables
+    nb, n_in, n_lab = mu.shape
+    n_rules, n_out, n_cl = ant.shape[0], cons.shape[1], params.shape[2]
+    floor = gate_floor if gated else 0.0
+    nk = -k
+    mu_t = np.empty((n_in, n_lab, nb))  # the robot axis innermost
+    e_t = np.empty((n_in, n_lab, nb))  # each label's exp(-k mu); exp(-0.0) is 1.0
+    g_t = np.empty((n_in * n_lab + 1, nb))  # the gates' weights; last: no gate (1)
+    for i in range(n_in):
+        for lab in range(n_lab):
+            for b in range(nb):
+                x = mu[b, i, lab]
+                mu_t[i, lab, b] = x
+                e_t[i, lab, b] = 1.0 if x == 0.0 else math.exp(nk * x)
+                g_t[i * n_lab + lab, b] = _gated(mu_gate[b, i, lab], floor)
+    for b in range(nb):
+        g_t[n_in * n_lab, b] = _gated(1.0, floor)
+    c_t = np.empty((n_out * n_cl, nb))  # row o L + l: output o's label l's c
+    h_t = np.empty((n_out * n_cl, nb))  # and its 0.5 (sR - sL)
+    for o in range(n_out):
+        for lab in range(n_cl):
+            for b in range(nb):
+                c_t[o * n_cl + lab, b] = params[b, o, lab, 0]
+                h_t[o * n_cl + lab, b] = 0.5 * (params[b, o, lab, 2] - params[b, o, lab, 1])
+    one = nb == 1
+    w_terms = np.empty((n_out, n_rules if one else 0))  # one robot's terms, by output
+    a_terms = np.empty((n_out, n_rules if one else 0))
+    w = np.empty((n_rules, nb))
+    om = np.empty(nb)
+    total = np.zeros((n_out, nb))  # NumPy's sums start at 0.0
+    acc = np.zeros((n_out, nb))
+    sums = np.zeros((n_out * n_cl, 2 * nb if grad else 0))  # dF/dp's, (c; spread) by row
+    lo, num, den = np.empty(nb), np.empty(nb), np.empty(nb)
+    for r in range(n_rules):
+        i0 = 0
+        while ant[r, i0] < 0:  # RuleBase: some input is cared about
+            i0 += 1
+        a0 = ant[r, i0]
+        for b in range(nb):
+            lo[b] = mu_t[i0, a0, b]
+            num[b] = 0.0 + mu_t[i0, a0, b] * e_t[i0, a0, b]
+            den[b] = e_t[i0, a0, b]
+        for i in range(i0 + 1, n_in):
+            a = ant[r, i]
+            if a < 0:
+                continue
+            for b in range(nb):
+                x = mu_t[i, a, b]
+                lo[b] = x if (x < lo[b] or x != x) else lo[b]  # NumPy's minimum: NaN wins
+                num[b] = num[b] + x * e_t[i, a, b]
+                den[b] = den[b] + e_t[i, a, b]
+        for b in range(nb):
+            if lo[b] != 0.0:  # the few rules whose memberships are all positive
+                nu, de = 0.0, 0.0
+                for i in range(i0, n_in):
+                    a = ant[r, i]
+                    if a >= 0:
+                        x = mu_t[i, a, b]
+                        e_i = math.exp(nk * (x - lo[b]))
+                        nu = nu + x * e_i
+                        de = de + e_i
+                num[b], den[b] = nu, de
+            w[r, b] = num[b] / den[b]
+            om[b] = 1.0 - w[r, b]
+        for o in range(n_out):
+            cr, gi = o * n_cl + cons[r, o], gates[o]
+            gr = gi * n_lab + ant[r, gi] if gi >= 0 and ant[r, gi] >= 0 else n_in * n_lab
+            if one:
+                wg, x, y = _terms(w[r, 0], g_t[gr, 0], c_t[cr, 0], h_t[cr, 0], om[0])
+                w_terms[o, r], a_terms[o, r] = wg, x
+                if grad:
+                    sums[cr, 0] = sums[cr, 0] + wg
+                    sums[cr, 1] = sums[cr, 1] + y
+            elif grad:
+                for b in range(nb):
+                    wg, x, y = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[b])
+                    total[o, b] = total[o, b] + wg
+                    acc[o, b] = acc[o, b] + x
+                    sums[cr, b] = sums[cr, b] + wg
+                    sums[cr, nb + b] = sums[cr, nb + b] + y
             else:
-                g = np.where(self._gate >= 0, self._gate, 0)
-                gate = np.where(self._gate >= 0, gate_rule[:, :, g], 1.0)
-            if self.gate_floor != 0.0:  # 0 + 1 x is x for memberships (never -0.0)
-                gate = self.gate_floor + (1.0 - self.gate_floor) * gate
-            weight = weight * gate
-        total = weight.sum(axis=1)  # (B, n_out)
-        ok = total > 1e-12
-        safe = np.where(ok, total, 1.0)
-        out = (weight * inv).sum(axis=1) / safe
-        out = np.where(ok, out, self.fallback)
-        return SelectionOutput(w=w, output=out, grad=self._grad(weight, one_minus, safe, ok))
-
-    def _forward_jit(self, mu: np.ndarray, mu_gate: np.ndarray, keep: bool) -> SelectionOutput:
-        """``forward`` by the compiled loop (``asn_jit``): rules without don't-cares, every
-        output gated; the same bits."""
-        asn_jit = kernels("gaitsynth.garic.asn_jit")
-
-        mu, mu_gate = np.asarray(mu, dtype=float), np.asarray(mu_gate, dtype=float)
-        for m in (mu, mu_gate):
-            if m.ndim != 3 or m.shape[1] != self.rules.n_inputs:
-                got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
-                n_in = self.rules.n_inputs
-                raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
-        p_t = self._params_t()  # (n_out, L, 2, B)
-        mu_t = np.ascontiguousarray(mu.transpose(1, 2, 0))  # the robot axis innermost
-        gate_t = mu_t if mu_gate is mu else np.ascontiguousarray(mu_gate.transpose(1, 2, 0))
-        args = (mu_t, gate_t, self._ant_c, self._gate, self.k, self.gate_floor, p_t,
-                self._cons_c, self.fallback)  # fmt: skip
-        summed = len(mu) >= _SUMS_FROM  # dF/dp's label sums formed in the pass
-        if keep and summed:
-            w, out, sums, safe, ok = asn_jit.forward_summed(*args, self._padded)
-            weight = None
-        else:
-            w, out, weight, one_minus, safe, ok = asn_jit.forward_gated(*args, keep)
-
-        def grad() -> np.ndarray:
-            if weight is None:
-                return asn_jit.grad_from_sums(sums, safe, ok)
-            if weight.shape[0] == self.rules.n_rules:
-                return asn_jit.grad_gated(weight, one_minus, safe, ok, self._label_rules)
-            if summed:  # nothing kept: the pass again, keeping what dF/dp reads
-                return asn_jit.grad_from_sums(asn_jit.forward_summed(*args, self._padded)[2],
-                                              safe, ok)  # fmt: skip
-            _, _, wt, om, _, _ = asn_jit.forward_gated(*args, True)
-            return asn_jit.grad_gated(wt, om, safe, ok, self._label_rules)
-
-        w, out = w.T, out.T  # (B, R), (B, n_out): laid out as NumPy's, the robot axis last
-        return SelectionOutput(w=w, output=out, grad=grad)
-
-    @cached_property
-    def _ant_c(self) -> np.ndarray:
-        return np.ascontiguousarray(self._ant, dtype=np.int64)
-
-    def _params_t(self) -> np.ndarray:
-        """Each consequent label's c and 0.5 (sR - sL), (n_out, L, 2, B), for the compiled
-        pass (``asn_jit.params_t``); kept while the parameters' bits stand, as
-        ``_consequents`` keeps its gather."""
-        asn_jit = kernels("gaitsynth.garic.asn_jit")
-
-        hit = self._cached_t
-        if self._params_stand(hit):
-            return hit[1]
-        p = self.params
-        p_t = asn_jit.params_t(np.ascontiguousarray(p, dtype=float))
-        self._cached_t = (p.copy(), p_t)
-        return p_t
-
-    @cached_property
-    def _cons_c(self) -> np.ndarray:
-        return np.ascontiguousarray(self._cons, dtype=np.int64)
-
-    def _grad(self, weight: np.ndarray, one_minus: np.ndarray, safe: np.ndarray,
-              ok: np.ndarray) -> Callable[[], np.ndarray]:  # fmt: skip
-        """dF/dp (B, n_out, L, 3) from a forward pass's gated weights, 1 - w (B, R, 1), the
-        weights' safe sums and where they are positive, worked out when called."""
-
-        def grad() -> np.ndarray:
-            gc = self._label_sums(weight) / safe[..., None]
-            gs = self._label_sums(weight * (0.5 * one_minus))
-            gs = gs / safe[..., None]
-            return np.where(ok[..., None, None], np.stack([gc, -gs, gs], axis=-1), 0.0)
-
-        return grad
-
-    def step_along(
-        self, sel: SelectionOutput, coef: np.ndarray, eta: float, min_spread: float = 1e-3
-    ) -> None:
-        """``update(eta * (coef[..., None, None] * sel.grad), min_spread)``, coef (B, n_out)
-        eq. 3.43's factor of dF/dp; compiled (``asn_jit.step_along``) in one pass, the
-        same bits."""
-        coef = np.asarray(coef, dtype=float)
-        grad, p = sel.grad, self.params
-        if USE_JIT and coef.shape == p.shape[:2] and grad.shape == p.shape:
-            asn_jit = kernels("gaitsynth.garic.asn_jit")
-
-            c = np.ascontiguousarray
-            self.params = asn_jit.step_along(
-                c(p, dtype=float), c(grad, dtype=float), c(coef), float(eta), float(min_spread)
-            )
-            return
-        self.update(eta * (coef[:, :, None, None] * grad), min_spread)
-
-    def update(self, delta: np.ndarray, min_spread: float = 1e-3) -> None:
-        """Add delta (B, n_out, L, 3) to the consequent parameters; spreads stay >= min."""
-        self.params = self.params + delta
-        self.params[..., 1:] = np.maximum(self.params[..., 1:], min_spread)
+                for b in range(nb):
+                    wg, x, _ = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[b])
+                    total[o, b] = total[o, b] + wg
+                    acc[o, b] = acc[o, b] + x
+    if one:  # pairwise where NumPy's terms lie in a row: one output's, or the gated weights
+        for o in range(n_out):
+            t_row, a_row = w_terms[o], a_terms[o]
+            total[o, 0] = 0.0 + pairwise(t_row) if n_out == 1 or gated else _in_order(t_row)
+            acc[o, 0] = 0.0 + pairwise(a_row) if n_out == 1 else _in_order(a_row)
+    out = np.empty((nb, n_out))
+    dfdp = np.empty((nb if grad else 0, n_out, n_cl, 3))
+    for b in range(nb):
+        for o in range(n_out):
+            t = total[o, b]
+            good = t > 1e-12
+            safe = t if good else 1.0
+            out[b, o] = acc[o, b] / safe if good else fallback
+            for lab in range(n_cl if grad else 0):
+                gc, gs = sums[o * n_cl + lab, b], sums[o * n_cl + lab, nb + b]
+                if good:
+                    dfdp[b, o, lab, 0], dfdp[b, o, lab, 1] = gc / safe, -(gs / safe)
+                    dfdp[b, o, lab, 2] = gs / safe
+                else:
+                    dfdp[b, o, lab, 0] = dfdp[b, o, lab, 1] = dfdp[b, o, lab, 2] = 0.0
+    return w, out, dfdp
 
 
-def _label_rule_table(cons: np.ndarray, n_labels: int) -> np.ndarray:
-    """(n_out, L, S) rule indices with consequent label l for output o, in rule order,
-    padded with R (a row of zeros in :meth:`ActionSelectionNetwork._label_sums`)."""
-    n_rules, n_out = cons.shape
-    lists = [[np.flatnonzero(cons[:, o] == lab) for lab in range(n_labels)] for o in range(n_out)]
-    width = max(1, max(len(x) for row in lists for x in row))
-    table = np.full((n_out, n_labels, width), n_rules, dtype=np.int64)
-    for o, row in enumerate(lists):
-        for lab, rules in enumerate(row):
-            table[o, lab, : len(rules)] = rules
-    return table
+@numba.njit(cache=True)
+def step_along(params, grad, coef, eta, min_spread):  # noqa: ANN001, ANN201
+    """The parameters (B, n_out, L, 3) moved along eq. 3.43's estimate: p + eta (coef
+    dF/dp) with coef (B, n_out) and dF/dp ``grad`` (B, n_out, L, 3) (eq. 3.41), the
+    spreads (q = 1, 2) then kept >= ``min_spread`` (NaN stays)."""
+    nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
+    new = np.empty_like(params)
+    for b in range(nb):
+        for o in range(n_out):
+            cf = coef[b, o]
+            for lab in range(n_lab):
+                new[b, o, lab, 0] = params[b, o, lab, 0] + eta * (cf * grad[b, o, lab, 0])
+                for q in (1, 2):
+                    x = params[b, o, lab, q] + eta * (cf * grad[b, o, lab, q])
+                    new[b, o, lab, q] = x if (x > min_spread or x != x) else min_spread
+    return new

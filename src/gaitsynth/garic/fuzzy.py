@@ -71,15 +71,6 @@ def softmin_masked(mu: np.ndarray, k: float, mask: np.ndarray, axis: int = -1) -
     return (mu * e).sum(axis=axis) / e.sum(axis=axis)
 
 
-def softmin_unchecked(mu: np.ndarray, k: float) -> np.ndarray:
-    """``softmin`` along the last axis, unchecked: float ``mu``, k > 0, every entry taking
-    part; bit for bit the masked form with an all-True mask.  Its result is laid out as
-    the input is (so is the masked form's with a mask broadcast along leading axes)."""
-    lo = mu.min(axis=-1, keepdims=True)
-    e = np.exp(-k * (mu - lo))
-    return (mu * e).sum(axis=-1) / e.sum(axis=-1)
-
-
 def softmin_grad(mu: np.ndarray, k: float, axis: int = -1) -> np.ndarray:
     """d softmin / d mu_i = e_i (1 - k (mu_i - w)) / sum(e), same shape as mu."""
     mu = np.asarray(mu, dtype=float)

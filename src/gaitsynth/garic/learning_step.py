@@ -1,128 +1,236 @@
-"""``Garic.step``'s learning step in one compiled call (``step_jit``) for small batches.
+"""One control step of GARIC as one compiled kernel (:func:`step`), and the records it
+takes and leaves: the settings (:class:`Settings`), the networks' arrays
+(:class:`Nets`) and the memory of the last step (:class:`Memory`).
 
-A step of the thesis preset at one robot was about fifteen kernels and NumPy calls of
-10-50 us each, mostly the cost of calling them (arguments, returned arrays, the Python
-between). Here the critic's hidden sums, then its sigmoid (NumPy's tanh, as
-``aen.sigmoid``), then one kernel for the rest up to the SAM's draws, then the sigmoid
-and the value under the new weights: the same kernels' arithmetic in the same order,
-so the same bits (``tests/garic/test_jit.py`` runs both paths). Used where everything it
-covers is the plain case: numba there, learning and exploration on, no traces, a plain
-critic step, robots learning alone, a rule base the compiled pass takes, compiled
-critic sums and draws; else ``Garic.step`` runs its NumPy-level code.
+The step (the thesis's control cycle, section 3.2.5): the critic evaluates the new
+state (eqs. 2.1-2.3); r_hat judges the last step (eq. 2.4, with runs of failures);
+with learning on, r_hat updates the critic (eqs. 2.5-2.7, or TD(lambda) traces of
+their directions, optionally normalised) and the consequent labels (eqs. 3.41-3.43,
+or an eligibility trace of the estimate), the robots pool their parameters if they
+share one learner, and the critic evaluates the state again; the ASN recommends F
+(eqs. 2.8-2.11) with dF/dp; the SAM draws F' ~ N(F, sigma). ``Garic.step`` calls the
+kernel once a step; ``synth.session`` calls it from its compiled walks.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import NamedTuple
 
+import numba
 import numpy as np
 
-from gaitsynth.garic import asn as asn_mod
-from gaitsynth.garic.aen import _compiled_sums, _contiguous, _sums_agree
-from gaitsynth.garic.asn import SelectionOutput
-from gaitsynth.garic.sam import R_HAT_CLIP
-
-if TYPE_CHECKING:
-    from gaitsynth.garic.agent import Garic, GaricConfig
-
-#: the one-call step below this batch (larger ones: the kernels that keep the robot axis
-#: innermost; measured learning robot-steps/s, one call against kernel by kernel: B = 4
-#: 21k / 13k, 16 48k / 39k, 32 58k / 57k, 64 69k / 81k)
-FUSED_BELOW = 32
-
-#: what a step works out before its counts: v, y, r_hat, run lengths, v_ref, the ASN's
-#: pass, sigma, F' (``Garic.step`` makes its memory and result from them)
-StepParts = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, SelectionOutput,
-                  np.ndarray, np.ndarray]  # fmt: skip
+from gaitsynth.garic.aen import hidden_values, judged, traced_update, update, value_sums
+from gaitsynth.garic.asn import SelectionOutput, forward_pass, pairwise, step_along
+from gaitsynth.garic.sam import coefficients, estimate, perturbed, sigmas
 
 
-def usable(
-    g: Garic, mu: np.ndarray, x_eval: np.ndarray, mu_gate: np.ndarray | None, below: int = 0
-) -> bool:
-    """Whether :func:`step` covers this step of ``g`` (learning and exploration on, no
-    start state: the caller's part), for batches under ``below`` (0: ``FUSED_BELOW``)."""
-    cfg, asn, aen = g.config, g.asn, g.aen
-    if not (asn_mod.USE_JIT and g._mem is not None and len(mu) < (below or FUSED_BELOW)):
-        return False
-    a = aen.a
-    made = bool(_MADE) and _MADE[0] is a and _MADE[1] is aen.b and _MADE[2] is aen.c
-    if made and _MADE[3] is asn.params:  # the last step's arrays: only x_eval is new
-        sums = _contiguous(x_eval) and x_eval.shape == a.shape[::2] and _sums_agree(*a.shape[1:])
-    else:
-        sums = _compiled_sums(a, x_eval) and _contiguous(aen.b, aen.c, asn.params)
-    return (
-        sums
-        and cfg.actor_trace == 0
-        and cfg.critic_trace == 0
-        and cfg.critic_step == "plain"
-        and not cfg.shared
-        and asn._care_all
-        and asn._gate_all
-        and isinstance(mu, np.ndarray)
-        and (mu_gate is None or isinstance(mu_gate, np.ndarray))
-        and g._gens._compiled() is not None
-    )
+class Settings(NamedTuple):
+    """A learner's settings as :func:`step` reads them (``GaricConfig``'s, and the ASN's)."""
+
+    gamma: float  #: discount rate of eq. 2.4
+    patience: int  #: failure steps in a row before a run is held
+    hold: bool  #: runs of failures held (r_hat against the evaluation before the run)
+    beta: float  #: the critic's output-layer rate (eqs. 2.5-2.6)
+    beta_h: float  #: the critic's hidden-layer rate (eq. 2.7)
+    eta: float  #: the consequents' rate (eq. 3.41)
+    min_spread: float  #: the least consequent spread
+    actor_decay: float  #: gamma lambda of the ASN's trace (0: the one-step estimate)
+    critic_decay: float  #: gamma lambda of the AEN's traces (0: none)
+    normalised: bool  #: the critic's step over |x|^2 + |y|^2
+    shared: bool  #: every robot's parameters the batch mean after each learning step
+    constant: bool  #: sigma = alpha (else alpha e^-r_hat)
+    growth: float  #: sigma x (1 + failures in a row / this); 0: off
+    clip: float  #: the bound of r_hat in sigma's exponent
+    k: float  #: the softmin's hardness
+    gate_floor: float  #: the output gate's floor
+    fallback: float  #: an output whose weights vanish
 
 
-#: the critic's weights and the parameters the last :func:`step` made (C-contiguous
-#: float arrays: ``usable`` need not look at them again while they are in place)
-_MADE: list[np.ndarray] = []
+class Nets(NamedTuple):
+    """The learnt arrays, batch first: the critic's A (B, h, n), B (B, n), C (B, h), the
+    consequent parameters (B, n_out, L, 3), and their eligibility traces (alike)."""
+
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    params: np.ndarray
+    z_params: np.ndarray
+    z_a: np.ndarray
+    z_b: np.ndarray
+    z_c: np.ndarray
 
 
-def step(
-    g: Garic, mu: np.ndarray, x_eval: np.ndarray, reward: np.ndarray, failure: np.ndarray,
-    mu_gate: np.ndarray | None,
-) -> StepParts:  # fmt: skip
-    """v, y, r_hat, run lengths, v_ref, the ASN's pass, sigma and F' of ``Garic.step``
-    (learning and exploration on), having updated ``g``'s networks as it does."""
-    step_jit = asn_mod.kernels("gaitsynth.garic.step_jit")
-    cfg, asn, aen, mem = g.config, g.asn, g.aen, g._mem
-    if mem is None:
-        raise ValueError("no last step to learn from (usable() says so)")
-    mu = np.ascontiguousarray(mu, dtype=float)
-    gate = mu if mu_gate is None else np.ascontiguousarray(mu_gate, dtype=float)
-    for m in (mu, gate):
-        if m.ndim != 3 or m.shape[1] != asn.rules.n_inputs:
-            got = m.shape[1] if m.ndim == 3 else f"shape {m.shape}"
-            raise ValueError(f"memberships for {asn.rules.n_inputs} inputs expected, got {got}")
-    c = np.ascontiguousarray
-    t = np.tanh(step_jit.half_hidden(aen.a, x_eval))  # aen.sigmoid's tanh
-    scal = _scalars(cfg, asn.k, asn.gate_floor, asn.fallback)
-    v_ref, r_hat, run, a2, b2, c2, p2, half_h, w, out, grad, sigma, modified, negative = (
-        step_jit.learn_and_select(
-            c(reward, dtype=float), c(failure, dtype=bool), x_eval, t,
-            c(mem.v, dtype=float), c(mem.v_ref, dtype=float), c(mem.run_len, dtype=np.int64),
-            c(mem.x, dtype=float), c(mem.y, dtype=float), c(mem.modified, dtype=float),
-            c(mem.recommended, dtype=float), c(mem.sigma, dtype=float),
-            c(mem.counts, dtype=bool), c(mem.selection.grad, dtype=float),
-            aen.a, aen.b, aen.c, asn.params, mu, gate, asn._ant_c, asn._gate, asn._cons_c,
-            asn._label_rules, g._gens._compiled(), c(g.alpha, dtype=float), scal,
-            cfg.failure_runs == "hold", cfg.exploration == "constant",
-        )
-    )  # fmt: skip
-    if negative:
-        raise ValueError(f"alpha must be >= 0, got {g.alpha}")
-    aen.a, aen.b, aen.c = a2, b2, c2
-    asn.params = p2
-    _MADE[:] = [a2, b2, c2, p2]
-    y2, v2 = step_jit.value_from_tanh(b2, x_eval, c2, np.tanh(half_h))
-    sel = SelectionOutput(w=w.T, output=out, grad=lambda: grad)
-    return v2, y2, r_hat, run, v_ref, sel, sigma, modified
+@dataclass
+class Memory:
+    """What a step leaves for the next to learn from, per robot: the critic's inputs x
+    (B, n) and hidden outputs y (B, h), the value v (B,), F and F' (B, n_out), sigma
+    (B,), the ASN's pass (its dF/dp read when learning), which outputs' perturbations
+    counted (B, n_out) bool, the runs of failures (B,) int and v_ref (B,)."""
+
+    x: np.ndarray
+    y: np.ndarray
+    v: np.ndarray
+    recommended: np.ndarray
+    modified: np.ndarray
+    sigma: np.ndarray
+    selection: SelectionOutput
+    counts: np.ndarray
+    run_len: np.ndarray
+    v_ref: np.ndarray
+
+    def arrays(self, grad: bool) -> tuple:
+        """The memory as :func:`step` takes it (dF/dp only if ``grad``: it is computed
+        when first read)."""
+        c = np.ascontiguousarray
+        g = self.selection.grad if grad else np.zeros((0, 0, 0, 0))
+        return (c(self.x, dtype=float), c(self.y, dtype=float), c(self.v, dtype=float),
+                c(self.recommended, dtype=float), c(self.modified, dtype=float),
+                c(self.sigma, dtype=float), c(g, dtype=float), c(self.counts, dtype=bool),
+                c(self.run_len, dtype=np.int64), c(self.v_ref, dtype=float))  # fmt: skip
 
 
-#: the last settings' ``scal`` by the settings' identity (hashing them costs as much as
-#: making the array): [(cfg, (k, gate floor, fallback), scal)]
-_LAST_SCAL: list[tuple[GaricConfig, tuple[float, float, float], np.ndarray]] = []
+def no_memory() -> tuple:
+    """Stand-ins of :meth:`Memory.arrays` for a step that has no last step (not read)."""
+    f1, f2 = np.zeros(0), np.zeros((0, 0))
+    return (f2, f2, f1, f2, f2, f1, np.zeros((0, 0, 0, 0)), np.zeros((0, 0), dtype=bool),
+            np.zeros(0, dtype=np.int64), f1)  # fmt: skip
 
 
-def _scalars(cfg: GaricConfig, k: float, gate_floor: float, fallback: float) -> np.ndarray:
-    """``step_jit.learn_and_select``'s ``scal`` of settings ``cfg`` (frozen) and the ASN's
-    k, gate floor and fallback (read only, kept while they stand)."""
-    asn_part = (k, gate_floor, fallback)
-    if _LAST_SCAL and _LAST_SCAL[0][0] is cfg and _LAST_SCAL[0][1] == asn_part:
-        return _LAST_SCAL[0][2]
-    out = np.array([cfg.gamma, cfg.failure_patience, cfg.beta, cfg.beta_h, cfg.eta, 1e-3, k,
-                    gate_floor, fallback, cfg.failure_growth, R_HAT_CLIP])  # fmt: skip
-    out.flags.writeable = False
-    _LAST_SCAL[:] = [(cfg, asn_part, out)]
+# ----- kernels ------------------------------------------------------------------------------
+@numba.njit(cache=True)
+def pooled(w):  # noqa: ANN001, ANN201
+    """Every robot's row of w (B, ...) the batch mean (``w.mean(axis=0)``: added robot
+    after robot from 0.0, NumPy's pairwise sum where a row is one number)."""
+    nb = w.shape[0]
+    flat = np.ascontiguousarray(w).reshape(nb, -1)
+    out = np.empty_like(flat)
+    m = flat.shape[1]
+    col = np.empty(nb if m == 1 else 0)
+    for j in range(m):
+        if m == 1:
+            for b in range(nb):
+                col[b] = flat[b, 0]
+            s = 0.0 + pairwise(col)
+        else:
+            s = 0.0
+            for b in range(nb):
+                s = s + flat[b, j]
+        s = s / nb
+        for b in range(nb):
+            out[b, j] = s
+    return out.reshape(w.shape)
+
+
+@numba.njit(cache=True)
+def traced_step(params, z, grad, coef, r_learn, decay, eta, min_spread):  # noqa: ANN001, ANN201
+    """The consequents (B, n_out, L, 3) and their trace after a step along the trace of
+    eq. 3.43's estimate: z = decay z + coef dF/dp, p + eta (r z), the spreads kept >=
+    ``min_spread`` (NaN stays)."""
+    z2 = np.empty_like(z)
+    inc = estimate(coef, grad)
+    out = np.empty_like(params)
+    nb, n_out, n_lab = params.shape[0], params.shape[1], params.shape[2]
+    for b in range(nb):
+        r = r_learn[b]
+        for o in range(n_out):
+            for lab in range(n_lab):
+                for q in range(3):
+                    zq = decay * z[b, o, lab, q] + inc[b, o, lab, q]
+                    z2[b, o, lab, q] = zq
+                    x = params[b, o, lab, q] + eta * (r * zq)
+                    out[b, o, lab, q] = x if (q == 0 or x > min_spread or x != x) else min_spread
+    return out, z2
+
+
+@numba.njit(cache=True)
+def _cleared(z, start):  # noqa: ANN001, ANN202
+    """z (B, ...) with the rows of the robots ``start`` (B,) marks zero."""
+    out = z.copy()
+    for b in range(start.size):
+        if start[b]:
+            out[b] = 0.0
     return out
+
+
+@numba.njit(cache=True)
+def learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
+    """The networks after a learning step from r_hat ``r_learn`` (B,) and the memory of
+    the last step (:class:`Nets`, :class:`Settings`)."""
+    m_x, m_y, _, m_rec, m_mod, m_sigma, m_grad, m_counts, _, _ = mem
+    a, b, c, params, z_p, z_a, z_b, z_c = nets
+    if s.critic_decay == 0.0 and not s.normalised:  # eqs. 2.5-2.7 as given
+        a, b, c = update(a, b, c, r_learn, m_x, m_y, s.beta, s.beta_h)
+    else:
+        a, b, c, z_a, z_b, z_c = traced_update(a, b, c, z_a, z_b, z_c, r_learn, m_x, m_y, s.beta,
+                                               s.beta_h, s.critic_decay, s.critic_decay > 0,
+                                               s.normalised)  # fmt: skip
+    if s.actor_decay > 0:
+        ones = np.ones(r_learn.size)
+        coef = coefficients(ones, m_mod, m_rec, m_sigma, m_counts)
+        params, z_p = traced_step(params, z_p, m_grad, coef, r_learn, s.actor_decay, s.eta,
+                                  s.min_spread)  # fmt: skip
+    else:  # eq. 3.43's estimate, applied as it is formed
+        coef = coefficients(r_learn, m_mod, m_rec, m_sigma, m_counts)
+        params = step_along(params, m_grad, coef, s.eta, s.min_spread)
+    if s.shared:
+        a, b, c, params = pooled(a), pooled(b), pooled(c), pooled(params)
+    return Nets(a, b, c, params, z_p, z_a, z_b, z_c)
+
+
+# fmt: off
+@numba.njit(cache=True)
+def step(  # noqa: ANN201, PLR0913
+    x, mu, mu_gate, reward, failure, start, mem, has_mem, nets, tables, gens, alpha, s,
+    learn, explore,
+):  # noqa: ANN001
+    # fmt: on
+    """One step of a batch of GARIC learners.
+
+    ``x`` (B, n) the critic's inputs; ``mu``, ``mu_gate`` (B, n_in, L_a) the memberships
+    of the rules and of the gates; ``reward`` (B,) and ``failure`` (B,) bool the external
+    reinforcement of the step that led here; ``start`` (B,) bool the robots whose state
+    is a start state (or (0,)); ``mem`` the last step's memory (:meth:`Memory.arrays`),
+    if ``has_mem`` (else a start state for every robot); ``nets`` (:class:`Nets`);
+    ``tables`` the rule base (``asn.Tables``); ``gens`` each robot's generator (numba's
+    list); ``alpha`` (B,) the exploration scales; ``s`` (:class:`Settings`).
+
+    Returns v (B,), the critic's hidden outputs y (B, h), r_hat (B,), the runs of
+    failures (B,) int, v_ref (B,), the networks, the rule strengths w (R, B), F
+    (B, n_out), dF/dp (B, n_out, L, 3) if ``learn`` (else empty), sigma (B,), F' (B,
+    n_out) and whether some alpha is < 0 (refused; sigma from r_hat)."""
+    a, b, c = nets.a, nets.b, nets.c
+    nb = x.shape[0]
+    y = hidden_values(a, x)
+    v = value_sums(b, x, c, y)
+    if has_mem:
+        m_v, m_run, m_vref = mem[2], mem[8], mem[9]
+        r_hat, run, in_run, v_ref = judged(reward, v, m_v, m_vref, m_run, failure, s.gamma,
+                                           s.patience, s.hold, start)  # fmt: skip
+        if learn:
+            r_learn = np.empty(nb)
+            for i in range(nb):
+                r_learn[i] = 0.0 if in_run[i] else r_hat[i]
+            nets = learnt(nets, mem, r_learn, s)
+            y = hidden_values(nets.a, x)  # v(t, t): the state under the new weights
+            v = value_sums(nets.b, x, nets.c, y)
+        if start.size and (s.actor_decay > 0 or s.critic_decay > 0):  # a new trial: no
+            nets = Nets(nets.a, nets.b, nets.c, nets.params, _cleared(nets.z_params, start),
+                        _cleared(nets.z_a, start), _cleared(nets.z_b, start),
+                        _cleared(nets.z_c, start))  # credit to the last one's actions
+    else:
+        r_hat, run, v_ref = np.zeros(nb), np.zeros(nb, dtype=np.int64), v.copy()
+    w, rec, dfdp = forward_pass(mu, mu_gate, nets.params, tables, s.k, s.gate_floor,
+                                s.fallback, learn)  # fmt: skip
+    negative = False
+    if not explore:
+        sigma = np.zeros(nb)
+    elif s.constant:
+        sigma = alpha.copy()
+    else:
+        sigma, negative = sigmas(alpha, r_hat, s.clip)
+    if s.growth > 0:  # exploration widens the longer a run of failures lasts
+        for i in range(nb):
+            sigma[i] = sigma[i] * (1.0 + run[i] / s.growth)
+    modified = perturbed(rec, sigma, gens) if explore else rec.copy()
+    return v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, negative

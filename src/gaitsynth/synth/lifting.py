@@ -27,7 +27,7 @@ from gaitsynth.robot import stability
 from gaitsynth.robot.stability import margin_exceeds
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER = -2, -1, 1, 2
-_GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
+GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
 _EPS = 1e-12
 
 
@@ -58,7 +58,7 @@ def priority_lift(
         b, n = wish.shape
         m, a = np.asarray(margin, dtype=float), np.asarray(aep, dtype=float).reshape(-1)
         # scalars as rows by np.full (np.broadcast_to costs 4 us a call): the same values
-        need = np.full(b, float(m) + _GUARD) if m.ndim == 0 else np.broadcast_to(m, (b,)) + _GUARD
+        need = np.full(b, float(m) + GUARD) if m.ndim == 0 else np.broadcast_to(m, (b,)) + GUARD
         aep_b = np.full(b, float(a[0])) if a.size == 1 else np.broadcast_to(a, (b,))
         c = np.ascontiguousarray
         return priority_lift_jit(
@@ -81,7 +81,7 @@ def priority_lift(
     # the thesis's joint check first: if every candidate may lift, the order is moot
     # (each check below runs on the robots it decides for only: a robot's check reads its
     # own row alone, so the result is the same as over the whole batch, bit for bit)
-    need = np.broadcast_to(np.asarray(margin, dtype=float), stuck.shape) + _GUARD
+    need = np.broadcast_to(np.asarray(margin, dtype=float), stuck.shape) + GUARD
     has = np.nonzero(pool.any(axis=1))[0]
     joint = margin_exceeds(feet_xy[has], base[has] & ~pool[has], need[has])
     rows = has[~(joint & ~stuck[has])]

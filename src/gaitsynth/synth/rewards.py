@@ -63,7 +63,7 @@ class _Stopping:
     name: str
 
     def __call__(self, state: HexapodState, robot: RobotConfig) -> tuple[np.ndarray, np.ndarray]:
-        kind = _KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
+        kind = KINDS.get(type(self), -1)  # a subclass's own ``given``: NumPy's code
         if stability.USE_JIT and kind >= 0:  # the same bits, one kernel
             kinds = np.full(state.mode.shape[0], kind, dtype=np.int8)
             return _mixed(kinds, state, robot, getattr(self, "bound", 0.0))
@@ -130,7 +130,7 @@ class SpeedMarginReward(_Stopping):
 
 
 #: the rewards ``synth_jit.mixed_rewards`` computes, by its kind
-_KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2,
+KINDS: dict[type, int] = {SpeedReward: 0, MarginReward: 1, SpeedMarginReward: 2,
                            StabilityReward: 3}  # fmt: skip
 
 
@@ -159,7 +159,7 @@ class RewardsByName:
             self._kept = (key, groups)
         return self._kept[1]
 
-    def _kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
+    def kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
         """Each robot's ``synth_jit.mixed_rewards`` kind (B,) int8 (kept with the groups),
         or None where a group's reward is not one of this module's exactly (a plug-in, a
         subclass) or a speed-margin reward's bound is not ``cm_bound``."""
@@ -171,7 +171,7 @@ class RewardsByName:
             reward = default if name == self.default_name else self._made.get(name)
             if reward is None:
                 reward = self._made[name] = make_reward(name, self.cm_bound)
-            kind = _KINDS.get(type(reward), -1)
+            kind = KINDS.get(type(reward), -1)
             if kind < 0 or (kind == 2 and reward.bound != self.cm_bound):  # type: ignore[attr-defined]
                 kinds = None
                 break
@@ -185,7 +185,7 @@ class RewardsByName:
         groups = self.groups(names)
         if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
             return default(state, robot)
-        if stability.USE_JIT and (kinds := self._kinds(groups, default)) is not None:
+        if stability.USE_JIT and (kinds := self.kinds(groups, default)) is not None:
             return _mixed(kinds, state, robot, self.cm_bound)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
@@ -206,7 +206,7 @@ class RewardsByName:
 
 
 def _mixed(kinds: np.ndarray, state: HexapodState, robot: RobotConfig, bound: float) -> _Pair:
-    """The built-in rewards of robots of several kinds (``RewardsByName._kinds``) in one
+    """The built-in rewards of robots of several kinds (``RewardsByName.kinds``) in one
     kernel (``synth_jit.mixed_rewards``), the stability reward's margin only if some
     robot learns from it: each robot's the bits of its own reward."""
     synth_jit = stability.kernels("gaitsynth.synth.synth_jit")

@@ -1,65 +1,63 @@
-"""A learning synthesizer's steps on the simulator in one compiled loop, where it covers them.
+"""A gait synthesizer's steps on the simulator in one compiled loop (:func:`walk`).
 
-``runner.run`` asks ``GaitSynthesizer.compiled_steps`` for a run's next steps (recorded
-or not); this module says whether ``session_jit.learning_steps`` covers them
-and, if so, runs it and leaves what the step by step loop leaves: the simulator's
-state, GARIC's networks and memory, and the synthesizer's ``last`` signals (the same
-bits). Covered: numba installed, ``GAITSYNTH_JIT`` not 0; a plain ``GaitSynthesizer``
-and ``Simulator``; learning and exploration on; GARIC's one-call step usable
-(``garic.learning_step.usable``: the thesis preset's updates, robots learning alone;
-fewer than ``LOOP_BELOW`` robots); every robot on the full stroke; built-in rewards; a step that
-is not a start state. With learning and exploration off (a recorded evaluation, a
-search's rollout: ``evaluating_steps``): any batch, gait strokes and the critic on or
-off too. The loop stops before
-a step with an event (a leg lost), which the step by step code then takes. Anything
-else: nothing is done, and the caller steps as before.
+``runner.run`` asks ``GaitSynthesizer.compiled_steps`` (:func:`compiled_steps`) for a
+run's next steps, recorded or not, and ``search_training.rollout_reward`` asks
+:func:`evaluating_steps`; the loop runs them and leaves what the step by step code
+leaves: the simulator's state, GARIC's networks, traces and memory, and the
+synthesizer's ``last`` signals. Each step is ``GaitSynthesizer.act`` (the rewards, the
+memberships and the GEM's inputs, ``learning_step.step``, the lift) and
+``Simulator.step``, the same kernels on the same operands as the step by step code.
+Not covered (:func:`covered`): subclasses of the synthesizer, of GARIC or of the
+simulator, rewards other than the built-in ones, and a step with an event (a leg lost):
+the loop stops before it and the step by step code takes it. The critic's sigmoid is
+NumPy's tanh, called back from the loop (``garic.aen.tanh``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import replace
-from types import ModuleType
-from typing import TYPE_CHECKING
+from typing import Any
 
+import numba
 import numpy as np
 
-from gaitsynth.garic import asn as asn_mod
-from gaitsynth.garic import learning_step
-from gaitsynth.garic.aen import _compiled_sums, _contiguous
-from gaitsynth.garic.agent import Garic, _Memory
-from gaitsynth.garic.asn import SelectionOutput
-from gaitsynth.garic.sam import R_HAT_CLIP
-from gaitsynth.robot import compiled_walk as walk
-from gaitsynth.robot import stability
-from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.garic.agent import Garic
+from gaitsynth.garic.asn import SelectionOutput, forward_pass
+from gaitsynth.garic.learning_step import Memory, no_memory
+from gaitsynth.garic.learning_step import step as garic_step
+from gaitsynth.robot import compiled_walk as walk_state
+from gaitsynth.robot import simulator_jit
+from gaitsynth.robot.compiled_walk_jit import full_stroke, put_row, put_rows, record_state, sim_step
+from gaitsynth.robot.simulator import HexapodState
+from gaitsynth.robot.stability_jit import np_clip, sm_margin_jit
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
-from gaitsynth.synth.lifting import _GUARD
-from gaitsynth.synth.rewards import _KINDS
+from gaitsynth.synth.lifting import GUARD
+from gaitsynth.synth.lifting_jit import priority_lift_jit
+from gaitsynth.synth.rewards import KINDS
 from gaitsynth.synth.rules import label_arrays
+from gaitsynth.synth.synth_jit import (
+    counted,
+    memberships_and_inputs,
+    memberships_both,
+    mixed_rewards,
+    modes_from_share,
+)
 
-if TYPE_CHECKING:
-    from gaitsynth.synth.synthesizer import GaitSynthesizer
+#: the synthesizer's signals a recorded step keeps (``GaitSynthesizer.last``'s, in order)
+SIGNALS = ("reward", "r_hat", "value", "sigma")
 
 
-#: the learning loop below this batch: its one-call step, robot by robot, against the
-#: step by step code's kernels that keep the robots innermost (measured learning
-#: robot-steps/s, loop against steps: B = 32 142k / 89k, 64 151k / 107k, 128 143k /
-#: 150k; the one-call step alone, called step by step, pays below 32 only)
-LOOP_BELOW = 128
-
-
-def reward_kinds(ctrl: GaitSynthesizer) -> tuple[np.ndarray, float] | None:
+def reward_kinds(ctrl: Any) -> tuple[np.ndarray, float] | None:
     """Each robot's ``synth_jit.mixed_rewards`` kind (B,) and the speed-margin bound, as
     ``GaitSynthesizer.rewards`` would pass them; None unless every robot learns from a
     built-in reward (``synth_jit.mixed_rewards``'s)."""
-    rewards, b = ctrl._rewards, len(ctrl.seeds)
+    rewards, b = ctrl.rewards_by_name, len(ctrl.seeds)
     groups = rewards.groups(ctrl.reward_name)
     if len(groups) == 1 and groups[0][0] == rewards.default_name:
-        kinds = np.full(b, _KINDS.get(type(ctrl.reward), -1), dtype=np.int8)
+        kinds = np.full(b, KINDS.get(type(ctrl.reward), -1), dtype=np.int8)
         bound = float(getattr(ctrl.reward, "bound", 0.0))
     else:
-        found = rewards._kinds(groups, ctrl.reward)
+        found = rewards.kinds(groups, ctrl.reward)
         if found is None:
             return None
         kinds, bound = np.array(found, dtype=np.int8), float(rewards.cm_bound)
@@ -68,226 +66,252 @@ def reward_kinds(ctrl: GaitSynthesizer) -> tuple[np.ndarray, float] | None:
     return kinds, bound
 
 
-def covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
-    """Whether ``session_jit.learning_steps`` covers the next step of ``ctrl`` on ``sim``
-    from ``state`` (the module's list)."""
-    from gaitsynth.synth.synthesizer import GaitSynthesizer
-
+def covered(ctrl: Any, sim: Any, state: HexapodState) -> bool:
+    """Whether :func:`walk` steps the synthesizer ``ctrl`` (a ``GaitSynthesizer``) on
+    ``sim`` from ``state`` as the step by step code would: the synthesizer's class itself
+    (the one that defines ``compiled_steps``: a subclass may act otherwise), GARIC's, a
+    simulator the loops cover (``compiled_walk.simulator_covered``); the critic on where
+    it learns or explores and sigma worked out without a refusal (else ``Garic.step``
+    raises)."""
     g = ctrl.garic
-    mem = g._mem
-    n = ctrl.robot.n_legs
+    refused = ctrl.explore and not g.settings.constant and np.any(g.alpha < 0)
     return (
-        stability.USE_JIT
-        and asn_mod.USE_JIT
-        and type(ctrl) is GaitSynthesizer
-        and type(sim) is Simulator
+        "compiled_steps" in vars(type(ctrl))
         and type(g) is Garic
-        and ctrl.learn
-        and ctrl.explore
-        and ctrl.critic
-        and mem is not None
-        and not ctrl._short()
-        and state.swing_end is None
-        and state.mode.shape == (len(ctrl.seeds), n)
-        and g.asn.rules.n_inputs == n
-        and g.asn.params.shape[1] == n
-        and learning_step.usable(g, np.empty((len(ctrl.seeds), n, 0)), mem.x, None, LOOP_BELOW)
-        and (g.config.exploration == "constant" or not np.any(g.alpha < 0))
+        and walk_state.simulator_covered(sim, state)
+        and (ctrl.critic or not (ctrl.learn or ctrl.explore))
+        and not refused
     )
 
 
-def lift_terms(ctrl: GaitSynthesizer, aep: float | np.ndarray) -> tuple:
-    """``session_jit._modes``'s ``lift_t``: whether the priority lift decides, the legs'
-    body-frame offsets x and y (n,) each, where swings end (B,) (``aep``: the AEP or each
-    robot's AEP') and the lift margin plus the simulator's guard (B,), as
+def lift_terms(ctrl: Any, aep: float | np.ndarray) -> tuple:
+    """``_modes``'s ``lift_t``: whether the priority lift decides, the legs' body-frame
+    offsets x and y (n,) each, where swings end (B,) (``aep``: the AEP or each robot's
+    AEP') and the lift margin plus the simulator's guard (B,), as
     ``lifting.priority_lift`` passes them."""
-    b = len(ctrl.seeds)
-    off = np.ascontiguousarray(ctrl._foot_offset, dtype=float)
-    aep_b = np.full(b, float(aep)) if np.ndim(aep) == 0 else walk.own(aep, float)
-    need = np.full(b, float(ctrl.config.lift_margin) + _GUARD)
-    return (ctrl.config.lift == "priority", walk.own(off[:, 0], float),
-            walk.own(off[:, 1], float), aep_b, need)  # fmt: skip
-
-
-def _start(
-    ctrl: GaitSynthesizer,
-    sim: Simulator,
-    state: HexapodState,
-    steps: int,
-    check: Callable[[GaitSynthesizer, Simulator, HexapodState], bool],
-) -> tuple[int, tuple[np.ndarray, float], ModuleType, tuple] | None:
-    """How many of ``steps`` a loop may take, the rewards' kinds and bound, the loops'
-    module and the simulator's tables; None where the simulator, ``check`` or the
-    rewards say the loop does not cover them."""
-    steps = walk.room(sim, state, steps)
-    if steps < 1 or not (walk.simulator_covered(sim, state) and check(ctrl, sim, state)):
-        return None
-    rewards = reward_kinds(ctrl)
-    if rewards is None:
-        return None
-    tables = stability.kernels("gaitsynth.robot.simulator_jit")._tables(sim)
-    return steps, rewards, stability.kernels("gaitsynth.synth.session_jit"), tables
-
-
-#: the synthesizer's signals a recorded step keeps (``GaitSynthesizer.last``'s, in order)
-SIGNALS = ("reward", "r_hat", "value", "sigma")
+    b, own = len(ctrl.seeds), walk_state.own
+    off = np.ascontiguousarray(ctrl.foot_offset, dtype=float)
+    aep_b = np.full(b, float(aep)) if np.ndim(aep) == 0 else own(aep, float)
+    need = np.full(b, float(ctrl.config.lift_margin) + GUARD)
+    return (ctrl.config.lift == "priority", own(off[:, 0], float), own(off[:, 1], float),
+            aep_b, need)  # fmt: skip
 
 
 def compiled_steps(
-    ctrl: GaitSynthesizer,
-    sim: Simulator,
+    ctrl: Any,
+    sim: Any,
     state: HexapodState,
     steps: int,
-    recorder: walk.Rows | None = None,
+    recorder: walk_state.Rows | None = None,
 ) -> tuple[HexapodState, int]:
-    """Up to ``steps`` steps of ``ctrl`` on ``sim`` from ``state`` in one compiled loop,
-    each recorded into ``recorder`` if given (as ``Recorder.record`` records the state,
-    the task shares and ``SIGNALS``): the state after them and how many were taken (0:
-    not covered, the caller steps)."""
-    if not ctrl.learn:
-        return evaluating_steps(ctrl, sim, state, steps, recorder, np.zeros(len(ctrl.seeds)), steps)
-    go = _start(ctrl, sim, state, steps, covered)
-    if go is None:
-        return state, 0
-    steps, rewards, session_jit, tables = go
-
-    g, robot, cfg = ctrl.garic, ctrl.robot, ctrl.config
-    asn, aen, mem = g.asn, g.aen, g._mem
-    b, n = state.mode.shape
-    reserve = ctrl.travel_reserve if np.any(ctrl.travel_reserve) else None
-    if reserve is not None:
-        reserve = check_reserve(reserve, b)  # raises as Simulator.step would
-
-    own = walk.own
-    me = (own(mem.x, float), own(mem.y, float), own(mem.v, float), own(mem.recommended, float),
-          own(mem.modified, float), own(mem.sigma, float), own(mem.selection.grad, float),
-          own(mem.counts, np.bool_), own(mem.run_len, np.int64), own(mem.v_ref, float))  # fmt: skip
-    nets = (own(aen.a, float), own(aen.b, float), own(aen.c, float), own(asn.params, float))
-    kinds, bound = rewards
-    reward_t = (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max))
-    scal = learning_step._scalars(g.config, asn.k, asn.gate_floor, asn.fallback)
-    recording = recorder is not None
-    row0, rows = recorder.rows(steps, SIGNALS) if recording else (0, walk.no_rows(b, n, 4))
-    out_state, out_mem, out_nets, last = session_jit.learning_steps(
-        steps, walk.state_tuple(state), me, nets, reward_t,
-        label_arrays(ctrl.rule_base.labels),
-        (asn._ant_c, asn._gate, asn._cons_c, asn._label_rules), g._gens._compiled(),
-        own(g.alpha, float), scal, g.config.failure_runs == "hold",
-        g.config.exploration == "constant", own(ctrl.swing_threshold, float),
-        own(ctrl.stance_threshold, float),
-        (bool(cfg.search_holes), float(robot.z_top), float(robot.vertical_speed)),
-        np.zeros(b) if reserve is None else own(reserve, float), reserve is not None,
-        tables, rows, row0, recording, lift_terms(ctrl, robot.aep),
-    )  # fmt: skip
-    aen.a, aen.b, aen.c, asn.params = out_nets
-    learning_step._MADE[:] = list(out_nets)
-    x, y, v, rec, mod, sigma, grad, counts, run_len, v_ref = out_mem
-    sel = SelectionOutput(w=last[3].T, output=rec, grad=lambda: grad)
-    g._mem = _Memory(x=x, y=y, v=v, recommended=rec, modified=mod, sigma=sigma, selection=sel,
-                     counts=counts, run_len=run_len, v_ref=v_ref)  # fmt: skip
-    ctrl.last = {"reward": last[0], "r_hat": last[1], "value": v, "sigma": last[2]}
-    return walk.next_state(out_state, state, steps), steps
-
-
-def evaluation_covered(ctrl: GaitSynthesizer, sim: Simulator, state: HexapodState) -> bool:
-    """Whether ``session_jit.evaluating_steps`` covers the next step of ``ctrl`` on
-    ``sim`` from ``state``: learning and exploration off, the joint lift, the compiled
-    ASN pass, and with the critic on its compiled sums (the rest as ``covered``)."""
-    from gaitsynth.synth.synthesizer import N_EVAL_PER_LEG, GaitSynthesizer
-
-    g, b, n = ctrl.garic, len(ctrl.seeds), ctrl.robot.n_legs
-    asn, aen = g.asn, g.aen
-    probe = np.empty((b, N_EVAL_PER_LEG * n + 1))
-    return (
-        asn_mod.USE_JIT
-        and type(ctrl) is GaitSynthesizer
-        and type(g) is Garic
-        and not ctrl.learn
-        and (not ctrl.explore or _explores(ctrl))
-        and state.mode.shape == (b, n)
-        and asn.rules.n_inputs == n
-        and asn.params.shape[1] == n
-        and asn._care_all
-        and asn._gate_all
-        and (not ctrl.critic or (_compiled_sums(aen.a, probe) and _contiguous(aen.b, aen.c)))
-    )
-
-
-def _explores(ctrl: GaitSynthesizer) -> bool:
-    """Whether ``evaluating_steps`` draws as ``Garic.step`` does for ``ctrl`` exploring:
-    the critic on, the compiled draws, and sigma worked out without a refusal."""
-    g = ctrl.garic
-    return (
-        ctrl.critic
-        and g._gens._compiled() is not None
-        and (g.config.exploration == "constant" or not np.any(g.alpha < 0))
-    )
+    """Up to ``steps`` steps of the synthesizer ``ctrl`` on ``sim`` from ``state`` in one
+    compiled loop, each recorded into ``recorder`` if given (as ``Recorder.record``
+    records the state, the task shares and ``SIGNALS``): the state after them and how
+    many were taken (0: not covered, the caller steps)."""
+    return evaluating_steps(ctrl, sim, state, steps, recorder, np.zeros(len(ctrl.seeds)), steps)
 
 
 def evaluating_steps(
-    ctrl: GaitSynthesizer,
-    sim: Simulator,
+    ctrl: Any,
+    sim: Any,
     state: HexapodState,
     steps: int,
-    recorder: walk.Rows | None,
+    recorder: walk_state.Rows | None,
     total: np.ndarray,
     warmup: int,
 ) -> tuple[HexapodState, int]:
-    """``compiled_steps`` for a synthesizer that does not learn (the GMM exploring or not): up to
-    ``steps`` steps, the rewards of those from ``warmup`` on added to ``total`` (B,) in
-    place as ``search_training.rollout_reward`` adds them; (state, 0) where not covered."""
-    go = _start(ctrl, sim, state, steps, evaluation_covered)
-    if go is None:
+    """:func:`compiled_steps`, the rewards of the steps from ``warmup`` on added to
+    ``total`` (B,) in place as ``search_training.rollout_reward`` adds them."""
+    steps = walk_state.room(sim, state, steps)
+    if steps < 1 or not covered(ctrl, sim, state):
         return state, 0
-    steps, rewards, session_jit, tables = go
-
-    g, robot, cfg, own = ctrl.garic, ctrl.robot, ctrl.config, walk.own
-    asn, aen, mem = g.asn, g.aen, g._mem
+    rewards = reward_kinds(ctrl)
+    if rewards is None:
+        return state, 0
+    g, robot, cfg, own = ctrl.garic, ctrl.robot, ctrl.config, walk_state.own
+    asn = g.asn
     b, n = state.mode.shape
-    short = ctrl._short()
+    short = ctrl.shortened()
     stroke = check_stroke(ctrl.stroke, b, robot.stroke) if short else np.full(b, robot.stroke)
     pep_w, aep_w = stroke_window(robot, stroke)
     reserve = ctrl.travel_reserve if np.any(ctrl.travel_reserve) else None
     if reserve is not None:
         reserve = check_reserve(reserve, b)  # raises as Simulator.step would
+    learn, explore, critic = bool(ctrl.learn), bool(ctrl.explore), bool(ctrl.critic)
+    mem = g.memory if critic else None
     kinds, bound = rewards
-    if mem is None or not ctrl.critic:
-        mem_t = (np.zeros(b), np.zeros(b), np.zeros(b, np.int64), False)
-    else:
-        mem_t = (own(mem.v, float), own(mem.v_ref, float), own(mem.run_len, np.int64), True)
+    recording = recorder is not None
+    row0, rows = recorder.rows(steps, SIGNALS) if recording else (0, walk_state.no_rows(b, n, 4))
     stroke_t = (short, own(stroke, float), (robot.aep + robot.pep) / 2, float(robot.stroke),
                 float(robot.pep), float(robot.aep), own(aep_w[:, 0], float),
                 own(pep_w[:, 0], float))  # fmt: skip
-    gc = g.config
-    recording = recorder is not None
-    row0, rows = recorder.rows(steps, SIGNALS) if recording else (0, walk.no_rows(b, n, 4))
-    out_state, out_mem, last = session_jit.evaluating_steps(
-        steps, walk.state_tuple(state), mem_t, bool(ctrl.critic),
-        (own(aen.a, float), own(aen.b, float), own(aen.c, float), asn._params_t()),
+    out_state, out_mem, nets, last = walk(
+        steps, walk_state.state_tuple(state), no_memory() if mem is None else mem.arrays(learn),
+        mem is not None, g.nets(), asn.tables, g.generators.typed(), own(g.alpha, float),
+        g.settings, (learn, explore, critic),
         (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max)),
-        label_arrays(ctrl.rule_base.labels),
-        (asn._ant_c, asn._gate, asn._cons_c, asn.k, asn.gate_floor, asn.fallback),
-        (float(gc.gamma), int(gc.failure_patience), gc.failure_runs == "hold",
-         float(gc.failure_growth)),
-        own(ctrl.swing_threshold, float), own(ctrl.stance_threshold, float), stroke_t,
+        label_arrays(ctrl.rule_base.labels), own(ctrl.swing_threshold, float),
+        own(ctrl.stance_threshold, float), stroke_t,
         (bool(cfg.search_holes), float(robot.z_top), float(robot.vertical_speed)),
         np.zeros(b) if reserve is None else own(reserve, float), reserve is not None,
-        tables, rows, row0, recording, warmup, total,
+        simulator_jit._tables(sim), rows, row0, recording, warmup, total,
         np.zeros(0) if state.swing_end is None else own(state.swing_end, float),
         lift_terms(ctrl, aep_w[:, 0] if short else robot.aep),
-        (bool(ctrl.explore), g._gens._compiled(), own(g.alpha, float),
-         gc.exploration == "constant", R_HAT_CLIP),
     )  # fmt: skip
-    x, y, v, out, modified, sigma, run_len, v_ref, mu, mu_pos = out_mem
-    if ctrl.critic:  # Garic.step's memory; the pass again for its dF/dp closure
-        sel = asn._forward_jit(mu, mu_pos, False)
-        g._mem = _Memory(x=x, y=y, v=v, recommended=sel.output, modified=modified, sigma=sigma,
-                         selection=sel, counts=np.ones(out.shape, bool), run_len=run_len,
-                         v_ref=v_ref)  # fmt: skip
+    g.set_nets(nets)
+    r, r_hat, v, sigma, w, mu, mu_pos = last
+    if critic:  # Garic.step's memory
+        x, y, v, rec, modified, sigma, dfdp, counts, run_len, v_ref = out_mem
+        if learn:
+            grad = lambda: dfdp  # noqa: E731
+        else:  # the pass again, should dF/dp be read after all
+            args = (mu, mu_pos, nets.params, asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
+            grad = lambda: forward_pass(*args)[2]  # noqa: E731
+        sel = SelectionOutput(w=w.T, output=rec, grad=grad)
+        g.memory = Memory(x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma,
+                          selection=sel, counts=counts, run_len=run_len, v_ref=v_ref)  # fmt: skip
     else:
-        g._mem = None
-    ctrl.last = {"reward": last[0], "r_hat": last[1], "value": last[2], "sigma": sigma}
-    nxt = walk.next_state(out_state, state, steps)
+        g.memory = None
+    ctrl.last = {"reward": r, "r_hat": r_hat, "value": v, "sigma": sigma}
+    nxt = walk_state.next_state(out_state, state, steps)
     if short:
         nxt = replace(nxt, swing_end=aep_w[:, 0])
     return nxt, steps
+
+
+# ----- kernels ------------------------------------------------------------------------------
+@numba.njit(cache=True)
+def _rewards(kinds, state, end, reward_t, pep):  # noqa: ANN001, ANN202
+    """``GaitSynthesizer.rewards`` of ``state`` (``synth_jit.mixed_rewards``; the
+    stability reward's margin only where some robot learns from it, as ``rewards._mixed``
+    works it out); ``end`` each robot's AEP' (B,), or (0,) for the AEP."""
+    tip, mode, contact, _, disabled, _, vel, speed, cm, sm, _, _, _ = state
+    _, bound, aep, rho, cm_max = reward_t
+    margin = np.zeros(0)
+    if np.any(kinds == 3):
+        margin = sm_margin_jit(sm, np.ascontiguousarray(tip[:, :, 0]), mode, contact, disabled, pep)
+    return mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, margin, rho, cm_max, bound)
+
+
+@numba.njit(cache=True)
+def _record(rec_t, k, state, modified, signals):  # noqa: ANN001, ANN202
+    """``Recorder.record`` of a synthesizer's step into row k: the state, the applied task
+    shares F' and the signals (reward, r_hat, value, sigma: ``SIGNALS``)."""
+    record_state(rec_t, k, state)
+    put_rows(rec_t[10], k, modified)
+    put_row(rec_t[11], k, signals[0])
+    put_row(rec_t[12], k, signals[1])
+    put_row(rec_t[13], k, signals[2])
+    put_row(rec_t[14], k, signals[3])
+
+
+@numba.njit(cache=True)
+def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
+    """``GaitSynthesizer.modes``: the modes task shares ``share`` (B, n) ask for, then the
+    priority lift's order where ``lift_t`` says so (whether, the legs' body-frame x and
+    y offsets (n,) each, the AEP' and the margin plus the guard (B,) each)."""
+    tip, mode, contact = state[0], state[1], state[2]
+    wish = modes_from_share(mode, share, t21, t_21)
+    priority, off_x, off_y, aep_b, need = lift_t
+    if not priority:
+        return wish
+    nb, n = mode.shape
+    tip_x, px, py = np.empty((nb, n)), np.empty((nb, n)), np.empty((nb, n))
+    for b in range(nb):
+        for i in range(n):  # the synthesizer's feet: offset + tip, as NumPy adds them
+            tip_x[b, i] = tip[b, i, 0]
+            px[b, i], py[b, i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
+    return priority_lift_jit(wish, share, mode, contact, tip_x, px, py, aep_b, need,
+                             sim_t[20], sim_t[21], sim_t[22])  # fmt: skip
+
+
+# fmt: off
+@numba.njit(cache=True)
+def walk(  # noqa: ANN201, PLR0913, PLR0915
+    n_steps, state, mem, has_mem, nets, tables, gens, alpha, settings, flags, reward_t,
+    labels, t21, t_21, stroke_t, search_t, reserve, has_reserve, sim_t, rec_t, row0,
+    recording, warmup, total, end0, lift_t,
+):  # noqa: ANN001
+    # fmt: on
+    """``n_steps`` >= 1 steps of ``GaitSynthesizer.act`` and ``Simulator.step`` (no events
+    in them), from ``state`` (``compiled_walk_jit``'s tuple).
+
+    GARIC's: ``mem`` the memory of the last step (``Memory.arrays``) if ``has_mem``,
+    ``nets`` its networks and traces, ``tables`` the rule base, ``gens`` each robot's
+    generator, ``alpha`` (B,), ``settings`` (``learning_step.Settings``) and ``flags``:
+    whether the synthesizer learns, explores and evaluates the critic (off: r_hat and
+    the value NaN, nothing remembered). The synthesizer's: ``reward_t`` each robot's
+    reward kind (``synth_jit.mixed_rewards``), the speed-margin bound, the AEP, rho and
+    Cm_max; ``labels`` the label arrays; the thresholds ``t21``, ``t_21`` (B,);
+    ``stroke_t`` whether some robot walks a gait stroke, the strokes (B,), the middle of
+    the working range, Sd, PEP, AEP, and AEP' and PEP' (B,) each; ``search_t`` whether
+    every leg requests a search, the robot's z_top and vertical speed for the GEM;
+    ``reserve`` (B,) if ``has_reserve``; ``sim_t`` the simulator's tables
+    (``simulator_jit._tables``); ``recording``: step k's state, F' and signals written
+    into row ``row0`` + k of the recorder's arrays ``rec_t`` (``Recorder.rows``); the
+    rewards of steps ``warmup`` on added to ``total`` (B,) in place; ``end0`` the AEP'
+    where the state's swings ended (its ``swing_end``, or (0,)); ``lift_t`` as
+    ``_modes`` takes it.
+
+    Returns the state, the memory, the networks, and the last step's reward, r_hat,
+    value, sigma, rule strengths and memberships (gated and not)."""
+    learn, explore, critic = flags
+    kinds, _, aep, rho, _ = reward_t
+    lab_c, lab_sl, lab_sr, lab_swing = labels
+    short, stroke, mid, sd, pep, robot_aep, aep_row, pep_row = stroke_t
+    request_all, z_top, rho_z = search_t
+    nb, n = state[1].shape
+    request = np.full((nb, n), request_all, dtype=np.bool_)
+    window = (aep_row, pep_row, True) if short else full_stroke(nb, sim_t)
+    end = end0
+    no_start = np.zeros(0, dtype=np.bool_)
+    r, r_hat, v, sigma = np.zeros(nb), np.full(nb, np.nan), np.full(nb, np.nan), np.zeros(nb)
+    w = np.zeros((tables[0].shape[0], nb))
+    mu, mu_pos = np.zeros((nb, n, lab_c.size)), np.zeros((nb, n, lab_c.size))
+    for step in range(n_steps):
+        tip, mode, _, _, disabled, _, vel, _, _, _, _, _, _ = state
+        r, failure = _rewards(kinds, state, end, reward_t, sim_t[10])
+        tip_x = np.ascontiguousarray(tip[:, :, 0])
+        if short:  # travel.from_stroke: [PEP', AEP'] stretched onto [PEP, AEP], clipped
+            for i in range(nb):
+                scale = sd / stroke[i]
+                for j in range(n):
+                    tip_x[i, j] = np_clip(mid + (tip_x[i, j] - mid) * scale, pep, robot_aep)
+        if critic:
+            mu, mu_pos, x_eval = memberships_and_inputs(
+                tip_x, mode, disabled, lab_c, lab_sl, lab_sr, lab_swing, tip, vel, aep, z_top,
+                rho, rho_z,
+            )  # fmt: skip
+            v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, _ = garic_step(
+                x_eval, mu, mu_pos, r, failure, no_start, mem, has_mem, nets, tables, gens,
+                alpha, settings, learn, explore,
+            )  # fmt: skip
+            if not learn:  # GaitSynthesizer.act: counts only while learning
+                applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
+                mask = np.ones(mode.shape, dtype=np.bool_)
+            elif lift_t[0]:  # the priority lift: its modes of F' and of F, compared
+                applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
+                wished = _modes(state, rec, t21, t_21, lift_t, sim_t)
+                mask = np.empty(mode.shape, dtype=np.bool_)
+                for b in range(nb):
+                    for i in range(n):
+                        mask[b, i] = wished[b, i] != applied[b, i] and not disabled[b, i]
+            else:
+                applied, mask = counted(mode, rec, modified, t21, t_21, disabled)
+            mem = (x_eval, y, v, rec, modified, sigma, dfdp, mask, run, v_ref)
+            has_mem = True
+        else:  # neither learning nor exploring: the ASN's pass alone
+            mu, mu_pos = memberships_both(tip_x, mode, disabled, lab_c, lab_sl, lab_sr, lab_swing)
+            s = settings
+            w, modified, _ = forward_pass(mu, mu_pos, nets.params, tables, s.k, s.gate_floor,
+                                          s.fallback, False)  # fmt: skip
+            applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
+        if step >= warmup:
+            for i in range(nb):
+                total[i] += r[i]
+        state = sim_step(state, applied, request, request_all, reserve, has_reserve, window,
+                         sim_t)  # fmt: skip
+        end = aep_row if short else np.zeros(0)
+        if recording:
+            _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))
+    return state, mem, nets, (r, r_hat, v, sigma, w, mu, mu_pos)

@@ -142,7 +142,7 @@ class GaitSynthesizer:
         self._start_rngs = [
             np.random.default_rng(np.random.SeedSequence(s).spawn(3)[2]) for s in self.seeds
         ]
-        self._foot_offset = robot.foot_xy_offset()
+        self.foot_offset = robot.foot_xy_offset()
         self.learn, self.explore = learn, explore
         #: False: the critic is not evaluated (r_hat, value NaN), in sessions that neither
         #: learn nor explore and whose extras no one reads (``rollout_reward``)
@@ -164,7 +164,7 @@ class GaitSynthesizer:
         #: (B,) the reward each robot learns from (a name of ``REWARD_NAMES``): the
         #: config's for every robot, unless a caller batches robots of several settings
         self.reward_name = np.full(len(self.seeds), config.reward, dtype=_NAMES_DTYPE)
-        self._rewards = RewardsByName(config.reward, config.cm_bound)
+        self.rewards_by_name = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
 
     #: many steps in one compiled loop where it covers them (``runner.run``: the same bits)
@@ -188,7 +188,7 @@ class GaitSynthesizer:
         """Each robot's reward and failure flag (B,) from its own ``reward_name``: every
         reward the batch uses taken over the batch, each robot's picked (a reward is
         robot by robot, so a robot gets the same bits as in a batch of its own)."""
-        return self._rewards(self.reward_name, state, self.robot, self.reward)
+        return self.rewards_by_name(self.reward_name, state, self.robot, self.reward)
 
     def robots(self, rows: np.ndarray, seeds: list[int]) -> GaitSynthesizer:
         """A synthesizer of robots ``rows`` of this one (repeats allowed), seeded by
@@ -215,7 +215,7 @@ class GaitSynthesizer:
         if self.start is not None:
             return np.tile(self.start.initial_tip_x(r), (batch, 1))
         x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in self._start_rngs])
-        return onto_stroke(r, x, self.stroke) if self._short() else x
+        return onto_stroke(r, x, self.stroke) if self.shortened() else x
 
     def skip_starts(self, sessions: int) -> None:
         """Draw and discard every robot's next ``sessions`` random starts (what that many
@@ -326,7 +326,7 @@ class GaitSynthesizer:
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
 
-    def _short(self) -> bool:
+    def shortened(self) -> bool:
         """Whether some robot steps on a gait stroke shorter than Sd."""
         s, sd = self.stroke, self.robot.stroke
         return any(x != sd for x in s.tolist()) if s.size < 32 else bool(np.any(s != sd))
@@ -334,7 +334,7 @@ class GaitSynthesizer:
     def stroke_x(self, tip_x: np.ndarray) -> np.ndarray:
         """Tip x (B, n) as the rule base reads it: each robot's gait stroke [PEP', AEP']
         stretched onto [PEP, AEP] (clipped there); the tip x itself on the full stroke."""
-        return from_stroke(self.robot, tip_x, self.stroke) if self._short() else tip_x
+        return from_stroke(self.robot, tip_x, self.stroke) if self.shortened() else tip_x
 
     def modes(
         self, state: HexapodState, share: np.ndarray, aep: np.ndarray | float | None = None
@@ -347,16 +347,16 @@ class GaitSynthesizer:
         wish = modes_from_share(state.mode, share, t21, t_21)
         if cfg.lift == "joint":
             return wish
-        feet = self._foot_offset[None] + state.tip[..., :2]
+        feet = self.foot_offset[None] + state.tip[..., :2]
         if aep is None:
-            aep = stroke_window(self.robot, self.stroke)[1] if self._short() else self.robot.aep
+            aep = stroke_window(self.robot, self.stroke)[1] if self.shortened() else self.robot.aep
         return priority_lift(wish, share, state.mode, state.contact, state.tip[..., 0], feet,
                              aep, cfg.lift_margin)  # fmt: skip
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         r, failure = self.rewards(state)
-        short = self._short()  # once a step: the stroke's window for every use below
+        short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
         if self.critic and stability.USE_JIT:  # both in one kernel, the same bits
