@@ -219,6 +219,38 @@ def _gated(x, floor):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True, inline="always")
+def _first(mu_t, e_t, ant, r, i0, b):  # noqa: ANN001, ANN202
+    """Rule r's softmin terms from its first input i0 for robot b: the least membership
+    so far, the numerator's sum mu e (from 0.0, as NumPy's sums start) and the
+    denominator's e, with e = exp(-k mu) (a rule whose least membership is 0)."""
+    a = ant[r, i0]
+    x = mu_t[i0, a, b]
+    return x, 0.0 + x * e_t[i0, a, b], e_t[i0, a, b]
+
+
+@numba.njit(cache=True, inline="always")
+def _next(mu_t, e_t, i, a, b, lo, num, den):  # noqa: ANN001, ANN202
+    """The terms after input i's label a for robot b (NumPy's minimum: NaN wins)."""
+    x = mu_t[i, a, b]
+    return (x if (x < lo or x != x) else lo), num + x * e_t[i, a, b], den + e_t[i, a, b]
+
+
+@numba.njit(cache=True, inline="always")
+def _shifted(mu_t, ant, r, i0, b, nk, lo):  # noqa: ANN001, ANN202
+    """Rule r's numerator and denominator for robot b with e = exp(-k (mu - lo)), for a
+    least membership lo other than 0."""
+    nu, de = 0.0, 0.0
+    for i in range(i0, ant.shape[1]):
+        a = ant[r, i]
+        if a >= 0:
+            x = mu_t[i, a, b]
+            e_i = math.exp(nk * (x - lo))
+            nu = nu + x * e_i
+            de = de + e_i
+    return nu, de
+
+
+@numba.njit(cache=True, inline="always")
 def _terms(w, g, c, h, om):  # noqa: ANN001, ANN202
     """A rule's gated weight w g for an output, its term w g (c + h (1 - w)) of the
     weighted sum (eqs. 2.10-2.11; h = 0.5 (sR - sL), om = 1 - w) and of dF/dp's spread
@@ -248,13 +280,15 @@ def forward_pass(mu, mu_gate, params, tables, k, gate_floor, fallback, grad):  #
     A rule whose least membership is 0 takes each term's exponential from its label's
     (exp(-k (mu - 0)) is exp(-k mu)); dF/dp of output o's label l is (a, -s, s) with a
     the sum of the gated weights of l's rules and s of their w 0.5 (1 - w), over o's sum
-    of gated weights. The robot axis is innermost; one robot's terms are kept and summed
-    after the rules (NumPy lays them out in a row there)."""
+    of gated weights. The loops run the robots innermost; for one robot they run without
+    a robot loop (whose entries would cost as much as the arithmetic), output by output,
+    the terms kept and summed as NumPy lays them out (in a row)."""
     ant, gates, cons, gated = tables
     nb, n_in, n_lab = mu.shape
     n_rules, n_out, n_cl = ant.shape[0], cons.shape[1], params.shape[2]
     floor = gate_floor if gated else 0.0
     nk = -k
+    one = nb == 1
     mu_t = np.empty((n_in, n_lab, nb))  # the robot axis innermost
     e_t = np.empty((n_in, n_lab, nb))  # each label's exp(-k mu); exp(-0.0) is 1.0
     g_t = np.empty((n_in * n_lab + 1, nb))  # the gates' weights; last: no gate (1)
@@ -274,72 +308,71 @@ def forward_pass(mu, mu_gate, params, tables, k, gate_floor, fallback, grad):  #
             for b in range(nb):
                 c_t[o * n_cl + lab, b] = params[b, o, lab, 0]
                 h_t[o * n_cl + lab, b] = 0.5 * (params[b, o, lab, 2] - params[b, o, lab, 1])
-    one = nb == 1
-    w_terms = np.empty((n_out, n_rules if one else 0))  # one robot's terms, by output
-    a_terms = np.empty((n_out, n_rules if one else 0))
+    # ----- rule strengths (eq. 2.9) and 1 - w
     w = np.empty((n_rules, nb))
-    om = np.empty(nb)
-    total = np.zeros((n_out, nb))  # NumPy's sums start at 0.0
-    acc = np.zeros((n_out, nb))
-    sums = np.zeros((n_out * n_cl, 2 * nb if grad else 0))  # dF/dp's, (c; spread) by row
+    om = np.empty((n_rules, nb))
     lo, num, den = np.empty(nb), np.empty(nb), np.empty(nb)
     for r in range(n_rules):
         i0 = 0
         while ant[r, i0] < 0:  # RuleBase: some input is cared about
             i0 += 1
-        a0 = ant[r, i0]
+        if one:
+            lo0, nu0, de0 = _first(mu_t, e_t, ant, r, i0, 0)
+            for i in range(i0 + 1, n_in):
+                if ant[r, i] >= 0:
+                    lo0, nu0, de0 = _next(mu_t, e_t, i, ant[r, i], 0, lo0, nu0, de0)
+            if lo0 != 0.0:  # the few rules whose memberships are all positive
+                nu0, de0 = _shifted(mu_t, ant, r, i0, 0, nk, lo0)
+            w[r, 0] = nu0 / de0
+            om[r, 0] = 1.0 - w[r, 0]
+            continue
         for b in range(nb):
-            lo[b] = mu_t[i0, a0, b]
-            num[b] = 0.0 + mu_t[i0, a0, b] * e_t[i0, a0, b]
-            den[b] = e_t[i0, a0, b]
+            lo[b], num[b], den[b] = _first(mu_t, e_t, ant, r, i0, b)
         for i in range(i0 + 1, n_in):
             a = ant[r, i]
-            if a < 0:
-                continue
-            for b in range(nb):
-                x = mu_t[i, a, b]
-                lo[b] = x if (x < lo[b] or x != x) else lo[b]  # NumPy's minimum: NaN wins
-                num[b] = num[b] + x * e_t[i, a, b]
-                den[b] = den[b] + e_t[i, a, b]
+            if a >= 0:
+                for b in range(nb):
+                    lo[b], num[b], den[b] = _next(mu_t, e_t, i, a, b, lo[b], num[b], den[b])
         for b in range(nb):
-            if lo[b] != 0.0:  # the few rules whose memberships are all positive
-                nu, de = 0.0, 0.0
-                for i in range(i0, n_in):
-                    a = ant[r, i]
-                    if a >= 0:
-                        x = mu_t[i, a, b]
-                        e_i = math.exp(nk * (x - lo[b]))
-                        nu = nu + x * e_i
-                        de = de + e_i
-                num[b], den[b] = nu, de
+            if lo[b] != 0.0:
+                num[b], den[b] = _shifted(mu_t, ant, r, i0, b, nk, lo[b])
             w[r, b] = num[b] / den[b]
-            om[b] = 1.0 - w[r, b]
+            om[r, b] = 1.0 - w[r, b]
+    # ----- each output's sums over the rules (eqs. 2.10-2.11) and dF/dp's by label
+    total = np.zeros((n_out, nb))  # NumPy's sums start at 0.0
+    acc = np.zeros((n_out, nb))
+    sums = np.zeros((n_out * n_cl, 2 * nb if grad else 0))  # dF/dp's, (c; spread) by row
+    w_terms = np.empty(n_rules if one else 0)  # one robot's terms of an output
+    a_terms = np.empty(n_rules if one else 0)
+    for o in range(n_out if one else 0):
+        gi = gates[o]
+        for r in range(n_rules):
+            cr = o * n_cl + cons[r, o]
+            gr = gi * n_lab + ant[r, gi] if gi >= 0 and ant[r, gi] >= 0 else n_in * n_lab
+            wg, x, y = _terms(w[r, 0], g_t[gr, 0], c_t[cr, 0], h_t[cr, 0], om[r, 0])
+            w_terms[r], a_terms[r] = wg, x
+            if grad:
+                sums[cr, 0] = sums[cr, 0] + wg
+                sums[cr, 1] = sums[cr, 1] + y
+        # pairwise where NumPy's terms lie in a row: one output's, or the gated weights
+        total[o, 0] = 0.0 + pairwise(w_terms) if n_out == 1 or gated else _in_order(w_terms)
+        acc[o, 0] = 0.0 + pairwise(a_terms) if n_out == 1 else _in_order(a_terms)
+    for r in range(0 if one else n_rules):
         for o in range(n_out):
             cr, gi = o * n_cl + cons[r, o], gates[o]
             gr = gi * n_lab + ant[r, gi] if gi >= 0 and ant[r, gi] >= 0 else n_in * n_lab
-            if one:
-                wg, x, y = _terms(w[r, 0], g_t[gr, 0], c_t[cr, 0], h_t[cr, 0], om[0])
-                w_terms[o, r], a_terms[o, r] = wg, x
-                if grad:
-                    sums[cr, 0] = sums[cr, 0] + wg
-                    sums[cr, 1] = sums[cr, 1] + y
-            elif grad:
+            if grad:
                 for b in range(nb):
-                    wg, x, y = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[b])
+                    wg, x, y = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[r, b])
                     total[o, b] = total[o, b] + wg
                     acc[o, b] = acc[o, b] + x
                     sums[cr, b] = sums[cr, b] + wg
                     sums[cr, nb + b] = sums[cr, nb + b] + y
             else:
                 for b in range(nb):
-                    wg, x, _ = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[b])
+                    wg, x, _ = _terms(w[r, b], g_t[gr, b], c_t[cr, b], h_t[cr, b], om[r, b])
                     total[o, b] = total[o, b] + wg
                     acc[o, b] = acc[o, b] + x
-    if one:  # pairwise where NumPy's terms lie in a row: one output's, or the gated weights
-        for o in range(n_out):
-            t_row, a_row = w_terms[o], a_terms[o]
-            total[o, 0] = 0.0 + pairwise(t_row) if n_out == 1 or gated else _in_order(t_row)
-            acc[o, 0] = 0.0 + pairwise(a_row) if n_out == 1 else _in_order(a_row)
     out = np.empty((nb, n_out))
     dfdp = np.empty((nb if grad else 0, n_out, n_cl, 3))
     for b in range(nb):
