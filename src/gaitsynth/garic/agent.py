@@ -197,9 +197,9 @@ class Garic:
                     c(self.asn.params, dtype=float), self._z_params, self._z_a, self._z_b,
                     self._z_c)  # fmt: skip
 
-    def set_nets(self, nets: Nets) -> None:
-        """Keep the networks and traces a compiled step returned."""
-        self.aen.a, self.aen.b, self.aen.c, self.asn.params = nets.a, nets.b, nets.c, nets.params
+    def set_nets(self, nets: Nets | tuple[np.ndarray, ...]) -> None:
+        """Keep the networks and traces a compiled step returned (:class:`Nets`' fields)."""
+        self.aen.a, self.aen.b, self.aen.c, self.asn.params = nets[:4]
         self._z_params, self._z_a, self._z_b, self._z_c = nets[4:]
 
     def begin(self) -> None:
@@ -251,14 +251,13 @@ class Garic:
         asn, mem = self.asn, self.memory
         mu = asn.memberships(mu)
         gate = mu if mu_gate is None else asn.memberships(mu_gate)
-        st = np.zeros(0, bool) if start is None else c(np.broadcast_to(start, (b,)), dtype=bool)
+        st = _NO_START if start is None else _row(start, b, bool)
         v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, negative = (
             learning_step.step(
-                x, mu, gate, c(np.broadcast_to(reward, (b,)), dtype=float),
-                c(np.broadcast_to(failure, (b,)), dtype=bool), st,
+                x, mu, gate, _row(reward, b, float), _row(failure, b, bool), st,
                 learning_step.no_memory() if mem is None else mem.arrays(learn), mem is not None,
-                self.nets(), asn.tables, self.generators.typed(), c(self.alpha, dtype=float),
-                self.settings, learn, explore,
+                tuple(self.nets()), tuple(asn.tables), self.generators.typed(),
+                _row(self.alpha, b, float), tuple(self.settings), learn, explore,
             )
         )  # fmt: skip
         if negative:
@@ -267,7 +266,7 @@ class Garic:
         if learn:
             grad = lambda: dfdp  # noqa: E731
         else:  # the pass again, should dF/dp be read after all
-            args = (mu, gate, nets.params, asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
+            args = (mu, gate, nets[3], asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
             grad = lambda: forward_pass(*args)[2]  # noqa: E731
         sel = SelectionOutput(w=w.T, output=rec, grad=grad)
         mask = np.ones(modified.shape, bool) if counts is None else counts(rec, modified)
@@ -304,3 +303,11 @@ class Garic:
         self.aen.b = np.array(d["aen_b"], dtype=float)
         self.aen.c = np.array(d["aen_c"], dtype=float)
 
+
+_NO_START = np.zeros(0, bool)
+
+
+def _row(a: np.ndarray | float, b: int, dtype: type) -> np.ndarray:
+    """``a`` as a C-ordered (B,) row of ``dtype`` (a scalar or (1,) broadcast)."""
+    a = np.ascontiguousarray(a, dtype=dtype)
+    return a if a.shape == (b,) else np.ascontiguousarray(np.broadcast_to(a, (b,)))

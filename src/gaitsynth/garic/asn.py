@@ -153,11 +153,12 @@ class ActionSelectionNetwork:
         """``mu`` as the pass takes it, (B, n_in, L_a) C-ordered float; ValueError for
         another number of inputs or robots."""
         mu = np.ascontiguousarray(mu, dtype=float)
-        if mu.ndim != 3 or mu.shape[1] != self.rules.n_inputs:
+        n_in, b = self.tables.antecedents.shape[1], self.params.shape[0]
+        if mu.ndim != 3 or mu.shape[1] != n_in:
             got = mu.shape[1] if mu.ndim == 3 else f"shape {mu.shape}"
-            raise ValueError(f"memberships for {self.rules.n_inputs} inputs expected, got {got}")
-        if mu.shape[0] != self.batch:
-            raise ValueError(f"memberships of {mu.shape[0]} robots for a batch of {self.batch}")
+            raise ValueError(f"memberships for {n_in} inputs expected, got {got}")
+        if mu.shape[0] != b:
+            raise ValueError(f"memberships of {mu.shape[0]} robots for a batch of {b}")
         return mu
 
     def firing(self, mu: np.ndarray) -> np.ndarray:

@@ -181,8 +181,8 @@ def learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
 # fmt: off
 @numba.njit(cache=True)
 def step(  # noqa: ANN201, PLR0913
-    x, mu, mu_gate, reward, failure, start, mem, has_mem, nets, tables, gens, alpha, s,
-    learn, explore,
+    x, mu, mu_gate, reward, failure, start, mem, has_mem, nets, tables, gens, alpha,
+    settings, learn, explore,
 ):  # noqa: ANN001
     # fmt: on
     """One step of a batch of GARIC learners.
@@ -191,14 +191,17 @@ def step(  # noqa: ANN201, PLR0913
     of the rules and of the gates; ``reward`` (B,) and ``failure`` (B,) bool the external
     reinforcement of the step that led here; ``start`` (B,) bool the robots whose state
     is a start state (or (0,)); ``mem`` the last step's memory (:meth:`Memory.arrays`),
-    if ``has_mem`` (else a start state for every robot); ``nets`` (:class:`Nets`);
-    ``tables`` the rule base (``asn.Tables``); ``gens`` each robot's generator (numba's
-    list); ``alpha`` (B,) the exploration scales; ``s`` (:class:`Settings`).
+    if ``has_mem`` (else a start state for every robot); ``nets`` the networks (the
+    fields of :class:`Nets`); ``tables`` the rule base (those of ``asn.Tables``); ``gens``
+    each robot's generator (numba's list); ``alpha`` (B,) the exploration scales;
+    ``settings`` the fields of :class:`Settings` (plain tuples: a NamedTuple argument
+    costs a call microseconds).
 
     Returns v (B,), the critic's hidden outputs y (B, h), r_hat (B,), the runs of
-    failures (B,) int, v_ref (B,), the networks, the rule strengths w (R, B), F
+    failures (B,) int, v_ref (B,), the networks (fields), the rule strengths w (R, B), F
     (B, n_out), dF/dp (B, n_out, L, 3) if ``learn`` (else empty), sigma (B,), F' (B,
     n_out) and whether some alpha is < 0 (refused; sigma from r_hat)."""
+    nets, s = Nets(*nets), Settings(*settings)
     a, b, c = nets.a, nets.b, nets.c
     nb = x.shape[0]
     y = hidden_values(a, x)
@@ -233,4 +236,5 @@ def step(  # noqa: ANN201, PLR0913
         for i in range(nb):
             sigma[i] = sigma[i] * (1.0 + run[i] / s.growth)
     modified = perturbed(rec, sigma, gens) if explore else rec.copy()
-    return v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, negative
+    fields = (nets.a, nets.b, nets.c, nets.params, nets.z_params, nets.z_a, nets.z_b, nets.z_c)
+    return v, y, r_hat, run, v_ref, fields, w, rec, dfdp, sigma, modified, negative

@@ -23,7 +23,7 @@ import numpy as np
 
 from gaitsynth.garic.agent import Garic
 from gaitsynth.garic.asn import SelectionOutput, forward_pass
-from gaitsynth.garic.learning_step import Memory, no_memory
+from gaitsynth.garic.learning_step import Memory, Settings, no_memory
 from gaitsynth.garic.learning_step import step as garic_step
 from gaitsynth.robot import compiled_walk as walk_state
 from gaitsynth.robot import simulator_jit
@@ -147,8 +147,8 @@ def evaluating_steps(
                 own(pep_w[:, 0], float))  # fmt: skip
     out_state, out_mem, nets, last = walk(
         steps, walk_state.state_tuple(state), no_memory() if mem is None else mem.arrays(learn),
-        mem is not None, g.nets(), asn.tables, g.generators.typed(), own(g.alpha, float),
-        g.settings, (learn, explore, critic),
+        mem is not None, tuple(g.nets()), tuple(asn.tables), g.generators.typed(),
+        own(g.alpha, float), tuple(g.settings), (learn, explore, critic),
         (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max)),
         label_arrays(ctrl.rule_base.labels), own(ctrl.swing_threshold, float),
         own(ctrl.stance_threshold, float), stroke_t,
@@ -165,7 +165,7 @@ def evaluating_steps(
         if learn:
             grad = lambda: dfdp  # noqa: E731
         else:  # the pass again, should dF/dp be read after all
-            args = (mu, mu_pos, nets.params, asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
+            args = (mu, mu_pos, nets[3], asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
             grad = lambda: forward_pass(*args)[2]  # noqa: E731
         sel = SelectionOutput(w=w.T, output=rec, grad=grad)
         g.memory = Memory(x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma,
@@ -237,8 +237,8 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     in them), from ``state`` (``compiled_walk_jit``'s tuple).
 
     GARIC's: ``mem`` the memory of the last step (``Memory.arrays``) if ``has_mem``,
-    ``nets`` its networks and traces, ``tables`` the rule base, ``gens`` each robot's
-    generator, ``alpha`` (B,), ``settings`` (``learning_step.Settings``) and ``flags``:
+    ``nets``, ``tables``, ``gens``, ``alpha`` and ``settings`` as ``learning_step.step``
+    takes them, and ``flags``:
     whether the synthesizer learns, explores and evaluates the critic (off: r_hat and
     the value NaN, nothing remembered). The synthesizer's: ``reward_t`` each robot's
     reward kind (``synth_jit.mixed_rewards``), the speed-margin bound, the AEP, rho and
@@ -302,8 +302,8 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
             has_mem = True
         else:  # neither learning nor exploring: the ASN's pass alone
             mu, mu_pos = memberships_both(tip_x, mode, disabled, lab_c, lab_sl, lab_sr, lab_swing)
-            s = settings
-            w, modified, _ = forward_pass(mu, mu_pos, nets.params, tables, s.k, s.gate_floor,
+            s = Settings(*settings)
+            w, modified, _ = forward_pass(mu, mu_pos, nets[3], tables, s.k, s.gate_floor,
                                           s.fallback, False)  # fmt: skip
             applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
         if step >= warmup:
