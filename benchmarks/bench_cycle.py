@@ -1,6 +1,7 @@
 """Robot-steps per second of the whole control cycle, for the issue "Speed".
 
 Usage: python benchmarks/bench_cycle.py [--steps 300] [--batches 1,64,256,1024] [--json]
+       [--step-by-step]
 
 Four loops, each best of three after a 20-step warm-up, no trace recording, one
 process: the fixed tripod on the simulator; the gait synthesizer learning (GSM + GEM +
@@ -9,7 +10,9 @@ and exploration off, the critic on, as a recorded session); a search's rollout
 (`search_training.rollout_reward`: evaluating without the critic, what the improved
 learner's searches run). Goals (issue 14): learning >= 1e4 steps/s at B = 1 and >= 1e5
 robot-steps/s at B >= 256; the fixed tripod >= 3e4 steps/s at B = 1. Compare two trees
-back to back, warm (numba compiles on a first run and caches).
+back to back, warm (numba compiles on a first run and caches). ``--step-by-step``: the
+synthesizer's rows without its compiled loop (``synth.session``), ``Garic.step`` and
+the simulator's step called from Python.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.runner import run
+from gaitsynth.synth import session
 from gaitsynth.synth.search_training import rollout_reward
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
@@ -60,7 +64,11 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--batches", default="1,64,256,1024")
     ap.add_argument("--json", action="store_true", help="print one JSON object at the end")
+    ap.add_argument("--step-by-step", action="store_true", help="the synthesizer without its loop")
     args = ap.parse_args()
+    if args.step_by_step:
+        GaitSynthesizer.compiled_steps = None
+        session.evaluating_steps = lambda ctrl, sim, state, *_: (state, 0)  # rollouts
     batches = [int(b) for b in args.batches.split(",")]
     out: dict[str, dict[int, float]] = {}
     for kind in ("tripod", "synth-learning", "synth-evaluating", "synth-rollout"):
