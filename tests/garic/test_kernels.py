@@ -289,3 +289,15 @@ def test_learning_steps_are_the_numpy_step(name, rules, batch):
         _close(got, want)
         assert _bits(got) == _bits(want)
     assert [r.bit_generator.state for r in g.rngs] == [r.bit_generator.state for r in ref.rngs]
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (3, 1), (20, 1), (200, 1), (20, 5), (7, 2, 3)])
+def test_shared_learners_mean_is_numpys(shape):
+    """A shared learner's parameters become the batch mean as NumPy's ``mean(axis=0)``
+    adds it (robot after robot; pairwise where each robot holds one number)."""
+    from gaitsynth.garic.learning_step import pooled
+
+    rng = np.random.default_rng(shape[0])
+    w = rng.standard_normal(shape) * np.exp(rng.uniform(-12.0, 12.0, shape))
+    want = np.broadcast_to(w.mean(axis=0, keepdims=True), shape)
+    assert _bits(pooled(w)) == _bits(want)
