@@ -28,7 +28,7 @@ from gaitsynth.robot import stability
 from gaitsynth.robot.stability import exceeds_row
 
 SUPPORT, CANDIDATE, DESCEND, RECOVER = -2, -1, 1, 2
-_GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
+GUARD = 1e-9  #: the simulator's guard: a CoG on the boundary (to rounding) is not stable
 _EPS = 1e-12
 
 
@@ -56,7 +56,7 @@ def priority_lift(
     b, n = wish.shape
     m, a = np.asarray(margin, dtype=float), np.asarray(aep, dtype=float).reshape(-1)
     # scalars as rows by np.full (np.broadcast_to costs 4 us a call): the same values
-    need = np.full(b, float(m) + _GUARD) if m.ndim == 0 else np.broadcast_to(m, (b,)) + _GUARD
+    need = np.full(b, float(m) + GUARD) if m.ndim == 0 else np.broadcast_to(m, (b,)) + GUARD
     aep_b = np.full(b, float(a[0])) if a.size == 1 else np.broadcast_to(a, (b,))
     c = np.ascontiguousarray
     return priority_lift_jit(

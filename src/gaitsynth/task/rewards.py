@@ -150,7 +150,7 @@ class SpeedMarginReward(BuiltinReward):
 
 #: the rewards ``mixed_rewards`` computes, by its kind (these classes exactly: a
 #: subclass may have its own call)
-_KINDS: dict[type, int] = {k: k.kind for k in (SpeedReward, MarginReward, SpeedMarginReward,
+KINDS: dict[type, int] = {k: k.kind for k in (SpeedReward, MarginReward, SpeedMarginReward,
                                                StabilityReward)}  # fmt: skip
 
 
@@ -186,7 +186,7 @@ class RewardsByName:
             reward = self._made[name] = make_reward(name, self.cm_bound)
         return reward
 
-    def _kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
+    def kinds(self, groups: list[tuple[str, np.ndarray]], default: Reward) -> np.ndarray | None:
         """Each robot's ``mixed_rewards`` kind (B,) int8 (kept with the groups), or None
         where a group's reward is not one of this module's exactly (a plug-in, a
         subclass) or a speed-margin reward's bound is not ``cm_bound``."""
@@ -196,7 +196,7 @@ class RewardsByName:
         kinds: np.ndarray | None = np.zeros(groups[0][1].shape, dtype=np.int8)
         for name, m in groups:
             reward = self._reward(name, default)
-            kind = _KINDS.get(type(reward), -1)
+            kind = KINDS.get(type(reward), -1)
             if kind < 0 or (kind == 2 and reward.bound != self.cm_bound):  # type: ignore[attr-defined]
                 kinds = None
                 break
@@ -210,7 +210,7 @@ class RewardsByName:
         groups = self.groups(names)
         if not groups or (len(groups) == 1 and groups[0][0] == self.default_name):
             return default(state, robot)
-        if (kinds := self._kinds(groups, default)) is not None:
+        if (kinds := self.kinds(groups, default)) is not None:
             return _mixed(kinds, state, robot, self.cm_bound)
         r = np.empty(names.shape)
         failure = np.empty(names.shape, dtype=bool)
