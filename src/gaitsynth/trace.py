@@ -143,11 +143,11 @@ class Trace:
             k.removeprefix("extra_"): v for k, v in raw.items() if k.startswith("extra_")
         }
         tr = cls(**kw)
-        tr._check_shapes(str(p))
-        tr._check_finite(str(p))
+        tr.check_shapes(str(p))
+        tr.check_finite(str(p))
         return tr
 
-    def _check_finite(self, source: str) -> None:
+    def check_finite(self, source: str) -> None:
         """Every state number finite; task shares and extras finite or NaN (not given);
         Sm finite or -inf (fewer than three feet: no support polygon)."""
         for f in fields(self):
@@ -165,7 +165,7 @@ class Trace:
                 if bad.any():
                     raise FileFormatError(f"trace {source}: array {k} has non-finite values")
 
-    def _check_shapes(self, source: str) -> None:
+    def check_shapes(self, source: str) -> None:
         t, n = self.steps, len(self.legs)
         expect = {
             "body_x": (t,),
@@ -197,7 +197,7 @@ class Recorder:
 
     def __init__(self, initial: HexapodState, steps: int) -> None:
         b, n = initial.mode.shape
-        self._k = 0
+        self.rows_recorded = 0  #: rows written so far (steps recorded)
         self._initial = initial
         self.body_x = np.empty((steps, b))
         self.speed = np.empty((steps, b))
@@ -234,7 +234,7 @@ class Recorder:
         task_share: np.ndarray | None = None,
         extras: dict[str, np.ndarray] | None = None,
     ) -> None:
-        k = self._k
+        k = self.rows_recorded
         for name, value in (extras or {}).items():
             if name not in self.extras:
                 self.extras[name] = np.full((self._steps, state.batch), np.nan)
@@ -251,7 +251,7 @@ class Recorder:
         self.blocked[k] = state.blocked
         if task_share is not None:
             self.task_share[k] = task_share
-        self._k += 1
+        self.rows_recorded += 1
 
     #: the arrays ``rows`` hands out, in its order (then the extras by name)
     ROWS = ("body_x", "speed", "cm", "sm", "modes", "contact", "tip", "tip_velocity", "disabled",
@@ -261,19 +261,19 @@ class Recorder:
         """The next ``n`` rows for a writer that fills them itself, as ``record`` would
         (a compiled loop: ``synth.session``): their first row and the arrays ``ROWS``,
         then the extras ``extras`` (made as ``record`` makes them where new)."""
-        k = self._k
+        k = self.rows_recorded
         if k + n > self._steps:
             raise ValueError(f"{n} rows from row {k} overrun the recorder's {self._steps}")
         for name in extras:
             if name not in self.extras:
                 self.extras[name] = np.full((self._steps, self.body_x.shape[1]), np.nan)
-        self._k += n
+        self.rows_recorded += n
         return k, tuple(getattr(self, a) for a in self.ROWS) + tuple(self.extras[e] for e in extras)
 
     def trace(
         self, b: int, robot: RobotConfig, dt: float, terrain: Terrain, config: dict[str, Any]
     ) -> Trace:
-        k = self._k
+        k = self.rows_recorded
         tip = self.tip[:k, b].copy()
         return Trace(
             legs=robot.leg_names,

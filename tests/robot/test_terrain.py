@@ -131,8 +131,8 @@ def test_courses_look_each_robot_up_on_its_own_course_bit_for_bit():
     courses = Courses(terrains)
     rng = np.random.default_rng(0)
     x = rng.uniform(-1.0, 19.0, (3, 6))
-    x[0, :4] = terrains[0]._profile("left")[0][:4]  # on breakpoints
-    x[2, 3:] = terrains[2]._profile("right")[0][:3]
+    x[0, :4] = terrains[0].profile("left")[0][:4]  # on breakpoints
+    x[2, 3:] = terrains[2].profile("right")[0][:3]
     left = np.broadcast_to(np.array([True, False, True, False, True, False]), x.shape)
     a, b = x - rng.uniform(0, 0.5, x.shape), x + rng.uniform(0, 0.5, x.shape)
     h, hmax = courses.height(x, left), courses.max_height(a, b, left)

@@ -202,7 +202,7 @@ class HexapodGaitEnv(gym.Env):
         from gaitsynth.viz.render.scene import Scene
         from gaitsynth.viz.render.video import VideoRenderer
 
-        if self._rec._k == 0:
+        if self._rec.rows_recorded == 0:
             return np.zeros((480, 640, 3), np.uint8)
         sim = self.core.sim
         config = {

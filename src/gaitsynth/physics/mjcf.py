@@ -46,7 +46,7 @@ def _vec(*v: float) -> str:
 def _ground(terrain: Terrain, rf: float) -> list[str]:
     out = []
     for side, y0 in (("left", HALF_WIDTH / 2), ("right", -HALF_WIDTH / 2)):
-        xs, hs = terrain._profile(side)
+        xs, hs = terrain.profile(side)
         edges = np.concatenate([[-APRON], xs, [terrain.length + APRON]])
         for k in range(len(edges) - 1):
             a, b = float(edges[k]), float(edges[k + 1])

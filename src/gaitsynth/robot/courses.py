@@ -18,11 +18,12 @@ class Courses:
         if not terrains:
             raise ValueError("a batch of courses needs at least one terrain")
         self.terrains = tuple(terrains)
-        self._tables = {side: self._table(side) for side in ("left", "right")}
+        #: each side's breakpoints (B, K), padded with +inf, and heights (B, K + 1)
+        self.tables = {side: self._table(side) for side in ("left", "right")}
 
     def _table(self, side: str) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints (B, K) padded with +inf and heights (B, K + 1) of every course."""
-        profiles = [t._profile(side) for t in self.terrains]
+        profiles = [t.profile(side) for t in self.terrains]
         k = max(1, max(len(xs) for xs, _ in profiles))
         xs_all = np.full((len(profiles), k), np.inf)
         hs_all = np.zeros((len(profiles), k + 1))
@@ -34,7 +35,7 @@ class Courses:
     def _index(self, x: np.ndarray, side: str) -> tuple[np.ndarray, np.ndarray]:
         """Each robot's ``searchsorted(xs, x, 'right')`` on its own course (the number of
         its breakpoints <= x), and the robot index broadcast like x."""
-        xs, _ = self._tables[side]
+        xs, _ = self.tables[side]
         if x.shape[0] != xs.shape[0]:
             raise ValueError(f"{xs.shape[0]} courses, but a batch of {x.shape[0]} robots")
         row = np.arange(xs.shape[0]).reshape(-1, *([1] * (x.ndim - 1)))
@@ -49,7 +50,7 @@ class Courses:
         out = np.empty(x.shape)
         for flag, side in ((True, "left"), (False, "right")):
             idx, row = self._index(x, side)
-            h = self._tables[side][1][row, idx]
+            h = self.tables[side][1][row, idx]
             out[left == flag] = h[left == flag]
         return out
 
@@ -59,7 +60,7 @@ class Courses:
         lo, hi, left = track_span(a, b, left)
         out = np.empty(lo.shape)
         for flag, side in ((True, "left"), (False, "right")):
-            hs = self._tables[side][1]
+            hs = self.tables[side][1]
             ia, row = self._index(lo, side)
             ib, _ = self._index(hi, side)
             best = highest(lambda i: hs[row, i], ia, ib)  # noqa: B023 (called here)

@@ -291,10 +291,10 @@ class Simulator:
         # the profiles' breakpoints and heights, as the terrains keep them: Terrain and
         # Courses have no public view of them yet (robot.terrain, robot.courses)
         if isinstance(ground, Courses):
-            prof = [ground._tables[side] for side in ("left", "right")]
+            prof = [ground.tables[side] for side in ("left", "right")]
             per_robot = True
         else:
-            prof = [tuple(a[None] for a in ground._profile(side)) for side in ("left", "right")]
+            prof = [tuple(a[None] for a in ground.profile(side)) for side in ("left", "right")]
             per_robot = False
         c = np.ascontiguousarray
         legs = (c(self._offset[:, 0]), c(self._offset[:, 1]), c(self._left),

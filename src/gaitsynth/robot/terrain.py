@@ -115,7 +115,7 @@ class Terrain(BaseModel):
         return self
 
     # ----- profiles -----------------------------------------------------------------------
-    def _profile(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+    def profile(self, side: str) -> tuple[np.ndarray, np.ndarray]:
         """Breakpoints xs (K,) and heights hs (K+1,): h(x) = hs[searchsorted(xs, x, 'right')]."""
         return _profile(self.segments, side)
 
@@ -125,7 +125,7 @@ class Terrain(BaseModel):
         left = np.broadcast_to(np.asarray(left, dtype=bool), x.shape)
         out = np.empty(x.shape)
         for flag, side in ((True, "left"), (False, "right")):
-            xs, hs = self._profile(side)
+            xs, hs = self.profile(side)
             m = left == flag
             out[m] = hs[np.searchsorted(xs, x[m], side="right")]
         return out
@@ -135,7 +135,7 @@ class Terrain(BaseModel):
         lo, hi, left = track_span(a, b, left)
         out = np.empty(lo.shape)
         for flag, side in ((True, "left"), (False, "right")):
-            xs, hs = self._profile(side)
+            xs, hs = self.profile(side)
             m = left == flag
             ia = np.searchsorted(xs, lo[m], side="right")
             ib = np.searchsorted(xs, hi[m], side="right")
