@@ -263,19 +263,36 @@ class Garic:
         if negative:
             raise ValueError(f"alpha must be >= 0, got {self.alpha}")
         self.set_nets(nets)
-        if learn:
-            grad = lambda: dfdp  # noqa: E731
-        else:  # the pass again, should dF/dp be read after all
-            args = (mu, gate, nets[3], asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
-            grad = lambda: forward_pass(*args)[2]  # noqa: E731
-        sel = SelectionOutput(w=w.T, output=rec, grad=grad)
         mask = np.ones(modified.shape, bool) if counts is None else counts(rec, modified)
-        self.memory = Memory(x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma,
-                             selection=sel, counts=np.asarray(mask, bool), run_len=run,
-                             v_ref=v_ref)  # fmt: skip
+        sel = self.remember((x, y, v, rec, modified, sigma, dfdp, np.asarray(mask, bool), run,
+                             v_ref), w, mu, gate, learn)  # fmt: skip
         return GaricStep(
             recommended=rec, modified=modified, sigma=sigma, r_hat=r_hat, value=v, w=sel.w
         )
+
+    def remember(
+        self, arrays: tuple[np.ndarray, ...], w: np.ndarray, mu: np.ndarray,
+        gate: np.ndarray, learn: bool,
+    ) -> SelectionOutput:  # fmt: skip
+        """Keep a step's memory, what the next step learns from: ``arrays`` (x, y, v, F,
+        F', sigma, dF/dp, counts, run lengths, v_ref, as ``learning_step.step`` and the
+        synthesizer's loop leave them), the rule strengths ``w`` (R, B) and the
+        memberships the ASN's pass read. Without learning dF/dp was not worked out: the
+        pass runs again should it be read. Returns the step's selection."""
+        x, y, v, rec, modified, sigma, dfdp, counts, run_len, v_ref = arrays
+        if learn:
+            grad = lambda: dfdp  # noqa: E731
+        else:
+            asn = self.asn
+            args = (mu, gate, self.nets()[3], asn.tables, asn.k, asn.gate_floor, asn.fallback,
+                    True)  # fmt: skip
+            grad = lambda: forward_pass(*args)[2]  # noqa: E731
+        sel = SelectionOutput(w=w.T, output=rec, grad=grad)
+        self.memory = Memory(
+            x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma, selection=sel,
+            counts=counts, run_len=run_len, v_ref=v_ref,
+        )  # fmt: skip
+        return sel
 
     # ----- parameters -----------------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:

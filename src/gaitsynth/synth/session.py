@@ -22,8 +22,8 @@ import numba
 import numpy as np
 
 from gaitsynth.garic.agent import Garic
-from gaitsynth.garic.asn import SelectionOutput, forward_pass
-from gaitsynth.garic.learning_step import Memory, Settings, no_memory
+from gaitsynth.garic.asn import forward_pass
+from gaitsynth.garic.learning_step import Settings, no_memory
 from gaitsynth.garic.learning_step import step as garic_step
 from gaitsynth.robot import compiled_walk as walk_state
 from gaitsynth.robot.compiled_walk import full_stroke, put_row, put_rows, record_state, sim_step
@@ -155,15 +155,7 @@ def evaluating_steps(
     g.set_nets(nets)
     r, r_hat, v, sigma, w, mu, mu_pos = last
     if critic:  # Garic.step's memory
-        x, y, v, rec, modified, sigma, dfdp, counts, run_len, v_ref = out_mem
-        if learn:
-            grad = lambda: dfdp  # noqa: E731
-        else:  # the pass again, should dF/dp be read after all
-            args = (mu, mu_pos, nets[3], asn.tables, asn.k, asn.gate_floor, asn.fallback, True)
-            grad = lambda: forward_pass(*args)[2]  # noqa: E731
-        sel = SelectionOutput(w=w.T, output=rec, grad=grad)
-        g.memory = Memory(x=x, y=y, v=v, recommended=rec, modified=modified, sigma=sigma,
-                          selection=sel, counts=counts, run_len=run_len, v_ref=v_ref)  # fmt: skip
+        g.remember(out_mem, w, mu, mu_pos, learn)
     else:
         g.memory = None
     ctrl.last = {"reward": r, "r_hat": r_hat, "value": v, "sigma": sigma}
