@@ -213,13 +213,13 @@ def pairwise(a):  # noqa: ANN001, ANN201
     return pairwise(a[:half]) + pairwise(a[half:])
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _gated(x, floor):  # noqa: ANN001, ANN202
     """A gate's membership x with the floor under it: floor + (1 - floor) x (x if 0)."""
     return x if floor == 0.0 else floor + (1.0 - floor) * x
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _first(mu_t, e_t, ant, r, i0, b):  # noqa: ANN001, ANN202
     """Rule r's softmin terms from its first input i0 for robot b: the least membership
     so far, the numerator's sum mu e (from 0.0, as NumPy's sums start) and the
@@ -229,14 +229,14 @@ def _first(mu_t, e_t, ant, r, i0, b):  # noqa: ANN001, ANN202
     return x, 0.0 + x * e_t[i0, a, b], e_t[i0, a, b]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _next(mu_t, e_t, i, a, b, lo, num, den):  # noqa: ANN001, ANN202
     """The terms after input i's label a for robot b (NumPy's minimum: NaN wins)."""
     x = mu_t[i, a, b]
     return (x if (x < lo or x != x) else lo), num + x * e_t[i, a, b], den + e_t[i, a, b]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _shifted(mu_t, ant, r, i0, b, nk, lo):  # noqa: ANN001, ANN202
     """Rule r's numerator and denominator for robot b with e = exp(-k (mu - lo)), for a
     least membership lo other than 0."""
@@ -251,7 +251,7 @@ def _shifted(mu_t, ant, r, i0, b, nk, lo):  # noqa: ANN001, ANN202
     return nu, de
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _terms(w, g, c, h, om):  # noqa: ANN001, ANN202
     """A rule's gated weight w g for an output, its term w g (c + h (1 - w)) of the
     weighted sum (eqs. 2.10-2.11; h = 0.5 (sR - sL), om = 1 - w) and of dF/dp's spread
@@ -260,7 +260,7 @@ def _terms(w, g, c, h, om):  # noqa: ANN001, ANN202
     return wg, wg * (c + h * om), wg * (0.5 * om)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _in_order(a):  # noqa: ANN001, ANN202
     """sum(a) one term after the other, from 0.0."""
     s = 0.0
