@@ -296,9 +296,9 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
             has_mem = True
         else:  # neither learning nor exploring: the ASN's pass alone
             mu, mu_pos = memberships_both(tip_x, mode, disabled, lab_c, lab_sl, lab_sr, lab_swing)
-            s = Settings(*settings)
+            s = Settings(*settings)  # learn: False here, a bool as garic_step's (one signature)
             w, modified, _ = forward_pass(mu, mu_pos, nets[3], tables, s.k, s.gate_floor,
-                                          s.fallback, False)  # fmt: skip
+                                          s.fallback, learn)  # fmt: skip
             applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
         if step >= warmup:
             for i in range(nb):
