@@ -290,6 +290,7 @@ def forward_pass(mu, mu_gate, params, tables, k, gate_floor, fallback, grad):  #
     floor = gate_floor if gated else 0.0
     nk = -k
     one = nb == 1
+    b0 = nb - 1  # the one robot's index (0) as an int64, not a literal: one signature
     mu_t = np.empty((n_in, n_lab, nb))  # the robot axis innermost
     e_t = np.empty((n_in, n_lab, nb))  # each label's exp(-k mu); exp(-0.0) is 1.0
     g_t = np.empty((n_in * n_lab + 1, nb))  # the gates' weights; last: no gate (1)
@@ -318,12 +319,12 @@ def forward_pass(mu, mu_gate, params, tables, k, gate_floor, fallback, grad):  #
         while ant[r, i0] < 0:  # RuleBase: some input is cared about
             i0 += 1
         if one:
-            lo0, nu0, de0 = _first(mu_t, e_t, ant, r, i0, 0)
+            lo0, nu0, de0 = _first(mu_t, e_t, ant, r, i0, b0)
             for i in range(i0 + 1, n_in):
                 if ant[r, i] >= 0:
-                    lo0, nu0, de0 = _next(mu_t, e_t, i, ant[r, i], 0, lo0, nu0, de0)
+                    lo0, nu0, de0 = _next(mu_t, e_t, i, ant[r, i], b0, lo0, nu0, de0)
             if lo0 != 0.0:  # the few rules whose memberships are all positive
-                nu0, de0 = _shifted(mu_t, ant, r, i0, 0, nk, lo0)
+                nu0, de0 = _shifted(mu_t, ant, r, i0, b0, nk, lo0)
             w[r, 0] = nu0 / de0
             om[r, 0] = 1.0 - w[r, 0]
             continue
