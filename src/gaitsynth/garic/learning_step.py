@@ -173,8 +173,13 @@ def learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
     else:  # eq. 3.43's estimate, applied as it is formed
         coef = coefficients(r_learn, m_mod, m_rec, m_sigma, m_counts)
         params = step_along(params, m_grad, coef, s.eta, s.min_spread)
-    if s.shared:
-        a, b, c, params = pooled(a), pooled(b), pooled(c), pooled(params)
+    if s.shared:  # pooled on (B, m) views: one signature for every array
+
+        def _rows(w):  # noqa: ANN001, ANN202
+            return np.ascontiguousarray(w).reshape(w.shape[0], -1)
+
+        a, b = pooled(_rows(a)).reshape(a.shape), pooled(_rows(b)).reshape(b.shape)
+        c, params = pooled(_rows(c)).reshape(c.shape), pooled(_rows(params)).reshape(params.shape)
     return Nets(a, b, c, params, z_p, z_a, z_b, z_c)
 
 
@@ -217,10 +222,18 @@ def step(  # noqa: ANN201, PLR0913
             nets = learnt(nets, mem, r_learn, s)
             y = hidden_values(nets.a, x)  # v(t, t): the state under the new weights
             v = value_sums(nets.b, x, nets.c, y)
-        if start.size and (s.actor_decay > 0 or s.critic_decay > 0):  # a new trial: no
-            nets = Nets(nets.a, nets.b, nets.c, nets.params, _cleared(nets.z_params, start),
-                        _cleared(nets.z_a, start), _cleared(nets.z_b, start),
-                        _cleared(nets.z_c, start))  # credit to the last one's actions
+        if start.size and (s.actor_decay > 0 or s.critic_decay > 0):
+            # a new trial: no credit to the last one's actions; the traces cleared as
+            # (B, m) views, one signature of _cleared for every array
+
+            def _rows(w):  # noqa: ANN001, ANN202
+                return np.ascontiguousarray(w).reshape(w.shape[0], -1)
+
+            z_p, z_a = _cleared(_rows(nets.z_params), start), _cleared(_rows(nets.z_a), start)
+            z_b, z_c = _cleared(_rows(nets.z_b), start), _cleared(_rows(nets.z_c), start)
+            nets = Nets(nets.a, nets.b, nets.c, nets.params, z_p.reshape(nets.z_params.shape),
+                        z_a.reshape(nets.z_a.shape), z_b.reshape(nets.z_b.shape),
+                        z_c.reshape(nets.z_c.shape))
     else:
         r_hat, run, v_ref = np.zeros(nb), np.zeros(nb, dtype=np.int64), v.copy()
     w, rec, dfdp = forward_pass(mu, mu_gate, nets.params, tables, s.k, s.gate_floor,
