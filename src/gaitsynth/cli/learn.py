@@ -97,7 +97,6 @@ def train_cmd(
 ) -> None:
     """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
     results.json into OUT."""
-    from gaitsynth.garic.agent import GaricConfig
     from gaitsynth.synth.checkpoint import save_checkpoint
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
     from gaitsynth.synth.training import train
@@ -116,9 +115,7 @@ def train_cmd(
 
     x = registry.learner(learner, registry.SYNTHESIZER_LEARNERS)
     lift = registry.lift_of(learner, lift)
-    base = GaricConfig(**{"alpha": alpha, **x.garic})
-    if not learn or not x.online:
-        base = base.model_copy(update={"beta": 0.0, "beta_h": 0.0, "eta": 0.0})
+    base = registry.garic_config(alpha, learning=learn and x.online, garic=x.garic)
     cfg = SynthesizerConfig(
         garic=base,
         swing_threshold=swing_threshold,
