@@ -188,3 +188,43 @@ def test_stroke_search_picks_the_stroke_whose_rollouts_score_best():
     for bad in ((), (0.5, 1.0), (1.0, 1.2), (1.0, 0.0), (0.75,), (1.0, float("nan"))):
         with pytest.raises(ValueError, match="grid"):
             stroke_search(full, bad, 1, steps=100, warmup=10)
+
+
+def test_rollouts_walk_the_grounds_in_turn():
+    """One ground given as flat ground is today's search, bit for bit; a second ground
+    on which every robot has lost two legs from the first step takes the odd starts of
+    a grid: its rollouts score lower, so the grid's scores fall, to the mean of what the
+    same starts score on each ground alone."""
+    from gaitsynth.robot.events import LegEvent
+    from gaitsynth.robot.terrain import flat_terrain
+    from gaitsynth.synth.search_training import Ground, reserve_search
+
+    cfg = SynthesizerConfig(lift="priority")
+    small = SearchConfig(generations=1, pairs=2, validation=0)
+    flat = Ground(flat_terrain())
+    lame = Ground(flat_terrain(), (LegEvent(leg="R1", step=0), LegEvent(leg="L2", step=0)))
+    labels = []
+    for grounds in (None, [flat]):
+        synth = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+        search_train(synth, small, steps=80, warmup=20, grounds=grounds)
+        labels.append(synth.garic.asn.params.copy())
+    assert labels[0].tobytes() == labels[1].tobytes()
+
+    def grid(grounds: list[Ground]) -> np.ndarray:
+        synth = GaitSynthesizer(RobotConfig(), cfg, [0, 1])
+        return reserve_search(synth, (0.0,), 2, steps=240, warmup=60, grounds=grounds)
+
+    both, on_flat = grid([flat, lame]), grid([flat])
+    assert np.all(both < on_flat)  # the odd starts walk on two legs fewer
+    # start 0 of each robot on flat ground, start 1 on the lame ground
+    from gaitsynth.robot.simulator import Simulator
+    from gaitsynth.synth.search_training import rollout_reward
+
+    per = []
+    for k, g in enumerate((flat, lame)):
+        one = GaitSynthesizer(RobotConfig(), cfg, [rollout_seed(s, 10**5, k) for s in (0, 1)])
+        one.learn = one.explore = False
+        per.append(rollout_reward(one, Simulator(terrain=g.terrain, events=g.events), 240, 60))
+    np.testing.assert_allclose(both[:, 0], (per[0] + per[1]) / 2, rtol=1e-12)
+    with pytest.raises(ValueError, match="at least one ground"):
+        grid([])

@@ -7,9 +7,10 @@ feet search for ground when they find none. Synthesizers
 ``synth-thesis`` (the thesis learner with the thesis's mechanisms alone),
 ``synth-thesis-plus`` (the thesis learner with the library's mechanisms). Every learner
 trains on the kinematic engine (the only engine that trains today), on training courses
-only (``suite.TRAIN_SEEDS``); ``MEMBERS`` robots each, member k mod ``MEMBERS`` walking
-evaluation course k. ``ppo`` and ``cma`` (``gaitsynth.agents``) are not trained for the
-suite yet: they are listed as not run.
+only (``suite.TRAIN_SEEDS``; the search learner on ``suite.training_grounds``),
+``MEMBERS`` robots each, member k mod ``MEMBERS`` walking evaluation course k. ``ppo``
+and ``cma`` (``gaitsynth.agents``) are not trained for the suite yet: they are listed as
+not run.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.controller import Action, Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
-from gaitsynth.synth.search_training import improve_robot_steps
+from gaitsynth.synth.search_training import improve, improve_robot_steps
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import train
 
@@ -111,14 +112,23 @@ def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
             f" (rough, {suite.DENSITY['medium']}/m, lowered): {steps:,} robot-steps per robot"
         )
     else:
-        synth = learners.searched(MEMBERS, learners.Setting())
+        synth = learners.synthesizers(preset, MEMBERS, learners.Setting())
+        grounds = suite.training_grounds(synth.robot)
+        improve(synth, registry.SEARCH, steps=registry.ROLLOUT[0], warmup=registry.ROLLOUT[1],
+                grid=registry.RESERVE[0], starts=registry.RESERVE[1],
+                strokes=registry.STROKES[0], stroke_starts=registry.STROKES[1],
+                grounds=grounds, sim_config=learners.sim_config(preset, posture=suite.POSTURE),
+                progress=progress)  # fmt: skip
+        synth.learn, synth.explore = False, False
         steps = improve_robot_steps(
             registry.SEARCH, registry.ROLLOUT[0], registry.RESERVE[0], registry.RESERVE[1],
             registry.STROKES[0], registry.STROKES[1],
         )  # fmt: skip
         budget = (
-            f"the search learner's search, {MEMBERS} robots, on flat ground (its search "
-            f"walks no other ground today): at most {steps:,} robot-steps per robot"
+            f"the search learner's search, {MEMBERS} robots, on the suite's {len(grounds)} "
+            f"training grounds (one training course of each scenario the kinematic engine "
+            f"walks alone, lowered, rollouts on them in turn): at most {steps:,} robot-steps "
+            f"per robot"
         )
     folder.mkdir(parents=True, exist_ok=True)
     path = save_checkpoint(synth, folder / f"{name}.npz")

@@ -40,6 +40,7 @@ import numpy as np
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.terrain import Terrain, TerrainConfig, flat_terrain, generate_rough_terrain
+from gaitsynth.synth.search_training import Ground
 
 SUITE = "rescue-v0"
 ENGINES = ("kinematic", "mujoco")
@@ -158,6 +159,16 @@ def events(s: Scenario, seed: int, robot: RobotConfig | None = None) -> tuple[Le
         front = [leg.name for leg in robot.legs if leg.x == max(g.x for g in robot.legs)]
         return (LegEvent(leg=front[int(rng.integers(len(front)))], kind="manipulator"),)
     return ()
+
+
+def training_grounds(robot: RobotConfig | None = None) -> list[Ground]:
+    """The grounds a learner trains on: scenario i of those the kinematic simulator
+    walks by itself (not the contact noise, which is the sensor's, nor the slippery
+    stretch, MuJoCo's alone) on training course ``TRAIN_SEEDS[i]``, its leg events drawn
+    from that seed as the evaluation's are."""
+    kept = [s for s in SCENARIOS if applies(s, "kinematic") and s.contact_error == 0]
+    return [Ground(course(s, TRAIN_SEEDS[i]), events(s, TRAIN_SEEDS[i], robot))
+            for i, s in enumerate(kept)]  # fmt: skip
 
 
 def applies(s: Scenario, engine: str) -> bool:

@@ -28,11 +28,15 @@ the swing legs and sets it (docs/garic.md).
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
 import numpy as np
 from tqdm.auto import tqdm
 
 from gaitsynth.garic.search import SearchConfig, search
 from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import Terrain, flat_terrain
 from gaitsynth.synth import session
@@ -51,6 +55,44 @@ _RESERVE_GENERATION = 10**5  #: rollout_seed generation of those starts (no sear
 STROKE_GRID = (1.0, 0.75, 0.5, 0.375)
 STROKE_STARTS = 8  #: fresh starts each stroke is scored on
 _STROKE_GENERATION = 10**5 + 2  #: rollout_seed generation of those (+1: the final check's)
+
+
+@dataclass(frozen=True)
+class Ground:
+    """Where a rollout walks: a course and the leg events on it (lost legs, manipulators)."""
+
+    terrain: Terrain
+    events: tuple[LegEvent, ...] = ()
+
+
+def _simulators(
+    synth: GaitSynthesizer, grounds: Sequence[Ground] | None, sim_config: SimulatorConfig | None
+) -> list[Simulator]:
+    """One simulator per ground (flat ground without ``grounds``)."""
+    if grounds is not None and len(grounds) == 0:
+        raise ValueError("grounds must name at least one ground")
+    return [
+        Simulator(robot=synth.robot, config=sim_config or SimulatorConfig(),
+                  terrain=g.terrain, events=g.events)
+        for g in (grounds or [Ground(flat_terrain())])
+    ]  # fmt: skip
+
+
+def _by_ground(
+    ground: np.ndarray,
+    sims: list[Simulator],
+    make: Callable[[np.ndarray], GaitSynthesizer],
+    steps: int,
+    warmup: int,
+) -> np.ndarray:
+    """(N,) ``rollout_reward`` of rollouts 0..N-1, rollout i on ``sims[ground[i]]``:
+    each ground's rollouts as one batch of ``make(indices)``."""
+    out = np.empty(ground.size)
+    for g, sim in enumerate(sims):
+        idx = np.flatnonzero(ground == g)
+        if idx.size:
+            out[idx] = rollout_reward(make(idx), sim, steps, warmup)
+    return out
 
 
 def consequents(x: np.ndarray) -> np.ndarray:
@@ -105,7 +147,7 @@ def search_train(
     *,
     steps: int = ROLLOUT_STEPS,
     warmup: int = ROLLOUT_WARMUP,
-    terrain: Terrain | None = None,
+    grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
     progress: bool = False,
 ) -> list[float]:
@@ -127,18 +169,22 @@ def search_train(
     history: list[float] = []
     total = config.generations + config.validation
     bar = tqdm(total=total, desc="search", unit="gen", disable=not progress)
-    sim = Simulator(
-        robot=synth.robot,
-        config=sim_config or SimulatorConfig(),
-        terrain=terrain or flat_terrain(),
-    )
+    sims = _simulators(synth, grounds, sim_config)
+    pair = np.tile(np.concatenate([np.arange(p), np.arange(p)]), len(seeds))
 
     def score(cand: np.ndarray, g: int) -> np.ndarray:
         starts = [rollout_seed(s, g, k) for s in seeds for k in (*range(p), *range(p))]
-        # every candidate keeps its robot's per-robot settings (stroke, reserve, ...)
-        roll = synth.robots(np.repeat(np.arange(len(seeds)), 2 * p), starts)
-        roll.garic.asn.params[:] = consequents(cand.reshape(len(starts), -1))[:, None]
-        return rollout_reward(roll, sim, steps, warmup).reshape(len(seeds), 2 * p)
+        rows = np.repeat(np.arange(len(seeds)), 2 * p)
+        labels = consequents(cand.reshape(len(starts), -1))
+
+        def make(idx: np.ndarray) -> GaitSynthesizer:
+            # every candidate keeps its robot's per-robot settings (stroke, reserve, ...)
+            roll = synth.robots(rows[idx], [starts[i] for i in idx])
+            roll.garic.asn.params[:] = labels[idx][:, None]
+            return roll
+
+        ground = (g * 2 * p + pair) % len(sims)
+        return _by_ground(ground, sims, make, steps, warmup).reshape(len(seeds), 2 * p)
 
     def note(g: int, f: np.ndarray) -> None:
         history.append(float(f.mean()))
@@ -159,25 +205,30 @@ def _grid_search(
     generation: int,
     steps: int,
     warmup: int,
-    sim: Simulator,
+    sims: list[Simulator],
 ) -> np.ndarray:
     """Set every robot's ``attr`` (travel_reserve or stroke) to the value of ``grid``
     whose rollouts from ``starts`` fresh starts (the same for every value) score the best
     mean reward, ties to the earlier value, if it then beats ``default`` on ``starts``
     more fresh starts (else ``default``); the robots' other settings as they are.
-    Returns the grid's scores (B, len(grid))."""
+    Start j walks ``sims[j mod len(sims)]``. Returns the grid's scores (B, len(grid))."""
     seeds = synth.seeds
 
-    def score(rows: np.ndarray, values: np.ndarray, ids: list[int]) -> np.ndarray:
-        # rollouts of robots ``rows`` (one per id, in order) with ``attr`` = ``values``
-        roll = synth.robots(rows, ids)
-        setattr(roll, attr, values)
-        return rollout_reward(roll, sim, steps, warmup)
+    def score(rows: np.ndarray, values: np.ndarray, ids: list[int], j: np.ndarray) -> np.ndarray:
+        # rollouts of robots ``rows`` (one per id, in order) with ``attr`` = ``values``,
+        # start j of each on ground j mod len(sims)
+        def make(idx: np.ndarray) -> GaitSynthesizer:
+            roll = synth.robots(rows[idx], [ids[i] for i in idx])
+            setattr(roll, attr, values[idx])
+            return roll
+
+        return _by_ground(j % len(sims), sims, make, steps, warmup)
 
     b, k = len(seeds), starts
     rows = np.repeat(np.arange(b), grid.size * k)
     ids = [rollout_seed(s, generation, j) for s in seeds for _ in grid for j in range(k)]
-    f = score(rows, np.tile(np.repeat(grid, k), b), ids).reshape(b, grid.size, k).mean(axis=2)
+    j = np.tile(np.arange(k), b * grid.size)
+    f = score(rows, np.tile(np.repeat(grid, k), b), ids, j).reshape(b, grid.size, k).mean(axis=2)
     pick = grid[f.argmax(axis=1)]
     # the final check, for the robots that picked another value than the default: the
     # pick against the default on as many starts again (the best of several noisy scores
@@ -189,7 +240,8 @@ def _grid_search(
         rows = np.tile(np.repeat(who, k), 2)
         picked = np.repeat(pick[who], k)
         values = np.concatenate([picked, np.full_like(picked, default)])
-        c = score(rows, values, ids).reshape(2, who.size, k).mean(axis=2)
+        c = score(rows, values, ids, np.tile(np.arange(k), 2 * who.size))
+        c = c.reshape(2, who.size, k).mean(axis=2)
         keep[who] = np.where(c[0] > c[1], pick[who], default)
     setattr(synth, attr, keep)
     return f
@@ -208,14 +260,6 @@ def _check_grid(
     return g
 
 
-def _simulator(
-    synth: GaitSynthesizer, terrain: Terrain | None, sim_config: SimulatorConfig | None
-) -> Simulator:
-    return Simulator(
-        robot=synth.robot, config=sim_config or SimulatorConfig(), terrain=terrain or flat_terrain()
-    )
-
-
 def reserve_search(
     synth: GaitSynthesizer,
     grid: tuple[float, ...] = RESERVE_GRID,
@@ -223,7 +267,7 @@ def reserve_search(
     *,
     steps: int = ROLLOUT_STEPS,
     warmup: int = ROLLOUT_WARMUP,
-    terrain: Terrain | None = None,
+    grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
 ) -> np.ndarray:
     """Set every robot's ``travel_reserve`` to the value of ``grid`` (m, ascending) whose
@@ -236,9 +280,9 @@ def reserve_search(
         raise ValueError("the reserve grid must be values >= 0 (m)")
     if np.any(np.diff(g) <= 0):
         raise ValueError("the reserve grid must be ascending")
-    sim = _simulator(synth, terrain, sim_config)
+    sims = _simulators(synth, grounds, sim_config)
     return _grid_search(
-        synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sim
+        synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sims
     )
 
 
@@ -249,7 +293,7 @@ def stroke_search(
     *,
     steps: int = ROLLOUT_STEPS,
     warmup: int = ROLLOUT_WARMUP,
-    terrain: Terrain | None = None,
+    grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
 ) -> np.ndarray:
     """Set every robot's gait ``stroke`` to the value of Sd x ``grid`` (fractions of Sd,
@@ -263,8 +307,10 @@ def stroke_search(
     if g[0] != 1 or np.any(np.diff(g) >= 0):
         raise ValueError("the stroke grid must descend from 1 (Sd, the thesis's stroke)")
     sd = synth.robot.stroke
-    sim = _simulator(synth, terrain, sim_config)
-    return _grid_search(synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sim)
+    sims = _simulators(synth, grounds, sim_config)
+    return _grid_search(
+        synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sims
+    )
 
 
 def improve_robot_steps(
@@ -293,11 +339,14 @@ def improve(
     starts: int = RESERVE_STARTS,
     strokes: tuple[float, ...] = STROKE_GRID,
     stroke_starts: int = STROKE_STARTS,
+    grounds: Sequence[Ground] | None = None,
+    sim_config: SimulatorConfig | None = None,
     progress: bool = False,
 ) -> None:
-    """The improved learner (flat ground): ``stroke_search`` (``strokes``,
-    ``stroke_starts``; the thesis's labels), then ``search_train`` on that stroke, then
-    ``reserve_search`` (``grid``, ``starts``)."""
-    stroke_search(synth, strokes, stroke_starts, steps=steps, warmup=warmup)
-    search_train(synth, config, steps=steps, warmup=warmup, progress=progress)
-    reserve_search(synth, grid, starts, steps=steps, warmup=warmup)
+    """The improved learner (flat ground, or ``grounds`` under ``sim_config``):
+    ``stroke_search`` (``strokes``, ``stroke_starts``; the thesis's labels), then
+    ``search_train`` on that stroke, then ``reserve_search`` (``grid``, ``starts``)."""
+    on = {"grounds": grounds, "sim_config": sim_config}
+    stroke_search(synth, strokes, stroke_starts, steps=steps, warmup=warmup, **on)
+    search_train(synth, config, steps=steps, warmup=warmup, progress=progress, **on)
+    reserve_search(synth, grid, starts, steps=steps, warmup=warmup, **on)
