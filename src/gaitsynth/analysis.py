@@ -3,7 +3,10 @@ together, stride and step length, a gait name, and run summaries.
 
 Gait names: ``tripod`` (the two triples {R1, L2, R3} and {L1, R2, L3} alternate),
 ``tetrapod`` (three left-right pairs), ``wave`` (one leg at a time), ``standing``
-(the body does not move), ``irregular`` (anything else, or not periodic).
+(the body does not move), ``irregular`` (anything else, or not periodic).  A robot of
+another leg count walks ``wave``, ``two-group`` (the tripod's kin: the two groups of
+alternating neighbours) or ``three-group`` (the tetrapod's kin: three groups, each
+side's legs spread evenly over them); docs/decisions/gait-names.md.
 """
 
 from __future__ import annotations
@@ -14,12 +17,27 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.robot import stability
+from gaitsynth.robot.config import LEG_NAMES, RobotConfig, side_rows, wave_groups
 from gaitsynth.robot.stability import cog_in_support
 from gaitsynth.trace import Trace
 
 TRIPOD_GROUPS = (frozenset({"R1", "L2", "R3"}), frozenset({"L1", "R2", "L3"}))
 #: nominal duty-factor windows of each periodic gait name
 DUTY_RANGES = {"tripod": (0.40, 0.65), "tetrapod": (0.58, 0.76), "wave": (0.76, 0.92)}
+#: the same windows for other leg counts (the wave's about its nominal (n - 1) / n)
+DUTY_RANGES_N = {"two-group": DUTY_RANGES["tripod"], "three-group": DUTY_RANGES["tetrapod"]}
+
+
+def duty_range(name: str, n_legs: int) -> tuple[float, float]:
+    """The mean duty-factor window of a gait name on an n-legged robot: ``DUTY_RANGES``
+    on six legs; the wave's on n legs is (n - 1) / n - 0.07 to + 0.09 (six legs: 0.76 to
+    0.92), at most 0.97."""
+    if n_legs == 6 or name not in ("wave", *DUTY_RANGES_N):
+        return DUTY_RANGES[name]
+    if name == "wave":
+        nominal = (n_legs - 1) / n_legs
+        return (round(nominal - 0.07, 6), round(min(nominal + 0.09, 0.97), 6))
+    return DUTY_RANGES_N[name]
 
 
 @dataclass(frozen=True)
@@ -98,14 +116,15 @@ def analyse_gait(trace: Trace, start: int = 0, stop: int | None = None) -> GaitR
         enough and cvs and max(cvs) <= 0.15 and duties and (max(duties) - min(duties)) <= 0.1
     )
     stroke = float(trace.config.get("robot", {}).get("stroke", 0.4))
+    six = tuple(sorted(legs)) == tuple(sorted(LEG_NAMES))
     if moved <= 0.01 * stroke:
         name = "standing"
     elif not periodic or len(active) != len(legs):
         name = "wave" if periodic and all(len(g) == 1 for g in groups) else "irregular"
-        if name == "wave" and not _in_range(duties, "wave"):
+        if name == "wave" and not _in_range(duties, "wave", len(legs)):
             name = "irregular"
     else:
-        name = _name(groups, duties)
+        name = _name(groups, duties) if six else _name_n(groups, duties, trace.robot)
     dt = trace.dt
     return GaitReport(
         name=name,
@@ -120,9 +139,32 @@ def analyse_gait(trace: Trace, start: int = 0, stop: int | None = None) -> GaitR
     )
 
 
-def _in_range(duties: list[float], name: str) -> bool:
-    lo, hi = DUTY_RANGES[name]
+def _in_range(duties: list[float], name: str, n_legs: int = 6) -> bool:
+    lo, hi = duty_range(name, n_legs)
     return bool(duties) and lo <= float(np.mean(duties)) <= hi
+
+
+def _name_n(groups: list[list[str]], duties: list[float], robot: RobotConfig) -> str:
+    """The name of a periodic gait of every leg of a robot that is not the hexapod."""
+    n = robot.n_legs
+    sets = {frozenset(g) for g in groups}
+    if len(groups) == n and _in_range(duties, "wave", n):
+        return "wave"
+    two = {frozenset(g) for g in wave_groups(robot, 2, 1)}
+    if len(groups) == 2 and sets == two and _in_range(duties, "two-group", n):
+        return "two-group"
+    right, left = side_rows(robot)
+    fair = {(len(right) // 3), -(-len(right) // 3)}, {(len(left) // 3), -(-len(left) // 3)}
+    if (
+        len(groups) == 3
+        and all(
+            len(set(g) & set(right)) in fair[0] and len(set(g) & set(left)) in fair[1]
+            for g in groups
+        )
+        and _in_range(duties, "three-group", n)
+    ):
+        return "three-group"
+    return "irregular"
 
 
 def _name(groups: list[list[str]], duties: list[float]) -> str:

@@ -29,6 +29,12 @@ Posture = Literal["normal", "lowered"]
 
 #: the largest length (m) or speed (m/s) a robot setting may take
 MAX_SIZE = 10.0
+#: leg counts ``RobotConfig.with_legs`` builds (docs/decisions/leg-placement.md)
+MIN_LEGS, MAX_LEGS = 4, 8
+#: distance between neighbouring mounts on a side of the default robot, m
+LEG_PITCH = 0.45
+#: how far the body reaches beyond the first and the last mount, m (drawing, MJCF torso)
+BODY_OVERHANG = 0.1
 
 
 class LegMount(BaseModel):
@@ -62,6 +68,42 @@ def _default_mounts() -> tuple[LegMount, ...]:
     return tuple(
         LegMount(name=n, x=xs[n[1]], y=(0.15 if n[0] == "L" else -0.15)) for n in LEG_NAMES
     )
+
+
+def leg_mounts(n: int, pitch: float = LEG_PITCH, half_width: float = 0.15) -> tuple[LegMount, ...]:
+    """Mounts of an n-legged robot (n in 4..8): ceil(n/2) legs on the right (R1 in
+    front) and floor(n/2) on the left (L1 in front), on each side ``pitch`` m apart and
+    centred on x = 0 (the CoG), at y = -+``half_width`` m.  Six legs give the default
+    hexapod's mounts exactly (docs/decisions/leg-placement.md)."""
+    if isinstance(n, bool) or not isinstance(n, int) or not MIN_LEGS <= n <= MAX_LEGS:
+        raise ConfigError(f"a robot built by leg count has {MIN_LEGS} to {MAX_LEGS} legs, got {n}")
+    out = []
+    for side, count, y in (("R", (n + 1) // 2, -half_width), ("L", n // 2, half_width)):
+        for j in range(count):
+            x = round(((count - 1) / 2 - j) * pitch, 12) + 0.0  # clean decimals, no -0.0
+            out.append(LegMount(name=f"{side}{j + 1}", x=x, y=y))
+    return tuple(out)
+
+
+def side_rows(robot: RobotConfig) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """The right and the left legs' names, each side front to back (mount x falling)."""
+    rows = []
+    for side in (-1, 1):
+        legs = [leg for leg in robot.legs if leg.side == side]
+        rows.append(tuple(leg.name for leg in sorted(legs, key=lambda m: -m.x)))
+    return rows[0], rows[1]
+
+
+def wave_groups(robot: RobotConfig, n_groups: int, offset: int) -> list[list[str]]:
+    """The leg groups of a G-group wave gait (groups may be empty): on each side a
+    metachronal wave runs hind to front, the j-th leg from a side's rear swinging in
+    group j mod G, the left wave ``offset`` groups behind the right."""
+    right, left = side_rows(robot)
+    groups: list[list[str]] = [[] for _ in range(n_groups)]
+    for row, lag in ((right, 0), (left, offset)):
+        for j, leg in enumerate(reversed(row)):
+            groups[(j + lag) % n_groups].append(leg)
+    return groups
 
 
 class RobotConfig(BaseModel):
@@ -166,6 +208,18 @@ class RobotConfig(BaseModel):
                 f"working space not reachable: comes within {d_min:.4f} m of the femur joint, "
                 f"|femur - tibia| = {abs(self.femur - self.tibia):.4f} m"
             )
+
+    @classmethod
+    def with_legs(cls, n: int, **settings: object) -> RobotConfig:
+        """A robot of n legs (4..8) placed by ``leg_mounts``, its body ``BODY_OVERHANG``
+        beyond the first and the last mount; the other ``settings`` as given (else the
+        defaults). ConfigError on a bad count or setting."""
+        legs = leg_mounts(n)
+        length = max(m.x for m in legs) - min(m.x for m in legs) + 2 * BODY_OVERHANG
+        try:
+            return cls.model_validate({"legs": legs, "body_length": length, **settings})
+        except ValidationError as exc:
+            raise ConfigError(f"robot of {n} legs: {format_validation_error(exc)}") from None
 
     # ----- derived quantities -------------------------------------------------------------
     @property
