@@ -107,6 +107,11 @@ def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
         (["terrain", "--seed", "1"], "No such option: --seed"),
         (["rules", "--tripod-strokes", "4,9"], "--tripod-strokes must be distinct values in 1..4"),
         (["rules", "--tripod-strokes", "four"], "--tripod-strokes must be integers"),
+        (["rules", "--legs", "3"], "--legs must be >= 4, got 3"),
+        (["rules", "--legs", "9"], "--legs must be <= 8, got 9"),
+        (["rules", "--legs", "4"], "no statically stable gait pattern for this 4-legged robot"),
+        (["rules", "--legs", "7"], "no wave-gait pattern on the label grid for 7 legs"),
+        (["rules", "--legs", "5", "--robot", "r.json"], "--legs and --robot name two robots"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, match):
@@ -147,3 +152,13 @@ def test_installed_entry_point_gives_no_traceback(tmp_path):
         check=False,
     )
     assert h.returncode == 0 and "--disable-leg" in h.stdout
+
+
+@pytest.mark.parametrize(("n", "legs", "last"), [
+    (5, "R3 R2 R1 L2 L1", "120 rules from 12 statically stable patterns"),
+    (8, "R4 R3 R2 R1 L4 L3 L2 L1", "440 rules from 20 statically stable patterns"),
+])  # fmt: skip
+def test_rules_prints_the_rule_base_of_n_legs(capsys, n, legs, last):
+    assert main(["rules", "--legs", str(n)]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    assert out[0] == f"legs: {legs}" and out[-1].startswith(last)

@@ -27,7 +27,7 @@ from gaitsynth.cli.common import (
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-from gaitsynth.robot.config import RobotConfig, load_robot_config
+from gaitsynth.robot.config import MAX_LEGS, MIN_LEGS, RobotConfig, load_robot_config
 from gaitsynth.task.rewards import CM_BOUND
 
 
@@ -35,11 +35,25 @@ from gaitsynth.task.rewards import CM_BOUND
 def rules_cmd(
     robot: RobotOpt = None,
     tripod_strokes: TripodStrokesOpt = "4,3,2,1",
+    legs: Annotated[
+        int | None,
+        typer.Option(
+            metavar="N",
+            callback=within(MIN_LEGS, MAX_LEGS),
+            help="a robot of N legs placed by the leg count (docs/decisions/"
+            "leg-placement.md) instead of the built-in hexapod",
+        ),
+    ] = None,
 ) -> None:
     """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
     from gaitsynth.synth.rules import build_rule_base, rule_table
 
-    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    if legs is not None and robot is not None:
+        raise ConfigError("--legs and --robot name two robots: give one")
+    if legs is not None:
+        robot_cfg = RobotConfig.with_legs(legs)
+    else:
+        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
     quarters = strokes(tripod_strokes)
     print(rule_table(build_rule_base(robot_cfg, tripod_strokes=quarters), robot_cfg))
 

@@ -25,6 +25,12 @@ The family: every split of the six legs into two triples (tripods) and into thre
 left-right pairs in either cyclic order (tetrapods); kept only if the support
 polygon of the stance legs holds the CoG strictly inside at every phase of the
 cycle for the configured robot.
+
+Any other leg count n (section 6.1: the method holds for every legged robot) gets the
+same method from its own wave-gait patterns (``two_group_family``,
+``three_group_family``): every split of the legs into two halves, and into three
+groups that each take a fair share of either side's legs, in either cyclic order;
+the same labels, sampling and stability filter (docs/decisions/n-legged-rule-base.md).
 """
 
 from __future__ import annotations
@@ -37,10 +43,10 @@ import numba
 import numpy as np
 
 from gaitsynth.errors import ConfigError
-from gaitsynth.gaits.patterns import GaitPattern
+from gaitsynth.gaits.patterns import GaitPattern, gait_name
 from gaitsynth.garic.asn import RuleBase
 from gaitsynth.garic.fuzzy import check_spreads
-from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.config import LEG_NAMES, RobotConfig, side_rows
 from gaitsynth.robot.stability import np_clip, support_geometry
 
 STANCE, TRANSITION, SWING = 0, 1, 2
@@ -72,7 +78,10 @@ def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
     return tuple(labels)
 
 
-_SWING_GRID = {2: "FGHIJ", 3: "KLM"}  # groups in the pattern -> its swing labels
+#: groups in the pattern -> its swing labels: a stance leg moves Sd / (G - 1) a swing,
+#: Sd/4 a sample on m = 1 + 4 / (G - 1) swing samples (the five-legged wave gait's two
+#: on the widest labels; docs/decisions/n-legged-rule-base.md)
+_SWING_GRID = {2: "FGHIJ", 3: "KLM", 5: "KM"}
 FULL_STROKE = 4  #: strokes are counted in quarters of Sd (the stance label spacing)
 #: tripod strokes in the default rule base: every stroke the quarter grid can express
 TRIPOD_STROKES = (4, 3, 2, 1)
@@ -100,6 +109,99 @@ def tetrapod_family() -> list[GaitPattern]:
             groups = tuple(pairs[i] for i in order)
             out.append(GaitPattern("tetrapod " + ">".join("".join(g) for g in groups), groups))
     return out
+
+
+def _is_six(robot: RobotConfig) -> bool:
+    return robot.leg_names == LEG_NAMES
+
+
+def label_order(robot: RobotConfig) -> tuple[str, ...]:
+    """Legs in the order the thesis prints label vectors: each side hind to front, the
+    right side first (``THESIS_ORDER`` on six legs)."""
+    right, left = side_rows(robot)
+    return tuple(reversed(right)) + tuple(reversed(left))
+
+
+def two_group_family(robot: RobotConfig) -> list[GaitPattern]:
+    """Every split of the robot's legs into two halves, each split once (the first leg's
+    half first); ``tripod_family`` on six legs; none for an odd count (unequal groups:
+    their nominal cycle is off the label grid)."""
+    if _is_six(robot):
+        return tripod_family()
+    legs = robot.leg_names
+    n, name = len(legs), gait_name(robot, 2)
+    if n % 2:
+        return []
+    out = []
+    for first in itertools.combinations(legs, n // 2):
+        if legs[0] not in first:
+            continue
+        rest = tuple(x for x in legs if x not in first)
+        out.append(GaitPattern(f"{name} {''.join(first)}|{''.join(rest)}", (first, rest)))
+    return out
+
+
+def _fair(count: int, n_groups: int) -> set[int]:
+    return {count // n_groups, -(-count // n_groups)}
+
+
+def three_group_family(robot: RobotConfig) -> list[GaitPattern]:
+    """Every split of the robot's legs into three groups, each holding a fair share of
+    either side's legs (floor or ceil of a third: one right and one left leg on six
+    legs), in either cyclic order; ``tetrapod_family`` on six legs; none unless three
+    divides the count (unequal groups: their nominal cycle is off the label grid)."""
+    if _is_six(robot):
+        return tetrapod_family()
+    if robot.n_legs % 3:
+        return []
+    right, left = side_rows(robot)
+    name = gait_name(robot, 3)
+
+    def fair_maps(row: tuple[str, ...]) -> list[tuple[int, ...]]:
+        sizes = _fair(len(row), 3)
+        return [
+            a
+            for a in itertools.product(range(3), repeat=len(row))
+            if all(a.count(g) in sizes for g in range(3))
+        ]
+
+    out, seen = [], set()
+    for ra in fair_maps(right):
+        for la in fair_maps(left):
+            groups = [
+                tuple(
+                    [r for r, g in zip(right, ra, strict=True) if g == k]
+                    + [x for x, g in zip(left, la, strict=True) if g == k]
+                )
+                for k in range(3)
+            ]
+            if any(not g for g in groups):
+                continue
+            for order in ((0, 1, 2), (0, 2, 1)):
+                cyc = [groups[i] for i in order]
+                # one cycle, whichever group it starts from
+                key = min(tuple(tuple(sorted(g)) for g in cyc[r:] + cyc[:r]) for r in range(3))
+                if key in seen:
+                    continue
+                seen.add(key)
+                out.append(GaitPattern(f"{name} " + ">".join("".join(g) for g in cyc),
+                                       tuple(cyc)))  # fmt: skip
+    return out
+
+
+def wave_family(robot: RobotConfig) -> list[GaitPattern]:
+    """Every one-leg wave gait whose stance step is on the label grid (n - 1 divides the
+    stroke's four quarters, n > 3: the five-legged robot's): one leg a group, every
+    cyclic order of the legs (the first leg's group first). Empty for other counts."""
+    legs = robot.leg_names
+    n = len(legs)
+    if n <= 3 or n not in _SWING_GRID:
+        return []
+    name = gait_name(robot, n)
+    return [
+        GaitPattern(f"{name} " + ">".join((legs[0], *rest)), tuple((x,) for x in (legs[0], *rest)))
+        for rest in itertools.permutations(legs[1:])
+    ]
 
 
 def check_tripod_strokes(strokes: tuple[int, ...], name: str = "tripod_strokes") -> tuple[int, ...]:
@@ -213,10 +315,17 @@ def build_rule_base(
     statically stable (pattern, stroke) variant, tripods at ``tripod_strokes`` quarters
     of Sd, tetrapods at the full stroke."""
     robot = robot or RobotConfig()
-    if robot.leg_names != ("R1", "R2", "R3", "L1", "L2", "L3"):
-        raise ConfigError("the wave-gait rule base is defined for the six legs R1..L3")
     tripod_strokes = check_tripod_strokes(tripod_strokes)
-    family = patterns if patterns is not None else tripod_family() + tetrapod_family()
+    family = (
+        patterns
+        if patterns is not None
+        else two_group_family(robot) + three_group_family(robot) + wave_family(robot)
+    )
+    if not family:
+        raise ConfigError(
+            f"no wave-gait pattern on the label grid for {robot.n_legs} legs (equal groups: "
+            "two need an even count, three a multiple of three, one-leg waves five legs)"
+        )
     variants: list[tuple[GaitPattern, int]] = []
     for p in family:
         strokes = tripod_strokes if len(p.groups) == 2 else (FULL_STROKE,)
@@ -224,7 +333,10 @@ def build_rule_base(
     kept = [p for p in family if any(v[0] is p for v in variants)]
     dropped = [p for p in family if p not in kept]
     if not kept:
-        raise ConfigError("no statically stable gait pattern for this robot")
+        raise ConfigError(
+            f"no statically stable gait pattern for this {robot.n_legs}-legged robot "
+            "(each leaves the CoG outside the stance legs' polygon at some phase)"
+        )
     labels = position_labels(robot)
     index = {lab.name: k for k, lab in enumerate(labels)}
     ants, conss, sources = [], [], []
@@ -347,23 +459,30 @@ def leg_memberships(
 
 
 def rule_table(grb: GaitRuleBase, robot: RobotConfig | None = None) -> str:
-    """The rule table as text, legs in the thesis's order (R3 R2 R1 L3 L2 L1)."""
+    """The rule table as text, legs in the thesis's order (R3 R2 R1 L3 L2 L1; on other
+    leg counts each side hind to front, ``label_order``)."""
     robot = robot or RobotConfig()
-    order = [robot.leg_index(n) for n in THESIS_ORDER]
+    legs = label_order(robot)
+    order = [robot.leg_index(n) for n in legs]
     r = grb.rules
     names = r.antecedent_names
-    head = f"{'#':>3}  {'antecedents':<18}  {'consequents':<24}  pattern"
-    lines = [f"legs: {' '.join(THESIS_ORDER)}", head, "-" * len(head)]
+    n = len(legs)
+    w_ant, w_con = max(18, 2 * n - 1), max(24, 4 * n)
+    head = f"{'#':>3}  {'antecedents':<{w_ant}}  {'consequents':<{w_con}}  pattern"
+    lines = [f"legs: {' '.join(legs)}", head, "-" * len(head)]
     for k in range(r.n_rules):
         ant = " ".join(names[r.antecedents[k, i]] for i in order)
         con = " ".join(f"{CONSEQUENT_NAMES[r.consequents[k, i]]:<3}" for i in order)
-        lines.append(f"{k + 1:>3}  {ant:<18}  {con:<24}  {r.rule_sources[k]}")
+        lines.append(f"{k + 1:>3}  {ant:<{w_ant}}  {con:<{w_con}}  {r.rule_sources[k]}")
+    two, three, wave = (gait_name(robot, g) for g in (2, 3, robot.n_legs))
+    waves = sum(p.name.startswith(wave + " ") for p in grb.patterns + grb.dropped)
     lines.append("")
     lines.append(
         f"{r.n_rules} rules from {len(grb.patterns)} statically stable patterns "
         f"({len(grb.variants)} pattern-stroke variants) "
-        f"({sum(p.name.startswith('tripod') for p in grb.patterns)} tripod, "
-        f"{sum(p.name.startswith('tetrapod') for p in grb.patterns)} tetrapod); "
-        f"dropped as unstable: {len(grb.dropped)}"
+        f"({sum(p.name.startswith(two + ' ') for p in grb.patterns)} {two}, "
+        f"{sum(p.name.startswith(three + ' ') for p in grb.patterns)} {three}"
+        + (f", {sum(p.name.startswith(wave + ' ') for p in grb.patterns)} {wave}" if waves else "")
+        + f"); dropped as unstable: {len(grb.dropped)}"
     )
     return "\n".join(lines)
