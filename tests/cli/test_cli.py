@@ -162,3 +162,20 @@ def test_rules_prints_the_rule_base_of_n_legs(capsys, n, legs, last):
     assert main(["rules", "--legs", str(n)]) == 0
     out = capsys.readouterr().out.strip().splitlines()
     assert out[0] == f"legs: {legs}" and out[-1].startswith(last)
+
+
+def test_run_walks_a_robot_file_of_eight_legs_in_its_two_group_gait(tmp_path, capsys):
+    robot = tmp_path / "eight.json"
+    robot.write_text(json.dumps(RobotConfig.with_legs(8).model_dump(mode="json")))
+    out = tmp_path / "o"
+    args = ["run", "--robot", str(robot), "--controller", "two-group", "--steps", "600"]
+    assert main([*args, "--out", str(out), "--no-plots"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["gait"]["name"] == "two-group" and s["stability_violations"] == 0
+    robot.write_text(json.dumps(RobotConfig.with_legs(5).model_dump(mode="json")))
+    capsys.readouterr()
+    assert main([*args, "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: no fixed gait 'two-group' for this 5-legged robot (statically "
+                   "stable: three-group, wave)"]  # fmt: skip
+    assert not (tmp_path / "x").exists()

@@ -24,7 +24,7 @@ from gaitsynth.cli.common import (
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-from gaitsynth.robot.config import RobotConfig, SimulatorConfig, load_robot_config
+from gaitsynth.robot.config import LEG_NAMES, RobotConfig, SimulatorConfig, load_robot_config
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 
@@ -46,9 +46,10 @@ def setup_walk(
     """The controller and the simulator that `run` and `physics` walk, from their options."""
     from gaitsynth.gaits import FixedGaitController
 
-    if controller not in (*FIXED, "synth"):
+    if controller not in (*FIXED, *FIXED_N, "synth"):
         raise ConfigError(
-            f"unknown controller {controller!r} (expected one of {', '.join(FIXED)}, synth)"
+            f"unknown controller {controller!r} (expected one of "
+            f"{', '.join((*FIXED, *FIXED_N))}, synth)"
         )
     ctrl: Any
     if controller == "synth":
@@ -66,7 +67,21 @@ def setup_walk(
         if model is not None:
             raise ConfigError("--model applies to --controller synth, not to a fixed gait")
         robot_cfg = load_robot_config(robot) if robot else RobotConfig()
-        ctrl = FixedGaitController(controller, search_holes=search_holes, stroke=stroke)
+        gait: Any = controller
+        if robot_cfg.leg_names != LEG_NAMES:  # another leg count: its own wave gaits
+            from gaitsynth.gaits.patterns import fixed_gaits
+
+            gaits = fixed_gaits(robot_cfg)
+            if controller not in gaits:
+                raise ConfigError(
+                    f"no fixed gait {controller!r} for this {robot_cfg.n_legs}-legged robot "
+                    f"(statically stable: {', '.join(gaits)})"
+                )
+            gait = gaits[controller]
+        elif controller in FIXED_N:
+            raise ConfigError(f"{controller} is for other leg counts: the hexapod walks "
+                              f"{', '.join(FIXED)}")  # fmt: skip
+        ctrl = FixedGaitController(gait, search_holes=search_holes, stroke=stroke)
         ctrl.pattern.initial_tip_x(robot_cfg, stroke)  # a bad --stroke fails before any work
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:
@@ -86,11 +101,16 @@ def setup_walk(
     return ctrl, sim
 
 
+#: the fixed gaits of robots that are not the hexapod (``gaits.patterns.fixed_gaits``)
+FIXED_N = ("two-group", "three-group")
+
 #: options shared by `run` and `physics`
 ControllerOpt = Annotated[
     str,
     typer.Option(
-        metavar="NAME", help="gait controller: tripod, tetrapod, wave, or synth (with --model)"
+        metavar="NAME",
+        help="gait controller: tripod, tetrapod, wave, or synth (with --model); a robot "
+        "of another leg count walks wave, two-group or three-group",
     ),
 ]
 TerrainOpt = Annotated[
