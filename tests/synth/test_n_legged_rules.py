@@ -84,16 +84,21 @@ def test_n_legged_rule_base_has_the_thesis_structure(n, rules, patterns):
 
 def test_five_legged_waves_sample_each_swing_at_pep_and_aep():
     """A stance leg of the five-legged wave moves Sd/4 a swing (a quarter of the label
-    grid): each swing is two samples, swing labels K then M, 2 x 5 = 10 rules."""
+    grid): each swing is two samples, swing labels N then O (at the PEP and the AEP,
+    spread Sd), 2 x 5 = 10 rules. The hexapod has no N, O."""
     r = RobotConfig.with_legs(5)
     w = wave_family(r)
     assert len(w) == 24  # every cyclic order of five legs
     rules = pattern_rules(w[0], r)
     assert len(rules) == 10
-    swing = [[x for x in names if x in "KM"] for names, _ in rules]
-    assert swing == [["K"], ["M"]] * 5
-    stance = sorted("".join(x for x in names if x not in "KM") for names, _ in rules[::2])
+    swing = [[x for x in names if x in "NO"] for names, _ in rules]
+    assert swing == [["N"], ["O"]] * 5
+    stance = sorted("".join(x for x in names if x not in "NO") for names, _ in rules[::2])
     assert all(sorted(s) == list("ABCD") for s in stance)
+    by_name = {lab.name: lab for lab in build_rule_base(r).labels}
+    assert (by_name["N"].c, by_name["O"].c) == (r.pep, r.aep)
+    assert by_name["N"].s_left == by_name["O"].s_right == r.stroke
+    assert "N" not in build_rule_base(RobotConfig()).rules.antecedent_names
 
 
 def test_eight_legged_two_group_rules_alternate_halves():

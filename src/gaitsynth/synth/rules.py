@@ -69,19 +69,25 @@ class PositionLabel:
 
 
 def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
-    """A..E (stance), F..J (swing, tripod grid), K..M (swing, tetrapod grid)."""
+    """A..E (stance), F..J (swing, tripod grid), K..M (swing, tetrapod grid); on five
+    legs also N, O (swing, the one-leg wave's grid: PEP and AEP, spread Sd)."""
     sd, aep, pep = robot.stroke, robot.aep, robot.pep
     q = sd / 4
     labels = [PositionLabel(n, 0, aep - j * q, q, q) for j, n in enumerate("ABCDE")]
     labels += [PositionLabel(n, 1, pep + j * q, q, q) for j, n in enumerate("FGHIJ")]
     labels += [PositionLabel(n, 1, pep + j * sd / 2, sd / 2, sd / 2) for j, n in enumerate("KLM")]
+    if robot.n_legs == WAVE_ON_GRID:
+        labels += [PositionLabel(n, 1, pep + j * sd, sd, sd) for j, n in enumerate("NO")]
     return tuple(labels)
 
 
+#: the leg count whose one-leg wave gait steps on the label grid (a stance leg moves
+#: Sd / (n - 1) = Sd/4 a swing)
+WAVE_ON_GRID = 5
 #: groups in the pattern -> its swing labels: a stance leg moves Sd / (G - 1) a swing,
-#: Sd/4 a sample on m = 1 + 4 / (G - 1) swing samples (the five-legged wave gait's two
-#: on the widest labels; docs/decisions/n-legged-rule-base.md)
-_SWING_GRID = {2: "FGHIJ", 3: "KLM", 5: "KM"}
+#: Sd/4 a sample on m = 1 + 4 / (G - 1) swing samples, labels Sd / (m - 1) apart with
+#: that spread (the five-legged wave's two: N, O; docs/decisions/n-legged-rule-base.md)
+_SWING_GRID = {2: "FGHIJ", 3: "KLM", WAVE_ON_GRID: "NO"}
 FULL_STROKE = 4  #: strokes are counted in quarters of Sd (the stance label spacing)
 #: tripod strokes in the default rule base: every stroke the quarter grid can express
 TRIPOD_STROKES = (4, 3, 2, 1)
