@@ -112,6 +112,15 @@ def test_run_on_rough_ground_and_a_terrain_file(tmp_path, capsys):
         (["rules", "--legs", "4"], "no statically stable gait pattern for this 4-legged robot"),
         (["rules", "--legs", "7"], "no wave-gait pattern on the label grid for 7 legs"),
         (["rules", "--legs", "5", "--robot", "r.json"], "--legs and --robot name two robots"),
+        (["run", "--legs", "9"], "--legs must be <= 8, got 9"),
+        (["run", "--legs", "6", "--controller", "two-group"], "two-group is for other leg"),
+        (["run", "--legs", "4", "--controller", "two-group"], "statically stable: wave)"),
+        (["run", "--legs", "5", "--robot", "r.json"], "--legs and --robot name two robots"),
+        (
+            ["run", "--legs", "5", "--controller", "synth", "--model", "m.npz"],
+            "--legs does not apply to --controller synth",
+        ),
+        (["train", "--legs", "3"], "--legs must be >= 4, got 3"),
     ],
 )
 def test_bad_input_one_line_exit_2(tmp_path, capsys, args, match):
@@ -179,3 +188,20 @@ def test_run_walks_a_robot_file_of_eight_legs_in_its_two_group_gait(tmp_path, ca
     assert err == ["error: no fixed gait 'two-group' for this 5-legged robot (statically "
                    "stable: three-group, wave)"]  # fmt: skip
     assert not (tmp_path / "x").exists()
+
+
+def test_train_and_run_take_a_robot_by_its_leg_count(tmp_path):
+    """``--legs N`` builds the robot that ``RobotConfig.with_legs`` places: a
+    five-legged synthesizer trains, and its checkpoint walks the same five legs."""
+    out = tmp_path / "t"
+    args = ["train", "--legs", "5", "--seeds", "2", "--sessions", "1", "--steps", "300"]
+    assert main([*args, "--out", str(out), "--no-traces"]) == 0
+    walk = tmp_path / "w"
+    run_args = ["run", "--controller", "synth", "--model", str(out / "model.npz"), "--steps", "300"]
+    assert main([*run_args, "--out", str(walk), "--no-plots"]) == 0
+    tr = Trace.load(walk / "trace.npz")
+    assert tr.legs == RobotConfig.with_legs(5).leg_names and tr.robot == RobotConfig.with_legs(5)
+    assert main(["run", "--legs", "8", "--controller", "wave", "--steps", "300",
+                 "--out", str(tmp_path / "r"), "--no-plots"]) == 0  # fmt: skip
+    s = json.loads((tmp_path / "r" / "summary.json").read_text())
+    assert s["stability_violations"] == 0 and s["distance"] > 0

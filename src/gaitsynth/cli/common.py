@@ -14,6 +14,7 @@ import typer
 
 from gaitsynth import learners as registry
 from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, ConfigError
+from gaitsynth.robot.config import MAX_LEGS, MIN_LEGS, RobotConfig, load_robot_config
 from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
 
 #: click's ClickException, wherever this typer version keeps click
@@ -102,6 +103,15 @@ RewardOpt = Annotated[
 RobotOpt = Annotated[
     Path | None,
     typer.Option(metavar="FILE", help="robot configuration JSON (default: the built-in hexapod)"),
+]
+LegsOpt = Annotated[
+    int | None,
+    typer.Option(
+        metavar="N",
+        callback=within(MIN_LEGS, MAX_LEGS),
+        help="a robot of N legs placed by the leg count (docs/decisions/leg-placement.md) "
+        "instead of the built-in hexapod",
+    ),
 ]
 TripodStrokesOpt = Annotated[
     str,
@@ -192,6 +202,16 @@ def progress() -> bool:
 
 def dump(obj: Any) -> str:
     return json.dumps(obj, indent=2, default=float)
+
+
+def robot_of(robot: Path | None, legs: int | None) -> RobotConfig:
+    """The robot of ``--robot FILE`` or ``--legs N`` (the built-in hexapod if neither);
+    ConfigError if both are given."""
+    if legs is not None and robot is not None:
+        raise ConfigError("--legs and --robot name two robots: give one")
+    if legs is not None:
+        return RobotConfig.with_legs(legs)
+    return load_robot_config(robot) if robot else RobotConfig()
 
 
 def strokes(text: str) -> tuple[int, ...]:

@@ -12,6 +12,7 @@ from gaitsynth.cli.common import (
     DEFAULT,
     AsJsonOpt,
     LearnerOpt,
+    LegsOpt,
     LiftOpt,
     RewardOpt,
     RobotOpt,
@@ -21,13 +22,13 @@ from gaitsynth.cli.common import (
     dump,
     out_option,
     progress,
+    robot_of,
     seed_option,
     strokes,
     within,
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-from gaitsynth.robot.config import MAX_LEGS, MIN_LEGS, RobotConfig, load_robot_config
 from gaitsynth.task.rewards import CM_BOUND
 
 
@@ -35,25 +36,12 @@ from gaitsynth.task.rewards import CM_BOUND
 def rules_cmd(
     robot: RobotOpt = None,
     tripod_strokes: TripodStrokesOpt = "4,3,2,1",
-    legs: Annotated[
-        int | None,
-        typer.Option(
-            metavar="N",
-            callback=within(MIN_LEGS, MAX_LEGS),
-            help="a robot of N legs placed by the leg count (docs/decisions/"
-            "leg-placement.md) instead of the built-in hexapod",
-        ),
-    ] = None,
+    legs: LegsOpt = None,
 ) -> None:
     """Print the gait synthesizer's rule base: labels per leg and the pattern of each rule."""
     from gaitsynth.synth.rules import build_rule_base, rule_table
 
-    if legs is not None and robot is not None:
-        raise ConfigError("--legs and --robot name two robots: give one")
-    if legs is not None:
-        robot_cfg = RobotConfig.with_legs(legs)
-    else:
-        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    robot_cfg = robot_of(robot, legs)
     quarters = strokes(tripod_strokes)
     print(rule_table(build_rule_base(robot_cfg, tripod_strokes=quarters), robot_cfg))
 
@@ -76,6 +64,7 @@ def train_cmd(
     ] = 0,
     seeds: SeedsOpt = 1,
     robot: RobotOpt = None,
+    legs: LegsOpt = None,
     alpha: Annotated[float, typer.Option(metavar="A", help="exploration scale alpha")] = 0.15,
     swing_threshold: Annotated[float, typer.Option(metavar="T", help="T(2,1)")] = 0.1,
     stance_threshold: Annotated[float, typer.Option(metavar="T", help="T(-2,-1)")] = -0.1,
@@ -115,7 +104,7 @@ def train_cmd(
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
     from gaitsynth.synth.training import train
 
-    robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+    robot_cfg = robot_of(robot, legs)
     if alpha < 0:
         raise ConfigError(f"--alpha must be >= 0, got {alpha}")
     if stance_threshold >= swing_threshold:

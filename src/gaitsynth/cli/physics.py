@@ -10,6 +10,7 @@ import typer
 
 from gaitsynth.cli.common import (
     AsJsonOpt,
+    LegsOpt,
     PlotsOpt,
     RobotOpt,
     TerrainSeedOpt,
@@ -74,6 +75,7 @@ def physics_cmd(
     manipulator: ManipulatorOpt = None,
     posture: PostureOpt = None,
     robot: RobotOpt = None,
+    legs: LegsOpt = None,
     out: OutOpt = Path("physics-out"),
     plots: PlotsOpt = True,
     as_json: AsJsonOpt = False,
@@ -103,7 +105,7 @@ def physics_cmd(
     config = load_physics_config(physics)
     mujoco_module()
     options = (controller, terrain, terrain_seed, disable_leg, manipulator, posture, robot, model,
-               member, learn, search_holes, stroke)  # fmt: skip
+               member, learn, search_holes, stroke, legs)  # fmt: skip
     ctrl, sim = setup_walk(*options)
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed, "engine": "mujoco"}
     reference, _ = setup_walk(*options)  # the same controller, for the kinematic run alone

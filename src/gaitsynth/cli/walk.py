@@ -11,6 +11,7 @@ import typer
 from gaitsynth.cli.common import (
     FIXED,
     AsJsonOpt,
+    LegsOpt,
     PlotsOpt,
     RobotOpt,
     TerrainSeedOpt,
@@ -18,13 +19,14 @@ from gaitsynth.cli.common import (
     dump,
     out_option,
     progress,
+    robot_of,
     seed_option,
     terrain_of,
     within,
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-from gaitsynth.robot.config import LEG_NAMES, RobotConfig, SimulatorConfig, load_robot_config
+from gaitsynth.robot.config import LEG_NAMES, SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 
@@ -42,8 +44,10 @@ def setup_walk(
     learn: bool,
     search_holes: bool,
     stroke: float | None,
+    legs: int | None = None,
 ) -> tuple[Any, Simulator]:
-    """The controller and the simulator that `run` and `physics` walk, from their options."""
+    """The controller and the simulator that `run` and `physics` walk, from their options
+    (``legs``: a robot of that many legs instead of ``robot``)."""
     from gaitsynth.gaits import FixedGaitController
 
     if controller not in (*FIXED, *FIXED_N, "synth"):
@@ -57,8 +61,9 @@ def setup_walk(
 
         if model is None:
             raise ConfigError("--controller synth needs --model CKPT (see gaitsynth train)")
-        if robot is not None:
-            raise ConfigError("--robot does not apply to --controller synth: the model has one")
+        if robot is not None or legs is not None:
+            name = "--robot" if robot is not None else "--legs"
+            raise ConfigError(f"{name} does not apply to --controller synth: the model has one")
         if stroke is not None:
             raise ConfigError("--stroke applies to fixed gaits; the synthesizer finds its own")
         ctrl = load_checkpoint(model, learn=learn, member=member)
@@ -66,7 +71,7 @@ def setup_walk(
     else:
         if model is not None:
             raise ConfigError("--model applies to --controller synth, not to a fixed gait")
-        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
+        robot_cfg = robot_of(robot, legs)
         gait: Any = controller
         if robot_cfg.leg_names != LEG_NAMES:  # another leg count: its own wave gaits
             from gaitsynth.gaits.patterns import fixed_gaits
@@ -187,6 +192,7 @@ def run_cmd(
     manipulator: ManipulatorOpt = None,
     posture: PostureOpt = None,
     robot: RobotOpt = None,
+    legs: LegsOpt = None,
     out: OutOpt = Path("out"),
     plots: PlotsOpt = True,
     as_json: AsJsonOpt = False,
@@ -202,7 +208,7 @@ def run_cmd(
     from gaitsynth.runner import run
 
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
-                           robot, model, member, learn, search_holes, stroke)  # fmt: skip
+                           robot, model, member, learn, search_holes, stroke, legs)  # fmt: skip
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
     result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
     trace = result.traces[0]
