@@ -47,7 +47,7 @@ from gaitsynth.gaits.patterns import GaitPattern, gait_name
 from gaitsynth.garic.asn import RuleBase
 from gaitsynth.garic.fuzzy import check_spreads
 from gaitsynth.robot.config import LEG_NAMES, RobotConfig, side_rows
-from gaitsynth.robot.stability import np_clip, support_geometry
+from gaitsynth.robot.stability import np_clip
 
 STANCE, TRANSITION, SWING = 0, 1, 2
 CONSEQUENT_NAMES = ("St", "Tr", "Sw")
@@ -254,17 +254,9 @@ def is_statically_stable(
 
 @functools.lru_cache(maxsize=4096)
 def _statically_stable(pattern: GaitPattern, robot: RobotConfig, samples: int, stroke: int) -> bool:
-    groups = pattern.group_indices(robot)
-    off = robot.foot_xy_offset()
-    for q in range(len(groups)):
-        for phi in np.linspace(0.0, 1.0, samples):
-            x = cycle_positions(pattern, robot, q, phi, stroke)
-            support = np.ones(robot.n_legs, bool)
-            support[groups[q]] = False
-            feet = off + np.stack([x, np.zeros_like(x)], axis=1)
-            if not support_geometry(feet[None], support[None]).stability_margin[0] > 1e-9:
-                return False
-    return True
+    _check_stroke(pattern, stroke)
+    length = robot.stroke * stroke / FULL_STROKE
+    return pattern.min_margin(robot, samples, length) > 1e-9
 
 
 @dataclass(frozen=True)
