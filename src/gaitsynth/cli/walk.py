@@ -11,6 +11,7 @@ import typer
 from gaitsynth.cli.common import (
     FIXED,
     AsJsonOpt,
+    LegsOpt,
     PlotsOpt,
     RobotOpt,
     TerrainSeedOpt,
@@ -18,13 +19,14 @@ from gaitsynth.cli.common import (
     dump,
     out_option,
     progress,
+    robot_of,
     seed_option,
     terrain_of,
     within,
 )
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError
 from gaitsynth.fileio import atomic_write_text
-from gaitsynth.robot.config import RobotConfig, SimulatorConfig, load_robot_config
+from gaitsynth.robot.config import LEG_NAMES, SimulatorConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.robot.terrain import generate_rough_terrain
 
@@ -42,13 +44,16 @@ def setup_walk(
     learn: bool,
     search_holes: bool,
     stroke: float | None,
+    legs: int | None = None,
 ) -> tuple[Any, Simulator]:
-    """The controller and the simulator that `run` and `physics` walk, from their options."""
+    """The controller and the simulator that `run` and `physics` walk, from their options
+    (``legs``: a robot of that many legs instead of ``robot``)."""
     from gaitsynth.gaits import FixedGaitController
 
-    if controller not in (*FIXED, "synth"):
+    if controller not in (*FIXED, *FIXED_N, "synth"):
         raise ConfigError(
-            f"unknown controller {controller!r} (expected one of {', '.join(FIXED)}, synth)"
+            f"unknown controller {controller!r} (expected one of "
+            f"{', '.join((*FIXED, *FIXED_N))}, synth)"
         )
     ctrl: Any
     if controller == "synth":
@@ -56,8 +61,9 @@ def setup_walk(
 
         if model is None:
             raise ConfigError("--controller synth needs --model CKPT (see gaitsynth train)")
-        if robot is not None:
-            raise ConfigError("--robot does not apply to --controller synth: the model has one")
+        if robot is not None or legs is not None:
+            name = "--robot" if robot is not None else "--legs"
+            raise ConfigError(f"{name} does not apply to --controller synth: the model has one")
         if stroke is not None:
             raise ConfigError("--stroke applies to fixed gaits; the synthesizer finds its own")
         ctrl = load_checkpoint(model, learn=learn, member=member)
@@ -65,8 +71,22 @@ def setup_walk(
     else:
         if model is not None:
             raise ConfigError("--model applies to --controller synth, not to a fixed gait")
-        robot_cfg = load_robot_config(robot) if robot else RobotConfig()
-        ctrl = FixedGaitController(controller, search_holes=search_holes, stroke=stroke)
+        robot_cfg = robot_of(robot, legs)
+        gait: Any = controller
+        if robot_cfg.leg_names != LEG_NAMES:  # another leg count: its own wave gaits
+            from gaitsynth.gaits.patterns import fixed_gaits
+
+            gaits = fixed_gaits(robot_cfg)
+            if controller not in gaits:
+                raise ConfigError(
+                    f"no fixed gait {controller!r} for this {robot_cfg.n_legs}-legged robot "
+                    f"(statically stable: {', '.join(gaits)})"
+                )
+            gait = gaits[controller]
+        elif controller in FIXED_N:
+            raise ConfigError(f"{controller} is for other leg counts: the hexapod walks "
+                              f"{', '.join(FIXED)}")  # fmt: skip
+        ctrl = FixedGaitController(gait, search_holes=search_holes, stroke=stroke)
         ctrl.pattern.initial_tip_x(robot_cfg, stroke)  # a bad --stroke fails before any work
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:
@@ -86,11 +106,16 @@ def setup_walk(
     return ctrl, sim
 
 
+#: the fixed gaits of robots that are not the hexapod (``gaits.patterns.fixed_gaits``)
+FIXED_N = ("two-group", "three-group")
+
 #: options shared by `run` and `physics`
 ControllerOpt = Annotated[
     str,
     typer.Option(
-        metavar="NAME", help="gait controller: tripod, tetrapod, wave, or synth (with --model)"
+        metavar="NAME",
+        help="gait controller: tripod, tetrapod, wave, or synth (with --model); a robot "
+        "of another leg count walks wave, two-group or three-group",
     ),
 ]
 TerrainOpt = Annotated[
@@ -167,6 +192,7 @@ def run_cmd(
     manipulator: ManipulatorOpt = None,
     posture: PostureOpt = None,
     robot: RobotOpt = None,
+    legs: LegsOpt = None,
     out: OutOpt = Path("out"),
     plots: PlotsOpt = True,
     as_json: AsJsonOpt = False,
@@ -182,7 +208,7 @@ def run_cmd(
     from gaitsynth.runner import run
 
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
-                           robot, model, member, learn, search_holes, stroke)  # fmt: skip
+                           robot, model, member, learn, search_holes, stroke, legs)  # fmt: skip
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
     result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
     trace = result.traces[0]
