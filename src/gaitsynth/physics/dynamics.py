@@ -18,8 +18,10 @@ basis B_i of each foot is the 3 x 3 identity and a foot force is a 3-vector.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from gaitsynth.physics.config import PhysicsConfig
@@ -41,21 +43,99 @@ def skew(p: np.ndarray) -> np.ndarray:
 
 def grasp_map(feet: np.ndarray) -> np.ndarray:
     """G (6, 3k) of k foot positions (k, 3) relative to the CoG, m: wrench = G @ F."""
-    feet = np.asarray(feet, dtype=float)
-    k = feet.shape[0]
-    top = np.tile(np.eye(3), (1, k))
-    bottom = np.concatenate(list(skew(feet)), axis=1) if k else np.zeros((3, 0))
-    return np.concatenate([top, bottom], axis=0)
+    feet = np.ascontiguousarray(feet, dtype=float)
+    g = np.zeros((6, 3 * feet.shape[0]))
+    _grasp_jit(feet, g)
+    return g
+
+
+@numba.njit(cache=True)
+def _grasp_jit(feet, g):  # noqa: ANN001, ANN202 - numba types
+    """Fill g (6, 3k), zeros, with [I I ...; skew(p_1) skew(p_2) ...] of feet (k, 3)."""
+    for i in range(feet.shape[0]):
+        x, y, z = feet[i, 0], feet[i, 1], feet[i, 2]
+        c = 3 * i
+        g[0, c] = g[1, c + 1] = g[2, c + 2] = 1.0
+        g[3, c + 1], g[3, c + 2] = -z, y
+        g[4, c], g[4, c + 2] = z, -x
+        g[5, c], g[5, c + 1] = -y, x
+
+
+#: a rank taken from the pseudo-inverse's singular values only where the smallest one
+#: clears ``matrix_rank``'s tolerance by this factor (far beyond the two LAPACK paths'
+#: differences, a few ulps of the largest); nearer to it ``matrix_rank`` decides
+RANK_MARGIN = 1e3
+_EPS = float(np.finfo(float).eps)
+
+
+def pseudo_inverse(g: np.ndarray) -> tuple[np.ndarray, bool]:
+    """``np.linalg.pinv(g)`` (the same operations, the same bits) and whether g (6, m)
+    has rank 6 (``np.linalg.matrix_rank(g) == 6``), from one SVD where it decides."""
+    u, s, vt = np.linalg.svd(g, full_matrices=False)  # s descending: s[0] is its max
+    full = len(s) >= 6 and bool(s[5] > RANK_MARGIN * s[0] * max(g.shape) * _EPS)
+    full = full or (len(s) >= 6 and int(np.linalg.matrix_rank(g)) == 6)
+    # np.linalg.pinv's own steps from here on (rcond 1e-15)
+    large = s > 1e-15 * s[0]
+    s = np.divide(1, s, where=large, out=s)
+    s[~large] = 0
+    return np.matmul(np.transpose(vt), np.multiply(s[..., np.newaxis], np.transpose(u))), full
 
 
 def distribute(feet: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Foot forces (k, 3), N, giving ``wrench`` (6,) [force N; moment N m about the CoG]
     with no internal forces: F = G^+ w. ValueError with fewer than three feet in a line
     (G of rank < 6 cannot balance a general wrench)."""
-    g = grasp_map(feet)
-    if np.linalg.matrix_rank(g) < 6:
+    pinv, full = pseudo_inverse(grasp_map(feet))
+    if not full:
         raise ValueError(f"{len(feet)} feet cannot balance a general wrench (rank of G < 6)")
-    return (np.linalg.pinv(g) @ np.asarray(wrench, dtype=float)).reshape(-1, 3)
+    return (pinv @ np.asarray(wrench, dtype=float)).reshape(-1, 3)
+
+
+def _points(robot: RobotConfig, q: np.ndarray, side: np.ndarray,
+            arms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Positions (K, ..., 3) in the leg frame and Jacobians (K, ..., 3, 3) of K points,
+    the k-th at reach a1 + a2 cos q2 + a3 cos(q2 + q3), height a2 sin q2 + a3 sin(q2 +
+    q3) from the coxa joint, (a1, a2, a3) = ``arms[k]`` (the tip: coxa, femur, tibia);
+    joint angles q (..., 3), ``side`` +1/-1 broadcast against q's leading axes."""
+    q = np.asarray(q, dtype=float)
+    lead = q.shape[:-1]
+    flat = np.ascontiguousarray(q.reshape(-1, 3))
+    sides = np.ascontiguousarray(np.broadcast_to(np.asarray(side, dtype=float), lead).ravel())
+    arms = np.ascontiguousarray(arms, dtype=float)
+    pos = np.empty((len(arms), len(flat), 3))
+    jac = np.empty((len(arms), len(flat), 3, 3))
+    _points_jit(flat, sides, arms, float(robot.foot_spread), float(robot.hip_height), pos, jac)
+    return pos.reshape((len(arms),) + lead + (3,)), jac.reshape((len(arms),) + lead + (3, 3))
+
+
+@numba.njit(cache=True)
+def _points_jit(q, side, arms, spread, hip, pos, jac):  # noqa: ANN001, ANN202 - numba types
+    """``_points`` of M legs' angles q (M, 3) and sides (M,) into pos (K, M, 3) and jac
+    (K, M, 3, 3): r = a1 + a2 cos q2 + a3 cos(q2 + q3), h = a2 sin q2 + a3 sin(q2 + q3),
+    the point (sin q1 r, side (cos q1 r - spread), h + hip) and its derivatives by q;
+    libm's sin and cos (NumPy's float64 loops give the same bits)."""
+    for m in range(q.shape[0]):
+        s1, c1 = math.sin(q[m, 0]), math.cos(q[m, 0])
+        q23 = q[m, 1] + q[m, 2]
+        s2, c2, s23, c23 = math.sin(q[m, 1]), math.cos(q[m, 1]), math.sin(q23), math.cos(q23)
+        sd = side[m]
+        for k in range(arms.shape[0]):
+            a1, a2, a3 = arms[k, 0], arms[k, 1], arms[k, 2]
+            r = a1 + a2 * c2 + a3 * c23
+            dr2 = -a2 * s2 - a3 * s23
+            dr3 = -a3 * s23
+            pos[k, m, 0] = s1 * r
+            pos[k, m, 1] = sd * (c1 * r - spread)
+            pos[k, m, 2] = (a2 * s2 + a3 * s23) + hip
+            jac[k, m, 0, 0] = c1 * r
+            jac[k, m, 0, 1] = s1 * dr2
+            jac[k, m, 0, 2] = s1 * dr3
+            jac[k, m, 1, 0] = -sd * s1 * r
+            jac[k, m, 1, 1] = sd * c1 * dr2
+            jac[k, m, 1, 2] = sd * c1 * dr3
+            jac[k, m, 2, 0] = 0.0
+            jac[k, m, 2, 1] = a2 * c2 + a3 * c23
+            jac[k, m, 2, 2] = a3 * c23
 
 
 def _point(robot: RobotConfig, q: np.ndarray, side: np.ndarray, a1: float, a2: float,
@@ -63,22 +143,8 @@ def _point(robot: RobotConfig, q: np.ndarray, side: np.ndarray, a1: float, a2: f
     """Position (..., 3) in the leg frame and Jacobian (..., 3, 3) of the point at
     reach a1 + a2 cos q2 + a3 cos(q2 + q3), height a2 sin q2 + a3 sin(q2 + q3) from the
     coxa joint (the tip: a1 = coxa, a2 = femur, a3 = tibia)."""
-    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-    s1, c1 = np.sin(q1), np.cos(q1)
-    r = a1 + a2 * np.cos(q2) + a3 * np.cos(q2 + q3)
-    h = a2 * np.sin(q2) + a3 * np.sin(q2 + q3)
-    dr2 = -a2 * np.sin(q2) - a3 * np.sin(q2 + q3)
-    dr3 = -a3 * np.sin(q2 + q3)
-    dh2 = a2 * np.cos(q2) + a3 * np.cos(q2 + q3)
-    dh3 = a3 * np.cos(q2 + q3)
-    pos = np.stack([s1 * r, side * (c1 * r - robot.foot_spread), h + robot.hip_height], -1)
-    zero = np.zeros_like(q1)
-    jac = np.stack([
-        np.stack([c1 * r, s1 * dr2, s1 * dr3], -1),
-        np.stack([-side * s1 * r, side * c1 * dr2, side * c1 * dr3], -1),
-        np.stack([zero, dh2, dh3], -1),
-    ], -2)  # fmt: skip
-    return pos, jac
+    pos, jac = _points(robot, q, side, np.array([[a1, a2, a3]], dtype=float))
+    return pos[0], jac[0]
 
 
 def leg_jacobian(robot: RobotConfig, q: np.ndarray, side: np.ndarray | None = None) -> np.ndarray:
@@ -104,25 +170,32 @@ class LinkMasses:
         )
 
 
-def link_points(robot: RobotConfig, q: np.ndarray,
-                links: LinkMasses) -> list[tuple[np.ndarray, np.ndarray]]:  # fmt: skip
-    """``_point`` (position, Jacobian) of each of ``links``' points, legs' joint angles q."""
-    side = robot.sides().astype(float)
-    return [_point(robot, q, side, a1, a2, a3) for a1, a2, a3 in links.points]
+def link_points(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
+                tip: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """Positions (K, ..., n, 3) and Jacobians (K, ..., n, 3, 3) of ``links``' K points
+    (``_points``), legs' joint angles q (..., n, 3); with ``tip`` the tip's as a last,
+    (K + 1)-th row (its position is ``forward_kinematics``'s, its Jacobian
+    ``leg_jacobian``'s, to the bit)."""
+    arms = links.points + ((robot.coxa, robot.femur, robot.tibia),) if tip else links.points
+    return _points(robot, np.asarray(q, dtype=float), robot.sides().astype(float),
+                   np.array(arms, dtype=float))  # fmt: skip
 
 
 def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
                         rot: np.ndarray | None = None,
-                        points: list[tuple[np.ndarray, np.ndarray]] | None = None,
+                        points: tuple[np.ndarray, np.ndarray] | None = None,
                         ) -> np.ndarray:  # fmt: skip
     """Joint torques (n, 3), N m, that hold each leg's links against gravity; ``rot``:
     the body's rotation (body -> world), level if None; ``points``: ``link_points``
-    where the caller has them."""
+    where the caller has them (their first K rows are read)."""
     up = np.array([0.0, 0.0, 1.0]) if rot is None else np.asarray(rot).T @ [0.0, 0.0, 1.0]
     tau = np.zeros((robot.n_legs, 3))
-    points = link_points(robot, q, links) if points is None else points
-    for (_, jc), m in zip(points, links.masses, strict=True):
-        tau += np.einsum("nij,i->nj", jc, m * G * up)
+    k = len(links.masses)
+    jc = (link_points(robot, q, links) if points is None else points)[1][:k]
+    weights = np.array([m * G for m in links.masses])[:, None] * up  # (K, 3), N
+    # one link's torques at a time, summed in the links' order
+    for t in np.einsum("knij,ki->knj", jc, weights):
+        tau += t
     return tau
 
 

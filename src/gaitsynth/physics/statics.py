@@ -22,20 +22,20 @@ from gaitsynth.physics.dynamics import (
     distribute,
     joint_torques,
     leg_gravity_torques,
-    leg_jacobian,
     link_points,
 )
 from gaitsynth.robot.config import RobotConfig
-from gaitsynth.robot.kinematics import forward_kinematics
 
 
 class PhysicsWorld(Protocol):
     """What the statics read of a MuJoCo world (``physics.walk.PhysicsWorld``): its data,
-    the legs' joint addresses (n, 3) in qpos and the torso's body id."""
+    the legs' joint addresses (n, 3) in qpos, the torso's body id and the leg frames'
+    origins (n, 3) in the body frame (``leg_origins``)."""
 
     data: Any
     qadr: np.ndarray
     torso: int
+    leg_origin: np.ndarray
 
 
 def joint_state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -45,6 +45,13 @@ def joint_state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray
     return q, d.xmat[world.torso].reshape(3, 3).copy(), d.xpos[world.torso].copy()
 
 
+def leg_origins(robot: RobotConfig) -> np.ndarray:
+    """(n, 3) body-frame position of each leg frame's origin (working-space centre), m."""
+    return np.concatenate(
+        [robot.foot_xy_offset(), np.full((robot.n_legs, 1), -robot.hip_height)], 1
+    )
+
+
 def feet_and_cog(
     robot: RobotConfig,
     q: np.ndarray,
@@ -52,21 +59,23 @@ def feet_and_cog(
     pos: np.ndarray,
     links: LinkMasses,
     p: PhysicsConfig,
-    points: list[tuple[np.ndarray, np.ndarray]] | None = None,
+    points: tuple[np.ndarray, np.ndarray] | None = None,
+    origin: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, float]:
     """Feet (n, 3) relative to the whole robot's CoG in world axes, that CoG, and the
     total mass, from our kinematics and the measured pose; ``points``:
-    ``dynamics.link_points`` where the caller has them."""
-    origin = np.concatenate(
-        [robot.foot_xy_offset(), np.full((robot.n_legs, 1), -robot.hip_height)], 1
-    )
-    tips_b = forward_kinematics(robot, q[None])[0] + origin
+    ``dynamics.link_points(..., tip=True)`` where the caller has them, ``origin``:
+    ``leg_origins``."""
+    origin = leg_origins(robot) if origin is None else origin
+    pts = (link_points(robot, q, links, tip=True) if points is None else points)[0]
+    k = len(links.masses)
+    tips_b = pts[k] + origin
     total, moment = p.body_mass, p.body_mass * pos
-    points = link_points(robot, q, links) if points is None else points
-    for (pts, _), m in zip(points, links.masses, strict=True):
-        world_pts = (pts + origin) @ rot.T + pos
+    # every link's points in world axes at once (one 2-D product per link, as alone)
+    sums = ((pts[:k] + origin) @ rot.T + pos).sum(axis=1)
+    for m, s in zip(links.masses, sums, strict=True):
         total += m * robot.n_legs
-        moment = moment + m * world_pts.sum(axis=0)
+        moment = moment + m * s
     cog = moment / total
     return tips_b @ rot.T + pos - cog, cog, total
 
@@ -86,9 +95,9 @@ class MeasuredPose:
     def of(cls, robot: RobotConfig, world: PhysicsWorld, links: LinkMasses,
            p: PhysicsConfig) -> MeasuredPose:  # fmt: skip
         q, rot, pos = joint_state(world)
-        points = link_points(robot, q, links)
-        feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p, points)
-        return cls(q, rot, feet, mass, leg_jacobian(robot, q),
+        points = link_points(robot, q, links, tip=True)
+        feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p, points, world.leg_origin)
+        return cls(q, rot, feet, mass, points[1][len(links.masses)],
                    leg_gravity_torques(robot, q, links, rot, points))  # fmt: skip
 
     def torques(self, robot: RobotConfig, links: LinkMasses, forces: np.ndarray) -> np.ndarray:
