@@ -39,7 +39,8 @@ def warning_counts(mj: Any, data: Any) -> dict[str, int]:
 
 def unstable(mj: Any, data: Any) -> bool:
     """Whether MuJoCo has reported an instability (``UNSTABLE``) on ``data``."""
-    return any(data.warning[mj.mjtWarning.__members__[w]].number for w in UNSTABLE)
+    number = data.warning.number  # (mjNWARNING,) counters
+    return any(number[mj.mjtWarning.__members__[w]] for w in UNSTABLE)
 
 
 @contextmanager

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numba
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -37,6 +38,7 @@ from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import support_geometry
+from gaitsynth.robot.terrain import ground_height
 from gaitsynth.runner import run, run_config
 from gaitsynth.trace import Recorder, Trace
 
@@ -120,6 +122,12 @@ class PhysicsWorld:
                 f"time step {physics.timestep} s"
             )
         self.foot = np.array([self.model.geom(f"{n}_foot").id for n in r.leg_names])
+        #: each geom's leg where it is a foot, else -1
+        self._foot_leg = np.full(self.model.ngeom, -1)
+        self._foot_leg[self.foot] = np.arange(r.n_legs)
+        self._left = r.sides() > 0
+        self._side = r.sides().astype(float)
+        self._profiles = sim.terrain.profiles()
         self.torso_geom = self.model.geom("torso").id
         self.tip_site = np.array([self.model.site(f"{n}_tip").id for n in r.leg_names])
         self.ground = self.model.geom_bodyid == 0
@@ -138,7 +146,7 @@ class PhysicsWorld:
 
     def targets_of(self, tip: np.ndarray) -> np.ndarray:
         """Joint targets (n, 3) of planned leg-frame tips (n, 3); unreachable: kept."""
-        q = inverse_kinematics(self.sim.robot, tip[None], check=False)[0]
+        q = inverse_kinematics(self.sim.robot, tip[None], self._side, check=False)[0]
         return np.where(np.isfinite(q), q, self.target)
 
     def place(self, tip: np.ndarray, body_x: float) -> None:
@@ -182,8 +190,11 @@ class PhysicsWorld:
             return
         start = self._command if ramp else end  # not ramped: the command is end throughout
         lead = (self.p.kv / self.p.kp) * (end - start) / (n * self.p.timestep)
-        for j in range(1, n + 1):
-            self.data.ctrl[:] = start + (end - start) * (j / n) + lead
+        # every physics step's command at once: row j - 1 is start + (end - start) * (j / n)
+        # + lead, the same operations on the same numbers as one at a time
+        commands = start + (end - start) * (np.arange(1, n + 1) / n)[:, None] + lead
+        for command in commands:
+            self.data.ctrl[:] = command
             self.mj.mj_step(self.model, self.data)
             if self.each_physics_step is not None:
                 self.each_physics_step(self)
@@ -197,19 +208,10 @@ class PhysicsWorld:
         # the sole's height over the ground under the foot centre (what a foot switch
         # senses), or MuJoCo's contact distance where it reports one
         feet = d.site_xpos[self.tip_site]
-        left = self.sim.robot.sides() > 0
-        dist = feet[:, 2] - self.sim.terrain.height(feet[:, 0], left)
-        body_down = False
-        for c in d.contact[: d.ncon] if d.ncon else ():
-            g1, g2 = int(c.geom1), int(c.geom2)
-            other = g2 if self.ground[g1] else g1 if self.ground[g2] else -1
-            if other < 0:
-                continue
-            if other == self.torso_geom:
-                body_down = True
-            hit = np.flatnonzero(self.foot == other)
-            if hit.size:
-                dist[hit[0]] = min(dist[hit[0]], float(c.dist))
+        dist = feet[:, 2] - ground_height(self._profiles, feet[:, 0], self._left)
+        con = d.contact
+        body_down = bool(_read_contacts(con.geom, con.dist, self.ground, self._foot_leg,
+                                        self.torso_geom, dist)) if d.ncon else False  # fmt: skip
         on = dist <= self.p.contact_tolerance
         #: the last reading without the hysteresis: the feet that touch (the feedforward's)
         self.touch = on.copy()
@@ -223,9 +225,28 @@ class PhysicsWorld:
         x = d.xpos[self.torso]
         rot = d.xmat[self.torso].reshape(3, 3)
         tilt = math.degrees(math.acos(min(1.0, max(-1.0, float(rot[2, 2])))))  # libm's acos
-        feet_w = d.site_xpos[self.tip_site].copy()
+        feet_w = d.site_xpos[self.tip_site]  # an index array's copy
         feet_b = (feet_w - x) @ rot  # body frame: R^T (p - x)
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
+
+
+@numba.njit(cache=True)
+def _read_contacts(geom, cdist, ground, foot_leg, torso, dist):  # noqa: ANN001, ANN202 - numba
+    """MuJoCo's contacts (pairs of geoms (c, 2), distances (c,)) against the ground:
+    each foot's ``dist`` (n,) lowered to a contact's distance where that is less, in
+    MuJoCo's order (as ``min`` of the two); returns whether the torso touches it."""
+    body_down = False
+    for c in range(geom.shape[0]):
+        g1, g2 = geom[c, 0], geom[c, 1]
+        other = g2 if ground[g1] else g1 if ground[g2] else -1
+        if other < 0:
+            continue
+        if other == torso:
+            body_down = True
+        leg = foot_leg[other]
+        if leg >= 0 and cdist[c] < dist[leg]:
+            dist[leg] = cdist[c]
+    return body_down
 
 
 def longest_stand(advance: np.ndarray) -> int:

@@ -46,7 +46,7 @@ from gaitsynth.robot.stability import (
     others,
     pairs,
 )
-from gaitsynth.robot.terrain import Terrain, flat_terrain
+from gaitsynth.robot.terrain import Terrain, flat_terrain, ground_height
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
 
 SUPPORT = -2
@@ -101,6 +101,8 @@ class Simulator:
         self.events = tuple(self.events)
         self.courses = tuple(self.courses)
         self._ground: Terrain | Courses = Courses(self.courses) if self.courses else self.terrain
+        #: the one course's profiles, kept for ``ground_z`` (None: a batch of courses)
+        self._profiles = None if self.courses else self.terrain.profiles()
         for ev in self.events:
             r.leg_index(ev.leg)  # ConfigError on an unknown name
         self._left = r.sides() > 0  # (n,)
@@ -123,6 +125,8 @@ class Simulator:
         """Ground height under each tip in leg-frame z (B, n), m."""
         wx = self.world_x(tip_x, body_x)
         left = np.broadcast_to(self._left, wx.shape)
+        if self._profiles is not None:
+            return ground_height(self._profiles, wx, left) - self._origin_z
         return self._ground.height(wx, left) - self._origin_z
 
     def terrain_of(self, b: int) -> Terrain:
