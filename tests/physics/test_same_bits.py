@@ -1,0 +1,223 @@
+"""The physics walk's batched and compiled paths give the bits that the plain ones give:
+the statics of every link point at once, one SVD for the rank and the pseudo-inverse,
+MuJoCo's contacts read in a kernel, the servo ramp's commands computed at once, the
+ground looked up on kept profiles."""
+
+import math
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco")
+
+from gaitsynth.gaits import FixedGaitController  # noqa: E402
+from gaitsynth.physics.config import PhysicsConfig  # noqa: E402
+from gaitsynth.physics.dynamics import (  # noqa: E402
+    G,
+    LinkMasses,
+    distribute,
+    grasp_map,
+    leg_gravity_torques,
+    leg_jacobian,
+    link_points,
+    pseudo_inverse,
+    skew,
+)
+from gaitsynth.physics.statics import MeasuredPose, feet_and_cog, leg_origins  # noqa: E402
+from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig  # noqa: E402
+from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
+from gaitsynth.robot.simulator import Simulator  # noqa: E402
+from gaitsynth.robot.terrain import generate_rough_terrain, ground_height  # noqa: E402
+
+
+def _plain_point(robot, q, a1, a2, a3):
+    """One point's position and Jacobian, one NumPy operation at a time (the formula of
+    ``dynamics._points``, as it was written before the batch)."""
+    side = robot.sides().astype(float)
+    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
+    s1, c1 = np.sin(q1), np.cos(q1)
+    r = a1 + a2 * np.cos(q2) + a3 * np.cos(q2 + q3)
+    h = a2 * np.sin(q2) + a3 * np.sin(q2 + q3)
+    dr2 = -a2 * np.sin(q2) - a3 * np.sin(q2 + q3)
+    dr3 = -a3 * np.sin(q2 + q3)
+    pos = np.stack([s1 * r, side * (c1 * r - robot.foot_spread), h + robot.hip_height], -1)
+    zero = np.zeros_like(q1)
+    jac = np.stack([
+        np.stack([c1 * r, s1 * dr2, s1 * dr3], -1),
+        np.stack([-side * s1 * r, side * c1 * dr2, side * c1 * dr3], -1),
+        np.stack([zero, a2 * np.cos(q2) + a3 * np.cos(q2 + q3), a3 * np.cos(q2 + q3)], -1),
+    ], -2)  # fmt: skip
+    return pos, jac
+
+
+def _angles(rng, shape):
+    wide = rng.uniform(-math.pi, math.pi, shape)
+    walking = rng.uniform(-0.6, 0.6, shape) + [0.0, 0.3, -1.4]
+    return np.where(rng.random(shape[:-1] + (1,)) < 0.5, wide, walking)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_every_link_point_at_once_is_each_point_alone(seed):
+    robot, rng = RobotConfig(), np.random.default_rng(seed)
+    links = LinkMasses.of(robot, PhysicsConfig())
+    for _ in range(50):
+        q = _angles(rng, (6, 3))
+        pos, jac = link_points(robot, q, links, tip=True)
+        for k, arms in enumerate(links.points):
+            want = _plain_point(robot, q, *arms)
+            assert np.array_equal(pos[k], want[0]) and np.array_equal(jac[k], want[1])
+        assert np.array_equal(pos[-1], forward_kinematics(robot, q[None])[0])
+        assert np.array_equal(jac[-1], _plain_point(robot, q, robot.coxa, robot.femur,
+                                                    robot.tibia)[1])  # fmt: skip
+        batch = _angles(rng, (4, 6, 3))  # leading axes: one kernel call
+        assert np.array_equal(leg_jacobian(robot, batch),
+                              _plain_point(robot, batch, robot.coxa, robot.femur,
+                                           robot.tibia)[1])  # fmt: skip
+
+
+def test_the_links_weight_and_the_cog_are_each_links_alone():
+    robot, p, rng = RobotConfig(), PhysicsConfig(), np.random.default_rng(7)
+    links = LinkMasses.of(robot, p)
+    origin = leg_origins(robot)
+    for _ in range(50):
+        q = _angles(rng, (6, 3))
+        rot = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        pos = rng.normal(size=3)
+        up = rot.T @ [0.0, 0.0, 1.0]
+        tau = np.zeros((6, 3))
+        total, moment = p.body_mass, p.body_mass * pos
+        for arms, m in zip(links.points, links.masses, strict=True):
+            pts, jc = _plain_point(robot, q, *arms)
+            tau += np.einsum("nij,i->nj", jc, m * G * up)
+            total += m * robot.n_legs
+            moment = moment + m * ((pts + origin) @ rot.T + pos).sum(axis=0)
+        cog = moment / total
+        feet = (forward_kinematics(robot, q[None])[0] + origin) @ rot.T + pos - cog
+        assert np.array_equal(leg_gravity_torques(robot, q, links, rot), tau)
+        got = feet_and_cog(robot, q, rot, pos, links, p)
+        assert np.array_equal(got[0], feet) and np.array_equal(got[1], cog)
+        assert got[2] == total
+
+
+def _grasp_maps(rng):
+    for t in range(400):
+        k = int(rng.integers(1, 7))
+        feet = rng.normal(0.0, 0.4, (k, 3))
+        if t % 4 == 1 and k >= 2:  # in a line
+            feet = feet[:1] + rng.normal(size=(k, 1)) * rng.normal(size=3)
+        elif t % 4 == 2:  # zeros, of either sign after the skew
+            feet[rng.random((k, 3)) < 0.3] = 0.0
+        elif t % 4 == 3 and k >= 3:  # nearly in a line
+            line = feet[:1] + rng.normal(size=(k, 1)) * rng.normal(size=3)
+            feet = line + rng.normal(0.0, 10.0 ** rng.uniform(-16, -6), (k, 3))
+        yield feet
+
+
+def test_one_svd_gives_numpys_pseudo_inverse_and_rank():
+    rng = np.random.default_rng(3)
+    decided = {True: 0, False: 0}
+    for feet in _grasp_maps(rng):
+        g = grasp_map(feet)
+        top = np.tile(np.eye(3), (1, len(feet)))
+        plain = np.concatenate([top, np.concatenate(list(skew(feet)), axis=1)], axis=0)
+        assert g.tobytes() == plain.tobytes()  # -0.0 where the skew makes one
+        pinv, full = pseudo_inverse(g)
+        assert np.array_equal(pinv, np.linalg.pinv(g))
+        assert full == (np.linalg.matrix_rank(g) == 6)
+        decided[full] += 1
+        w = np.array([0.0, 0.0, 98.1, 0.0, 0.0, 0.0])
+        if full:
+            assert np.array_equal(distribute(feet, w), (np.linalg.pinv(g) @ w).reshape(-1, 3))
+        else:
+            with pytest.raises(ValueError, match="rank"):
+                distribute(feet, w)
+    assert min(decided.values()) > 50  # both kinds of grasp maps were tried
+
+
+def _plain_contacts(world, touching):
+    """``PhysicsWorld.contacts`` as a loop over MuJoCo's contacts in Python."""
+    d, r = world.data, world.sim.robot
+    feet = d.site_xpos[world.tip_site]
+    dist = feet[:, 2] - world.sim.terrain.height(feet[:, 0], r.sides() > 0)
+    body_down = False
+    for c in d.contact[: d.ncon] if d.ncon else ():
+        g1, g2 = int(c.geom1), int(c.geom2)
+        other = g2 if world.ground[g1] else g1 if world.ground[g2] else -1
+        if other < 0:
+            continue
+        body_down |= other == world.torso_geom
+        hit = np.flatnonzero(world.foot == other)
+        if hit.size:
+            dist[hit[0]] = min(dist[hit[0]], float(c.dist))
+    on = dist <= world.p.contact_tolerance
+    touch = on.copy()
+    on |= touching & (dist <= world.p.contact_release)
+    return on, body_down, touch
+
+
+def test_the_contacts_kernel_reads_what_a_loop_over_mujocos_contacts_reads():
+    sim = Simulator(terrain=generate_rough_terrain(5), config=SimulatorConfig(posture="lowered"))
+    seen = {"steps": 0, "contacts": 0}
+
+    def observe(world, plan):
+        touching = plan.contact[0]
+        want = _plain_contacts(world, touching)
+        got = world.contacts(touching)
+        assert np.array_equal(got[0], want[0]) and got[1] == want[1]
+        assert np.array_equal(world.touch, want[2])
+        seen["steps"] += 1
+        seen["contacts"] += world.data.ncon
+
+    walk(sim, FixedGaitController("tripod", search_holes=True), 150, record=False,
+         observe=observe)  # fmt: skip
+    assert seen["steps"] == 150 and seen["contacts"] > 300
+
+
+def test_the_ground_on_kept_profiles_is_the_terrains():
+    rng = np.random.default_rng(0)
+    for seed in range(3):
+        terrain = generate_rough_terrain(seed)
+        x = rng.uniform(-1.0, terrain.length + 1.0, (40, 6))
+        left = rng.random((40, 6)) < 0.5
+        want = np.empty(x.shape)
+        for flag, side in ((True, "left"), (False, "right")):
+            xs, hs = terrain.profile(side)
+            want[left == flag] = hs[np.searchsorted(xs, x[left == flag], side="right")]
+        assert np.array_equal(ground_height(terrain.profiles(), x, left), want)
+        assert np.array_equal(terrain.height(x, left), want)
+
+
+def test_the_ramps_commands_are_those_of_one_physics_step_at_a_time():
+    sim = Simulator()
+    world = PhysicsWorld(sim, PhysicsConfig())
+    plan = sim.reset(FixedGaitController("tripod").initial_tip_x(sim, 1, np.random.default_rng(0)))
+    world.place(plan.tip[0], 0.0)
+    seen = []
+    world.each_physics_step = lambda w: seen.append(w.data.ctrl.copy())
+    start = world.data.ctrl.copy()
+    new = plan.tip[0].copy()
+    new[:, 0] += 0.01
+    world.advance(new, feedforward=np.full((6, 3), 0.5))
+    end = (world.target + 0.5 / world.p.kp).ravel()
+    n, p = world.substeps, world.p
+    lead = (p.kv / p.kp) * (end - start) / (n * p.timestep)
+    want = [start + (end - start) * (j / n) + lead for j in range(1, n + 1)]
+    assert np.array_equal(np.array(seen), np.array(want))
+
+
+def test_a_measured_pose_reads_the_world_as_the_plain_statics_do():
+    sim = Simulator()
+    world = PhysicsWorld(sim, PhysicsConfig())
+    plan = sim.reset(FixedGaitController("tripod").initial_tip_x(sim, 1, np.random.default_rng(0)))
+    world.place(plan.tip[0], 0.0)
+    world.advance(plan.tip[0], 0.2)
+    robot, links = sim.robot, LinkMasses.of(sim.robot, world.p)
+    pose = MeasuredPose.of(robot, world, links, world.p)
+    q = world.data.qpos[world.qadr.ravel()].reshape(-1, 3)
+    rot = world.data.xmat[world.torso].reshape(3, 3)
+    assert np.array_equal(pose.q, q) and np.array_equal(pose.rot, rot)
+    assert np.array_equal(pose.jac, leg_jacobian(robot, q))
+    assert np.array_equal(pose.gravity, leg_gravity_torques(robot, q, links, rot))
+    feet, _, mass = feet_and_cog(robot, q, rot, world.data.xpos[world.torso], links, world.p)
+    assert np.array_equal(pose.feet, feet) and pose.mass == mass
