@@ -40,7 +40,7 @@ def warning_counts(mj: Any, data: Any) -> dict[str, int]:
 def unstable(mj: Any, data: Any) -> bool:
     """Whether MuJoCo has reported an instability (``UNSTABLE``) on ``data``."""
     number = data.warning.number  # (mjNWARNING,) counters
-    return any(number[mj.mjtWarning.__members__[w]] for w in UNSTABLE)
+    return any(number[getattr(mj.mjtWarning, w)] for w in UNSTABLE)
 
 
 @contextmanager

@@ -193,11 +193,13 @@ class PhysicsWorld:
         # every physics step's command at once: row j - 1 is start + (end - start) * (j / n)
         # + lead, the same operations on the same numbers as one at a time
         commands = start + (end - start) * (np.arange(1, n + 1) / n)[:, None] + lead
+        model, data, step, each = self.model, self.data, self.mj.mj_step, self.each_physics_step
+        ctrl = data.ctrl  # a view of the MjData's own buffer
         for command in commands:
-            self.data.ctrl[:] = command
-            self.mj.mj_step(self.model, self.data)
-            if self.each_physics_step is not None:
-                self.each_physics_step(self)
+            ctrl[:] = command
+            step(model, data)
+            if each is not None:
+                each(self)
         self._command = end.copy()
 
     def contacts(self, touching: np.ndarray | None = None) -> tuple[np.ndarray, bool]:

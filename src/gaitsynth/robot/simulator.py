@@ -124,10 +124,9 @@ class Simulator:
     def ground_z(self, tip_x: np.ndarray, body_x: np.ndarray) -> np.ndarray:
         """Ground height under each tip in leg-frame z (B, n), m."""
         wx = self.world_x(tip_x, body_x)
-        left = np.broadcast_to(self._left, wx.shape)
         if self._profiles is not None:
-            return ground_height(self._profiles, wx, left) - self._origin_z
-        return self._ground.height(wx, left) - self._origin_z
+            return ground_height(self._profiles, wx, self._left) - self._origin_z
+        return self._ground.height(wx, np.broadcast_to(self._left, wx.shape)) - self._origin_z
 
     def terrain_of(self, b: int) -> Terrain:
         """The terrain robot ``b`` walks on."""

@@ -223,7 +223,9 @@ def ground_height(profiles: Profiles, x: np.ndarray, left: np.ndarray) -> np.nda
     course's ``Terrain.profiles`` (which a caller that looks up often may keep: the
     profiles' cache is keyed by the course's segments, hashed at every look-up)."""
     x = np.asarray(x, dtype=float)
-    left = np.broadcast_to(np.asarray(left, dtype=bool), x.shape)
+    left = np.asarray(left, dtype=bool)
+    if left.shape != x.shape:
+        left = np.broadcast_to(left, x.shape)
     (xl, hl), (xr, hr) = profiles
     return np.where(left, hl[np.searchsorted(xl, x, side="right")],
                     hr[np.searchsorted(xr, x, side="right")])  # fmt: skip
