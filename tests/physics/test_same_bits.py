@@ -29,26 +29,7 @@ from gaitsynth.robot.config import RobotConfig, SimulatorConfig  # noqa: E402
 from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
 from gaitsynth.robot.terrain import generate_rough_terrain, ground_height  # noqa: E402
-
-
-def _plain_point(robot, q, a1, a2, a3):
-    """One point's position and Jacobian, one NumPy operation at a time (the formula of
-    ``dynamics._points``, as it was written before the batch)."""
-    side = robot.sides().astype(float)
-    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-    s1, c1 = np.sin(q1), np.cos(q1)
-    r = a1 + a2 * np.cos(q2) + a3 * np.cos(q2 + q3)
-    h = a2 * np.sin(q2) + a3 * np.sin(q2 + q3)
-    dr2 = -a2 * np.sin(q2) - a3 * np.sin(q2 + q3)
-    dr3 = -a3 * np.sin(q2 + q3)
-    pos = np.stack([s1 * r, side * (c1 * r - robot.foot_spread), h + robot.hip_height], -1)
-    zero = np.zeros_like(q1)
-    jac = np.stack([
-        np.stack([c1 * r, s1 * dr2, s1 * dr3], -1),
-        np.stack([-side * s1 * r, side * c1 * dr2, side * c1 * dr3], -1),
-        np.stack([zero, a2 * np.cos(q2) + a3 * np.cos(q2 + q3), a3 * np.cos(q2 + q3)], -1),
-    ], -2)  # fmt: skip
-    return pos, jac
+from oracles.statics import contacts, point  # noqa: E402
 
 
 def _angles(rng, shape):
@@ -65,14 +46,14 @@ def test_every_link_point_at_once_is_each_point_alone(seed):
         q = _angles(rng, (6, 3))
         pos, jac = link_points(robot, q, links, tip=True)
         for k, arms in enumerate(links.points):
-            want = _plain_point(robot, q, *arms)
+            want = point(robot, q, *arms)
             assert np.array_equal(pos[k], want[0]) and np.array_equal(jac[k], want[1])
         assert np.array_equal(pos[-1], forward_kinematics(robot, q[None])[0])
-        assert np.array_equal(jac[-1], _plain_point(robot, q, robot.coxa, robot.femur,
+        assert np.array_equal(jac[-1], point(robot, q, robot.coxa, robot.femur,
                                                     robot.tibia)[1])  # fmt: skip
         batch = _angles(rng, (4, 6, 3))  # leading axes: one kernel call
         assert np.array_equal(leg_jacobian(robot, batch),
-                              _plain_point(robot, batch, robot.coxa, robot.femur,
+                              point(robot, batch, robot.coxa, robot.femur,
                                            robot.tibia)[1])  # fmt: skip
 
 
@@ -88,7 +69,7 @@ def test_the_links_weight_and_the_cog_are_each_links_alone():
         tau = np.zeros((6, 3))
         total, moment = p.body_mass, p.body_mass * pos
         for arms, m in zip(links.points, links.masses, strict=True):
-            pts, jc = _plain_point(robot, q, *arms)
+            pts, jc = point(robot, q, *arms)
             tau += np.einsum("nij,i->nj", jc, m * G * up)
             total += m * robot.n_legs
             moment = moment + m * ((pts + origin) @ rot.T + pos).sum(axis=0)
@@ -135,34 +116,13 @@ def test_one_svd_gives_numpys_pseudo_inverse_and_rank():
     assert min(decided.values()) > 50  # both kinds of grasp maps were tried
 
 
-def _plain_contacts(world, touching):
-    """``PhysicsWorld.contacts`` as a loop over MuJoCo's contacts in Python."""
-    d, r = world.data, world.sim.robot
-    feet = d.site_xpos[world.tip_site]
-    dist = feet[:, 2] - world.sim.terrain.height(feet[:, 0], r.sides() > 0)
-    body_down = False
-    for c in d.contact[: d.ncon] if d.ncon else ():
-        g1, g2 = int(c.geom1), int(c.geom2)
-        other = g2 if world.ground[g1] else g1 if world.ground[g2] else -1
-        if other < 0:
-            continue
-        body_down |= other == world.torso_geom
-        hit = np.flatnonzero(world.foot == other)
-        if hit.size:
-            dist[hit[0]] = min(dist[hit[0]], float(c.dist))
-    on = dist <= world.p.contact_tolerance
-    touch = on.copy()
-    on |= touching & (dist <= world.p.contact_release)
-    return on, body_down, touch
-
-
 def test_the_contacts_kernel_reads_what_a_loop_over_mujocos_contacts_reads():
     sim = Simulator(terrain=generate_rough_terrain(5), config=SimulatorConfig(posture="lowered"))
     seen = {"steps": 0, "contacts": 0}
 
     def observe(world, plan):
         touching = plan.contact[0]
-        want = _plain_contacts(world, touching)
+        want = contacts(world, touching)
         got = world.contacts(touching)
         assert np.array_equal(got[0], want[0]) and got[1] == want[1]
         assert np.array_equal(world.touch, want[2])
@@ -221,3 +181,23 @@ def test_a_measured_pose_reads_the_world_as_the_plain_statics_do():
     assert np.array_equal(pose.gravity, leg_gravity_torques(robot, q, links, rot))
     feet, _, mass = feet_and_cog(robot, q, rot, world.data.xpos[world.torso], links, world.p)
     assert np.array_equal(pose.feet, feet) and pose.mass == mass
+
+
+def test_walks_on_threads_are_the_walks_one_at_a_time():
+    # the benchmark's batch: independent models and MjData, mj_step releasing the GIL
+    from concurrent.futures import ThreadPoolExecutor
+
+    from gaitsynth.physics.instability import mujoco_module, warnings_kept
+
+    def one(seed):
+        lowered = SimulatorConfig(posture="lowered")
+        sim = Simulator(terrain=generate_rough_terrain(seed), config=lowered)
+        return walk.__wrapped__(sim, FixedGaitController("tripod"), 60, seed=seed)
+
+    alone = [one(s) for s in range(3)]
+    with warnings_kept(mujoco_module()), ThreadPoolExecutor(3) as pool:
+        threaded = list(pool.map(one, range(3)))
+    for a, b in zip(alone, threaded, strict=True):
+        assert np.array_equal(a.trace.tip, b.trace.tip)
+        assert np.array_equal(a.trace.extras["body_z"], b.trace.extras["body_z"])
+        assert a.physics_distance == b.physics_distance
