@@ -201,3 +201,18 @@ def test_walks_on_threads_are_the_walks_one_at_a_time():
         assert np.array_equal(a.trace.tip, b.trace.tip)
         assert np.array_equal(a.trace.extras["body_z"], b.trace.extras["body_z"])
         assert a.physics_distance == b.physics_distance
+
+
+def test_the_contacts_kernel_sees_the_body_down_as_the_loop_does():
+    sim = Simulator()
+    world = PhysicsWorld(sim, PhysicsConfig())
+    plan = sim.reset(FixedGaitController("tripod").initial_tip_x(sim, 1, np.random.default_rng(0)))
+    world.place(plan.tip[0], 0.0)
+    # the torso sunk 2 mm into the ground (whose top lies a foot radius under z = 0)
+    world.data.qpos[2] = 0.5 * world.p.body_thickness - world.p.foot_radius - 0.002
+    mujoco.mj_forward(world.model, world.data)
+    touching = np.ones(6, bool)
+    want = contacts(world, touching)
+    got = world.contacts(touching)
+    assert want[1] and got[1]
+    assert np.array_equal(got[0], want[0]) and np.array_equal(world.touch, want[2])

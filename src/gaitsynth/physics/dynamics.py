@@ -72,6 +72,8 @@ def pseudo_inverse(g: np.ndarray) -> tuple[np.ndarray, bool]:
     """``np.linalg.pinv(g)`` (the same operations, the same bits) and whether g (6, m)
     has rank 6 (``np.linalg.matrix_rank(g) == 6``), from one SVD where it decides."""
     u, s, vt = np.linalg.svd(g, full_matrices=False)  # s descending: s[0] is its max
+    if not s.size:  # no foot
+        return np.linalg.pinv(g), False
     full = len(s) >= 6 and bool(s[5] > RANK_MARGIN * s[0] * max(g.shape) * _EPS)
     full = full or (len(s) >= 6 and int(np.linalg.matrix_rank(g)) == 6)
     # np.linalg.pinv's own steps from here on (rcond 1e-15)
@@ -100,7 +102,9 @@ def _points(robot: RobotConfig, q: np.ndarray, side: np.ndarray,
     q = np.asarray(q, dtype=float)
     lead = q.shape[:-1]
     flat = np.ascontiguousarray(q.reshape(-1, 3))
-    sides = np.ascontiguousarray(np.broadcast_to(np.asarray(side, dtype=float), lead).ravel())
+    side = np.asarray(side, dtype=float)
+    side = side if side.shape == lead else np.broadcast_to(side, lead)
+    sides = np.ascontiguousarray(side.ravel())
     arms = np.ascontiguousarray(arms, dtype=float)
     pos = np.empty((len(arms), len(flat), 3))
     jac = np.empty((len(arms), len(flat), 3, 3))
