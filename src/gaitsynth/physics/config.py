@@ -55,6 +55,33 @@ class PhysicsConfig(BaseModel):
     )
     settle_s: float = Field(0.5, ge=0, le=10, description="time held in the start pose, s")
 
+    follow_band: float = Field(
+        0.0, ge=0, le=0.2,
+        description="the plan's tips follow the physical feet: each step a stance or "
+        "landing leg's planned tip x is held within this of its physical foot's, in the "
+        "leg frame (physics.feet.follow_feet), m; 0: the plan's own tips",
+    )  # fmt: skip
+    release_steps: int = Field(
+        0, ge=0, le=1000,
+        description="a leg held in a stance mode without contact for this many steps in "
+        "a row descends again (Simulator.release): it lowers to the ground or searches; "
+        "0: it stays in stance",
+    )  # fmt: skip
+    level_gain: float = Field(
+        0.0, ge=0, le=5,
+        description="body levelling: the stance feet's targets move by this times the "
+        "body's height error over each foot (measured height, roll and pitch against the "
+        "posture's height, level; physics.feet.level_offsets); 0: off",
+    )  # fmt: skip
+    level_limit: float = Field(
+        0.02, ge=0, le=0.2, description="body levelling: the largest target move, m"
+    )
+    end_on_fall: bool = Field(
+        True,
+        description="a fall (tilt past 30 deg or the body on the ground) ends the walk "
+        "there: no plan walks on (PhysicsRun.steps counts the steps walked)",
+    )  # fmt: skip
+
     @model_validator(mode="after")
     def _check(self) -> PhysicsConfig:
         if self.contact_release < self.contact_tolerance:

@@ -5,7 +5,14 @@ servos track them for ``dt`` of physics (with the stance legs' static torques ad
 ``PhysicsConfig.feedforward``).
 
 The kinematic plan's promises against physics: distance walked, falls (body tilt over
-30 deg or the body touching the ground), foot slip and contact agreement.
+30 deg or the body touching the ground; with ``PhysicsConfig.end_on_fall``, on, a fall
+ends the walk), foot slip and contact agreement.
+
+The plan closed on the body (``physics.feet``; each a ``PhysicsConfig`` option,
+docs/decisions/plan-follows-feet.md, body-levelling.md): the plan's stance and landing
+tips follow the physical feet beyond a band (``follow_band``), a leg held in stance
+without contact for ``release_steps`` steps descends again, and the stance legs level
+the body (``level_gain``, ``level_limit``).
 
 Every walk reads MuJoCo's warning counters (``mjData.warning``) after each control step:
 a simulation that went unstable (a non-finite or huge position, velocity or
@@ -29,13 +36,20 @@ from gaitsynth.analysis import longest_run
 from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
+from gaitsynth.physics.feet import (
+    count_unsupported,
+    follow_feet,
+    level_offsets,
+    level_update,
+    pose_error,
+)
 from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
 from gaitsynth.physics.mjcf import build_mjcf
 from gaitsynth.physics.sensing import ContactNoise
 from gaitsynth.physics.statics import MeasuredPose, servo_feedforward
 from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
-from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.simulator import DESCEND, HexapodState, Simulator
 from gaitsynth.robot.stability import support_geometry
 from gaitsynth.runner import run, run_config
 from gaitsynth.trace import Recorder, Trace
@@ -256,6 +270,49 @@ def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
     return tip
 
 
+def followed(plan: HexapodState, tips: np.ndarray, band: float) -> HexapodState:
+    """``plan`` with robot 0's stance and landing legs' tips (mode -2, -1, or 1 outside a
+    search) held within ``band`` m of the physical tips ``tips`` (n, 3) in x
+    (``feet.follow_feet``; ``PhysicsConfig.follow_band``)."""
+    mode = plan.mode[0]
+    searching = plan.search[0] > 0 if plan.search is not None else np.zeros_like(mode, bool)
+    follow = (_stance(plan) | ((mode == DESCEND) & ~searching)) & ~plan.disabled[0]
+    if not follow.any():
+        return plan
+    tip = plan.tip.copy()
+    tip[0, :, 0] = follow_feet(tip[0, :, 0], tips[:, 0], follow, band)
+    return replace(plan, tip=tip)
+
+
+class Levelling:
+    """Body levelling over the stance feet (``PhysicsConfig.level_gain``,
+    ``level_limit``): an integral loop on the measured body height, roll and pitch
+    against the posture's height, level (``feet.pose_error``, ``level_update``), whose
+    correction moves the stance legs' target z (``feet.level_offsets``)."""
+
+    def __init__(self, world: PhysicsWorld) -> None:
+        self.world = world
+        self.height = world.sim.robot.height(world.sim.config.posture)
+        feet = world.leg_origin[:, :2]
+        r = world.sim.robot
+        self.reach = np.array([np.abs(feet[:, 0]).max() + r.aep, np.abs(feet[:, 1]).max()])
+        self.correction = np.zeros(3)
+
+    def targets(self, plan: HexapodState, target: np.ndarray, tips: np.ndarray) -> np.ndarray:
+        """Tip targets (n, 3) with robot 0's stance legs' z moved by the correction
+        after this step's measurement (``tips`` (n, 3): the physical feet, leg frames)."""
+        w, p = self.world, self.world.p
+        d = w.data
+        err = pose_error(float(d.xpos[w.torso][2]), d.xmat[w.torso].reshape(3, 3), self.height)
+        self.correction = level_update(self.correction, err, p.level_gain, p.level_limit,
+                                       self.reach)  # fmt: skip
+        stance = _stance(plan) & ~plan.disabled[0]
+        dz = level_offsets(tips[:, :2] + w.leg_origin[:, :2], self.correction, p.level_limit)
+        out = target.copy()
+        out[stance, 2] += dz[stance]
+        return out
+
+
 @keeping_warnings
 def walk(
     sim: Simulator,
@@ -316,6 +373,8 @@ def walk(
     walked = steps
     noise = contact_noise if contact_noise is not None and contact_noise.error > 0 else None
     errors = noise.stream() if noise is not None else None
+    lost = np.zeros(sim.robot.n_legs, dtype=np.int64)  # steps in a row in stance, no contact
+    level = Levelling(world) if p.level_gain > 0 else None
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
@@ -325,6 +384,13 @@ def walk(
         read = contact if noise is None else noise.read(contact, errors)  # type: ignore[arg-type]
         seen = replace(plan, contact=read[None] & ~plan.disabled,
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
+        if p.follow_band > 0:  # the plan's stance and landing tips where the feet are
+            seen = followed(seen, tips, p.follow_band)
+        if p.release_steps > 0:  # a stance leg long without ground descends again
+            lost = count_unsupported(lost, _stance(seen) & ~seen.contact[0] & ~seen.disabled[0])
+            if (lost >= p.release_steps).any():
+                seen = sim.release(seen, (lost >= p.release_steps)[None])
+                lost[lost >= p.release_steps] = 0
         action = controller.act(seen)
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
         advances[k] = plan.body_x[0] - seen.body_x[0]
@@ -333,7 +399,10 @@ def walk(
         unsupported += int((stance & ~plan.contact[0] & ~plan.disabled[0]).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(stance & world.touch)
-        world.advance(stance_targets(sim, plan), feedforward=ff)
+        target = stance_targets(sim, plan)
+        if level is not None:
+            target = level.targets(plan, target, tips)
+        world.advance(target, feedforward=ff)
         x, tilt, new_feet_w, tips = world.pose()
         new_contact, body_down = world.contacts(contact)
         if observe is not None:
@@ -368,6 +437,9 @@ def walk(
             unstable_step, walked = k, k + 1
             break
         if stop is not None and stop(world, plan, first_fall is not None):
+            walked = k + 1
+            break
+        if p.end_on_fall and first_fall is not None:
             walked = k + 1
             break
     advances = advances[:walked]

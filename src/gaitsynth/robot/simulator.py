@@ -193,6 +193,19 @@ class Simulator:
                 target[self.robot.leg_index(ev.leg)] = self._manip[0]
         return target
 
+    def release(self, state: HexapodState, legs: np.ndarray) -> HexapodState:
+        """``state`` with the ``legs`` (B, n) bool that are in a stance mode (-2/-1) made
+        descending (mode 1) without contact, as ``reset`` starts a leg over ground it
+        cannot reach: the next steps lower the tip to the ground under it, or to the
+        bottom of the working space, where a requested search starts. For a leg that
+        the plan holds in stance while its foot has no ground (``physics.walk``)."""
+        legs = np.broadcast_to(np.asarray(legs, dtype=bool), state.mode.shape)
+        hit = legs & ((state.mode == SUPPORT) | (state.mode == CANDIDATE)) & ~state.disabled
+        if not hit.any():
+            return state
+        mode = np.where(hit, DESCEND, state.mode).astype(np.int8)
+        return replace(state, mode=mode, contact=state.contact & ~hit)
+
     # ----- one step -------------------------------------------------------------------------
     def step(
         self,

@@ -1,0 +1,154 @@
+"""The plan's feet closed on the body (physics.feet): the plan follows the physical
+feet, a stance leg without ground descends again, the stance legs level the body, and a
+fall ends the walk."""
+
+import numpy as np
+import pytest
+
+from gaitsynth.physics import PhysicsConfig
+from gaitsynth.physics.feet import (
+    count_unsupported,
+    follow_feet,
+    level_offsets,
+    level_update,
+    pose_error,
+)
+from gaitsynth.robot.simulator import DESCEND, SUPPORT, Simulator
+
+
+def test_the_plan_follows_a_foot_only_beyond_the_band():
+    plan = np.array([0.10, 0.10, 0.10, -0.05])
+    foot = np.array([0.11, 0.20, 0.00, 0.30])
+    follow = np.array([True, True, True, False])
+    out = follow_feet(plan, foot, follow, 0.02)
+    # inside the band untouched; beyond it held at the band's edge; not followed: as planned
+    np.testing.assert_allclose(out, [0.10, 0.18, 0.02, -0.05])
+    assert np.abs(out - foot)[follow].max() <= 0.02 + 1e-12
+
+
+def test_unsupported_steps_count_in_a_row():
+    c = np.zeros(3, dtype=np.int64)
+    for u in ([True, False, True], [True, True, False], [True, True, True]):
+        c = count_unsupported(c, np.array(u))
+    np.testing.assert_array_equal(c, [3, 2, 1])
+
+
+def _rot_x(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def test_a_level_body_at_its_height_has_no_error():
+    np.testing.assert_allclose(pose_error(0.3, np.eye(3), 0.3), 0.0)
+    assert pose_error(0.28, np.eye(3), 0.3)[0] == pytest.approx(0.02)
+
+
+def test_levelling_extends_the_legs_under_the_low_side():
+    # rolled 5 deg about x: the body's -y side (right) is low
+    err = pose_error(0.3, _rot_x(np.radians(5)), 0.3)
+    feet = np.array([[0.0, 0.4], [0.0, -0.4]])
+    c = level_update(np.zeros(3), err, 0.5, 0.05, np.array([0.8, 0.4]))
+    dz = level_offsets(feet, c, 0.05)
+    assert dz[1] < 0 < dz[0]  # the low side's foot reaches down, the high side's draws up
+    assert dz[0] == pytest.approx(-dz[1])
+
+
+def test_the_levelling_integrates_to_the_limit_and_no_further():
+    err = np.array([0.01, 0.0, 0.0])  # 1 cm low
+    c, seen = np.zeros(3), []
+    for _ in range(40):
+        c = level_update(c, err, 0.2, 0.02, np.array([0.8, 0.4]))
+        seen.append(c[0])
+    assert seen[0] == pytest.approx(0.002) and seen[4] == pytest.approx(0.01)
+    assert max(seen) == pytest.approx(0.02)  # the windup is bounded
+    feet = np.array([[0.8, 0.4], [-0.8, -0.4]])
+    c = level_update(np.zeros(3), np.array([0.0, 1.0, 1.0]), 1.0, 0.02, np.array([0.8, 0.4]))
+    assert np.abs(level_offsets(feet, c, 0.02)).max() <= 0.02 + 1e-12
+
+
+def test_release_makes_stance_legs_descend_without_contact():
+    sim = Simulator()
+    s = sim.reset(np.zeros((1, 6)))
+    assert (s.mode == SUPPORT).all() and s.contact.all()
+    legs = np.array([[True, False, False, False, False, False]])
+    r = sim.release(s, legs)
+    assert r.mode[0, 0] == DESCEND and not r.contact[0, 0]
+    assert (r.mode[0, 1:] == SUPPORT).all() and r.contact[0, 1:].all()
+    assert sim.release(s, np.zeros((1, 6), bool)) is s
+    # a leg in swing is not a stance leg: untouched
+    swing = type(s)(**{**s.__dict__, "mode": np.full((1, 6), 2, np.int8)})
+    assert (sim.release(swing, legs).mode == 2).all()
+
+
+def test_the_new_options_are_validated():
+    from pydantic import ValidationError
+
+    for bad in ({"follow_band": -0.01}, {"release_steps": -1}, {"level_gain": -1.0},
+                {"level_limit": 1.0}):  # fmt: skip
+        with pytest.raises(ValidationError):
+            PhysicsConfig(**bad)
+
+
+# ----- on MuJoCo --------------------------------------------------------------------------
+mujoco = pytest.importorskip("mujoco")
+
+from gaitsynth.gaits import FixedGaitController  # noqa: E402
+from gaitsynth.physics.walk import walk  # noqa: E402
+
+
+@pytest.mark.parametrize("end", [True, False])
+def test_a_fall_ends_the_walk_there(end):
+    # servos too weak to carry the body: it comes down on the ground, a fall
+    weak = PhysicsConfig(max_torque=2.0, end_on_fall=end)
+    run = walk(Simulator(), FixedGaitController("tripod"), 60, weak)
+    assert run.fell and run.first_fall_step is not None
+    if end:  # the walk stops in the step of the fall; the trace and figures say so
+        assert run.steps == run.first_fall_step + 1 == run.trace.steps < 60
+    else:
+        assert run.steps == 60 == run.trace.steps
+
+
+def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
+    """The fixed tripod with ground search over the rescue suite's rough-medium course 1
+    (its stance feet lose their ground from about step 900 without the plan following)."""
+    from gaitsynth.benchmark import runs, suite
+
+    s = suite.BY_NAME["rough-medium"]
+    sim = runs.simulator("tripod-search", s, 1)
+    return walk(sim, FixedGaitController("tripod", search_holes=True), steps, physics,
+                seed=suite.eval_seed(1), record=False, observe=observe)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_a_plan_that_follows_its_feet_keeps_its_stance_feet_on_the_ground():
+    alone = _rough_walk(PhysicsConfig(), 1500)
+    longest = np.zeros(6, dtype=np.int64)
+    run_ = np.zeros(6, dtype=np.int64)
+
+    def observe(world, plan):
+        nonlocal run_
+        lost = ((plan.mode[0] == -2) | (plan.mode[0] == -1)) & ~world.touch
+        run_ = np.where(lost, run_ + 1, 0)
+        np.maximum(longest, run_, out=longest)
+
+    n = 10
+    closed = _rough_walk(PhysicsConfig(follow_band=0.02, release_steps=n), 1500, observe)
+    assert alone.unsupported_stance_steps > 500  # the plan stands on a foot in the air
+    assert closed.unsupported_stance_steps < alone.unsupported_stance_steps / 10
+    # no leg stays in stance without its ground for more than the release's steps (+1:
+    # the release acts on the next step's plan)
+    assert longest.max() <= n + 1
+
+
+def test_levelling_holds_the_body_at_its_posture_height():
+    # without the feedforward the servos carry the body ~5 mm low: levelling takes it out
+    h = Simulator().robot.height("normal")
+    err = {}
+    for gain in (0.0, 0.2):
+        zs = []
+        walk(Simulator(), FixedGaitController("tetrapod"), 200,
+             PhysicsConfig(feedforward=False, level_gain=gain), record=False,
+             observe=lambda w, plan, zs=zs: zs.append(w.data.xpos[w.torso][2]))  # fmt: skip
+        err[gain] = h - float(np.mean(zs[100:]))
+    assert err[0.0] > 0.003  # the sag
+    assert abs(err[0.2]) < 0.001
