@@ -80,6 +80,12 @@ def test_release_makes_stance_legs_descend_without_contact():
     assert (sim.release(swing, legs).mode == 2).all()
 
 
+def test_the_plan_follows_its_feet_by_default_and_levels_on_request():
+    p = PhysicsConfig()
+    assert p.follow_band == 0.02 and p.release_steps == 10 and p.end_on_fall
+    assert p.level_gain == 0.0
+
+
 def test_the_new_options_are_validated():
     from pydantic import ValidationError
 
@@ -121,7 +127,7 @@ def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
 
 @pytest.mark.slow
 def test_a_plan_that_follows_its_feet_keeps_its_stance_feet_on_the_ground():
-    alone = _rough_walk(PhysicsConfig(), 1500)
+    alone = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=0), 1500)
     longest = np.zeros(6, dtype=np.int64)
     run_ = np.zeros(6, dtype=np.int64)
 
@@ -152,3 +158,15 @@ def test_levelling_holds_the_body_at_its_posture_height():
         err[gain] = h - float(np.mean(zs[100:]))
     assert err[0.0] > 0.003  # the sag
     assert abs(err[0.2]) < 0.001
+
+
+def test_on_flat_ground_following_and_release_leave_the_walk_to_the_bit():
+    # the tripod's stance feet stay within the band of the plan, and its rocking lets a
+    # stance foot off the ground for 5 steps at most: neither option acts
+    plain = PhysicsConfig(follow_band=0.0, release_steps=0)
+    closed = PhysicsConfig(follow_band=0.02, release_steps=10)
+    a = walk(Simulator(), FixedGaitController("tripod"), 300, plain)
+    b = walk(Simulator(), FixedGaitController("tripod"), 300, closed)
+    assert a.unsupported_stance_steps > 0  # the rock is there
+    assert np.array_equal(a.trace.tip, b.trace.tip)
+    assert np.array_equal(a.trace.body_x, b.trace.body_x)

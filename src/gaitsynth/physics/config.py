@@ -56,22 +56,23 @@ class PhysicsConfig(BaseModel):
     settle_s: float = Field(0.5, ge=0, le=10, description="time held in the start pose, s")
 
     follow_band: float = Field(
-        0.0, ge=0, le=0.2,
+        0.02, ge=0, le=0.2,
         description="the plan's tips follow the physical feet: each step a stance or "
         "landing leg's planned tip x is held within this of its physical foot's, in the "
         "leg frame (physics.feet.follow_feet), m; 0: the plan's own tips",
     )  # fmt: skip
     release_steps: int = Field(
-        0, ge=0, le=1000,
+        10, ge=0, le=1000,
         description="a leg held in a stance mode without contact for this many steps in "
         "a row descends again (Simulator.release): it lowers to the ground or searches; "
         "0: it stays in stance",
     )  # fmt: skip
     level_gain: float = Field(
         0.0, ge=0, le=5,
-        description="body levelling: the stance feet's targets move by this times the "
-        "body's height error over each foot (measured height, roll and pitch against the "
-        "posture's height, level; physics.feet.level_offsets); 0: off",
+        description="body levelling: each step a correction plane gains this times the "
+        "body's error plane (measured height, roll and pitch against a level body at the "
+        "posture's height; physics.feet.level_update), and the stance feet's targets move "
+        "by it (physics.feet.level_offsets); 0: off (it costs the flat tripod)",
     )  # fmt: skip
     level_limit: float = Field(
         0.02, ge=0, le=0.2, description="body levelling: the largest target move, m"
