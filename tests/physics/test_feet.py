@@ -80,10 +80,10 @@ def test_release_makes_stance_legs_descend_without_contact():
     assert (sim.release(swing, legs).mode == 2).all()
 
 
-def test_the_plan_follows_its_feet_by_default_and_levels_on_request():
+def test_stance_legs_are_released_by_default_and_the_rest_is_asked_for():
     p = PhysicsConfig()
-    assert p.follow_band == 0.02 and p.release_steps == 10 and p.end_on_fall
-    assert p.level_gain == 0.0
+    assert p.release_steps == 10 and p.end_on_fall
+    assert p.follow_band == 0.0 and p.level_gain == 0.0
 
 
 def test_the_new_options_are_validated():
@@ -116,7 +116,7 @@ def test_a_fall_ends_the_walk_there(end):
 
 def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
     """The fixed tripod with ground search over the rescue suite's rough-medium course 1
-    (its stance feet lose their ground from about step 900 without the plan following)."""
+    (its stance feet lose their ground from about step 900 and, unreleased, stand so)."""
     from gaitsynth.benchmark import runs, suite
 
     s = suite.BY_NAME["rough-medium"]
@@ -126,7 +126,7 @@ def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
 
 
 @pytest.mark.slow
-def test_a_plan_that_follows_its_feet_keeps_its_stance_feet_on_the_ground():
+def test_a_released_stance_leg_does_not_stand_without_ground():
     alone = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=0), 1500)
     longest = np.zeros(6, dtype=np.int64)
     run_ = np.zeros(6, dtype=np.int64)
@@ -138,7 +138,7 @@ def test_a_plan_that_follows_its_feet_keeps_its_stance_feet_on_the_ground():
         np.maximum(longest, run_, out=longest)
 
     n = 10
-    closed = _rough_walk(PhysicsConfig(follow_band=0.02, release_steps=n), 1500, observe)
+    closed = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=n), 1500, observe)
     assert alone.unsupported_stance_steps > 500  # the plan stands on a foot in the air
     assert closed.unsupported_stance_steps < alone.unsupported_stance_steps / 10
     # no leg stays in stance without its ground for more than the release's steps (+1:

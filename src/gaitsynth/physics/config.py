@@ -56,10 +56,11 @@ class PhysicsConfig(BaseModel):
     settle_s: float = Field(0.5, ge=0, le=10, description="time held in the start pose, s")
 
     follow_band: float = Field(
-        0.02, ge=0, le=0.2,
+        0.0, ge=0, le=0.2,
         description="the plan's tips follow the physical feet: each step a stance or "
         "landing leg's planned tip x is held within this of its physical foot's, in the "
-        "leg frame (physics.feet.follow_feet), m; 0: the plan's own tips",
+        "leg frame (physics.feet.follow_feet), m; 0: the plan's own tips (the default: "
+        "at 0.02 m it changed no rough walk's outcome)",
     )  # fmt: skip
     release_steps: int = Field(
         10, ge=0, le=1000,
