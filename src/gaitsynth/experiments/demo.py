@@ -63,15 +63,20 @@ def run_demo(
     if workers > 1:
         from concurrent.futures import ProcessPoolExecutor
 
-        # two chains of about equal length on two processes: the first learner's part in
-        # a worker (the search learner's: its search, serially as one batch, then its
-        # walks, the longest chain), the other learner's part and the fixed gaits here
+        # two chains of about equal length on two processes: the fixed gaits and then the
+        # other learners' parts in a worker, the first learner's part (the search
+        # learner's: its search, serially as one batch, then its walks) here. The other
+        # learners' parts start once the first learner has trained: its walks compiled
+        # the synthesizer's loop (``synth.session``) into numba's cache, which they then
+        # load rather than compile it a second time at once
         with ProcessPoolExecutor(max_workers=1) as pool:
-            job = pool.submit(_synthesizer, out, synth_seeds, steps, False, learners[0])
-            for n in learners[1:]:
-                synth[n] = _synthesizer(out, synth_seeds, steps, progress, n)
-            results = _fixed_gaits(out, terrains, steps, progress)
-            synth = {learners[0]: job.result(), **synth}
+            fixed = pool.submit(_fixed_gaits, out, terrains, steps, False)
+            first = trained(learners[0], synth_seeds, Setting(), 3, steps, progress=progress)
+            jobs = [(n, pool.submit(_synthesizer, out, synth_seeds, steps, False, n))
+                    for n in learners[1:]]  # fmt: skip
+            synth[learners[0]] = _walked(out, synth_seeds, steps, learners[0], *first)
+            results = fixed.result()
+            synth.update((n, job.result()) for n, job in jobs)
     else:
         results = _fixed_gaits(out, terrains, steps, progress)
         for n in learners:
@@ -149,10 +154,19 @@ def _fixed_gaits(out: Path, terrains: int, steps: int, progress: bool) -> dict[s
 
 def _synthesizer(out: Path, seeds: int, steps: int, progress: bool, learner: str) -> dict[str, Any]:
     """Train synthesizers on flat ground (preset ``learner``), walk them over rough
-    courses and lose R1; the replays go to ``out/<folder>_<learner>``."""
+    courses and lose R1 (``_walked``)."""
+    synth, sessions = trained(learner, seeds, Setting(), 3, steps, progress=progress)
+    return _walked(out, seeds, steps, learner, synth, sessions)
+
+
+def _walked(
+    out: Path, seeds: int, steps: int, learner: str, synth: Any, sessions: list
+) -> dict[str, Any]:
+    """The figures of ``learner``'s synthesizers ``synth`` trained on flat ground in
+    ``sessions``: those sessions, then walks over rough courses and with R1 lost; the
+    replays go to ``out/<folder>_<learner>``."""
     import copy
 
-    synth, sessions = trained(learner, seeds, Setting(), 3, steps, progress=progress)
     gaits = [runs[-1].gait for runs in sessions]
     res: dict[str, Any] = {
         "seeds": seeds,
