@@ -257,7 +257,8 @@ class Garic:
                 x, mu, gate, _row(reward, b, float), _row(failure, b, bool), st,
                 learning_step.no_memory() if mem is None else mem.arrays(learn), mem is not None,
                 tuple(self.nets()), tuple(asn.tables), self.generators.typed(),
-                _row(self.alpha, b, float), tuple(self.settings), learn, explore,
+                _row(self.alpha, b, float), tuple(self.settings),
+                learning_step.extras(self.settings), learn, explore,
             )
         )  # fmt: skip
         if negative:

@@ -90,6 +90,15 @@ class Memory:
                 c(self.run_len, dtype=np.int64), c(self.v_ref, dtype=float))  # fmt: skip
 
 
+def extras(settings: Settings) -> bool | None:
+    """What :func:`step` takes as ``extra`` for ``settings``: None where they use no
+    eligibility trace, no normalised critic step and no shared learner (the step then
+    compiles without their code: a run compiles what it uses), else True."""
+    plain = (settings.critic_decay == 0.0 and not settings.normalised
+             and not settings.actor_decay > 0 and not settings.shared)  # fmt: skip
+    return None if plain else True
+
+
 def no_memory() -> tuple:
     """Stand-ins of :meth:`Memory.arrays` for a step that has no last step (not read)."""
     f1, f2 = np.zeros(0), np.zeros((0, 0))
@@ -153,7 +162,19 @@ def _cleared(z, start):  # noqa: ANN001, ANN202
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def plain_learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
+    """:func:`learnt` of settings without traces, the normalised critic step or a shared
+    learner (``extras``): eqs. 2.5-2.7, then eq. 3.43's estimate applied as it is formed."""
+    m_x, m_y, _, m_rec, m_mod, m_sigma, m_grad, m_counts, _, _ = mem
+    a, b, c, params, z_p, z_a, z_b, z_c = nets
+    a, b, c = update(a, b, c, r_learn, m_x, m_y, s.beta, s.beta_h)
+    coef = coefficients(r_learn, m_mod, m_rec, m_sigma, m_counts)
+    params = step_along(params, m_grad, coef, s.eta, s.min_spread)
+    return Nets(a, b, c, params, z_p, z_a, z_b, z_c)
+
+
+@numba.njit(cache=True, inline="always")
 def learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
     """The networks after a learning step from r_hat ``r_learn`` (B,) and the memory of
     the last step (:class:`Nets`, :class:`Settings`)."""
@@ -187,7 +208,7 @@ def learnt(nets, mem, r_learn, s):  # noqa: ANN001, ANN201
 @numba.njit(cache=True)
 def step(  # noqa: ANN201, PLR0913
     x, mu, mu_gate, reward, failure, start, mem, has_mem, nets, tables, gens, alpha,
-    settings, learn, explore,
+    settings, extra, learn, explore,
 ):  # noqa: ANN001
     # fmt: on
     """One step of a batch of GARIC learners.
@@ -200,7 +221,9 @@ def step(  # noqa: ANN201, PLR0913
     fields of :class:`Nets`); ``tables`` the rule base (those of ``asn.Tables``); ``gens``
     each robot's generator (numba's list); ``alpha`` (B,) the exploration scales;
     ``settings`` the fields of :class:`Settings` (plain tuples: a NamedTuple argument
-    costs a call microseconds).
+    costs a call microseconds); ``extra`` None where the settings use no trace, no
+    normalised critic step and no shared learner (:func:`extras`: their code is left
+    out), else True.
 
     Returns v (B,), the critic's hidden outputs y (B, h), r_hat (B,), the runs of
     failures (B,) int, v_ref (B,), the networks (fields), the rule strengths w (R, B), F
@@ -219,10 +242,15 @@ def step(  # noqa: ANN201, PLR0913
             r_learn = np.empty(nb)
             for i in range(nb):
                 r_learn[i] = 0.0 if in_run[i] else r_hat[i]
-            nets = learnt(nets, mem, r_learn, s)
+            if extra is None:  # a type, not a value: the other branch is not compiled
+                nets = plain_learnt(nets, mem, r_learn, s)
+            else:
+                nets = learnt(nets, mem, r_learn, s)
             y = hidden_values(nets.a, x)  # v(t, t): the state under the new weights
             v = value_sums(nets.b, x, nets.c, y)
-        if start.size and (s.actor_decay > 0 or s.critic_decay > 0):
+        if extra is None:
+            pass  # no trace to clear
+        elif start.size and (s.actor_decay > 0 or s.critic_decay > 0):
             # a new trial: no credit to the last one's actions; the traces cleared as
             # (B, m) views, one signature of _cleared for every array
 

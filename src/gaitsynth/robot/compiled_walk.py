@@ -77,7 +77,7 @@ def no_rows(b: int, n: int, signals: int) -> tuple[np.ndarray, ...]:
     return (f, f, f, f, i8, flag, tip, tip, flag, flag, np.empty((1, b, n))) + (f,) * signals
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def sim_step(state, desired, request, request_all, reserve, window, sim_t):  # noqa: ANN001, ANN201
     """The state after one ``Simulator.step`` (no event in it) under the desired modes
     (B, n) int8, every leg's search requests ``request`` (B, n) bool (all True where
@@ -104,7 +104,7 @@ def sim_step(state, desired, request, request_all, reserve, window, sim_t):  # n
         sim_t[13], sim_t[14], sim_t[15], sim_t[16], sim_t[17], sim_t[18], sim_t[19],
         sim_t[20], sim_t[21], sim_t[22], floats, rows, modes, flags, targets,
     )  # fmt: skip
-    searching = False
+    searching = np.False_  # a bool, not the literal False: one type of the state tuple
     if active:  # some phase under way (``Simulator.step``'s test)
         for b in range(nb):
             for i in range(n):

@@ -23,7 +23,7 @@ import numpy as np
 
 from gaitsynth.garic.agent import Garic
 from gaitsynth.garic.asn import forward_pass
-from gaitsynth.garic.learning_step import Settings, no_memory
+from gaitsynth.garic.learning_step import Settings, extras, no_memory
 from gaitsynth.garic.learning_step import step as garic_step
 from gaitsynth.robot import compiled_walk as walk_state
 from gaitsynth.robot.compiled_walk import full_stroke, put_row, put_rows, record_state, sim_step
@@ -142,7 +142,7 @@ def evaluating_steps(
     out_state, out_mem, nets, last = walk(
         steps, walk_state.state_tuple(state), no_memory() if mem is None else mem.arrays(learn),
         mem is not None, tuple(g.nets()), tuple(asn.tables), g.generators.typed(),
-        own(g.alpha, float), tuple(g.settings), (learn, explore, critic),
+        own(g.alpha, float), tuple(g.settings), extras(g.settings), (learn, explore, critic),
         (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max)),
         label_arrays(ctrl.rule_base.labels), own(ctrl.swing_threshold, float),
         own(ctrl.stance_threshold, float), stroke_t,
@@ -166,7 +166,7 @@ def evaluating_steps(
 
 
 # ----- kernels ------------------------------------------------------------------------------
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _rewards(kinds, state, end, reward_t, pep):  # noqa: ANN001, ANN202
     """``GaitSynthesizer.rewards`` of ``state`` (``task.rewards.mixed_rewards``; the
     stability reward's margin only where some robot learns from it, as ``rewards._mixed``
@@ -179,7 +179,7 @@ def _rewards(kinds, state, end, reward_t, pep):  # noqa: ANN001, ANN202
     return mixed_rewards(kinds, mode, vel, tip, end, aep, cm, speed, margin, rho, cm_max, bound)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _record(rec_t, k, state, modified, signals):  # noqa: ANN001, ANN202
     """``Recorder.record`` of a synthesizer's step into row k: the state, the applied task
     shares F' and the signals (reward, r_hat, value, sigma: ``SIGNALS``)."""
@@ -214,7 +214,7 @@ def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
 # fmt: off
 @numba.njit(cache=True)
 def walk(  # noqa: ANN201, PLR0913, PLR0915
-    n_steps, state, mem, has_mem, nets, tables, gens, alpha, settings, flags, reward_t,
+    n_steps, state, mem, has_mem, nets, tables, gens, alpha, settings, extra, flags, reward_t,
     labels, t21, t_21, stroke_t, search_t, reserve, sim_t, rec_t, row0,
     recording, warmup, total, end0, lift_t,
 ):  # noqa: ANN001
@@ -223,7 +223,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     in them), from ``state`` (``compiled_walk``'s tuple).
 
     GARIC's: ``mem`` the memory of the last step (``Memory.arrays``) if ``has_mem``,
-    ``nets``, ``tables``, ``gens``, ``alpha`` and ``settings`` as ``learning_step.step``
+    ``nets``, ``tables``, ``gens``, ``alpha``, ``settings`` and ``extra`` as ``learning_step.step``
     takes them, and ``flags``:
     whether the synthesizer learns, explores and evaluates the critic (off: r_hat and
     the value NaN, nothing remembered). The synthesizer's: ``reward_t`` each robot's
@@ -270,7 +270,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
             )  # fmt: skip
             v, y, r_hat, run, v_ref, nets, w, rec, dfdp, sigma, modified, _ = garic_step(
                 x_eval, mu, mu_pos, r, failure, no_start, mem, has_mem, nets, tables, gens,
-                alpha, settings, learn, explore,
+                alpha, settings, extra, learn, explore,
             )  # fmt: skip
             if not learn:  # GaitSynthesizer.act: counts only while learning
                 applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
