@@ -402,8 +402,11 @@ def test_a_control_steps_command_ramps_to_the_new_target_or_jumps(ramp):
 
 @pytest.mark.slow
 def test_the_ramp_keeps_the_tripods_feet_from_slipping():
-    # a command stepped every 0.05 s yanks the stance legs; ramped, the feet hold
+    # a command stepped every 0.05 s yanks the stance legs; ramped, the feet hold (the
+    # ramp alone, as its decision measured it: the heading hold adds slip of its own,
+    # docs/decisions/heading-hold.md)
     runs = {r: walk(Simulator(), FixedGaitController("tripod"), 400,
-                    PhysicsConfig(servo_ramp=r), record=False) for r in (False, True)}  # fmt: skip
+                    PhysicsConfig(servo_ramp=r, plane_hold=False), record=False)
+            for r in (False, True)}  # fmt: skip
     assert runs[True].mean_foot_slip < 0.8 * runs[False].mean_foot_slip, runs
     assert runs[True].physics_distance > runs[False].physics_distance

@@ -54,6 +54,31 @@ class PhysicsConfig(BaseModel):
         15.0, ge=0, le=90, description="joint ranges: the working space's IK extent +- this, deg"
     )
     settle_s: float = Field(0.5, ge=0, le=10, description="time held in the start pose, s")
+    plane_hold: bool = Field(
+        True,
+        description="each control step the body's measured yaw places every leg not in "
+        "stance at the world x where the plan reads its ground, and the stance feet, "
+        "standing still in the world, move the body back towards y = 0, yaw = 0 "
+        "(``hold_gain``, at most ``hold_max_y`` and ``hold_max_yaw_deg`` a step; "
+        "physics.posing, docs/decisions/heading-hold.md); else the plan's leg-frame tips "
+        "go to the servos as they are",
+    )  # fmt: skip
+    hold_gain: float = Field(
+        0.1, ge=0, le=1,
+        description="share of the measured y and yaw error the stance feet take back each "
+        "control step (0: feet placed by the measured pose, nothing held), 1/step",
+    )  # fmt: skip
+    hold_max_y: float = Field(
+        0.002, ge=0, le=0.05, description="most lateral correction per control step, m"
+    )
+    hold_max_yaw_deg: float = Field(
+        0.25, ge=0, le=10, description="most heading correction per control step, deg"
+    )
+    hold_reach: float = Field(
+        0.05, ge=0, le=0.5,
+        description="most the hold moves a stance foot's command from the plan's place "
+        "(horizontal), m: a body that cannot follow does not wind the commands up",
+    )  # fmt: skip
 
     @model_validator(mode="after")
     def _check(self) -> PhysicsConfig:

@@ -31,6 +31,7 @@ from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
 from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
 from gaitsynth.physics.mjcf import build_mjcf
+from gaitsynth.physics.posing import PlanarPose, PlaneHold
 from gaitsynth.physics.sensing import ContactNoise
 from gaitsynth.physics.statics import MeasuredPose, servo_feedforward
 from gaitsynth.robot.controller import Controller
@@ -75,6 +76,14 @@ class PhysicsRun:
     warnings: dict[str, int] = field(default_factory=dict)
     #: the warning text MuJoCo gave (it prints only a warning's first occurrence)
     warning_messages: list[str] = field(default_factory=list)
+    #: the body's pose in the plane after each control step: |yaw| (deg) at most and on
+    #: average, and y (m) at most and at the end (the course runs along +x at y = 0)
+    max_abs_yaw_deg: float = 0.0
+    mean_abs_yaw_deg: float = 0.0
+    max_abs_y_m: float = 0.0
+    final_y_m: float = 0.0
+    #: mean |world x of a loaded stance foot - where the plan reads its ground|, m
+    ground_lookup_error_m: float = 0.0
 
     @property
     def ratio(self) -> float:
@@ -100,6 +109,11 @@ class PhysicsRun:
             "unstable": self.unstable,
             "unstable_step": self.unstable_step,
             "warnings": dict(self.warnings),
+            "max_abs_yaw_deg": self.max_abs_yaw_deg,
+            "mean_abs_yaw_deg": self.mean_abs_yaw_deg,
+            "max_abs_y_m": self.max_abs_y_m,
+            "final_y_m": self.final_y_m,
+            "ground_lookup_error_m": self.ground_lookup_error_m,
         }
 
 
@@ -312,6 +326,11 @@ def walk(
     agree, active_total, slip, slip_n, max_tilt = 0, 0, 0.0, 0, 0.0
     first_fall: int | None = None
     advances, unsupported = np.zeros(steps), 0
+    yaws, ys, lookup, lookup_n = np.zeros(steps), np.zeros(steps), 0.0, 0
+    held = None
+    if p.plane_hold:
+        held = PlaneHold(world.leg_origin[:, :2], plan.tip[0], p.hold_gain, p.hold_max_y,
+                         math.radians(p.hold_max_yaw_deg), p.hold_reach)  # fmt: skip
     unstable_step: int | None = None
     walked = steps
     noise = contact_noise if contact_noise is not None and contact_noise.error > 0 else None
@@ -333,8 +352,14 @@ def walk(
         unsupported += int((stance & ~plan.contact[0] & ~plan.disabled[0]).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(stance & world.touch)
-        world.advance(stance_targets(sim, plan), feedforward=ff)
+        tip = stance_targets(sim, plan)
+        if held is not None:  # the feet placed in the world by the body's pose in the plane
+            tip = held.targets(tip, plan.tip[0, :, 0] - seen.tip[0, :, 0], PlanarPose.of(world),
+                               stance & ~plan.disabled[0], plan.disabled[0])  # fmt: skip
+        world.advance(tip, feedforward=ff)
         x, tilt, new_feet_w, tips = world.pose()
+        now = PlanarPose.of(world)
+        yaws[k], ys[k] = math.degrees(now.yaw), now.y
         new_contact, body_down = world.contacts(contact)
         if observe is not None:
             observe(world, plan)
@@ -344,6 +369,11 @@ def walk(
         active = ~plan.disabled[0]
         agree += int(np.sum((new_contact == plan.contact[0]) & active))
         active_total += int(active.sum())
+        on = stance & new_contact  # where the plan reads these feet's ground, MuJoCo's x
+        if on.any():
+            read_x = sim.world_x(plan.tip[:, :, 0], plan.body_x)[0] + x0 - kin_x0
+            lookup += float(np.abs(new_feet_w[on, 0] - read_x[on]).sum())
+            lookup_n += int(on.sum())
         both = contact & new_contact
         if both.any():
             slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
@@ -362,6 +392,7 @@ def walk(
                 "kinematic_body_x": np.array([kin_x0 + commanded]), "tilt_deg": np.array([tilt]),
                 "body_z": np.array([world.data.xpos[world.torso][2]]),
                 "tracking_error_rad": np.array([err]),
+                "yaw_deg": np.array([yaws[k]]), "body_y": np.array([ys[k]]),
             })  # fmt: skip
         contact, feet_w = new_contact, new_feet_w
         if unstable(world.mj, world.data):
@@ -370,7 +401,7 @@ def walk(
         if stop is not None and stop(world, plan, first_fall is not None):
             walked = k + 1
             break
-    advances = advances[:walked]
+    advances, yaws, ys = advances[:walked], np.abs(yaws[:walked]), ys[:walked]
     trace = None
     if rec is not None:
         extra = {"physics": p.model_dump(mode="json"), **(extra_config or {})}
@@ -395,4 +426,9 @@ def walk(
         unstable=unstable_step is not None,
         unstable_step=unstable_step,
         warnings=warning_counts(world.mj, world.data),
+        max_abs_yaw_deg=float(yaws.max()),
+        mean_abs_yaw_deg=float(yaws.mean()),
+        max_abs_y_m=float(np.abs(ys).max()),
+        final_y_m=float(ys[-1]),
+        ground_lookup_error_m=lookup / lookup_n if lookup_n else 0.0,
     )
