@@ -43,7 +43,7 @@ ALLOWED: dict[str, set[str]] = {
     | {"scoring", "learners", "physics"},
     "benchmark": BASE
     | {"robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz", "experiments"}
-    | {"scoring", "learners", "physics"},  # the rescue suite: walks and trains every controller
+    | {"scoring", "learners", "physics", "agents", "envs"},  # the rescue suite: every controller
     "cli": BASE
     | {"garic", "robot", "gaits", "task", "synth", "trace", "analysis", "runner", "viz"}
     | {"scoring", "learners", "experiments", "agents", "physics", "benchmark"},

@@ -311,3 +311,54 @@ def test_every_learner_says_how_it_trains_its_settings_and_its_score():
         assert (x.extra is None) == (not x.needs) == x.synthesizer
     assert registry.LEARNERS["traces"].settings()["garic"]["actor_trace"] == 0.95
     assert registry.LEARNERS["thesis"].settings()["garic"] == {}
+
+
+def _two_grounds():
+    from gaitsynth.robot.events import LegEvent
+    from gaitsynth.robot.terrain import flat_terrain, generate_rough_terrain
+    from gaitsynth.synth.search_training import Ground
+
+    return [Ground(flat_terrain(8.0)),
+            Ground(generate_rough_terrain(3), (LegEvent(leg="R1", step=400),))]  # fmt: skip
+
+
+def test_cma_on_grounds_learns_each_members_labels_in_its_budget():
+    pytest.importorskip("cma")
+    from gaitsynth.agents import cma
+    from gaitsynth.robot.config import SimulatorConfig
+    from gaitsynth.synth.rules import CONSEQUENT_INIT
+    from gaitsynth.synth.synthesizer import SynthesizerConfig
+
+    grounds, sim = _two_grounds(), SimulatorConfig(posture="lowered")
+    per_gen = cma.POPSIZE * cma.ROBOTS * 200
+    with pytest.raises(ValueError, match="under one generation"):
+        cma.learn_on_grounds(grounds, per_gen - 1, 2, sim, SynthesizerConfig(), steps=200,
+                             warmup=50)
+    got = [cma.learn_on_grounds(grounds, 2 * per_gen + 1, 2, sim, SynthesizerConfig(),
+                                steps=200, warmup=50) for _ in range(2)]  # fmt: skip
+    synth, steps, history = got[0]
+    assert steps == 2 * per_gen and len(history) == 2  # whole generations within the budget
+    assert synth.seeds == [0, 1] and not synth.learn and not synth.explore
+    p = synth.garic.asn.params
+    assert np.array_equal(p, np.broadcast_to(p[:, :1], p.shape))  # shared by the legs
+    assert not np.allclose(p[0, 0], CONSEQUENT_INIT) and not np.allclose(p[0], p[1])
+    assert np.array_equal(p, got[1][0].garic.asn.params) and history == got[1][2]
+
+
+def test_ppo_envs_split_over_the_grounds_legs_lost_from_the_start():
+    pytest.importorskip("stable_baselines3")
+    from gaitsynth.agents import ppo
+
+    venvs = ppo.ground_envs(_two_grounds(), 3, posture="lowered")
+    assert [v.num_envs for v in venvs] == [3, 3]
+    assert [e.step for e in venvs[1].core.sim.events] == [0]
+    env = ppo._vec_env("speed", 7, venvs=venvs)
+    obs = env.reset()
+    assert obs.shape == (6, 48) and env.num_envs == 6
+    env.step_async(np.ones((6, 6), np.float32))
+    obs, r, done, infos = env.step_wait()
+    assert obs.shape == (6, 48) and r.shape == (6,) and len(infos) == 6
+    # robots 3..5 walk the second ground, its R1 lost from the first step
+    first = np.concatenate([venvs[0].reset(seed=7)[0], venvs[1].reset(seed=1007)[0]])
+    assert np.array_equal(env.reset(), first)
+    assert not venvs[0].core.sim.events and venvs[1].core.sim.events[0].leg == "R1"

@@ -116,13 +116,26 @@ def test_noisy_contacts_flip_a_share_of_the_readings_seeded():
     assert walks[1][0] == walks[2][0] and np.array_equal(walks[1][1], walks[2][1])
 
 
-def test_unknown_and_not_yet_run_controllers_are_one_error_line(tmp_path, capsys):
-    for name, what in (("ppo", "not in rescue-v0 yet"), ("nope", "unknown controller")):
+def test_unknown_and_not_yet_run_controllers_are_one_error_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(controllers.NOT_RUN, "later", "not trained yet")
+    for name, what in (("later", "not in rescue-v0 yet"), ("nope", "unknown controller")):
         assert main(["benchmark", "--controllers", name, "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("error: ") and what in err[0]
     assert main(["benchmark", "--engine", "bullet", "--out", str(tmp_path)]) == 2
     assert not (tmp_path / "benchmark").exists()
+
+
+def test_cma_and_ppo_are_controllers_of_the_suite():
+    pytest.importorskip("cma")
+    pytest.importorskip("stable_baselines3")
+    assert controllers.check(["cma", "ppo", "synth"]) == ["cma", "ppo", "synth"]
+    assert "cma" not in controllers.NOT_RUN and "ppo" not in controllers.NOT_RUN
+    # PPO's budget: whole updates of 4 robots on each of the 7 grounds x 256 steps, at
+    # least ten times the search learner's 240,000 robot-steps per robot
+    assert controllers.SEARCH_STEPS == 240_000
+    assert controllers.ppo_updates() == 335 and 335 * 28 * 256 >= 10 * 240_000
+    assert controllers.ppo_updates(28 * 256) == 1 and controllers.ppo_updates(28 * 256 + 1) == 2
 
 
 def _check_results(out, engine: str, names: list[str], courses: int) -> dict:
@@ -194,3 +207,40 @@ def test_an_unstable_simulation_is_flagged_and_writes_no_file(tmp_path, monkeypa
     assert mujoco.get_mju_user_warning() is before  # the handler put back
     fine = walk(Simulator(), FixedGaitController("tripod"), 20, record=False)
     assert not fine.unstable and fine.warnings == {} and np.isfinite(fine.physics_distance)
+
+
+@pytest.mark.slow
+def test_cma_and_ppo_train_on_the_grounds_walk_and_state_their_budget(tmp_path, monkeypatch):
+    """With tiny budgets (one CMA-ES generation, one PPO update): both train, their files
+    are written, PPO's model is reused while its settings hold, and report.md states
+    both budgets."""
+    pytest.importorskip("cma")
+    pytest.importorskip("stable_baselines3")
+    monkeypatch.setattr(controllers, "SEARCH_STEPS", 8 * 4 * 1000)
+    monkeypatch.setattr(controllers, "PPO_ROBOT_STEPS", 28 * 256)
+    args = ["benchmark", "--engine", "kinematic", "--controllers", "cma,ppo",
+            "--courses", "1", "--out", str(tmp_path)]  # fmt: skip
+    assert main(args) == 0
+    res = _check_results(tmp_path, "kinematic", ["cma", "ppo"], 1)
+    ckpt = tmp_path / "benchmark" / "checkpoints"
+    assert sorted(p.name for p in ckpt.iterdir()) == ["cma.npz", "ppo.json", "ppo.zip"]
+    assert res["training"]["cma"]["robot_steps_per_robot"] == 32_000
+    assert res["training"]["ppo"]["robot_steps_per_robot"] == 28 * 256
+    report = (tmp_path / "benchmark" / "report.md").read_text()
+    assert "- cma: CMA-ES over the nine shared consequent labels, 10 robots" in report
+    assert "1 updates of 28 x 256 steps, 7,168 robot-steps" in report
+    assert res["not_run"] == {}
+    # every walk of both ran to the goal or the time limit
+    for r in res["runs"]:
+        assert r["crossed"] or r["steps"] == suite.TIME_LIMIT_STEPS
+    # the saved PPO model is reused (same file, same walk); a changed budget retrains
+    zip_bytes = (ckpt / "ppo.zip").read_bytes()
+    again = controllers.train_ppo(ckpt)
+    assert again.budget.endswith("(saved model reused)")
+    assert (ckpt / "ppo.zip").read_bytes() == zip_bytes
+    walks = [runs.kinematic_walk("ppo", again.checkpoint, "rough-medium", 0) for _ in range(2)]
+    assert walks[0] == walks[1]
+    benchmarked = [r for r in res["runs"] if (r["controller"], r["scenario"]) ==
+                   ("ppo", "rough-medium")]  # fmt: skip
+    assert json.loads(json.dumps(walks[0].as_dict())) == benchmarked[0]
+    assert not controllers.train_ppo(ckpt, updates=2).budget.endswith("reused)")

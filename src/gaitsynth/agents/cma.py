@@ -1,6 +1,7 @@
 """CMA-ES as a learner under a robot-step budget: the nine shared consequent parameters
 (as `experiment bound`), each candidate scored on a batch of robots from new random
-starts; the policy is the search's mean."""
+starts; the policy is the search's mean. ``learn_on_grounds``: the same search for a
+task, its candidates' rollouts walking given grounds in turn (the rescue benchmark)."""
 
 from __future__ import annotations
 
@@ -11,9 +12,18 @@ import numpy as np
 from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
 from gaitsynth.learners import SIGMA0
-from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
+from gaitsynth.robot.simulator import Simulator
 from gaitsynth.synth.rules import CONSEQUENT_INIT
-from gaitsynth.synth.search_training import MIN_SPREAD, consequents
+from gaitsynth.synth.search_training import (
+    MIN_SPREAD,
+    ROLLOUT_STEPS,
+    ROLLOUT_WARMUP,
+    Ground,
+    consequents,
+    rollout_reward,
+    rollout_seed,
+)
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
 
@@ -67,3 +77,71 @@ def learn(reward: str, budget: int, seed: int, progress: bool = False) -> LearnR
         out.curve.append((done, float(np.mean(out.final))))
     out.wall_s, out.robot_steps = wall, done
     return out
+
+
+def generations_within(budget: int, steps: int = ROLLOUT_STEPS) -> int:
+    """The generations of ``learn_on_grounds`` that fit in ``budget`` robot-steps per
+    member (POPSIZE candidates x ROBOTS rollouts of ``steps`` steps each); at least one."""
+    per_gen = POPSIZE * ROBOTS * steps
+    if budget < per_gen:
+        raise ValueError(f"a budget of {budget} robot-steps is under one generation ({per_gen})")
+    return budget // per_gen
+
+
+def learn_on_grounds(
+    grounds: list[Ground],
+    budget: int,
+    members: int,
+    sim_config: SimulatorConfig,
+    config: SynthesizerConfig,
+    *,
+    steps: int = ROLLOUT_STEPS,
+    warmup: int = ROLLOUT_WARMUP,
+    progress: bool = False,
+) -> tuple[GaitSynthesizer, int, list[float]]:
+    """``members`` synthesizers (seeds 0..members-1, settings ``config``) whose shared
+    labels are each one CMA-ES's mean (member m's CMA-ES seeded m + 1, from the
+    thesis's labels, step SIGMA0), learning and exploration off.
+
+    Generation g of member m scores its POPSIZE candidates by ``rollout_reward`` (mean
+    reward over steps ``warmup``..``steps``) on ROBOTS rollouts each: rollout j walks
+    ``grounds[(g ROBOTS + j) mod len(grounds)]`` under ``sim_config`` from start
+    ``rollout_seed(m, g, j)``, the same ground and start for every candidate of the
+    generation (the ranking compares labels, not starts). As many generations as fit in
+    ``budget`` robot-steps per member. Returns the synthesizers, the robot-steps spent
+    per member and the mean candidate score of each generation."""
+    import cma
+    from tqdm.auto import tqdm
+
+    if not grounds:
+        raise ValueError("grounds must name at least one ground")
+    if not 0 <= warmup < steps:
+        raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
+    gens = generations_within(budget, steps)
+    robot = RobotConfig()
+    sims = [Simulator(robot=robot, config=sim_config, terrain=g.terrain, events=g.events)
+            for g in grounds]  # fmt: skip
+    ess = [
+        cma.CMAEvolutionStrategy(
+            CONSEQUENT_INIT.reshape(-1), SIGMA0, {"popsize": POPSIZE, "seed": m + 1, "verbose": -9}
+        )
+        for m in range(members)
+    ]
+    history: list[float] = []
+    for g in tqdm(range(gens), desc="cma", unit="gen", disable=not progress):
+        xs = [es.ask() for es in ess]
+        labels = consequents(np.asarray(xs).reshape(members * POPSIZE, -1))
+        f = np.empty((members, POPSIZE, ROBOTS))
+        for j in range(ROBOTS):
+            starts = [rollout_seed(m, g, j) for m in range(members) for _ in range(POPSIZE)]
+            roll = GaitSynthesizer(robot, config, starts, learn=False, explore=False)
+            roll.garic.asn.params[:] = labels[:, None]
+            sim = sims[(g * ROBOTS + j) % len(sims)]
+            f[:, :, j] = rollout_reward(roll, sim, steps, warmup).reshape(members, POPSIZE)
+        score = f.mean(axis=2)
+        for m, es in enumerate(ess):
+            es.tell(xs[m], [-float(v) for v in score[m]])
+        history.append(float(score.mean()))
+    synth = GaitSynthesizer(robot, config, list(range(members)), learn=False, explore=False)
+    synth.garic.asn.params[:] = consequents(np.stack([es.mean for es in ess]))[:, None]
+    return synth, gens * POPSIZE * ROBOTS * steps, history

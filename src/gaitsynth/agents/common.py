@@ -103,7 +103,8 @@ def _scored(controller: Any) -> tuple[list[float], dict[str, int]]:
 
 class PolicyController:
     """Walks B robots with a policy over the env's observation; the starts are the
-    synthesizer's for the same seeds, so every learner is scored from the same starts."""
+    synthesizer's for the same seeds, so every learner is scored from the same starts.
+    On ground with pits every leg searches for ground, as in the environment."""
 
     name = "policy"
 
@@ -115,12 +116,16 @@ class PolicyController:
         self.reward = make_reward(reward)
         self._starts = GaitSynthesizer(RobotConfig(), SynthesizerConfig(), seeds)
         self._share = np.zeros((len(seeds), self.robot.n_legs))
+        self._search: np.ndarray | None = None
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
         return self._starts.initial_tip_x(sim, batch, rng)
 
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self._share[:] = 0.0
+        # the environment's ground search (HexapodVectorEnv): every leg where pits are
+        pits = sim.terrain.has_pits
+        self._search = np.ones((state.batch, self.robot.n_legs), bool) if pits else None
 
     def act(self, state: HexapodState) -> Action:
         r, _ = self.reward(state, self.robot)
@@ -128,7 +133,7 @@ class PolicyController:
         share = np.clip(np.asarray(self.policy(obs), dtype=float), -2.0, 2.0)
         self._share = share
         modes = modes_from_share(state.mode, share, 0.1, -0.1)
-        return Action(modes=modes, task_share=share, extras={"reward": r})
+        return Action(modes=modes, task_share=share, extras={"reward": r}, search=self._search)
 
 
 def evaluate_policy(policy: Policy, reward: str) -> tuple[list[float], dict[str, int]]:

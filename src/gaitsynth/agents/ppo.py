@@ -39,51 +39,70 @@ def _ppo_kwargs(settings: dict[str, Any]) -> dict[str, Any]:
     return kw
 
 
-def _vec_env(reward: str, seed: int, max_steps: int = 1000):
+def _vec_env(reward: str, seed: int, max_steps: int = 1000, venvs: list | None = None):
+    """SB3's VecEnv over ``venvs`` (HexapodVectorEnvs, same-step autoreset, robots of
+    venv i seeded by ``seed + 1000 i + b``), or one of ENVS robots on flat ground."""
     from stable_baselines3.common.vec_env import VecEnv
 
     from gaitsynth.envs import HexapodVectorEnv
 
+    if venvs is None:
+        venvs = [HexapodVectorEnv(num_envs=ENVS, autoreset_mode="SameStep", reward=reward,
+                                  max_steps=max_steps)]  # fmt: skip
+    sizes = [v.num_envs for v in venvs]
+    n = sum(sizes)
+    cuts = np.cumsum(sizes)[:-1]
+
     class HexapodSB3(VecEnv):
-        """SB3's VecEnv over HexapodVectorEnv (same-step autoreset, as SB3 expects)."""
+        """SB3's VecEnv over HexapodVectorEnvs (same-step autoreset, as SB3 expects),
+        their robots one after the other."""
 
         def __init__(self) -> None:
-            self.venv = HexapodVectorEnv(
-                num_envs=ENVS, autoreset_mode="SameStep", reward=reward, max_steps=max_steps
-            )
-            super().__init__(ENVS, self.venv.single_observation_space,
-                             self.venv.single_action_space)  # fmt: skip
-            self._seed, self._actions = seed, np.zeros((ENVS, 6))
+            self.venvs = venvs
+            super().__init__(n, venvs[0].single_observation_space,
+                             venvs[0].single_action_space)  # fmt: skip
+            self._seed, self._actions = seed, np.zeros((n, 6))
 
         def reset(self) -> np.ndarray:
-            return self.venv.reset(seed=self._seed)[0]
+            return np.concatenate(
+                [v.reset(seed=self._seed + 1000 * i)[0] for i, v in enumerate(self.venvs)]
+            )
 
         def step_async(self, actions: np.ndarray) -> None:
             self._actions = actions
 
         def step_wait(self) -> tuple:
-            obs, r, term, trunc, info = self.venv.step(self._actions)
+            split = np.split(self._actions, cuts)
+            parts = [v.step(a) for v, a in zip(self.venvs, split, strict=True)]
+            obs = np.concatenate([p[0] for p in parts])
+            r = np.concatenate([p[1] for p in parts])
+            term = np.concatenate([p[2] for p in parts])
+            trunc = np.concatenate([p[3] for p in parts])
             done = term | trunc
-            infos: list[dict[str, Any]] = [{} for _ in range(ENVS)]
-            for b in np.flatnonzero(done):
-                infos[b]["terminal_observation"] = info["final_obs"][b]
-                infos[b]["TimeLimit.truncated"] = bool(trunc[b])
+            infos: list[dict[str, Any]] = [{} for _ in range(n)]
+            base = 0
+            for size, p in zip(sizes, parts, strict=True):
+                for b in np.flatnonzero(p[2] | p[3]):
+                    infos[base + b]["terminal_observation"] = p[4]["final_obs"][b]
+                    infos[base + b]["TimeLimit.truncated"] = bool(p[3][b])
+                base += size
             return obs, r.astype(np.float32), done, infos
 
         def close(self) -> None:
             pass
 
         def get_attr(self, name: str, indices: Any = None) -> list:
-            return [getattr(self.venv, name)] * ENVS
+            return [getattr(v, name) for v, size in zip(self.venvs, sizes, strict=True)
+                    for _ in range(size)]
 
         def set_attr(self, name: str, value: Any, indices: Any = None) -> None:
             pass
 
         def env_method(self, *args: Any, **kwargs: Any) -> list:
-            return [None] * ENVS
+            return [None] * n
 
         def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list:
-            return [False] * ENVS
+            return [False] * n
 
     return HexapodSB3()
 
@@ -120,3 +139,42 @@ def learn(
         out.curve.append((done, float(np.mean(out.final))))
     out.wall_s, out.robot_steps = wall, done
     return out
+
+
+def ground_envs(grounds: list, per_ground: int, reward: str = "speed",
+                posture: str = "lowered", max_steps: int = 1000) -> list:  # fmt: skip
+    """One HexapodVectorEnv of ``per_ground`` robots on each ground (a
+    ``search_training.Ground``), same-step autoreset. The vector environment takes leg
+    events from the start only (its robots reset on their own), so a ground's legs are
+    lost (or held) from every episode's first step."""
+    from gaitsynth.envs import HexapodVectorEnv
+
+    return [
+        HexapodVectorEnv(num_envs=per_ground, autoreset_mode="SameStep", reward=reward,
+                         max_steps=max_steps, terrain=g.terrain, posture=posture,
+                         events=tuple(e.model_copy(update={"step": 0}) for e in g.events))
+        for g in grounds
+    ]  # fmt: skip
+
+
+def learn_on_grounds(grounds: list, updates: int, seed: int, per_ground: int,
+                     reward: str = "speed", posture: str = "lowered", max_steps: int = 1000,
+                     callback: Any = None):  # fmt: skip
+    """A PPO model (SETTINGS, torch on one thread, CPU) trained for ``updates`` updates
+    of rollouts on ``ground_envs`` (``per_ground`` robots a ground, every update
+    ``per_ground x len(grounds) x n_steps`` robot-steps); returns it and the robot-steps
+    it trained for; ``callback``: SB3's (e.g. progress notes)."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
+
+    if updates < 1:
+        raise ValueError(f"updates must be >= 1, got {updates}")
+    torch.set_num_threads(1)
+    env = _vec_env(reward, 1000 * seed, max_steps,
+                   ground_envs(grounds, per_ground, reward, posture, max_steps))  # fmt: skip
+    model = PPO("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **_ppo_kwargs(SETTINGS))
+    model.set_logger(Logger(None, []))  # SB3's default logger makes a folder in /tmp per run
+    unit = env.num_envs * SETTINGS.get("n_steps", 2048)
+    model.learn(total_timesteps=updates * unit, callback=callback, progress_bar=False)
+    return model, int(model.num_timesteps)

@@ -8,13 +8,19 @@ feet search for ground when they find none. Synthesizers
 ``synth-thesis-plus`` (the thesis learner with the library's mechanisms). Every learner
 trains on the kinematic engine (the only engine that trains today), on training courses
 only (``suite.TRAIN_SEEDS``; the search learner on ``suite.training_grounds``),
-``MEMBERS`` robots each, member k mod ``MEMBERS`` walking evaluation course k. ``ppo``
-and ``cma`` (``gaitsynth.agents``) are not trained for the suite yet: they are listed as
-not run.
+``MEMBERS`` robots each, member k mod ``MEMBERS`` walking evaluation course k. The
+other learners (``gaitsynth.agents``, docs/decisions/rl-on-the-task.md) train on
+``suite.training_grounds`` too: ``cma``, CMA-ES over the nine shared consequent labels
+within the search learner's budget per robot, ``MEMBERS`` synthesizers with the learnt
+labels; ``ppo``, one SB3 PPO policy for 10 times that budget, walked by
+``agents.common.PolicyController`` from member k mod ``MEMBERS``'s start, its model
+saved in the checkpoints folder and reused while its settings are the same.
 """
 
 from __future__ import annotations
 
+import json
+import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -25,13 +31,14 @@ from gaitsynth import learners as registry
 from gaitsynth.benchmark import suite
 from gaitsynth.errors import ConfigError
 from gaitsynth.experiments import learners
+from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.controller import Action, Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.synth.checkpoint import load_checkpoint, save_checkpoint
 from gaitsynth.synth.search_training import improve, improve_robot_steps
-from gaitsynth.synth.synthesizer import GaitSynthesizer
+from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
 
 FIXED = {
@@ -45,12 +52,20 @@ SYNTHS = {"synth": learners.DEFAULT, "synth-thesis": learners.key("thesis", "the
           "synth-thesis-plus": learners.key("thesis")}  # fmt: skip
 DEFAULT_CONTROLLERS = ("tripod", "tripod-search", "tetrapod-search", "wave-search",
                        "synth-thesis", "synth")  # fmt: skip
-#: asked for by the issue, not trained for the suite in v0 (never a placeholder figure)
-NOT_RUN = {
-    "ppo": "SB3 PPO is not yet trained on the suite's training scenarios",
-    "cma": "CMA-ES is not yet trained on the suite's training scenarios",
-}
+#: the learners of ``gaitsynth.agents``, trained on the suite's training grounds
+AGENTS = ("cma", "ppo")
+#: asked for by the issue, not trained for the suite (never a placeholder figure)
+NOT_RUN: dict[str, str] = {}
 MEMBERS = 10  #: robots per learner (seeds 0..9)
+#: the search learner's budget, robot-steps per robot (improve_robot_steps: its search)
+SEARCH_STEPS = improve_robot_steps(registry.SEARCH, registry.ROLLOUT[0], registry.RESERVE[0],
+                                   registry.RESERVE[1], registry.STROKES[0],
+                                   registry.STROKES[1])  # fmt: skip
+PPO_PER_GROUND = 4  #: PPO's environments per training ground (7 grounds: 28 robots)
+PPO_SEED = 0
+#: PPO's budget: at least 10 times the search learner's per robot, in whole updates
+PPO_ROBOT_STEPS = 10 * SEARCH_STEPS
+PPO_FORMAT = "gaitsynth-benchmark-ppo/1"
 SESSION_STEPS = 2000  #: steps of each online training session
 #: the online learners' sessions: flat ground, then rough training courses of these
 #: seeds (medium density), lowered posture
@@ -59,12 +74,15 @@ TRAIN_COURSES = (0, 1, 2)
 
 def check(names: list[str]) -> list[str]:
     """The controllers named, or ConfigError naming the unknown or not yet run ones."""
-    known = (*FIXED, *SYNTHS)
+    known = (*FIXED, *SYNTHS, *AGENTS)
     for n in names:
         if n in NOT_RUN:
             raise ConfigError(f"controller {n!r} is not in {suite.SUITE} yet: {NOT_RUN[n]}")
         if n not in known:
             raise ConfigError(f"unknown controller {n!r} (expected {', '.join(known)})")
+    for n in names:
+        if n in AGENTS:
+            registry.require(n)  # ConfigError naming the extra to install
     if len(set(names)) != len(names):
         raise ConfigError("--controllers names a controller twice")
     if not names:
@@ -77,7 +95,21 @@ def sim_config(name: str) -> SimulatorConfig:
     learner preset's own settings (the thesis preset: no elevator reflex)."""
     if name in SYNTHS:
         return learners.sim_config(SYNTHS[name], posture=suite.POSTURE)
-    return SimulatorConfig(posture=suite.POSTURE)
+    return SimulatorConfig(posture=suite.POSTURE)  # the fixed gaits, cma and ppo
+
+
+def cma_config() -> SynthesizerConfig:
+    """The cma members' synthesizer settings: the library's, the cma learner's lift."""
+    return SynthesizerConfig(lift=registry.LEARNERS["cma"].lift)
+
+
+def ppo_updates(robot_steps: int | None = None) -> int:
+    """The PPO updates whose robot-steps first reach ``robot_steps`` (default
+    PPO_ROBOT_STEPS; each update: the rollouts of every environment, PPO_PER_GROUND x
+    training grounds x n_steps)."""
+    robot_steps = PPO_ROBOT_STEPS if robot_steps is None else robot_steps
+    unit = PPO_PER_GROUND * len(suite.training_grounds()) * registry.PPO["n_steps"]
+    return -(-robot_steps // unit)
 
 
 @dataclass(frozen=True)
@@ -87,7 +119,7 @@ class Trained:
     name: str
     checkpoint: Path
     budget: str  #: in words, for the report
-    robot_steps: int  #: per member
+    robot_steps: int  #: per member (ppo: its one policy's)
 
 
 def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
@@ -95,6 +127,10 @@ def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
     in ``folder``. The search learner: its search (flat ground: the only ground its
     search walks today). The online presets: GARIC learning through one session on flat
     ground and one on each of ``TRAIN_COURSES`` (medium density), lowered posture."""
+    if name == "cma":
+        return train_cma(folder, progress=progress)
+    if name == "ppo":
+        return train_ppo(folder, progress=progress)
     preset = SYNTHS[name]
     if learners.online(preset):
         synth = learners.synthesizers(preset, MEMBERS, learners.Setting())
@@ -133,6 +169,125 @@ def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
     folder.mkdir(parents=True, exist_ok=True)
     path = save_checkpoint(synth, folder / f"{name}.npz")
     return Trained(name, path, budget, steps)
+
+
+def train_cma(folder: Path, budget: int | None = None, progress: bool = False) -> Trained:
+    """CMA-ES (``agents.cma.learn_on_grounds``) for ``MEMBERS`` robots on the suite's
+    training grounds, lowered, within ``budget`` robot-steps per robot (default
+    SEARCH_STEPS, the search learner's); its synthesizers saved as ``folder/cma.npz``."""
+    from gaitsynth.agents import cma
+
+    budget = SEARCH_STEPS if budget is None else budget
+    grounds = suite.training_grounds()
+    synth, steps, _ = cma.learn_on_grounds(grounds, budget, MEMBERS, sim_config("cma"),
+                                           cma_config(), steps=registry.ROLLOUT[0],
+                                           warmup=registry.ROLLOUT[1],
+                                           progress=progress)  # fmt: skip
+    folder.mkdir(parents=True, exist_ok=True)
+    path = save_checkpoint(synth, folder / "cma.npz")
+    c = registry.CMA
+    budget_text = (
+        f"CMA-ES over the nine shared consequent labels, {MEMBERS} robots (one CMA-ES each), "
+        f"on the suite's {len(grounds)} training grounds in turn, lowered: "
+        f"{steps // (c['popsize'] * c['robots'] * registry.ROLLOUT[0])} generations of "
+        f"{c['popsize']} candidates x {c['robots']} rollouts of {registry.ROLLOUT[0]} steps, "
+        f"{steps:,} robot-steps per robot (the search learner's budget: {budget:,})"
+    )
+    return Trained("cma", path, budget_text, steps)
+
+
+def _ppo_meta(updates: int) -> dict[str, Any]:
+    """What a saved PPO model was trained with (reused only while it is the same)."""
+    from gaitsynth.agents import ppo
+
+    grounds = suite.training_grounds()
+    unit = PPO_PER_GROUND * len(grounds) * registry.PPO["n_steps"]
+    settings = {**ppo.SETTINGS, "policy": "MlpPolicy (64, 64)", "torch_threads": 1}
+    return {"format": PPO_FORMAT, "suite": suite.SUITE, "settings": settings,
+            "envs_per_ground": PPO_PER_GROUND, "grounds": len(grounds), "updates": updates,
+            "robot_steps": updates * unit, "seed": PPO_SEED, "posture": suite.POSTURE,
+            "reward": "speed", "max_steps": 1000}  # fmt: skip
+
+
+def _ppo_budget(meta: dict[str, Any]) -> str:
+    return (
+        f"SB3 PPO, one policy, on the suite's {meta['grounds']} training grounds (leg events "
+        f"from each episode's start), {meta['envs_per_ground']} environments a ground, "
+        f"lowered, episodes of {meta['max_steps']} steps: {meta['updates']} updates of "
+        f"{meta['grounds'] * meta['envs_per_ground']} x {meta['settings']['n_steps']} steps, "
+        f"{meta['robot_steps']:,} robot-steps ({meta['robot_steps'] / SEARCH_STEPS:.2f} "
+        f"times the search learner's {SEARCH_STEPS:,} per robot)"
+    )
+
+
+def train_ppo(folder: Path, updates: int | None = None, progress: bool = False) -> Trained:
+    """SB3 PPO (``agents.ppo.learn_on_grounds``) on the suite's training grounds for
+    ``updates`` updates (default: ``ppo_updates()``, at least PPO_ROBOT_STEPS); the
+    model saved as ``folder/ppo.zip`` with what it was trained with in ``ppo.json``,
+    both reused, untrained again, while that is the same."""
+    updates = ppo_updates() if updates is None else updates
+    meta = _ppo_meta(updates)
+    path, info = folder / "ppo.zip", folder / "ppo.json"
+    if path.exists() and info.exists():
+        try:
+            saved = json.loads(info.read_text())
+        except ValueError:
+            saved = None
+        if saved == meta:
+            return Trained("ppo", path, _ppo_budget(meta) + " (saved model reused)",
+                           meta["robot_steps"])  # fmt: skip
+    from gaitsynth.agents import ppo
+
+    callback = _PpoNotes(meta["robot_steps"]) if progress else None
+    model, steps = ppo.learn_on_grounds(suite.training_grounds(), updates, PPO_SEED,
+                                        PPO_PER_GROUND, posture=suite.POSTURE,
+                                        callback=callback)  # fmt: skip
+    if steps != meta["robot_steps"]:
+        raise RuntimeError(f"PPO trained {steps} robot-steps, not {meta['robot_steps']}")
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / "ppo.partial.zip"
+    model.save(tmp)
+    os.replace(tmp, path)
+    atomic_write_text(info, json.dumps(meta, indent=2) + "\n")
+    return Trained("ppo", path, _ppo_budget(meta), steps)
+
+
+def _PpoNotes(total: int) -> Any:
+    """An SB3 callback that shows PPO's robot-steps so far (tqdm)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm.auto import tqdm
+
+    class Notes(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=total, desc="ppo", unit="robot-step", unit_scale=True)
+
+        def _on_rollout_end(self) -> None:
+            self.bar.n = int(self.num_timesteps)
+            self.bar.refresh()
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return Notes()
+
+
+def ppo_controller(checkpoint: Path, k: int) -> Controller:
+    """The saved PPO policy (the Gaussian's mean) for evaluation course k, from member
+    k mod MEMBERS's start (``PolicyController``), torch on one thread."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from gaitsynth.agents.common import PolicyController
+
+    torch.set_num_threads(1)
+    model = PPO.load(checkpoint, device="cpu")
+    policy = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    ctrl = PolicyController(policy, "speed", [k % MEMBERS])
+    ctrl.name = "ppo"
+    return ctrl
 
 
 class NoisyContacts:
@@ -176,10 +331,12 @@ def make(name: str, checkpoint: Path | None, k: int, scenario: suite.Scenario,
     if name in FIXED:
         gait, search = FIXED[name]
         ctrl = FixedGaitController(gait, search_holes=search)
+    elif checkpoint is None:
+        raise ValueError(f"{name} needs its checkpoint")
+    elif name == "ppo":
+        ctrl = ppo_controller(checkpoint, k)
     else:
-        if checkpoint is None:
-            raise ValueError(f"{name} needs its checkpoint")
-        explore = learners.online(SYNTHS[name])
+        explore = name in SYNTHS and learners.online(SYNTHS[name])
         ctrl = load_checkpoint(checkpoint, learn=False, explore=explore, member=k % MEMBERS)
         assert isinstance(ctrl, GaitSynthesizer)
     if scenario.contact_error > 0 and engine == "kinematic":

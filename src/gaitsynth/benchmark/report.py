@@ -45,7 +45,7 @@ def run_benchmark(
     trained = {
         n: controllers.train_learner(n, folder / "checkpoints", progress)
         for n in names
-        if n in controllers.SYNTHS
+        if n in controllers.SYNTHS or n in controllers.AGENTS
     }
     scenarios = [s for s in suite.SCENARIOS if suite.applies(s, engine)]
     tasks = [
@@ -183,8 +183,10 @@ def report(res: dict[str, Any]) -> list[str]:
         md.append("- (no learner in this run)")
     md += ["", "Fixed gaits need no training. The synthesizers walk with learning off; the "
            "thesis presets with the GMM's exploration on (as `gaitsynth run --controller "
-           "synth --no-learn` walks), the search learner's off. Member k mod "
-           f"{controllers.MEMBERS} walks evaluation course k."]  # fmt: skip
+           "synth --no-learn` walks), the search learner's and cma's off; ppo walks the "
+           "Gaussian's mean. Member k mod "
+           f"{controllers.MEMBERS} walks evaluation course k (ppo: from that member's "
+           "start)."]  # fmt: skip
     return md
 
 

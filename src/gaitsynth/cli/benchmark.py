@@ -28,7 +28,7 @@ def benchmark_cmd(
             "--controllers",
             metavar="A,B,...",
             help="controllers: tripod, tripod-search, tetrapod-search, wave-search, "
-            "synth-thesis, synth-thesis-plus, synth (the default learner)",
+            "synth-thesis, synth-thesis-plus, synth (the default learner), cma, ppo",
         ),
     ] = "tripod,tripod-search,tetrapod-search,wave-search,synth-thesis,synth",
     courses: Annotated[
