@@ -127,7 +127,9 @@ def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
 
 @pytest.mark.slow
 def test_a_released_stance_leg_does_not_stand_without_ground():
-    alone = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=0), 1500)
+    # the release alone (the heading hold, on by default, also takes most of these
+    # unsupported steps away on this course: 37 of them with it and no release)
+    alone = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=0, plane_hold=False), 1500)
     longest = np.zeros(6, dtype=np.int64)
     run_ = np.zeros(6, dtype=np.int64)
 
@@ -138,7 +140,8 @@ def test_a_released_stance_leg_does_not_stand_without_ground():
         np.maximum(longest, run_, out=longest)
 
     n = 10
-    closed = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=n), 1500, observe)
+    closed = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=n, plane_hold=False),
+                         1500, observe)  # fmt: skip
     assert alone.unsupported_stance_steps > 500  # the plan stands on a foot in the air
     assert closed.unsupported_stance_steps < alone.unsupported_stance_steps / 10
     # no leg stays in stance without its ground for more than the release's steps (+1:

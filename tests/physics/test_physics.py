@@ -299,7 +299,10 @@ def test_the_plan_goes_on_from_the_physical_body_x():
         advance.append(plan.speed[0] * sim.config.dt)
         start.append(plan.body_x[0] - advance[-1])
 
-    run = walk(sim, FixedGaitController("tripod"), 300, observe=observe, record=False)
+    # without the heading hold, whose stance steering changes how much the body slips
+    # (here 6.5 mm over the walk with it)
+    run = walk(sim, FixedGaitController("tripod"), 300, PhysicsConfig(plane_hold=False),
+               observe=observe, record=False)  # fmt: skip
     offset = np.array(start[1:]) - np.array(body[:-1])
     assert np.abs(offset - offset[0]).max() < 1e-9
     assert run.plan_distance == pytest.approx(sum(advance), abs=1e-9)
