@@ -13,7 +13,6 @@ from gaitsynth import learners as registry
 from gaitsynth.agents.common import LearnResult, checkpoints, evaluate_rule_base
 from gaitsynth.learners import SIGMA0
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
-from gaitsynth.robot.simulator import Simulator
 from gaitsynth.synth.rules import CONSEQUENT_INIT
 from gaitsynth.synth.search_training import (
     MIN_SPREAD,
@@ -23,6 +22,7 @@ from gaitsynth.synth.search_training import (
     consequents,
     rollout_reward,
     rollout_seed,
+    simulators,
 )
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 from gaitsynth.synth.training import train
@@ -113,14 +113,11 @@ def learn_on_grounds(
     import cma
     from tqdm.auto import tqdm
 
-    if not grounds:
-        raise ValueError("grounds must name at least one ground")
     if not 0 <= warmup < steps:
         raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
     gens = generations_within(budget, steps)
     robot = RobotConfig()
-    sims = [Simulator(robot=robot, config=sim_config, terrain=g.terrain, events=g.events)
-            for g in grounds]  # fmt: skip
+    sims = simulators(robot, grounds, sim_config)
     ess = [
         cma.CMAEvolutionStrategy(
             CONSEQUENT_INIT.reshape(-1), SIGMA0, {"popsize": POPSIZE, "seed": m + 1, "verbose": -9}

@@ -35,7 +35,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gaitsynth.garic.search import SearchConfig, search
-from gaitsynth.robot.config import SimulatorConfig
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.simulator import Simulator
 from gaitsynth.robot.terrain import Terrain, flat_terrain
@@ -65,14 +65,15 @@ class Ground:
     events: tuple[LegEvent, ...] = ()
 
 
-def _simulators(
-    synth: GaitSynthesizer, grounds: Sequence[Ground] | None, sim_config: SimulatorConfig | None
+def simulators(
+    robot: RobotConfig, grounds: Sequence[Ground] | None, sim_config: SimulatorConfig | None
 ) -> list[Simulator]:
-    """One simulator per ground (flat ground without ``grounds``)."""
+    """One simulator of ``robot`` per ground (flat ground without ``grounds``), the
+    rollouts' simulators of every learner that trains on grounds."""
     if grounds is not None and len(grounds) == 0:
         raise ValueError("grounds must name at least one ground")
     return [
-        Simulator(robot=synth.robot, config=sim_config or SimulatorConfig(),
+        Simulator(robot=robot, config=sim_config or SimulatorConfig(),
                   terrain=g.terrain, events=g.events)
         for g in (grounds or [Ground(flat_terrain())])
     ]  # fmt: skip
@@ -169,7 +170,7 @@ def search_train(
     history: list[float] = []
     total = config.generations + config.validation
     bar = tqdm(total=total, desc="search", unit="gen", disable=not progress)
-    sims = _simulators(synth, grounds, sim_config)
+    sims = simulators(synth.robot, grounds, sim_config)
     pair = np.tile(np.concatenate([np.arange(p), np.arange(p)]), len(seeds))
 
     def score(cand: np.ndarray, g: int) -> np.ndarray:
@@ -280,7 +281,7 @@ def reserve_search(
         raise ValueError("the reserve grid must be values >= 0 (m)")
     if np.any(np.diff(g) <= 0):
         raise ValueError("the reserve grid must be ascending")
-    sims = _simulators(synth, grounds, sim_config)
+    sims = simulators(synth.robot, grounds, sim_config)
     return _grid_search(
         synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sims
     )
@@ -307,7 +308,7 @@ def stroke_search(
     if g[0] != 1 or np.any(np.diff(g) >= 0):
         raise ValueError("the stroke grid must descend from 1 (Sd, the thesis's stroke)")
     sd = synth.robot.stroke
-    sims = _simulators(synth, grounds, sim_config)
+    sims = simulators(synth.robot, grounds, sim_config)
     return _grid_search(
         synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sims
     )
