@@ -68,3 +68,25 @@ def benchmark_cmd(
     else:
         print(f"benchmark {res['suite']} on {engine} finished in {res['wall_time_s']:.0f} s; "
               f"report: {out / 'benchmark' / 'report.md'}")  # fmt: skip
+
+
+@app.command("benchmark-engines")
+def benchmark_engines_cmd(
+    kinematic: Annotated[
+        Path, typer.Argument(metavar="KINEMATIC", help="a kinematic benchmark's results.json")
+    ],
+    mujoco: Annotated[
+        Path, typer.Argument(metavar="MUJOCO", help="a MuJoCo benchmark's results.json")
+    ],
+    out: Annotated[
+        Path, out_option("benchmark-engines/results.json and report.md")
+    ] = Path("benchmark-out"),
+) -> None:
+    """Set a kinematic and a MuJoCo benchmark of the same suite and held-out courses side
+    by side, controller by controller and scenario by scenario; write
+    OUT/benchmark-engines/results.json and report.md."""
+    from gaitsynth.benchmark.engines import write_side_by_side
+
+    command = f"gaitsynth benchmark-engines {kinematic} {mujoco} --out OUT"
+    path = write_side_by_side(kinematic, mujoco, out, command)
+    print(f"report: {path}")
