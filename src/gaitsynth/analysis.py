@@ -210,14 +210,30 @@ def _groups(swing: np.ndarray, legs: list[str], off: np.ndarray) -> list[list[st
 
 def support_feet(trace: Trace) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Body-frame foot xy at the start (T, n, 2) and end (T, n, 2) of each step, and the
-    support set (T, n) of the step (stance modes with contact)."""
-    robot = trace.robot
-    off = robot.foot_xy_offset()[None]
+    support set (T, n) of the step (stance modes with contact); the leg frames moved
+    where the run moved the working spaces (``workspace_offsets``)."""
+    off = workspace_offsets(trace)  # (T + 1, n, 2): before the first step, then each row's
     tips = np.concatenate([trace.tip_initial[None], trace.tip], axis=0)
-    start = off + tips[:-1, :, :2]
-    end = off + tips[1:, :, :2]
+    start = off[:-1] + tips[:-1, :, :2]
+    end = off[1:] + tips[1:, :, :2]
     support = np.isin(trace.modes, (-2, -1)) & trace.contact
     return start, end, support
+
+
+def workspace_offsets(trace: Trace) -> np.ndarray:
+    """(T + 1, n, 2) body-frame xy of each leg frame's origin before the first step and
+    at the end of each step: the robot's, moved from a step on by the shift the run's
+    config records there (``respreads``: ``Simulator.respread``)."""
+    off = np.broadcast_to(trace.robot.foot_xy_offset(), (trace.steps + 1, len(trace.legs), 2))
+    moves = trace.config.get("respreads") or []
+    if not moves:
+        return off
+    off = off.copy()
+    for mv in moves:  # in force from row step on (row 0 of ``off`` is before step 0)
+        off[int(mv["step"]) + 1 :, :, 0] = trace.robot.foot_xy_offset()[:, 0] + np.asarray(
+            mv["shift"], dtype=float
+        )
+    return off
 
 
 def sm_margin(trace: Trace) -> np.ndarray:

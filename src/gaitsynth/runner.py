@@ -33,8 +33,9 @@ def run_config(
     extra: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The configuration a trace of this run keeps (robot, simulator, controller, events,
-    seed, steps, and ``extra``)."""
-    return {
+    seed, steps, and ``extra``; and the working spaces' moves, ``respreads``, where the
+    controller asked for some: ``Simulator.respread_log``)."""
+    out = {
         "robot": sim.robot.model_dump(mode="json"),
         "simulator": sim.config.model_dump(mode="json"),
         "controller": controller.name,
@@ -43,6 +44,10 @@ def run_config(
         "steps": steps,
         **(extra or {}),
     }
+    log = getattr(sim, "respread_log", None)
+    if log:
+        out["respreads"] = [{"step": k, "shift": list(x)} for k, x in log]
+    return out
 
 
 def run(

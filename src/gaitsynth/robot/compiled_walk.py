@@ -32,7 +32,10 @@ def steps_before_event(sim: Simulator, step: int) -> int | None:
 
 
 def room(sim: Simulator, state: HexapodState, steps: int) -> int:
-    """How many of the next ``steps`` steps from ``state`` a compiled loop may take."""
+    """How many of the next ``steps`` steps from ``state`` a compiled loop may take (none
+    while a working-space move waits for ``Simulator.step``)."""
+    if getattr(sim, "respread_pending", False):
+        return 0
     free = steps_before_event(sim, state.step)
     return steps if free is None else min(steps, free)
 

@@ -36,7 +36,7 @@ import numpy as np
 from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.courses import Courses
-from gaitsynth.robot.events import LegEvent
+from gaitsynth.robot.events import LegEvent, check_events
 from gaitsynth.robot.stability import (
     exceeds_row,
     geometry_row,
@@ -105,8 +105,15 @@ class Simulator:
         self._profiles = None if self.courses else self.terrain.profiles()
         for ev in self.events:
             r.leg_index(ev.leg)  # ConfigError on an unknown name
+        check_events(self.events)
         self._left = r.sides() > 0  # (n,)
-        self._offset = r.foot_xy_offset()  # (n, 2) body-frame xy of leg-frame origins
+        self._base_offset = r.foot_xy_offset()  # (n, 2) the robot's leg-frame origins
+        self._offset = self._base_offset.copy()  # (n, 2) body-frame xy of leg-frame origins
+        #: (n,) m each leg's working space moved forward (``respread``), and a move asked
+        #: for the next step (None: none)
+        self._shift = np.zeros(r.n_legs)
+        self._pending_shift: np.ndarray | None = None
+        self._respreads: list[tuple[int, tuple[float, ...]]] = []
         self._origin_z = r.leg_origin_z(self.config.posture)
         n = r.n_legs
         self._rest = np.zeros((n, 3))
@@ -152,6 +159,10 @@ class Simulator:
         if self.courses and b != len(self.courses):
             raise ConfigError(f"{len(self.courses)} courses need as many robots, got {b}")
         tip_x = np.clip(tip_x, r.pep, r.aep)
+        if self._pending_shift is not None or np.any(self._shift):
+            self._set_shift(np.zeros(n))  # a new start: every working space at home
+        self._pending_shift = None
+        self._respreads = []
         bx = np.broadcast_to(np.asarray(body_x, dtype=float), (b,)).copy()
         g = self.ground_z(tip_x, bx)
         reach = (g >= r.z_bottom - _EPS) & (g <= r.z_top)
@@ -183,10 +194,65 @@ class Simulator:
         contact = state.contact.copy()
         for ev in hits:
             i = self.robot.leg_index(ev.leg)
-            disabled[:, i] = True
-            mode[:, i] = OFF
+            back = ev.kind == "return"  # a manipulator given back descends from its pose
+            disabled[:, i] = not back
+            mode[:, i] = DESCEND if back else OFF
             contact[:, i] = False
         return replace(state, disabled=disabled, mode=mode, contact=contact)
+
+    # ----- working spaces moved (a rule base for the legs left, thesis 6.2) ----------------
+    @property
+    def workspace_shift(self) -> np.ndarray:
+        """(n,) m: how far each leg's working space is moved forward along the body axis
+        from the robot's (``respread``; zeros unless a controller asked)."""
+        return self._shift.copy()
+
+    @property
+    def respread_log(self) -> list[tuple[int, tuple[float, ...]]]:
+        """(step, shift (n,) m) of every working-space move since the last ``reset``, in
+        order: the shift in force from that step on (a trace's ``respreads``)."""
+        return list(self._respreads)
+
+    @property
+    def respread_pending(self) -> bool:
+        """Whether a ``respread`` waits for the next step (compiled loops leave it to
+        ``step``)."""
+        return self._pending_shift is not None
+
+    def respread(self, shift: np.ndarray) -> None:
+        """Move each leg's working space forward by ``shift`` (n,) m (from the robot's
+        place) at the start of the next ``step``, after its events: the leg-frame tips
+        are re-expressed in the moved frames (feet stay where they are in the world; a
+        stance foot then behind its PEP stops the body until it steps). A controller
+        asks for it when legs leave or rejoin the gait (``GaitSynthesizer``, the rule
+        base of the legs left); ``reset`` puts every working space back."""
+        shift = np.asarray(shift, dtype=float)
+        if shift.shape != (self.robot.n_legs,) or not np.all(np.isfinite(shift)):
+            raise ConfigError(f"a working-space shift needs {self.robot.n_legs} finite values")
+        if not np.array_equal(shift, self._shift) or self._pending_shift is not None:
+            self._pending_shift = shift.copy()
+
+    def _set_shift(self, shift: np.ndarray) -> None:
+        self._shift = shift.copy()
+        self._offset = self._base_offset.copy()
+        self._offset[:, 0] += shift
+        self._kernel_tables = None  # the legs' offsets changed
+
+    def _take_respread(self, state: HexapodState) -> HexapodState:
+        """``state`` in the leg frames of the asked ``respread`` (the simulator moved)."""
+        new = self._pending_shift
+        if new is None:
+            return state
+        self._pending_shift = None
+        delta = new - self._shift
+        self._set_shift(new)
+        self._respreads.append((state.step, tuple(float(x) for x in new)))
+        if not np.any(delta):
+            return state
+        tip = state.tip.copy()
+        tip[:, :, 0] -= delta
+        search_x = None if state.search_x is None else state.search_x - delta
+        return replace(state, tip=tip, search_x=search_x)
 
     def _off_targets(self) -> np.ndarray:
         """(n, 3) pose a leg out of the gait moves to: rest, or the manipulator pose."""
@@ -252,6 +318,8 @@ class Simulator:
             swing_end = aep[:, 0]
             aep_row, pep_row = c(aep[:, 0]), c(pep[:, 0])
         state = self._apply_events(state)
+        if self._pending_shift is not None:
+            state = self._take_respread(state)
         n = state.mode.shape[1]
         if search is not None:  # (B, n) bool, as NumPy broadcasts it
             search = np.asarray(search, dtype=bool)
