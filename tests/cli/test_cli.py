@@ -164,7 +164,7 @@ def test_installed_entry_point_gives_no_traceback(tmp_path):
 
 
 @pytest.mark.parametrize(("n", "legs", "last"), [
-    (5, "R3 R2 R1 L2 L1", "120 rules from 12 statically stable patterns"),
+    (5, "R3 R2 R1 L2 L1", "136 rules from 14 statically stable patterns"),
     (8, "R4 R3 R2 R1 L4 L3 L2 L1", "440 rules from 20 statically stable patterns"),
 ])  # fmt: skip
 def test_rules_prints_the_rule_base_of_n_legs(capsys, n, legs, last):

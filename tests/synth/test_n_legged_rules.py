@@ -22,6 +22,7 @@ from gaitsynth.synth.rules import (
     three_group_family,
     tripod_family,
     two_group_family,
+    unequal_grid,
     wave_family,
 )
 
@@ -56,7 +57,7 @@ def test_the_general_families_on_six_legs_are_the_thesis_families():
     assert len(two) == 10 and len(three) == 12 and wave_family(shuffled) == []
 
 
-@pytest.mark.parametrize(("n", "rules", "patterns"), [(5, 120, 12), (8, 440, 20)])
+@pytest.mark.parametrize(("n", "rules", "patterns"), [(5, 136, 14), (8, 440, 20)])
 def test_n_legged_rule_base_has_the_thesis_structure(n, rules, patterns):
     r = RobotConfig.with_legs(n)
     grb = build_rule_base(r)
@@ -101,6 +102,32 @@ def test_five_legged_waves_sample_each_swing_at_pep_and_aep():
     assert "N" not in build_rule_base(RobotConfig()).rules.antecedent_names
 
 
+def test_five_legged_three_group_gaits_are_on_the_quarter_grid():
+    """Five legs in groups of 2, 2 and 1: under the velocity law a pair steps 3 Sd/4
+    (moving the others Sd/2: three samples, P, Q, R) and the single leg Sd (moving them
+    Sd/4: two samples, N, O); a stance leg says Transition where its own group lifts."""
+    r = RobotConfig.with_legs(5)
+    fam = three_group_family(r)
+    assert fam and all(sorted(len(g) for g in p.groups) == [1, 2, 2] for p in fam)
+    assert all(unequal_grid(p, r) is not None for p in fam)
+    grb = build_rule_base(r)
+    three = [p for p in grb.patterns if p.name.startswith("three-group ")]
+    assert len(three) == 2 and all(p.min_margin(r) > 0 for p in three)
+    p = three[0]
+    rules = pattern_rules(p, r)
+    assert len(rules) == 3 + 3 + 2
+    labels = {lab.name: lab for lab in grb.labels}
+    for names, cons in rules:
+        for i, (name, c) in enumerate(zip(names, cons, strict=True)):
+            group = next(g for g in p.groups if r.leg_names[i] in g)
+            lab = labels[name]
+            if lab.phase == 1:
+                assert name in ("PQR" if len(group) == 2 else "NO")
+            elif c == TRANSITION:  # the stance leg's last sample: its group lifts next
+                assert r.aep - lab.c == pytest.approx(r.stroke * (3 if len(group) == 2 else 4) / 4)
+    assert (labels["P"].c, labels["R"].c) == (pytest.approx(r.aep - 0.75 * r.stroke), r.aep)
+
+
 def test_eight_legged_two_group_rules_alternate_halves():
     r = RobotConfig.with_legs(8)
     grb = build_rule_base(r)
@@ -126,7 +153,7 @@ def test_rule_table_prints_n_legs_hind_to_front():
     assert label_order(r) == ("R3", "R2", "R1", "L2", "L1")
     text = rule_table(build_rule_base(r), r)
     assert text.splitlines()[0] == "legs: R3 R2 R1 L2 L1"
-    assert text.endswith("(0 two-group, 0 three-group, 12 wave); dropped as unstable: 12")
+    assert text.endswith("(0 two-group, 2 three-group, 12 wave); dropped as unstable: 22")
 
 
 def test_rule_base_follows_the_mounts_not_the_names():
@@ -149,7 +176,7 @@ def test_a_five_legged_synthesizer_walks_and_learns_on_its_rule_base():
 
     r = RobotConfig.with_legs(5)
     syn = GaitSynthesizer(r, SynthesizerConfig(), [0, 1, 2])
-    assert syn.rule_base.rules.n_rules == 120
+    assert syn.rule_base.rules.n_rules == 136
     before = syn.garic.asn.params.copy()
     res = run(Simulator(robot=r), syn, 600, batch=3)
     for tr in res.traces:

@@ -70,7 +70,9 @@ class PositionLabel:
 
 def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
     """A..E (stance), F..J (swing, tripod grid), K..M (swing, tetrapod grid); on five
-    legs also N, O (swing, the one-leg wave's grid: PEP and AEP, spread Sd)."""
+    legs also N, O (swing, the one-leg wave's grid: PEP and AEP, spread Sd) and P, Q, R
+    (swing, the three-group gait's pairs: 3 Sd/4 in three samples, AEP - 3 Sd/4 to the
+    AEP, spread 3 Sd/8)."""
     sd, aep, pep = robot.stroke, robot.aep, robot.pep
     q = sd / 4
     labels = [PositionLabel(n, 0, aep - j * q, q, q) for j, n in enumerate("ABCDE")]
@@ -78,6 +80,8 @@ def position_labels(robot: RobotConfig) -> tuple[PositionLabel, ...]:
     labels += [PositionLabel(n, 1, pep + j * sd / 2, sd / 2, sd / 2) for j, n in enumerate("KLM")]
     if robot.n_legs == WAVE_ON_GRID:
         labels += [PositionLabel(n, 1, pep + j * sd, sd, sd) for j, n in enumerate("NO")]
+        h = 1.5 * q
+        labels += [PositionLabel(n, 1, aep - 3 * q + j * h, h, h) for j, n in enumerate("PQR")]
     return tuple(labels)
 
 
@@ -88,6 +92,10 @@ WAVE_ON_GRID = 5
 #: Sd/4 a sample on m = 1 + 4 / (G - 1) swing samples, labels Sd / (m - 1) apart with
 #: that spread (the five-legged wave's two: N, O; docs/decisions/n-legged-rule-base.md)
 _SWING_GRID = {2: "FGHIJ", 3: "KLM", WAVE_ON_GRID: "NO"}
+#: (swing length, samples) in quarters of Sd -> the swing labels of a pattern of
+#: unequal groups: the five-legged three-group gait's pairs step 3 Sd/4 in three
+#: samples (P, Q, R), its single leg Sd in two (N, O; docs/decisions/leg-loss-switch.md)
+_UNEQUAL_GRID = {(3, 3): "PQR", (4, 2): "NO"}
 FULL_STROKE = 4  #: strokes are counted in quarters of Sd (the stance label spacing)
 #: tripod strokes in the default rule base: every stroke the quarter grid can express
 TRIPOD_STROKES = (4, 3, 2, 1)
@@ -155,10 +163,12 @@ def three_group_family(robot: RobotConfig) -> list[GaitPattern]:
     """Every split of the robot's legs into three groups, each holding a fair share of
     either side's legs (floor or ceil of a third: one right and one left leg on six
     legs), in either cyclic order; ``tetrapod_family`` on six legs; none unless three
-    divides the count (unequal groups: their nominal cycle is off the label grid)."""
+    divides the count or the groups' unequal cycle is on the label grid (five legs:
+    pairs step 3 Sd/4, the single leg Sd, every stance step a multiple of Sd/4;
+    ``unequal_grid``)."""
     if _is_six(robot):
         return tetrapod_family()
-    if robot.n_legs % 3:
+    if robot.n_legs % 3 and robot.n_legs != WAVE_ON_GRID:
         return []
     right, left = side_rows(robot)
     name = gait_name(robot, 3)
@@ -190,8 +200,28 @@ def three_group_family(robot: RobotConfig) -> list[GaitPattern]:
                 if key in seen:
                     continue
                 seen.add(key)
-                out.append(GaitPattern(f"{name} " + ">".join("".join(g) for g in cyc),
-                                       tuple(cyc)))  # fmt: skip
+                pattern = GaitPattern(f"{name} " + ">".join("".join(g) for g in cyc), tuple(cyc))
+                if len({len(g) for g in cyc}) == 1 or unequal_grid(pattern, robot) is not None:
+                    out.append(pattern)
+    return out
+
+
+def unequal_grid(pattern: GaitPattern, robot: RobotConfig) -> list[tuple[str, int, int]] | None:
+    """Per group of a pattern of unequal groups at the full stroke: its swing labels,
+    its swing length and the stance legs' step while it swings, in quarters of Sd (the
+    velocity law's cycle, ``GaitPattern.tip_x``: a group of k legs steps
+    W (n - k) / n, moving the others W k / n); None where some length or step is off
+    the quarter grid or its swing has no labels (``_UNEQUAL_GRID``)."""
+    n = robot.n_legs
+    k = np.array([len(g) for g in pattern.groups], dtype=float)
+    s = FULL_STROKE * (n - k) / (n - k.min())  # swing lengths, quarters
+    d = s * k / (n - k)  # stance steps, quarters
+    out = []
+    for sq, dq in zip(s, d, strict=True):
+        si, di = int(round(sq)), int(round(dq))
+        if abs(sq - si) > 1e-9 or abs(dq - di) > 1e-9 or (si, di + 1) not in _UNEQUAL_GRID:
+            return None
+        out.append((_UNEQUAL_GRID[(si, di + 1)], si, di))
     return out
 
 
@@ -278,16 +308,25 @@ def pattern_rules(
     for a stroke of ``stroke`` quarters of Sd ending at the AEP (two-group gaits)."""
     groups = pattern.group_indices(robot)
     g_count = len(groups)
-    if g_count not in _SWING_GRID:
-        raise ConfigError(f"pattern {pattern.name!r}: no label grid for {g_count} groups")
     _check_stroke(pattern, stroke)
-    grid = _SWING_GRID[g_count]
-    if g_count == 2:
-        grid = grid[FULL_STROKE - stroke :]  # the last stroke + 1 swing labels
-    m = len(grid)
+    if len({len(g) for g in groups}) > 1:  # unequal groups: each its own swing grid
+        per = unequal_grid(pattern, robot)
+        if per is None:
+            raise ConfigError(f"pattern {pattern.name!r}: its unequal groups are off the grid")
+        grids, lifts = [p[0] for p in per], [p[1] for p in per]
+    else:
+        if g_count not in _SWING_GRID:
+            raise ConfigError(f"pattern {pattern.name!r}: no label grid for {g_count} groups")
+        grid = _SWING_GRID[g_count]
+        if g_count == 2:
+            grid = grid[FULL_STROKE - stroke :]  # the last stroke + 1 swing labels
+        grids, lifts = [grid] * g_count, [stroke] * g_count
+    owner = {int(i): p for p, idx in enumerate(groups) for i in idx}
     quarter = robot.stroke / 4
     out = []
     for q in range(g_count):
+        grid = grids[q]
+        m = len(grid)
         for s in range(m):
             phi = s / (m - 1)
             x = cycle_positions(pattern, robot, q, phi, stroke)
@@ -299,7 +338,7 @@ def pattern_rules(
                 else:
                     j = int(round((robot.aep - x[i]) / quarter))
                     names.append("ABCDE"[j])
-                    cons.append(TRANSITION if j == stroke else STANCE)
+                    cons.append(TRANSITION if j == lifts[owner[i]] else STANCE)
             out.append((names, cons))
     return out
 
