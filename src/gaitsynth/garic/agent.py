@@ -202,6 +202,13 @@ class Garic:
         self.aen.a, self.aen.b, self.aen.c, self.asn.params = nets[:4]
         self._z_params, self._z_a, self._z_b, self._z_c = nets[4:]
 
+    def use_rules(self, rules: RuleBase) -> None:
+        """Select by ``rules`` from now on (``ActionSelectionNetwork.use_rules``): the
+        critic, the learnt consequent labels, the exploration streams and the last
+        step's memory carry over (none depends on the rules)."""
+        self.asn.use_rules(rules)
+        self.rules = rules
+
     def begin(self) -> None:
         """The next step is a start state: r_hat = 0, nothing to learn from."""
         self.memory = None

@@ -149,6 +149,15 @@ class ActionSelectionNetwork:
     def batch(self) -> int:
         return self.params.shape[0]
 
+    def use_rules(self, rules: RuleBase) -> None:
+        """Select by ``rules`` from now on: the same outputs and consequent labels (the
+        learnt labels ``params`` carry over), any antecedents; ValueError otherwise."""
+        old = self.rules
+        if (rules.n_outputs, rules.n_consequent_labels) != (old.n_outputs, old.n_consequent_labels):
+            raise ValueError("a rule base swapped in needs the same outputs and consequent labels")
+        self.rules = rules
+        self.tables = Tables.of(rules)
+
     def memberships(self, mu: np.ndarray) -> np.ndarray:
         """``mu`` as the pass takes it, (B, n_in, L_a) C-ordered float; ValueError for
         another number of inputs or robots."""

@@ -115,7 +115,12 @@ def evaluating_steps(
     warmup: int,
 ) -> tuple[HexapodState, int]:
     """:func:`compiled_steps`, the rewards of the steps from ``warmup`` on added to
-    ``total`` (B,) in place as ``search_training.rollout_reward`` adds them."""
+    ``total`` (B,) in place as ``search_training.rollout_reward`` adds them. The
+    synthesizer's rule base first follows the legs in the gait (``follow_legs``; a move
+    of the working spaces it asks for is then left to ``Simulator.step``)."""
+    follow = getattr(ctrl, "follow_legs", None)
+    if follow is not None:
+        follow(state)
     steps = walk_state.room(sim, state, steps)
     if steps < 1 or not covered(ctrl, sim, state):
         return state, 0
@@ -144,7 +149,7 @@ def evaluating_steps(
         mem is not None, tuple(g.nets()), tuple(asn.tables), g.generators.typed(),
         own(g.alpha, float), tuple(g.settings), extras(g.settings), (learn, explore, critic),
         (kinds, bound, float(robot.aep), float(robot.swing_speed), float(robot.cm_max)),
-        label_arrays(ctrl.rule_base.labels), own(ctrl.swing_threshold, float),
+        label_arrays(ctrl.gait_rules.labels), own(ctrl.swing_threshold, float),
         own(ctrl.stance_threshold, float), stroke_t,
         (bool(cfg.search_holes), float(robot.z_top), float(robot.vertical_speed)),
         np.zeros(b) if reserve is None else own(reserve, float),

@@ -13,17 +13,19 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, Field, model_serializer, model_validator
 
 from gaitsynth.errors import STRICT
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
+from gaitsynth.robot.events import LegEvent, legs_out
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
 from gaitsynth.synth import session
 from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
+from gaitsynth.synth.legs_lost import rules_without
 from gaitsynth.synth.lifting import priority_lift
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
@@ -35,6 +37,18 @@ from gaitsynth.synth.rules import (
 )
 from gaitsynth.task.modes import counted_of, modes_from_share
 from gaitsynth.task.rewards import CM_BOUND, REWARD_NAMES, RewardsByName, make_reward
+
+LegSwitch = Literal["lost", "out", "off"]
+#: the default ``SynthesizerConfig.leg_switch``: off, the robot's own rule base throughout
+#: (after R1 is lost the six-legged base walks faster than the switch to the five legs'
+#: in this model: docs/decisions/leg-loss-switch.md)
+LEG_SWITCH: LegSwitch = "off"
+#: the event kinds each ``leg_switch`` follows
+_SWITCH_KINDS: dict[str, tuple[str, ...]] = {
+    "lost": ("disable",),
+    "out": ("disable", "manipulator"),
+    "off": (),
+}
 
 
 class SynthesizerConfig(BaseModel):
@@ -68,12 +82,28 @@ class SynthesizerConfig(BaseModel):
     lift_margin: float = Field(
         0.0, ge=0, le=10, description="priority lift: the margin Sm the legs left must keep, m"
     )
+    leg_switch: LegSwitch = Field(
+        LEG_SWITCH,
+        description="which legs out of the gait switch the rule base to the one generated "
+        "for the legs left, their working spaces re-spread (thesis 6.2): lost (a leg lost "
+        "for good), out (lost or held as a manipulator; back when it returns) or off (the "
+        "robot's own rule base throughout, the lost legs matching every label)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> SynthesizerConfig:
         make_reward(self.reward, self.cm_bound)  # raises on an unknown name
         check_tripod_strokes(self.tripod_strokes)
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):  # noqa: ANN001, ANN202
+        """The settings as written, ``leg_switch`` only where it is not its default: the
+        files of the settings that came before it read (and hash) as they did."""
+        out = handler(self)
+        if isinstance(out, dict) and self.leg_switch == LEG_SWITCH:
+            out.pop("leg_switch", None)
+        return out
 
 
 #: the dtype of ``reward_name``: room for every name (a narrower one truncates a name
@@ -102,6 +132,17 @@ class GaitSynthesizer:
         self.config = config
         self.seeds = list(seeds)
         self.rule_base = rule_base or build_rule_base(robot, tripod_strokes=config.tripod_strokes)
+        #: the rule base in use: ``rule_base``, or the one of the legs left in the gait
+        #: (``follow_legs``, ``SynthesizerConfig.leg_switch``)
+        self.gait_rules = self.rule_base
+        #: the legs out of the gait ``gait_rules`` was chosen for
+        self.legs_out: frozenset[str] = frozenset()
+        self._events: tuple[LegEvent, ...] = ()
+        self._sim: Simulator | None = None  # the simulator of the run (``reset``)
+        #: (n,) m: where the working spaces are on their way to (``follow_legs``; None:
+        #: where they are)
+        self._target_shift: np.ndarray | None = None
+        self._moved = np.zeros(robot.n_legs)  #: the shift ``foot_offset`` includes
         self.reward = make_reward(config.reward, config.cm_bound)
         n_eval = N_EVAL_PER_LEG * robot.n_legs + 1
         self.garic = Garic(self.rule_base.rules, n_eval, config.garic, self.seeds)
@@ -134,7 +175,8 @@ class GaitSynthesizer:
         self.rewards_by_name = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
 
-    #: many steps in one compiled loop where it covers them (``runner.run``: the same bits)
+    #: many steps in one compiled loop where it covers them (``runner.run``: the same bits;
+    #: the rule base first follows the legs, ``follow_legs``)
     compiled_steps = session.compiled_steps
     #: the per-robot settings (B,) that ``copies``, ``robots`` and ``tiled`` carry
     PER_ROBOT = (
@@ -292,6 +334,72 @@ class GaitSynthesizer:
 
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self.garic.begin()
+        self._sim, self._events = sim, tuple(sim.events)
+        self._target_shift = None
+        if np.any(self._moved):
+            self._moved = np.zeros(self.robot.n_legs)
+            self.foot_offset = self.robot.foot_xy_offset()
+        self.use_rules(self.rule_base, frozenset())
+        self.follow_legs(state)
+
+    def use_rules(self, rules: GaitRuleBase, out: frozenset[str]) -> None:
+        """Select by ``rules`` (over all legs), chosen for the legs ``out`` out of the
+        gait; the learnt labels, the critic and GARIC's memory carry over."""
+        if rules is not self.gait_rules:
+            self.garic.use_rules(rules.rules)
+            self.gait_rules = rules
+        self.legs_out = out
+
+    def follow_legs(self, state: HexapodState) -> None:
+        """Before the step of ``state``: if the run's events of steps <= its step leave
+        other legs out of the gait (those ``SynthesizerConfig.leg_switch`` follows) than
+        ``gait_rules`` was chosen for, switch to the rule base of the legs left
+        (``legs_lost.rules_without``; the robot's own with none out, or where the method
+        gives none); then move the working spaces towards where that rule base was built
+        for (``move_working_spaces``)."""
+        kinds = _SWITCH_KINDS[self.config.leg_switch]
+        if not kinds or not self._events:
+            return
+        if self._sim is not None:  # the priority lift's feet: in the frames of this step
+            moved = self._sim.workspace_shift
+            if not np.array_equal(moved, self._moved):
+                self._moved = moved
+                self.foot_offset = self.robot.foot_xy_offset()
+                self.foot_offset[:, 0] += moved
+        out = legs_out(self._events, state.step, kinds)
+        if out != self.legs_out:
+            found = rules_without(self.robot, out, self.config.tripod_strokes) if out else None
+            n = self.robot.n_legs
+            rules, shift = found if found is not None else (self.rule_base, np.zeros(n))
+            self.use_rules(rules, out)
+            if self._sim is not None and self._sim.robot == self.robot:
+                self._target_shift = np.array(shift, dtype=float)
+        self.move_working_spaces(state)
+
+    def move_working_spaces(self, state: HexapodState) -> None:
+        """Ask the simulator to move the working spaces towards the target of the last
+        switch (``Simulator.respread``), as far as every robot's legs let them this step:
+        a leg's frame moves forward no further than its stance feet are ahead of its PEP
+        (a foot never falls behind its working space; one at its PEP waits for its
+        swing), back no further than its tips are behind its AEP. Robots of a batch share
+        the simulator's working spaces, so the slowest leg of the batch sets the pace."""
+        sim, target = self._sim, self._target_shift
+        if target is None or sim is None or sim.respread_pending:
+            return
+        cur = sim.workspace_shift
+        r = self.robot
+        x, on = state.tip[..., 0], ~state.disabled
+        stance = on & ((state.mode == -2) | (state.mode == -1))
+        fwd = np.where(stance, x - r.pep, np.inf).min(axis=0)
+        back = np.where(on, r.aep - x, np.inf).min(axis=0)
+        delta = target - cur
+        move = np.where(delta > 0, np.minimum(delta, np.maximum(fwd, 0.0)),
+                        np.maximum(delta, -np.maximum(back, 0.0)))  # fmt: skip
+        new = np.where(np.abs(target - (cur + move)) < 1e-12, target, cur + move)
+        if np.array_equal(new, target):
+            self._target_shift = None
+        if not np.array_equal(new, cur):
+            sim.respread(new)
 
     def shortened(self) -> bool:
         """Whether some robot steps on a gait stroke shorter than Sd."""
@@ -321,14 +429,15 @@ class GaitSynthesizer:
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
+        self.follow_legs(state)
         r, failure = self.rewards(state)
         short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
         x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
         if self.critic:  # the memberships and the GEM's inputs in one kernel
-            mu, mu_pos, x_eval = observed(label_arrays(self.rule_base.labels), x, state, robot)
+            mu, mu_pos, x_eval = observed(label_arrays(self.gait_rules.labels), x, state, robot)
         else:
-            mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
+            mu, mu_pos = leg_memberships_both(self.gait_rules.labels, x, state.mode, state.disabled)
             x_eval = None
 
         applied: dict[str, np.ndarray] = {}  # the shares counts saw applied, their modes
