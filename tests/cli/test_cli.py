@@ -205,3 +205,39 @@ def test_train_and_run_take_a_robot_by_its_leg_count(tmp_path):
                  "--out", str(tmp_path / "r"), "--no-plots"]) == 0  # fmt: skip
     s = json.loads((tmp_path / "r" / "summary.json").read_text())
     assert s["stability_violations"] == 0 and s["distance"] > 0
+
+
+def test_run_gives_a_manipulator_back_and_switches_rule_bases(tmp_path, capsys):
+    """``--return-leg`` gives the manipulator back; ``--leg-switch`` sets the model's
+    ``SynthesizerConfig.leg_switch``; both refuse what does not apply in one line."""
+    out = tmp_path / "t"
+    args = ["train", "--seeds", "1", "--sessions", "1", "--steps", "300"]
+    assert main([*args, "--out", str(out), "--no-traces"]) == 0
+    run_args = [
+        "run",
+        "--controller",
+        "synth",
+        "--model",
+        str(out / "model.npz"),
+        "--steps",
+        "400",
+        "--no-plots",
+        "--manipulator",
+        "L1@50",
+        "--return-leg",
+        "L1@200",
+    ]
+    assert main([*run_args, "--leg-switch", "out", "--out", str(tmp_path / "w")]) == 0
+    tr = Trace.load(tmp_path / "w" / "trace.npz")
+    i = tr.legs.index("L1")
+    assert tr.disabled[50:200, i].all() and not tr.disabled[200:, i].any()
+    assert tr.config["respreads"][0]["step"] >= 50  # L2 and L3 moved forward after L1 left
+    capsys.readouterr()
+    bad = [
+        (["--leg-switch", "maybe"], "error: unknown --leg-switch 'maybe'"),
+        (["--return-leg", "R3@60"], "error: return of R3 at step 60: the leg is not held"),
+    ]
+    for extra, msg in bad:  # fmt: skip
+        assert main([*run_args[:-4], *extra, "--out", str(tmp_path / "x")]) == 2
+        assert capsys.readouterr().err.strip().startswith(msg)
+    assert not (tmp_path / "x").exists()

@@ -45,9 +45,13 @@ def setup_walk(
     search_holes: bool,
     stroke: float | None,
     legs: int | None = None,
+    return_leg: str | None = None,
+    leg_switch: str | None = None,
 ) -> tuple[Any, Simulator]:
     """The controller and the simulator that `run` and `physics` walk, from their options
-    (``legs``: a robot of that many legs instead of ``robot``)."""
+    (``legs``: a robot of that many legs instead of ``robot``; ``return_leg``: the
+    manipulator given back, LEG@STEP; ``leg_switch``: the synthesizer's
+    ``SynthesizerConfig.leg_switch`` instead of its model's)."""
     from gaitsynth.gaits import FixedGaitController
 
     if controller not in (*FIXED, *FIXED_N, "synth"):
@@ -68,9 +72,20 @@ def setup_walk(
             raise ConfigError("--stroke applies to fixed gaits; the synthesizer finds its own")
         ctrl = load_checkpoint(model, learn=learn, member=member)
         robot_cfg = ctrl.robot
+        if leg_switch is not None:
+            from typing import get_args
+
+            from gaitsynth.synth.synthesizer import LegSwitch
+
+            if leg_switch not in get_args(LegSwitch):
+                raise ConfigError(f"unknown --leg-switch {leg_switch!r} (expected "
+                                  f"{', '.join(get_args(LegSwitch))})")  # fmt: skip
+            ctrl.config = ctrl.config.model_copy(update={"leg_switch": leg_switch})
     else:
         if model is not None:
             raise ConfigError("--model applies to --controller synth, not to a fixed gait")
+        if leg_switch is not None:
+            raise ConfigError("--leg-switch applies to --controller synth, not to a fixed gait")
         robot_cfg = robot_of(robot, legs)
         gait: Any = controller
         if robot_cfg.leg_names != LEG_NAMES:  # another leg count: its own wave gaits
@@ -91,6 +106,10 @@ def setup_walk(
     events = [LegEvent.parse(s, "disable") for s in (disable_leg or [])]
     if manipulator:
         events.append(LegEvent.parse(manipulator, "manipulator"))
+    if return_leg:
+        if "@" not in return_leg:
+            raise ConfigError(f"--return-leg needs LEG@STEP, got {return_leg!r}")
+        events.append(LegEvent.parse(return_leg, "return"))
     for ev in events:
         robot_cfg.leg_index(ev.leg)
     if posture is not None and posture not in ("normal", "lowered"):
@@ -142,6 +161,20 @@ ManipulatorOpt = Annotated[
         metavar="LEG[@STEP]", help="leg held in a swing pose as a manipulator: LEG[@STEP]"
     ),
 ]
+ReturnLegOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="LEG@STEP", help="the manipulator given back to the gait at a step: LEG@STEP"
+    ),
+]
+LegSwitchOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="lost|out|off",
+        help="synth: which legs out of the gait switch it to the rule base of the legs "
+        "left, their working spaces re-spread (default: the model's; off unless set)",
+    ),
+]
 PostureOpt = Annotated[
     str | None,
     typer.Option(
@@ -190,6 +223,8 @@ def run_cmd(
     seed: SeedOpt = 0,
     disable_leg: DisableLegOpt = None,
     manipulator: ManipulatorOpt = None,
+    return_leg: ReturnLegOpt = None,
+    leg_switch: LegSwitchOpt = None,
     posture: PostureOpt = None,
     robot: RobotOpt = None,
     legs: LegsOpt = None,
@@ -208,7 +243,8 @@ def run_cmd(
     from gaitsynth.runner import run
 
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
-                           robot, model, member, learn, search_holes, stroke, legs)  # fmt: skip
+                           robot, model, member, learn, search_holes, stroke, legs, return_leg,
+                           leg_switch)  # fmt: skip
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
     result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
     trace = result.traces[0]
