@@ -113,7 +113,7 @@ def experiment_cmd(
             metavar="NAME",
             help="fig5_1, fig5_2, fig5_3, fig5_6, fig5_12, all (the five thesis groups), "
             "or a study: learning, bound, learning_off, margin_settings, consequent_scan, "
-            "physics",
+            "physics, legs",
         ),
     ],
     out: Annotated[Path, out_option("NAME/report.md, results.json and figures")] = Path(

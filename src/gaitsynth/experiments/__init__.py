@@ -33,6 +33,7 @@ from gaitsynth.experiments import (
     fig5_12,
     learning,
     learning_off,
+    legs,
     margin_settings,
     physics,
 )
@@ -123,6 +124,12 @@ EXPERIMENTS: dict[str, Experiment] = {
         physics.physics_study,
         uses_terrains=True,
         thesis=False,
+    ),
+    "legs": Experiment(
+        "Study: robots of five and eight legs, and the rule base of the legs left after a loss",
+        legs.legs,
+        thesis=False,
+        work=2.0,
     ),
     "consequent_scan": Experiment(
         "Study: what the learnable consequents can reach, one parameter moved",

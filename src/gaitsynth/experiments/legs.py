@@ -1,0 +1,236 @@
+"""Study: robots of other leg counts, and the rule base of the legs left after a loss
+(thesis 6.1, 6.2; issue 41).
+
+Five legs after a loss: synthesizers of the hexapod (the online thesis learner under
+the library's mechanisms, speed reward) train ``SESSIONS`` sessions intact on flat
+ground, then each walks ``LOST_AT`` + ``AFTER`` steps from a held-out start (the next
+draw of its start stream, which no session used) with R1 lost at step ``LOST_AT``,
+learning on: once with the rule base of six legs throughout (``leg_switch`` off) and
+once switching to the rule base of the five legs left, their working spaces re-spread
+(``leg_switch`` lost, the default); the pair share the training seed, the start and the
+course. Scores: mean speed over the steps after the loss. Beside them: the same robots
+intact, and the fixed gaits of the five-legged robot that the loss leaves (the legs
+left at their re-spread working spaces).
+
+Other robots: ``RobotConfig.with_legs(5)`` and ``(8)`` train the same way on their own
+rule bases and walk ``AFTER`` steps from held-out starts; the hexapod with two
+non-adjacent legs lost (``TWO_LOST``) walks as above.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitsynth.analysis import analyse_gait, stability_violations
+from gaitsynth.experiments.learners import Setting, sim_config, synthesizers
+from gaitsynth.gaits import FixedGaitController
+from gaitsynth.gaits.patterns import fixed_gaits
+from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.runner import run
+from gaitsynth.synth.legs_lost import remaining_robot, respread_shift, rules_without
+from gaitsynth.synth.synthesizer import GaitSynthesizer
+from gaitsynth.synth.training import train
+from gaitsynth.trace import Trace
+from gaitsynth.viz.plots import gait_diagram, save_figure
+
+PRESET = "thesis"  #: the online thesis learner under the library's mechanisms
+SESSIONS, STEPS = 3, 2000  #: training: sessions of steps, intact, flat ground
+LOST_AT = 500  #: the step R1 is lost at (thesis Fig. 5.13)
+AFTER = 2000  #: steps walked after the loss (and by the other robots)
+TWO_LOST = ("R1", "L3")  #: two non-adjacent legs (diagonally opposite), lost together
+#: a robot keeps walking if its mean speed is at least this share of its intact speed
+#: (``experiments.fig5_12.MOVING_SHARE``)
+MOVING_SHARE = 0.2
+#: gait names that name a periodic wave gait (``analysis.analyse_gait``)
+NAMED = ("wave", "two-group", "three-group", "tripod", "tetrapod")
+
+
+def _speed(trs: list[Trace], start: int) -> np.ndarray:
+    return np.array([float(np.mean(t.speed[start:])) for t in trs])
+
+
+def _gaits(trs: list[Trace], start: int) -> list[str]:
+    return [analyse_gait(t, start=start).name for t in trs]
+
+
+def _walk(synth: GaitSynthesizer, sim: Simulator, steps: int, switch: str) -> list[Trace]:
+    """A copy of ``synth`` (learning on) with ``leg_switch`` = ``switch`` on ``sim``."""
+    s = copy.deepcopy(synth)
+    s.config = s.config.model_copy(update={"leg_switch": switch})
+    s.learn, s.explore = True, True
+    return list(run(sim, s, steps, batch=len(s.seeds)).traces)
+
+
+def _fixed(robot: RobotConfig, cfg: Any, steps: int, start: int) -> dict[str, float]:
+    """Mean speed (m/s, steps ``start`` on) of each fixed gait of ``robot``."""
+    out = {}
+    for name, p in fixed_gaits(robot).items():
+        tr = run(Simulator(robot=robot, config=cfg), FixedGaitController(p), steps).traces[0]
+        out[name] = float(np.mean(tr.speed[start:]))
+    return out
+
+
+def _trained(robot: RobotConfig, seeds: int, lift: str = "joint") -> GaitSynthesizer:
+    base = synthesizers(PRESET, seeds, Setting()).config.model_copy(update={"lift": lift})
+    synth = GaitSynthesizer(robot, base, list(range(seeds)))
+    train(synth, SESSIONS, STEPS, sim_config=sim_config(PRESET))
+    return synth
+
+
+def legs(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    """The study's figures and report lines: the thesis learner's lift (joint) for the
+    issue's figures, the priority lift's beside them."""
+    res, figs = _legs(out, seeds, "joint", "")
+    pri, more = _legs(out, seeds, "priority", "priority_")
+    res["priority_lift"] = pri
+    res["figures"] = figs + more
+    md = _report(res, seeds, "joint")
+    deeper = ["#" + x if x.startswith("## ") else x for x in _report(pri, seeds, "priority")]
+    md += ["", "## The same under the priority lift", "", *deeper]
+    md += ["", "Gait diagrams (seed 0): " + ", ".join(f"![{g}]({g})" for g in res["figures"])]
+    return res, md
+
+
+def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
+    cfg = sim_config(PRESET)
+    six = RobotConfig()
+    hexapod = _trained(six, seeds, lift)
+    figs: list[str] = []
+    steps = LOST_AT + AFTER
+    # ----- five legs after R1 is lost, paired
+    lost = (LegEvent(leg="R1", step=LOST_AT),)
+    with_loss = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "off")
+    switched = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "lost")
+    intact = _walk(hexapod, Simulator(config=cfg), steps, "lost")
+    sp_off, sp_on, sp_in = (_speed(t, LOST_AT) for t in (with_loss, switched, intact))
+    gone = frozenset({"R1"})
+    shift = respread_shift(six, gone)
+    rem = remaining_robot(six, gone, shift)
+    fixed5 = _fixed(rem, cfg, steps, LOST_AT)
+    best = max(fixed5, key=fixed5.get)
+    grb = rules_without(six, gone, hexapod.config.tripod_strokes)
+    late = LOST_AT + AFTER // 2
+    five = {
+        "seeds": seeds,
+        "better_than_six_with_loss": int(np.sum(sp_on > sp_off)),
+        "speed": float(np.mean(sp_on)),
+        "speed_six_with_loss": float(np.mean(sp_off)),
+        "speed_best_fixed": fixed5[best],
+        "speed_intact": float(np.mean(sp_in)),
+        "best_fixed": best,
+        "fixed": fixed5,
+        "faster_than_best_fixed": int(np.sum(sp_on > fixed5[best])),
+        "violations": int(sum(stability_violations(t) for t in switched)),
+        "violations_six_with_loss": int(sum(stability_violations(t) for t in with_loss)),
+        "per_seed": {
+            "speed": sp_on.tolist(),
+            "speed_six_with_loss": sp_off.tolist(),
+            "speed_intact": sp_in.tolist(),
+        },
+        "gaits": _gaits(switched, late),
+        "gaits_six_with_loss": _gaits(with_loss, late),
+        "rules": grb[0].rules.n_rules if grb else None,
+        "patterns": [p.name for p in grb[0].patterns] if grb else [],
+        "shift": {n: float(x) for n, x in zip(six.leg_names, shift, strict=True) if x},
+    }
+    for name, trs in (("five_switched", switched), ("five_six_rules", with_loss)):
+        figs.append(save_figure(gait_diagram(trs[0], start=LOST_AT - 200),
+                                out / f"{tag}{name}_gait.png").name)  # fmt: skip
+    # ----- two non-adjacent legs lost
+    two = tuple(LegEvent(leg=leg, step=LOST_AT) for leg in TWO_LOST)
+    four_trs = _walk(hexapod, Simulator(config=cfg, events=two), steps, "lost")
+    sp4 = _speed(four_trs, LOST_AT)
+    gone4 = frozenset(TWO_LOST)
+    grb4 = rules_without(six, gone4, hexapod.config.tripod_strokes)
+    four = {
+        "legs_lost": list(TWO_LOST),
+        "seeds": seeds,
+        "rule_base": "four-legged" if grb4 else "six-legged (no four-legged rule base)",
+        "walking": int(np.sum((sp4 > 0) & (sp4 >= MOVING_SHARE * sp_in))),
+        "speed": float(np.mean(sp4)),
+        "violations": int(sum(stability_violations(t) for t in four_trs)),
+        "gaits": _gaits(four_trs, late),
+    }
+    figs.append(save_figure(gait_diagram(four_trs[0], start=LOST_AT - 200),
+                            out / f"{tag}four_gait.png").name)  # fmt: skip
+    robots: dict[str, Any] = {"4": four}
+    # ----- robots built with five and eight legs
+    for n in (5, 8):
+        robot = RobotConfig.with_legs(n)
+        synth = _trained(robot, seeds, lift)
+        trs = _walk(synth, Simulator(robot=robot, config=cfg), AFTER, "lost")
+        sp = _speed(trs, 0)
+        names = _gaits(trs, AFTER // 2)
+        fixed = _fixed(robot, cfg, AFTER, 0)
+        robots[str(n)] = {
+            "seeds": seeds,
+            "rules": synth.rule_base.rules.n_rules,
+            "speed": float(np.mean(sp)),
+            "named_periodic": int(sum(g in NAMED for g in names)),
+            "gaits": names,
+            "violations": int(sum(stability_violations(t) for t in trs)),
+            "fixed": fixed,
+        }
+        figs.append(save_figure(gait_diagram(trs[0], start=AFTER - 400),
+                                out / f"{tag}robot{n}_gait.png").name)  # fmt: skip
+    return {"five_after_loss": five, "robots": robots}, figs
+
+
+def _count(names: list[str]) -> str:
+    return ", ".join(f"{g} {names.count(g)}" for g in sorted(set(names)))
+
+
+def _report(res: dict, seeds: int, lift: str) -> list[str]:
+    f, r = res["five_after_loss"], res["robots"]
+    fixed = ", ".join(f"{k} {v:.4f}" for k, v in f["fixed"].items())
+    md = [
+        f"Hexapods trained {SESSIONS} sessions x {STEPS} steps intact on flat ground (the "
+        f"online thesis learner under the library's mechanisms, the {lift} lift, speed "
+        "reward), then each "
+        f"walks {LOST_AT + AFTER} steps from a held-out start, learning on, R1 lost at step "
+        f"{LOST_AT}; scores are mean speeds over the {AFTER} steps after the loss. Paired: "
+        "the same robot, start and course with the six-legged rule base throughout and "
+        "with the switch to the rule base of the five legs left (their working spaces "
+        f"re-spread: {f['shift']} m; {f['rules']} rules from {len(f['patterns'])} patterns).",
+        "",
+        "## Five legs after R1 is lost",
+        "",
+        "| | mean speed (m/s) | stability violations | gaits (second half) |",
+        "|---|---|---|---|",
+        f"| five-legged rule base (switch) | {f['speed']:.4f} | {f['violations']} | "
+        f"{_count(f['gaits'])} |",
+        f"| six-legged rule base, R1 lost | {f['speed_six_with_loss']:.4f} | "
+        f"{f['violations_six_with_loss']} | {_count(f['gaits_six_with_loss'])} |",
+        f"| intact (six legs) | {f['speed_intact']:.4f} | | |",
+        "",
+        f"Switch faster than the six-legged rule base in {f['better_than_six_with_loss']}/"
+        f"{seeds} paired seeds (goal >= {int(np.ceil(0.9 * seeds))}); faster than the best "
+        f"fixed gait of the five legs left ({f['best_fixed']}, {f['speed_best_fixed']:.4f} "
+        f"m/s) in {f['faster_than_best_fixed']}/{seeds}, on the mean "
+        f"{'yes' if f['speed'] > f['speed_best_fixed'] else 'no'}. Fixed gaits of the five "
+        f"legs left (m/s): {fixed}.",
+        "",
+        "## Two non-adjacent legs lost",
+        "",
+        f"{'+'.join(r['4']['legs_lost'])} lost at step {LOST_AT}; rule base after it: "
+        f"{r['4']['rule_base']}. Walking (mean speed >= {MOVING_SHARE:.0%} of intact): "
+        f"{r['4']['walking']}/{seeds}, mean speed {r['4']['speed']:.4f} m/s, stability "
+        f"violations {r['4']['violations']}; gaits: {_count(r['4']['gaits'])}.",
+        "",
+        "## Robots of five and eight legs",
+        "",
+        "| legs | rules | mean speed (m/s) | named periodic gait | gaits (second half) | "
+        "violations | fixed gaits (m/s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for n in ("5", "8"):
+        x = r[n]
+        fx = ", ".join(f"{k} {v:.4f}" for k, v in x["fixed"].items())
+        md.append(f"| {n} | {x['rules']} | {x['speed']:.4f} | {x['named_periodic']}/{seeds} | "
+                  f"{_count(x['gaits'])} | {x['violations']} | {fx} |")  # fmt: skip
+    return md
