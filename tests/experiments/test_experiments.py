@@ -533,3 +533,34 @@ def test_a_second_process_adopts_this_ones_searches():
         assert synth.stroke.tolist() == [0.1, 0.08]
     finally:
         learners._LEARNT.pop(key, None)
+
+
+def test_the_legs_study_writes_the_issues_figures_as_measured(tmp_path, monkeypatch):
+    """``experiment legs`` at a tiny scale: results.json holds the five-legged figures
+    the issue names, paired seeds, the robots 4, 5 and 8, and the report states them."""
+    import json
+
+    from gaitsynth.experiments import legs as study
+    from gaitsynth.experiments import run_experiment
+
+    for name, value in (("STEPS", 200), ("SESSIONS", 1), ("LOST_AT", 100), ("AFTER", 300)):
+        monkeypatch.setattr(study, name, value)
+    run_experiment("legs", tmp_path, seeds=2)
+    res = json.loads((tmp_path / "legs" / "results.json").read_text())
+    five = res["five_after_loss"]
+    keys = {"seeds", "better_than_six_with_loss", "speed", "speed_six_with_loss",
+            "speed_best_fixed", "speed_intact"}  # fmt: skip
+    assert keys <= set(five) and five["seeds"] == 2 and set(res["robots"]) == {"4", "5", "8"}
+    per = five["per_seed"]
+    assert five["better_than_six_with_loss"] == sum(
+        a > b for a, b in zip(per["speed"], per["speed_six_with_loss"], strict=True)
+    )
+    assert five["speed_best_fixed"] == max(five["fixed"].values())
+    assert five["violations"] == 0 and five["shift"] == {"R2": 0.161, "R3": 0.161}
+    report = (tmp_path / "legs" / "report.md").read_text()
+    assert f"| five-legged rule base (switch) | {five['speed']:.4f} | 0 |" in report
+    assert f"in {five['better_than_six_with_loss']}/2 paired seeds" in report
+    for n in ("5", "8"):
+        assert f"| {n} | {res['robots'][n]['rules']} | {res['robots'][n]['speed']:.4f} |" in report
+    for fig in res["figures"]:
+        assert (tmp_path / "legs" / fig).is_file() and f"]({fig})" in report

@@ -139,7 +139,7 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
         "shift": {n: float(x) for n, x in zip(six.leg_names, shift, strict=True) if x},
     }
     for name, trs in (("five_switched", switched), ("five_six_rules", with_loss)):
-        figs.append(save_figure(gait_diagram(trs[0], start=LOST_AT - 200),
+        figs.append(save_figure(gait_diagram(trs[0], start=max(0, LOST_AT - 200)),
                                 out / f"{tag}{name}_gait.png").name)  # fmt: skip
     # ----- two non-adjacent legs lost
     two = tuple(LegEvent(leg=leg, step=LOST_AT) for leg in TWO_LOST)
@@ -156,7 +156,7 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
         "violations": int(sum(stability_violations(t) for t in four_trs)),
         "gaits": _gaits(four_trs, late),
     }
-    figs.append(save_figure(gait_diagram(four_trs[0], start=LOST_AT - 200),
+    figs.append(save_figure(gait_diagram(four_trs[0], start=max(0, LOST_AT - 200)),
                             out / f"{tag}four_gait.png").name)  # fmt: skip
     robots: dict[str, Any] = {"4": four}
     # ----- robots built with five and eight legs
@@ -176,7 +176,7 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
             "violations": int(sum(stability_violations(t) for t in trs)),
             "fixed": fixed,
         }
-        figs.append(save_figure(gait_diagram(trs[0], start=AFTER - 400),
+        figs.append(save_figure(gait_diagram(trs[0], start=max(0, AFTER - 400)),
                                 out / f"{tag}robot{n}_gait.png").name)  # fmt: skip
     return {"five_after_loss": five, "robots": robots}, figs
 
