@@ -114,6 +114,17 @@ def test_a_lost_leg_leaves_the_ground_and_the_walk_goes_on():
     assert tr.body_x[-1] - tr.body_x[150] > 0.1 and not run.fell
 
 
+def test_working_spaces_moved_by_the_loss_switch_are_refused_on_physics():
+    """The physics walk's leg frames are the robot's: a synthesizer that would move
+    them (``leg_switch``) after a loss is refused in one line, not walked wrongly."""
+    from gaitsynth.errors import ConfigError
+    from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
+
+    syn = GaitSynthesizer(RobotConfig(), SynthesizerConfig(leg_switch="lost"), [0])
+    with pytest.raises(ConfigError, match="not modelled on MuJoCo"):
+        walk(Simulator(events=(LegEvent(leg="R1", step=5),)), syn, 40)
+
+
 @pytest.mark.slow
 def test_the_same_seed_gives_the_same_physics_bit_for_bit():
     a = walk(Simulator(), FixedGaitController("tripod"), 200)

@@ -434,6 +434,9 @@ def walk(
                 seen = sim.release(seen, (lost >= p.release_steps)[None])
                 lost[lost >= p.release_steps] = 0
         action = controller.act(seen)
+        if sim.respread_pending:  # the legs' frames here are the robot's (leg_origin)
+            raise ConfigError("moving working spaces (SynthesizerConfig.leg_switch) is not "
+                              "modelled on MuJoCo: walk it with leg_switch off")  # fmt: skip
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
         advances[k] = plan.body_x[0] - seen.body_x[0]
         commanded += float(advances[k])
