@@ -31,6 +31,7 @@ THESIS_MECHANISMS = {
         "tripod_strokes": (4,),  # full-stroke tripods only
         "lift": "joint",
         "lift_margin": 0.0,
+        "leg_switch": "off",  # the six-legged rules after a loss (5.4; 6.2 proposes more)
     },
     "simulator": {"elevator_reflex": False, "stability_threshold": 0.0},
 }
@@ -247,9 +248,11 @@ def test_fig5_6_with_the_thesis_mechanisms_walks_every_addition_off(tmp_path, mo
         cfg = tr.config
         garic = cfg["synthesizer"]["garic"]
         for part, values in THESIS_MECHANISMS.items():
-            got = garic if part == "garic" else cfg[part]
+            # read back as the model reads it (a setting at its default may go unwritten:
+            # SynthesizerConfig.leg_switch)
+            got = MODELS[part].model_validate(garic if part == "garic" else cfg[part])
             for name, value in values.items():
-                assert got[name] == (list(value) if isinstance(value, tuple) else value), name
+                assert getattr(got, name) == value, name
         assert cfg["synthesizer"] == want["synthesizer"].model_dump(mode="json")
     assert {tr.config["simulator"]["posture"] for tr in trs} == {"lowered"}
     report = (tmp_path / "fig5_6" / "report.md").read_text()

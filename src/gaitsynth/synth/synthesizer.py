@@ -184,6 +184,13 @@ class GaitSynthesizer:
         "alpha",
     )  # fmt: skip
 
+    def __getstate__(self) -> dict:
+        """The synthesizer as copies and pickles keep it: without the run's simulator
+        (a link that ``reset`` makes, not learnt state)."""
+        state = self.__dict__.copy()
+        state["_sim"] = None
+        return state
+
     @property
     def alpha(self) -> np.ndarray:
         """(B,) each robot's exploration scale (``Garic.alpha``)."""
