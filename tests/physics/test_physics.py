@@ -16,7 +16,7 @@ from gaitsynth.gaits import FixedGaitController  # noqa: E402
 from gaitsynth.physics.mjcf import build_mjcf, joint_ranges  # noqa: E402
 from gaitsynth.physics.walk import stance_targets, walk  # noqa: E402
 from gaitsynth.robot.config import LegMount, RobotConfig, SimulatorConfig  # noqa: E402
-from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
+from gaitsynth.robot.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import LegEvent, Simulator  # noqa: E402
 from gaitsynth.robot.terrain import (  # noqa: E402
     PIT_DEPTH,
@@ -114,15 +114,35 @@ def test_a_lost_leg_leaves_the_ground_and_the_walk_goes_on():
     assert tr.body_x[-1] - tr.body_x[150] > 0.1 and not run.fell
 
 
-def test_working_spaces_moved_by_the_loss_switch_are_refused_on_physics():
-    """The physics walk's leg frames are the robot's: a synthesizer that would move
-    them (``leg_switch``) after a loss is refused in one line, not walked wrongly."""
-    from gaitsynth.errors import ConfigError
+def test_the_physics_walk_follows_the_plans_moved_leg_frames():
+    """A synthesizer that re-spreads its working spaces after a loss (``leg_switch``)
+    walks on physics: the world's frames follow the plan's every step, its joint
+    targets are the robot's own inverse kinematics of the tips in the robot's frames,
+    and the measured tips come back in the plan's frames."""
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
     syn = GaitSynthesizer(RobotConfig(), SynthesizerConfig(leg_switch="lost"), [0])
-    with pytest.raises(ConfigError, match="not modelled on MuJoCo"):
-        walk(Simulator(events=(LegEvent(leg="R1", step=5),)), syn, 40)
+    sim = Simulator(events=(LegEvent(leg="R1", step=20),))
+    seen = []
+
+    def observe(world, plan):
+        assert np.array_equal(world.frame_shift, sim.workspace_shift)
+        if np.any(world.frame_shift):
+            tip = plan.tip[0]
+            home = tip.copy()
+            home[:, 0] += world.frame_shift
+            q = inverse_kinematics(sim.robot, home[None], sim.robot.sides().astype(float),
+                                   check=False)[0]  # fmt: skip
+            got = world.targets_of(tip)
+            ok = np.isfinite(q)
+            assert np.array_equal(got[ok], q[ok])
+            _, _, _, tips = world.pose()
+            back = world.in_plan(tips)
+            assert np.allclose(back[:, 0], tips[:, 0] - world.frame_shift)
+            seen.append(True)
+
+    run = walk(sim, syn, 400, observe=observe)
+    assert run.trace.config["respreads"] and seen and not run.fell
 
 
 @pytest.mark.slow

@@ -26,9 +26,11 @@ from typing import Any
 import numpy as np
 
 from gaitsynth.analysis import analyse_gait, stability_violations
+from gaitsynth.errors import ConfigError
 from gaitsynth.experiments.learners import Setting, sim_config, synthesizers
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.gaits.patterns import fixed_gaits
+from gaitsynth.physics.walk import mujoco_module, walk
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
 from gaitsynth.runner import run
@@ -75,6 +77,40 @@ def _fixed(robot: RobotConfig, cfg: Any, steps: int, start: int) -> dict[str, fl
     return out
 
 
+def _one(synth: GaitSynthesizer, b: int) -> GaitSynthesizer:
+    """Robot b of ``synth`` alone as its next walk would start it: its learnt networks,
+    per-robot settings and the state of its start and exploration streams."""
+    out = synth.robots(np.array([b]), [synth.seeds[b]])
+    out.garic.load_state_dict({k: v[b : b + 1] for k, v in synth.garic.state_dict().items()})
+    out.start_rngs[0].bit_generator.state = synth.start_rngs[b].bit_generator.state
+    out.garic.rngs[0].bit_generator.state = synth.garic.rngs[b].bit_generator.state
+    out.learn, out.explore = synth.learn, synth.explore
+    return out
+
+
+def _mujoco(hexapod: GaitSynthesizer, seeds: int, cfg: Any) -> dict[str, Any]:
+    """The five-legged case on MuJoCo: each trained hexapod walks ``LOST_AT`` + ``AFTER``
+    steps on physics (``physics.walk``, its defaults), R1 lost at ``LOST_AT``, learning
+    on, with the switch and without; falls and mean physical speed after the loss."""
+    try:
+        mujoco_module()
+    except ConfigError as exc:
+        return {"skipped": str(exc)}
+    out: dict[str, Any] = {"seeds": seeds}
+    lost = (LegEvent(leg="R1", step=LOST_AT),)
+    for tag, switch in (("switch", "lost"), ("six_with_loss", "off")):
+        falls, speeds = 0, []
+        for b in range(seeds):
+            s = _one(hexapod, b)
+            s.config = s.config.model_copy(update={"leg_switch": switch})
+            s.learn, s.explore = True, True
+            r = walk(Simulator(config=cfg, events=lost), s, LOST_AT + AFTER)
+            falls += int(r.fell)
+            speeds.append(float(np.mean(r.trace.speed[LOST_AT:])) if r.trace else float("nan"))
+        out[tag] = {"falls": falls, "speed": float(np.mean(speeds)), "per_seed": speeds}
+    return out
+
+
 def _trained(robot: RobotConfig, seeds: int, lift: str = "joint") -> GaitSynthesizer:
     base = synthesizers(PRESET, seeds, Setting()).config.model_copy(update={"lift": lift})
     synth = GaitSynthesizer(robot, base, list(range(seeds)))
@@ -90,6 +126,22 @@ def legs(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     res["priority_lift"] = pri
     res["figures"] = figs + more
     md = _report(res, seeds, "joint")
+    mj = res["five_after_loss_mujoco"]
+    md += ["", "## Five legs after R1 is lost, on MuJoCo", ""]
+    if "skipped" in mj:
+        md.append(f"Not run: {mj['skipped']}.")
+    else:
+        md += [
+            "The same trained robots (joint lift), each alone on MuJoCo physics (its "
+            f"defaults), R1 lost at step {LOST_AT}, {AFTER} steps after it, learning on.",
+            "",
+            "| | falls | mean speed after the loss (m/s) |",
+            "|---|---|---|",
+            f"| five-legged rule base (switch) | {mj['switch']['falls']}/{seeds} | "
+            f"{mj['switch']['speed']:.4f} |",
+            f"| six-legged rule base, R1 lost | {mj['six_with_loss']['falls']}/{seeds} | "
+            f"{mj['six_with_loss']['speed']:.4f} |",
+        ]
     deeper = ["#" + x if x.startswith("## ") else x for x in _report(pri, seeds, "priority")]
     md += ["", "## The same under the priority lift", "", *deeper]
     md += ["", "Gait diagrams (seed 0): " + ", ".join(f"![{g}]({g})" for g in res["figures"])]
@@ -100,6 +152,7 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
     cfg = sim_config(PRESET)
     six = RobotConfig()
     hexapod = _trained(six, seeds, lift)
+    mujoco = _mujoco(hexapod, seeds, cfg) if lift == "joint" else None
     figs: list[str] = []
     steps = LOST_AT + AFTER
     # ----- five legs after R1 is lost, paired
@@ -178,7 +231,10 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
         }
         figs.append(save_figure(gait_diagram(trs[0], start=max(0, AFTER - 400)),
                                 out / f"{tag}robot{n}_gait.png").name)  # fmt: skip
-    return {"five_after_loss": five, "robots": robots}, figs
+    res: dict[str, Any] = {"five_after_loss": five, "robots": robots}
+    if mujoco is not None:
+        res["five_after_loss_mujoco"] = mujoco
+    return res, figs
 
 
 def _count(names: list[str]) -> str:

@@ -102,6 +102,13 @@ class PlaneHold:
         self.last = np.array(tip, dtype=float, copy=True)  #: (n, 3) last command, m
         self.gain, self.max_y, self.max_yaw, self.reach = gain, max_y, max_yaw, reach
 
+    def move_frames(self, delta: np.ndarray) -> None:
+        """The plan's leg frames moved forward by ``delta`` (n,) m (``Simulator.respread``):
+        the origins with them, the last command re-expressed in them (the feet kept)."""
+        self.offset = self.offset.copy()
+        self.offset[:, 0] += delta
+        self.last[:, 0] -= delta
+
     def targets(self, tip: np.ndarray, step: np.ndarray, pose: PlanarPose,
                 stance: np.ndarray, keep: np.ndarray) -> np.ndarray:  # fmt: skip
         """Leg-frame targets (n, 3) of the plan's tips ``tip`` (n, 3), whose x moved by

@@ -166,14 +166,34 @@ class PhysicsWorld:
             [r.foot_xy_offset(), np.full((r.n_legs, 1), -r.hip_height)], axis=1
         )
         self.target = np.zeros((r.n_legs, 3))
+        #: (n,) m: how far the plan's leg frames are moved forward from ``leg_origin``
+        #: (``Simulator.respread``; ``move_frames``); ``pose`` and ``leg_origin`` stay
+        #: the robot's frames, ``targets_of`` takes the plan's
+        self.frame_shift = np.zeros(r.n_legs)
         self.touch = np.zeros(r.n_legs, dtype=bool)
         self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
+    def move_frames(self, shift: np.ndarray) -> None:
+        """The plan's leg frames from now on: moved forward by ``shift`` (n,) m."""
+        self.frame_shift = np.array(shift, dtype=float)
+
+    def in_plan(self, tips: np.ndarray) -> np.ndarray:
+        """Leg-frame tips (n, 3) of ``pose`` in the plan's frames (``move_frames``)."""
+        if not np.any(self.frame_shift):
+            return tips
+        out = tips.copy()
+        out[:, 0] -= self.frame_shift
+        return out
+
     def targets_of(self, tip: np.ndarray) -> np.ndarray:
-        """Joint targets (n, 3) of planned leg-frame tips (n, 3); unreachable: kept."""
+        """Joint targets (n, 3) of planned leg-frame tips (n, 3), in the plan's frames
+        (``move_frames``); unreachable: kept."""
+        if np.any(self.frame_shift):  # inverse kinematics is in the robot's own frames
+            tip = np.array(tip, dtype=float, copy=True)
+            tip[:, 0] += self.frame_shift
         q = inverse_kinematics(self.sim.robot, tip[None], self._side, check=False)[0]
         return np.where(np.isfinite(q), q, self.target)
 
@@ -427,17 +447,20 @@ def walk(
         seen = replace(plan, contact=read[None] & ~plan.disabled,
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         if p.follow_band > 0:  # the plan's stance and landing tips where the feet are
-            seen = followed(seen, tips, p.follow_band)
+            seen = followed(seen, world.in_plan(tips), p.follow_band)
         if p.release_steps > 0:  # a stance leg long without ground descends again
             lost = count_unsupported(lost, _stance(seen) & ~seen.contact[0] & ~seen.disabled[0])
             if (lost >= p.release_steps).any():
                 seen = sim.release(seen, (lost >= p.release_steps)[None])
                 lost[lost >= p.release_steps] = 0
         action = controller.act(seen)
-        if sim.respread_pending:  # the legs' frames here are the robot's (leg_origin)
-            raise ConfigError("moving working spaces (SynthesizerConfig.leg_switch) is not "
-                              "modelled on MuJoCo: walk it with leg_switch off")  # fmt: skip
         plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
+        moved = None
+        if sim.respread_log and not np.array_equal(sim.workspace_shift, world.frame_shift):
+            moved = sim.workspace_shift - world.frame_shift  # the plan moved its leg frames
+            world.move_frames(sim.workspace_shift)
+            if held is not None:
+                held.move_frames(moved)
         advances[k] = plan.body_x[0] - seen.body_x[0]
         commanded += float(advances[k])
         stance = _stance(plan)
@@ -446,8 +469,11 @@ def walk(
         ff = world.feedforward(stance & world.touch)
         tip = stance_targets(sim, plan)
         if held is not None:  # the feet placed in the world by the body's pose in the plane
-            tip = held.targets(tip, plan.tip[0, :, 0] - seen.tip[0, :, 0], PlanarPose.of(world),
-                               stance & ~plan.disabled[0], plan.disabled[0])  # fmt: skip
+            step_x = plan.tip[0, :, 0] - seen.tip[0, :, 0]
+            if moved is not None:  # the tips' step in one frame: the move is no step
+                step_x = step_x + moved
+            tip = held.targets(tip, step_x, PlanarPose.of(world), stance & ~plan.disabled[0],
+                               plan.disabled[0])  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
         world.advance(tip, feedforward=ff)
@@ -477,7 +503,8 @@ def walk(
             feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
             sm = support_geometry(feet_xy, loaded[None]).stability_margin
             phys = replace(
-                plan, tip=tips[None], contact=new_contact[None], body_x=np.array([x]),
+                plan, tip=world.in_plan(tips)[None], contact=new_contact[None],
+                body_x=np.array([x]),
                 speed=np.array([(x - (rec.body_x[k - 1, 0] if k else x0)) / sim.config.dt]),
                 sm=sm,
             )  # fmt: skip
