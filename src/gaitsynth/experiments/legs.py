@@ -14,7 +14,9 @@ left at their re-spread working spaces).
 
 Other robots: ``RobotConfig.with_legs(5)`` and ``(8)`` train the same way on their own
 rule bases and walk ``AFTER`` steps from held-out starts; the hexapod with two
-non-adjacent legs lost (``TWO_LOST``) walks as above.
+non-adjacent legs lost (``TWO_LOST``) walks as above. All of it under the thesis's
+joint lift (the issue's figures) and again under the priority lift; the five-legged
+case also on MuJoCo (joint lift; skipped, and said so, without MuJoCo).
 """
 
 from __future__ import annotations
