@@ -151,3 +151,25 @@ def test_a_manipulator_given_back_rejoins_and_the_rule_base_switches_back():
     assert syn.gait_rules is syn.rule_base and syn.legs_out == frozenset()
     assert stability_violations(tr) == 0
     assert np.isin(tr.modes[600:, i], (2, 1)).any()  # and steps in the gait again
+
+
+@pytest.mark.parametrize("lost", [None, ("R2", "L2"), ("R1", "L3")])
+def test_no_four_legged_wave_is_strictly_stable_at_duty_three_quarters(lost):
+    """Every cyclic order of four one-leg groups, at the full stroke (duty 3/4 under
+    eq. 3.39): the best margin is zero, never positive (McGhee and Frank), on the
+    four-legged robot and on the hexapod without two non-adjacent legs."""
+    import itertools
+
+    from gaitsynth.gaits.patterns import GaitPattern
+
+    if lost is None:
+        robot = RobotConfig.with_legs(4)
+    else:
+        out = frozenset(lost)
+        robot = remaining_robot(SIX, out, respread_shift(SIX, out))
+    legs = robot.leg_names
+    best = max(
+        GaitPattern("crawl", tuple((x,) for x in (legs[0], *rest))).min_margin(robot)
+        for rest in itertools.permutations(legs[1:])
+    )
+    assert best == pytest.approx(0.0, abs=1e-9)
