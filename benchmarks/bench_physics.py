@@ -32,7 +32,7 @@ import numpy as np
 
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.physics.config import PhysicsConfig
-from gaitsynth.physics.instability import mujoco_module, warnings_kept
+from gaitsynth.physics.instability import mujoco_module
 from gaitsynth.physics.walk import PhysicsRun, PhysicsWorld, walk
 from gaitsynth.robot.simulator import Simulator
 
@@ -83,14 +83,11 @@ def mujoco_alone(steps: int, repeat: int) -> dict[str, float]:
 
 def batch(robots: int, threads: int, steps: int) -> dict[str, Any]:
     """``robots`` one-robot walks (feedforward on) on ``threads`` threads at once."""
-    mj = mujoco_module()
-    plain = walk.__wrapped__  # type: ignore[attr-defined]  # one warning handler for all, below
+    def one(seed: int) -> PhysicsRun:  # each walk keeps its own thread's warnings
+        return walk(Simulator(), FixedGaitController("tripod"), steps, PhysicsConfig(),
+                    seed=seed, record=False)  # fmt: skip
 
-    def one(seed: int) -> PhysicsRun:
-        return plain(Simulator(), FixedGaitController("tripod"), steps, PhysicsConfig(),
-                     seed=seed, record=False)  # fmt: skip
-
-    with warnings_kept(mj), ThreadPoolExecutor(threads) as pool:
+    with ThreadPoolExecutor(threads) as pool:
         t0, c0 = time.perf_counter(), time.process_time()
         runs = list(pool.map(one, range(robots)))
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
