@@ -96,10 +96,47 @@ def train_cmd(
     lift: LiftOpt = None,
     out: Annotated[Path, out_option("model.npz, results.json and the traces")] = Path("train-out"),
     traces: Annotated[bool, typer.Option(help="write a trace per robot and session")] = True,
+    engine: Annotated[
+        str,
+        typer.Option(
+            metavar="kinematic|mujoco",
+            help="what the search learner's rollouts and the sessions walk on: the kinematic "
+            "simulator, or MuJoCo physics (the plan on the kinematic model, the body's "
+            "measured speed scored; the search learner only)",
+        ),
+    ] = "kinematic",
+    threads: Annotated[
+        int,
+        typer.Option(metavar="N", callback=within(1, 256),
+                     help="--engine mujoco: physics walks at a time (the same bits for any N)"),
+    ] = 1,  # fmt: skip
+    generations: Annotated[
+        int | None,
+        typer.Option(metavar="N", callback=within(1, 10_000),
+                     help="the search learner's generations (default: the engine's, 12 or 6)"),
+    ] = None,  # fmt: skip
+    pairs: Annotated[
+        int | None,
+        typer.Option(metavar="N", callback=within(1, 1000),
+                     help="antithetic pairs a generation (default: the engine's, 4 or 2)"),
+    ] = None,  # fmt: skip
+    rollout_steps: Annotated[
+        int | None,
+        typer.Option(metavar="N", callback=within(2, 100_000),
+                     help="steps a rollout, the first 30 %% not scored (default: the "
+                     "engine's, 1000 for both)"),
+    ] = None,  # fmt: skip
+    grid_starts: Annotated[
+        int | None,
+        typer.Option(metavar="N", callback=within(1, 1000),
+                     help="fresh starts each stroke and reserve is scored on (default: the "
+                     "engine's, 8 or 2)"),
+    ] = None,  # fmt: skip
     as_json: AsJsonOpt = False,
 ) -> None:
     """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
-    results.json into OUT."""
+    results.json into OUT. ``--engine mujoco`` searches and walks the sessions on physics
+    (the search learner, a speed reward)."""
     from gaitsynth.synth.checkpoint import save_checkpoint
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
     from gaitsynth.synth.training import train
@@ -117,6 +154,27 @@ def train_cmd(
     from gaitsynth import learners as registry
 
     x = registry.learner(learner, registry.SYNTHESIZER_LEARNERS)
+    if engine not in registry.ENGINES:
+        raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(registry.ENGINES)})")
+    if engine == "mujoco" and x.online:
+        raise ConfigError(f"--engine mujoco trains the search learner only, not {learner!r}")
+    if engine == "mujoco":
+        from gaitsynth.experiments.physics_search import check_reward
+        from gaitsynth.physics.instability import mujoco_module
+
+        mujoco_module()  # ConfigError naming the extra, before any work
+        check_reward([reward])
+    scale = registry.SCALES[engine]
+    given = {"generations": generations, "pairs": pairs}
+    if any(v is not None for v in given.values()):
+        scale = scale.model_copy(update={"search": scale.search.model_copy(
+            update={k: v for k, v in given.items() if v is not None})})  # fmt: skip
+    if rollout_steps is not None:
+        scale = scale.model_copy(update={"rollout_steps": rollout_steps,
+                                         "rollout_warmup": (3 * rollout_steps) // 10})  # fmt: skip
+    if grid_starts is not None:
+        scale = scale.model_copy(update={"stroke_starts": grid_starts,
+                                         "reserve_starts": grid_starts})  # fmt: skip
     lift = registry.lift_of(learner, lift)
     base = registry.garic_config(alpha, learning=learn and x.online, garic=x.garic)
     cfg = SynthesizerConfig(
@@ -135,11 +193,19 @@ def train_cmd(
     synth = GaitSynthesizer(
         robot_cfg, cfg, list(range(seed, seed + seeds)), start=PATTERNS.get(start)
     )
+    tally = None
     if not x.online and learn:
         from gaitsynth.experiments.learning import search
 
-        search(synth, progress=progress())
-    results = train(synth, sessions, steps, window=window, progress=progress())
+        tally = search(synth, progress=progress(), engine=engine, scale=scale, threads=threads)
+    walks = None
+    if engine == "mujoco":
+        from gaitsynth.experiments.physics_search import physics_sessions
+
+        results, walks = physics_sessions(synth, sessions, steps, window=window,
+                                          threads=threads)  # fmt: skip
+    else:
+        results = train(synth, sessions, steps, window=window, progress=progress())
     out.mkdir(parents=True, exist_ok=True)
     save_checkpoint(synth, out / "model.npz")
     per_seed = []
@@ -147,14 +213,14 @@ def train_cmd(
         if traces:
             for r in runs:
                 r.trace.save(out / f"seed{r.seed}" / f"session{r.session}.npz")
-        per_seed.append(
-            {
-                "seed": runs[0].seed,
-                "sessions": [
-                    {"gait": r.gait, "mean_speed": r.mean_speed, "mean_cm": r.mean_cm} for r in runs
-                ],
-            }
-        )
+        sessions_out = [
+            {"gait": r.gait, "mean_speed": r.mean_speed, "mean_cm": r.mean_cm} for r in runs
+        ]
+        if walks is not None:  # the physics runs' own figures beside them
+            for d, w in zip(sessions_out, walks[len(per_seed)], strict=True):
+                d.update(physics_distance=w.physics_distance, fell=w.fell,
+                         unstable=w.unstable, warnings=dict(w.warnings))  # fmt: skip
+        per_seed.append({"seed": runs[0].seed, "sessions": sessions_out})
     report = {
         "reward": reward,
         "alpha": alpha,
@@ -167,8 +233,13 @@ def train_cmd(
         "steps": steps,
         "window": window,
         "start": start,
+        "engine": engine,
         "seeds": per_seed,
     }
+    if not x.online and learn:
+        report["search"] = {**scale.model_dump(), "robot_steps_per_robot": scale.robot_steps()}
+        if tally is not None:
+            report["search"]["physics_rollouts"] = tally
     atomic_write_text(out / "results.json", dump(report) + "\n")
     if as_json:
         print(json.dumps(report, default=float))

@@ -18,12 +18,13 @@ from typing import Any
 import numpy as np
 
 from gaitsynth import learners as registry
+from gaitsynth.errors import ConfigError
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.learners import synthesizer
-from gaitsynth.robot.config import RobotConfig
+from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.scoring import STEPS, WARMUP, distribution, evaluate, scores
-from gaitsynth.synth.search_training import improve, improve_robot_steps
+from gaitsynth.synth.search_training import Ground, improve, improve_robot_steps
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import train
 from gaitsynth.task.rewards import CM_BOUND, REWARD_NAMES
@@ -67,13 +68,35 @@ def settings(name: str = LEARNER) -> dict[str, Any]:
     return out
 
 
-def search(synth: GaitSynthesizer, progress: bool = False) -> None:
-    """The search learner's searches on ``synth``'s robots, with the registry's settings
-    (``gaitsynth.synth.search_training.improve``)."""
-    (steps, warmup), (grid, starts), (strokes, k) = (registry.ROLLOUT, registry.RESERVE,
-                                                     registry.STROKES)  # fmt: skip
-    improve(synth, registry.SEARCH, steps=steps, warmup=warmup, grid=grid, starts=starts,
-            strokes=strokes, stroke_starts=k, progress=progress)  # fmt: skip
+def search(
+    synth: GaitSynthesizer,
+    progress: bool = False,
+    *,
+    engine: str = "kinematic",
+    scale: registry.SearchScale | None = None,
+    threads: int = 1,
+    grounds: list[Ground] | None = None,
+    sim_config: SimulatorConfig | None = None,
+) -> dict[str, int] | None:
+    """The search learner's searches on ``synth``'s robots
+    (``gaitsynth.synth.search_training.improve``) at ``scale`` (default: the registry's
+    for ``engine``), on flat ground or ``grounds``: on the kinematic simulator, or on
+    MuJoCo (``engine="mujoco"``, rollouts on ``threads`` threads,
+    ``gaitsynth.experiments.physics_search``), whose walks' tally it returns."""
+    if engine not in registry.SCALES:
+        raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(registry.ENGINES)})")
+    s = scale or registry.SCALES[engine]
+    rollouts = None
+    if engine == "mujoco":
+        from gaitsynth.experiments.physics_search import PhysicsRollouts, check_reward
+
+        check_reward(synth.reward_name)
+        rollouts = PhysicsRollouts(threads=threads)
+    improve(synth, s.search, steps=s.rollout_steps, warmup=s.rollout_warmup,
+            grid=registry.RESERVE[0], starts=s.reserve_starts, strokes=registry.STROKES[0],
+            stroke_starts=s.stroke_starts, grounds=grounds, sim_config=sim_config,
+            progress=progress, rollouts=rollouts)  # fmt: skip
+    return None if rollouts is None else rollouts.tally()
 
 
 def trained(

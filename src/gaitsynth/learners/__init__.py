@@ -26,7 +26,9 @@ from dataclasses import dataclass, field
 from importlib.util import find_spec
 from typing import Any, Literal
 
-from gaitsynth.errors import ConfigError
+from pydantic import BaseModel, Field, model_validator
+
+from gaitsynth.errors import STRICT, ConfigError
 from gaitsynth.gaits.patterns import GaitPattern
 from gaitsynth.garic.agent import PRESETS, GaricConfig
 from gaitsynth.garic.search import SearchConfig
@@ -39,6 +41,7 @@ from gaitsynth.synth.search_training import (
     ROLLOUT_WARMUP,
     STROKE_GRID,
     STROKE_STARTS,
+    improve_robot_steps,
 )
 from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
@@ -49,6 +52,48 @@ SEARCH = SearchConfig()  #: the search learner's parameter-exploring search
 ROLLOUT = (ROLLOUT_STEPS, ROLLOUT_WARMUP)  #: its rollouts: steps, steps not scored
 RESERVE = (RESERVE_GRID, RESERVE_STARTS)  #: its travel reserves (m), starts scored on each
 STROKES = (STROKE_GRID, STROKE_STARTS)  #: its gait strokes (fractions of Sd), starts on each
+
+
+class SearchScale(BaseModel):
+    """How much the search learner searches (``search_training.improve``): its
+    parameter-exploring search, its rollouts' steps and unscored steps, and the fresh
+    starts each gait stroke and each travel reserve is scored on."""
+
+    model_config = STRICT
+
+    search: SearchConfig = Field(default_factory=SearchConfig)
+    rollout_steps: int = Field(ROLLOUT_STEPS, ge=2, le=100_000, description="steps a rollout")
+    rollout_warmup: int = Field(
+        ROLLOUT_WARMUP, ge=0, le=100_000, description="a rollout's first steps, not scored"
+    )
+    stroke_starts: int = Field(STROKE_STARTS, ge=1, le=1000, description="starts a stroke")
+    reserve_starts: int = Field(RESERVE_STARTS, ge=1, le=1000, description="starts a reserve")
+
+    @model_validator(mode="after")
+    def _check(self) -> SearchScale:
+        if self.rollout_warmup >= self.rollout_steps:
+            raise ValueError("rollout_warmup must be below rollout_steps")
+        return self
+
+    def robot_steps(self) -> int:
+        """The most robot-steps these searches spend on one robot (a grid's final check
+        runs only where another value than the thesis's was picked)."""
+        return improve_robot_steps(self.search, self.rollout_steps, RESERVE_GRID,
+                                   self.reserve_starts, STROKE_GRID,
+                                   self.stroke_starts)  # fmt: skip
+
+
+#: the search learner's searches on the kinematic engine (240,000 robot-steps a robot)
+KINEMATIC_SCALE = SearchScale()
+#: its searches on MuJoCo (``train --engine mujoco``, the benchmark's synth-mujoco): the
+#: same searches, smaller, for a plant that walks about 1,700 control steps a
+#: CPU-second (docs/decisions/train-on-physics.md): the kinematic engine's rollouts,
+#: fewer generations, pairs and starts: 64,000 robot-steps a robot
+MUJOCO_SCALE = SearchScale(search=SearchConfig(generations=6, pairs=2), stroke_starts=2,
+                           reserve_starts=2)  # fmt: skip
+SCALES = {"kinematic": KINEMATIC_SCALE, "mujoco": MUJOCO_SCALE}  #: by training engine
+ENGINES = tuple(SCALES)
+
 #: the cma learner's CMA-ES: candidates a generation, robots per candidate, steps per
 #: candidate robot (the first quarter not scored)
 CMA: dict[str, int] = {"popsize": 8, "robots": 4, "episode": 1000}

@@ -57,6 +57,13 @@ STROKE_STARTS = 8  #: fresh starts each stroke is scored on
 _STROKE_GENERATION = 10**5 + 2  #: rollout_seed generation of those (+1: the final check's)
 
 
+#: scores of rollouts: ``rollouts(jobs, steps, warmup)`` with jobs [(synth, sim), ...]
+#: gives, for each job, the (B,) scores of its synthesizer's robots on its simulator
+#: from their next starts, learning and exploration off (``rollout_reward``'s figure,
+#: or an engine's own); each robot's score its own, whatever else the job holds
+Rollouts = Callable[[list[tuple[GaitSynthesizer, Simulator]], int, int], list[np.ndarray]]
+
+
 @dataclass(frozen=True)
 class Ground:
     """Where a rollout walks: a course and the leg events on it (lost legs, manipulators)."""
@@ -85,14 +92,21 @@ def _by_ground(
     make: Callable[[np.ndarray], GaitSynthesizer],
     steps: int,
     warmup: int,
+    rollouts: Rollouts | None = None,
 ) -> np.ndarray:
-    """(N,) ``rollout_reward`` of rollouts 0..N-1, rollout i on ``sims[ground[i]]``:
-    each ground's rollouts as one batch of ``make(indices)``."""
+    """(N,) ``rollout_reward`` (or ``rollouts``' scores) of rollouts 0..N-1, rollout i on
+    ``sims[ground[i]]``: each ground's rollouts as one batch of ``make(indices)``; with
+    ``rollouts``, every ground's batch in one call."""
     out = np.empty(ground.size)
-    for g, sim in enumerate(sims):
-        idx = np.flatnonzero(ground == g)
-        if idx.size:
-            out[idx] = rollout_reward(make(idx), sim, steps, warmup)
+    parts = [(g, np.flatnonzero(ground == g)) for g in range(len(sims))]
+    parts = [(g, idx) for g, idx in parts if idx.size]
+    if rollouts is None:
+        for g, idx in parts:
+            out[idx] = rollout_reward(make(idx), sims[g], steps, warmup)
+        return out
+    scores = rollouts([(make(idx), sims[g]) for g, idx in parts], steps, warmup)
+    for (_, idx), f in zip(parts, scores, strict=True):
+        out[idx] = f
     return out
 
 
@@ -151,10 +165,12 @@ def search_train(
     grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
     progress: bool = False,
+    rollouts: Rollouts | None = None,
 ) -> list[float]:
     """Learn every robot's consequent labels; returns the mean candidate score of each
     generation (the last ``config.validation`` entries: the final check's). The robots'
-    ASNs hold the learnt labels afterwards; their start streams are not touched."""
+    ASNs hold the learnt labels afterwards; their start streams are not touched.
+    ``rollouts``: the engine that scores them (default: the kinematic simulator's)."""
     config = config or SearchConfig()
     if not 0 <= warmup < steps:
         raise ValueError(f"warmup must be in [0, steps), got {warmup} of {steps}")
@@ -185,7 +201,7 @@ def search_train(
             return roll
 
         ground = (g * 2 * p + pair) % len(sims)
-        return _by_ground(ground, sims, make, steps, warmup).reshape(len(seeds), 2 * p)
+        return _by_ground(ground, sims, make, steps, warmup, rollouts).reshape(len(seeds), 2 * p)
 
     def note(g: int, f: np.ndarray) -> None:
         history.append(float(f.mean()))
@@ -207,6 +223,7 @@ def _grid_search(
     steps: int,
     warmup: int,
     sims: list[Simulator],
+    rollouts: Rollouts | None = None,
 ) -> np.ndarray:
     """Set every robot's ``attr`` (travel_reserve or stroke) to the value of ``grid``
     whose rollouts from ``starts`` fresh starts (the same for every value) score the best
@@ -223,7 +240,7 @@ def _grid_search(
             setattr(roll, attr, values[idx])
             return roll
 
-        return _by_ground(j % len(sims), sims, make, steps, warmup)
+        return _by_ground(j % len(sims), sims, make, steps, warmup, rollouts)
 
     b, k = len(seeds), starts
     rows = np.repeat(np.arange(b), grid.size * k)
@@ -270,6 +287,7 @@ def reserve_search(
     warmup: int = ROLLOUT_WARMUP,
     grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
+    rollouts: Rollouts | None = None,
 ) -> np.ndarray:
     """Set every robot's ``travel_reserve`` to the value of ``grid`` (m, ascending) whose
     rollouts (its labels and stroke as they are, learning and exploration off) from
@@ -283,7 +301,8 @@ def reserve_search(
         raise ValueError("the reserve grid must be ascending")
     sims = simulators(synth.robot, grounds, sim_config)
     return _grid_search(
-        synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sims
+        synth, "travel_reserve", g, 0.0, starts, _RESERVE_GENERATION, steps, warmup, sims,
+        rollouts,
     )
 
 
@@ -296,6 +315,7 @@ def stroke_search(
     warmup: int = ROLLOUT_WARMUP,
     grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
+    rollouts: Rollouts | None = None,
 ) -> np.ndarray:
     """Set every robot's gait ``stroke`` to the value of Sd x ``grid`` (fractions of Sd,
     descending from 1) whose rollouts (its labels and reserve as they are, learning and
@@ -310,7 +330,7 @@ def stroke_search(
     sd = synth.robot.stroke
     sims = simulators(synth.robot, grounds, sim_config)
     return _grid_search(
-        synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sims
+        synth, "stroke", g * sd, sd, starts, _STROKE_GENERATION, steps, warmup, sims, rollouts
     )
 
 
@@ -343,11 +363,13 @@ def improve(
     grounds: Sequence[Ground] | None = None,
     sim_config: SimulatorConfig | None = None,
     progress: bool = False,
+    rollouts: Rollouts | None = None,
 ) -> None:
     """The improved learner (flat ground, or ``grounds`` under ``sim_config``):
     ``stroke_search`` (``strokes``, ``stroke_starts``; the thesis's labels), then
-    ``search_train`` on that stroke, then ``reserve_search`` (``grid``, ``starts``)."""
-    on = {"grounds": grounds, "sim_config": sim_config}
+    ``search_train`` on that stroke, then ``reserve_search`` (``grid``, ``starts``),
+    every rollout scored by ``rollouts`` (default: the kinematic simulator)."""
+    on = {"grounds": grounds, "sim_config": sim_config, "rollouts": rollouts}
     stroke_search(synth, strokes, stroke_starts, steps=steps, warmup=warmup, **on)
     search_train(synth, config, steps=steps, warmup=warmup, progress=progress, **on)
     reserve_search(synth, grid, starts, steps=steps, warmup=warmup, **on)
