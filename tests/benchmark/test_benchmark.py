@@ -244,3 +244,30 @@ def test_cma_and_ppo_train_on_the_grounds_walk_and_state_their_budget(tmp_path, 
                    ("ppo", "rough-medium")]  # fmt: skip
     assert json.loads(json.dumps(walks[0].as_dict())) == benchmarked[0]
     assert not controllers.train_ppo(ckpt, updates=2).budget.endswith("reused)")
+
+
+@pytest.mark.slow
+def test_synth_mujoco_trains_on_physics_states_its_budget_and_is_reused(tmp_path, monkeypatch):
+    """At a tiny scale: the search learner's search on MuJoCo for the suite, its budget
+    in robot-steps and its walks stated, its checkpoint reused while its settings hold."""
+    pytest.importorskip("mujoco")
+    from gaitsynth import learners as registry
+    from gaitsynth.synth.checkpoint import load_checkpoint
+
+    tiny = registry.SearchScale(search=registry.SearchConfig(generations=1, pairs=1,
+                                                             validation=0),
+                                rollout_steps=20, rollout_warmup=5, stroke_starts=1,
+                                reserve_starts=1)  # fmt: skip
+    monkeypatch.setattr(registry, "MUJOCO_SCALE", tiny)
+    monkeypatch.setattr(controllers, "MEMBERS", 2)
+    folder = tmp_path / "checkpoints"
+    first = controllers.train_learner("synth-mujoco", folder, threads=2)
+    assert first.robot_steps == tiny.robot_steps() == (2 + 6 + 10) * 20
+    assert "on MuJoCo" in first.budget and "reused" not in first.budget
+    assert load_checkpoint(first.checkpoint, learn=False, explore=False, member=1) is not None
+    saved = first.checkpoint.read_bytes()
+    again = controllers.train_learner("synth-mujoco", folder)
+    assert "saved checkpoint reused" in again.budget and again.checkpoint.read_bytes() == saved
+    monkeypatch.setattr(controllers, "MEMBERS", 3)  # other settings: trained again
+    third = controllers.train_learner("synth-mujoco", folder)
+    assert "reused" not in third.budget

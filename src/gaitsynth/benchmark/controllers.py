@@ -5,9 +5,12 @@ waits for ground), and ``tripod-search``, ``tetrapod-search``, ``wave-search``, 
 feet search for ground when they find none. Synthesizers
 (``gaitsynth.experiments.learners``): ``synth`` (the default, the search learner) and
 ``synth-thesis`` (the thesis learner with the thesis's mechanisms alone),
-``synth-thesis-plus`` (the thesis learner with the library's mechanisms). Every learner
-trains on the kinematic engine (the only engine that trains today), on training courses
-only (``suite.TRAIN_SEEDS``; the search learner on ``suite.training_grounds``),
+``synth-thesis-plus`` (the thesis learner with the library's mechanisms), and
+``synth-mujoco``: the search learner's searches with every rollout a MuJoCo walk
+(``gaitsynth.experiments.physics_search``, at ``learners.MUJOCO_SCALE``), on the same
+training grounds, its checkpoint reused while what it was trained with is the same.
+Every other learner trains on the kinematic engine, on training courses only
+(``suite.TRAIN_SEEDS``; the search learner on ``suite.training_grounds``),
 ``MEMBERS`` robots each, member k mod ``MEMBERS`` walking evaluation course k. The
 other learners (``gaitsynth.agents``, docs/decisions/rl-on-the-task.md) train on
 ``suite.training_grounds`` too: ``cma``, CMA-ES over the nine shared consequent labels
@@ -49,7 +52,11 @@ FIXED = {
 }
 #: synthesizer controller -> learner preset (learners.PRESETS)
 SYNTHS = {"synth": learners.DEFAULT, "synth-thesis": learners.key("thesis", "thesis"),
-          "synth-thesis-plus": learners.key("thesis")}  # fmt: skip
+          "synth-thesis-plus": learners.key("thesis"),
+          "synth-mujoco": learners.DEFAULT}  # fmt: skip
+#: the synthesizers whose search walks MuJoCo (the rest train on the kinematic engine)
+ON_PHYSICS = ("synth-mujoco",)
+SEARCH_FORMAT = "gaitsynth-benchmark-search/1"
 DEFAULT_CONTROLLERS = ("tripod", "tripod-search", "tetrapod-search", "wave-search",
                        "synth-thesis", "synth")  # fmt: skip
 #: the learners of ``gaitsynth.agents``, trained on the suite's training grounds
@@ -122,11 +129,72 @@ class Trained:
     robot_steps: int  #: per member (ppo: its one policy's)
 
 
-def train_learner(name: str, folder: Path, progress: bool = False) -> Trained:
+def _search_meta(name: str) -> dict[str, Any]:
+    """What a saved physics-trained checkpoint was trained with (reused only while the
+    same)."""
+    from gaitsynth.physics.config import PhysicsConfig
+
+    return {"format": SEARCH_FORMAT, "suite": suite.SUITE, "controller": name,
+            "engine": "mujoco", "members": MEMBERS, "preset": SYNTHS[name],
+            "scale": registry.MUJOCO_SCALE.model_dump(), "posture": suite.POSTURE,
+            "physics": PhysicsConfig().model_dump(mode="json"),
+            "grounds": len(suite.training_grounds())}  # fmt: skip
+
+
+def train_on_physics(name: str, folder: Path, progress: bool = False,
+                     threads: int = 1) -> Trained:  # fmt: skip
+    """The search learner (``MEMBERS`` robots) searched on MuJoCo on the suite's training
+    grounds, lowered (``experiments.learning.search``, ``learners.MUJOCO_SCALE``,
+    rollouts on ``threads`` threads: the same bits for any number); saved as
+    ``folder/NAME.npz`` with what it was trained with in ``NAME.json``, both reused,
+    untrained again, while that is the same."""
+    from gaitsynth.experiments.learning import search
+
+    meta = _search_meta(name)
+    scale = registry.MUJOCO_SCALE
+    path, info = folder / f"{name}.npz", folder / f"{name}.json"
+
+    def words(tally: dict[str, int]) -> str:
+        return (
+            f"the search learner's search on MuJoCo, {MEMBERS} robots, on the suite's "
+            f"{meta['grounds']} training grounds (lowered, rollouts on them in turn, each a "
+            f"physics walk scored by the body's measured speed, a fall or an instability a "
+            f"failure): {scale.search.generations} generations of {scale.search.pairs} "
+            f"antithetic pairs, rollouts of {scale.rollout_steps} steps, {scale.stroke_starts} "
+            f"starts a stroke and a reserve: at most {scale.robot_steps():,} robot-steps per "
+            f"robot ({tally['walks']:,} walks, {tally['walked_steps']:,} control steps walked, "
+            f"{tally['falls']} falls, {tally['unstable']} unstable)"
+        )
+
+    if path.exists() and info.exists():
+        try:
+            saved = json.loads(info.read_text())
+        except ValueError:
+            saved = None
+        if isinstance(saved, dict) and saved.get("meta") == meta:
+            return Trained(name, path, words(saved["tally"]) + " (saved checkpoint reused)",
+                           scale.robot_steps())  # fmt: skip
+    preset = SYNTHS[name]
+    synth = learners.synthesizers(preset, MEMBERS, learners.Setting())
+    tally = search(synth, progress, engine="mujoco", scale=scale, threads=threads,
+                   grounds=suite.training_grounds(synth.robot),
+                   sim_config=learners.sim_config(preset, posture=suite.POSTURE))  # fmt: skip
+    assert tally is not None
+    synth.learn, synth.explore = False, False
+    folder.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(synth, path)
+    atomic_write_text(info, json.dumps({"meta": meta, "tally": tally}, indent=2) + "\n")
+    return Trained(name, path, words(tally), scale.robot_steps())
+
+
+def train_learner(name: str, folder: Path, progress: bool = False, threads: int = 1) -> Trained:
     """Train learner ``name`` (a key of ``SYNTHS``) for the suite and save its checkpoint
-    in ``folder``. The search learner: its search (flat ground: the only ground its
-    search walks today). The online presets: GARIC learning through one session on flat
-    ground and one on each of ``TRAIN_COURSES`` (medium density), lowered posture."""
+    in ``folder``. The search learner: its search on the suite's training grounds (on
+    MuJoCo for ``ON_PHYSICS``, ``threads`` walks at a time). The online presets: GARIC
+    learning through one session on flat ground and one on each of ``TRAIN_COURSES``
+    (medium density), lowered posture."""
+    if name in ON_PHYSICS:
+        return train_on_physics(name, folder, progress, threads)
     if name == "cma":
         return train_cma(folder, progress=progress)
     if name == "ppo":

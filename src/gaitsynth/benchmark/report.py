@@ -31,7 +31,8 @@ def run_benchmark(
 ) -> dict[str, Any]:
     """Run suite ``suite.SUITE`` on ``engine`` for controllers ``names`` over evaluation
     courses 0..courses-1 of every scenario that applies; write the results into
-    ``out/benchmark`` and return them. The figures do not depend on ``workers``."""
+    ``out/benchmark`` and return them. The figures do not depend on ``workers`` (walks
+    in processes; a physics-trained learner's rollouts on as many threads)."""
     if engine not in suite.ENGINES:
         raise ValueError(f"unknown engine {engine!r} (expected {', '.join(suite.ENGINES)})")
     if engine == "mujoco":
@@ -43,7 +44,7 @@ def run_benchmark(
     folder = out / "benchmark"
     folder.mkdir(parents=True, exist_ok=True)
     trained = {
-        n: controllers.train_learner(n, folder / "checkpoints", progress)
+        n: controllers.train_learner(n, folder / "checkpoints", progress, threads=workers)
         for n in names
         if n in controllers.SYNTHS or n in controllers.AGENTS
     }

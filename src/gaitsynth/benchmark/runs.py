@@ -3,16 +3,22 @@ kinematic simulator or on MuJoCo, reduced to a ``WalkRecord``."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from gaitsynth.analysis import support_feet
 from gaitsynth.benchmark import controllers, suite
 from gaitsynth.benchmark.metrics import WalkRecord
+from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import cog_in_support
 from gaitsynth.runner import run
+
+if TYPE_CHECKING:
+    from gaitsynth.physics.walk import PhysicsRun
 
 G = 9.81  #: m/s^2
 
@@ -60,7 +66,7 @@ def kinematic_walk(name: str, checkpoint: Path | None, scenario: str, k: int) ->
     )  # fmt: skip
 
 
-class _Probe:
+class Probe:
     """What a MuJoCo walk measures beyond ``PhysicsRun``: body x per control step, the
     servos' mechanical work, stability violations; it sets the slippery stretch's foot
     friction each physics step and ends the walk at the goal or a fall."""
@@ -105,23 +111,41 @@ class _Probe:
         return fell or self.crossed_step is not None
 
 
-def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> WalkRecord:
-    """Controller ``name`` over evaluation course k of ``scenario`` on MuJoCo
-    (``gaitsynth.physics.walk``, default physics), ending at the goal, at a fall, at a
-    flagged instability or at the time limit."""
+def mujoco_run(ctrl: Controller, sim: Simulator, s: suite.Scenario, seed: int, steps: int,
+               observe: Callable[[Any, HexapodState], None] | None = None,
+               ) -> tuple[PhysicsRun, Probe]:  # fmt: skip
+    """``ctrl`` on ``sim`` (a course of scenario ``s``) on MuJoCo for at most ``steps``
+    (default physics, contact noise and the slippery stretch as ``s`` says, the walk's
+    start and noise from ``seed``), ending at the goal, at a fall or at a flagged
+    instability; ``observe(world, plan)`` after each control step, after the probe."""
     from gaitsynth.physics.config import PhysicsConfig
     from gaitsynth.physics.sensing import ContactNoise
     from gaitsynth.physics.walk import walk
 
+    probe = Probe(sim.terrain.length, s.slippery)
+    noise = ContactNoise(error=s.contact_error, seed=seed)
+    see = probe.control_step
+    if observe is not None:
+
+        def see(world, plan: HexapodState) -> None:  # type: ignore[no-untyped-def]
+            probe.control_step(world, plan)
+            observe(world, plan)
+
+    r = walk(sim, ctrl, steps, PhysicsConfig(), seed=seed, record=False, observe=see,
+             each_physics_step=probe.physics_step, stop=probe.stop,
+             contact_noise=noise)  # fmt: skip
+    return r, probe
+
+
+def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> WalkRecord:
+    """Controller ``name`` over evaluation course k of ``scenario`` on MuJoCo
+    (``gaitsynth.physics.walk``, default physics), ending at the goal, at a fall, at a
+    flagged instability or at the time limit."""
     s = suite.BY_NAME[scenario]
     sim = simulator(name, s, k)
     seed = suite.eval_seed(k)
     ctrl = controllers.make(name, checkpoint, k, s, "mujoco")
-    probe = _Probe(sim.terrain.length, s.slippery)
-    noise = ContactNoise(error=s.contact_error, seed=seed)
-    r = walk(sim, ctrl, suite.TIME_LIMIT_STEPS, PhysicsConfig(), seed=seed, record=False,
-             observe=probe.control_step, each_physics_step=probe.physics_step,
-             stop=probe.stop, contact_noise=noise)  # fmt: skip
+    r, probe = mujoco_run(ctrl, sim, s, seed, suite.TIME_LIMIT_STEPS)
     flagged = r.unstable
     fell = r.fell and not flagged
     # the walk ends at the first fall or crossing: a fall in the crossing step wins

@@ -28,7 +28,8 @@ def benchmark_cmd(
             "--controllers",
             metavar="A,B,...",
             help="controllers: tripod, tripod-search, tetrapod-search, wave-search, "
-            "synth-thesis, synth-thesis-plus, synth (the default learner), cma, ppo",
+            "synth-thesis, synth-thesis-plus, synth (the default learner), synth-mujoco "
+            "(the default learner searched on MuJoCo), cma, ppo",
         ),
     ] = "tripod,tripod-search,tetrapod-search,wave-search,synth-thesis,synth",
     courses: Annotated[
