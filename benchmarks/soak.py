@@ -1,7 +1,7 @@
 """Soak: many robot-steps on random courses, every step audited by independent checks.
 
-Usage: python benchmarks/soak.py [--robot-steps N] [--batch B] [--seed S]
-                                 [--learn-steps N --learn-batch B] [--json]
+Usage: python benchmarks/soak.py [--engine kinematic|mujoco] [--robot-steps N] [--batch B]
+                                 [--seed S] [--learn-steps N --learn-batch B] [--json]
 
 Episodes of ``--episode-steps`` steps, each on a random course (flat, or rough with a
 random density, kinds and sides), in a random posture, with a random controller (a
@@ -13,6 +13,19 @@ the brute-force ``cog_in_support`` at the start and end of each step the body mo
 and finite state numbers.  ``--learn-steps N`` adds a long learning run: a batch of
 ``--learn-batch`` synthesizers learning for N steps each, with the parameter norms and
 the largest |r_hat| per session.  Prints one JSON object (``--json``) or a summary.
+
+``--engine mujoco``: walks on MuJoCo physics, one robot each, over the rescue suite's
+scenarios (``gaitsynth.benchmark.suite``: flat, rough at three densities, legs lost, a
+manipulator, the slippery stretch, noisy contacts) on random training courses, a random
+controller each (the fixed tripod, the ground-searching tripod, tetrapod and wave; an
+untrained synthesizer and a briefly trained one, learning off), each walk as the
+benchmark walks it (``benchmark.runs.mujoco_run``: ending at the goal, a fall or an
+instability, at most ``--episode-steps``, default the suite's time limit). Audited
+independently of the walk's own figures: non-finite positions, velocities or plan
+state after any control step; MuJoCo's warning counters (``mjData.warning``, every
+walk's own) and an instability flagged and never a distance; every fall (tilt past 30
+deg or the walk's fall flag) recorded and ending the walk at that step; and no file
+written into the working folder (MUJOCO_LOG.TXT). Robot-steps are control steps walked.
 """
 
 from __future__ import annotations
@@ -140,6 +153,102 @@ def soak(robot_steps: int, batch: int, episode_steps: int, seed: int, progress: 
     }
 
 
+MUJOCO_CONTROLLERS = ("tripod", "tripod-search", "tetrapod-search", "wave-search",
+                      "untrained", "trained")  # fmt: skip
+
+
+def soak_mujoco(robot_steps: int, episode_steps: int, seed: int, progress: bool) -> dict:
+    """Physics walks until ``robot_steps`` control steps are walked (module docstring)."""
+    import math
+    import os
+
+    from gaitsynth.benchmark import suite
+    from gaitsynth.benchmark.runs import mujoco_run
+    from gaitsynth.physics.instability import UNSTABLE
+    from gaitsynth.physics.walk import FALL_TILT_DEG
+
+    rng = np.random.default_rng(seed)
+    robot = RobotConfig()
+    trained = trained_parameters(1, seed)
+    scenarios = [sc for sc in suite.SCENARIOS if suite.applies(sc, "mujoco")]
+    folder = os.getcwd()
+    before = set(os.listdir(folder))
+    totals = {"non_finite": 0, "unstable": 0, "unstable_with_distance": 0,
+              "instability_warnings": 0, "falls": 0, "falls_not_recorded": 0,
+              "falls_not_ended": 0, "crossed": 0}  # fmt: skip
+    warnings: dict[str, int] = {}
+    by_scenario = {sc.name: 0 for sc in scenarios}
+    by_controller = dict.fromkeys(MUJOCO_CONTROLLERS, 0)
+    done, episodes, t0, c0 = 0, 0, time.perf_counter(), time.process_time()
+    bar = tqdm(total=robot_steps, unit="robot-step", disable=not progress, unit_scale=True)
+    while done < robot_steps:
+        sc = scenarios[int(rng.integers(len(scenarios)))]
+        kind = MUJOCO_CONTROLLERS[int(rng.integers(len(MUJOCO_CONTROLLERS)))]
+        course_seed = int(rng.integers(suite.TRAIN_SEEDS.start, suite.TRAIN_SEEDS.stop))
+        sim = Simulator(robot=robot, config=SimulatorConfig(posture=suite.POSTURE),
+                        terrain=suite.course(sc, course_seed),
+                        events=suite.events(sc, course_seed, robot))  # fmt: skip
+        walk_seed = int(rng.integers(0, 2**31))
+        if kind in ("tripod", "tripod-search", "tetrapod-search", "wave-search"):
+            ctrl = FixedGaitController(kind.split("-")[0], search_holes=kind.endswith("search"))
+        else:
+            ctrl = GaitSynthesizer(robot, SynthesizerConfig(), [walk_seed], learn=False,
+                                   explore=False)  # fmt: skip
+            if kind == "trained":
+                ctrl.garic.load_state_dict(trained)
+        seen = {"bad": 0, "tilted": None, "k": 0}
+
+        def observe(world, plan, seen=seen) -> None:  # type: ignore[no-untyped-def]
+            d = world.data
+            ok = (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()
+                  and np.isfinite(plan.tip).all() and np.isfinite(plan.body_x).all())  # fmt: skip
+            seen["bad"] += not ok
+            tilt = math.degrees(math.acos(min(1.0, max(-1.0, float(d.xmat[world.torso][8])))))
+            if seen["tilted"] is None and tilt > FALL_TILT_DEG:
+                seen["tilted"] = seen["k"]
+            seen["k"] += 1
+
+        r, probe = mujoco_run(ctrl, sim, sc, walk_seed, episode_steps, observe)
+        totals["non_finite"] += seen["bad"]
+        for name, n in r.warnings.items():
+            warnings[name] = warnings.get(name, 0) + n
+        totals["instability_warnings"] += sum(r.warnings.get(w, 0) for w in UNSTABLE)
+        if r.unstable:
+            totals["unstable"] += 1
+            totals["unstable_with_distance"] += not math.isnan(r.physics_distance)
+        fell = r.fell or seen["tilted"] is not None
+        if fell and not r.unstable:
+            totals["falls"] += 1
+            first = r.first_fall_step
+            if not r.fell or first is None or (seen["tilted"] is not None
+                                                and seen["tilted"] < first):  # fmt: skip
+                totals["falls_not_recorded"] += 1
+            if first is None or r.steps != first + 1:
+                totals["falls_not_ended"] += 1
+        totals["crossed"] += probe.crossed_step is not None and not r.fell and not r.unstable
+        done += r.steps
+        episodes += 1
+        by_scenario[sc.name] += r.steps
+        by_controller[kind] += r.steps
+        bar.update(r.steps)
+    bar.close()
+    after = set(os.listdir(folder))
+    return {
+        "engine": "mujoco",
+        "suite": suite.SUITE,
+        "robot_steps": done,
+        **totals,
+        "warnings": warnings,
+        "files_written": sorted(after - before),
+        "mujoco_log_in_folder": os.path.exists(os.path.join(folder, "MUJOCO_LOG.TXT")),
+        "seconds": round(time.perf_counter() - t0, 1),
+        "cpu_seconds": round(time.process_time() - c0, 1),
+        "episodes": episodes,
+        "robot_steps_by_scenario": by_scenario,
+        "robot_steps_by_controller": by_controller,
+    }
+
+
 def long_learning(steps: int, batch: int, seed: int, progress: bool, log=None) -> dict:
     """``batch`` synthesizers learning for ``steps`` steps each, in sessions of 2000 steps;
     ``log(dict)``, optional, gets each session's figures as they come."""
@@ -173,19 +282,35 @@ def long_learning(steps: int, batch: int, seed: int, progress: bool, log=None) -
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--engine", choices=("kinematic", "mujoco"), default="kinematic")
     ap.add_argument("--robot-steps", type=int, default=100_000)
     ap.add_argument("--batch", type=int, default=32)
-    ap.add_argument("--episode-steps", type=int, default=400)
+    ap.add_argument("--episode-steps", type=int, default=None,
+                    help="steps an episode (default 400; mujoco: the suite's time limit)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--learn-steps", type=int, default=0, help="steps of the long learning run")
     ap.add_argument("--learn-batch", type=int, default=16)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--log", help="append each learning session's figures to this file")
     args = ap.parse_args()
+    if args.episode_steps is None:
+        args.episode_steps = 400 if args.engine == "kinematic" else 4000
     for name in ("robot_steps", "batch", "episode_steps"):
         if getattr(args, name) < 1:
             ap.error(f"--{name.replace('_', '-')} must be >= 1")
     bars = sys.stderr.isatty()
+    if args.engine == "mujoco":
+        if args.learn_steps > 0:
+            ap.error("--learn-steps runs on the kinematic engine only")
+        out = soak_mujoco(args.robot_steps, args.episode_steps, args.seed, bars)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            print(f"{out['robot_steps']} robot-steps on MuJoCo in {out['seconds']} s: "
+                  f"non-finite {out['non_finite']}, unstable {out['unstable']}, falls "
+                  f"{out['falls']} (not recorded {out['falls_not_recorded']}, not ended "
+                  f"{out['falls_not_ended']}), files written {out['files_written']}")  # fmt: skip
+        return
     out = soak(args.robot_steps, args.batch, args.episode_steps, args.seed, bars)
     if args.learn_steps > 0:
         log = None

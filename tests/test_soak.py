@@ -47,3 +47,16 @@ def test_long_learning_reports_norms_and_r_hat_per_session():
     assert out["steps_per_robot"] == 600 and out["non_finite"] == 0
     assert len(out["parameter_norms_per_session"]) == 1
     assert np.isfinite(out["max_abs_r_hat"])
+
+
+@pytest.mark.slow
+def test_mujoco_soak_audits_its_walks_and_writes_nothing(tmp_path, monkeypatch):
+    pytest.importorskip("mujoco")
+    monkeypatch.chdir(tmp_path)
+    out = soak.soak_mujoco(3000, 600, seed=1, progress=False)
+    assert out["robot_steps"] >= 3000 and out["episodes"] >= 5
+    assert sum(out["robot_steps_by_scenario"].values()) == out["robot_steps"]
+    assert out["non_finite"] == 0 and out["unstable"] == 0 and out["instability_warnings"] == 0
+    assert out["falls_not_recorded"] == 0 and out["falls_not_ended"] == 0
+    assert out["files_written"] == [] and not out["mujoco_log_in_folder"]
+    assert list(tmp_path.iterdir()) == []
