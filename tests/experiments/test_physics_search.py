@@ -203,4 +203,5 @@ def test_train_on_mujoco_refuses_what_it_cannot_train(tmp_path):
     assert main([*base, "--learner", "thesis"]) == 2
     assert main([*base, "--reward", "margin"]) == 2
     assert main(["train", "--engine", "bullet", "--out", str(tmp_path / "y")]) == 2
+    assert main(["train", "--learner", "thesis", "--pairs", "2", "--out", str(tmp_path / "y")]) == 2
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()

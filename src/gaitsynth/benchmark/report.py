@@ -175,9 +175,13 @@ def report(res: dict[str, Any]) -> list[str]:
         md.append(f"- controller {n}: not yet run ({why}).")
     for n, why in res["not_in_v0"].items():
         md.append(f"- {n}: not in v0 ({why}).")
-    md += ["", "## Training", "",
-           "Every learner trains on the kinematic engine (the only engine that trains "
-           "today), on training seeds only:", ""]  # fmt: skip
+    on_physics = [n for n in res["training"] if n in controllers.ON_PHYSICS]
+    first = ("Every learner trains on the kinematic engine (the only engine that trains "
+             "today), on training seeds only:")  # fmt: skip
+    if on_physics:
+        first = (f"Every learner trains on the kinematic engine but {', '.join(on_physics)}, "
+                 "which trains on MuJoCo; all on training seeds only:")  # fmt: skip
+    md += ["", "## Training", "", first, ""]
     for n, t in res["training"].items():
         md.append(f"- {n}: {t['budget']}.")
     if not res["training"]:

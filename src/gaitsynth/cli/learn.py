@@ -166,6 +166,10 @@ def train_cmd(
         check_reward([reward])
     scale = registry.SCALES[engine]
     given = {"generations": generations, "pairs": pairs}
+    sized = {**given, "rollout-steps": rollout_steps, "grid-starts": grid_starts}
+    if x.online and any(v is not None for v in sized.values()):
+        name = next(k for k, v in sized.items() if v is not None)
+        raise ConfigError(f"--{name} sizes the search learner's searches, not {learner!r}'s")
     if any(v is not None for v in given.values()):
         scale = scale.model_copy(update={"search": scale.search.model_copy(
             update={k: v for k, v in given.items() if v is not None})})  # fmt: skip
@@ -233,9 +237,10 @@ def train_cmd(
         "steps": steps,
         "window": window,
         "start": start,
-        "engine": engine,
         "seeds": per_seed,
     }
+    if engine != "kinematic":  # a kinematic run's file as it was (absent: kinematic)
+        report["engine"] = engine
     if not x.online and learn:
         report["search"] = {**scale.model_dump(), "robot_steps_per_robot": scale.robot_steps()}
         if tally is not None:
