@@ -164,7 +164,7 @@ def train_cmd(
 
         mujoco_module()  # ConfigError naming the extra, before any work
         check_reward([reward])
-    scale = registry.SCALES[engine]
+    scale = registry.scale_of(engine)
     given = {"generations": generations, "pairs": pairs}
     sized = {**given, "rollout-steps": rollout_steps, "grid-starts": grid_starts}
     if x.online and any(v is not None for v in sized.values()):

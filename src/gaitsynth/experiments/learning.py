@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from gaitsynth import learners as registry
-from gaitsynth.errors import ConfigError
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.learners import synthesizer
@@ -83,9 +82,7 @@ def search(
     for ``engine``), on flat ground or ``grounds``: on the kinematic simulator, or on
     MuJoCo (``engine="mujoco"``, rollouts on ``threads`` threads,
     ``gaitsynth.experiments.physics_search``), whose walks' tally it returns."""
-    if engine not in registry.SCALES:
-        raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(registry.ENGINES)})")
-    s = scale or registry.SCALES[engine]
+    s = registry.scale_of(engine) if scale is None else scale
     rollouts = None
     if engine == "mujoco":
         from gaitsynth.experiments.physics_search import PhysicsRollouts, check_reward

@@ -78,12 +78,13 @@ class SearchScale(BaseModel):
     def robot_steps(self) -> int:
         """The most robot-steps these searches spend on one robot (a grid's final check
         runs only where another value than the thesis's was picked)."""
-        return improve_robot_steps(self.search, self.rollout_steps, RESERVE_GRID,
-                                   self.reserve_starts, STROKE_GRID,
+        return improve_robot_steps(self.search, self.rollout_steps, RESERVE[0],
+                                   self.reserve_starts, STROKES[0],
                                    self.stroke_starts)  # fmt: skip
 
 
-#: the search learner's searches on the kinematic engine (240,000 robot-steps a robot)
+#: the search learner's searches on the kinematic engine (240,000 robot-steps a robot;
+#: ``scale_of("kinematic")``: SEARCH, ROLLOUT, STROKES and RESERVE as they are)
 KINEMATIC_SCALE = SearchScale()
 #: its searches on MuJoCo (``train --engine mujoco``, the benchmark's synth-mujoco): the
 #: same searches, smaller, for a plant that walks about 1,700 control steps a
@@ -91,8 +92,18 @@ KINEMATIC_SCALE = SearchScale()
 #: fewer generations, pairs and starts: 64,000 robot-steps a robot
 MUJOCO_SCALE = SearchScale(search=SearchConfig(generations=6, pairs=2), stroke_starts=2,
                            reserve_starts=2)  # fmt: skip
-SCALES = {"kinematic": KINEMATIC_SCALE, "mujoco": MUJOCO_SCALE}  #: by training engine
-ENGINES = tuple(SCALES)
+ENGINES = ("kinematic", "mujoco")  #: the engines the search learner trains on
+
+
+def scale_of(engine: str) -> SearchScale:
+    """The search learner's size on ``engine``: the kinematic one from SEARCH, ROLLOUT,
+    STROKES and RESERVE (read now), MuJoCo's ``MUJOCO_SCALE``; ConfigError otherwise."""
+    if engine == "kinematic":
+        return SearchScale(search=SEARCH, rollout_steps=ROLLOUT[0], rollout_warmup=ROLLOUT[1],
+                           stroke_starts=STROKES[1], reserve_starts=RESERVE[1])  # fmt: skip
+    if engine == "mujoco":
+        return MUJOCO_SCALE
+    raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(ENGINES)})")
 
 #: the cma learner's CMA-ES: candidates a generation, robots per candidate, steps per
 #: candidate robot (the first quarter not scored)
