@@ -231,6 +231,9 @@ def test_dynamics_command_tracks_the_body_and_predicts_the_torques(capsys):
     assert res["tracking_rms_m"] < 0.005 and min(res["body_travel_xz_m"]) > 0.02
     assert res["torque_rel_rms"] < 0.15 and res["torque_samples"] > 1000
     assert res["steps_compared"] == 300  # every control step had three loaded feet
+    # both runs read MuJoCo's warnings: none fired
+    assert res["torque_walk_unstable"] is False and res["tracking_unstable"] is False
+    assert res["tracking_warnings"] == {} and res["tracking_warning_messages"] == []
 
 
 def _standing_world(feedforward: bool, **physics):

@@ -21,6 +21,7 @@ import numpy as np
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses, computed_torque, grasp_map
+from gaitsynth.physics.instability import unstable, warning_counts, warnings_kept
 from gaitsynth.physics.statics import MeasuredPose, feet_and_cog, joint_state, static_torques
 from gaitsynth.physics.walk import PhysicsWorld, walk
 from gaitsynth.robot.config import RobotConfig
@@ -108,8 +109,9 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
         for key in ("pred", "meas", "no_int"):
             window[key] = np.zeros((n, 3))
 
-    walk(Simulator(robot=robot), FixedGaitController("tripod"), steps, p, record=False,
-         progress=progress, observe=observe, each_physics_step=each_physics_step)  # fmt: skip
+    run = walk(Simulator(robot=robot), FixedGaitController("tripod"), steps, p, record=False,
+               progress=progress, observe=observe,
+               each_physics_step=each_physics_step)  # fmt: skip
     pr, me, ni, ip, im = (np.concatenate(a) for a in (pred, meas, no_int, inst_p, inst_m))
 
     def rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -124,6 +126,7 @@ def torque_check(steps: int = 1200, physics: PhysicsConfig | None = None,
         "torque_samples": int(pr.size),
         "steps_compared": len(pred),
         "mean_loaded_feet": float(np.mean(loads)),
+        "torque_walk_unstable": run.unstable,  # MuJoCo reported an instability: no figure
     }
 
 
@@ -149,32 +152,36 @@ def tracking_check(seconds: float = 6.0, physics: PhysicsConfig | None = None,
     w = 2 * np.pi / period
     errs, start, xs = [], None, []
     n = int(round(seconds / p.timestep))
-    for k in range(n):
-        t = k * p.timestep
-        x_d = np.array([amplitude[0] * np.sin(w * t), 0.0, h0 + amplitude[1] * np.sin(w * t)])
-        v_d = np.array([amplitude[0] * w * np.cos(w * t), 0.0, amplitude[1] * w * np.cos(w * t)])
-        a_d = -(w**2) * (x_d - [0.0, 0.0, h0])
-        q, rot, pos = joint_state(world)
-        vel = d.qvel[:3].copy()
-        omega = d.qvel[3:6].copy()  # free joint: angular velocity in the body frame
-        acc = a_d + kv * (v_d - vel) + kp * (x_d - pos)  # eq. 3.36
-        # level: the rotation error as the axis-angle of rot (small angles: vee(R - R^T)/2)
-        err_r = 0.5 * np.array(
-            [rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]]
-        )
-        ang = -kp * err_r - kv * (rot @ omega)
-        feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p)
-        tau, _ = computed_torque(robot, q, feet, np.ones(robot.n_legs, bool), mass,
-                                 rot @ inertia @ rot.T, acc, ang, links, rot)  # fmt: skip
-        d.ctrl[:] = np.clip(tau.ravel(), -p.max_torque, p.max_torque)
-        mujoco.mj_step(m, d)
-        if t >= 0.5:
-            start = start or k
-            errs.append(np.linalg.norm(d.xpos[world.torso] - x_d))
-            xs.append(d.xpos[world.torso].copy())
+    with warnings_kept(mujoco) as kept:  # the text kept, no MUJOCO_LOG.TXT
+        for k in range(n):
+            t = k * p.timestep
+            x_d = np.array([amplitude[0] * np.sin(w * t), 0.0, h0 + amplitude[1] * np.sin(w * t)])
+            v_d = np.array([amplitude[0] * w * np.cos(w * t), 0.0,
+                            amplitude[1] * w * np.cos(w * t)])
+            a_d = -(w**2) * (x_d - [0.0, 0.0, h0])
+            q, rot, pos = joint_state(world)
+            vel = d.qvel[:3].copy()
+            omega = d.qvel[3:6].copy()  # free joint: angular velocity in the body frame
+            acc = a_d + kv * (v_d - vel) + kp * (x_d - pos)  # eq. 3.36
+            # level: the rotation error as the axis-angle of rot (small angles: vee(R - R^T)/2)
+            err_r = 0.5 * np.array(
+                [rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]]
+            )
+            ang = -kp * err_r - kv * (rot @ omega)
+            feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p)
+            tau, _ = computed_torque(robot, q, feet, np.ones(robot.n_legs, bool), mass,
+                                     rot @ inertia @ rot.T, acc, ang, links, rot)  # fmt: skip
+            d.ctrl[:] = np.clip(tau.ravel(), -p.max_torque, p.max_torque)
+            mujoco.mj_step(m, d)
+            if t >= 0.5:
+                start = start or k
+                errs.append(np.linalg.norm(d.xpos[world.torso] - x_d))
+                xs.append(d.xpos[world.torso].copy())
     e, xs_ = np.array(errs), np.array(xs)
     travel = (xs_.max(axis=0) - xs_.min(axis=0))[[0, 2]]
     return {"tracking_rms_m": float(np.sqrt(np.mean(e**2))), "tracking_max_m": float(e.max()),
             "body_travel_xz_m": [float(v) for v in travel],
             "tracking_seconds": seconds, "sway_amplitude_m": list(amplitude),
-            "sway_period_s": period}  # fmt: skip
+            "sway_period_s": period, "tracking_unstable": unstable(mujoco, d),
+            "tracking_warnings": warning_counts(mujoco, d),
+            "tracking_warning_messages": kept}  # fmt: skip
