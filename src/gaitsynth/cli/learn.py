@@ -123,7 +123,7 @@ def train_cmd(
     rollout_steps: Annotated[
         int | None,
         typer.Option(metavar="N", callback=within(2, 100_000),
-                     help="steps a rollout, the first 30 %% not scored (default: the "
+                     help="steps a rollout, the first 30 % not scored (default: the "
                      "engine's, 1000 for both)"),
     ] = None,  # fmt: skip
     grid_starts: Annotated[
@@ -135,7 +135,7 @@ def train_cmd(
     as_json: AsJsonOpt = False,
 ) -> None:
     """Train gait synthesizers from random starts (thesis 5.1); write model.npz, traces and
-    results.json into OUT. ``--engine mujoco`` searches and walks the sessions on physics
+    results.json into OUT. --engine mujoco searches and walks the sessions on physics
     (the search learner, a speed reward)."""
     from gaitsynth.synth.checkpoint import save_checkpoint
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
