@@ -31,7 +31,8 @@ def run_benchmark(
 ) -> dict[str, Any]:
     """Run suite ``suite.SUITE`` on ``engine`` for controllers ``names`` over evaluation
     courses 0..courses-1 of every scenario that applies; write the results into
-    ``out/benchmark`` and return them. The figures do not depend on ``workers``."""
+    ``out/benchmark`` and return them. The figures do not depend on ``workers`` (walks
+    in processes; a physics-trained learner's rollouts on as many threads)."""
     if engine not in suite.ENGINES:
         raise ValueError(f"unknown engine {engine!r} (expected {', '.join(suite.ENGINES)})")
     if engine == "mujoco":
@@ -43,7 +44,7 @@ def run_benchmark(
     folder = out / "benchmark"
     folder.mkdir(parents=True, exist_ok=True)
     trained = {
-        n: controllers.train_learner(n, folder / "checkpoints", progress)
+        n: controllers.train_learner(n, folder / "checkpoints", progress, threads=workers)
         for n in names
         if n in controllers.SYNTHS or n in controllers.AGENTS
     }
@@ -174,9 +175,13 @@ def report(res: dict[str, Any]) -> list[str]:
         md.append(f"- controller {n}: not yet run ({why}).")
     for n, why in res["not_in_v0"].items():
         md.append(f"- {n}: not in v0 ({why}).")
-    md += ["", "## Training", "",
-           "Every learner trains on the kinematic engine (the only engine that trains "
-           "today), on training seeds only:", ""]  # fmt: skip
+    on_physics = [n for n in res["training"] if n in controllers.ON_PHYSICS]
+    first = ("Every learner trains on the kinematic engine (the only engine that trains "
+             "today), on training seeds only:")  # fmt: skip
+    if on_physics:
+        first = (f"Every learner trains on the kinematic engine but {', '.join(on_physics)}, "
+                 "which trains on MuJoCo; all on training seeds only:")  # fmt: skip
+    md += ["", "## Training", "", first, ""]
     for n, t in res["training"].items():
         md.append(f"- {n}: {t['budget']}.")
     if not res["training"]:
