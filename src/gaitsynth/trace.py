@@ -25,6 +25,10 @@ tip_initial         (n, 3)        tip positions before the first step, m
 mode_initial        (n,) int8     modes before the first step
 body_x_initial      ()            body x before the first step, m
 extra_<name>        (T,)          controller signals, e.g. extra_reward, extra_r_hat (optional)
+body_y              (T,)          body world y at the end of the step, m (optional: planar)
+body_yaw            (T,)          body heading from world +x at the end of the step, rad
+                                  (optional: planar; absent, both are 0)
+path                (P, 2)        the commanded path's polyline in the world, m (optional)
 terrain             () str        the terrain as JSON
 config              () str        robot, simulator, controller, events, seeds as JSON
 format              () str        "gaitsynth-trace/1"
@@ -76,6 +80,14 @@ class Trace:
     terrain: Terrain
     config: dict[str, Any]
     extras: dict[str, np.ndarray] = field(default_factory=dict)
+    #: (T,) body world y (m) and heading (rad) of a planar walk (None: 0, straight ahead)
+    body_y: np.ndarray | None = None
+    body_yaw: np.ndarray | None = None
+    #: (P, 2) the commanded path's polyline in the world, m (None: no path)
+    path: np.ndarray | None = None
+
+    #: the optional arrays, saved only when given
+    OPTIONAL = ("body_y", "body_yaw", "path")
 
     @property
     def steps(self) -> int:
@@ -106,6 +118,9 @@ class Trace:
                 arrays["legs"] = np.array(list(v))
             elif f.name == "extras":
                 arrays.update({f"extra_{k}": np.asarray(a) for k, a in v.items()})
+            elif f.name in self.OPTIONAL:
+                if v is not None:
+                    arrays[f.name] = np.asarray(v)
             else:
                 arrays[f.name] = np.asarray(v)
         arrays["format"] = np.array(FORMAT)
@@ -119,7 +134,7 @@ class Trace:
         fmt = str(raw.get("format", ""))
         if fmt != FORMAT:
             raise FileFormatError(f"trace {p}: format must be {FORMAT!r}, got {fmt!r}")
-        names = [f.name for f in fields(cls) if f.name != "extras"]
+        names = [f.name for f in fields(cls) if f.name != "extras" and f.name not in cls.OPTIONAL]
         missing = [k for k in names if k not in raw]
         if missing:
             raise FileFormatError(f"trace {p}: missing arrays {', '.join(missing)}")
@@ -142,6 +157,9 @@ class Trace:
         kw["extras"] = {
             k.removeprefix("extra_"): v for k, v in raw.items() if k.startswith("extra_")
         }
+        for k in cls.OPTIONAL:
+            if k in raw:
+                kw[k] = np.asarray(raw[k], dtype=float)
         tr = cls(**kw)
         tr.check_shapes(str(p))
         tr.check_finite(str(p))
@@ -184,6 +202,10 @@ class Trace:
             "mode_initial": (n,),
         }
         expect.update({f"extra_{k}": (t,) for k in self.extras})
+        expect.update({k: (t,) for k in ("body_y", "body_yaw") if getattr(self, k) is not None})
+        if self.path is not None and (self.path.ndim != 2 or self.path.shape[1] != 2):
+            raise FileFormatError(f"trace {source}: array path has shape {self.path.shape}, "
+                                  "expected (P, 2)")  # fmt: skip
         for k, shape in expect.items():
             got = np.shape(self.extras[k[6:]] if k.startswith("extra_") else getattr(self, k))
             if got != shape:
@@ -212,6 +234,9 @@ class Recorder:
         self.task_share = np.full((steps, b, n), np.nan)
         self.extras: dict[str, np.ndarray] = {}
         self._steps = steps
+        #: (steps, B) body y and yaw, made when a state first has a pose (rows before: 0)
+        self.body_y: np.ndarray | None = None
+        self.body_yaw: np.ndarray | None = None
 
     @staticmethod
     def check_memory(steps: int, batch: int, n_legs: int) -> None:
@@ -240,6 +265,14 @@ class Recorder:
                 self.extras[name] = np.full((self._steps, state.batch), np.nan)
             self.extras[name][k] = value
         self.body_x[k] = state.body_x
+        if state.body_y is not None or state.body_yaw is not None:
+            if self.body_y is None or self.body_yaw is None:
+                self.body_y = np.zeros((self._steps, state.batch))
+                self.body_yaw = np.zeros((self._steps, state.batch))
+            if state.body_y is not None:
+                self.body_y[k] = state.body_y
+            if state.body_yaw is not None:
+                self.body_yaw[k] = state.body_yaw
         self.speed[k] = state.speed
         self.cm[k] = state.cm
         self.sm[k] = state.sm
@@ -297,4 +330,6 @@ class Recorder:
             terrain=terrain,
             config=config,
             extras={name: a[:k, b].copy() for name, a in self.extras.items()},
+            body_y=None if self.body_y is None else self.body_y[:k, b].copy(),
+            body_yaw=None if self.body_yaw is None else self.body_yaw[:k, b].copy(),
         )

@@ -181,6 +181,64 @@ StrokeOpt = Annotated[
 ]
 
 
+PathOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="circle:R|line:L|turn:DEG|waypoints:FILE",
+        help="follow a path from the start pose (flat ground, kinematic): a circle of "
+        "radius R m (counter-clockwise), a line of L m, a turn in place by DEG degrees, or "
+        "the polyline through a file's 'x y' lines (m)",
+    ),
+]
+CommandOpt = Annotated[
+    str | None,
+    typer.Option(
+        metavar="VX,VY,WZ",
+        help="walk under a constant body velocity command: forward and sideways m/s, yaw "
+        "rate rad/s, body frame (the fastest leg's working space at most the swing speed)",
+    ),
+]
+
+
+def parse_command(text: str) -> tuple[float, float, float]:
+    """``--command VX,VY,WZ`` as three floats; ConfigError if it is not."""
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3:
+        raise ConfigError(f"bad --command {text!r}: expected VX,VY,WZ (m/s, m/s, rad/s)")
+    return vals  # type: ignore[return-value]
+
+
+def planar_setup(ctrl: Any, sim: Simulator, path: str | None, command: str | None,
+                 terrain: str) -> tuple[Any, Any]:  # fmt: skip
+    """The controller that walks a ``--path`` or a ``--command`` (else ``ctrl``) and the
+    path (or None); ConfigError on bad input, before anything is written."""
+    from gaitsynth.robot.paths import PathFollower, parse_path
+    from gaitsynth.robot.travel import check_command
+
+    if path is None and command is None:
+        return ctrl, None
+    if path is not None and command is not None:
+        raise ConfigError("--path and --command exclude each other: a path makes the commands")
+    if terrain != "flat":
+        raise ConfigError("--path and --command walk flat ground (the courses are straight "
+                          "tracks)")  # fmt: skip
+    if sim.events:
+        raise ConfigError("--path and --command walk with every leg (no --disable-leg, "
+                          "--manipulator)")  # fmt: skip
+    if command is not None:
+        cmd = check_command(sim.robot, parse_command(command), 1)
+        from gaitsynth.robot.travel import command_plan
+
+        command_plan(sim.robot, cmd, 1)  # a robot that cannot step sideways fails here
+        ctrl.command = cmd[0].copy()
+        return ctrl, None
+    p = parse_path(path)  # type: ignore[arg-type]
+    return PathFollower(ctrl, p), p
+
+
 @app.command("run")
 def run_cmd(
     controller: ControllerOpt = "tripod",
@@ -201,21 +259,36 @@ def run_cmd(
     learn: LearnOpt = True,
     search_holes: SearchHolesOpt = False,
     stroke: StrokeOpt = None,
+    path: PathOpt = None,
+    command: CommandOpt = None,
 ) -> None:
     """Walk a robot with a fixed gait or a trained synthesizer; write trace.npz,
     summary.json and plots into OUT."""
+    from dataclasses import replace
+
     from gaitsynth.analysis import summarise
     from gaitsynth.runner import run
 
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
                            robot, model, member, learn, search_holes, stroke, legs)  # fmt: skip
-    extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
+    ctrl, planar_path = planar_setup(ctrl, sim, path, command, terrain)
+    extra: dict[str, Any] = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
+    if path is not None or command is not None:
+        extra.update({"path": path} if path is not None else {"command": command})
     result = run(sim, ctrl, steps, seed=seed, progress=progress(), extra_config=extra)
     trace = result.traces[0]
+    if planar_path is not None:
+        trace = replace(trace, path=planar_path.points.copy())
     out.mkdir(parents=True, exist_ok=True)
     trace.save(out / "trace.npz")
     summary = summarise(trace)
     summary.update({"controller": controller, "terrain": terrain, "terrain_seed": terrain_seed})
+    if planar_path is not None:
+        from gaitsynth.robot.paths import path_errors, trace_pose
+
+        summary.update({"path": path, **path_errors(planar_path, *trace_pose(trace))})
+    elif command is not None:
+        summary["command"] = command
     atomic_write_text(out / "summary.json", dump(summary) + "\n")
     if plots and steps > 0:
         from gaitsynth.viz.plots import save_run_plots

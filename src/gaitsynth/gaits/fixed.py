@@ -21,7 +21,7 @@ import numpy as np
 
 from gaitsynth.gaits.patterns import PATTERNS, GaitPattern
 from gaitsynth.robot import compiled_walk
-from gaitsynth.robot.compiled_walk import full_stroke, record_state, sim_step
+from gaitsynth.robot.compiled_walk import full_stroke, record_state, sim_step, straight_plan
 from gaitsynth.robot.controller import Action
 from gaitsynth.robot.simulator import CANDIDATE, DESCEND, RECOVER, SUPPORT, HexapodState, Simulator
 
@@ -32,7 +32,11 @@ class FixedGaitController:
     """A fixed wave gait: tripod, tetrapod or one-leg wave (see ``gaitsynth.gaits.patterns``)."""
 
     def __init__(
-        self, pattern: GaitPattern | str, search_holes: bool = False, stroke: float | None = None
+        self,
+        pattern: GaitPattern | str,
+        search_holes: bool = False,
+        stroke: float | None = None,
+        command: np.ndarray | None = None,
     ) -> None:
         self.pattern = PATTERNS[pattern] if isinstance(pattern, str) else pattern
         self.name = self.pattern.name
@@ -41,6 +45,9 @@ class FixedGaitController:
         #: ask the simulator to search for ground when a foot finds none (off: the thesis's
         #: classical controller, which waits for good)
         self.search_holes = search_holes
+        #: the body velocity command, (3,) or (B, 3): vx, vy m/s, yaw rate rad/s, body frame
+        #: (None: straight ahead, the thesis's walk); a path follower sets it every step
+        self.command = None if command is None else np.asarray(command, dtype=float)
         self._groups: list[np.ndarray] = []
         self._group: np.ndarray = np.zeros(0, dtype=int)
         self._phase: np.ndarray = np.zeros(0, dtype=int)
@@ -71,6 +78,7 @@ class FixedGaitController:
         steps = compiled_walk.room(sim, state, steps)
         ok = type(self) is FixedGaitController and self._group.size == state.batch > 0
         ok = ok and state.swing_end is None  # (a gait stroke's, which it never asks for)
+        ok = ok and self.command is None and state.body_y is None and state.body_yaw is None
         if steps < 1 or not ok:
             return state, 0
         c = np.ascontiguousarray
@@ -95,7 +103,7 @@ class FixedGaitController:
         desired = np.empty(state.mode.shape, np.int8)
         act(self._masks, self._group, self._phase, c(state.mode, dtype=np.int8),
             c(state.contact, dtype=bool), c(state.disabled, dtype=bool), desired)  # fmt: skip
-        return Action(modes=desired, search=search)
+        return Action(modes=desired, search=search, command=self.command)
 
 
 # ----- the kernels ---------------------------------------------------------------------------
@@ -148,10 +156,11 @@ def walk(n_steps, state, masks, group, phase, request_all, sim_t, rec_t, row0, r
     nb, n = state[1].shape
     request = np.full((nb, n), request_all, dtype=np.bool_)
     no_reserve, window = np.zeros(nb), full_stroke(nb, sim_t)
+    plan = straight_plan(nb, n)
     for step in range(n_steps):
         desired = np.empty((nb, n), dtype=np.int8)
         act(masks, group, phase, state[1], state[2], state[4], desired)
-        state = sim_step(state, desired, request, request_all, no_reserve, window, sim_t)
+        state = sim_step(state, desired, request, request_all, no_reserve, window, sim_t, plan)
         if recording:
             record_state(rec_t, row0 + step, state)
     return state

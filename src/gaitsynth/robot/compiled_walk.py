@@ -78,18 +78,20 @@ def no_rows(b: int, n: int, signals: int) -> tuple[np.ndarray, ...]:
 
 
 @numba.njit(cache=True, inline="always")
-def sim_step(state, desired, request, request_all, reserve, window, sim_t):  # noqa: ANN001, ANN201
+def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan):  # noqa: ANN001, ANN201, PLR0913
     """The state after one ``Simulator.step`` (no event in it) under the desired modes
     (B, n) int8, every leg's search requests ``request`` (B, n) bool (all True where
     ``request_all``, else none), the travel reserve (B,) (zeros: none) and ``window``:
     each robot's AEP' and PEP' (B,) each (a gait stroke's, or the robot's AEP and PEP:
     ``full_stroke``); ``sim_t`` the simulator's tables (``Simulator.tables``). The search
     state as ``Simulator.step`` carries it: phases and targets read only while a search
-    is under way (zeros else), targets written only where a request or search is."""
+    is under way (zeros else), targets written only where a request or search is.
+    ``plan``: the body's y and yaw and the command's plan as ``step_jit`` takes them
+    (``straight_plan``: the loops walk straight ahead, their poses' y and yaw 0)."""
     tip, mode, contact, body_x, disabled, blocked, vel, speed, cm, sm, ph, tx, srch = state
     nb, n = mode.shape
     active = request_all or srch
-    floats, rows = np.empty((2, nb, n, 3)), np.empty((4, nb))
+    floats, rows = np.empty((2, nb, n, 3)), np.empty((6, nb))
     modes, flags = np.empty((2, nb, n), dtype=np.int8), np.empty((2, nb, n), dtype=np.bool_)
     zeros_f = np.zeros((nb, n))
     targets = np.empty((nb, n)) if active else zeros_f
@@ -99,10 +101,11 @@ def sim_step(state, desired, request, request_all, reserve, window, sim_t):  # n
     aep_row, pep_row = window
     step_jit(
         tip, mode, contact, body_x, disabled, blocked, wish, request, ph0, tx0, active,
-        aep_row, pep_row, reserve, sim_t[0], sim_t[1], sim_t[2], sim_t[3], sim_t[4],
+        aep_row, pep_row, reserve, plan[0], plan[1], plan[2], plan[3], plan[4], plan[5],
+        sim_t[0], sim_t[1], sim_t[2], sim_t[3], sim_t[4],
         sim_t[5], sim_t[6], sim_t[7], sim_t[8], sim_t[9], sim_t[10], sim_t[11], sim_t[12],
         sim_t[13], sim_t[14], sim_t[15], sim_t[16], sim_t[17], sim_t[18], sim_t[19],
-        sim_t[20], sim_t[21], sim_t[22], floats, rows, modes, flags, targets,
+        sim_t[20], sim_t[21], sim_t[22], sim_t[23], floats, rows, modes, flags, targets,
     )  # fmt: skip
     searching = np.False_  # a bool, not the literal False: one type of the state tuple
     if active:  # some phase under way (``Simulator.step``'s test)
@@ -161,3 +164,16 @@ def put_tips(a, k, x):  # noqa: ANN001, ANN201
 def full_stroke(nb, sim_t):  # noqa: ANN001, ANN201
     """``sim_step``'s ``window`` of robots on the full stroke: the robot's AEP and PEP."""
     return np.full(nb, sim_t[11]), np.full(nb, sim_t[10])
+
+
+@numba.njit(cache=True)
+def straight_plan(nb, n):  # noqa: ANN001, ANN201
+    """``sim_step``'s ``plan`` of robots walking straight ahead (``travel.command_plan``
+    of no command) from y = 0 and yaw 0: zeros (B,) twice, the twist (1, 0, 0) (B, 3),
+    the swing directions (1, 0) (B, n, 2), the stroke ratios 1 (B, n), no speed cap."""
+    twist, u = np.zeros((nb, 3)), np.zeros((nb, n, 2))
+    for b in range(nb):
+        twist[b, 0] = 1.0
+        for i in range(n):
+            u[b, i, 0] = 1.0
+    return (np.zeros(nb), np.zeros(nb), twist, u, np.ones((nb, n)), np.full(nb, np.inf))

@@ -24,7 +24,8 @@ class Action:
     (B, n) bool that search for ground when their foot finds none, and optionally the
     travel reserve (B,) m, the critical margin the body keeps while it travels, and the
     gait stroke (B,) m, the part of the working range the legs step in
-    (``Simulator.step``)."""
+    (``Simulator.step``), and optionally the body velocity command (B, 3) (vx, vy m/s,
+    yaw rate rad/s) the step follows (None: straight ahead, the thesis's walk)."""
 
     modes: np.ndarray
     task_share: np.ndarray | None = None
@@ -32,6 +33,7 @@ class Action:
     search: np.ndarray | None = None
     travel_reserve: np.ndarray | None = None
     stroke: np.ndarray | None = None
+    command: np.ndarray | None = None
 
     @classmethod
     def made(cls, **values: object) -> Action:

@@ -1,7 +1,10 @@
 """The kinematic multi-legged robot, batch-first (thesis ch. 4 and section 3.2.1).
 
 State of B robots at once: tip positions in leg frames (B, n, 3), operation modes
-(B, n), foot contact (B, n), body x (B,).  Operation modes:
+(B, n), foot contact (B, n), the body's pose in the plane: x, y and yaw (B,) each.
+A body velocity command (vx, vy, yaw rate) per robot gives the direction of the body's
+travel and each leg's stroke (``travel.command_plan``); without one the body walks
+along +x, the thesis's straight walk, to the bit.  Operation modes:
 
 * ``-2`` support: carries the body;
 * ``-1`` swing candidate: lifts (becomes 2) if the mode -2 legs alone keep static
@@ -28,6 +31,7 @@ profile's step at the number of breakpoints <= x (``searchsorted`` 'right').
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numba
@@ -39,7 +43,7 @@ from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.stability import (
     exceeds_row,
-    geometry_row,
+    geometry_dir_row,
     np_clip,
     np_max,
     np_min,
@@ -47,7 +51,13 @@ from gaitsynth.robot.stability import (
     pairs,
 )
 from gaitsynth.robot.terrain import Terrain, flat_terrain, ground_height
-from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
+from gaitsynth.robot.travel import (
+    check_reserve,
+    check_stroke,
+    command_plan,
+    lateral_half,
+    stroke_window,
+)
 
 SUPPORT = -2
 CANDIDATE = -1
@@ -79,6 +89,10 @@ class HexapodState:
     #: (B,) leg-frame x where the last step's swings ended, a gait stroke's AEP' (None:
     #: the robot's AEP)
     swing_end: np.ndarray | None = None
+    #: (B,) body (CoG) world y, m, and yaw (heading from world +x, counter-clockwise),
+    #: rad, in the plane (None: 0, the straight walk's)
+    body_y: np.ndarray | None = None
+    body_yaw: np.ndarray | None = None
 
     @property
     def batch(self) -> int:
@@ -137,8 +151,15 @@ class Simulator:
         return self._offset[None] + tip[..., :2]
 
     # ----- reset ------------------------------------------------------------------------------
-    def reset(self, tip_x: np.ndarray, body_x: np.ndarray | float = 0.0) -> HexapodState:
-        """All legs in mode -2 with their tips on the ground at leg-frame x ``tip_x`` (B, n).
+    def reset(
+        self,
+        tip_x: np.ndarray,
+        body_x: np.ndarray | float = 0.0,
+        body_y: np.ndarray | float | None = None,
+        body_yaw: np.ndarray | float | None = None,
+    ) -> HexapodState:
+        """All legs in mode -2 with their tips on the ground at leg-frame x ``tip_x`` (B, n),
+        the body at ``body_x`` (and ``body_y``, m, heading ``body_yaw``, rad, if given).
 
         A tip over ground it cannot reach starts in mode 1 (descending), off the ground.
         """
@@ -171,6 +192,8 @@ class Simulator:
             cm=np.zeros(b),
             sm=np.zeros(b),
             step=0,
+            body_y=None if body_y is None else _row(body_y, b),
+            body_yaw=None if body_yaw is None else _row(body_yaw, b),
         )
         return self._apply_events(state)
 
@@ -217,6 +240,7 @@ class Simulator:
         search: np.ndarray | None = None,
         reserve: np.ndarray | None = None,
         stroke: np.ndarray | None = None,
+        command: np.ndarray | None = None,
     ) -> HexapodState:
         """Advance all robots one time step under the controller's desired modes (B, n).
 
@@ -239,11 +263,18 @@ class Simulator:
         Sd' <= Sd, centred in the working range (``travel.stroke_window``): swings end at
         its AEP' and the body travels only while the support legs are ahead of its PEP'
         (None: Sd, the thesis's law); the state's ``cm`` stays the critical margin to the
-        PEP."""
+        PEP. ``command`` (B, 3), optional (a row (3,) for all): the body velocity command
+        (vx, vy m/s, yaw rate rad/s, body frame): the body travels along it at the velocity
+        law's speed, at most the command's, each leg stepping along the direction its
+        foot travels (``travel.command_plan``; ConfigError beyond reach); None: along +x,
+        the thesis's walk. The body's pose stays in the state (``body_y``, ``body_yaw``),
+        support feet held in the world."""
         b = state.body_x.shape[0]
         c = np.ascontiguousarray
         r = self.robot
         no_request, zeros_i8, zeros_f, zero_row, aep_row, pep_row = self._constants(b, r.n_legs)
+        zeros_b, straight = zero_row, self._straight(b)
+        planar_off = command is None and state.body_y is None and state.body_yaw is None
         if reserve is not None:
             reserve = check_reserve(reserve, b)
         swing_end = None
@@ -253,11 +284,17 @@ class Simulator:
             aep_row, pep_row = c(aep[:, 0]), c(pep[:, 0])
         state = self._apply_events(state)
         n = state.mode.shape[1]
+        if planar_off:
+            body_y, body_yaw, plan = zeros_b, zeros_b, straight
+        else:
+            body_y = zeros_b if state.body_y is None else c(state.body_y, dtype=float)
+            body_yaw = zeros_b if state.body_yaw is None else c(state.body_yaw, dtype=float)
+            plan = straight if command is None else command_plan(r, command, b)
         if search is not None:  # (B, n) bool, as NumPy broadcasts it
             search = np.asarray(search, dtype=bool)
             if search.shape != (b, n):
                 search = np.broadcast_to(search, (b, n))
-        floats, rows = np.empty((2, b, n, 3)), np.empty((4, b))
+        floats, rows = np.empty((2, b, n, 3)), np.empty((6, b))
         modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
         active = search is not None or state.search is not None
         targets = np.empty((b, n)) if active else zeros_f  # zeros_f: neither read nor written
@@ -269,6 +306,7 @@ class Simulator:
             zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
             zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
             aep_row, pep_row, zero_row if reserve is None else writable(c(reserve)),
+            writable(body_y), writable(body_yaw), *plan,
             *self.tables(), floats, rows, modes, flags, targets,
         )  # fmt: skip
         ph = modes[1]
@@ -291,6 +329,8 @@ class Simulator:
             search=ph if searching else None,
             search_x=targets if searching else None,
             swing_end=swing_end,
+            body_y=None if planar_off else rows[4],
+            body_yaw=None if planar_off else rows[5],
         )
         return nxt
 
@@ -319,8 +359,19 @@ class Simulator:
         r, cfg, n = self.robot, self.config, self.robot.n_legs
         numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
                    cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
-        self._kernel_tables = (*legs, *ground_t, *numbers, *pairs(n), others(n))
+        self._kernel_tables = (*legs, *ground_t, *numbers, *pairs(n), others(n),
+                               float(lateral_half(r)))  # fmt: skip
         return self._kernel_tables
+
+    def _straight(self, b: int) -> tuple[np.ndarray, ...]:
+        """The thesis's straight walk as ``step_jit`` takes a command's plan, for B = b
+        (``travel.command_plan`` of None), made once; read, never written."""
+        key = (b, -1)
+        hit = self._kernel_constants.get(key)
+        if hit is None:
+            hit = command_plan(self.robot, None, b)
+            self._kernel_constants[key] = hit
+        return hit
 
     def _constants(self, b: int, n: int) -> tuple[np.ndarray, ...]:
         """``step_jit``'s inputs that are the same every step for B = b robots of n legs
@@ -334,6 +385,11 @@ class Simulator:
                    np.zeros(b), np.full(b, float(r.aep)), np.full(b, float(r.pep)))  # fmt: skip
             self._kernel_constants[(b, n)] = hit
         return hit
+
+
+def _row(v: np.ndarray | float, b: int) -> np.ndarray:
+    """``v`` as a (b,) array of floats of its own."""
+    return np.broadcast_to(np.asarray(v, dtype=float), (b,)).copy()
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
@@ -369,29 +425,56 @@ def _count(xs, row, x):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def _kinematic(x, limited, robot_pep, pep):  # noqa: ANN001, ANN202
-    """The smallest kinematic margins x - PEP of the ``limited`` legs (tip x ``x``, m) to
-    the PEP and to the stroke's PEP' (+inf where no leg is limited; folded from the first
-    leg, ties as NumPy's ``min``); the critical margin is the front margin's minimum with
-    them (docs/decisions/critical-margin.md)."""
+def _kinematic(kr, ks, limited):  # noqa: ANN001, ANN202
+    """The smallest kinematic margins of the ``limited`` legs, each leg's margin to the
+    working space's edge ``kr`` and to its stroke's PEP' ``ks`` (body travel, m; x - PEP
+    straight ahead) (+inf where no leg is limited; folded from the first leg, ties as
+    NumPy's ``min``); the critical margin is the front margin's minimum with them
+    (docs/decisions/critical-margin.md)."""
     km, km_s = np.inf, np.inf
-    for i in range(x.size):
-        a, c = (x[i] - robot_pep, x[i] - pep) if limited[i] else (np.inf, np.inf)
+    for i in range(kr.size):
+        a, c = (kr[i], ks[i]) if limited[i] else (np.inf, np.inf)
         km = a if i == 0 else np_min(km, a)
         km_s = c if i == 0 else np_min(km_s, c)
     return km, km_s
 
 
 @numba.njit(cache=True)
-def _speed(vx, moving, n_st, cm, reserve, dt):  # noqa: ANN001, ANN202
-    """The body's speed: eq. 3.39's mean over the moving legs (``n_st`` support legs),
-    limited by cm less the travel reserve (0: cm itself, to the bit)."""
-    total = 0.0
+def _speed(vx, moving, rate, support, cm, reserve, dt, cap):  # noqa: ANN001, ANN202
+    """The body's speed: eq. 3.39's sum over the moving legs' swing speeds over the sum
+    of the support feet's rates (their speed per unit body speed: 1 each straight ahead,
+    so the number of support legs), at most ``cap`` (to 1e-9 of it: a tripod's law
+    speed rho / 1 is rho to the last bits), limited by cm less the travel
+    reserve (0: cm itself, to the bit); and the scale (<= 1) the cap puts on the swings
+    (1 below it: the swings slow with the body, their travel kept the stance's)."""
+    total, rates = 0.0, 0.0
     for i in range(vx.size):
         total += vx[i] if moving[i] else 0.0
-    v = total / max(n_st, 1) if n_st > 0 else 0.0
+        rates += rate[i] if support[i] else 0.0
+    v = total / rates if rates > 0 else 0.0
+    scale = 1.0
+    if v > cap * (1.0 + 1e-9):  # (a cap met to the last bits does not bind)
+        scale = cap / v if cap > 0 else 1.0  # (standing, cap 0: the swings end as ever)
+        v = cap
     cm = cm - reserve
-    return np_min(v, np_max(cm, 0.0) / dt) if cm > _EPS else 0.0
+    return (np_min(v, np_max(cm, 0.0) / dt) if cm > _EPS else 0.0), scale
+
+
+@numba.njit(cache=True)
+def _edge_margin(x, y, wx, wy, lo, hi, half):  # noqa: ANN001, ANN202
+    """How far (m) a point (x, y) may move along the unit direction (wx, wy) before it
+    leaves the rectangle [lo, hi] x [-half, half] (x - lo along -x, to the bit; +inf
+    where the direction is zero)."""
+    m = np.inf
+    if wx < 0.0:
+        m = (x - lo) / -wx
+    elif wx > 0.0:
+        m = (hi - x) / wx
+    if wy < 0.0:
+        m = np_min(m, (y + half) / -wy)
+    elif wy > 0.0:
+        m = np_min(m, (half - y) / wy)
+    return m
 
 
 # fmt: off
@@ -400,10 +483,11 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     tip, mode0, contact0, body_x, disabled, blocked0, desired,  # noqa: ANN001
     request, search0, search_x0, active,  # noqa: ANN001 - search requests, phases, targets
     aep, pep, reserve,  # noqa: ANN001 - (B,) each
+    body_y, yaw, twist, sdir, sratio, cap,  # noqa: ANN001 - the pose and the command's plan
     off_x, off_y, left, origin_z, off_target,  # noqa: ANN001 - the robot's legs
     xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
     robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
-    quarter, pi, pj, others,  # noqa: ANN001
+    quarter, pi, pj, others, y_half,  # noqa: ANN001
     floats, rows, modes, flags, targets,  # noqa: ANN001 - the outputs, filled
 ):
     # fmt: on
@@ -411,29 +495,48 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     the search requests, the state's phases ``search0`` and targets ``search_x0`` (B, n)
     each are read only if ``active`` (some request or search under way); ``aep``, ``pep``
     where swings end and the travel stops (B,) (the robot's, or a gait stroke's AEP' and
-    PEP'), ``reserve`` the travel reserve (B,) (zeros: none). Written into the caller's
-    arrays (numba boxes each returned array at about a microsecond): ``floats``
-    (2, B, n, 3) the new tip and tip velocity, ``rows`` (4, B) body x, speed, Cm (>= 0)
-    and Sm, ``modes`` (2, B, n) int8 the mode and search phase, ``flags`` (2, B, n) bool
-    contact and blocked, ``targets`` (B, n) the searches' targets of this step (neither
-    read nor written unless ``active``)."""
+    PEP'), ``reserve`` the travel reserve (B,) (zeros: none); the body's y and yaw (B,)
+    and the command's plan (``travel.command_plan``): the unit twist (B, 3), each leg's
+    swing direction (B, n, 2) and stroke ratio (B, n) (its AEP and PEP scaled by it along
+    that direction), the speed cap (B,). Written into the caller's arrays (numba boxes
+    each returned array at about a microsecond): ``floats`` (2, B, n, 3) the new tip and
+    tip velocity, ``rows`` (6, B) body x, speed, Cm (>= 0), Sm, body y and yaw,
+    ``modes`` (2, B, n) int8 the mode and search phase, ``flags`` (2, B, n) bool contact
+    and blocked, ``targets`` (B, n) the searches' targets of this step (neither read nor
+    written unless ``active``).
+
+    Straight ahead (twist (1, 0, 0), directions (1, 0), ratios 1, yaw 0) every number is
+    the straight walk's to the bit: cos 0 = 1, sin 0 = 0, x * 1 = x, x - 0 = x, and the
+    sums keep their order (docs/decisions/planar-pose.md)."""
     nb, n = mode0.shape
     tip_out, vel = floats[0], floats[1]
     bx_out, speed, cm_out, sm_out = rows[0], rows[1], rows[2], rows[3]
+    by_out, yaw_out = rows[4], rows[5]
     mode_out, phase_out = modes[0], modes[1]
     contact, blocked = flags[0], flags[1]
     blocked[:] = False
     # scratch rows, one allocation per dtype: the support polygon's pairs, then the legs
-    pair_f, leg_f = np.empty((6, pi.size)), np.empty((4, n))
+    pair_f, leg_f = np.empty((6, pi.size)), np.empty((11, n))
     leg_b, leg_i8 = np.empty((6, n), dtype=np.bool_), np.empty((2, n), dtype=np.int8)
     e_x, e_y, e_dx, e_dy, e_len, e_s = (pair_f[0], pair_f[1], pair_f[2], pair_f[3], pair_f[4],
                                         pair_f[5])  # fmt: skip
     px, py, vx, z_new = leg_f[0], leg_f[1], leg_f[2], leg_f[3]
+    sig, lam, vlam, rate, kr, ks = leg_f[4], leg_f[5], leg_f[6], leg_f[7], leg_f[8], leg_f[9]
+    wxr = leg_f[10]
     sup, support, swing, searching = leg_b[0], leg_b[1], leg_b[2], leg_b[3]
     lowering, moving = leg_b[4], leg_b[5]
     mode, ph0 = leg_i8[0], leg_i8[1]
     for b in range(nb):
         row = b if per_robot else 0
+        ex, ey, ew = twist[b, 0], twist[b, 1], twist[b, 2]
+        co, so = np.cos(yaw[b]), np.sin(yaw[b])
+        # ----- each tip on its leg's stroke: sigma along the swing direction, lambda
+        # to its left (x and 0 straight ahead)
+        for i in range(n):
+            ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+            x, y = tip[b, i, 0], tip[b, i, 1]
+            sig[i] = x * ux + y * uy
+            lam[i] = y * ux - x * uy
         # ----- the search phases: a lost leg stops searching; a
         # requested foot hanging at the bottom without contact (ahead of the PEP) starts
         ph0[:] = 0
@@ -453,7 +556,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 new = SUPPORT if d == SUPPORT else CANDIDATE
             if m == RECOVER or m == DESCEND:
                 new = RECOVER if d == RECOVER else DESCEND
-            if new == RECOVER and tip[b, i, 0] >= aep[b] - _EPS:
+            if new == RECOVER and sig[i] >= aep[b] * sratio[b, i] - _EPS:
                 new = DESCEND
             if new == DESCEND and contact0[b, i]:
                 new = SUPPORT
@@ -472,7 +575,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                     if mode[i] == CANDIDATE:
                         mode[i] = RECOVER
         # ----- the motion
-        n_st = np.int64(0)  # (not a literal 0: one specialization of _speed)
+        n_st = np.int64(0)
         for i in range(n):
             ph = ph0[i]
             searching[i] = ph > 0
@@ -482,8 +585,10 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             support[i] = (m == SUPPORT or m == CANDIDATE) and contact0[b, i]
             swing[i] = (m == RECOVER or m == DESCEND) and not searching[i]
             n_st += support[i]
-            x, z = tip[b, i, 0], tip[b, i, 2]
-            vx[i] = np_clip((aep[b] - x) / dt, 0.0, rho) if swing[i] else 0.0
+            z = tip[b, i, 2]
+            a_i = aep[b] * sratio[b, i]
+            vx[i] = np_clip((a_i - sig[i]) / dt, 0.0, rho) if swing[i] else 0.0
+            vlam[i] = np_clip(-lam[i] / dt, -rho, rho) if swing[i] else 0.0
             z_new[i] = np_min(z + rho_z * dt, z_top) if m == RECOVER else z
             lowering[i] = m == DESCEND and not contact0[b, i]
             lowering[i] = lowering[i] and (not searching[i] or ph == 3)
@@ -491,20 +596,41 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 z_new[i] = np_min(z + rho_z * dt, z_top)
             if lowering[i]:
                 z_new[i] = np_max(z - rho_z * dt, z_bottom)
-        sm, front, _, _ = geometry_row(
-            px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
-        )
-        km, km_s = _kinematic(tip[b, :, 0], support, robot_pep, pep[b])
+            # a foot held in the world moves relative to the body at -(v + w x r) per
+            # unit body speed: its rate, its margins to the working space's edge and to
+            # its stroke's PEP' along that path (x - PEP straight ahead)
+            fx, fy = -(ex - ew * py[i]), -(ey + ew * px[i])
+            rate[i] = math.hypot(fx, fy)
+            wxr[i] = fx  # the foot's x rate, per unit body speed
+            if rate[i] > 0:
+                kr[i] = _edge_margin(tip[b, i, 0], tip[b, i, 1], fx / rate[i], fy / rate[i],
+                                     robot_pep, robot_aep, y_half) / rate[i]  # fmt: skip
+            else:
+                kr[i] = np.inf
+            back = -(fx * sdir[b, i, 0] + fy * sdir[b, i, 1])  # along -u, per unit
+            ks[i] = (sig[i] - pep[b] * sratio[b, i]) / back if back > 0 else np.inf
+        hv = math.hypot(ex, ey)
+        sm, front, _, _ = geometry_dir_row(
+            px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s,
+            ex / hv if hv > 0 else 0.0, ey / hv if hv > 0 else 0.0,
+        )  # fmt: skip
+        if hv > 0:
+            front = front / hv  # CoG travel (m) in units of body travel
+        km, km_s = _kinematic(kr, ks, support)
         cm_support = np_min(front, km)
-        lim_support = np_min(front, km_s)  # km_s is km on the full stroke
-        v1 = _speed(vx, swing, n_st, lim_support, reserve[b], dt)
+        lim_support = np_min(front, np_min(km, km_s))  # km_s is km on the full stroke
+        v1, scale = _speed(vx, swing, rate, support, lim_support, reserve[b], dt, cap[b])
         any_blocked = False
         for i in range(n):
-            x = tip[b, i, 0]
+            x, y = tip[b, i, 0], tip[b, i, 1]
             air = swing[i] or (searching[i] and ph0[i] != 2)
             if air and (vx[i] > 0 or v1 > 0):
-                wx = body_x[b] + off_x[i] + x
-                ahead = wx + (vx[i] + v1) * dt
+                ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+                wx = ((body_x[b] + co * off_x[i] - so * off_y[i]) + co * x) - so * y
+                # the foot's world x speed: its own swing plus the body's motion under it
+                tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
+                bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
+                ahead = wx + (co * (tvx + bvx) - so * (tvy + bvy)) * dt
                 z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
                 lo, hi = np_min(wx, ahead), np_max(wx, ahead)
                 xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
@@ -515,28 +641,56 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 blocked[b, i] = best > z_check + _EPS
                 any_blocked |= blocked[b, i]
         if any_blocked:
-            kb, kb_s = _kinematic(tip[b, :, 0], blocked[b], robot_pep, pep[b])
+            kb, kb_s = _kinematic(kr, ks, blocked[b])
             for i in range(n):
                 moving[i] = swing[i] and not blocked[b, i]
             cm = np_min(cm_support, kb)
-            lim = np_min(lim_support, kb_s)
-            v_b = _speed(vx, moving, n_st, lim, reserve[b], dt)
+            lim = np_min(lim_support, np_min(kb, kb_s))
+            v_b, scale = _speed(vx, moving, rate, support, lim, reserve[b], dt, cap[b])
         else:
             cm, v_b = cm_support, v1
-        new_bx = body_x[b] + v_b * dt
+        # ----- the body's motion: travel v_b dt along the unit twist, its displacement
+        # taken at the step's mid heading (a chord of the arc), in the body frame
+        vdt = v_b * dt
+        dth = vdt * ew
+        dx, dy = vdt * ex, vdt * ey
+        ch, sh, cr, sr = 1.0, 0.0, 1.0, 0.0
+        if dth != 0.0:
+            ch, sh = math.cos(dth / 2), math.sin(dth / 2)
+            cr, sr = math.cos(dth), math.sin(dth)
+            dx, dy = ch * dx - sh * dy, sh * dx + ch * dy
+        new_bx = body_x[b] + (co * dx - so * dy)
+        new_by = body_y[b] + (so * dx + co * dy)
+        new_yaw = yaw[b] + dth
+        cn, sn = (co, so) if dth == 0.0 else (np.cos(new_yaw), np.sin(new_yaw))
         for i in range(n):
-            x, z, ph = tip[b, i, 0], tip[b, i, 2], ph0[i]
-            if support[i] or blocked[b, i]:
-                v_eff = -v_b
-            elif swing[i]:
-                v_eff = vx[i]
+            x, y, z, ph = tip[b, i, 0], tip[b, i, 1], tip[b, i, 2], ph0[i]
+            v_eff, vy_eff = 0.0, 0.0
+            x_new, y_new = x + v_eff * dt, y
+            if support[i] or blocked[b, i]:  # held in the world
+                qx, qy = x - dx, y - dy
+                if dth != 0.0:  # the body turned by dth under it
+                    rx, ry = off_x[i] + qx, off_y[i] + qy
+                    qx = (cr * rx + sr * ry) - off_x[i]
+                    qy = (cr * ry - sr * rx) - off_y[i]
+                x_new, y_new = qx, qy
+                v_eff = -(v_b * (ex - ew * py[i]))
+                vy_eff = 0.0 - v_b * (ey + ew * px[i])
+            elif swing[i]:  # along the stroke to its AEP, the lateral offset to 0
+                ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+                if scale != 1.0:  # the body at the command's speed: the swing slows with it
+                    vx[i], vlam[i] = vx[i] * scale, vlam[i] * scale
+                s_new, l_new = sig[i] + vx[i] * dt, lam[i] + vlam[i] * dt
+                x_new, y_new = s_new * ux - l_new * uy, s_new * uy + l_new * ux
+                v_eff, vy_eff = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
             elif ph == 2:
                 v_eff = -np_clip((x - targets[b, i]) / dt, 0.0, rho)
-            else:
-                v_eff = 0.0
-            x_new = np_clip(x + v_eff * dt, robot_pep, robot_aep)
+                x_new = x + v_eff * dt
+            x_new = np_clip(x_new, robot_pep, robot_aep)
+            y_new = np_clip(y_new, -y_half, y_half)
             xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
-            g_new = hs[row, _count(xs, row, new_bx + off_x[i] + x_new)] - origin_z
+            wx_new = ((new_bx + cn * off_x[i] - sn * off_y[i]) + cn * x_new) - sn * y_new
+            g_new = hs[row, _count(xs, row, wx_new)] - origin_z
             touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
             zn = g_new if touch else z_new[i]
             c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i])
@@ -547,7 +701,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 if zn >= tz - _EPS:
                     x_new = x + np_clip(tx - x, -rho * dt, rho * dt)
                 c = False
-                v_eff = (x_new - x) / dt
+                v_eff, vy_eff = (x_new - x) / dt, 0.0
             # search phases: risen -> move back -> lower; touchdown ends it
             if ph == 1 and zn >= z_top - _EPS:
                 ph = 2
@@ -556,7 +710,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             if touch or off or (ph == 3 and zn <= z_bottom + _EPS):
                 ph = 0
             phase_out[b, i] = ph
-            tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, tip[b, i, 1], zn
-            vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, 0.0, (zn - z) / dt
+            tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, y_new, zn
+            vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, vy_eff, (zn - z) / dt
             mode_out[b, i], contact[b, i] = mode[i], c
         bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm
+        by_out[b], yaw_out[b] = new_by, new_yaw

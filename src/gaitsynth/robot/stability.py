@@ -183,10 +183,22 @@ def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
 
 @numba.njit(cache=True)
 def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN201, PLR0913
-    """One robot (px, py, sup: (n,) each): Sm, front and rear margins and the number of
-    supporting feet; e_*: scratch arrays of one entry per ordered pair. The distance to
-    the nearest hull segment is worked out only outside the polygon, the front and rear
-    margins only inside it: where they are read."""
+    """One robot (px, py, sup: (n,) each): Sm, front and rear margins (along +x and -x)
+    and the number of supporting feet; e_*: scratch arrays of one entry per ordered
+    pair (``geometry_dir_row`` along +x)."""
+    return geometry_dir_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s,
+                            1.0, 0.0)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def geometry_dir_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s, cx, cy):  # noqa: ANN001, ANN201, PLR0913
+    """One robot (px, py, sup: (n,) each): Sm, the front and rear margins along the unit
+    direction (cx, cy) and its opposite (the body's direction of travel in the plane; a
+    zero direction gives +inf inside) and the number of supporting feet; e_*: scratch
+    arrays of one entry per ordered pair. The distance to the nearest hull segment is
+    worked out only outside the polygon, the front and rear margins only inside it:
+    where they are read. Along +x, (1, 0), the edge normals' x components are e_dy /
+    length, to the bit."""
     big = np.inf
     n_feet = 0
     for f in range(sup.size):
@@ -203,7 +215,7 @@ def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):
     if m > 0 and s_min > 0:  # inside
         fr, re = big, big
         for q in range(m):
-            nx = e_dy[q] / e_len[q]
+            nx = (e_dy[q] * cx - e_dx[q] * cy) / e_len[q]
             if nx > _EPS:
                 fr = min(fr, e_s[q] / nx)
             if nx < -_EPS:

@@ -26,7 +26,14 @@ from gaitsynth.garic.asn import forward_pass
 from gaitsynth.garic.learning_step import Settings, extras, no_memory
 from gaitsynth.garic.learning_step import step as garic_step
 from gaitsynth.robot import compiled_walk as walk_state
-from gaitsynth.robot.compiled_walk import full_stroke, put_row, put_rows, record_state, sim_step
+from gaitsynth.robot.compiled_walk import (
+    full_stroke,
+    put_row,
+    put_rows,
+    record_state,
+    sim_step,
+    straight_plan,
+)
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import np_clip, sm_margin_jit
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
@@ -65,7 +72,8 @@ def covered(ctrl: Any, sim: Any, state: HexapodState) -> bool:
     (the one that defines ``compiled_steps``: a subclass may act otherwise), GARIC's, a
     simulator whose step is ``Simulator.step``, a batch's state; the critic on where
     it learns or explores and sigma worked out without a refusal (else ``Garic.step``
-    raises)."""
+    raises); no body velocity command and a pose on the straight walk's line (the loop
+    walks straight ahead)."""
     g = ctrl.garic
     refused = ctrl.explore and not g.settings.constant and np.any(g.alpha < 0)
     return (
@@ -75,6 +83,9 @@ def covered(ctrl: Any, sim: Any, state: HexapodState) -> bool:
         and state.mode.ndim == 2
         and (ctrl.critic or not (ctrl.learn or ctrl.explore))
         and not refused
+        and getattr(ctrl, "command", None) is None  # a command: step by step
+        and state.body_y is None
+        and state.body_yaw is None
     )
 
 
@@ -249,6 +260,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     nb, n = state[1].shape
     request = np.full((nb, n), request_all, dtype=np.bool_)
     window = (aep_row, pep_row) if short else full_stroke(nb, sim_t)
+    plan = straight_plan(nb, n)
     end = end0
     no_start = np.zeros(0, dtype=np.bool_)
     r, r_hat, v, sigma = np.zeros(nb), np.full(nb, np.nan), np.full(nb, np.nan), np.zeros(nb)
@@ -295,7 +307,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
         if step >= warmup:
             for i in range(nb):
                 total[i] += r[i]
-        state = sim_step(state, applied, request, request_all, reserve, window, sim_t)
+        state = sim_step(state, applied, request, request_all, reserve, window, sim_t, plan)
         end = aep_row if short else np.zeros(0)
         if recording:
             _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))

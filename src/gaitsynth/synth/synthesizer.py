@@ -21,7 +21,13 @@ from gaitsynth.garic.agent import Garic, GaricConfig
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.simulator import HexapodState, Simulator
-from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
+from gaitsynth.robot.travel import (
+    command_plan,
+    from_stroke,
+    onto_stroke,
+    stroke_positions,
+    stroke_window,
+)
 from gaitsynth.synth import session
 from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
 from gaitsynth.synth.lifting import priority_lift
@@ -133,6 +139,11 @@ class GaitSynthesizer:
         self.reward_name = np.full(len(self.seeds), config.reward, dtype=_NAMES_DTYPE)
         self.rewards_by_name = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
+        #: the body velocity command, (3,) or (B, 3): vx, vy m/s, yaw rate rad/s, body frame
+        #: (None: straight ahead, the thesis's walk); a path follower sets it every step.
+        #: The rule base then reads each tip's position along its leg's own stroke
+        #: (``travel.stroke_positions``)
+        self.command: np.ndarray | None = None
 
     #: many steps in one compiled loop where it covers them (``runner.run``: the same bits)
     compiled_steps = session.compiled_steps
@@ -324,7 +335,11 @@ class GaitSynthesizer:
         r, failure = self.rewards(state)
         short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
-        x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
+        tip_x = state.tip[..., 0]
+        if self.command is not None:  # each tip along its own leg's stroke
+            _, u, ratio, _ = command_plan(robot, self.command, state.batch)
+            tip_x = stroke_positions(state.tip, u, ratio, robot)
+        x = from_stroke(robot, tip_x, self.stroke) if short else tip_x
         if self.critic:  # the memberships and the GEM's inputs in one kernel
             mu, mu_pos, x_eval = observed(label_arrays(self.rule_base.labels), x, state, robot)
         else:
@@ -356,7 +371,8 @@ class GaitSynthesizer:
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
         return Action.made(modes=modes, task_share=step.modified, extras=dict(self.last),
                            search=search, travel_reserve=reserve,
-                           stroke=self.stroke if short else None)  # fmt: skip
+                           stroke=self.stroke if short else None,
+                           command=self.command)  # fmt: skip
 
 
 def _any(a: np.ndarray) -> bool:

@@ -8,6 +8,7 @@ function               reproduces
 ``cm_plot``            critical margin Cm over time (section 5.2)
 ``tip_x_plot``         Fig. 5.5: tip x in the leg frames over time, one panel per leg
 ``tip_xz_plot``        Fig. 5.6: tip paths in world x-z over the ground profile
+``path_plot``          (ours) a planar walk top-down: the path walked, the commanded one
 =====================  ==============================================================
 
 Every function takes an optional window of steps ``start`` (inclusive) and ``stop``
@@ -17,7 +18,8 @@ covers the time interval ``(t[k] - dt, t[k]]``: per-step quantities (modes, spee
 are drawn over that interval, end-of-step quantities (tip positions) at ``t[k]``.
 
 ``save_figure`` writes a figure as PNG or SVG (by suffix) atomically and
-``save_run_plots`` writes all five figures of a run into a folder.
+``save_run_plots`` writes all five figures of a run into a folder (and the path's of a
+planar walk).
 """
 
 from __future__ import annotations
@@ -341,6 +343,59 @@ def tip_xz_plot(trace: Trace, start: int = 0, stop: int | None = None) -> Figure
     return _finish(fig)
 
 
+def planar(trace: Trace) -> bool:
+    """Whether a trace walked in the plane (it has a pose or a commanded path)."""
+    return trace.body_y is not None or trace.path is not None
+
+
+def path_plot(trace: Trace, start: int = 0, stop: int | None = None) -> Figure:
+    """A planar walk top-down, world x-y (m), from the start pose: the commanded path
+    (dashed, gid ``"path:commanded"``) and the body's path walked (gid
+    ``"path:walked"``), the body's outline and heading every few seconds (gid
+    ``"body:<k>"``), and the support feet's footholds (gid ``"footholds"``)."""
+    w = _window(trace, start, stop)
+    x = np.asarray(trace.body_x) - trace.body_x_initial
+    y = np.zeros_like(x) if trace.body_y is None else np.asarray(trace.body_y)
+    yaw = np.zeros_like(x) if trace.body_yaw is None else np.asarray(trace.body_yaw)
+    x, y, yaw = x[w], y[w], yaw[w]
+    fig = Figure(figsize=(6.4, 6.0), dpi=_DPI)
+    ax = fig.subplots()
+    if trace.path is not None:
+        (cmd,) = ax.plot(trace.path[:, 0], trace.path[:, 1], "--", color="0.45",
+                         linewidth=1.2, label="commanded")  # fmt: skip
+        cmd.set_gid("path:commanded")
+    r = trace.robot
+    off = r.foot_xy_offset()
+    c, s = np.cos(yaw), np.sin(yaw)
+    fx = x[:, None] + c[:, None] * (off[:, 0] + trace.tip[w, :, 0]) - s[:, None] * (
+        off[:, 1] + trace.tip[w, :, 1])  # fmt: skip
+    fy = y[:, None] + s[:, None] * (off[:, 0] + trace.tip[w, :, 0]) + c[:, None] * (
+        off[:, 1] + trace.tip[w, :, 1])  # fmt: skip
+    down = trace.contact[w] & np.isin(trace.modes[w], (-2, -1))
+    feet = ax.scatter(fx[down], fy[down], s=2, color="tab:orange", alpha=0.25,
+                      label="footholds")  # fmt: skip
+    feet.set_gid("footholds")
+    (walked,) = ax.plot(x, y, color="tab:blue", linewidth=1.6, label="walked")
+    walked.set_gid("path:walked")
+    every = max(1, x.size // 12)  # about a dozen outlines over the walk
+    hl, hw = r.body_length / 2, r.body_width / 2
+    corners = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw], [hl, hw]])
+    for k in range(0, x.size, every):
+        bx = x[k] + c[k] * corners[:, 0] - s[k] * corners[:, 1]
+        by = y[k] + s[k] * corners[:, 0] + c[k] * corners[:, 1]
+        (box,) = ax.plot(bx, by, color="0.25", linewidth=0.7)
+        box.set_gid(f"body:{k}")
+        ax.annotate("", xy=(x[k] + 0.3 * c[k], y[k] + 0.3 * s[k]), xytext=(x[k], y[k]),
+                    arrowprops=dict(arrowstyle="->", color="0.25", linewidth=0.7))  # fmt: skip
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("world x from the start (m)")
+    ax.set_ylabel("world y from the start (m)")
+    ax.grid(color="0.9", linewidth=0.5)
+    ax.legend(loc="best", frameon=False)
+    ax.set_title("Path, top-down")
+    return _finish(fig)
+
+
 # ----- files --------------------------------------------------------------------------------
 def _format_of(path: Path) -> str:
     fmt = path.suffix.lower().lstrip(".")
@@ -371,7 +426,8 @@ def save_run_plots(
     start: int = 0,
     stop: int | None = None,
 ) -> list[Path]:
-    """Write gait, speed, cm, tip_x and tip_xz figures into out_dir, one file per format.
+    """Write gait, speed, cm, tip_x and tip_xz figures into out_dir, one file per format,
+    and for a planar walk the path's (``path_plot``, after them).
 
     Returns the written paths, figure by figure in RUN_PLOTS order, formats in the
     order given.  ValueError for an unknown format, before anything is written.
@@ -381,9 +437,13 @@ def save_run_plots(
         if f not in FORMATS:
             raise ValueError(f"unknown figure format {f!r} (expected one of png, svg)")
     out = Path(out_dir)
-    makers = (gait_diagram, speed_plot, cm_plot, tip_x_plot, tip_xz_plot)
+    makers = [gait_diagram, speed_plot, cm_plot, tip_x_plot, tip_xz_plot]
+    stems = list(RUN_PLOTS)
+    if planar(trace):
+        makers.append(path_plot)
+        stems.append("path")
     paths: list[Path] = []
-    for stem, make in zip(RUN_PLOTS, makers, strict=True):
+    for stem, make in zip(stems, makers, strict=True):
         fig = make(trace, start, stop)
         for f in dict.fromkeys(fmts):
             paths.append(save_figure(fig, out / f"{stem}.{f}"))

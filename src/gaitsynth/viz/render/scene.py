@@ -124,10 +124,14 @@ class Scene:
             [off, np.full((r.n_legs, 1), r.leg_origin_z(self.posture))], axis=1
         )  # (n, 3) leg-frame origins in the body frame at the posture's height
         pts = joint_positions(r, trace.joint)  # (T, n, 4, 3) leg frames
-        shift = np.stack(
-            [trace.body_x, np.zeros(trace.steps), self._body_z - self.body_height], axis=1
-        )
-        self._world = pts + self._offset[None, :, None, :] + shift[:, None, None, :]
+        #: (T,) the body's world y and heading (0 for a straight walk)
+        self.body_y = np.zeros(trace.steps) if trace.body_y is None else trace.body_y
+        self.body_yaw = np.zeros(trace.steps) if trace.body_yaw is None else trace.body_yaw
+        shift = np.stack([trace.body_x, self.body_y, self._body_z - self.body_height], axis=1)
+        body = pts + self._offset[None, :, None, :]
+        if trace.body_yaw is not None:  # a planar walk: the body frame turned by its yaw
+            body = _turned(body, self.body_yaw[:, None, None])
+        self._world = body + shift[:, None, None, :]
 
     @property
     def steps(self) -> int:
@@ -136,6 +140,7 @@ class Scene:
     def frame(self, k: int) -> Frame:
         tr = self.trace
         bx, bz = float(tr.body_x[k]), float(self._body_z[k])
+        by, yaw = float(self.body_y[k]), float(self.body_yaw[k])
         legs = self._world[k]
         mode = tr.modes[k]
         cls = tuple(
@@ -144,7 +149,10 @@ class Scene:
         )
         r = self.robot
         half = np.array([r.body_length / 2, r.body_width / 2, BODY_THICKNESS / 2])
-        box = Solid(_BOX_CORNERS * half + np.array([bx, 0.0, bz]), _BOX_FACES)
+        corners = _BOX_CORNERS * half
+        if yaw != 0.0:
+            corners = _turned(corners, np.float64(yaw))
+        box = Solid(corners + np.array([bx, by, bz]), _BOX_FACES)
         top = box.vertices[[7, 3, 1, 5, 7]]  # front-left, back-left, back-right, front-right
         feet = legs[:, -1, :]
         sup = np.array([c == "stance" for c in cls]) & tr.contact[k]
@@ -159,8 +167,8 @@ class Scene:
             body_solid=box,
             leg_solids=tuple(Solid(v, _LEG_FACES) for v in _tubes(legs, LEG_RADIUS)),
             support=support,
-            cog=np.array([bx, 0.0, ground_c]),
-            cog_body=np.array([bx, 0.0, bz]),
+            cog=np.array([bx, by, ground_c]),
+            cog_body=np.array([bx, by, bz]),
         )
 
     # ----- ground ---------------------------------------------------------------------
@@ -255,6 +263,15 @@ class Scene:
         xs = self.trace.body_x[start:stop]
         reach = self.robot.body_length / 2 + self.robot.stroke
         return float(xs.min() - reach), float(xs.max() + reach)
+
+
+def _turned(p: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """Points (..., 3) turned about the vertical by ``yaw`` (rad, broadcast to p[..., 0])."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    out = p.copy()
+    out[..., 0] = c * p[..., 0] - s * p[..., 1]
+    out[..., 1] = s * p[..., 0] + c * p[..., 1]
+    return out
 
 
 def _piece_heights(gx: np.ndarray, gz: np.ndarray, x: np.ndarray) -> np.ndarray:

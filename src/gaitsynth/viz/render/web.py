@@ -159,6 +159,24 @@ def _frame_traces(scene: Scene, k: int) -> list[dict]:
     return out
 
 
+def _path_lines(scene: Scene) -> list[dict]:
+    """A planar walk's paths on the ground, seen top-down from above: the body's path
+    walked (solid) and the commanded path (dashed); none for a straight walk."""
+    tr = scene.trace
+    if tr.body_y is None and tr.path is None:
+        return []
+    x0 = tr.body_x_initial  # the path is relative to the start pose
+    out = [dict(type="scatter3d", x=tr.body_x.round(4).tolist(),
+                y=scene.body_y.round(4).tolist(), z=[0.003] * tr.steps, mode="lines",
+                line=dict(color="#1f77b4", width=4), name="path walked")]  # fmt: skip
+    if tr.path is not None:
+        out.append(dict(type="scatter3d", x=(tr.path[:, 0] + x0).round(4).tolist(),
+                        y=tr.path[:, 1].round(4).tolist(), z=[0.003] * len(tr.path),
+                        mode="lines", line=dict(color="#555", width=3, dash="dash"),
+                        name="path commanded"))  # fmt: skip
+    return out
+
+
 def _ground_mesh(scene: Scene) -> list[dict]:
     """The ground over the scene's whole extent (one mesh3d, a colour per face) and the
     goal line across it."""
@@ -234,7 +252,7 @@ def render_html(
         specs=[[{"type": "scene", "rowspan": 2}, {"type": "xy"}], [None, {"type": "xy"}]],
         subplot_titles=("", "gait diagram (swing)", "body speed (m/s)"),
     )
-    static = _ground_mesh(scene)
+    static = _ground_mesh(scene) + _path_lines(scene)
     for tr in static:
         fig.add_trace(tr, row=1, col=1)
     first = _frame_traces(scene, int(frames_k[0]))
@@ -278,6 +296,9 @@ def render_html(
     r = scene.robot
     half = r.body_length / 2 + r.stroke / 2 + 0.3
     y_half = max(abs(y) for y in scene.track_y()) + 0.2
+    planar = trace.body_y is not None
+    if planar:  # the view covers the body's whole walk across, or follows it
+        y_half = max(y_half, half)
     frames = []
     for k in frames_k:
         ft = _frame_traces(scene, int(k))
@@ -285,18 +306,28 @@ def render_html(
         if camera == "follow":
             bx = float(trace.body_x[k])
             layout = {"scene": {"xaxis": {"range": [bx - half, bx + half]}}}
+            if planar:
+                by = float(scene.body_y[k])
+                layout["scene"]["yaxis"] = {"range": [by - y_half, by + y_half]}
         # plain dicts: plotly's Frame objects validate every number, most of a page's time
         frames.append({"name": str(int(k)), "data": ft, "traces": dyn + cursors,
                        "layout": layout})  # fmt: skip
     bx0 = float(trace.body_x[frames_k[0]])
     xr = [bx0 - half, bx0 + half] if camera == "follow" else [x0, x1]
+    yr = [-y_half, y_half]
+    if planar:
+        by0 = float(scene.body_y[frames_k[0]])
+        ys = scene.body_y
+        yr = ([by0 - y_half, by0 + y_half] if camera == "follow"
+              else [float(ys.min()) - y_half, float(ys.max()) + y_half])  # fmt: skip
     fig.update_scenes(
         xaxis=dict(range=xr, title="x (m)"),
-        yaxis=dict(range=[-y_half, y_half], title="y (m)"),
+        yaxis=dict(range=yr, title="y (m)"),
         zaxis=dict(range=[-0.3, scene.body_height + 0.2], title="z (m)"),
         aspectmode="manual",
-        aspectratio=dict(x=(xr[1] - xr[0]) / (2 * y_half), y=1, z=0.45),
-        camera=dict(eye=dict(x=-0.9, y=-1.6, z=0.8)),
+        aspectratio=dict(x=(xr[1] - xr[0]) / (yr[1] - yr[0]), y=1, z=0.45),
+        # a planar walk is seen top-down (its paths on the ground), a straight one aslant
+        camera=dict(eye=dict(x=0.0, y=-0.05, z=1.8) if planar else dict(x=-0.9, y=-1.6, z=0.8)),
     )
     fig.update_yaxes(
         tickvals=list(range(len(order))), ticktext=[legs[i] for i in order], row=1, col=2
