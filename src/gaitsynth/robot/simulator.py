@@ -649,16 +649,16 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             v_b, scale = _speed(vx, moving, rate, support, lim, reserve[b], dt, cap[b])
         else:
             cm, v_b = cm_support, v1
-        # ----- the body's motion: travel v_b dt along the unit twist, its displacement
-        # taken at the step's mid heading (a chord of the arc), in the body frame
+        # ----- the body's motion: it moves v_b dt along the unit twist's direction at
+        # the step's start (where the front margin was taken, so the CoG stays in the
+        # polygon up to it), then turns about the CoG by v_b dt omega (which moves the
+        # CoG no nearer any edge of the feet held in the world)
         vdt = v_b * dt
         dth = vdt * ew
         dx, dy = vdt * ex, vdt * ey
-        ch, sh, cr, sr = 1.0, 0.0, 1.0, 0.0
+        cr, sr = 1.0, 0.0
         if dth != 0.0:
-            ch, sh = math.cos(dth / 2), math.sin(dth / 2)
             cr, sr = math.cos(dth), math.sin(dth)
-            dx, dy = ch * dx - sh * dy, sh * dx + ch * dy
         new_bx = body_x[b] + (co * dx - so * dy)
         new_by = body_y[b] + (so * dx + co * dy)
         new_yaw = yaw[b] + dth
