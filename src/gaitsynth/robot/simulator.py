@@ -516,20 +516,23 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     contact, blocked = flags[0], flags[1]
     blocked[:] = False
     # scratch rows, one allocation per dtype: the support polygon's pairs, then the legs
-    pair_f, leg_f = np.empty((6, pi.size)), np.empty((11, n))
+    pair_f, leg_f = np.empty((6, pi.size)), np.empty((10, n))
     leg_b, leg_i8 = np.empty((6, n), dtype=np.bool_), np.empty((2, n), dtype=np.int8)
     e_x, e_y, e_dx, e_dy, e_len, e_s = (pair_f[0], pair_f[1], pair_f[2], pair_f[3], pair_f[4],
                                         pair_f[5])  # fmt: skip
     px, py, vx, z_new = leg_f[0], leg_f[1], leg_f[2], leg_f[3]
     sig, lam, vlam, rate, kr, ks = leg_f[4], leg_f[5], leg_f[6], leg_f[7], leg_f[8], leg_f[9]
-    wxr = leg_f[10]
     sup, support, swing, searching = leg_b[0], leg_b[1], leg_b[2], leg_b[3]
     lowering, moving = leg_b[4], leg_b[5]
     mode, ph0 = leg_i8[0], leg_i8[1]
     for b in range(nb):
         row = b if per_robot else 0
         ex, ey, ew = twist[b, 0], twist[b, 1], twist[b, 2]
-        co, so = np.cos(yaw[b]), np.sin(yaw[b])
+        # along +x (the twist (1, 0, 0)): the foot rates are 1 and the margins x - PEP,
+        # the planar terms' own values, without their square roots and divisions
+        plain = ex == 1.0 and ey == 0.0 and ew == 0.0
+        co, so = (1.0, 0.0) if yaw[b] == 0.0 else (math.cos(yaw[b]), math.sin(yaw[b]))
+        level = plain and yaw[b] == 0.0  # the straight walk: world x = body x + body-frame x
         # ----- each tip on its leg's stroke: sigma along the swing direction, lambda
         # to its left (x and 0 straight ahead)
         for i in range(n):
@@ -599,9 +602,13 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             # a foot held in the world moves relative to the body at -(v + w x r) per
             # unit body speed: its rate, its margins to the working space's edge and to
             # its stroke's PEP' along that path (x - PEP straight ahead)
+            if plain:  # (1 and x - PEP: what the lines below give, to the bit)
+                rate[i] = 1.0
+                kr[i] = tip[b, i, 0] - robot_pep
+                ks[i] = sig[i] - pep[b] * sratio[b, i]
+                continue
             fx, fy = -(ex - ew * py[i]), -(ey + ew * px[i])
             rate[i] = math.hypot(fx, fy)
-            wxr[i] = fx  # the foot's x rate, per unit body speed
             if rate[i] > 0:
                 kr[i] = _edge_margin(tip[b, i, 0], tip[b, i, 1], fx / rate[i], fy / rate[i],
                                      robot_pep, robot_aep, y_half) / rate[i]  # fmt: skip
@@ -609,12 +616,12 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 kr[i] = np.inf
             back = -(fx * sdir[b, i, 0] + fy * sdir[b, i, 1])  # along -u, per unit
             ks[i] = (sig[i] - pep[b] * sratio[b, i]) / back if back > 0 else np.inf
-        hv = math.hypot(ex, ey)
+        hv = 1.0 if plain else math.hypot(ex, ey)
         sm, front, _, _ = geometry_dir_row(
             px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s,
             ex / hv if hv > 0 else 0.0, ey / hv if hv > 0 else 0.0,
         )  # fmt: skip
-        if hv > 0:
+        if hv > 0 and not plain:
             front = front / hv  # CoG travel (m) in units of body travel
         km, km_s = _kinematic(kr, ks, support)
         cm_support = np_min(front, km)
@@ -625,12 +632,16 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             x, y = tip[b, i, 0], tip[b, i, 1]
             air = swing[i] or (searching[i] and ph0[i] != 2)
             if air and (vx[i] > 0 or v1 > 0):
-                ux, uy = sdir[b, i, 0], sdir[b, i, 1]
-                wx = ((body_x[b] + co * off_x[i] - so * off_y[i]) + co * x) - so * y
-                # the foot's world x speed: its own swing plus the body's motion under it
-                tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
-                bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
-                ahead = wx + (co * (tvx + bvx) - so * (tvy + bvy)) * dt
+                if level:  # (the lines below' values, in the straight walk's sums)
+                    wx = body_x[b] + off_x[i] + x
+                    ahead = wx + (vx[i] + v1) * dt
+                else:
+                    ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+                    wx = ((body_x[b] + co * off_x[i] - so * off_y[i]) + co * x) - so * y
+                    # the foot's world x speed: its own swing plus the body's motion
+                    tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
+                    bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
+                    ahead = wx + (co * (tvx + bvx) - so * (tvy + bvy)) * dt
                 z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
                 lo, hi = np_min(wx, ahead), np_max(wx, ahead)
                 xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
@@ -674,8 +685,11 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                     qx = (cr * rx + sr * ry) - off_x[i]
                     qy = (cr * ry - sr * rx) - off_y[i]
                 x_new, y_new = qx, qy
-                v_eff = -(v_b * (ex - ew * py[i]))
-                vy_eff = 0.0 - v_b * (ey + ew * px[i])
+                if not plain:  # (straight ahead: -v_b and 0, their values)
+                    v_eff = -(v_b * (ex - ew * py[i]))
+                    vy_eff = 0.0 - v_b * (ey + ew * px[i])
+                else:
+                    v_eff = -v_b
             elif swing[i]:  # along the stroke to its AEP, the lateral offset to 0
                 ux, uy = sdir[b, i, 0], sdir[b, i, 1]
                 if scale != 1.0:  # the body at the command's speed: the swing slows with it
@@ -689,7 +703,10 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             x_new = np_clip(x_new, robot_pep, robot_aep)
             y_new = np_clip(y_new, -y_half, y_half)
             xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
-            wx_new = ((new_bx + cn * off_x[i] - sn * off_y[i]) + cn * x_new) - sn * y_new
+            if level:
+                wx_new = new_bx + off_x[i] + x_new
+            else:
+                wx_new = ((new_bx + cn * off_x[i] - sn * off_y[i]) + cn * x_new) - sn * y_new
             g_new = hs[row, _count(xs, row, wx_new)] - origin_z
             touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
             zn = g_new if touch else z_new[i]

@@ -10,6 +10,7 @@ that changed a leg's mode teach the GSM (section 3.2.4's minimum deviation).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Literal
 
 import numpy as np
@@ -335,13 +336,13 @@ class GaitSynthesizer:
         r, failure = self.rewards(state)
         short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
-        tip_x = state.tip[..., 0]
-        if self.command is not None:  # each tip along its own leg's stroke
-            _, u, ratio, _ = command_plan(robot, self.command, state.batch)
-            tip_x = stroke_positions(state.tip, u, ratio, robot)
+        tip_x, seen = state.tip[..., 0], state
+        if self.command is not None:  # each tip along its own leg's stroke, GSM and GEM
+            seen = along_strokes(state, robot, self.command)
+            tip_x = seen.tip[..., 0]
         x = from_stroke(robot, tip_x, self.stroke) if short else tip_x
         if self.critic:  # the memberships and the GEM's inputs in one kernel
-            mu, mu_pos, x_eval = observed(label_arrays(self.rule_base.labels), x, state, robot)
+            mu, mu_pos, x_eval = observed(label_arrays(self.rule_base.labels), x, seen, robot)
         else:
             mu, mu_pos = leg_memberships_both(self.rule_base.labels, x, state.mode, state.disabled)
             x_eval = None
@@ -373,6 +374,18 @@ class GaitSynthesizer:
                            search=search, travel_reserve=reserve,
                            stroke=self.stroke if short else None,
                            command=self.command)  # fmt: skip
+
+
+def along_strokes(state: HexapodState, robot: RobotConfig, command: np.ndarray) -> HexapodState:
+    """``state`` as the synthesizer reads it under a body velocity command: each tip's x
+    and x velocity along its own leg's stroke, scaled onto [PEP, AEP]
+    (``travel.stroke_positions``), what the rule base and the GEM were made for."""
+    _, u, ratio, _ = command_plan(robot, command, state.batch)
+    tip, vel = state.tip.copy(), state.tip_velocity.copy()
+    tip[..., 0] = stroke_positions(state.tip, u, ratio, robot)
+    vel[..., 0] = (state.tip_velocity[..., 0] * u[..., 0]
+                   + state.tip_velocity[..., 1] * u[..., 1]) / ratio  # fmt: skip
+    return replace(state, tip=tip, tip_velocity=vel)
 
 
 def _any(a: np.ndarray) -> bool:
