@@ -44,6 +44,7 @@ from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.stability import (
     exceeds_row,
     geometry_dir_row,
+    geometry_row,
     np_clip,
     np_max,
     np_min,
@@ -616,13 +617,18 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 kr[i] = np.inf
             back = -(fx * sdir[b, i, 0] + fy * sdir[b, i, 1])  # along -u, per unit
             ks[i] = (sig[i] - pep[b] * sratio[b, i]) / back if back > 0 else np.inf
-        hv = 1.0 if plain else math.hypot(ex, ey)
-        sm, front, _, _ = geometry_dir_row(
-            px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s,
-            ex / hv if hv > 0 else 0.0, ey / hv if hv > 0 else 0.0,
-        )  # fmt: skip
-        if hv > 0 and not plain:
-            front = front / hv  # CoG travel (m) in units of body travel
+        if plain:  # along +x
+            sm, front, _, _ = geometry_row(
+                px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s
+            )
+        else:  # along the travel, in units of body travel
+            hv = math.hypot(ex, ey)
+            sm, front, _, _ = geometry_dir_row(
+                px, py, support, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s,
+                ex / hv if hv > 0 else 0.0, ey / hv if hv > 0 else 0.0,
+            )  # fmt: skip
+            if hv > 0:
+                front = front / hv
         km, km_s = _kinematic(kr, ks, support)
         cm_support = np_min(front, km)
         lim_support = np_min(front, np_min(km, km_s))  # km_s is km on the full stroke
