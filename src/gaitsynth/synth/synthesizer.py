@@ -10,6 +10,7 @@ that changed a leg's mode teach the GSM (section 3.2.4's minimum deviation).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Literal
 
 import numpy as np
@@ -22,7 +23,13 @@ from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.events import LegEvent, legs_out
 from gaitsynth.robot.simulator import HexapodState, Simulator
-from gaitsynth.robot.travel import from_stroke, onto_stroke, stroke_window
+from gaitsynth.robot.travel import (
+    command_plan,
+    from_stroke,
+    onto_stroke,
+    stroke_positions,
+    stroke_window,
+)
 from gaitsynth.synth import session
 from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
 from gaitsynth.synth.legs_lost import rules_without
@@ -174,6 +181,11 @@ class GaitSynthesizer:
         self.reward_name = np.full(len(self.seeds), config.reward, dtype=_NAMES_DTYPE)
         self.rewards_by_name = RewardsByName(config.reward, config.cm_bound)
         self.last: dict[str, np.ndarray] = {}
+        #: the body velocity command, (3,) or (B, 3): vx, vy m/s, yaw rate rad/s, body frame
+        #: (None: straight ahead, the thesis's walk); a path follower sets it every step.
+        #: The rule base then reads each tip's position along its leg's own stroke
+        #: (``travel.stroke_positions``)
+        self.command: np.ndarray | None = None
 
     #: many steps in one compiled loop where it covers them (``runner.run``: the same bits;
     #: the rule base first follows the legs, ``follow_legs``)
@@ -440,9 +452,13 @@ class GaitSynthesizer:
         r, failure = self.rewards(state)
         short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
-        x = from_stroke(robot, state.tip[..., 0], self.stroke) if short else state.tip[..., 0]
+        tip_x, seen = state.tip[..., 0], state
+        if self.command is not None:  # each tip along its own leg's stroke, GSM and GEM
+            seen = along_strokes(state, robot, self.command)
+            tip_x = seen.tip[..., 0]
+        x = from_stroke(robot, tip_x, self.stroke) if short else tip_x
         if self.critic:  # the memberships and the GEM's inputs in one kernel
-            mu, mu_pos, x_eval = observed(label_arrays(self.gait_rules.labels), x, state, robot)
+            mu, mu_pos, x_eval = observed(label_arrays(self.gait_rules.labels), x, seen, robot)
         else:
             mu, mu_pos = leg_memberships_both(self.gait_rules.labels, x, state.mode, state.disabled)
             x_eval = None
@@ -472,7 +488,20 @@ class GaitSynthesizer:
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
         return Action.made(modes=modes, task_share=step.modified, extras=dict(self.last),
                            search=search, travel_reserve=reserve,
-                           stroke=self.stroke if short else None)  # fmt: skip
+                           stroke=self.stroke if short else None,
+                           command=self.command)  # fmt: skip
+
+
+def along_strokes(state: HexapodState, robot: RobotConfig, command: np.ndarray) -> HexapodState:
+    """``state`` as the synthesizer reads it under a body velocity command: each tip's x
+    and x velocity along its own leg's stroke, scaled onto [PEP, AEP]
+    (``travel.stroke_positions``), what the rule base and the GEM were made for."""
+    _, u, ratio, _ = command_plan(robot, command, state.batch)
+    tip, vel = state.tip.copy(), state.tip_velocity.copy()
+    tip[..., 0] = stroke_positions(state.tip, u, ratio, robot)
+    vel[..., 0] = (state.tip_velocity[..., 0] * u[..., 0]
+                   + state.tip_velocity[..., 1] * u[..., 1]) / ratio  # fmt: skip
+    return replace(state, tip=tip, tip_velocity=vel)
 
 
 def _any(a: np.ndarray) -> bool:
