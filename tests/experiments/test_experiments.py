@@ -564,3 +564,11 @@ def test_the_legs_study_writes_the_issues_figures_as_measured(tmp_path, monkeypa
         assert f"| {n} | {res['robots'][n]['rules']} | {res['robots'][n]['speed']:.4f} |" in report
     for fig in res["figures"]:
         assert (tmp_path / "legs" / fig).is_file() and f"]({fig})" in report
+    dflt = res["default_learner"]  # the default learner, searched for the task
+    d5 = dflt["five_after_loss"]
+    assert dflt["learner"] == "search" and keys <= set(d5) and d5["violations"] == 0
+    assert d5["better_than_six_with_loss"] == sum(
+        a > b for a, b in zip(d5["per_seed"]["speed"], d5["per_seed"]["speed_six_with_loss"],
+                              strict=True)  # fmt: skip
+    )
+    assert f"| five-legged rule base (switch, searched with it) | {d5['speed']:.4f} |" in report

@@ -139,6 +139,19 @@ def test_the_switch_walks_the_same_bits_compiled_and_step_by_step():
     np.testing.assert_array_equal(fast.body_x, state.body_x)
 
 
+def test_a_compiled_run_moves_the_working_spaces_all_the_way():
+    """Learning off (the compiled loop): the steps after a partial move are taken one by
+    one until the working spaces are where the rule base was built for (a compiled loop
+    would skip the moves: on seed 2 R3 stopped at 0.14 of 0.161 m)."""
+    syn = GaitSynthesizer(SIX, SynthesizerConfig(leg_switch="lost"), [2], learn=False,
+                          explore=False)  # fmt: skip
+    sim = Simulator(events=(LegEvent(leg="R1", step=60),))
+    run(sim, syn, 1200, batch=1, record=False)
+    _, shift = rules_without(SIX, R1, syn.config.tripod_strokes)
+    np.testing.assert_array_equal(sim.workspace_shift, shift)
+    assert not syn.respreading
+
+
 def test_a_manipulator_given_back_rejoins_and_the_rule_base_switches_back():
     i = SIX.leg_index("L2")
     ev = (LegEvent(leg="L2", kind="manipulator", step=0), LegEvent(leg="L2", kind="return",

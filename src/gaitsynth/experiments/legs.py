@@ -1,16 +1,22 @@
 """Study: robots of other leg counts, and the rule base of the legs left after a loss
 (thesis 6.1, 6.2; issue 41).
 
-Five legs after a loss: synthesizers of the hexapod (the online thesis learner under
-the library's mechanisms, speed reward) train ``SESSIONS`` sessions intact on flat
-ground, then each walks ``LOST_AT`` + ``AFTER`` steps from a held-out start (the next
-draw of its start stream, which no session used) with R1 lost at step ``LOST_AT``,
-learning on: once with the rule base of six legs throughout (``leg_switch`` off) and
-once switching to the rule base of the five legs left, their working spaces re-spread
-(``leg_switch`` lost, the default); the pair share the training seed, the start and the
-course. Scores: mean speed over the steps after the loss. Beside them: the same robots
-intact, and the fixed gaits of the five-legged robot that the loss leaves (the legs
-left at their re-spread working spaces).
+The default learner first: synthesizers of the hexapod searched by the search learner
+(``gaitsynth.learners``' default, its registry settings) on a training ground with R1
+lost at ``LOST_AT``, once without and once with ``leg_switch`` (each searched with its
+own), paired by seed, each walking ``LOST_AT`` + ``AFTER`` steps from a held-out start,
+learning off; on the kinematic model and on MuJoCo.
+
+Then the online thesis learner's whole study. Five legs after a loss: synthesizers (the
+online thesis learner under the library's mechanisms, speed reward) train ``SESSIONS``
+sessions intact on flat ground, then each walks ``LOST_AT`` + ``AFTER`` steps from a
+held-out start (the next draw of its start stream, which no session used) with R1 lost
+at step ``LOST_AT``, learning on: once with the rule base of six legs throughout
+(``leg_switch`` off, the default) and once switching to the rule base of the five legs
+left, their working spaces re-spread (``leg_switch`` lost); the pair share the training
+seed, the start and the course. Scores: mean speed over the steps after the loss.
+Beside them: the same robots intact, and the fixed gaits of the five-legged robot that
+the loss leaves (the legs left at their re-spread working spaces).
 
 Other robots: ``RobotConfig.with_legs(5)`` and ``(8)`` train the same way on their own
 rule bases and walk ``AFTER`` steps from held-out starts; the hexapod with two
@@ -27,16 +33,19 @@ from typing import Any
 
 import numpy as np
 
+from gaitsynth import learners as registry
 from gaitsynth.analysis import analyse_gait, stability_violations
 from gaitsynth.errors import ConfigError
-from gaitsynth.experiments.learners import Setting, sim_config, synthesizers
+from gaitsynth.experiments.learners import DEFAULT, Setting, sim_config, synthesizers
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.gaits.patterns import fixed_gaits
 from gaitsynth.physics.walk import mujoco_module, walk
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import LegEvent, Simulator
+from gaitsynth.robot.terrain import flat_terrain
 from gaitsynth.runner import run
 from gaitsynth.synth.legs_lost import remaining_robot, respread_shift, rules_without
+from gaitsynth.synth.search_training import Ground, improve
 from gaitsynth.synth.synthesizer import GaitSynthesizer
 from gaitsynth.synth.training import train
 from gaitsynth.trace import Trace
@@ -62,11 +71,14 @@ def _gaits(trs: list[Trace], start: int) -> list[str]:
     return [analyse_gait(t, start=start).name for t in trs]
 
 
-def _walk(synth: GaitSynthesizer, sim: Simulator, steps: int, switch: str) -> list[Trace]:
-    """A copy of ``synth`` (learning on) with ``leg_switch`` = ``switch`` on ``sim``."""
+def _walk(
+    synth: GaitSynthesizer, sim: Simulator, steps: int, switch: str, learn: bool = True
+) -> list[Trace]:
+    """A copy of ``synth`` (learning and exploring on, or off: ``learn``) with
+    ``leg_switch`` = ``switch`` on ``sim``."""
     s = copy.deepcopy(synth)
     s.config = s.config.model_copy(update={"leg_switch": switch})
-    s.learn, s.explore = True, True
+    s.learn, s.explore = learn, learn
     return list(run(sim, s, steps, batch=len(s.seeds)).traces)
 
 
@@ -90,10 +102,13 @@ def _one(synth: GaitSynthesizer, b: int) -> GaitSynthesizer:
     return out
 
 
-def _mujoco(hexapod: GaitSynthesizer, seeds: int, cfg: Any) -> dict[str, Any]:
+def _mujoco(
+    hexapod: GaitSynthesizer | dict[str, GaitSynthesizer], seeds: int, cfg: Any, learn: bool = True
+) -> dict[str, Any]:
     """The five-legged case on MuJoCo: each trained hexapod walks ``LOST_AT`` + ``AFTER``
     steps on physics (``physics.walk``, its defaults), R1 lost at ``LOST_AT``, learning
-    on, with the switch and without; falls and mean physical speed after the loss."""
+    on (or off: ``learn``), with the switch and without (``hexapod``: one synthesizer for
+    both, or one per switch setting); falls and mean physical speed after the loss."""
     try:
         mujoco_module()
     except ConfigError as exc:
@@ -102,10 +117,11 @@ def _mujoco(hexapod: GaitSynthesizer, seeds: int, cfg: Any) -> dict[str, Any]:
     lost = (LegEvent(leg="R1", step=LOST_AT),)
     for tag, switch in (("switch", "lost"), ("six_with_loss", "off")):
         falls, speeds = 0, []
+        synth = hexapod[switch] if isinstance(hexapod, dict) else hexapod
         for b in range(seeds):
-            s = _one(hexapod, b)
+            s = _one(synth, b)
             s.config = s.config.model_copy(update={"leg_switch": switch})
-            s.learn, s.explore = True, True
+            s.learn, s.explore = learn, learn
             r = walk(Simulator(config=cfg, events=lost), s, LOST_AT + AFTER)
             falls += int(r.fell)
             speeds.append(float(np.mean(r.trace.speed[LOST_AT:])) if r.trace else float("nan"))
@@ -113,64 +129,68 @@ def _mujoco(hexapod: GaitSynthesizer, seeds: int, cfg: Any) -> dict[str, Any]:
     return out
 
 
-def _trained(robot: RobotConfig, seeds: int, lift: str = "joint") -> GaitSynthesizer:
-    base = synthesizers(PRESET, seeds, Setting()).config.model_copy(update={"lift": lift})
-    synth = GaitSynthesizer(robot, base, list(range(seeds)))
-    train(synth, SESSIONS, STEPS, sim_config=sim_config(PRESET))
+def _searched(seeds: int, switch: str) -> GaitSynthesizer:
+    """The default learner (search, its registry settings) trained for the task: its
+    rollouts walk flat ground with R1 lost at ``LOST_AT`` (``search_training.Ground``)
+    under ``leg_switch`` = ``switch``, from their own starts (``rollout_seed``: none is
+    an evaluation start); then its robots' start streams skip ``SESSIONS`` draws (the
+    evaluation starts where the thesis learner's do) and learning is off (the search
+    learner's sessions)."""
+    synth = synthesizers(DEFAULT, seeds, Setting())
+    synth.config = synth.config.model_copy(update={"leg_switch": switch})
+    r = registry
+    ground = Ground(flat_terrain(), (LegEvent(leg="R1", step=LOST_AT),))
+    improve(synth, r.SEARCH, steps=r.ROLLOUT[0], warmup=r.ROLLOUT[1], grid=r.RESERVE[0],
+            starts=r.RESERVE[1], strokes=r.STROKES[0], stroke_starts=r.STROKES[1],
+            grounds=[ground], sim_config=sim_config(DEFAULT))  # fmt: skip
+    synth.skip_starts(SESSIONS)
+    synth.learn, synth.explore = False, False
     return synth
 
 
-def legs(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
-    """The study's figures and report lines: the thesis learner's lift (joint) for the
-    issue's figures, the priority lift's beside them."""
-    res, figs = _legs(out, seeds, "joint", "")
-    pri, more = _legs(out, seeds, "priority", "priority_")
-    res["priority_lift"] = pri
-    res["figures"] = figs + more
-    md = _report(res, seeds, "joint")
-    mj = res["five_after_loss_mujoco"]
-    md += ["", "## Five legs after R1 is lost, on MuJoCo", ""]
-    if "skipped" in mj:
-        md.append(f"Not run: {mj['skipped']}.")
-    else:
-        md += [
-            "The same trained robots (joint lift), each alone on MuJoCo physics (its "
-            f"defaults), R1 lost at step {LOST_AT}, {AFTER} steps after it, learning on.",
-            "",
-            "| | falls | mean speed after the loss (m/s) |",
-            "|---|---|---|",
-            f"| five-legged rule base (switch) | {mj['switch']['falls']}/{seeds} | "
-            f"{mj['switch']['speed']:.4f} |",
-            f"| six-legged rule base, R1 lost | {mj['six_with_loss']['falls']}/{seeds} | "
-            f"{mj['six_with_loss']['speed']:.4f} |",
-        ]
-    deeper = ["#" + x if x.startswith("## ") else x for x in _report(pri, seeds, "priority")]
-    md += ["", "## The same under the priority lift", "", *deeper]
-    md += ["", "Gait diagrams (seed 0): " + ", ".join(f"![{g}]({g})" for g in res["figures"])]
-    return res, md
-
-
-def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
-    cfg = sim_config(PRESET)
+def _default(out: Path, seeds: int) -> tuple[dict, list[str]]:
+    """Five legs after R1 is lost under the default learner, trained for the task twice,
+    paired by seed and start: without the switch (the six-legged rule base, the lost
+    leg matching every label) and with it; each walks as trained (learning off)."""
+    cfg = sim_config(DEFAULT)
     six = RobotConfig()
-    hexapod = _trained(six, seeds, lift)
-    mujoco = _mujoco(hexapod, seeds, cfg) if lift == "joint" else None
-    figs: list[str] = []
+    synth = {sw: _searched(seeds, sw) for sw in ("off", "lost")}
     steps = LOST_AT + AFTER
-    # ----- five legs after R1 is lost, paired
     lost = (LegEvent(leg="R1", step=LOST_AT),)
-    with_loss = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "off")
-    switched = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "lost")
-    intact = _walk(hexapod, Simulator(config=cfg), steps, "lost")
+    with_loss = _walk(synth["off"], Simulator(config=cfg, events=lost), steps, "off", False)
+    switched = _walk(synth["lost"], Simulator(config=cfg, events=lost), steps, "lost", False)
+    untrained = _walk(synth["off"], Simulator(config=cfg, events=lost), steps, "lost", False)
+    intact = _walk(synth["off"], Simulator(config=cfg), steps, "off", False)
+    five = _five(six, synth["lost"], cfg, switched, with_loss, intact, seeds)
+    five["speed_switch_trained_without"] = float(np.mean(_speed(untrained, LOST_AT)))
+    five["per_seed"]["speed_switch_trained_without"] = _speed(untrained, LOST_AT).tolist()
+    pairs = (("five_switched", switched), ("five_six_rules", with_loss))
+    figs = [save_figure(gait_diagram(trs[0], start=max(0, LOST_AT - 200)),
+                        out / f"default_{name}_gait.png").name for name, trs in pairs]  # fmt: skip
+    res = {"learner": DEFAULT, "five_after_loss": five,
+           "five_after_loss_mujoco": _mujoco(synth, seeds, cfg, learn=False)}  # fmt: skip
+    return res, figs
+
+
+def _five(
+    six: RobotConfig,
+    synth: GaitSynthesizer,
+    cfg: Any,
+    switched: list[Trace],
+    with_loss: list[Trace],
+    intact: list[Trace],
+    seeds: int,
+) -> dict[str, Any]:
+    """The five-legged figures of paired walks (R1 lost at ``LOST_AT``): with the switch,
+    with the six-legged rule base, intact; and the fixed gaits of the five legs left."""
     sp_off, sp_on, sp_in = (_speed(t, LOST_AT) for t in (with_loss, switched, intact))
     gone = frozenset({"R1"})
     shift = respread_shift(six, gone)
-    rem = remaining_robot(six, gone, shift)
-    fixed5 = _fixed(rem, cfg, steps, LOST_AT)
+    fixed5 = _fixed(remaining_robot(six, gone, shift), cfg, LOST_AT + AFTER, LOST_AT)
     best = max(fixed5, key=fixed5.get)
-    grb = rules_without(six, gone, hexapod.config.tripod_strokes)
+    grb = rules_without(six, gone, synth.config.tripod_strokes)
     late = LOST_AT + AFTER // 2
-    five = {
+    return {
         "seeds": seeds,
         "better_than_six_with_loss": int(np.sum(sp_on > sp_off)),
         "speed": float(np.mean(sp_on)),
@@ -193,6 +213,64 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
         "patterns": [p.name for p in grb[0].patterns] if grb else [],
         "shift": {n: float(x) for n, x in zip(six.leg_names, shift, strict=True) if x},
     }
+
+
+def _trained(robot: RobotConfig, seeds: int, lift: str = "joint") -> GaitSynthesizer:
+    base = synthesizers(PRESET, seeds, Setting()).config.model_copy(update={"lift": lift})
+    synth = GaitSynthesizer(robot, base, list(range(seeds)))
+    train(synth, SESSIONS, STEPS, sim_config=sim_config(PRESET))
+    return synth
+
+
+def legs(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
+    """The study's figures and report lines: the default learner's five legs after a
+    loss first (``default_learner``), then the thesis learner's whole study under its
+    lift (joint) and under the priority lift."""
+    dflt, first = _default(out, seeds)
+    res, figs = _legs(out, seeds, "joint", "")
+    pri, more = _legs(out, seeds, "priority", "priority_")
+    res["priority_lift"] = pri
+    res["default_learner"] = dflt
+    res["figures"] = first + figs + more
+    md = _default_report(dflt, seeds) + ["", "## The thesis learner", ""]
+    md += ["#" + x if x.startswith("## ") else x for x in _report(res, seeds, "joint")]
+    mj = res["five_after_loss_mujoco"]
+    md += ["", "### Five legs after R1 is lost, on MuJoCo", ""]
+    if "skipped" in mj:
+        md.append(f"Not run: {mj['skipped']}.")
+    else:
+        md += [
+            "The same trained robots (joint lift), each alone on MuJoCo physics (its "
+            f"defaults), R1 lost at step {LOST_AT}, {AFTER} steps after it, learning on.",
+            "",
+            "| | falls | mean speed after the loss (m/s) |",
+            "|---|---|---|",
+            f"| five-legged rule base (switch) | {mj['switch']['falls']}/{seeds} | "
+            f"{mj['switch']['speed']:.4f} |",
+            f"| six-legged rule base, R1 lost | {mj['six_with_loss']['falls']}/{seeds} | "
+            f"{mj['six_with_loss']['speed']:.4f} |",
+        ]
+    deeper = ["##" + x if x.startswith("## ") else x for x in _report(pri, seeds, "priority")]
+    md += ["", "### The same under the priority lift", "", *deeper]
+    md += ["", "Gait diagrams (seed 0): " + ", ".join(f"![{g}]({g})" for g in res["figures"])]
+    return res, md
+
+
+def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
+    cfg = sim_config(PRESET)
+    six = RobotConfig()
+    hexapod = _trained(six, seeds, lift)
+    mujoco = _mujoco(hexapod, seeds, cfg) if lift == "joint" else None
+    figs: list[str] = []
+    steps = LOST_AT + AFTER
+    # ----- five legs after R1 is lost, paired
+    lost = (LegEvent(leg="R1", step=LOST_AT),)
+    with_loss = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "off")
+    switched = _walk(hexapod, Simulator(config=cfg, events=lost), steps, "lost")
+    intact = _walk(hexapod, Simulator(config=cfg), steps, "lost")
+    five = _five(six, hexapod, cfg, switched, with_loss, intact, seeds)
+    sp_in = np.array(five["per_seed"]["speed_intact"])
+    late = LOST_AT + AFTER // 2
     for name, trs in (("five_switched", switched), ("five_six_rules", with_loss)):
         figs.append(save_figure(gait_diagram(trs[0], start=max(0, LOST_AT - 200)),
                                 out / f"{tag}{name}_gait.png").name)  # fmt: skip
@@ -237,6 +315,60 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
     if mujoco is not None:
         res["five_after_loss_mujoco"] = mujoco
     return res, figs
+
+
+def _mujoco_lines(mj: dict, seeds: int, who: str) -> list[str]:
+    if "skipped" in mj:
+        return [f"Not run: {mj['skipped']}."]
+    return [
+        f"The same trained robots ({who}), each alone on MuJoCo physics (its defaults), R1 "
+        f"lost at step {LOST_AT}, {AFTER} steps after it.",
+        "",
+        "| | falls | mean speed after the loss (m/s) |",
+        "|---|---|---|",
+        f"| five-legged rule base (switch) | {mj['switch']['falls']}/{seeds} | "
+        f"{mj['switch']['speed']:.4f} |",
+        f"| six-legged rule base, R1 lost | {mj['six_with_loss']['falls']}/{seeds} | "
+        f"{mj['six_with_loss']['speed']:.4f} |",
+    ]
+
+
+def _default_report(d: dict, seeds: int) -> list[str]:
+    f = d["five_after_loss"]
+    fixed = ", ".join(f"{k} {v:.4f}" for k, v in f["fixed"].items())
+    return [
+        f"## The default learner ({d['learner']}), trained for the task",
+        "",
+        f"Hexapods of seeds 0..{seeds - 1} searched by the default learner (its registry "
+        "settings, the priority lift, speed reward) on a training ground of flat ground "
+        f"with R1 lost at step {LOST_AT}, from the search's own rollout starts; twice, "
+        "paired by seed: once with the six-legged rule base throughout (`leg_switch` off) "
+        "and once with the switch (`leg_switch` lost), each searched with its own setting. "
+        f"Each then walks {LOST_AT + AFTER} steps from a held-out start (its start "
+        f"stream after {SESSIONS} draws, which no rollout uses), learning off, R1 lost at "
+        f"step {LOST_AT}; scores are mean speeds over the {AFTER} steps after the loss.",
+        "",
+        "| | mean speed (m/s) | stability violations | gaits (second half) |",
+        "|---|---|---|---|",
+        f"| five-legged rule base (switch, searched with it) | {f['speed']:.4f} | "
+        f"{f['violations']} | {_count(f['gaits'])} |",
+        f"| six-legged rule base, R1 lost | {f['speed_six_with_loss']:.4f} | "
+        f"{f['violations_six_with_loss']} | {_count(f['gaits_six_with_loss'])} |",
+        f"| switch on the robots searched without it | "
+        f"{f['speed_switch_trained_without']:.4f} | | |",
+        f"| intact (six legs; searched with the loss) | {f['speed_intact']:.4f} | | |",
+        "",
+        f"Switch faster than the six-legged rule base in {f['better_than_six_with_loss']}/"
+        f"{seeds} paired seeds (goal >= {int(np.ceil(0.9 * seeds))}); faster than the best "
+        f"fixed gait of the five legs left ({f['best_fixed']}, {f['speed_best_fixed']:.4f} "
+        f"m/s) in {f['faster_than_best_fixed']}/{seeds}, on the mean "
+        f"{'yes' if f['speed'] > f['speed_best_fixed'] else 'no'}. Fixed gaits of the five "
+        f"legs left (m/s): {fixed}.",
+        "",
+        "### On MuJoCo",
+        "",
+        *_mujoco_lines(d["five_after_loss_mujoco"], seeds, "the default learner, learning off"),
+    ]
 
 
 def _count(names: list[str]) -> str:

@@ -8,9 +8,10 @@ synthesizer's ``last`` signals. Each step is ``GaitSynthesizer.act`` (the reward
 memberships and the GEM's inputs, ``learning_step.step``, the lift) and
 ``Simulator.step``, the same kernels on the same operands as the step by step code.
 Not covered (:func:`covered`): subclasses of the synthesizer, of GARIC or of the
-simulator, rewards other than the built-in ones, and a step with an event (a leg lost):
-the loop stops before it and the step by step code takes it. The critic's sigmoid is
-NumPy's tanh, called back from the loop (``garic.aen.tanh``).
+simulator, rewards other than the built-in ones, a step with an event (a leg lost):
+the loop stops before it and the step by step code takes it, and the steps while the
+working spaces move after a switch of rule bases (``GaitSynthesizer.respreading``).
+The critic's sigmoid is NumPy's tanh, called back from the loop (``garic.aen.tanh``).
 """
 
 from __future__ import annotations
@@ -122,7 +123,7 @@ def evaluating_steps(
     if follow is not None:
         follow(state)
     steps = walk_state.room(sim, state, steps)
-    if steps < 1 or not covered(ctrl, sim, state):
+    if steps < 1 or getattr(ctrl, "respreading", False) or not covered(ctrl, sim, state):
         return state, 0
     rewards = reward_kinds(ctrl)
     if rewards is None:

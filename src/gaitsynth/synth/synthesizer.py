@@ -383,6 +383,13 @@ class GaitSynthesizer:
                 self._target_shift = np.array(shift, dtype=float)
         self.move_working_spaces(state)
 
+    @property
+    def respreading(self) -> bool:
+        """Whether the working spaces are still on their way to where the last switch's
+        rule base was built for (each step may move them: compiled loops leave such
+        steps to ``act``)."""
+        return self._target_shift is not None
+
     def move_working_spaces(self, state: HexapodState) -> None:
         """Ask the simulator to move the working spaces towards the target of the last
         switch (``Simulator.respread``), as far as every robot's legs let them this step:
