@@ -20,7 +20,7 @@ from gaitsynth.trace import Trace
 
 __version__ = "0.1.0"
 
-if _find_spec("gymnasium") is not None:  # the gym extra: register gaitsynth/Hexapod-v0
+if _find_spec("gymnasium") is not None:  # the gym extra: register the environments
     import gaitsynth.envs  # noqa: F401
 
 __all__ = [

@@ -2,30 +2,55 @@
 
 ``gymnasium.make("gaitsynth/Hexapod-v0")`` works once ``gaitsynth`` is imported (or with
 the module prefix, ``gymnasium.make("gaitsynth:gaitsynth/Hexapod-v0")``);
-``HexapodVectorEnv(num_envs=B)`` steps B robots at once.
+``HexapodVectorEnv(num_envs=B)`` steps B robots at once.  ``gaitsynth/HexapodCommand-v0``
+(``HexapodCommandEnv``, ``HexapodCommandVectorEnv``) walks in the plane under a body
+velocity command, drawn per episode or fixed, with a command-tracking reward.
 """
 
 from __future__ import annotations
 
-from gaitsynth.envs.hexapod import HexapodEnvConfig, HexapodGaitEnv, HexapodVectorEnv
+from gaitsynth.envs.hexapod import (
+    HexapodCommandEnv,
+    HexapodCommandEnvConfig,
+    HexapodCommandVectorEnv,
+    HexapodEnvConfig,
+    HexapodGaitEnv,
+    HexapodVectorEnv,
+)
 
 ENV_ID = "gaitsynth/Hexapod-v0"
+COMMAND_ENV_ID = "gaitsynth/HexapodCommand-v0"
 
-__all__ = ["ENV_ID", "HexapodEnvConfig", "HexapodGaitEnv", "HexapodVectorEnv", "register_envs"]
+__all__ = [
+    "COMMAND_ENV_ID",
+    "ENV_ID",
+    "HexapodCommandEnv",
+    "HexapodCommandEnvConfig",
+    "HexapodCommandVectorEnv",
+    "HexapodEnvConfig",
+    "HexapodGaitEnv",
+    "HexapodVectorEnv",
+    "register_envs",
+]
 
 
 def register_envs() -> None:
-    """Register ``gaitsynth/Hexapod-v0`` (and its vector form) with Gymnasium, once."""
+    """Register ``gaitsynth/Hexapod-v0`` and ``gaitsynth/HexapodCommand-v0`` (and their
+    vector forms) with Gymnasium, once."""
     import gymnasium as gym
 
-    if ENV_ID in gym.registry:
-        return
-    gym.register(
-        id=ENV_ID,
-        entry_point="gaitsynth.envs.hexapod:HexapodGaitEnv",
-        vector_entry_point="gaitsynth.envs.hexapod:HexapodVectorEnv",
-        max_episode_steps=None,
-    )
+    for env_id, single, vector in (
+        (ENV_ID, "HexapodGaitEnv", "HexapodVectorEnv"),
+        (COMMAND_ENV_ID, "HexapodCommandEnv", "HexapodCommandVectorEnv"),
+    ):
+        if env_id in gym.registry:
+            continue
+        gym.register(
+            id=env_id,
+            entry_point=f"gaitsynth.envs.hexapod:{single}",
+            vector_entry_point=f"gaitsynth.envs.hexapod:{vector}",
+            max_episode_steps=None,
+        )
 
 
 register_envs()

@@ -27,12 +27,15 @@ from gaitsynth.errors import MAX_STEPS, STRICT, ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
 from gaitsynth.robot.simulator import HexapodState, LegEvent, Simulator
 from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
+from gaitsynth.robot.travel import command_plan, stroke_positions
 from gaitsynth.task.modes import modes_from_share
-from gaitsynth.task.rewards import make_reward
+from gaitsynth.task.rewards import REWARD_NAMES, make_reward
 from gaitsynth.trace import Recorder
 
 OBS_PER_LEG = 8
 MODES = (-2, -1, 2, 1)
+#: the commanded env's own reward: how closely the body follows the command
+TRACKING = "tracking"
 
 
 def course(terrain: str | int | Terrain | Path) -> Terrain:
@@ -67,31 +70,45 @@ class HexapodEnvConfig(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> HexapodEnvConfig:
-        make_reward(self.reward)  # raises on an unknown name
+        self._check_reward()
         if not self.stance_threshold < self.swing_threshold:
             raise ValueError("stance_threshold must be below swing_threshold")
         return self
 
+    def _check_reward(self) -> None:
+        make_reward(self.reward)  # raises on an unknown name
 
-def env_config(config: HexapodEnvConfig | None, kwargs: dict[str, Any]) -> HexapodEnvConfig:
-    """``config``, or one built from keyword arguments; ConfigError naming the field."""
+
+def env_config(
+    config: HexapodEnvConfig | None,
+    kwargs: dict[str, Any],
+    kind: type[HexapodEnvConfig] = HexapodEnvConfig,
+) -> HexapodEnvConfig:
+    """``config``, or a ``kind`` built from keyword arguments; ConfigError naming the
+    field."""
     from pydantic import ValidationError
 
     from gaitsynth.robot.config import format_validation_error
 
     if config is not None and kwargs:
         raise ConfigError("give either config or keyword settings, not both")
+    if config is not None and not isinstance(config, kind):
+        raise ConfigError(f"config must be a {kind.__name__}, got {type(config).__name__}")
     try:
-        return config or HexapodEnvConfig(**kwargs)
+        return config or kind(**kwargs)
     except ValidationError as exc:
         raise ConfigError(format_validation_error(exc)) from None
 
 
-def observation(state: HexapodState, share: np.ndarray, robot: RobotConfig) -> np.ndarray:
+def observation(
+    state: HexapodState, share: np.ndarray, robot: RobotConfig, tip_x: np.ndarray | None = None
+) -> np.ndarray:
     """(B, 8 n) float32 in [-1, 1]: tip x over the stroke, tip z over Rz, the modes
-    (-2, -1, 2, 1) one-hot, contact, and the last task shares / 2, leg by leg."""
+    (-2, -1, 2, 1) one-hot, contact, and the last task shares / 2, leg by leg.  ``tip_x``
+    (B, n), m: the tips' positions along their strokes in place of their leg-frame x."""
     r = robot
-    x = (state.tip[..., 0] - (r.aep + r.pep) / 2) / (r.stroke / 2)
+    tip_x = state.tip[..., 0] if tip_x is None else tip_x
+    x = (tip_x - (r.aep + r.pep) / 2) / (r.stroke / 2)
     z = state.tip[..., 2] / r.z_top
     onehot = [(state.mode == m).astype(float) for m in MODES]
     feats = [x, z, *onehot, state.contact.astype(float), share / 2.0]
@@ -112,7 +129,8 @@ class _Core:
             events=cfg.events,
         )
         self.reward_name = cfg.reward
-        self.reward = make_reward(cfg.reward)
+        # the commanded env's tracking reward is its own (_CommandCore.score)
+        self.reward = make_reward("speed" if cfg.reward == TRACKING else cfg.reward)
         self.max_steps = cfg.max_steps
         self.t21, self.t_21 = cfg.swing_threshold, cfg.stance_threshold
         n = self.robot.n_legs
@@ -121,7 +139,10 @@ class _Core:
         self.action_space = spaces.Box(-2.0, 2.0, (n,), np.float32)
         self.search = np.full((batch, n), self.sim.terrain.has_pits)
 
-    def start(self, rngs: list[np.random.Generator]) -> HexapodState:
+    def start(
+        self, rngs: list[np.random.Generator], rows: np.ndarray | None = None
+    ) -> HexapodState:
+        """Fresh starts for the robots ``rows`` (indices; None: all), one per stream."""
         r = self.robot
         tip_x = np.stack([g.uniform(r.pep, r.aep, r.n_legs) for g in rngs])
         return self.sim.reset(tip_x)
@@ -129,15 +150,29 @@ class _Core:
     def observe(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
         return observation(state, share, self.robot)
 
+    def extra_info(self, fresh: np.ndarray) -> dict[str, Any]:
+        """The vector env's info beyond speed, Cm and failure (``fresh``: robots just
+        started again): none here."""
+        return {}
+
     def advance(self, state: HexapodState, action: np.ndarray) -> tuple:
         share = np.clip(np.asarray(action, dtype=float).reshape(self.batch, -1), -2.0, 2.0)
         if not np.all(np.isfinite(share)):
             raise ValueError("the action (task shares) must be finite")
         modes = modes_from_share(state.mode, share, self.t21, self.t_21)
-        state = self.sim.step(state, modes, self.search)
-        r, failure = self.reward(state, self.robot)
+        before = state
+        state = self.sim.step(state, modes, self.search, command=self.step_command())
+        r, failure = self.score(before, state)
         done = state.body_x >= self.sim.terrain.length
         return state, share, r, failure, done
+
+    def step_command(self) -> np.ndarray | None:
+        """The body velocity command the simulator takes (None: the thesis's walk)."""
+        return None
+
+    def score(self, before: HexapodState, state: HexapodState) -> tuple[np.ndarray, np.ndarray]:
+        """(r, failure) (B,) each of the step from ``before`` to ``state``."""
+        return self.reward(state, self.robot)
 
 
 class HexapodGaitEnv(gym.Env):
@@ -147,6 +182,8 @@ class HexapodGaitEnv(gym.Env):
     terrain, events, posture, max_steps, robot, thresholds)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    _config_kind: type[HexapodEnvConfig] = HexapodEnvConfig
+    _core_kind: type[_Core] = _Core
 
     def __init__(
         self,
@@ -156,7 +193,7 @@ class HexapodGaitEnv(gym.Env):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.core = _Core(1, env_config(config, settings))
+        self.core = self._core_kind(1, env_config(config, settings, self._config_kind))
         self.observation_space = self.core.observation_space
         self.action_space = self.core.action_space
         self.render_mode = render_mode
@@ -187,8 +224,7 @@ class HexapodGaitEnv(gym.Env):
         truncated = self._steps >= self.core.max_steps and not bool(done[0])
         return self.core.observe(state, share)[0], float(r[0]), bool(done[0]), truncated, info
 
-    @staticmethod
-    def _info(state: HexapodState) -> dict[str, Any]:
+    def _info(self, state: HexapodState) -> dict[str, Any]:
         return {
             "body_x": float(state.body_x[0]),
             "speed": float(state.speed[0]),
@@ -222,6 +258,9 @@ class HexapodVectorEnv(VectorEnv):
     ``info["final_obs"]`` holds the last observation, masked by ``info["_final_obs"]``).
     Robot b of ``reset(seed=s)`` is seeded by s + b."""
 
+    _config_kind: type[HexapodEnvConfig] = HexapodEnvConfig
+    _core_kind: type[_Core] = _Core
+
     def __init__(
         self,
         num_envs: int = 8,
@@ -235,13 +274,13 @@ class HexapodVectorEnv(VectorEnv):
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ConfigError(f"autoreset_mode must be next-step or same-step, got {mode}")
         self.metadata = {"autoreset_mode": mode}
-        cfg = env_config(config, settings)
+        cfg = env_config(config, settings, self._config_kind)
         if any(ev.step != 0 for ev in cfg.events):
             raise ConfigError(
                 "the vector environment takes leg events from the start only (step 0): its "
                 "robots reset on their own, and a later event would strike them all at once"
             )
-        self.core = _Core(num_envs, cfg)
+        self.core = self._core_kind(num_envs, cfg)
         self.num_envs = num_envs
         self.single_observation_space = self.core.observation_space
         self.single_action_space = self.core.action_space
@@ -279,7 +318,8 @@ class HexapodVectorEnv(VectorEnv):
         # robots whose last step ended their episode start again instead (next-step mode)
         again = self._needs_reset
         if again.any():
-            fresh = self.core.start([self._rngs[b] for b in np.flatnonzero(again)])
+            rows = np.flatnonzero(again)
+            fresh = self.core.start([self._rngs[b] for b in rows], rows)
             state = _replace_rows(state, again, fresh)
             share = np.where(again[:, None], 0.0, share)
             r = np.where(again, 0.0, r)
@@ -290,12 +330,14 @@ class HexapodVectorEnv(VectorEnv):
             "speed": state.speed.copy(),
             "cm": state.cm.copy(),
             "failure": failure & ~again,
+            **self.core.extra_info(again),
         }
         obs = self.core.observe(state, share)
         ended = done | truncated
         if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP and ended.any():
             info["final_obs"], info["_final_obs"] = obs, ended.copy()
-            fresh = self.core.start([self._rngs[b] for b in np.flatnonzero(ended)])
+            rows = np.flatnonzero(ended)
+            fresh = self.core.start([self._rngs[b] for b in rows], rows)
             state = _replace_rows(state, ended, fresh)
             share = np.where(ended[:, None], 0.0, share)
             self._steps[ended] = 0
@@ -323,3 +365,197 @@ def _replace_rows(state: HexapodState, rows: np.ndarray, fresh: HexapodState) ->
         a[idx] = 0 if b is None else b
         out[f.name] = a
     return replace(state, **out)
+
+
+# ----- the commanded environment (docs/decisions/gym-command.md) ----------------------------
+Range = tuple[float, float]
+
+
+class HexapodCommandEnvConfig(HexapodEnvConfig):
+    """Settings of the commanded environments (``gaitsynth/HexapodCommand-v0``): those of
+    ``HexapodEnvConfig`` and the body velocity command (vx, vy m/s, yaw rate rad/s, body
+    frame), fixed or drawn per episode, and the tracking reward's scales."""
+
+    reward: str = Field(
+        TRACKING, description="tracking, or a thesis reward: speed, margin, speed-margin, stability"
+    )
+    command: tuple[float, float, float] | None = Field(
+        None, description="a fixed command (vx, vy, yaw rate); None: drawn from command_range"
+    )
+    command_range: tuple[Range, Range, Range] = Field(
+        ((0.0, 0.1), (-0.05, 0.05), (-0.1, 0.1)),
+        description="(low, high) of vx m/s, vy m/s, yaw rate rad/s, drawn uniformly per episode",
+    )
+    tracking_sigma: float = Field(0.05, gt=0, le=1, description="planar velocity scale, m/s")
+    yaw_sigma: float = Field(0.1, gt=0, le=10, description="yaw rate scale, rad/s")
+    yaw_weight: float = Field(0.5, ge=0, le=10, description="the yaw rate term's weight")
+
+    @model_validator(mode="after")
+    def _check_command(self) -> HexapodCommandEnvConfig:
+        if any(lo > hi for lo, hi in self.command_range):
+            raise ValueError("command_range: each low must be <= its high")
+        if self.command is not None:
+            command_plan(self.robot, np.array(self.command), 1)  # ConfigError beyond reach
+        else:  # a leg's centre speed is convex in the command: its corners bound the box
+            lo, hi = np.array(self.command_range).T
+            corners = np.array([[(lo, hi)[k >> j & 1][j] for j in range(3)] for k in range(8)])
+            command_plan(self.robot, corners, 8)
+        return self
+
+    def _check_reward(self) -> None:
+        if self.reward != TRACKING and self.reward not in REWARD_NAMES:
+            names = ", ".join((TRACKING, *REWARD_NAMES))
+            raise ValueError(f"unknown reward {self.reward!r} (expected {names})")
+
+
+def body_velocity(before: HexapodState, after: HexapodState, dt: float) -> np.ndarray:
+    """(B, 3) the body's measured planar motion over one step of ``dt`` s, in the body frame
+    at the step's start: vx, vy m/s, yaw rate rad/s (a pose of None reads 0)."""
+    zero = np.zeros(before.batch)
+    y0 = zero if before.body_y is None else before.body_y
+    yaw0 = zero if before.body_yaw is None else before.body_yaw
+    y1 = zero if after.body_y is None else after.body_y
+    yaw1 = zero if after.body_yaw is None else after.body_yaw
+    dx, dy = after.body_x - before.body_x, y1 - y0
+    c, s = np.cos(yaw0), np.sin(yaw0)
+    return np.stack([(c * dx + s * dy) / dt, (c * dy - s * dx) / dt, (yaw1 - yaw0) / dt], -1)
+
+
+def tracking_reward(
+    velocity: np.ndarray,
+    command: np.ndarray,
+    sigma: float = 0.05,
+    yaw_sigma: float = 0.1,
+    yaw_weight: float = 0.5,
+) -> np.ndarray:
+    """(B,) in [0, 1]: how closely the measured body velocity (B, 3) follows the command
+    (B, 3), as legged_gym rewards it: (exp(-|v_xy - c_xy|^2 / sigma^2) + w exp(-(w_z -
+    c_z)^2 / yaw_sigma^2)) / (1 + w), sigma m/s, yaw_sigma rad/s."""
+    e_xy = np.sum((velocity[:, :2] - command[:, :2]) ** 2, axis=1)
+    e_z = (velocity[:, 2] - command[:, 2]) ** 2
+    return (np.exp(-e_xy / sigma**2) + yaw_weight * np.exp(-e_z / yaw_sigma**2)) / (1 + yaw_weight)
+
+
+class _CommandCore(_Core):
+    """The batched core under a body velocity command per robot: the command (drawn at each
+    start, or fixed) goes to the simulator and into the observation, the tracking reward
+    beside the thesis's."""
+
+    def __init__(self, batch: int, cfg: HexapodEnvConfig) -> None:
+        super().__init__(batch, cfg)
+        assert isinstance(cfg, HexapodCommandEnvConfig)
+        r, n = self.robot, self.robot.n_legs
+        self.observation_space = spaces.Box(-1.0, 1.0, (OBS_PER_LEG * n + 6,), np.float32)
+        radius = float(np.max(np.hypot(*r.foot_xy_offset().T)))
+        #: the command and velocity scales of the observation: rho, rho, rho / largest radius
+        self.scale = np.array([r.swing_speed, r.swing_speed, r.swing_speed / radius])
+        self.command = np.zeros((batch, 3))
+        self.direction = np.zeros((batch, n, 2))
+        self.ratio = np.ones((batch, n))
+        self.velocity = np.zeros((batch, 3))
+        self.tracking = np.zeros(batch)
+        #: the command of the next start only (``reset(options={"command": ...})``)
+        self.next_command: np.ndarray | None = None
+
+    def check(self, command: Any) -> np.ndarray:
+        """A command (3,) as floats; ConfigError unless (vx, vy, yaw rate) within reach."""
+        command = np.asarray(command, dtype=float)
+        if command.shape != (3,):
+            raise ConfigError(f"a command (vx, vy, yaw rate) expected, got shape {command.shape}")
+        command_plan(self.robot, command, 1)
+        return command
+
+    def start(
+        self, rngs: list[np.random.Generator], rows: np.ndarray | None = None
+    ) -> HexapodState:
+        state = super().start(rngs, rows)
+        cfg = self.config
+        assert isinstance(cfg, HexapodCommandEnvConfig)
+        k = len(rngs)
+        if self.next_command is not None:
+            cmd, self.next_command = np.tile(self.next_command, (k, 1)), None
+        elif cfg.command is not None:
+            cmd = np.tile(np.array(cfg.command), (k, 1))
+        else:  # drawn after the tips, from each robot's own stream
+            lo, hi = np.array(cfg.command_range).T
+            cmd = np.stack([g.uniform(lo, hi) for g in rngs])
+        _, u, ratio, _ = command_plan(self.robot, cmd, k)
+        idx = slice(None) if rows is None else rows
+        self.command[idx], self.direction[idx], self.ratio[idx] = cmd, u, ratio
+        self.velocity[idx], self.tracking[idx] = 0.0, 0.0
+        return state
+
+    def step_command(self) -> np.ndarray | None:
+        return self.command
+
+    def score(self, before: HexapodState, state: HexapodState) -> tuple[np.ndarray, np.ndarray]:
+        cfg = self.config
+        assert isinstance(cfg, HexapodCommandEnvConfig)
+        self.velocity = body_velocity(before, state, self.sim.config.dt)
+        self.tracking = tracking_reward(
+            self.velocity, self.command, cfg.tracking_sigma, cfg.yaw_sigma, cfg.yaw_weight
+        )
+        r, failure = self.reward(state, self.robot)
+        return (self.tracking.copy() if cfg.reward == TRACKING else r), failure
+
+    def observe(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
+        """(B, 8 n + 6): each leg's features with its tip's position along its own stroke
+        (``travel.stroke_positions``) for tip x, then the command and the last step's
+        measured body velocity, each over ``scale``."""
+        along = stroke_positions(state.tip, self.direction, self.ratio, self.robot)
+        legs = observation(state, share, self.robot, along)
+        body = np.clip(np.hstack([self.command, self.velocity]) / np.tile(self.scale, 2), -1, 1)
+        return np.hstack([legs, body.astype(np.float32)])
+
+    def extra_info(self, fresh: np.ndarray) -> dict[str, Any]:
+        return {
+            "command": self.command.copy(),
+            "velocity": self.velocity.copy(),
+            "tracking": self.tracking.copy(),
+        }
+
+
+class HexapodCommandEnv(HexapodGaitEnv):
+    """One hexapod walking in the plane under a body velocity command (vx, vy, yaw rate),
+    drawn per episode from ``command_range`` or fixed (``command``; or
+    ``reset(options={"command": ...})`` for one episode). Observation: the 8 n leg
+    features, each tip's x taken along its own stroke, then the command and the last
+    step's measured body velocity (vx / rho, vy / rho, yaw rate / (rho / largest leg
+    radius)). Reward: ``tracking`` (``tracking_reward``, default) or a thesis reward;
+    ``info["tracking"]`` holds the tracking reward either way."""
+
+    _config_kind = HexapodCommandEnvConfig
+    _core_kind = _CommandCore
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        opts = dict(options or {})
+        command = opts.pop("command", None)
+        if opts:
+            raise ConfigError(f"unknown reset options {sorted(opts)} (expected 'command')")
+        core = self.core
+        assert isinstance(core, _CommandCore)
+        core.next_command = None if command is None else core.check(command)
+        return super().reset(seed=seed)
+
+    def _info(self, state: HexapodState) -> dict[str, Any]:
+        core = self.core
+        assert isinstance(core, _CommandCore)
+        return {
+            **super()._info(state),
+            "body_y": 0.0 if state.body_y is None else float(state.body_y[0]),
+            "body_yaw": 0.0 if state.body_yaw is None else float(state.body_yaw[0]),
+            "command": tuple(float(v) for v in core.command[0]),
+            "velocity": tuple(float(v) for v in core.velocity[0]),
+            "tracking": float(core.tracking[0]),
+        }
+
+
+class HexapodCommandVectorEnv(HexapodVectorEnv):
+    """B commanded hexapods (``HexapodCommandEnv``) in one NumPy step, each drawing its
+    command from its own stream at each of its starts; ``info`` adds ``command``,
+    ``velocity`` and ``tracking`` (B, ...)."""
+
+    _config_kind = HexapodCommandEnvConfig
+    _core_kind = _CommandCore
