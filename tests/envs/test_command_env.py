@@ -14,6 +14,7 @@ import gaitsynth  # noqa: E402, F401  (registers the environments)
 from gaitsynth.envs import (  # noqa: E402
     COMMAND_ENV_ID,
     HexapodCommandEnv,
+    HexapodCommandEnvConfig,
     HexapodCommandVectorEnv,
     HexapodGaitEnv,
 )
@@ -174,3 +175,5 @@ def test_bad_reset_options_are_refused_and_the_thesis_env_has_no_tracking():
         HexapodGaitEnv(reward="tracking")
     with pytest.raises(ConfigError, match="command"):
         HexapodGaitEnv(command=SIDEWAYS)
+    with pytest.raises(ConfigError, match="HexapodEnvConfig"):
+        HexapodGaitEnv(config=HexapodCommandEnvConfig())

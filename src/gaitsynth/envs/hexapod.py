@@ -92,7 +92,7 @@ def env_config(
 
     if config is not None and kwargs:
         raise ConfigError("give either config or keyword settings, not both")
-    if config is not None and not isinstance(config, kind):
+    if config is not None and type(config) is not kind:  # a subclass's fields would be lost
         raise ConfigError(f"config must be a {kind.__name__}, got {type(config).__name__}")
     try:
         return config or kind(**kwargs)
@@ -150,9 +150,8 @@ class _Core:
     def observe(self, state: HexapodState, share: np.ndarray) -> np.ndarray:
         return observation(state, share, self.robot)
 
-    def extra_info(self, fresh: np.ndarray) -> dict[str, Any]:
-        """The vector env's info beyond speed, Cm and failure (``fresh``: robots just
-        started again): none here."""
+    def extra_info(self) -> dict[str, Any]:
+        """The vector env's info beyond speed, Cm and failure: none here."""
         return {}
 
     def advance(self, state: HexapodState, action: np.ndarray) -> tuple:
@@ -330,7 +329,7 @@ class HexapodVectorEnv(VectorEnv):
             "speed": state.speed.copy(),
             "cm": state.cm.copy(),
             "failure": failure & ~again,
-            **self.core.extra_info(again),
+            **self.core.extra_info(),
         }
         obs = self.core.observe(state, share)
         ended = done | truncated
@@ -507,7 +506,7 @@ class _CommandCore(_Core):
         body = np.clip(np.hstack([self.command, self.velocity]) / np.tile(self.scale, 2), -1, 1)
         return np.hstack([legs, body.astype(np.float32)])
 
-    def extra_info(self, fresh: np.ndarray) -> dict[str, Any]:
+    def extra_info(self) -> dict[str, Any]:
         return {
             "command": self.command.copy(),
             "velocity": self.velocity.copy(),
