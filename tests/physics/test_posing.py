@@ -2,6 +2,7 @@
 yaw, stance feet that stand still in the world, and the heading and lateral hold."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
 
 OFFSET = RobotConfig().foot_xy_offset()
+DATA = Path(__file__).parent / "data"
 
 
 def _tips(rng: np.random.Generator) -> np.ndarray:
@@ -61,7 +63,7 @@ def test_a_stance_foot_stands_still_in_the_world_through_the_holds_step(seed):
     stance = np.array([True, False, True, False, True, True])
     keep = np.array([False, False, False, False, False, True])
     advance = 0.01
-    out = h.targets(tip, np.full(6, -advance), pose, stance & ~keep, keep)
+    out = h.targets(tip, np.full(6, -advance), pose, stance & ~keep, keep, np.ones(6, bool))
     to = hold(pose, 0.3, 0.01, math.radians(2.0))
 
     def world(p, tips):
@@ -77,7 +79,7 @@ def test_a_stance_foot_stands_still_in_the_world_through_the_holds_step(seed):
     assert np.array_equal(out[st, 2], tip[st, 2])  # z is the plan's
     # within ``reach`` of the plan's place: a body that cannot follow winds up nothing
     short = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 0.02)
-    got = short.targets(tip, np.full(6, -advance), pose, st, keep)
+    got = short.targets(tip, np.full(6, -advance), pose, st, keep, np.ones(6, bool))
     gap = np.hypot(*(got[:, :2] - placed(tip, OFFSET, to.yaw)[:, :2]).T)
     far = np.hypot(*(out[:, :2] - placed(tip, OFFSET, to.yaw)[:, :2]).T) > 0.02
     assert (st & far).any() and np.allclose(gap[st & far], 0.02)
@@ -114,7 +116,7 @@ def test_a_yawed_body_standing_is_steered_back_by_the_hold(gain):
     six, none = np.ones(6, dtype=bool), np.zeros(6, dtype=bool)
     for _ in range(80):  # 4 s
         world.contacts()
-        world.advance(h.targets(start, np.zeros(6), PlanarPose.of(world), six, none),
+        world.advance(h.targets(start, np.zeros(6), PlanarPose.of(world), six, none, world.touch),
                       feedforward=world.feedforward(world.touch))  # fmt: skip
     end = PlanarPose.of(world)
     if gain == 0:  # nothing held: the body stays where it stood
@@ -164,3 +166,46 @@ def test_a_tripod_pushed_off_its_heading_is_steered_back_on_it():
     assert yaw_off[-100:].mean() > 2 and abs(off.final_y_m) > 0.05, off.summary()
     assert yaw_held[-100:].mean() < 0.5 and abs(held.final_y_m) < 0.01, held.summary()
     assert held.physics_distance > 0.95 * off.physics_distance > 2.5
+
+
+def test_a_stance_leg_in_the_air_is_placed_not_held():
+    """Only a foot on the ground moves the body: a stance leg whose foot does not touch
+    takes none of the hold's steps (they would wind up in its command and push the body
+    when it touches) and is placed like a swinging leg; a touching one is held."""
+    rng = np.random.default_rng(7)
+    last, tip = _tips(rng), _tips(rng)
+    pose = PlanarPose(1.0, 0.03, math.radians(3.0))
+    stance = np.ones(6, dtype=bool)
+    loaded = np.array([True, False, True, True, False, True])
+    none = np.zeros(6, dtype=bool)
+    h = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 1.0)
+    out = h.targets(tip, np.full(6, -0.01), pose, stance, none, loaded)
+    to = hold(pose, 0.3, 0.01, math.radians(2.0))
+    free = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 1.0)
+    all_held = free.targets(tip, np.full(6, -0.01), pose, stance, none, stance)
+    assert np.allclose(out[~loaded], placed(tip, OFFSET, to.yaw)[~loaded], atol=1e-15)
+    assert np.array_equal(out[loaded], all_held[loaded])
+    assert not np.allclose(all_held[~loaded], out[~loaded])
+
+
+def _spinning_synthesizer():
+    from gaitsynth.synth.checkpoint import load_checkpoint
+
+    synth = load_checkpoint(DATA / "search_member_3.npz", learn=False, explore=False)
+    synth.skip_starts(1)
+    return synth
+
+
+@pytest.mark.parametrize("who", ["tripod", "search member 3"])
+def test_a_flat_walk_under_the_hold_keeps_its_heading(who):
+    """Regression: the physics study's search learner, member 3 from its second start
+    (tests/physics/data, saved from that study's checkpoint), spun to -38 deg within
+    100 steps and stood at 0.29 m when the hold's steps went to stance legs in the air
+    (docs/decisions/heading-hold.md). Its start kicks the body about 9 deg at step 11
+    with the hold off too; held, it turns back."""
+    ctrl = FixedGaitController("tripod") if who == "tripod" else _spinning_synthesizer()
+    run = walk(Simulator(), ctrl, 400, PhysicsConfig(), seed=0 if who == "tripod" else 3,
+               record=False)  # fmt: skip
+    assert not run.fell and run.physics_distance > 1.5, run.summary()
+    assert run.max_abs_yaw_deg < 15 and run.mean_abs_yaw_deg < 2, run.summary()
+    assert abs(run.final_y_m) < 0.01, run.summary()
