@@ -63,7 +63,7 @@ def test_a_stance_foot_stands_still_in_the_world_through_the_holds_step(seed):
     stance = np.array([True, False, True, False, True, True])
     keep = np.array([False, False, False, False, False, True])
     advance = 0.01
-    out = h.targets(tip, np.full(6, -advance), pose, stance & ~keep, keep, np.ones(6, bool))
+    out = h.targets(tip, np.full(6, -advance), pose, stance & ~keep, keep)
     to = hold(pose, 0.3, 0.01, math.radians(2.0))
 
     def world(p, tips):
@@ -79,7 +79,7 @@ def test_a_stance_foot_stands_still_in_the_world_through_the_holds_step(seed):
     assert np.array_equal(out[st, 2], tip[st, 2])  # z is the plan's
     # within ``reach`` of the plan's place: a body that cannot follow winds up nothing
     short = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 0.02)
-    got = short.targets(tip, np.full(6, -advance), pose, st, keep, np.ones(6, bool))
+    got = short.targets(tip, np.full(6, -advance), pose, st, keep)
     gap = np.hypot(*(got[:, :2] - placed(tip, OFFSET, to.yaw)[:, :2]).T)
     far = np.hypot(*(out[:, :2] - placed(tip, OFFSET, to.yaw)[:, :2]).T) > 0.02
     assert (st & far).any() and np.allclose(gap[st & far], 0.02)
@@ -116,7 +116,7 @@ def test_a_yawed_body_standing_is_steered_back_by_the_hold(gain):
     six, none = np.ones(6, dtype=bool), np.zeros(6, dtype=bool)
     for _ in range(80):  # 4 s
         world.contacts()
-        world.advance(h.targets(start, np.zeros(6), PlanarPose.of(world), six, none, world.touch),
+        world.advance(h.targets(start, np.zeros(6), PlanarPose.of(world), six, none),
                       feedforward=world.feedforward(world.touch))  # fmt: skip
     end = PlanarPose.of(world)
     if gain == 0:  # nothing held: the body stays where it stood
@@ -168,24 +168,32 @@ def test_a_tripod_pushed_off_its_heading_is_steered_back_on_it():
     assert held.physics_distance > 0.95 * off.physics_distance > 2.5
 
 
-def test_a_stance_leg_in_the_air_is_placed_not_held():
-    """Only a foot on the ground moves the body: a stance leg whose foot does not touch
-    takes none of the hold's steps (they would wind up in its command and push the body
-    when it touches) and is placed like a swinging leg; a touching one is held."""
-    rng = np.random.default_rng(7)
-    last, tip = _tips(rng), _tips(rng)
-    pose = PlanarPose(1.0, 0.03, math.radians(3.0))
-    stance = np.ones(6, dtype=bool)
-    loaded = np.array([True, False, True, True, False, True])
-    none = np.zeros(6, dtype=bool)
-    h = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 1.0)
-    out = h.targets(tip, np.full(6, -0.01), pose, stance, none, loaded)
-    to = hold(pose, 0.3, 0.01, math.radians(2.0))
-    free = PlaneHold(OFFSET, last, 0.3, 0.01, math.radians(2.0), 1.0)
-    all_held = free.targets(tip, np.full(6, -0.01), pose, stance, none, stance)
-    assert np.allclose(out[~loaded], placed(tip, OFFSET, to.yaw)[~loaded], atol=1e-15)
-    assert np.array_equal(out[loaded], all_held[loaded])
-    assert not np.allclose(all_held[~loaded], out[~loaded])
+def test_the_reach_is_taken_from_the_physical_feet_not_the_turning_placement():
+    """A body yawed 10 deg whose stance feet track their commands: front and rear ones'
+    held commands lie over 5 cm from ``placed`` (which turns x with the measured
+    yaw and keeps y), so
+    a reach taken from there moves every stance command towards a place that turns
+    with the body (the 38 deg spin, docs/decisions/heading-hold.md); taken from the
+    physical feet it holds them where the feet stand."""
+    rng = np.random.default_rng(3)
+    tip = _tips(rng)
+    pose = PlanarPose(1.0, 0.0, math.radians(10.0))
+    # the stance feet where a body turned 10 deg finds feet that it put down at yaw 0
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    p = OFFSET + tip[:, :2]
+    last = tip.copy()
+    last[:, 0] = c * p[:, 0] + s * p[:, 1] - OFFSET[:, 0]
+    last[:, 1] = -s * p[:, 0] + c * p[:, 1] - OFFSET[:, 1]
+    stance, none = np.ones(6, dtype=bool), np.zeros(6, dtype=bool)
+    args = (tip, np.zeros(6), pose, stance, none)
+    free = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 1.0).targets(*args)
+    to = placed(tip, OFFSET, hold(pose, 0.1, 0.002, math.radians(0.25)).yaw)
+    far = np.hypot(*(free[:, :2] - to[:, :2]).T) > 0.05
+    assert far.sum() >= 2  # a foot 0.45 m ahead of or behind the middle turns 7.8 cm in y
+    from_feet = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 0.05)
+    assert np.allclose(from_feet.targets(*args, feet=last), free, atol=1e-12, rtol=0)
+    from_plan = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 0.05).targets(*args)
+    assert np.allclose(np.hypot(*(from_plan[far, :2] - to[far, :2]).T), 0.05)
 
 
 def _spinning_synthesizer():
@@ -200,9 +208,10 @@ def _spinning_synthesizer():
 def test_a_flat_walk_under_the_hold_keeps_its_heading(who):
     """Regression: the physics study's search learner, member 3 from its second start
     (tests/physics/data, saved from that study's checkpoint), spun to -38 deg within
-    100 steps and stood at 0.29 m when the hold's steps went to stance legs in the air
-    (docs/decisions/heading-hold.md). Its start kicks the body about 9 deg at step 11
-    with the hold off too; held, it turns back."""
+    100 steps and stood at 0.29 m while the hold's reach kept its stance commands 5 cm
+    from a place that turns with the measured yaw (docs/decisions/heading-hold.md). Its
+    start kicks the body about 9 deg at step 11 with the hold off too; held, it turns
+    back."""
     ctrl = FixedGaitController("tripod") if who == "tripod" else _spinning_synthesizer()
     run = walk(Simulator(), ctrl, 400, PhysicsConfig(), seed=0 if who == "tripod" else 3,
                record=False)  # fmt: skip

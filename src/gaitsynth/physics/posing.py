@@ -82,21 +82,18 @@ class PlaneHold:
 
     * the hold's step: the body is to move by ``hold``'s correction (dy, dyaw) this
       step, at most ``max_y`` and ``max_yaw``;
-    * a leg not in a stance mode, or in one but its foot not touching (``loaded``
-      false), is ``placed`` for the body's yaw after that step: it lands at the world x
-      where the plan reads its ground, whatever the yaw;
-    * a stance leg whose foot touches stands still in the world while the body moves: its last
+    * a leg not in a stance mode is ``placed`` for the body's yaw after that step: it
+      lands at the world x where the plan reads its ground, whatever the yaw;
+    * a stance leg's foot stands still in the world while the body moves: its last
       command, moved by the plan's own tip step (along world x: the plan's stance tips
       go back as its body goes on) and by the hold's step, taken rigidly
       (p' = R(dyaw)^T (p - R(yaw)^T (-step, dy)), body frame). It is incremental, not
       placed afresh from the measured pose: placed afresh, every step would drop the
       servos' standing error (their command set to where the foot is) and the body
       would creep by that error every step (about 1.5 mm a step, seen); incremental,
-      the hold's steps add up and take the body back to y = 0, yaw = 0. Only a foot on
-      the ground can move the body: a stance leg in the air that took the hold's steps
-      would wind them up, its command turning and sliding away from its foot's place
-      every step while the body cannot follow, and push the body by all of it when it
-      touches (docs/decisions/heading-hold.md: a flat walk spun 38 deg so).
+      the hold's steps add up and take the body back to y = 0, yaw = 0. A command is
+      kept within ``reach`` of its physical foot (``feet``), so that a body that does
+      not follow cannot wind it up.
 
     z stays the plan's (stance feet pressed to the ground by ``walk.stance_targets``);
     a leg out of the gait keeps its plan tip."""
@@ -109,12 +106,12 @@ class PlaneHold:
 
     def targets(self, tip: np.ndarray, step: np.ndarray, pose: PlanarPose,
                 stance: np.ndarray, keep: np.ndarray,
-                loaded: np.ndarray) -> np.ndarray:  # fmt: skip
+                feet: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
         """Leg-frame targets (n, 3) of the plan's tips ``tip`` (n, 3), whose x moved by
         ``step`` (n,) m in this step's plan, for the body measured at ``pose``;
-        ``stance`` (n,) legs in a stance mode, ``keep`` (n,) legs out of the gait,
-        ``loaded`` (n,) legs whose feet touch the ground (the foot switches now)."""
-        stance = stance & loaded
+        ``stance`` (n,) legs in a stance mode, ``keep`` (n,) legs out of the gait;
+        ``feet`` (n, 3): the physical feet now, leg frames (``PhysicsWorld.pose``), that
+        the reach is taken from (None: from the plan's place, ``placed``)."""
         to = hold(pose, self.gain, self.max_y, self.max_yaw)
         dy, dyaw = to.y - pose.y, to.yaw - pose.yaw
         out = placed(tip, self.offset, to.yaw)
@@ -124,12 +121,15 @@ class PlaneHold:
         by = self.offset[:, 1] + self.last[:, 1] - my
         c, s = math.cos(dyaw), math.sin(dyaw)
         held = np.stack([c * bx + s * by, -s * bx + c * by], axis=1) - self.offset
-        # at most ``reach`` from the plan's place: a body that cannot follow (feet
-        # off the ground, blocked) does not wind the commands out of the legs' reach
-        off = held - out[:, :2]
+        # at most ``reach`` from where the physical foot is: a body that cannot follow
+        # (feet off the ground, blocked) does not wind the commands out of the legs'
+        # reach. Not from the plan's place as ``placed`` turns it with the measured yaw:
+        # a stance command held there turns with the body and lets it spin
+        base = out[:, :2] if feet is None else feet[:, :2]
+        off = held - base
         norm = np.hypot(off[:, 0], off[:, 1])
         scale = np.minimum(1.0, self.reach / np.maximum(norm, 1e-12))
-        out[stance, :2] += (off * scale[:, None])[stance]
+        out[stance, :2] = (base + off * scale[:, None])[stance]
         out[keep] = tip[keep]
         self.last = out.copy()
         return out

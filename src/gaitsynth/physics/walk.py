@@ -444,8 +444,7 @@ def walk(
         tip = stance_targets(sim, plan)
         if held is not None:  # the feet placed in the world by the body's pose in the plane
             tip = held.targets(tip, plan.tip[0, :, 0] - seen.tip[0, :, 0], PlanarPose.of(world),
-                               stance & ~plan.disabled[0], plan.disabled[0],
-                               world.touch)  # fmt: skip
+                               stance & ~plan.disabled[0], plan.disabled[0], tips)  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
         world.advance(tip, feedforward=ff)
