@@ -244,3 +244,81 @@ def test_cma_and_ppo_train_on_the_grounds_walk_and_state_their_budget(tmp_path, 
                    ("ppo", "rough-medium")]  # fmt: skip
     assert json.loads(json.dumps(walks[0].as_dict())) == benchmarked[0]
     assert not controllers.train_ppo(ckpt, updates=2).budget.endswith("reused)")
+
+
+def _log(modes, touch, advance=0.0, x=None, **body):
+    """A made-up step log: rows of modes and touches, one per step."""
+    from gaitsynth.benchmark.causes import StepLog
+
+    log = StepLog(tuple(RobotConfig().leg_names))
+    xs = np.zeros(len(modes)) if x is None else x
+    for i, (m, t) in enumerate(zip(modes, touch, strict=True)):
+        log.add(np.array(m), np.array(t, bool), np.zeros(6, bool), np.zeros(6, bool),
+                np.zeros(6, bool), advance, float(xs[i]))  # fmt: skip
+        if body:
+            log.add_body(body["tilt"][i], body["down"][i], body["clear"][i], body["inside"][i])
+    return log
+
+
+def test_causes_of_a_stuck_walk_are_read_from_its_last_steps():
+    from gaitsynth.benchmark import causes
+
+    n = 40
+    stance, down = [-2] * 6, [True] * 6
+    standing = _log([stance] * n, [down] * n)
+    assert causes.stuck_cause(standing, 20, 0.01, [])[0] == "stuck: standing, no leg lifts"
+    # one leg descends without ground: a hole under it (the lost leg's loss is noted)
+    hole = _log([[-2, -2, 1, -2, -2, -2]] * n, [[True, True, False, True, True, True]] * n)
+    cause, fig = causes.stuck_cause(hole, 20, 0.01, [5])
+    assert cause == "stuck: a swing finds no ground" and fig["legs"] == ["R3"]
+    assert fig["leg_lost_before"] is True
+    # a stance foot without contact
+    air = _log([stance] * n, [[True, False, True, True, True, True]] * n)
+    cause, fig = causes.stuck_cause(air, 20, 0.01, [])
+    assert cause == "stuck: a stance foot without ground" and fig["legs"] == ["R2"]
+    # the plan advances 1 cm in 20 steps, the body not: slip, or a body held
+    slip = _log([stance] * n, [down] * n, advance=0.001)
+    assert causes.stuck_cause(slip, 20, 0.01, [])[0] == "stuck: plan walks, body does not"
+
+
+def test_causes_of_a_fall_give_its_tilt_support_and_lifts():
+    from gaitsynth.benchmark import causes
+
+    n = 30
+    modes = [[-2] * 6] * 20 + [[-2, 2, -2, 2, -2, 2]] * 10  # a tripod lifts at step 20
+    touch = [[True] * 6] * 20 + [[False, False, True, False, True, False]] * 10
+    tilt = list(np.linspace(0, 12, n))
+    log = _log(modes, touch, tilt=tilt, down=[False] * (n - 1) + [True],
+               clear=list(np.linspace(0.1, -0.01, n)), inside=[True] * 20 + [False] * 10)
+    cause, fig = causes.fall_cause(log, n - 1, 30.0, [])
+    assert cause == "fall: body down"
+    assert fig["tilt_deg"] == pytest.approx(12) and fig["loaded_feet"] == 2
+    assert fig["lifts"] == 3 and fig["cog_outside_steps"] == 10 and fig["window_steps"] == 20
+    assert fig["min_clearance_m"] == pytest.approx(-0.01)
+    assert fig["swinging"] == ["R2", "L1", "L3"] and fig["steps_since_leg_event"] is None
+    steep = _log(modes, touch, tilt=[35.0] * n, down=[False] * n, clear=[0.1] * n,
+                 inside=[True] * n)  # fmt: skip
+    assert causes.fall_cause(steep, n - 1, 30.0, [25])[1]["steps_since_leg_event"] == 4
+    assert causes.fall_cause(steep, n - 1, 30.0, [])[0] == "fall: tilt past limit"
+
+
+def test_the_report_says_where_the_default_synthesizer_misses_and_why():
+    from gaitsynth.benchmark.report import causes_section
+
+    recs = [rec("flat", "synth"), rec("rough-medium", "synth", crossed=False, fell=True,
+                                      cause="fall: body down", cause_detail={
+                                          "tilt_deg": 10.0, "loaded_feet": 2, "lifts": 1,
+                                          "stance_to_descend": 0, "cog_outside_steps": 12,
+                                          "window_steps": 20, "min_clearance_m": -0.02,
+                                          "steps_since_leg_event": None}),
+            rec("rough-medium", "synth"), rec("flat", "tripod"),
+            rec("rough-medium", "tripod")]  # fmt: skip
+    table = scenario_table(recs)
+    res = {"runs": [r.as_dict() for r in recs], "controllers": ["synth", "tripod"],
+           "scenarios": table, "aggregate": aggregate(table)}  # fmt: skip
+    text = "\n".join(causes_section(res))
+    assert "| synth | 1 |" in text and "| tripod | 0 |" in text
+    assert "crossed 50.0% (short by 40.0 points)" in text
+    assert "fell 50.0% (over by 48.0 points)" in text
+    assert "the best is tripod's" in text
+    assert "tilt at the fall median 10.0 deg" in text and "a leg lifted in 1" in text

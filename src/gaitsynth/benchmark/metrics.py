@@ -45,6 +45,10 @@ class WalkRecord:
     fall_step: int | None = None
     warnings: dict[str, int] = field(default_factory=dict)
     events: list[dict[str, Any]] = field(default_factory=list)
+    #: why a walk that did not cross did not (``benchmark.causes``), None for a crossed
+    #: one; and the figures the cause was read from
+    cause: str | None = None
+    cause_detail: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.flagged and (self.crossed or self.fell or self.stuck):

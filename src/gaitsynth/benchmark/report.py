@@ -11,13 +11,18 @@ from typing import Any
 import numpy as np
 from tqdm.auto import tqdm
 
-from gaitsynth.benchmark import controllers, suite
+from gaitsynth.benchmark import causes, controllers, suite
 from gaitsynth.benchmark.metrics import WalkRecord, aggregate, scenario_table
 from gaitsynth.benchmark.runs import walk_task
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
 
 FIGURE = "leaderboard.png"
+#: issue 40's acceptance for the default synthesizer (``synth``) on the rough scenarios'
+#: runs (every scenario on rough ground, the leg losses included): crossed at least,
+#: fell at most; and the best aggregate score
+TARGET_CROSSED, TARGET_FELL = 0.90, 0.02
+DEFAULT = "synth"
 
 
 def run_benchmark(
@@ -166,6 +171,7 @@ def report(res: dict[str, Any]) -> list[str]:
                 f" | {v['stability_violations']} | {_f(v['cost_of_transport'], '.3f')} |"
             )
         md.append("")
+    md += causes_section(res)
     md += ["## Not applicable, not run, not in v0", ""]
     for n in res["not_applicable"]:
         md.append(f"- {n}: not applicable on the {eng} engine (the kinematic model has no "
@@ -187,6 +193,90 @@ def report(res: dict[str, Any]) -> list[str]:
            "Gaussian's mean. Member k mod "
            f"{controllers.MEMBERS} walks evaluation course k (ppo: from that member's "
            "start)."]  # fmt: skip
+    return md
+
+
+def _rough(res: dict[str, Any]) -> set[str]:
+    return {s.name for s in suite.SCENARIOS if s.density is not None and s.name in res["scenarios"]}
+
+
+def _median(values: list[float]) -> str:
+    return f"{float(np.median(values)):.1f}" if values else "-"
+
+
+def causes_section(res: dict[str, Any]) -> list[str]:
+    """The report's "why" (``benchmark.causes``): every walk that did not cross by its
+    cause, per controller; and where the default synthesizer misses issue 40's target,
+    by how much and the causes of its rough runs' misses, with their figures. Read from
+    each run's recorded ``cause`` and ``cause_detail``; runs without them (results
+    written before they were recorded) are counted as "not recorded"."""
+    runs, names = res["runs"], res["controllers"]
+    md = ["## Why runs did not cross", "",
+          "Each walk that did not cross has one cause, read from what the walk recorded "
+          "each control step (`gaitsynth.benchmark.causes` states the rules). All "
+          "scenarios, runs per controller:", ""]  # fmt: skip
+    seen = [c for c in causes.CAUSES if any(r.get("cause") == c for r in runs)]
+    unknown = any(not r["crossed"] and r.get("cause") is None for r in runs)
+    cols = seen + (["not recorded"] if unknown else [])
+    md += ["| controller | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
+    for c in names:
+        mine = [r for r in runs if r["controller"] == c and not r["crossed"]]
+        cnt = [sum(r.get("cause") == k for r in mine) for k in seen]
+        if unknown:
+            cnt.append(sum(r.get("cause") is None for r in mine))
+        md.append(f"| {c} | " + " | ".join(str(n) for n in cnt) + " |")
+    md.append("")
+    if DEFAULT not in names:
+        return md
+    rough = _rough(res)
+    mine = [r for r in runs if r["controller"] == DEFAULT and r["scenario"] in rough]
+    if not mine:
+        return md
+    n = len(mine)
+    crossed = sum(r["crossed"] for r in mine) / n
+    fell = sum(r["fell"] for r in mine) / n
+    agg = res["aggregate"]
+    best = min(agg, key=lambda c: agg[c]["rank"])
+    short = ("met" if crossed >= TARGET_CROSSED
+             else f"short by {100 * (TARGET_CROSSED - crossed):.1f} points")  # fmt: skip
+    over = "met" if fell <= TARGET_FELL else f"over by {100 * (fell - TARGET_FELL):.1f} points"
+    md += [f"### Where the default synthesizer ({DEFAULT}) misses the target", "",
+           f"Issue 40's target on the rough scenarios' runs ({', '.join(sorted(rough))}; "
+           f"{n} runs): crossed at least {TARGET_CROSSED:.0%}, fell at most "
+           f"{TARGET_FELL:.0%}, and the best aggregate score.", "",
+           f"- crossed {crossed:.1%} ({short});", f"- fell {fell:.1%} ({over});",
+           f"- aggregate score {agg[DEFAULT]['score']:.3f}, rank {agg[DEFAULT]['rank']} of "
+           f"{len(agg)}" + ("." if best == DEFAULT else
+                            f"; the best is {best}'s {agg[best]['score']:.3f}."), ""]  # fmt: skip
+    missed = [r for r in mine if not r["crossed"]]
+    falls = [r for r in missed if r["fell"] and r.get("cause_detail")]
+    md.append(f"Its {len(missed)} rough runs that did not cross, by cause:")
+    md.append("")
+    for k in causes.CAUSES:
+        these = [r for r in missed if r.get("cause") == k]
+        if these:
+            lost = sum(bool(r["cause_detail"].get("leg_lost_before")) for r in these)
+            extra = f" ({lost} after a leg loss)" if k in causes.STUCK_CAUSES and lost else ""
+            md.append(f"- {k}: {len(these)}{extra}")
+    if falls:
+        d = [r["cause_detail"] for r in falls]
+        tilt = [x["tilt_deg"] for x in d]
+        outside = sum(x["cog_outside_steps"] * 2 >= x["window_steps"] for x in d)
+        near = sum(x["steps_since_leg_event"] is not None
+                   and x["steps_since_leg_event"] <= 50 for x in d)  # fmt: skip
+        feet = [x["loaded_feet"] for x in d]
+        lifted = sum(x.get("lifts", 0) > 0 for x in d)
+        released = sum(x.get("stance_to_descend", 0) > 0 for x in d)
+        clear = [100 * x["min_clearance_m"] for x in d]
+        w = causes.FALL_WINDOW
+        md += ["", f"Its {len(falls)} falls: tilt at the fall median {_median(tilt)} deg "
+               f"({min(tilt):.1f} to {max(tilt):.1f}); loaded feet then median "
+               f"{_median(feet)} (at most {max(feet)}); in the {w} steps before it, a leg "
+               f"lifted in {lifted}, a stance leg was released in {released}, the CoG lay "
+               f"outside the loaded feet in at least half of them in {outside}; the body's "
+               f"least clearance then median {_median(clear)} cm; within 50 steps of a leg "
+               f"loss: {near}."]  # fmt: skip
+    md.append("")
     return md
 
 

@@ -8,10 +8,11 @@ from pathlib import Path
 import numpy as np
 
 from gaitsynth.analysis import support_feet
-from gaitsynth.benchmark import controllers, suite
+from gaitsynth.benchmark import causes, controllers, suite
 from gaitsynth.benchmark.metrics import WalkRecord
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import cog_in_support
+from gaitsynth.robot.terrain import Terrain, ground_height
 from gaitsynth.runner import run
 
 G = 9.81  #: m/s^2
@@ -50,9 +51,19 @@ def kinematic_walk(name: str, checkpoint: Path | None, scenario: str, k: int) ->
     ok = cog_in_support(start, support, 1e-9) & cog_in_support(stop_, support, 1e-9)
     violations = int(np.sum(((tr.speed > 0) & ~ok)[:end]))
     x = tr.body_x[:end]
+    is_stuck = not crossed and stuck(x)
+    cause, detail = None, {}
+    if not crossed:
+        log = causes.StepLog(tuple(tr.legs))
+        search = tr.extras.get("search")
+        for i in range(end):
+            log.add(tr.modes[i], tr.contact[i], tr.disabled[i], tr.blocked[i],
+                    np.zeros(len(tr.legs), bool) if search is None else search[i] > 0,
+                    float(tr.speed[i]) * tr.dt, float(tr.body_x[i]))  # fmt: skip
+        cause, detail = _not_crossed(log, is_stuck, False, None, sim.events, x)
     return WalkRecord(
         scenario=scenario, controller=name, course=k, seed=seed, crossed=crossed,
-        fell=False, stuck=not crossed and stuck(x), flagged=False, steps=end,
+        fell=False, stuck=is_stuck, flagged=False, steps=end, cause=cause, cause_detail=detail,
         time_to_cross_s=float(tr.t[at[0]]) if crossed else None,
         distance_m=float(min(x[-1], goal) - tr.body_x_initial),
         stability_violations=violations,
@@ -60,13 +71,52 @@ def kinematic_walk(name: str, checkpoint: Path | None, scenario: str, k: int) ->
     )  # fmt: skip
 
 
+def _not_crossed(log: causes.StepLog, is_stuck: bool, fell: bool, fall_step: int | None,
+                 events: tuple, x: np.ndarray) -> tuple[str, dict]:  # fmt: skip
+    """The cause of a walk that did not cross (``causes``) and its figures."""
+    steps = [e.step for e in events if e.kind == "disable"]
+    if fell and fall_step is not None:
+        from gaitsynth.physics.walk import FALL_TILT_DEG
+
+        return causes.fall_cause(log, fall_step, FALL_TILT_DEG, steps)
+    if is_stuck:
+        return causes.stuck_cause(log, suite.STUCK_STEPS, suite.STUCK_ADVANCE, steps)
+    return "time limit: still walking", {"distance_m": float(x[-1] - x[0]) if len(x) else 0.0}
+
+
+def clearance(world, terrain: Terrain) -> float:  # type: ignore[no-untyped-def]
+    """The least height (m) of the torso box's four bottom corners over the ground under
+    each (the left track under a corner at y > 0, the right one under the others)."""
+    d = world.data
+    half = world.model.geom_size[world.torso_geom]
+    rot = d.xmat[world.torso].reshape(3, 3)
+    corners = np.array([[sx * half[0], sy * half[1], -half[2]]
+                        for sx in (-1, 1) for sy in (-1, 1)])  # fmt: skip
+    w = d.xpos[world.torso] + corners @ rot.T
+    g = ground_height(terrain.profiles(), w[:, 0], w[:, 1] > 0)
+    return float(np.min(w[:, 2] - g))
+
+
+def _body_down(world) -> bool:  # type: ignore[no-untyped-def]
+    """Whether MuJoCo has the torso in contact with the ground."""
+    d = world.data
+    if not d.ncon:
+        return False
+    g = d.contact.geom[: d.ncon]
+    t = world.torso_geom
+    return bool(np.any(((g[:, 0] == t) & world.ground[g[:, 1]])
+                       | ((g[:, 1] == t) & world.ground[g[:, 0]])))  # fmt: skip
+
+
 class _Probe:
     """What a MuJoCo walk measures beyond ``PhysicsRun``: body x per control step, the
     servos' mechanical work, stability violations; it sets the slippery stretch's foot
     friction each physics step and ends the walk at the goal or a fall."""
 
-    def __init__(self, goal: float, slippery: bool) -> None:
-        self.goal, self.slippery = goal, slippery
+    def __init__(self, goal: float, slippery: bool, terrain: Terrain,
+                 legs: tuple[str, ...]) -> None:  # fmt: skip
+        self.goal, self.slippery, self.terrain = goal, slippery, terrain
+        self.log = causes.StepLog(legs)  #: what ``causes`` reads
         self.x: list[float] = []
         self.work = 0.0  #: J: sum over physics steps of |tau . qdot| dt
         self.violations = 0
@@ -91,13 +141,19 @@ class _Probe:
         )  # a contact's friction is the larger of its two geoms'
 
     def control_step(self, world, plan: HexapodState) -> None:  # type: ignore[no-untyped-def]
-        x, _, _, tips = world.pose()
+        x, tilt, _, tips = world.pose()
         moved = bool(self.x) and x > self.x[-1]
         self.x.append(x)
         loaded = ((plan.mode[0] == -2) | (plan.mode[0] == -1)) & world.touch
         feet = (tips[:, :2] + world.leg_origin[:, :2])[None]
-        if moved and not cog_in_support(feet, loaded[None], 1e-9)[0]:
+        inside = bool(cog_in_support(feet, loaded[None], 1e-9)[0])
+        if moved and not inside:
             self.violations += 1
+        n = len(plan.mode[0])
+        search = plan.search[0] > 0 if plan.search is not None else np.zeros(n, bool)
+        self.log.add(plan.mode[0], world.touch, plan.disabled[0], plan.blocked[0], search,
+                     float(plan.speed[0]) * world.sim.config.dt, x)  # fmt: skip
+        self.log.add_body(tilt, _body_down(world), clearance(world, self.terrain), inside)
         if self.crossed_step is None and x >= self.goal:
             self.crossed_step = len(self.x) - 1
 
@@ -117,7 +173,7 @@ def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> Wa
     sim = simulator(name, s, k)
     seed = suite.eval_seed(k)
     ctrl = controllers.make(name, checkpoint, k, s, "mujoco")
-    probe = _Probe(sim.terrain.length, s.slippery)
+    probe = _Probe(sim.terrain.length, s.slippery, sim.terrain, sim.robot.leg_names)
     noise = ContactNoise(error=s.contact_error, seed=seed)
     r = walk(sim, ctrl, suite.TIME_LIMIT_STEPS, PhysicsConfig(), seed=seed, record=False,
              observe=probe.control_step, each_physics_step=probe.physics_step,
@@ -130,10 +186,16 @@ def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> Wa
     cot = None
     if crossed and distance is not None and distance > 0:
         cot = probe.work / (probe.mass * G * distance)
+    is_stuck = not crossed and not fell and not flagged and stuck(np.asarray(probe.x))
+    cause, detail = None, {}
+    if flagged:
+        cause, detail = "flagged", {"step": r.unstable_step}
+    elif not crossed:
+        cause, detail = _not_crossed(probe.log, is_stuck, fell, r.first_fall_step, sim.events,
+                                     np.asarray(probe.x))  # fmt: skip
     return WalkRecord(
         scenario=scenario, controller=name, course=k, seed=seed, crossed=crossed, fell=fell,
-        stuck=not crossed and not fell and not flagged and stuck(np.asarray(probe.x)),
-        flagged=flagged, steps=r.steps,
+        stuck=is_stuck, flagged=flagged, steps=r.steps, cause=cause, cause_detail=detail,
         time_to_cross_s=(probe.crossed_step + 1) * sim.config.dt if crossed else None,
         distance_m=distance, stability_violations=probe.violations, cost_of_transport=cot,
         fall_step=r.first_fall_step if fell else None, warnings=dict(r.warnings),
