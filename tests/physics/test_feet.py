@@ -7,10 +7,12 @@ import pytest
 
 from gaitsynth.physics import PhysicsConfig
 from gaitsynth.physics.feet import (
+    catch,
     count_unsupported,
     follow_feet,
     level_offsets,
     level_update,
+    measured_margin,
     pose_error,
 )
 from gaitsynth.robot.simulator import DESCEND, SUPPORT, Simulator
@@ -173,3 +175,45 @@ def test_on_flat_ground_following_and_release_leave_the_walk_to_the_bit():
     assert a.unsupported_stance_steps > 0  # the rock is there
     assert np.array_equal(a.trace.tip, b.trace.tip)
     assert np.array_equal(a.trace.body_x, b.trace.body_x)
+
+
+def test_the_measured_margin_is_the_support_polygons():
+    """The signed margin of the centre of mass against the loaded feet's polygon: inside
+    a square of side 0.4 m at its centre 0.2 m; outside (two feet or off the side) < 0."""
+    feet = np.array([[0.2, 0.2], [0.2, -0.2], [-0.2, -0.2], [-0.2, 0.2], [0.0, 0.5], [0, -0.5]])
+    four = np.array([True, True, True, True, False, False])
+    assert measured_margin(feet, np.zeros(2), four) == pytest.approx(0.2)
+    assert measured_margin(feet, np.array([0.3, 0.0]), four) < 0
+    two = np.array([True, False, True, False, False, False])
+    assert measured_margin(feet, np.zeros(2), two) <= 0
+
+
+def test_the_support_reflex_keeps_stance_legs_down_and_lowers_rising_ones():
+    mode = np.array([-2, -1, 2, 1, 2, 0], dtype=np.int8)
+    desired = np.array([-1, -1, 2, 1, 2, 0], dtype=np.int8)  # two stance legs wish to lift
+    assert np.array_equal(catch(desired, mode, False), desired)
+    got = catch(desired, mode, True)
+    assert got.tolist() == [-2, -2, 1, 1, 1, 0]
+    assert np.array_equal(desired, [-1, -1, 2, 1, 2, 0])  # not changed in place
+
+
+@pytest.mark.parametrize("posture", ["normal", "lowered"])
+def test_on_flat_ground_the_support_reflex_leaves_the_tripod_to_the_bit(posture):
+    # the flat tripod rocks onto two loaded feet of its stance group (its CoG then off
+    # their polygon) but tilts under 2 deg, below the reflex's 3: it never acts
+    from gaitsynth.robot.config import SimulatorConfig
+
+    sim = Simulator(config=SimulatorConfig(posture=posture))
+    a = walk(sim, FixedGaitController("tripod"), 300, PhysicsConfig(catch=False))
+    b = walk(sim, FixedGaitController("tripod"), 300, PhysicsConfig(catch=True))
+    assert b.caught_steps == 0 and a.max_tilt_deg < 2
+    assert np.array_equal(a.trace.tip, b.trace.tip)
+    assert np.array_equal(a.trace.body_x, b.trace.body_x)
+
+
+def test_the_support_reflex_acts_on_a_body_tipping_off_its_feet():
+    # servos too weak for the body, on six feet at the start: it sags and tips while the
+    # tripod lifts; the reflex acts (it cannot save a robot that cannot stand)
+    weak = PhysicsConfig(catch=True, max_torque=3.0, end_on_fall=False)
+    run = walk(Simulator(), FixedGaitController("tripod"), 60, weak, record=False)
+    assert run.caught_steps > 0

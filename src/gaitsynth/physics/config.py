@@ -76,7 +76,7 @@ class PhysicsConfig(BaseModel):
     )
     hold_reach: float = Field(
         0.05, ge=0, le=0.5,
-        description="most the hold moves a stance foot's command from the plan's place "
+        description="most a stance foot's command lies from where its physical foot is "
         "(horizontal), m: a body that cannot follow does not wind the commands up",
     )  # fmt: skip
 
@@ -103,6 +103,22 @@ class PhysicsConfig(BaseModel):
     level_limit: float = Field(
         0.02, ge=0, le=0.2, description="body levelling: the largest target move, m"
     )
+    catch: bool = Field(
+        True,
+        description="support reflex: while the measured centre of mass (the links' masses "
+        "in) is not over the polygon of the loaded stance feet by ``catch_margin`` and the "
+        "body tilts more than ``catch_tilt_deg``, no "
+        "stance leg lifts and every rising leg descends where it is, to land and carry "
+        "the body (physics.feet.catch); off: the plan's lifts and swings go on",
+    )  # fmt: skip
+    catch_margin: float = Field(
+        0.0, ge=-0.5, le=0.5, description="support reflex: the least measured margin, m"
+    )
+    catch_tilt_deg: float = Field(
+        3.0, ge=0, le=30,
+        description="support reflex: it acts only while the body tilts more than this, "
+        "deg (the flat tripod rocks to 1.6-1.9 deg on two loaded feet of its stance group)",
+    )  # fmt: skip
     end_on_fall: bool = Field(
         True,
         description="a fall (tilt past 30 deg or the body on the ground) ends the walk "

@@ -11,6 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from gaitsynth.robot.stability import support_geometry
+
+SUPPORT, RECOVER = -2, 2  #: the simulator's modes (robot.simulator)
+
 
 def follow_feet(plan_x: np.ndarray, foot_x: np.ndarray, follow: np.ndarray,
                 band: float) -> np.ndarray:  # fmt: skip
@@ -59,3 +63,26 @@ def level_offsets(foot_xy: np.ndarray, correction: np.ndarray, limit: float) -> 
     down (the leg extends): -(c0 + c1 x + c2 y), at most ``limit`` either way."""
     c = correction
     return -np.clip(c[0] + c[1] * foot_xy[:, 0] + c[2] * foot_xy[:, 1], -limit, limit)
+
+
+def measured_margin(feet_xy: np.ndarray, com_xy: np.ndarray, loaded: np.ndarray) -> float:
+    """The signed stability margin (m) of the measured robot: its centre of mass
+    ``com_xy`` (2,) (the links' masses in, world x, y) against the polygon of the
+    ``loaded`` (n,) feet at world ``feet_xy`` (n, 2); negative outside it or with fewer
+    than three loaded feet (``robot.stability.support_geometry``)."""
+    g = support_geometry((feet_xy - com_xy)[None], np.asarray(loaded, dtype=bool)[None])
+    return float(g.stability_margin[0])
+
+
+def catch(desired: np.ndarray, mode: np.ndarray, failing: bool) -> np.ndarray:
+    """The desired modes (n,) after the support reflex (``PhysicsConfig.catch``): while
+    the measured support is ``failing`` (the centre of mass not over the loaded feet),
+    no stance leg lifts (desired -2) and every rising leg (mode 2) descends where it is
+    (desired 1), to land under the body and carry it; else ``desired`` unchanged."""
+    if not failing:
+        return desired
+    out = np.array(desired, copy=True)
+    stance = (mode == SUPPORT) | (mode == SUPPORT + 1)
+    out[stance] = SUPPORT
+    out[mode == RECOVER] = RECOVER - 1
+    return out

@@ -38,10 +38,12 @@ from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
 from gaitsynth.physics.feet import (
+    catch,
     count_unsupported,
     follow_feet,
     level_offsets,
     level_update,
+    measured_margin,
     pose_error,
 )
 from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
@@ -100,6 +102,8 @@ class PhysicsRun:
     final_y_m: float = 0.0
     #: mean |world x of a loaded stance foot - where the plan reads its ground|, m
     ground_lookup_error_m: float = 0.0
+    #: steps in which the support reflex acted (``PhysicsConfig.catch``)
+    caught_steps: int = 0
 
     @property
     def ratio(self) -> float:
@@ -130,6 +134,7 @@ class PhysicsRun:
             "max_abs_y_m": self.max_abs_y_m,
             "final_y_m": self.final_y_m,
             "ground_lookup_error_m": self.ground_lookup_error_m,
+            "caught_steps": self.caught_steps,
         }
 
 
@@ -417,6 +422,7 @@ def walk(
     errors = noise.stream() if noise is not None else None
     lost = np.zeros(sim.robot.n_legs, dtype=np.int64)  # steps in a row in stance, no contact
     level = Levelling(world) if p.level_gain > 0 else None
+    caught, tilt = 0, 0.0  # steps in which the support reflex acted; the last tilt, deg
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
@@ -434,7 +440,15 @@ def walk(
                 seen = sim.release(seen, (lost >= p.release_steps)[None])
                 lost[lost >= p.release_steps] = 0
         action = controller.act(seen)
-        plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
+        modes = action.modes
+        if p.catch:  # the support reflex on the measured centre of mass (links in)
+            loaded = _stance(seen) & world.touch & ~seen.disabled[0]
+            com = world.data.subtree_com[world.torso][:2]
+            failing = (measured_margin(feet_w[:, :2], com, loaded) < p.catch_margin
+                       and tilt > p.catch_tilt_deg)  # fmt: skip
+            caught += int(failing)
+            modes = catch(np.asarray(modes)[0], seen.mode[0], failing)[None]
+        plan = sim.step(seen, modes, action.search, action.travel_reserve, action.stroke)
         advances[k] = plan.body_x[0] - seen.body_x[0]
         commanded += float(advances[k])
         stance = _stance(plan)
@@ -525,4 +539,5 @@ def walk(
         max_abs_y_m=float(np.abs(ys).max()),
         final_y_m=float(ys[-1]),
         ground_lookup_error_m=lookup / lookup_n if lookup_n else 0.0,
+        caught_steps=caught,
     )
