@@ -11,8 +11,10 @@ ends the walk), foot slip and contact agreement.
 The plan closed on the body (``physics.feet``; each a ``PhysicsConfig`` option,
 docs/decisions/plan-follows-feet.md, body-levelling.md): the plan's stance and landing
 tips follow the physical feet beyond a band (``follow_band``), a leg held in stance
-without contact for ``release_steps`` steps descends again, and the stance legs level
-the body (``level_gain``, ``level_limit``).
+without contact for ``release_steps`` steps descends again, the stance legs level
+the body (``level_gain``, ``level_limit``), and a support reflex (``catch``) keeps the
+stance legs down and lowers the rising ones while the measured centre of mass is off
+the loaded feet and the body tilts (docs/decisions/support-reflex.md).
 
 Every walk reads MuJoCo's warning counters (``mjData.warning``) after each control step:
 a simulation that went unstable (a non-finite or huge position, velocity or
