@@ -2,6 +2,7 @@
 yaw, stance feet that stand still in the world, and the heading and lateral hold."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
 
 OFFSET = RobotConfig().foot_xy_offset()
+DATA = Path(__file__).parent / "data"
 
 
 def _tips(rng: np.random.Generator) -> np.ndarray:
@@ -164,3 +166,55 @@ def test_a_tripod_pushed_off_its_heading_is_steered_back_on_it():
     assert yaw_off[-100:].mean() > 2 and abs(off.final_y_m) > 0.05, off.summary()
     assert yaw_held[-100:].mean() < 0.5 and abs(held.final_y_m) < 0.01, held.summary()
     assert held.physics_distance > 0.95 * off.physics_distance > 2.5
+
+
+def test_the_reach_is_taken_from_the_physical_feet_not_the_turning_placement():
+    """A body yawed 10 deg whose stance feet track their commands: front and rear ones'
+    held commands lie over 5 cm from ``placed`` (which turns x with the measured
+    yaw and keeps y), so
+    a reach taken from there moves every stance command towards a place that turns
+    with the body (the 38 deg spin, docs/decisions/heading-hold.md); taken from the
+    physical feet it holds them where the feet stand."""
+    rng = np.random.default_rng(3)
+    tip = _tips(rng)
+    pose = PlanarPose(1.0, 0.0, math.radians(10.0))
+    # the stance feet where a body turned 10 deg finds feet that it put down at yaw 0
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    p = OFFSET + tip[:, :2]
+    last = tip.copy()
+    last[:, 0] = c * p[:, 0] + s * p[:, 1] - OFFSET[:, 0]
+    last[:, 1] = -s * p[:, 0] + c * p[:, 1] - OFFSET[:, 1]
+    stance, none = np.ones(6, dtype=bool), np.zeros(6, dtype=bool)
+    args = (tip, np.zeros(6), pose, stance, none)
+    free = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 1.0).targets(*args)
+    to = placed(tip, OFFSET, hold(pose, 0.1, 0.002, math.radians(0.25)).yaw)
+    far = np.hypot(*(free[:, :2] - to[:, :2]).T) > 0.05
+    assert far.sum() >= 2  # a foot 0.45 m ahead of or behind the middle turns 7.8 cm in y
+    from_feet = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 0.05)
+    assert np.allclose(from_feet.targets(*args, feet=last), free, atol=1e-12, rtol=0)
+    from_plan = PlaneHold(OFFSET, last, 0.1, 0.002, math.radians(0.25), 0.05).targets(*args)
+    assert np.allclose(np.hypot(*(from_plan[far, :2] - to[far, :2]).T), 0.05)
+
+
+def _spinning_synthesizer():
+    from gaitsynth.synth.checkpoint import load_checkpoint
+
+    synth = load_checkpoint(DATA / "search_member_3.npz", learn=False, explore=False)
+    synth.skip_starts(1)
+    return synth
+
+
+@pytest.mark.parametrize("who", ["tripod", "search member 3"])
+def test_a_flat_walk_under_the_hold_keeps_its_heading(who):
+    """Regression: the physics study's search learner, member 3 from its second start
+    (tests/physics/data, saved from that study's checkpoint), spun to -38 deg within
+    100 steps and stood at 0.29 m while the hold's reach kept its stance commands 5 cm
+    from a place that turns with the measured yaw (docs/decisions/heading-hold.md). Its
+    start kicks the body about 9 deg at step 11 with the hold off too; held, it turns
+    back."""
+    ctrl = FixedGaitController("tripod") if who == "tripod" else _spinning_synthesizer()
+    run = walk(Simulator(), ctrl, 400, PhysicsConfig(), seed=0 if who == "tripod" else 3,
+               record=False)  # fmt: skip
+    assert not run.fell and run.physics_distance > 1.5, run.summary()
+    assert run.max_abs_yaw_deg < 15 and run.mean_abs_yaw_deg < 2, run.summary()
+    assert abs(run.final_y_m) < 0.01, run.summary()

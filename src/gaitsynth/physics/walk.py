@@ -11,8 +11,10 @@ ends the walk), foot slip and contact agreement.
 The plan closed on the body (``physics.feet``; each a ``PhysicsConfig`` option,
 docs/decisions/plan-follows-feet.md, body-levelling.md): the plan's stance and landing
 tips follow the physical feet beyond a band (``follow_band``), a leg held in stance
-without contact for ``release_steps`` steps descends again, and the stance legs level
-the body (``level_gain``, ``level_limit``).
+without contact for ``release_steps`` steps descends again, the stance legs level
+the body (``level_gain``, ``level_limit``), and a support reflex (``catch``) keeps the
+stance legs down and lowers the rising ones while the measured centre of mass is off
+the loaded feet and the body tilts (docs/decisions/support-reflex.md).
 
 Every walk reads MuJoCo's warning counters (``mjData.warning``) after each control step:
 a simulation that went unstable (a non-finite or huge position, velocity or
@@ -38,10 +40,12 @@ from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.physics.dynamics import LinkMasses
 from gaitsynth.physics.feet import (
+    catch,
     count_unsupported,
     follow_feet,
     level_offsets,
     level_update,
+    measured_margin,
     pose_error,
 )
 from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
@@ -100,6 +104,8 @@ class PhysicsRun:
     final_y_m: float = 0.0
     #: mean |world x of a loaded stance foot - where the plan reads its ground|, m
     ground_lookup_error_m: float = 0.0
+    #: steps in which the support reflex acted (``PhysicsConfig.catch``)
+    caught_steps: int = 0
 
     @property
     def ratio(self) -> float:
@@ -130,6 +136,7 @@ class PhysicsRun:
             "max_abs_y_m": self.max_abs_y_m,
             "final_y_m": self.final_y_m,
             "ground_lookup_error_m": self.ground_lookup_error_m,
+            "caught_steps": self.caught_steps,
         }
 
 
@@ -437,6 +444,7 @@ def walk(
     errors = noise.stream() if noise is not None else None
     lost = np.zeros(sim.robot.n_legs, dtype=np.int64)  # steps in a row in stance, no contact
     level = Levelling(world) if p.level_gain > 0 else None
+    caught, tilt = 0, 0.0  # steps in which the support reflex acted; the last tilt, deg
     it = range(steps)
     if progress:
         it = tqdm(it, desc=f"{controller.name} on physics", unit="step", leave=False)
@@ -454,7 +462,15 @@ def walk(
                 seen = sim.release(seen, (lost >= p.release_steps)[None])
                 lost[lost >= p.release_steps] = 0
         action = controller.act(seen)
-        plan = sim.step(seen, action.modes, action.search, action.travel_reserve, action.stroke)
+        modes = action.modes
+        if p.catch:  # the support reflex on the measured centre of mass (links in)
+            loaded = _stance(seen) & world.touch & ~seen.disabled[0]
+            com = world.data.subtree_com[world.torso][:2]
+            failing = (measured_margin(feet_w[:, :2], com, loaded) < p.catch_margin
+                       and tilt > p.catch_tilt_deg)  # fmt: skip
+            caught += int(failing)
+            modes = catch(np.asarray(modes)[0], seen.mode[0], failing)[None]
+        plan = sim.step(seen, modes, action.search, action.travel_reserve, action.stroke)
         moved = None
         if sim.respread_log and not np.array_equal(sim.workspace_shift, world.frame_shift):
             moved = sim.workspace_shift - world.frame_shift  # the plan moved its leg frames
@@ -473,7 +489,7 @@ def walk(
             if moved is not None:  # the tips' step in one frame: the move is no step
                 step_x = step_x + moved
             tip = held.targets(tip, step_x, PlanarPose.of(world), stance & ~plan.disabled[0],
-                               plan.disabled[0])  # fmt: skip
+                               plan.disabled[0], tips)  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
         world.advance(tip, feedforward=ff)
@@ -555,4 +571,5 @@ def walk(
         max_abs_y_m=float(np.abs(ys).max()),
         final_y_m=float(ys[-1]),
         ground_lookup_error_m=lookup / lookup_n if lookup_n else 0.0,
+        caught_steps=caught,
     )
