@@ -335,7 +335,6 @@ def _mujoco_lines(mj: dict, seeds: int, who: str) -> list[str]:
 
 def _default_report(d: dict, seeds: int) -> list[str]:
     f = d["five_after_loss"]
-    fixed = ", ".join(f"{k} {v:.4f}" for k, v in f["fixed"].items())
     return [
         f"## The default learner ({d['learner']}), trained for the task",
         "",
@@ -358,17 +357,25 @@ def _default_report(d: dict, seeds: int) -> list[str]:
         f"{f['speed_switch_trained_without']:.4f} | | |",
         f"| intact (six legs; searched with the loss) | {f['speed_intact']:.4f} | | |",
         "",
-        f"Switch faster than the six-legged rule base in {f['better_than_six_with_loss']}/"
-        f"{seeds} paired seeds (goal >= {int(np.ceil(0.9 * seeds))}); faster than the best "
-        f"fixed gait of the five legs left ({f['best_fixed']}, {f['speed_best_fixed']:.4f} "
-        f"m/s) in {f['faster_than_best_fixed']}/{seeds}, on the mean "
-        f"{'yes' if f['speed'] > f['speed_best_fixed'] else 'no'}. Fixed gaits of the five "
-        f"legs left (m/s): {fixed}.",
+        _verdict(f, seeds),
         "",
         "### On MuJoCo",
         "",
         *_mujoco_lines(d["five_after_loss_mujoco"], seeds, "the default learner, learning off"),
     ]
+
+
+def _verdict(f: dict, seeds: int) -> str:
+    """The paired verdict on the switch: against the six-legged base and the fixed gaits."""
+    fixed = ", ".join(f"{k} {v:.4f}" for k, v in f["fixed"].items())
+    return (
+        f"Switch faster than the six-legged rule base in {f['better_than_six_with_loss']}/"
+        f"{seeds} paired seeds (goal >= {int(np.ceil(0.9 * seeds))}); faster than the best "
+        f"fixed gait of the five legs left ({f['best_fixed']}, {f['speed_best_fixed']:.4f} "
+        f"m/s) in {f['faster_than_best_fixed']}/{seeds}, on the mean "
+        f"{'yes' if f['speed'] > f['speed_best_fixed'] else 'no'}. Fixed gaits of the five "
+        f"legs left (m/s): {fixed}."
+    )
 
 
 def _count(names: list[str]) -> str:
@@ -377,7 +384,6 @@ def _count(names: list[str]) -> str:
 
 def _report(res: dict, seeds: int, lift: str) -> list[str]:
     f, r = res["five_after_loss"], res["robots"]
-    fixed = ", ".join(f"{k} {v:.4f}" for k, v in f["fixed"].items())
     md = [
         f"Hexapods trained {SESSIONS} sessions x {STEPS} steps intact on flat ground (the "
         f"online thesis learner under the library's mechanisms, the {lift} lift, speed "
@@ -398,12 +404,7 @@ def _report(res: dict, seeds: int, lift: str) -> list[str]:
         f"{f['violations_six_with_loss']} | {_count(f['gaits_six_with_loss'])} |",
         f"| intact (six legs) | {f['speed_intact']:.4f} | | |",
         "",
-        f"Switch faster than the six-legged rule base in {f['better_than_six_with_loss']}/"
-        f"{seeds} paired seeds (goal >= {int(np.ceil(0.9 * seeds))}); faster than the best "
-        f"fixed gait of the five legs left ({f['best_fixed']}, {f['speed_best_fixed']:.4f} "
-        f"m/s) in {f['faster_than_best_fixed']}/{seeds}, on the mean "
-        f"{'yes' if f['speed'] > f['speed_best_fixed'] else 'no'}. Fixed gaits of the five "
-        f"legs left (m/s): {fixed}.",
+        _verdict(f, seeds),
         "",
         "## Two non-adjacent legs lost",
         "",
