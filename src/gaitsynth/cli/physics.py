@@ -20,18 +20,21 @@ from gaitsynth.cli.common import (
     within,
 )
 from gaitsynth.cli.walk import (
+    CommandOpt,
     ControllerOpt,
     DisableLegOpt,
     ManipulatorOpt,
     MemberOpt,
     ModelOpt,
     OutOpt,
+    PathOpt,
     PostureOpt,
     SearchHolesOpt,
     SeedOpt,
     StepsOpt,
     StrokeOpt,
     TerrainOpt,
+    planar_setup,
     setup_walk,
 )
 from gaitsynth.errors import ConfigError, FileFormatError
@@ -92,11 +95,15 @@ def physics_cmd(
     search_holes: SearchHolesOpt = False,
     stroke: StrokeOpt = None,
     physics: PhysicsOpt = None,
+    path: PathOpt = None,
+    command: CommandOpt = None,
 ) -> None:
     """Walk a controller on MuJoCo physics: the kinematic plan's joint angles tracked by
     position servos, the controller seeing MuJoCo's foot contacts. Prints the kinematic
     and physical distances, falls, tilt, foot slip and contact agreement; writes the
     physical trace (trace.npz, the usual format), summary.json and plots into OUT."""
+    from dataclasses import replace
+
     from gaitsynth.analysis import summarise
     from gaitsynth.physics.walk import mujoco_module, walk
 
@@ -107,18 +114,33 @@ def physics_cmd(
     options = (controller, terrain, terrain_seed, disable_leg, manipulator, posture, robot, model,
                member, learn, search_holes, stroke, legs)  # fmt: skip
     ctrl, sim = setup_walk(*options)
+    ctrl, planar_path = planar_setup(ctrl, sim, path, command, terrain)
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed, "engine": "mujoco"}
+    planar = path is not None or command is not None
+    if planar:
+        extra.update({"path": path} if path is not None else {"command": command})
     reference, _ = setup_walk(*options)  # the same controller, for the kinematic run alone
+    reference, _ = planar_setup(reference, sim, path, command, terrain)
     res = walk(sim, ctrl, steps, config, seed=seed, progress=progress(), extra_config=extra,
-               reference=reference)  # fmt: skip
+               reference=reference, planar=planar)  # fmt: skip
     trace = res.trace
     if trace is None:  # walk records by default
         raise RuntimeError("the physics walk recorded no trace")
+    if planar_path is not None:
+        trace = replace(trace, path=planar_path.points.copy())
     out.mkdir(parents=True, exist_ok=True)
     trace.save(out / "trace.npz")
     summary = {"controller": controller, "terrain": terrain, "terrain_seed": terrain_seed,
                **res.summary()}  # fmt: skip
     summary["gait"] = summarise(trace)["gait"]
+    if planar_path is not None:
+        from gaitsynth.robot.paths import path_errors, trace_pose
+
+        x, y, yaw = trace_pose(trace)
+        x = x + float(trace.body_x_initial) - res.extras["start_x_m"]  # from MuJoCo's start
+        summary.update({"path": path, **path_errors(planar_path, x, y, yaw)})
+    elif command is not None:
+        summary["command"] = command
     atomic_write_text(out / "summary.json", dump(summary) + "\n")
     if plots:
         from gaitsynth.viz.plots import save_run_plots
@@ -153,6 +175,8 @@ def dynamics_cmd(
     ] = 6.0,
     as_json: AsJsonOpt = False,
     physics: PhysicsOpt = None,
+    path: PathOpt = None,
+    command: CommandOpt = None,
 ) -> None:
     """Check the section-3.1 dynamics against MuJoCo: predicted stance joint torques on a
     slow tripod walk (torque_rel_rms) and a computed-torque controller tracking a body

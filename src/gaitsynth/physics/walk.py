@@ -393,6 +393,7 @@ def walk(
     each_physics_step: Callable[[PhysicsWorld], None] | None = None,
     stop: Callable[[PhysicsWorld, HexapodState, bool], bool] | None = None,
     contact_noise: ContactNoise | None = None,
+    planar: bool = False,
 ) -> PhysicsRun:
     """Walk one robot ``steps`` control steps on physics (module docstring).
 
@@ -406,7 +407,11 @@ def walk(
     control step, True ends the walk there (``steps`` then counts the steps walked);
     ``contact_noise``: the foot switches that the plan and the controller read are wrong
     so often (default: right). An instability that MuJoCo reports ends the walk too
-    (module docstring)."""
+    (module docstring). ``planar``: the controller walks the plane (a body velocity
+    command or a path, ``robot.paths.PathFollower``): the plan takes MuJoCo's measured
+    body x, y and yaw each step, so that the command follows the physical body, and
+    the plane hold is off (the plan's leg-frame tips are already those of the measured
+    body's pose; docs/decisions/heading-hold.md)."""
     if steps < 1:
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
@@ -426,6 +431,7 @@ def walk(
         world.advance(plan.tip[0], p.settle_s, world.feedforward(_stance(plan) & world.touch))
     world.each_physics_step = each_physics_step
     x0, _, feet_w, tips = world.pose()
+    y0 = PlanarPose.of(world).y
     kin_x0 = float(plan.body_x[0])
     x, commanded = x0, 0.0  # MuJoCo's body x; the sum of the plan's advances
     contact, _ = world.contacts()
@@ -435,7 +441,7 @@ def walk(
     advances, unsupported = np.zeros(steps), 0
     yaws, ys, lookup, lookup_n = np.zeros(steps), np.zeros(steps), 0.0, 0
     held = None
-    if p.plane_hold:
+    if p.plane_hold and not planar:
         held = PlaneHold(world.leg_origin[:, :2], plan.tip[0], p.hold_gain, p.hold_max_y,
                          math.radians(p.hold_max_yaw_deg), p.hold_reach)  # fmt: skip
     unstable_step: int | None = None
@@ -454,6 +460,9 @@ def walk(
         read = contact if noise is None else noise.read(contact, errors)  # type: ignore[arg-type]
         seen = replace(plan, contact=read[None] & ~plan.disabled,
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
+        if planar:  # the plan walks from the measured pose in the plane
+            pose = PlanarPose.of(world)
+            seen = replace(seen, body_y=np.array([pose.y - y0]), body_yaw=np.array([pose.yaw]))
         if p.follow_band > 0:  # the plan's stance and landing tips where the feet are
             seen = followed(seen, world.in_plan(tips), p.follow_band)
         if p.release_steps > 0:  # a stance leg long without ground descends again
@@ -470,7 +479,8 @@ def walk(
                        and tilt > p.catch_tilt_deg)  # fmt: skip
             caught += int(failing)
             modes = catch(np.asarray(modes)[0], seen.mode[0], failing)[None]
-        plan = sim.step(seen, modes, action.search, action.travel_reserve, action.stroke)
+        plan = sim.step(seen, modes, action.search, action.travel_reserve, action.stroke,
+                        action.command)  # fmt: skip
         moved = None
         if sim.respread_log and not np.array_equal(sim.workspace_shift, world.frame_shift):
             moved = sim.workspace_shift - world.frame_shift  # the plan moved its leg frames
@@ -524,6 +534,9 @@ def walk(
                 speed=np.array([(x - (rec.body_x[k - 1, 0] if k else x0)) / sim.config.dt]),
                 sm=sm,
             )  # fmt: skip
+            if planar:
+                phys = replace(phys, body_y=np.array([ys[k] - y0]),
+                               body_yaw=np.array([now.yaw]))  # fmt: skip
             err = np.abs(world.data.qpos[world.qadr.ravel()] - world.target.ravel()).max()
             rec.record(phys, action.task_share, {
                 "kinematic_body_x": np.array([kin_x0 + commanded]), "tilt_deg": np.array([tilt]),
@@ -572,4 +585,5 @@ def walk(
         final_y_m=float(ys[-1]),
         ground_lookup_error_m=lookup / lookup_n if lookup_n else 0.0,
         caught_steps=caught,
+        extras={"start_x_m": x0} if planar else {},
     )
