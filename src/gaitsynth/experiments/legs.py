@@ -236,20 +236,7 @@ def legs(out: Path, seeds: int, terrains: int) -> tuple[dict, list[str]]:
     md += ["#" + x if x.startswith("## ") else x for x in _report(res, seeds, "joint")]
     mj = res["five_after_loss_mujoco"]
     md += ["", "### Five legs after R1 is lost, on MuJoCo", ""]
-    if "skipped" in mj:
-        md.append(f"Not run: {mj['skipped']}.")
-    else:
-        md += [
-            "The same trained robots (joint lift), each alone on MuJoCo physics (its "
-            f"defaults), R1 lost at step {LOST_AT}, {AFTER} steps after it, learning on.",
-            "",
-            "| | falls | mean speed after the loss (m/s) |",
-            "|---|---|---|",
-            f"| five-legged rule base (switch) | {mj['switch']['falls']}/{seeds} | "
-            f"{mj['switch']['speed']:.4f} |",
-            f"| six-legged rule base, R1 lost | {mj['six_with_loss']['falls']}/{seeds} | "
-            f"{mj['six_with_loss']['speed']:.4f} |",
-        ]
+    md += _mujoco_lines(mj, seeds, "joint lift", ", learning on")
     deeper = ["##" + x if x.startswith("## ") else x for x in _report(pri, seeds, "priority")]
     md += ["", "### The same under the priority lift", "", *deeper]
     md += ["", "Gait diagrams (seed 0): " + ", ".join(f"![{g}]({g})" for g in res["figures"])]
@@ -317,12 +304,13 @@ def _legs(out: Path, seeds: int, lift: str, tag: str) -> tuple[dict, list[str]]:
     return res, figs
 
 
-def _mujoco_lines(mj: dict, seeds: int, who: str) -> list[str]:
+def _mujoco_lines(mj: dict, seeds: int, who: str, tail: str = "") -> list[str]:
+    """The MuJoCo table of five legs after the loss: falls and speeds, switch and not."""
     if "skipped" in mj:
         return [f"Not run: {mj['skipped']}."]
     return [
         f"The same trained robots ({who}), each alone on MuJoCo physics (its defaults), R1 "
-        f"lost at step {LOST_AT}, {AFTER} steps after it.",
+        f"lost at step {LOST_AT}, {AFTER} steps after it{tail}.",
         "",
         "| | falls | mean speed after the loss (m/s) |",
         "|---|---|---|",
