@@ -182,26 +182,44 @@ def _edge(px, py, sup, i, j, ks):  # noqa: ANN001, ANN202 - numba types
 
 
 @numba.njit(cache=True)
-def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN201, PLR0913
-    """One robot (px, py, sup: (n,) each): Sm, front and rear margins and the number of
-    supporting feet; e_*: scratch arrays of one entry per ordered pair. The distance to
-    the nearest hull segment is worked out only outside the polygon, the front and rear
-    margins only inside it: where they are read."""
-    big = np.inf
+def _hull(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN202, PLR0913
+    """One robot's support hull: (smallest signed edge distance, number of hull edges
+    written into the scratch arrays e_*, number of supporting feet)."""
     n_feet = 0
     for f in range(sup.size):
         n_feet += sup[f]
-    s_min, m = big, 0
+    s_min, m = np.inf, 0
     for p in range(pi.size):
         pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, pi[p], pj[p], others[p])
         if edge:
             e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
             m += 1
             s_min = min(s_min, s)
+    return s_min, m, n_feet
+
+
+@numba.njit(cache=True)
+def _outside(m, e_x, e_y, e_dx, e_dy, e_len):  # noqa: ANN001, ANN202
+    """The distance (m) from the CoG to the nearest of the m hull segments."""
+    dist = np.inf
+    for q in range(m):
+        x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
+        t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
+        dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+    return dist
+
+
+@numba.njit(cache=True)
+def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):  # noqa: ANN001, ANN201, PLR0913
+    """One robot (px, py, sup: (n,) each): Sm, front and rear margins and the number of
+    supporting feet; e_*: scratch arrays of one entry per ordered pair. The distance to
+    the nearest hull segment is worked out only outside the polygon, the front and rear
+    margins only inside it: where they are read."""
+    s_min, m, n_feet = _hull(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s)
     if n_feet < 3:
         return -np.inf, -np.inf, -np.inf, n_feet
     if m > 0 and s_min > 0:  # inside
-        fr, re = big, big
+        fr, re = np.inf, np.inf
         for q in range(m):
             nx = e_dy[q] / e_len[q]
             if nx > _EPS:
@@ -209,38 +227,22 @@ def geometry_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s):
             if nx < -_EPS:
                 re = min(re, e_s[q] / -nx)
         return s_min, fr, re, n_feet
-    dist = big  # outside: minus the distance to the nearest hull segment
-    for q in range(m):
-        x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
-        t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
-        dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+    dist = _outside(m, e_x, e_y, e_dx, e_dy, e_len)  # outside: minus that distance
     return -dist, -dist, -dist, n_feet
 
 
 @numba.njit(cache=True)
 def geometry_dir_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s, cx, cy):  # noqa: ANN001, ANN201, PLR0913
-    """One robot (px, py, sup: (n,) each): Sm, the front and rear margins along the unit
-    direction (cx, cy) and its opposite (the body's direction of travel in the plane; a
-    zero direction gives +inf inside) and the number of supporting feet; e_*: scratch
-    arrays of one entry per ordered pair. The distance to the nearest hull segment is
-    worked out only outside the polygon, the front and rear margins only inside it:
-    where they are read. Along +x, (1, 0), the edge normals' x components are e_dy /
-    length, to the bit."""
-    big = np.inf
-    n_feet = 0
-    for f in range(sup.size):
-        n_feet += sup[f]
-    s_min, m = big, 0
-    for p in range(pi.size):
-        pix, piy, dx, dy, edge, safe_len, s = _edge(px, py, sup, pi[p], pj[p], others[p])
-        if edge:
-            e_x[m], e_y[m], e_dx[m], e_dy[m], e_len[m], e_s[m] = pix, piy, dx, dy, safe_len, s
-            m += 1
-            s_min = min(s_min, s)
+    """``geometry_row`` with the front and rear margins along the unit direction (cx, cy)
+    and its opposite (the body's direction of travel in the plane; a zero direction
+    gives +inf inside). Along +x, (1, 0), the edge normals' x components are e_dy /
+    length, to the bit; the straight walk keeps ``geometry_row`` all the same, whose
+    inner loop is the cheaper."""
+    s_min, m, n_feet = _hull(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e_s)
     if n_feet < 3:
         return -np.inf, -np.inf, -np.inf, n_feet
     if m > 0 and s_min > 0:  # inside
-        fr, re = big, big
+        fr, re = np.inf, np.inf
         for q in range(m):
             nx = (e_dy[q] * cx - e_dx[q] * cy) / e_len[q]
             if nx > _EPS:
@@ -248,11 +250,7 @@ def geometry_dir_row(px, py, sup, pi, pj, others, e_x, e_y, e_dx, e_dy, e_len, e
             if nx < -_EPS:
                 re = min(re, e_s[q] / -nx)
         return s_min, fr, re, n_feet
-    dist = big  # outside: minus the distance to the nearest hull segment
-    for q in range(m):
-        x, y, dx, dy = e_x[q], e_y[q], e_dx[q], e_dy[q]
-        t = min(max(-(x * dx + y * dy) / e_len[q] ** 2, 0.0), 1.0)
-        dist = min(dist, math.hypot(x + t * dx, y + t * dy))
+    dist = _outside(m, e_x, e_y, e_dx, e_dy, e_len)
     return -dist, -dist, -dist, n_feet
 
 
