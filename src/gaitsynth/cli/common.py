@@ -15,7 +15,7 @@ import typer
 from gaitsynth import learners as registry
 from gaitsynth.errors import MAX_ROBOTS, MAX_SEED, ConfigError
 from gaitsynth.robot.config import MAX_LEGS, MIN_LEGS, RobotConfig, load_robot_config
-from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain
+from gaitsynth.robot.terrain import Terrain, flat_terrain, generate_rough_terrain, rough_plane
 
 #: click's ClickException, wherever this typer version keeps click
 CLICK_ERROR: type[Exception] = next(
@@ -192,6 +192,8 @@ def terrain_of(spec: str, seed: int) -> Terrain:
         return flat_terrain()
     if spec == "rough":
         return generate_rough_terrain(seed)
+    if spec == "rough-plane":
+        return rough_plane(seed)
     return Terrain.load(spec)
 
 

@@ -2,8 +2,9 @@
 
 A course is flat ground (height 0) with rectangular *surface segments* laid on it:
 each covers world x in [x, x + length) under the left feet, the right feet or both
-(the robot walks straight along +x, so every foot stays on its side's track) and
-sets the ground there to ``height`` (m; negative is a hole).  Later segments win
+(the thesis's tracks: walking straight along +x every foot stays on its side's), or a
+rectangle anywhere in the plane (``y``, ``width``), and sets the ground there to
+``height`` (m; negative is a hole).  Later segments win
 where segments overlap.  Seven kinds, sized so that only leg tips meet them:
 
 =============  ===============================================================
@@ -32,25 +33,39 @@ File format (TOML, written by hand or by ``gaitsynth terrain``)::
     x = 3.20                    # m, start of the segment
     length = 0.15               # m
     height = -1.0               # m, ground height over the segment
-    side = "left"               # "left", "right" or "both"
+    side = "left"               # "left", "right" or "both" (a whole track) ...
+    # y = -0.30                 # ... or, instead of side, a rectangle in the plane:
+    # width = 0.20              #     world y from y to y + width, m
+
+Ground in the plane (``Terrain.ground``, a ``Heightfield``): every course is a height
+h(x, y), piecewise constant on a rectilinear grid of the segments' edges; a course of
+tracks has one y edge, 0 (y >= 0 the left track, y < 0 the right), so its heights are
+its tracks' profiles, to the bit.  A course may instead be a uniform height grid with
+its cell size (``Grid``), read from and written to a heightfield file (``.npz``, arrays
+``format`` = "gaitsynth-heightfield/1", ``heights`` (ny, nx) m, ``cell`` m, ``origin``
+(x0, y0) m, ``length`` m, optional ``name``, ``seed``, ``rough`` (start, end) m): holes
+are depths down to -1 m, never NaN.  ``gaitsynth terrain --layout plane --cell C``
+writes one.
 """
 
 from __future__ import annotations
 
 import tomllib
 from collections.abc import Callable
-from functools import lru_cache
+from dataclasses import dataclass
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from gaitsynth.errors import STRICT, ConfigError, FileFormatError
-from gaitsynth.fileio import atomic_write_text
+from gaitsynth.fileio import atomic_write_text, read_npz, save_npz
 from gaitsynth.robot.config import format_validation_error
 
 FORMAT = "gaitsynth-terrain/1"
+GRID_FORMAT = "gaitsynth-heightfield/1"
 SEGMENT_KINDS: tuple[str, ...] = (
     "bump_low",
     "bump_high",
@@ -67,6 +82,10 @@ PIT_DEPTH = -1.0
 MAX_HEIGHT = 1.0
 #: the longest course, m
 MAX_COURSE = 10_000.0
+#: the farthest a segment may lie from the course's centre line, m
+MAX_WIDTH = 1_000.0
+#: the most cells a height grid may have
+MAX_CELLS = 20_000_000
 
 
 class Segment(BaseModel):
@@ -83,6 +102,87 @@ class Segment(BaseModel):
         ge=PIT_DEPTH, le=MAX_HEIGHT, description="ground height over the segment, m"
     )
     side: Side = "both"
+    y: float | None = Field(
+        None,
+        ge=-MAX_WIDTH,
+        le=MAX_WIDTH,
+        description="start of the rectangle across the course, world y, m (None: the "
+        "side's whole track)",
+    )
+    width: float | None = Field(
+        None, gt=0, le=2 * MAX_WIDTH, description="extent along y, m (with y)"
+    )
+
+    @model_validator(mode="after")
+    def _check(self) -> Segment:
+        if (self.y is None) != (self.width is None):
+            raise ValueError("a segment's y and width go together")
+        if self.y is not None and self.side != "both":
+            raise ValueError("a segment with y and width lies in the plane: leave side out")
+        return self
+
+    def span_y(self) -> tuple[float, float]:
+        """The world y it covers, [lo, hi) (a track: y >= 0 left, y < 0 right)."""
+        if self.y is not None and self.width is not None:
+            return self.y, self.y + self.width
+        return {"left": (0.0, np.inf), "right": (-np.inf, 0.0), "both": (-np.inf, np.inf)}[
+            self.side
+        ]
+
+
+class Grid(BaseModel):
+    """A height grid with its cell size: ``heights[j, i]`` is the ground (m) over world
+    x in [x0 + i cell, x0 + (i + 1) cell), y in [y0 + j cell, y0 + (j + 1) cell); beyond
+    the grid the ground keeps its edge cells' heights. Holes are heights (down to
+    ``PIT_DEPTH``), never NaN."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid", arbitrary_types_allowed=True)
+
+    cell: float = Field(gt=0, le=10.0, description="cell size, m")
+    origin: tuple[float, float] = Field(description="world x, y of cell (0, 0)'s corner, m")
+    heights: np.ndarray
+
+    @model_validator(mode="after")
+    def _check(self) -> Grid:
+        h = self.heights
+        if not isinstance(h, np.ndarray) or h.ndim != 2 or min(h.shape) < 1:
+            raise ValueError("heights must be a 2-D array (rows along y, columns along x)")
+        if h.size > MAX_CELLS:
+            raise ValueError(f"a grid of {h.shape[0]} x {h.shape[1]} cells is over the "
+                             f"{MAX_CELLS:,} cells a course may have")  # fmt: skip
+        if not np.issubdtype(h.dtype, np.number) or np.issubdtype(h.dtype, np.complexfloating):
+            raise ValueError(f"heights must be real numbers, got {h.dtype}")
+        bad = ~np.isfinite(h)
+        if bad.any():
+            j, i = np.argwhere(bad)[0]
+            raise ValueError(
+                f"heights hold {int(bad.sum())} values that are not finite (first at row "
+                f"{j}, column {i}: {h[j, i]}); a hole is a depth (>= {PIT_DEPTH} m), not NaN"
+            )
+        lo, hi = float(h.min()), float(h.max())
+        if lo < PIT_DEPTH or hi > MAX_HEIGHT:
+            raise ValueError(
+                f"heights must lie in [{PIT_DEPTH}, {MAX_HEIGHT}] m, got {lo:g} .. {hi:g}"
+            )
+        if not all(np.isfinite(self.origin)):
+            raise ValueError("origin must be finite")
+        fixed = np.array(h, dtype=float)  # its own read-only copy
+        fixed.setflags(write=False)
+        object.__setattr__(self, "heights", fixed)
+        return self
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Grid) and (self.cell, self.origin) == (
+            other.cell, other.origin) and np.array_equal(self.heights, other.heights)  # fmt: skip
+
+    def __hash__(self) -> int:
+        return hash((self.cell, self.origin, self.heights.shape, self.heights.tobytes()))
+
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cells' inner edges along x (nx - 1,) and y (ny - 1,), m."""
+        ny, nx = self.heights.shape
+        x0, y0 = self.origin
+        return x0 + self.cell * np.arange(1, nx), y0 + self.cell * np.arange(1, ny)
 
 
 class Terrain(BaseModel):
@@ -96,9 +196,12 @@ class Terrain(BaseModel):
     rough_start: float | None = None
     rough_end: float | None = None
     segments: tuple[Segment, ...] = ()
+    grid: Grid | None = None
 
     @model_validator(mode="after")
     def _check(self) -> Terrain:
+        if self.grid is not None and self.segments:
+            raise ValueError("a course is segments or a grid, not both")
         if (self.rough_start is None) != (self.rough_end is None):
             raise ValueError("rough_start and rough_end go together")
         if self.rough_start is not None and self.rough_end is not None:
@@ -114,9 +217,32 @@ class Terrain(BaseModel):
                 )
         return self
 
+    # ----- the ground --------------------------------------------------------------------
+    @cached_property
+    def ground(self) -> Heightfield:
+        """The ground as a heightfield in the plane (read only; made once per course)."""
+        if self.grid is not None:
+            xs, ys = self.grid.edges()
+            return Heightfield(xs, ys, self.grid.heights)
+        return _heightfield(self.segments)
+
+    def height_xy(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height (m) at world (x, y)."""
+        return self.ground.height(x, y)
+
+    @property
+    def on_tracks(self) -> bool:
+        """True if the ground depends on world y only through its sign (the thesis's
+        two tracks, or flat): what the side-keyed ``profile`` describes."""
+        return self.grid is None and all(s.y is None for s in self.segments)
+
     # ----- profiles -----------------------------------------------------------------------
     def profile(self, side: str) -> tuple[np.ndarray, np.ndarray]:
-        """Breakpoints xs (K,) and heights hs (K+1,): h(x) = hs[searchsorted(xs, x, 'right')]."""
+        """Breakpoints xs (K,) and heights hs (K+1,): h(x) = hs[searchsorted(xs, x, 'right')]
+        on a track (``on_tracks`` courses only: a ground in the plane has no profile)."""
+        if not self.on_tracks:
+            raise ConfigError(f"course {self.name!r} covers the plane: it has no track "
+                              "profile (use Terrain.ground)")  # fmt: skip
         return _profile(self.segments, side)
 
     def profiles(self) -> Profiles:
@@ -161,13 +287,88 @@ class Terrain(BaseModel):
                 f"x = {s.x!r}",
                 f"length = {s.length!r}",
                 f"height = {s.height!r}",
-                f'side = "{s.side}"',
-            ]
+                *([f"y = {s.y!r}", f"width = {s.width!r}"] if s.y is not None
+                  else [f'side = "{s.side}"']),
+            ]  # fmt: skip
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | Path) -> Path:
-        """Write the course as TOML, atomically (temp file then rename)."""
-        return atomic_write_text(Path(path), self.to_toml())
+        """Write the course atomically (temp file then rename): a height grid as a
+        ``.npz`` heightfield file, segments as TOML (see the module docstring)."""
+        p = Path(path)
+        if p.suffix == ".npz":
+            if self.grid is None:
+                raise ConfigError(f"course {self.name!r} is segments: write it as .toml, or "
+                                  "lower it to a grid first (Terrain.to_grid)")  # fmt: skip
+            return save_npz(p, self.grid_arrays())
+        if self.grid is not None:
+            raise ConfigError(f"course {self.name!r} is a height grid: write it as .npz")
+        return atomic_write_text(p, self.to_toml())
+
+    def to_grid(self, cell: float, half_width: float = 1.0) -> Terrain:
+        """The course as a height grid of ``cell`` (m) over x in [0, length] and y in
+        [-half_width, half_width] (m), each cell the height at its centre."""
+        if not 0 < cell <= 10.0:
+            raise ConfigError(f"grid cell must be in (0, 10] m, got {cell:g}")
+        if not 0 < half_width <= MAX_WIDTH:
+            raise ConfigError(
+                f"grid half width must be in (0, {MAX_WIDTH:g}] m, got {half_width:g}"
+            )
+        cells = np.ceil(self.length / cell) * np.ceil(2 * half_width / cell)
+        if cells > MAX_CELLS:
+            raise ConfigError(f"a {cell:g} m grid of this course has {cells:,.0f} cells, over "
+                              f"the {MAX_CELLS:,} allowed: take a larger cell")  # fmt: skip
+        grid = self.ground.sample(cell, (0.0, self.length), (-half_width, half_width))
+        return self.model_copy(update={"segments": (), "grid": grid})
+
+    def grid_arrays(self) -> dict[str, np.ndarray]:
+        """The heightfield file's arrays (format ``GRID_FORMAT``)."""
+        if self.grid is None:
+            raise ConfigError(f"course {self.name!r} has no height grid")
+        out = {"format": np.array(GRID_FORMAT), "name": np.array(self.name),
+               "heights": self.grid.heights, "cell": np.array(self.grid.cell),
+               "origin": np.array(self.grid.origin), "length": np.array(self.length)}  # fmt: skip
+        if self.seed is not None:
+            out["seed"] = np.array(self.seed)
+        if self.rough_start is not None and self.rough_end is not None:
+            out["rough"] = np.array([self.rough_start, self.rough_end])
+        return out
+
+    @classmethod
+    def from_grid_arrays(cls, data: dict[str, np.ndarray], source: str = "<arrays>") -> Terrain:
+        """A course from a heightfield file's arrays; FileFormatError naming ``source``."""
+        fmt = data.get("format")
+        if fmt is None or fmt.shape != () or str(fmt) != GRID_FORMAT:
+            raise FileFormatError(f"heightfield file {source}: format must be {GRID_FORMAT!r}, "
+                                  f"got {None if fmt is None else str(fmt)!r}")  # fmt: skip
+        unknown = set(data) - {"format", "name", "heights", "cell", "origin", "length",
+                               "seed", "rough"}  # fmt: skip
+        if unknown:
+            raise FileFormatError(f"heightfield file {source}: unknown arrays {sorted(unknown)}")
+        for key in ("heights", "cell", "origin", "length"):
+            if key not in data:
+                raise FileFormatError(f"heightfield file {source}: no {key!r} array")
+        try:
+            fields: dict = {
+                "name": str(data["name"]) if "name" in data else Path(source).stem,
+                "length": float(data["length"]),
+                "grid": Grid(
+                    cell=float(data["cell"]),
+                    origin=tuple(float(v) for v in data["origin"].reshape(-1)),
+                    heights=data["heights"],
+                ),  # fmt: skip
+            }
+            if "seed" in data:
+                fields["seed"] = int(data["seed"])
+            if "rough" in data:
+                fields["rough_start"], fields["rough_end"] = (float(v) for v in data["rough"])
+            return cls(**fields)
+        except ValidationError as exc:
+            raise FileFormatError(
+                f"heightfield file {source}: {format_validation_error(exc)}"
+            ) from None
+        except (TypeError, ValueError) as exc:
+            raise FileFormatError(f"heightfield file {source}: {exc}") from None
 
     @classmethod
     def from_toml(cls, text: str, source: str = "<string>") -> Terrain:
@@ -189,8 +390,11 @@ class Terrain(BaseModel):
 
     @classmethod
     def load(cls, path: str | Path) -> Terrain:
-        """Read a course file (``from_toml``); FileFormatError if missing or malformed."""
+        """Read a course file: ``.npz`` a heightfield (``from_grid_arrays``), else TOML
+        (``from_toml``); FileFormatError if missing or malformed."""
         p = Path(path)
+        if p.suffix == ".npz":
+            return cls.from_grid_arrays(read_npz(p, "heightfield file"), str(p))
         try:
             text = p.read_text()
         except FileNotFoundError:
@@ -198,6 +402,85 @@ class Terrain(BaseModel):
         except (UnicodeDecodeError, IsADirectoryError) as exc:
             raise FileFormatError(f"terrain file {p}: cannot be read ({exc})") from None
         return cls.from_toml(text, str(p))
+
+
+@dataclass(frozen=True)
+class Heightfield:
+    """Ground height in the plane, piecewise constant on a rectilinear grid:
+    h(x, y) = heights[count(ys <= y), count(xs <= x)] (``searchsorted`` 'right'), m.
+
+    ``xs`` (Kx,) and ``ys`` (Ky,) are the sorted cell edges, ``heights`` (Ky + 1,
+    Kx + 1); the outer cells reach to infinity. A course of tracks has ys = (0,): row 0
+    is the right track (y < 0), row 1 the left (y >= 0). Arrays read only."""
+
+    xs: np.ndarray
+    ys: np.ndarray
+    heights: np.ndarray
+
+    def __post_init__(self) -> None:
+        if self.heights.shape != (self.ys.size + 1, self.xs.size + 1):
+            raise ValueError(f"heights {self.heights.shape} do not fit {self.ys.size} y "
+                             f"edges and {self.xs.size} x edges")  # fmt: skip
+
+    def height(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Ground height (m) at world (x, y) (arrays of one shape, or broadcastable)."""
+        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
+        return self.heights[np.searchsorted(self.ys, y, side="right"),
+                            np.searchsorted(self.xs, x, side="right")]  # fmt: skip
+
+    def max_height(
+        self, x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray
+    ) -> np.ndarray:
+        """Highest ground (m) over the box spanned by (x0, y0) and (x1, y1), every cell
+        it touches (a foot's path from the one to the other lies in it)."""
+        x0, y0, x1, y1 = np.broadcast_arrays(*(np.asarray(v, dtype=float)
+                                               for v in (x0, y0, x1, y1)))  # fmt: skip
+        ia = np.searchsorted(self.xs, np.minimum(x0, x1), side="right")
+        ib = np.searchsorted(self.xs, np.maximum(x0, x1), side="right")
+        ja = np.searchsorted(self.ys, np.minimum(y0, y1), side="right")
+        jb = np.searchsorted(self.ys, np.maximum(y0, y1), side="right")
+        out = np.full(ia.shape, -np.inf)
+        for k in np.ndindex(ia.shape):
+            out[k] = self.heights[ja[k] : jb[k] + 1, ia[k] : ib[k] + 1].max()
+        return out
+
+    def sample(self, cell: float, x: tuple[float, float], y: tuple[float, float]) -> Grid:
+        """The ground on a uniform grid of ``cell`` (m) over x and y ranges (m): each cell
+        the height at its centre."""
+        nx = max(1, int(np.ceil((x[1] - x[0]) / cell - 1e-9)))
+        ny = max(1, int(np.ceil((y[1] - y[0]) / cell - 1e-9)))
+        cx = x[0] + cell * (np.arange(nx) + 0.5)
+        cy = y[0] + cell * (np.arange(ny) + 0.5)
+        gx, gy = np.meshgrid(cx, cy)
+        return Grid(cell=cell, origin=(x[0], y[0]), heights=self.height(gx, gy))
+
+
+@lru_cache(maxsize=256)
+def _heightfield(segments: tuple[Segment, ...]) -> Heightfield:
+    """The segments lowered to a rectilinear grid, later segments over earlier ones."""
+    xs = np.unique(np.array([v for s in segments for v in (s.x, s.x + s.length)], dtype=float))
+    ys = np.unique(np.array([v for s in segments for v in s.span_y() if np.isfinite(v)]
+                            + ([0.0] if any(s.y is None and s.side != "both"
+                                            for s in segments) else []),
+                            dtype=float))  # fmt: skip
+    hs = np.zeros((ys.size + 1, xs.size + 1))
+    if segments:
+        mx, my = _mids(xs), _mids(ys)
+        for s in segments:
+            lo, hi = s.span_y()
+            rows = (my >= lo) & (my < hi)
+            cols = (mx >= s.x) & (mx < s.x + s.length)
+            hs[np.ix_(rows, cols)] = s.height
+    for a in (xs, ys, hs):
+        a.setflags(write=False)
+    return Heightfield(xs, ys, hs)
+
+
+def _mids(edges: np.ndarray) -> np.ndarray:
+    """A point inside each cell of sorted ``edges`` (K + 1 cells)."""
+    if not edges.size:
+        return np.zeros(1)
+    return np.concatenate([[edges[0] - 1.0], (edges[:-1] + edges[1:]) / 2, [edges[-1] + 1.0]])
 
 
 @lru_cache(maxsize=256)
@@ -269,10 +552,15 @@ class KindSpec(BaseModel):
     height: tuple[float, float]
     length: tuple[float, float]
     weight: float = Field(1.0, ge=0, le=1e6)
+    width: tuple[float, float] | None = Field(
+        None, description="extent along y in the plane layout, m (None: the length range)"
+    )
 
     @model_validator(mode="after")
     def _check(self) -> KindSpec:
         (h0, h1), (l0, l1) = self.height, self.length
+        if self.width is not None and not 0 < self.width[0] <= self.width[1] <= 100.0:
+            raise ValueError("width range must lie in (0, 100] m, low first")
         if not PIT_DEPTH <= h0 <= h1 <= MAX_HEIGHT:
             raise ValueError(f"height range must lie in [{PIT_DEPTH}, {MAX_HEIGHT}] m, low first")
         if not 0 < l0 <= l1 <= 100.0:
@@ -302,7 +590,20 @@ class TerrainConfig(BaseModel):
     )
     rough_length: float = Field(8.0, gt=0, le=1000, description="length of the rough section, m")
     smooth_length: float = Field(8.0, ge=0, le=1000, description="smooth ground after it, m")
-    density: float = Field(1.2, gt=0, le=100, description="segments per metre of rough section")
+    density: float = Field(
+        1.2,
+        gt=0,
+        le=100,
+        description="segments per metre of rough section (tracks) or per square metre (plane)",
+    )
+    layout: Literal["tracks", "plane"] = Field(
+        "tracks",
+        description="segments on the left and right tracks (the thesis's, "
+        "section 4.4) or rectangles anywhere in the plane",
+    )
+    half_width: float = Field(
+        1.0, gt=0, le=100, description="plane layout: segments lie within |y| <= this, m"
+    )
     side_weights: tuple[float, float, float] = Field(
         (0.4, 0.3, 0.3), description="probabilities of both / left / right"
     )
@@ -338,6 +639,8 @@ def generate_rough_terrain(seed: int, config: TerrainConfig | None = None) -> Te
     sw = np.array(cfg.side_weights, dtype=float)
     start, end = cfg.start_flat, cfg.start_flat + cfg.rough_length
     n_target = int(round(cfg.density * cfg.rough_length))
+    if cfg.layout == "plane":
+        return _rough_plane(seed, cfg, rng, kinds, w)
     placed: list[Segment] = []
     tracks: dict[str, list[tuple[float, float]]] = {"left": [], "right": []}
     attempts = 0
@@ -368,6 +671,58 @@ def generate_rough_terrain(seed: int, config: TerrainConfig | None = None) -> Te
     placed.sort(key=lambda s: s.x)
     return Terrain(
         name=f"rough-{seed}",
+        seed=seed,
+        length=end + cfg.smooth_length,
+        rough_start=start,
+        rough_end=end,
+        segments=tuple(placed),
+    )
+
+
+#: the plane layout's density that ``rough_plane`` uses, segments per square metre
+PLANE_DENSITY = 2.0
+
+
+def rough_plane(seed: int) -> Terrain:
+    """A seeded rough course whose segments cover the plane (``TerrainConfig`` with
+    layout "plane", ``PLANE_DENSITY``): what ``--terrain rough-plane`` walks."""
+    return generate_rough_terrain(seed, TerrainConfig(layout="plane", density=PLANE_DENSITY))
+
+
+def _rough_plane(
+    seed: int, cfg: TerrainConfig, rng: np.random.Generator, kinds: list[str], w: np.ndarray
+) -> Terrain:
+    """``generate_rough_terrain``'s plane layout: ``density`` rectangles per square metre
+    of the rough section (x from start to end, |y| <= half_width), none within ``gap`` of
+    another."""
+    start, end = cfg.start_flat, cfg.start_flat + cfg.rough_length
+    hw = cfg.half_width
+    n_target = int(round(cfg.density * cfg.rough_length * 2 * hw))
+    placed: list[Segment] = []
+    boxes: list[tuple[float, float, float, float]] = []
+    attempts = 0
+    while len(placed) < n_target and attempts < 50 * max(n_target, 1):
+        attempts += 1
+        kind = kinds[int(rng.choice(len(kinds), p=w / w.sum()))]
+        spec = cfg.kinds[kind]
+        length = float(rng.uniform(*spec.length))
+        width = float(rng.uniform(*(spec.width or spec.length)))
+        height = float(rng.uniform(*spec.height))
+        if end - length <= start or width >= 2 * hw:
+            continue
+        x = float(rng.uniform(start, end - length))
+        y = float(rng.uniform(-hw, hw - width))
+        g = cfg.gap
+        if any(x < b + g and a < x + length + g and y < d + g and c < y + width + g
+               for a, b, c, d in boxes):  # fmt: skip
+            continue
+        boxes.append((x, x + length, y, y + width))
+        placed.append(Segment(kind=kind, x=round(x, 4), length=round(length, 4),
+                              height=round(height, 4), y=round(y, 4),
+                              width=round(width, 4)))  # fmt: skip
+    placed.sort(key=lambda s: (s.x, s.y))
+    return Terrain(
+        name=f"rough-plane-{seed}",
         seed=seed,
         length=end + cfg.smooth_length,
         rough_start=start,
