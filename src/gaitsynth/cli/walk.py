@@ -140,8 +140,10 @@ ControllerOpt = Annotated[
 TerrainOpt = Annotated[
     str,
     typer.Option(
-        metavar="flat|rough|PATH",
-        help="flat, rough (seeded by --terrain-seed) or a terrain file PATH",
+        metavar="flat|rough|rough-plane|FILE.toml|FILE.npz",
+        help="flat; rough (the thesis's course of two tracks, seeded by --terrain-seed); "
+        "rough-plane (a seeded rough course over the plane); or a course file: FILE.toml "
+        "(segments) or FILE.npz (a height grid), as gaitsynth terrain writes them",
     ),
 ]
 StepsOpt = Annotated[
@@ -343,21 +345,102 @@ def run_cmd(
         print(f"wrote {out}/trace.npz, summary.json" + (" and plots" if plots else ""))
 
 
+#: the largest height grid cell, m (``Grid.cell``'s bound)
+MAX_CELL = 10.0
+LayoutOpt = Annotated[
+    str,
+    typer.Option(
+        metavar="tracks|plane",
+        help="where the rough course's segments lie: on the left and the right track (the "
+        "thesis's, section 4.4) or anywhere in the plane (the course of --terrain "
+        "rough-plane)",
+    ),
+]
+CellOpt = Annotated[
+    float | None,
+    typer.Option(
+        metavar="C",
+        help="also write OUT/terrain.npz: the course as a height grid of C m cells over x "
+        "from 0 to its length, each cell the height at its centre",
+    ),
+]
+HalfWidthOpt = Annotated[
+    float,
+    typer.Option(metavar="W", help="with --cell: the grid covers world y from -W to W m"),
+]
+FromOpt = Annotated[
+    Path | None,
+    typer.Option(
+        "--from",
+        metavar="FILE",
+        help="read the course from a course file (FILE.toml or FILE.npz) instead of "
+        "making one: to grid it with --cell, or to draw it",
+    ),
+]
+
+
 @app.command("terrain")
 def terrain_cmd(
+    ctx: typer.Context,
     terrain_seed: TerrainSeedOpt = 0,
-    out: Annotated[Path, out_option("terrain.toml and terrain.png")] = Path("terrain-out"),
+    layout: LayoutOpt = "tracks",
+    cell: CellOpt = None,
+    half_width: HalfWidthOpt = 1.0,
+    source: FromOpt = None,
+    out: Annotated[
+        Path, out_option("terrain.toml, terrain.npz (with --cell) and terrain.png")
+    ] = Path("terrain-out"),
     plots: PlotsOpt = True,
 ) -> None:
-    """Generate a seeded rough course and write it as a hand-editable TOML file
-    (OUT/terrain.toml, for --terrain PATH), and its picture."""
-    ground = generate_rough_terrain(terrain_seed)
-    out.mkdir(parents=True, exist_ok=True)
-    ground.save(out / "terrain.toml")
-    msg = f"wrote {out}/terrain.toml: {len(ground.segments)} segments, course {ground.length:.1f} m"
-    if plots:
-        from gaitsynth.viz.plots import save_figure, terrain_plot
+    """Make a seeded rough course (or read one, --from) and write it: its segments as a
+    hand-editable TOML file (OUT/terrain.toml), with --cell also as a height grid
+    (OUT/terrain.npz), each for --terrain FILE, and its picture (OUT/terrain.png)."""
+    from gaitsynth.fileio import atomic_write_bytes
+    from gaitsynth.robot.terrain import MAX_WIDTH, Terrain, rough_plane
 
-        save_figure(terrain_plot(ground), out / "terrain.png")
+    def given(name: str) -> bool:  # on the command line, not left at its default
+        source = ctx.get_parameter_source(name)
+        return getattr(source, "name", "DEFAULT") not in ("DEFAULT", "DEFAULT_MAP")
+
+    if layout not in ("tracks", "plane"):
+        raise ConfigError(f"unknown --layout {layout!r} (expected tracks or plane)")
+    if cell is not None and not 0 < cell <= MAX_CELL:  # a NaN fails too
+        raise ConfigError(f"--cell must be in (0, {MAX_CELL:g}] m, got {cell:g}")
+    if not 0 < half_width <= MAX_WIDTH:
+        raise ConfigError(f"--half-width must be in (0, {MAX_WIDTH:g}] m, got {half_width:g}")
+    if cell is None and given("half_width"):
+        raise ConfigError("--half-width is the height grid's extent: it goes with --cell")
+    if source is not None:
+        for name in ("terrain_seed", "layout"):
+            if given(name):
+                raise ConfigError(f"--{name.replace('_', '-')} makes a course and --from "
+                                  "reads one: give one of them")  # fmt: skip
+        course = Terrain.load(source)
+    else:
+        course = generate_rough_terrain(terrain_seed) if layout == "tracks" else rough_plane(
+            terrain_seed)  # fmt: skip
+    grid = course.to_grid(cell, half_width) if cell is not None else None
+    files: dict[str, Terrain] = {}
+    if course.grid is None:
+        files["terrain.toml"] = course
+    if grid is not None or course.grid is not None:
+        files["terrain.npz"] = grid if grid is not None else course
+    picture = None
+    if plots:  # drawn before anything is written
+        from gaitsynth.viz.plots import figure_bytes, terrain_plot
+
+        picture = figure_bytes(terrain_plot(course))
+    out.mkdir(parents=True, exist_ok=True)
+    said = []
+    for name, what in files.items():
+        what.save(out / name)
+        if what.grid is None:
+            said.append(f"{name}: {len(what.segments)} segments")
+        else:
+            ny, nx = what.grid.heights.shape
+            said.append(f"{name}: {nx} x {ny} cells of {what.grid.cell:g} m")
+    msg = f"wrote {out}/" + "; ".join(said) + f"; course {course.length:.1f} m"
+    if picture is not None:
+        atomic_write_bytes(out / "terrain.png", picture)
         msg += ", and terrain.png"
     print(msg)

@@ -314,7 +314,8 @@ class Terrain(BaseModel):
             raise ConfigError(
                 f"grid half width must be in (0, {MAX_WIDTH:g}] m, got {half_width:g}"
             )
-        cells = np.ceil(self.length / cell) * np.ceil(2 * half_width / cell)
+        # Python floats: a huge count is inf, without NumPy's overflow warning
+        cells = float(np.ceil(self.length / cell)) * float(np.ceil(2 * half_width / cell))
         if cells > MAX_CELLS:
             raise ConfigError(f"a {cell:g} m grid of this course has {cells:,.0f} cells, over "
                               f"the {MAX_CELLS:,} allowed: take a larger cell")  # fmt: skip

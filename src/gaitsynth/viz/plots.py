@@ -96,18 +96,33 @@ def tip_world_xz(trace: Trace) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ground_profile(trace: Trace, left: bool, x0: float, x1: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact ground outline over world x in [x0, x1] on one side's track of a trace, m."""
-    return terrain_profile(trace.terrain, left, x0, x1)
+    """Exact ground outline over world x in [x0, x1] on one side's track of a trace, m
+    (a course in the plane: along the world y of that side's feet at the start)."""
+    sides = trace.robot.sides()
+    feet = sides > 0 if left else sides <= 0
+    y = float(trace.robot.foot_xy_offset()[feet, 1].mean()) if feet.any() else 0.0
+    return terrain_profile(trace.terrain, left, x0, x1, y=y)
 
 
 def terrain_profile(
-    terrain: Terrain, left: bool, x0: float, x1: float
+    terrain: Terrain, left: bool, x0: float, x1: float, y: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Exact ground outline over world x in [x0, x1] on one side's track, m.
+    """Exact ground outline over world x in [x0, x1] on one side's track, m; on a course
+    that is not ``on_tracks`` (in the plane, or a grid), along the line at world ``y``
+    (m; needed there, unused on tracks).
 
     Returns vertices (x, z) of the piecewise-constant profile, with vertical walls at
     segment edges (each edge appears twice, once per neighbouring height).
     """
+    if not terrain.on_tracks:
+        if y is None:
+            raise ValueError(f"course {terrain.name!r} covers the plane: its profile is along "
+                             "a line, give its world y")  # fmt: skip
+        g = terrain.ground
+        xs = np.unique(np.concatenate([[x0, x1], g.xs[(g.xs > x0) & (g.xs < x1)]]))
+        mids = (xs[:-1] + xs[1:]) / 2
+        hs = g.height(mids, np.full(mids.shape, y))
+        return np.repeat(xs, 2)[1:-1], np.repeat(hs, 2)
     side = "left" if left else "right"
     edges = [
         e
@@ -123,10 +138,14 @@ def terrain_profile(
 
 
 def terrain_plot(terrain: Terrain, depth: float = 0.15) -> Figure:
-    """The course's ground under the left and the right feet (m), rough section shaded.
+    """The course's ground under the left and the right feet (m), rough section shaded;
+    a course that is not ``on_tracks`` (segments in the plane, or a height grid) as a
+    height map seen from above instead (``terrain_map``).
 
     Holes deeper than ``depth`` below 0 (pits) are drawn cut off at -depth and marked.
     """
+    if not terrain.on_tracks:
+        return terrain_map(terrain, depth)
     fig = Figure(figsize=(12.0, 4.2), dpi=_DPI)
     axes = fig.subplots(2, 1, sharex=True, sharey=True)
     for ax, side in zip(axes, ("left", "right"), strict=True):
@@ -153,6 +172,76 @@ def terrain_plot(terrain: Terrain, depth: float = 0.15) -> Figure:
     axes[-1].set_xlabel("world x (m)")
     fig.suptitle(f"Terrain {terrain.name} ({len(terrain.segments)} segments)")
     return _finish(fig)
+
+
+#: the height map's samples along x and y at most (one per pixel, about)
+MAP_SAMPLES = (2400, 480)
+
+
+def map_extent(terrain: Terrain) -> tuple[float, float, float, float]:
+    """x0, x1, y0, y1 (m) a height map of the course shows: x from 0 to its length, y
+    over every segment's rectangle (at least |y| <= 0.5 m, 0.1 m beyond); a height grid's
+    cells, all of them."""
+    if terrain.grid is not None:
+        ny, nx = terrain.grid.heights.shape
+        gx, gy = terrain.grid.origin
+        c = terrain.grid.cell
+        return min(0.0, gx), max(terrain.length, gx + nx * c), gy, gy + ny * c
+    ys = terrain.ground.ys
+    half = max(0.5, float(np.abs(ys).max()) if ys.size else 0.0) + 0.1
+    return 0.0, terrain.length, -half, half
+
+
+def map_samples(terrain: Terrain) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The height map's sample points: x (nx,) and y (ny,) cell centres (m) over
+    ``map_extent`` and the ground height there (ny, nx), m: no finer than the course's
+    own cells, at most ``MAP_SAMPLES``."""
+    x0, x1, y0, y1 = map_extent(terrain)
+    fine = terrain.grid.cell if terrain.grid is not None else 0.0
+    nx, ny = MAP_SAMPLES
+    if fine > 0:
+        nx = min(nx, max(1, round((x1 - x0) / fine)))
+        ny = min(ny, max(1, round((y1 - y0) / fine)))
+    cx = x0 + (x1 - x0) * (np.arange(nx) + 0.5) / nx
+    cy = y0 + (y1 - y0) * (np.arange(ny) + 0.5) / ny
+    return cx, cy, terrain.ground.height(cx[None, :], cy[:, None])
+
+
+def terrain_map(terrain: Terrain, depth: float = 0.15) -> Figure:
+    """The course's ground seen from above: height (m) in colour over world x and y
+    (image gid ``"terrain:map"``, sampled by ``map_samples``), holes deeper than ``depth``
+    (pits) in black, the rough section shaded between dashed lines."""
+    import matplotlib as mpl
+    from matplotlib.colors import Normalize
+
+    cx, cy, h = map_samples(terrain)
+    x0, x1, y0, y1 = map_extent(terrain)
+    # constrained from the start: set after the colorbar, the layout fails
+    fig = Figure(figsize=(12.0, 4.2), dpi=_DPI, layout="constrained")
+    ax = fig.subplots()
+    cmap = mpl.colormaps["BrBG_r"].with_extremes(under="black")
+    img = ax.imshow(h, origin="lower", extent=(x0, x1, y0, y1), aspect="auto", cmap=cmap,
+                    norm=Normalize(-depth, depth), interpolation="nearest")  # fmt: skip
+    img.set_gid("terrain:map")
+    fig.colorbar(img, ax=ax, extend="both", label="ground height (m)", pad=0.01)
+    handles = [Patch(color="black", label=f"pit (deeper than {depth:g} m)")]
+    if terrain.rough_start is not None and terrain.rough_end is not None:
+        ax.axvspan(terrain.rough_start, terrain.rough_end, color="orange", alpha=0.08)
+        for x in (terrain.rough_start, terrain.rough_end):
+            ax.axvline(x, color="darkorange", linestyle="--", linewidth=0.9)
+        handles.append(Patch(color="orange", alpha=0.3, label="rough section"))
+    ax.legend(handles=handles, loc="upper right", fontsize=7, framealpha=0.9)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_xlabel("world x (m)")
+    ax.set_ylabel("world y (m)")
+    if terrain.grid is not None:
+        ny, nx = terrain.grid.heights.shape
+        what = f"{nx} x {ny} cells of {terrain.grid.cell:g} m"
+    else:
+        what = f"{len(terrain.segments)} segments in the plane"
+    fig.suptitle(f"Terrain {terrain.name} ({what})")
+    return fig
 
 
 def _finish(fig: Figure) -> Figure:
@@ -412,11 +501,17 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     ValueError (one line) for any other suffix, before anything is written.
     """
     p = Path(path)
-    fmt = _format_of(p)
+    return atomic_write_bytes(p, figure_bytes(fig, _format_of(p)))
+
+
+def figure_bytes(fig: Figure, fmt: str = "png") -> bytes:
+    """The figure drawn as a PNG or SVG file's bytes (to write later, atomically)."""
+    if fmt not in FORMATS:
+        raise ValueError(f"figure format must be png or svg, got {fmt!r}")
     buf = io.BytesIO()
     metadata = {"Date": None} if fmt == "svg" else None  # reproducible SVG bytes
     fig.savefig(buf, format=fmt, metadata=metadata)
-    return atomic_write_bytes(p, buf.getvalue())
+    return buf.getvalue()
 
 
 def save_run_plots(
