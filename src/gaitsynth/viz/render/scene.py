@@ -4,8 +4,9 @@ Everything in metres, world frame: x along the course, y to the left, z up.  The
 is a box (the robot's length and width, ``BODY_THICKNESS`` high, centred at the coxa
 joints' height), each leg three octagonal tubes of radius ``LEG_RADIUS`` (coxa, femur,
 tibia), all given as quads for the renderers to fill and shade.  The ground is the
-terrain's own height function (``Terrain.height``: the left track's height for y >= 0,
-the right track's for y < 0, as in the MuJoCo model) over everything the trace's body
+terrain's own height function (``Terrain.ground``: on a course of tracks the left
+track's height for y >= 0, the right track's for y < 0, as in the MuJoCo model; a
+course in the plane or a height grid cell by cell) over everything the trace's body
 and legs cover, plus ``GROUND_MARGIN``: past the goal line too.
 """
 
@@ -17,6 +18,7 @@ import numpy as np
 
 from gaitsynth.errors import FileFormatError
 from gaitsynth.robot.kinematics import joint_positions
+from gaitsynth.robot.terrain import Heightfield
 from gaitsynth.trace import Trace
 
 STANCE_COLOR = "#1f4fd8"  # blue: supporting legs (the thesis's rendering)
@@ -35,6 +37,7 @@ GROUND_MARGIN = 0.3  # m: ground drawn beyond what the body and legs cover along
 GROUND_SIDE = 1.0  # m: and to each side (the picture's width)
 GROUND_BAND = 0.5  # m: the ground's light and dark bands along x (to see it move)
 GROUND_TILE = 0.25  # m: the ground's faces are at most this wide across the course
+GROUND_MAX_CELLS = 40_000  # a ground in the plane drawn in at most about this many cells
 LIGHT = np.array([0.3, -0.5, 1.0]) / np.linalg.norm([0.3, -0.5, 1.0])  # towards the light
 
 # the body box's corners (+-x, +-y, +-z half extents) and its six faces, outward
@@ -173,8 +176,9 @@ class Scene:
 
     # ----- ground ---------------------------------------------------------------------
     def ground_height(self, x: float, y: float) -> float:
-        """The terrain's height (m) at world (x, y): the left track's for y >= 0."""
-        return float(self.trace.terrain.height(np.array([x]), np.array([y >= 0]))[0])
+        """The terrain's height (m) at world (x, y) (``Terrain.ground``: on a course of
+        tracks the left track's for y >= 0)."""
+        return float(self.trace.terrain.ground.height(np.array([x]), np.array([y]))[0])
 
     def ground_extent(self) -> tuple[float, float, float, float]:
         """x0, x1, y0, y1 (m): what the body and every joint of every leg cover over the
@@ -191,7 +195,7 @@ class Scene:
         """Per side (left, right): the ground's outline over [x0, x1] as x breakpoints (m)
         and heights (m), each piece's start and end (``terrain_profile``'s layout), split
         at the terrain's edges and at every GROUND_BAND; heights from ``Terrain.height``,
-        clipped at -PIT_DRAW_DEPTH."""
+        clipped at -PIT_DRAW_DEPTH (a course of tracks only: see ``ground``)."""
         terrain = self.trace.terrain
         band = GROUND_BAND * np.arange(np.ceil(x0 / GROUND_BAND), np.floor(x1 / GROUND_BAND) + 1)
         out = []
@@ -213,8 +217,12 @@ class Scene:
         (Q, 4, 3) m, wound counter-clockwise seen from the open side, and a shade per quad
         (Q,) in (0, 1.2]: each side's floor pieces, the walls across a side where its
         height changes, and the walls along y = 0 where the two sides differ.  Floors
-        darken with depth and alternate by GROUND_BAND; walls are shaded by the light."""
+        darken with depth and alternate by GROUND_BAND; walls are shaded by the light.
+        A course that is not ``on_tracks`` (segments in the plane, a height grid): the
+        cells of its ``Terrain.ground`` instead (``plane_ground``)."""
         yh = self.ground_extent()[3] if y_half is None else y_half
+        if not self.trace.terrain.on_tracks:
+            return plane_ground(self.trace.terrain.ground, x0, x1, yh)
         quads: list[list[tuple[float, float, float]]] = []
         shade: list[float] = []
         strips = self.ground_strips(x0, x1)
@@ -263,6 +271,58 @@ class Scene:
         xs = self.trace.body_x[start:stop]
         reach = self.robot.body_length / 2 + self.robot.stroke
         return float(xs.min() - reach), float(xs.max() + reach)
+
+
+def plane_ground(
+    ground: Heightfield, x0: float, x1: float, y_half: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A heightfield over [x0, x1] x [-y_half, y_half] as ``Scene.ground``'s quads (Q, 4,
+    3) m and shades (Q,): a floor per cell of its edges, split at every GROUND_BAND along
+    x and GROUND_TILE across (heights clipped at -PIT_DRAW_DEPTH), and a wall wherever
+    two neighbouring cells differ, facing the lower one.  A view of more than
+    GROUND_MAX_CELLS cells keeps every k-th edge (the heights at the kept cells'
+    middles: a sample of a fine grid)."""
+    band = GROUND_BAND * np.arange(np.ceil(x0 / GROUND_BAND), np.floor(x1 / GROUND_BAND) + 1)
+    tiles = GROUND_TILE * np.arange(np.ceil(-y_half / GROUND_TILE),
+                                    np.floor(y_half / GROUND_TILE) + 1)  # fmt: skip
+    xs = np.unique(np.concatenate([[x0, x1], ground.xs, band]))
+    ys = np.unique(np.concatenate([[-y_half, y_half], ground.ys, tiles]))
+    xs = xs[(xs >= x0) & (xs <= x1)]
+    ys = ys[(ys >= -y_half) & (ys <= y_half)]
+    k = int(np.ceil(np.sqrt((xs.size - 1) * (ys.size - 1) / GROUND_MAX_CELLS)))
+    if k > 1:
+        xs = np.unique(np.concatenate([xs[::k], xs[-1:]]))
+        ys = np.unique(np.concatenate([ys[::k], ys[-1:]]))
+    mx, my = (xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2
+    h = np.maximum(ground.height(mx[None, :], my[:, None]), -PIT_DRAW_DEPTH)  # (ny, nx)
+    xa, ya = np.meshgrid(xs[:-1], ys[:-1])  # each cell's low corner
+    xb, yb = np.meshgrid(xs[1:], ys[1:])  # and its high one
+    floors = np.stack([np.stack([xa, ya, h], -1), np.stack([xb, ya, h], -1),
+                       np.stack([xb, yb, h], -1), np.stack([xa, yb, h], -1)], -2)  # fmt: skip
+    stripe = np.where(np.floor(mx / GROUND_BAND).astype(int) % 2 == 1, 0.93, 1.0)
+    quads = [floors.reshape(-1, 4, 3)]
+    shades = [(np.clip(1.0 + 1.5 * h, 0.45, 1.15) * stripe[None, :]).reshape(-1)]
+    # walls across x: between cells i - 1 and i of a row, at xs[i]
+    j, i = np.nonzero(h[:, :-1] != h[:, 1:])
+    za, zb = h[j, i], h[j, i + 1]
+    x, lo, hi = xs[i + 1], np.minimum(za, zb), np.maximum(za, zb)
+    ya, yb = ys[j], ys[j + 1]
+    q = np.stack([np.stack([x, ya, lo], -1), np.stack([x, yb, lo], -1),
+                  np.stack([x, yb, hi], -1), np.stack([x, ya, hi], -1)], -2)  # faces +x
+    down = za > zb  # the ground steps down along +x: the wall faces +x
+    quads.append(np.where(down[:, None, None], q, q[:, ::-1]))
+    shades.append(np.where(down, _lit(np.array([1.0, 0, 0])), _lit(np.array([-1.0, 0, 0]))))
+    # walls across y: between rows j - 1 and j of a column, at ys[j]
+    j, i = np.nonzero(h[:-1, :] != h[1:, :])
+    zr, zl = h[j, i], h[j + 1, i]  # the lower y's cell, the higher y's
+    y, lo, hi = ys[j + 1], np.minimum(zr, zl), np.maximum(zr, zl)
+    xa, xb = xs[i], xs[i + 1]
+    q = np.stack([np.stack([xa, y, lo], -1), np.stack([xb, y, lo], -1),
+                  np.stack([xb, y, hi], -1), np.stack([xa, y, hi], -1)], -2)  # faces -y
+    down = zl > zr  # the ground steps down along -y: the wall faces -y
+    quads.append(np.where(down[:, None, None], q, q[:, ::-1]))
+    shades.append(np.where(down, _lit(np.array([0, -1.0, 0])), _lit(np.array([0, 1.0, 0]))))
+    return np.concatenate(quads).astype(float), np.concatenate(shades).astype(float)
 
 
 def _turned(p: np.ndarray, yaw: np.ndarray) -> np.ndarray:
