@@ -219,3 +219,18 @@ def test_segments_in_the_plane_and_on_a_track_mix(walk):
     assert floors[:, :, 2].min() == -PIT_DRAW_DEPTH and floors[:, :, 2].max() == 0.02
     (img,) = _images(terrain_plot(course))
     assert (np.asarray(img.get_array()) == -1.0).any()
+
+
+def test_the_replay_page_carries_a_plane_courses_ground(walk, tmp_path):
+    import json
+    import re
+
+    from gaitsynth.viz.render.web import render_html
+
+    course = generate_rough_terrain(7, NEAR)
+    trace = replace(walk, terrain=course)
+    page = render_html(trace, tmp_path / "replay.html", stride=20).read_text()
+    quads, _ = Scene(trace).ground(*Scene(trace).ground_extent()[:2])
+    (blob,) = re.findall(r'Plotly\.newPlot\(\s*"[^"]+",\s*(\[.*?\]),\s*\{', page, re.S)[:1]
+    ground = next(t for t in json.loads(blob) if t.get("name") == "ground")
+    assert ground["type"] == "mesh3d" and len(ground["i"]) == 2 * len(quads)

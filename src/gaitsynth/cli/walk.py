@@ -399,8 +399,8 @@ def terrain_cmd(
     from gaitsynth.robot.terrain import MAX_WIDTH, Terrain, rough_plane
 
     def given(name: str) -> bool:  # on the command line, not left at its default
-        source = ctx.get_parameter_source(name)
-        return getattr(source, "name", "DEFAULT") not in ("DEFAULT", "DEFAULT_MAP")
+        how = ctx.get_parameter_source(name)
+        return getattr(how, "name", "DEFAULT") not in ("DEFAULT", "DEFAULT_MAP")
 
     if layout not in ("tracks", "plane"):
         raise ConfigError(f"unknown --layout {layout!r} (expected tracks or plane)")
