@@ -1,6 +1,6 @@
 """``gaitsynth terrain`` (layouts, height grids, --from) and heightfield files given to
-``run`` and ``physics``: a bad one ends in one line naming the problem, exit 2 and
-nothing written."""
+``run``, ``physics`` and ``terrain --from``: a bad one ends in one line naming the
+problem, exit 2 and nothing written."""
 
 from __future__ import annotations
 
@@ -148,14 +148,17 @@ def _bad_file(tmp_path: Path, case: str) -> Path:
     return save_npz(tmp_path / "bad.npz", BAD[case][0])
 
 
-@pytest.mark.parametrize("command", ["run", "physics"])
+@pytest.mark.parametrize("command", ["run", "physics", "terrain"])
 @pytest.mark.parametrize("case", [*BAD, "truncated"])
 def test_a_bad_heightfield_file_is_refused_in_one_line(tmp_path, capsys, command, case):
+    if command == "physics":
+        pytest.importorskip("mujoco")  # the physics extra: without it physics says so first
     path = _bad_file(tmp_path, case)
     out = tmp_path / "o"
     names = "not a readable .npz file" if case == "truncated" else BAD[case][1]
-    line = _refused(capsys, [command, "--terrain", str(path), "--steps", "3", "--out", str(out)],
-                    names)  # fmt: skip
+    args = (["terrain", "--from", str(path), "--cell", "0.1"] if command == "terrain"
+            else [command, "--terrain", str(path), "--steps", "3"])  # fmt: skip
+    line = _refused(capsys, [*args, "--out", str(out)], names)
     assert f"heightfield file {path}" in line  # the file named
     assert not out.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
