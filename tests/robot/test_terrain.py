@@ -13,6 +13,7 @@ from gaitsynth.robot.terrain import (
     Terrain,
     TerrainConfig,
     generate_rough_terrain,
+    rough_plane,
 )
 
 
@@ -231,8 +232,9 @@ def test_plane_layout_lies_in_the_half_width_keeps_its_gap_and_is_seeded():
                 assert apart_x or apart_y, (seed, p, q)
             kinds |= {s.kind for s in t.segments}
         assert kinds == set(SEGMENT_KINDS)
-    assert rough_plane(3) == generate_rough_terrain(3, TerrainConfig(layout="plane",
-                                                                      density=PLANE_DENSITY))
+    assert rough_plane(3) == generate_rough_terrain(
+        3, TerrainConfig(layout="plane", density=PLANE_DENSITY)
+    )
     assert rough_plane(3).segments != rough_plane(4).segments
 
 
@@ -346,7 +348,7 @@ def test_a_course_sampled_on_a_grid_and_its_heightfield_file(tmp_path):
         (np.zeros(4), "must be a 2-D array"),
         (np.zeros((2, 2, 2)), "must be a 2-D array"),
         (np.zeros((3, 0)), "must be a 2-D array"),
-        ([[0.0, 0.0]], "should be an instance of ndarray"),
+        ("flat", "should be an instance of ndarray"),
         (np.array([["a"]]), "heights must be real numbers, got <U1"),
         (np.zeros((2, 2), complex), "heights must be real numbers, got complex128"),
         (np.array([[0.0, -1.5]]), r"heights must lie in \[-1.0, 1.0\] m, got -1.5 .. 0"),
@@ -381,3 +383,19 @@ def test_grid_origin_cell_and_a_course_of_both():
     g2 = Grid(cell=0.1, origin=(0.0, 0.0), heights=src)
     src[0, 0] = 0.5  # the grid keeps its own copy
     assert g2.heights[0, 0] == 0.0 and g2 == g and hash(g2) == hash(g)
+
+
+def test_a_grid_reads_its_heights_from_nested_lists_as_its_json_dump_gives_them() -> None:
+    course = rough_plane(4).to_grid(0.05)
+    again = Terrain.model_validate_json(course.model_dump_json())
+    assert again == course and again.grid is not None
+    assert again.grid.heights.dtype == np.float64 and not again.grid.heights.flags.writeable
+
+
+def test_a_course_of_tracks_dumps_without_the_planes_fields() -> None:
+    dumped = generate_rough_terrain(5).model_dump()
+    assert "grid" not in dumped and all(
+        "y" not in s and "width" not in s for s in dumped["segments"]
+    )
+    plane = rough_plane(5).model_dump()
+    assert all(s["y"] is not None for s in plane["segments"])

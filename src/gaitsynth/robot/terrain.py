@@ -58,7 +58,17 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    ValidationError,
+    field_serializer,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from gaitsynth.errors import STRICT, ConfigError, FileFormatError
 from gaitsynth.fileio import atomic_write_text, read_npz, save_npz
@@ -121,6 +131,11 @@ class Segment(BaseModel):
             raise ValueError("a segment with y and width lies in the plane: leave side out")
         return self
 
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict:
+        """A track segment's dump as it always was (no y, no width)."""
+        return _drop_none(handler(self), ("y", "width"))
+
     def span_y(self) -> tuple[float, float]:
         """The world y it covers, [lo, hi) (a track: y >= 0 left, y < 0 right)."""
         if self.y is not None and self.width is not None:
@@ -141,6 +156,16 @@ class Grid(BaseModel):
     cell: float = Field(gt=0, le=10.0, description="cell size, m")
     origin: tuple[float, float] = Field(description="world x, y of cell (0, 0)'s corner, m")
     heights: np.ndarray
+
+    @field_validator("heights", mode="before")
+    @classmethod
+    def _array(cls, v: object) -> object:
+        """Nested lists (a JSON dump) as an array; anything else as given."""
+        return np.asarray(v, dtype=float) if isinstance(v, list | tuple) else v
+
+    @field_serializer("heights")
+    def _heights(self, h: np.ndarray) -> list:
+        return h.tolist()
 
     @model_validator(mode="after")
     def _check(self) -> Grid:
@@ -197,6 +222,11 @@ class Terrain(BaseModel):
     rough_end: float | None = None
     segments: tuple[Segment, ...] = ()
     grid: Grid | None = None
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler: SerializerFunctionWrapHandler) -> dict:
+        """A course of segments dumps as it always did (no grid)."""
+        return _drop_none(handler(self), ("grid",))
 
     @model_validator(mode="after")
     def _check(self) -> Terrain:
@@ -403,6 +433,11 @@ class Terrain(BaseModel):
         except (UnicodeDecodeError, IsADirectoryError) as exc:
             raise FileFormatError(f"terrain file {p}: cannot be read ({exc})") from None
         return cls.from_toml(text, str(p))
+
+
+def _drop_none(d: dict, keys: tuple[str, ...]) -> dict:
+    """``d`` without those of ``keys`` whose value is None."""
+    return {k: v for k, v in d.items() if not (k in keys and v is None)}
 
 
 @dataclass(frozen=True)
