@@ -4,20 +4,28 @@ Body: a box (length x width x thickness) of ``body_mass`` on a free joint, its c
 at the coxa joints' height.  Each leg: coxa yaw, femur pitch and tibia pitch hinges
 with the kinematic model's axes and signs (``gaitsynth.robot.kinematics``: q1 > 0 tip
 ahead, q2 > 0 femur up, q3 in (-pi, 0) knee up), capsule links, a foot sphere whose
-centre is the kinematic tip, position servos on every joint.  Ground: the terrain's
-left and right height profiles as static boxes, their tops ``foot_radius`` below the
-kinematic ground, so that a foot centre on the kinematic ground touches it.  Holes
-deeper than reach are boxes at the pit depth.  Robot geoms collide with the ground
-only (no self-collision)."""
+centre is the kinematic tip, position servos on every joint.  Ground
+(``Terrain.ground``), its surface ``foot_radius`` below the kinematic ground, so that
+a foot centre on the kinematic ground touches it: a rectilinear course (segments, on
+tracks or in the plane) as static boxes, one per run of equal heights along x in
+each row between the ground's y edges (a course of tracks: the left track's profile,
+then the right's); a height grid as a MuJoCo hfield, its cells' heights at their
+centres and steps ramped over at most half a foot radius, boxes around it at the
+grid's edge heights (docs/decisions/mujoco-heightfield.md).  Holes deeper than reach
+are ground at the pit depth.  Robot geoms collide with the ground only (no
+self-collision)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
+from gaitsynth.errors import ConfigError
 from gaitsynth.physics.config import PhysicsConfig
 from gaitsynth.robot.config import Posture, RobotConfig
 from gaitsynth.robot.kinematics import inverse_kinematics
-from gaitsynth.robot.terrain import PIT_DEPTH, Terrain
+from gaitsynth.robot.terrain import PIT_DEPTH, Grid, Terrain
 
 GROUND_BOTTOM = PIT_DEPTH - 0.5  #: world z of the ground boxes' bottom, m
 APRON = 5.0  #: flat ground before x = 0 and after the course's end, m
@@ -43,23 +51,148 @@ def _vec(*v: float) -> str:
     return " ".join(_f(x) for x in v)
 
 
-def _ground(terrain: Terrain, rf: float) -> list[str]:
-    out = []
-    for side, y0 in (("left", HALF_WIDTH / 2), ("right", -HALF_WIDTH / 2)):
-        xs, hs = terrain.profile(side)
-        edges = np.concatenate([[-APRON], xs, [terrain.length + APRON]])
-        for k in range(len(edges) - 1):
-            a, b = float(edges[k]), float(edges[k + 1])
-            if b <= a:
-                continue
-            top = float(hs[k]) - rf
-            cz, hz = (top + GROUND_BOTTOM) / 2, (top - GROUND_BOTTOM) / 2
-            out.append(
-                f'<geom name="ground_{side}_{k}" type="box" pos="{_vec((a + b) / 2, y0, cz)}" '
-                f'size="{_vec((b - a) / 2, HALF_WIDTH / 2, hz)}" rgba="0.72 0.68 0.6 1" '
-                'contype="1" conaffinity="1" condim="3"/>'
-            )
+def _vec_exact(*v: float) -> str:
+    """Numbers to the bit (the ground in the plane and grids: edges anywhere, far out)."""
+    return " ".join(repr(float(x)) for x in v)
+
+
+_GROUND_STYLE = 'rgba="0.72 0.68 0.6 1" contype="1" conaffinity="1" condim="3"'
+#: the most vertices a height grid's MuJoCo hfield may have (4 bytes each in the model,
+#: about 10 characters each in the MJCF text)
+MAX_HFIELD_VERTICES = 2**24
+
+
+def _runs(edges: np.ndarray, values: np.ndarray, lo: float,
+          hi: float) -> list[tuple[float, float, float]]:  # fmt: skip
+    """The runs of equal values (start, end, value), m, along [lo, hi] of the piecewise
+    constant f(t) = values[count(edges <= t)] (``edges`` sorted), in order of t."""
+    cuts = np.concatenate([[lo], edges[(edges > lo) & (edges < hi)], [hi]])
+    vals = values[np.searchsorted(edges, cuts[:-1], side="right")]
+    out, start = [], 0
+    for k in range(1, vals.size + 1):
+        if k == vals.size or vals[k] != vals[start]:
+            out.append((float(cuts[start]), float(cuts[k]), float(vals[start])))
+            start = k
     return out
+
+
+def _box(name: str, x: tuple[float, float], y: tuple[float, float], top: float,
+         vec: Callable[..., str] = _vec_exact) -> str:  # fmt: skip
+    """A static ground box over x and y (m) from ``GROUND_BOTTOM`` up to ``top`` (m)."""
+    (a, b), (c, d) = x, y
+    cz, hz = (top + GROUND_BOTTOM) / 2, (top - GROUND_BOTTOM) / 2
+    return (f'<geom name="{name}" type="box" pos="{vec((a + b) / 2, (c + d) / 2, cz)}" '
+            f'size="{vec((b - a) / 2, (d - c) / 2, hz)}" {_GROUND_STYLE}/>')  # fmt: skip
+
+
+def _extent(terrain: Terrain, x: tuple[float, float],
+            y: tuple[float, float]) -> tuple[float, float, float, float]:  # fmt: skip
+    """The ground's extent (x0, x1, y0, y1), m: ``APRON`` beyond the course (x in [0,
+    length]) and beyond the outermost x edges ``x``, ``HALF_WIDTH`` beyond the centre
+    line and beyond the outermost y edges ``y``."""
+    return (min(-APRON, x[0] - APRON), max(terrain.length + APRON, x[1] + APRON),
+            min(-HALF_WIDTH, y[0] - HALF_WIDTH), max(HALF_WIDTH, y[1] + HALF_WIDTH))  # fmt: skip
+
+
+def _span(edges: np.ndarray) -> tuple[float, float]:
+    """The outermost of sorted ``edges`` (m); none: (0, 0)."""
+    return (float(edges[0]), float(edges[-1])) if edges.size else (0.0, 0.0)
+
+
+def _boxes(terrain: Terrain, rf: float) -> list[str]:
+    """A rectilinear ground (``Terrain.ground``) as boxes, tops ``rf`` below it: the
+    rows between its y edges and the centre line y = 0, the highest y first; in each
+    row one box per run of equal heights along x. A course of tracks: the left track's
+    boxes, then the right's, each box one piece of the track's profile, its numbers to
+    6 digits as they always were (every MuJoCo figure keeps its bits)."""
+    g = terrain.ground
+    xs, ys = g.xs, g.ys
+    x0, x1, y0, y1 = _extent(terrain, _span(xs), _span(ys))
+    cuts = np.unique(np.concatenate([[y0, 0.0, y1], ys[(ys > y0) & (ys < y1)]]))
+    tracks = ys.size == 0 or (ys.size == 1 and ys[0] == 0.0)
+    out = []
+    for j in range(cuts.size - 2, -1, -1):
+        a, b = float(cuts[j]), float(cuts[j + 1])
+        row = g.heights[int(np.searchsorted(ys, a, side="right"))]
+        label = ("right", "left")[j] if tracks else f"row{j}"
+        for k, (xa, xb, h) in enumerate(_runs(xs, row, x0, x1)):
+            out.append(_box(f"ground_{label}_{k}", (xa, xb), (a, b), h - rf,
+                            _vec if tracks else _vec_exact))  # fmt: skip
+    return out
+
+
+def hfield_subdivision(grid: Grid, rf: float) -> int:
+    """Vertices per cell side of a height grid's hfield: enough that a step between
+    two cells ramps over at most half a foot radius (``rf``, m), at least 2, at most
+    what ``MAX_HFIELD_VERTICES`` allows; ConfigError if even 2 is over it."""
+    cells = grid.heights.size
+    fit = int(np.sqrt(MAX_HFIELD_VERTICES / cells))
+    if fit < 2:
+        ny, nx = grid.heights.shape
+        raise ConfigError(
+            f"a height grid of {ny} x {nx} cells is too large for MuJoCo here: its hfield "
+            f"needs {4 * cells:,} vertices (2 x 2 a cell), over {MAX_HFIELD_VERTICES:,}; "
+            "take a larger cell or a smaller course"
+        )
+    return min(max(2, int(np.ceil(grid.cell / (rf / 2) - 1e-9))), fit)
+
+
+def _numbers(v: np.ndarray) -> str:
+    """Space-separated numbers, float32 round-trip precise (each distinct value
+    formatted once)."""
+    vals, inv = np.unique(v, return_inverse=True)
+    return " ".join(np.array([f"{x:.9g}" for x in vals])[inv.ravel()].tolist())
+
+
+def _hfield(terrain: Terrain, rf: float) -> tuple[str, list[str]]:
+    """A height grid as a MuJoCo hfield asset and its geom, and boxes around it at the
+    grid's edge heights out to ``_extent``; surfaces ``rf`` below the ground.
+
+    Each cell of side c holds m x m vertices (``hfield_subdivision``) at spacing
+    s = c / m, the first s / 2 inside the grid's edge, all at the cell's height: a
+    cell is flat but for s / 2 at its sides and a step between two cells ramps over s
+    (MuJoCo interpolates between vertices), centred on their common edge. The hfield
+    spans the vertices; the boxes begin where it ends."""
+    grid = terrain.grid
+    assert grid is not None
+    h = grid.heights
+    ny, nx = h.shape
+    c, (gx, gy) = grid.cell, grid.origin
+    m = hfield_subdivision(grid, rf)
+    s = c / m
+    elev = np.repeat(np.repeat(h, m, axis=0), m, axis=1)
+    lo, hi = float(h.min()), float(h.max())
+    # MuJoCo reads the rows from the highest y down and scales them to [0, size_z]
+    data = _numbers(elev[::-1] - lo)
+    hx0, hx1 = gx + s / 2, gx + nx * c - s / 2
+    hy0, hy1 = gy + s / 2, gy + ny * c - s / 2
+    size = _vec_exact((hx1 - hx0) / 2, (hy1 - hy0) / 2, hi - lo if hi > lo else 1.0,
+                lo - rf - GROUND_BOTTOM)  # fmt: skip
+    asset = (f'<hfield name="ground" nrow="{m * ny}" ncol="{m * nx}" size="{size}" '
+             f'elevation="{data}"/>')  # fmt: skip
+    pos = _vec_exact(gx + nx * c / 2, gy + ny * c / 2, lo - rf)
+    geoms = [f'<geom name="ground_grid" type="hfield" hfield="ground" pos="{pos}" '
+             f"{_GROUND_STYLE}/>"]  # fmt: skip
+    x0, x1, y0, y1 = _extent(terrain, (gx, gx + nx * c), (gy, gy + ny * c))
+    xs, ys = grid.edges()
+    strips = (("west", (x0, hx0), None, h[:, 0]), ("east", (hx1, x1), None, h[:, -1]),
+              ("south", None, (y0, hy0), h[0]), ("north", None, (hy1, y1), h[-1]))  # fmt: skip
+    for name, xr, yr, edge in strips:
+        if xr is not None and xr[1] > xr[0]:
+            geoms += [_box(f"ground_{name}_{k}", xr, (a, b), v - rf)
+                      for k, (a, b, v) in enumerate(_runs(ys, edge, y0, y1))]  # fmt: skip
+        elif yr is not None and yr[1] > yr[0]:
+            geoms += [_box(f"ground_{name}_{k}", (a, b), yr, v - rf)
+                      for k, (a, b, v) in enumerate(_runs(xs, edge, hx0, hx1))]  # fmt: skip
+    return asset, geoms
+
+
+def _ground(terrain: Terrain, rf: float) -> tuple[list[str], list[str]]:
+    """The ground's MJCF: assets and world geoms."""
+    if terrain.grid is not None:
+        asset, geoms = _hfield(terrain, rf)
+        return [asset], geoms
+    return [], _boxes(terrain, rf)
 
 
 def build_mjcf(
@@ -120,7 +253,9 @@ def build_mjcf(
                 f'kv="{_f(p.kv)}" ctrlrange="{_f(jr[0])} {_f(jr[1])}" forcerange="{lim}"/>'
             )
     sensors = [f'<touch name="{leg.name}_touch" site="{leg.name}_tip"/>' for leg in robot.legs]
-    ground = "\n    ".join(_ground(terrain, rf))
+    assets, geoms = _ground(terrain, rf)
+    ground = "\n    ".join(geoms)
+    hfield = "".join("\n    " + a for a in assets)
     return f"""<mujoco model="gaitsynth-hexapod">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{_f(p.timestep)}" integrator="implicitfast" cone="elliptic"/>
@@ -134,7 +269,7 @@ def build_mjcf(
   </visual>
   <asset>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.82 0.9" rgb2="0.95 0.97 1"
-             width="64" height="64"/>
+             width="64" height="64"/>{hfield}
   </asset>
   <worldbody>
     <light pos="0 0 4" dir="0 0 -1" directional="true"/>

@@ -446,13 +446,13 @@ class Heightfield:
 
     def sample(self, cell: float, x: tuple[float, float], y: tuple[float, float]) -> Grid:
         """The ground on a uniform grid of ``cell`` (m) over x and y ranges (m): each cell
-        the height at its centre."""
+        the height at its centre (looked up per column and per row: memory for the
+        grid's heights alone)."""
         nx = max(1, int(np.ceil((x[1] - x[0]) / cell - 1e-9)))
         ny = max(1, int(np.ceil((y[1] - y[0]) / cell - 1e-9)))
-        cx = x[0] + cell * (np.arange(nx) + 0.5)
-        cy = y[0] + cell * (np.arange(ny) + 0.5)
-        gx, gy = np.meshgrid(cx, cy)
-        return Grid(cell=cell, origin=(x[0], y[0]), heights=self.height(gx, gy))
+        cols = np.searchsorted(self.xs, x[0] + cell * (np.arange(nx) + 0.5), side="right")
+        rows = np.searchsorted(self.ys, y[0] + cell * (np.arange(ny) + 0.5), side="right")
+        return Grid(cell=cell, origin=(x[0], y[0]), heights=self.heights[np.ix_(rows, cols)])
 
 
 @lru_cache(maxsize=256)
