@@ -28,8 +28,10 @@ from gaitsynth.robot.kinematics import inverse_kinematics
 from gaitsynth.robot.terrain import PIT_DEPTH, Grid, Terrain
 
 GROUND_BOTTOM = PIT_DEPTH - 0.5  #: world z of the ground boxes' bottom, m
-APRON = 5.0  #: flat ground before x = 0 and after the course's end, m
-HALF_WIDTH = 3.0  #: lateral extent of the ground on each side, m
+#: ground before x = 0 and after the course's end (and beyond its outermost x edges), m
+APRON = 5.0
+#: lateral extent of the ground on each side of y = 0 (and beyond its outermost y edges), m
+HALF_WIDTH = 3.0
 
 
 def joint_ranges(robot: RobotConfig, margin_deg: float) -> np.ndarray:
