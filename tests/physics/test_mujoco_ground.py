@@ -151,6 +151,17 @@ def test_the_grid_is_padded_with_its_edge_heights():
     assert np.array_equal(t.height_xy(x[:8], y[:8]), heights[:, 0])
 
 
+@pytest.mark.parametrize("heights", [np.zeros((4, 6)), np.full((1, 1), 0.04)])
+def test_a_level_grid_is_level_ground(heights):
+    """Every vertex at one height (MuJoCo's data all 0): the ground at that height, in
+    the grid and around it; 2 cm cells are 2 x 2 vertices each."""
+    t = Terrain(length=1.0, grid=Grid(cell=0.02, origin=(0.1, -0.3), heights=heights))
+    m, d = _model(t)
+    assert (m.hfield_nrow[0], m.hfield_ncol[0]) == (2 * heights.shape[0], 2 * heights.shape[1])
+    x, y = np.array([0.11, 0.115, -3.0, 4.0, 0.11]), np.array([-0.29, 2.5, 0.0, -2.0, -2.5])
+    assert np.abs(_surface(m, d, x, y) - (heights.flat[0] - RF)).max() < 1e-9
+
+
 def _spheres(points: list[tuple[float, float, float]]) -> str:
     return "".join(f'<body pos="{x} {y} {z}"><freejoint/><geom type="sphere" size="{RF}" '
                    'mass="0.5" contype="2" conaffinity="1" condim="3"/></body>'
