@@ -1,7 +1,7 @@
 """The physics walk's batched and compiled paths give the bits that the plain ones give:
 the statics of every link point at once, one SVD for the rank and the pseudo-inverse,
 MuJoCo's contacts read in a kernel, the servo ramp's commands computed at once, the
-ground looked up on kept profiles."""
+ground looked up on kept profiles, the plane hold and inverse kinematics compiled."""
 
 import math
 
@@ -23,12 +23,14 @@ from gaitsynth.physics.dynamics import (  # noqa: E402
     pseudo_inverse,
     skew,
 )
+from gaitsynth.physics.posing import PlanarPose, PlaneHold, hold, placed  # noqa: E402
 from gaitsynth.physics.statics import MeasuredPose, feet_and_cog, leg_origins  # noqa: E402
 from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig  # noqa: E402
-from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
+from gaitsynth.robot.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
 from gaitsynth.robot.terrain import generate_rough_terrain, ground_height  # noqa: E402
+from oracles import posing as plain  # noqa: E402
 from oracles.statics import contacts, point  # noqa: E402
 
 
@@ -216,3 +218,43 @@ def test_the_contacts_kernel_sees_the_body_down_as_the_loop_does():
     got = world.contacts(touching)
     assert want[1] and got[1]
     assert np.array_equal(got[0], want[0]) and np.array_equal(world.touch, want[2])
+
+
+def test_the_compiled_plane_hold_is_its_numpy_steps():
+    rng = np.random.default_rng(11)
+    offset = RobotConfig().foot_xy_offset()
+    for t in range(300):
+        tip, last = rng.uniform(-0.2, 0.2, (2, 6, 3))
+        step = rng.uniform(-0.03, 0.03, 6)
+        y, yaw = rng.normal(0.0, 0.05), rng.normal(0.0, 0.2)
+        gain, max_y, max_yaw = rng.uniform(0, 1), rng.uniform(0, 0.01), rng.uniform(0, 0.02)
+        reach = rng.uniform(0.0, 0.1) if t % 5 else 0.0
+        stance, keep = rng.random((2, 6)) < [[0.6], [0.15]]
+        feet = None if t % 3 == 0 else rng.uniform(-0.2, 0.2, (6, 3))
+        if t % 7 == 1:  # a foot right on its held command: the norm's floor
+            feet = last.copy()
+            step[:] = 0.0
+        want = plain.hold_targets(tip, step, y, yaw, gain, max_y, max_yaw, reach, offset,
+                                  last, stance, keep, feet)  # fmt: skip
+        held = PlaneHold(offset, last, gain, max_y, max_yaw, reach)
+        got = held.targets(tip, step, PlanarPose(1.0, y, yaw), stance, keep, feet)
+        assert got.tobytes() == want.tobytes()
+        assert np.array_equal(held.last, want)
+        assert placed(tip, offset, yaw).tobytes() == plain.placed(tip, offset, yaw).tobytes()
+        to = hold(PlanarPose(0.0, y, yaw), gain, max_y, max_yaw)
+        assert (to.y, to.yaw) == plain.hold(y, yaw, gain, max_y, max_yaw)
+
+
+def test_the_compiled_inverse_kinematics_is_its_numpy_steps():
+    robot, rng = RobotConfig(), np.random.default_rng(12)
+    side = robot.sides().astype(float)
+    seen = {"reached": 0, "not": 0}
+    for shape in ((6,), (40, 6), (2, 30, 6)):
+        tip = rng.uniform([-0.3, -0.2, -0.5], [0.3, 0.2, 0.3], shape + (3,))
+        tip[..., 0] *= rng.random(shape) < 0.9  # zeros, of both signs after the products
+        got = inverse_kinematics(robot, tip, side, check=False)
+        want = plain.inverse_kinematics(robot, tip, side)
+        assert got.tobytes() == want.tobytes()
+        seen["not"] += int(np.isnan(got[..., 0]).sum())
+        seen["reached"] += int(np.isfinite(got[..., 0]).sum())
+    assert min(seen.values()) > 20, seen  # both kinds were tried

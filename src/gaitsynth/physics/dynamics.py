@@ -193,14 +193,24 @@ def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
     the body's rotation (body -> world), level if None; ``points``: ``link_points``
     where the caller has them (their first K rows are read)."""
     up = np.array([0.0, 0.0, 1.0]) if rot is None else np.asarray(rot).T @ [0.0, 0.0, 1.0]
-    tau = np.zeros((robot.n_legs, 3))
     k = len(links.masses)
-    jc = (link_points(robot, q, links) if points is None else points)[1][:k]
-    weights = np.array([m * G for m in links.masses])[:, None] * up  # (K, 3), N
-    # one link's torques at a time, summed in the links' order
-    for t in np.einsum("knij,ki->knj", jc, weights):
-        tau += t
+    jc = (link_points(robot, q, links) if points is None else points)[1]
+    tau = np.zeros((robot.n_legs, 3))
+    _gravity_jit(jc, k, np.array([m * G for m in links.masses]), up, tau)
     return tau
+
+
+@numba.njit(cache=True)
+def _gravity_jit(jc, k, mg, up, tau):  # noqa: ANN001, ANN202 - numba types
+    """Add to tau (n, 3), zeros, the first ``k`` links' torques J_c^T (m_c g up) (link
+    Jacobians jc (K, n, 3, 3), weights mg (k,) N, the body-frame ``up`` (3,)), one link
+    at a time in the links' order; each torque's terms in the order of the link's rows
+    (``np.einsum``'s, the same bits)."""
+    for c in range(k):
+        w0, w1, w2 = mg[c] * up[0], mg[c] * up[1], mg[c] * up[2]
+        for n in range(tau.shape[0]):
+            for j in range(3):
+                tau[n, j] += jc[c, n, 0, j] * w0 + jc[c, n, 1, j] * w1 + jc[c, n, 2, j] * w2
 
 
 def joint_torques(robot: RobotConfig, q: np.ndarray, foot_force: np.ndarray, links: LinkMasses,

@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 
 
@@ -53,10 +54,19 @@ def placed(tip: np.ndarray, offset: np.ndarray, yaw: float) -> np.ndarray:
     the body's: the ground is two tracks along x, 3 m wide each, so a foot's ground
     depends on its world x alone, and moving the feet sideways upsets the tripod's
     rocking (docs/decisions/heading-hold.md)."""
-    y_b = offset[:, 1] + tip[:, 1]
     out = np.array(tip, dtype=float, copy=True)
-    out[:, 0] = (offset[:, 0] + tip[:, 0] + y_b * math.sin(yaw)) / math.cos(yaw) - offset[:, 0]
+    _placed_jit(np.ascontiguousarray(offset, dtype=float), float(yaw), out)
     return out
+
+
+@numba.njit(cache=True)
+def _placed_jit(offset, yaw, out):  # noqa: ANN001, ANN202 - numba types
+    """``placed`` in place on ``out`` (n, 3), the plan's tips: x_b = (offset_x + tip_x +
+    (offset_y + tip_y) sin(yaw)) / cos(yaw) - offset_x; libm's sin and cos."""
+    s, c = math.sin(yaw), math.cos(yaw)
+    for i in range(out.shape[0]):
+        y_b = offset[i, 1] + out[i, 1]
+        out[i, 0] = (offset[i, 0] + out[i, 0] + y_b * s) / c - offset[i, 0]
 
 
 def world_x(tip: np.ndarray, offset: np.ndarray, yaw: float) -> np.ndarray:
@@ -69,9 +79,54 @@ def hold(pose: PlanarPose, gain: float, max_y: float, max_yaw: float) -> PlanarP
     """The pose the body is commanded to in one control step: the measured ``pose`` moved
     back towards y = 0, yaw = 0 by ``gain`` (share, 1/step) of its error, by at most
     ``max_y`` (m) and ``max_yaw`` (rad) a step. Gain 0 holds nothing."""
-    dy = float(np.clip(gain * pose.y, -max_y, max_y))
-    dyaw = float(np.clip(gain * pose.yaw, -max_yaw, max_yaw))
-    return PlanarPose(pose.x, pose.y - dy, pose.yaw - dyaw)
+    y, yaw = _hold_jit(pose.y, pose.yaw, gain, max_y, max_yaw)
+    return PlanarPose(pose.x, y, yaw)
+
+
+@numba.njit(cache=True)
+def _clip(v, lo, hi):  # noqa: ANN001, ANN202 - numba types
+    """``np.clip`` of one number (NaN stays NaN)."""
+    return lo if v < lo else hi if v > hi else v
+
+
+@numba.njit(cache=True)
+def _hold_jit(y, yaw, gain, max_y, max_yaw):  # noqa: ANN001, ANN202 - numba types
+    """``hold``'s commanded y (m) and yaw (rad) of a measured y and yaw."""
+    return y - _clip(gain * y, -max_y, max_y), yaw - _clip(gain * yaw, -max_yaw, max_yaw)
+
+
+@numba.njit(cache=True)
+def _hold_targets_jit(tip, step, y, yaw, gain, max_y, max_yaw, reach, offset, last,
+                      feet, stance, keep, out):  # noqa: ANN001, ANN202 - numba types  # fmt: skip
+    """``PlaneHold.targets`` into ``out`` (n, 3), the plan's tips ``tip`` copied in:
+    ``feet`` (n, 3) the physical feet, or ``out``'s placed tips where there are none
+    (an empty array)."""
+    to_y, to_yaw = _hold_jit(y, yaw, gain, max_y, max_yaw)
+    dy, dyaw = to_y - y, to_yaw - yaw
+    _placed_jit(offset, to_yaw, out)
+    c0, s0 = math.cos(yaw), math.sin(yaw)
+    c1, s1 = math.cos(dyaw), math.sin(dyaw)
+    placed_base = feet.shape[0] == 0
+    for i in range(out.shape[0]):
+        if keep[i]:
+            out[i, 0], out[i, 1], out[i, 2] = tip[i, 0], tip[i, 1], tip[i, 2]
+            continue
+        if not stance[i]:
+            continue
+        mx, my = c0 * -step[i] + s0 * dy, s0 * step[i] + c0 * dy  # the body's move
+        bx = offset[i, 0] + last[i, 0] - mx
+        by = offset[i, 1] + last[i, 1] - my
+        hx = (c1 * bx + s1 * by) - offset[i, 0]
+        hy = (-s1 * bx + c1 * by) - offset[i, 1]
+        base_x, base_y = (out[i, 0], out[i, 1]) if placed_base else (feet[i, 0], feet[i, 1])
+        ox, oy = hx - base_x, hy - base_y
+        norm = math.hypot(ox, oy)
+        scale = reach / (1e-12 if norm < 1e-12 else norm)  # np.maximum: NaN stays NaN
+        scale = 1.0 if scale >= 1.0 else scale  # np.minimum(1, scale)
+        out[i, 0], out[i, 1] = base_x + ox * scale, base_y + oy * scale
+
+
+_NO_FEET = np.empty((0, 3))  #: ``_hold_targets_jit``'s feet where there are none
 
 
 class PlaneHold:
@@ -119,24 +174,9 @@ class PlaneHold:
         ``stance`` (n,) legs in a stance mode, ``keep`` (n,) legs out of the gait;
         ``feet`` (n, 3): the physical feet now, leg frames (``PhysicsWorld.pose``), that
         the reach is taken from (None: from the plan's place, ``placed``)."""
-        to = hold(pose, self.gain, self.max_y, self.max_yaw)
-        dy, dyaw = to.y - pose.y, to.yaw - pose.yaw
-        out = placed(tip, self.offset, to.yaw)
-        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-        mx, my = c * -step + s * dy, s * step + c * dy  # the body's move, body frame
-        bx = self.offset[:, 0] + self.last[:, 0] - mx
-        by = self.offset[:, 1] + self.last[:, 1] - my
-        c, s = math.cos(dyaw), math.sin(dyaw)
-        held = np.stack([c * bx + s * by, -s * bx + c * by], axis=1) - self.offset
-        # at most ``reach`` from where the physical foot is: a body that cannot follow
-        # (feet off the ground, blocked) does not wind the commands out of the legs'
-        # reach. Not from the plan's place as ``placed`` turns it with the measured yaw:
-        # a stance command held there turns with the body and lets it spin
-        base = out[:, :2] if feet is None else feet[:, :2]
-        off = held - base
-        norm = np.hypot(off[:, 0], off[:, 1])
-        scale = np.minimum(1.0, self.reach / np.maximum(norm, 1e-12))
-        out[stance, :2] = (base + off * scale[:, None])[stance]
-        out[keep] = tip[keep]
+        out = np.array(tip, dtype=float, copy=True)
+        _hold_targets_jit(tip, np.asarray(step, dtype=float), pose.y, pose.yaw, self.gain,
+                          self.max_y, self.max_yaw, self.reach, self.offset, self.last,
+                          _NO_FEET if feet is None else feet, stance, keep, out)  # fmt: skip
         self.last = out.copy()
         return out

@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Protocol
 
+import numba
 import numpy as np
 
 from gaitsynth.physics.config import PhysicsConfig
@@ -68,16 +69,39 @@ def feet_and_cog(
     ``leg_origins``."""
     origin = leg_origins(robot) if origin is None else origin
     pts = (link_points(robot, q, links, tip=True) if points is None else points)[0]
-    k = len(links.masses)
-    tips_b = pts[k] + origin
-    total, moment = p.body_mass, p.body_mass * pos
-    # every link's points in world axes at once (one 2-D product per link, as alone)
-    sums = ((pts[:k] + origin) @ rot.T + pos).sum(axis=1)
-    for m, s in zip(links.masses, sums, strict=True):
-        total += m * robot.n_legs
-        moment = moment + m * s
-    cog = moment / total
-    return tips_b @ rot.T + pos - cog, cog, total
+    # every point in world axes about the body at once (one product: the bits of a
+    # product per link), then the weighted sum and the feet about the CoG compiled
+    turned = (pts + origin) @ np.asarray(rot).T
+    feet = np.empty(origin.shape)
+    cog = np.empty(3)
+    masses = np.array(links.masses)
+    total = _cog_jit(turned, np.asarray(pos, dtype=float), masses, float(p.body_mass),
+                     float(robot.n_legs), feet, cog)  # fmt: skip
+    return feet, cog, total
+
+
+@numba.njit(cache=True)
+def _cog_jit(turned, pos, masses, body_mass, n_legs, feet, cog):  # noqa: ANN001, ANN202
+    """The CoG (into ``cog`` (3,)) and total mass (returned) of the body at ``pos`` (3,)
+    and the K links whose points about the body in world axes are turned[:K] (K + 1,
+    n, 3), each link's n points summed in order, the links' moments added in order;
+    the feet (into ``feet`` (n, 3)): turned[K] + pos - cog."""
+    k = masses.size
+    total = body_mass
+    m0, m1, m2 = body_mass * pos[0], body_mass * pos[1], body_mass * pos[2]
+    for c in range(k):
+        total += masses[c] * n_legs
+        s0, s1, s2 = turned[c, 0, 0] + pos[0], turned[c, 0, 1] + pos[1], turned[c, 0, 2] + pos[2]
+        for i in range(1, turned.shape[1]):
+            s0 += turned[c, i, 0] + pos[0]
+            s1 += turned[c, i, 1] + pos[1]
+            s2 += turned[c, i, 2] + pos[2]
+        m0, m1, m2 = m0 + masses[c] * s0, m1 + masses[c] * s1, m2 + masses[c] * s2
+    cog[0], cog[1], cog[2] = m0 / total, m1 / total, m2 / total
+    for i in range(feet.shape[0]):
+        for j in range(3):
+            feet[i, j] = turned[k, i, j] + pos[j] - cog[j]
+    return total
 
 
 @dataclass(frozen=True)

@@ -180,6 +180,8 @@ class PhysicsWorld:
         self.touch = np.zeros(r.n_legs, dtype=bool)
         self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
+        #: (substeps, 1): the servo ramp's share of a control step after each physics step
+        self._ramp = (np.arange(1, self.substeps + 1) / self.substeps)[:, None]
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
@@ -247,13 +249,18 @@ class PhysicsWorld:
         lead = (self.p.kv / self.p.kp) * (end - start) / (n * self.p.timestep)
         # every physics step's command at once: row j - 1 is start + (end - start) * (j / n)
         # + lead, the same operations on the same numbers as one at a time
-        commands = start + (end - start) * (np.arange(1, n + 1) / n)[:, None] + lead
+        share = self._ramp if n == self.substeps else (np.arange(1, n + 1) / n)[:, None]
+        commands = start + (end - start) * share + lead
         model, data, step, each = self.model, self.data, self.mj.mj_step, self.each_physics_step
         ctrl = data.ctrl  # a view of the MjData's own buffer
-        for command in commands:
-            ctrl[:] = command
-            step(model, data)
-            if each is not None:
+        if each is None:
+            for command in commands:
+                ctrl[:] = command
+                step(model, data)
+        else:
+            for command in commands:
+                ctrl[:] = command
+                step(model, data)
                 each(self)
         self._command = end.copy()
 
@@ -465,15 +472,18 @@ def walk(
             seen = replace(seen, body_y=np.array([pose.y - y0]), body_yaw=np.array([pose.yaw]))
         if p.follow_band > 0:  # the plan's stance and landing tips where the feet are
             seen = followed(seen, world.in_plan(tips), p.follow_band)
+        seen_stance, seen_active = _stance(seen), ~seen.disabled[0]
         if p.release_steps > 0:  # a stance leg long without ground descends again
-            lost = count_unsupported(lost, _stance(seen) & ~seen.contact[0] & ~seen.disabled[0])
-            if (lost >= p.release_steps).any():
-                seen = sim.release(seen, (lost >= p.release_steps)[None])
-                lost[lost >= p.release_steps] = 0
+            lost = count_unsupported(lost, seen_stance & ~seen.contact[0] & seen_active)
+            release = lost >= p.release_steps
+            if release.any():
+                seen = sim.release(seen, release[None])
+                lost[release] = 0
+                seen_stance, seen_active = _stance(seen), ~seen.disabled[0]
         action = controller.act(seen)
         modes = action.modes
         if p.catch:  # the support reflex on the measured centre of mass (links in)
-            loaded = _stance(seen) & world.touch & ~seen.disabled[0]
+            loaded = seen_stance & world.touch & seen_active
             com = world.data.subtree_com[world.torso][:2]
             failing = (measured_margin(feet_w[:, :2], com, loaded) < p.catch_margin
                        and tilt > p.catch_tilt_deg)  # fmt: skip
@@ -489,8 +499,8 @@ def walk(
                 held.move_frames(moved)
         advances[k] = plan.body_x[0] - seen.body_x[0]
         commanded += float(advances[k])
-        stance = _stance(plan)
-        unsupported += int((stance & ~plan.contact[0] & ~plan.disabled[0]).any())
+        stance, active = _stance(plan), ~plan.disabled[0]
+        unsupported += int((stance & ~plan.contact[0] & active).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(stance & world.touch)
         tip = stance_targets(sim, plan)
@@ -498,7 +508,7 @@ def walk(
             step_x = plan.tip[0, :, 0] - seen.tip[0, :, 0]
             if moved is not None:  # the tips' step in one frame: the move is no step
                 step_x = step_x + moved
-            tip = held.targets(tip, step_x, PlanarPose.of(world), stance & ~plan.disabled[0],
+            tip = held.targets(tip, step_x, PlanarPose.of(world), stance & active,
                                plan.disabled[0], tips)  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
@@ -512,7 +522,6 @@ def walk(
         max_tilt = max(max_tilt, tilt)
         if first_fall is None and (tilt > FALL_TILT_DEG or body_down):
             first_fall = k
-        active = ~plan.disabled[0]
         agree += int(np.sum((new_contact == plan.contact[0]) & active))
         active_total += int(active.sum())
         on = stance & new_contact  # where the plan reads these feet's ground, MuJoCo's x

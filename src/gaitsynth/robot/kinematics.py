@@ -41,13 +41,6 @@ import numpy as np
 from gaitsynth.robot.config import RobotConfig
 
 
-def _coxa_relative(robot: RobotConfig, tip: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, ...]:
-    x = tip[..., 0]
-    u = side * tip[..., 1] + robot.foot_spread  # outward distance from the coxa joint
-    z = tip[..., 2] - robot.hip_height
-    return x, u, z
-
-
 def inverse_kinematics(
     robot: RobotConfig, tip: np.ndarray, side: np.ndarray | None = None, *, check: bool = True
 ) -> np.ndarray:
@@ -61,11 +54,14 @@ def inverse_kinematics(
         raise ValueError(f"tip positions need a last axis of 3, got shape {tip.shape}")
     if side is None:
         side = robot.sides().astype(float)
-    x, u, z = _coxa_relative(robot, tip, np.asarray(side, dtype=float))
-    shape = x.shape
-    r = np.hypot(x, u) - robot.coxa  # horizontal distance femur joint -> tip
-    flat = (np.ascontiguousarray(a, dtype=float).ravel() for a in (x, u, z, r))
-    q, ok = _leg_angles(*flat, float(robot.femur), float(robot.tibia))
+    shape = tip.shape[:-1]
+    sides = np.asarray(side, dtype=float)
+    if sides.shape != shape:
+        sides = np.broadcast_to(sides, shape)
+    q, ok = _leg_angles(np.ascontiguousarray(tip).reshape(-1, 3),
+                        np.ascontiguousarray(sides).ravel(), float(robot.foot_spread),
+                        float(robot.hip_height), float(robot.coxa), float(robot.femur),
+                        float(robot.tibia))  # fmt: skip
     q, ok = q.reshape(shape + (3,)), ok.reshape(shape)
     if check and not np.all(ok):
         bad = np.argwhere(~ok)[0]
@@ -74,22 +70,28 @@ def inverse_kinematics(
 
 
 @numba.njit(cache=True)
-def _leg_angles(x, u, z, r, l2, l3):  # noqa: ANN001, ANN202 - numba types
-    """Joint angles (N, 3) and reachability (N,) of coxa-relative tips x, u, z (N,) each,
-    r (N,) the horizontal distance from the femur joint: q1 = atan2(x, u); q3 on the
-    knee-up branch from the law of cosines; q2 from the femur joint's view of the tip;
-    NaN where out of reach. libm's acos and atan2 (compiled): NumPy's arccos takes other
-    SIMD loops on an AVX-512 CPU, and the angles must be the same bits on every machine."""
-    n = x.size
+def _leg_angles(tip, side, spread, hip, l1, l2, l3):  # noqa: ANN001, ANN202 - numba types
+    """Joint angles (N, 3) and reachability (N,) of leg-frame tips (N, 3), sides (N,):
+    the tip relative to the coxa joint, x, u = side y + spread (outward), z = z - hip,
+    and r = hypot(x, u) - l1 the horizontal distance from the femur joint; q1 =
+    atan2(x, u); q3 on the knee-up branch from the law of cosines; q2 from the femur
+    joint's view of the tip; NaN where out of reach. libm's hypot, acos and atan2
+    (compiled): NumPy's arccos takes other SIMD loops on an AVX-512 CPU, and the angles
+    must be the same bits on every machine."""
+    n = tip.shape[0]
     q = np.empty((n, 3))
     ok = np.empty(n, dtype=np.bool_)
     for k in range(n):
-        cos_q3 = (r[k] * r[k] + z[k] * z[k] - l2 * l2 - l3 * l3) / (2 * l2 * l3)
-        ok[k] = abs(cos_q3) < 1.0 and r[k] > 0 and u[k] > 0
+        x = tip[k, 0]
+        u = side[k] * tip[k, 1] + spread
+        z = tip[k, 2] - hip
+        r = math.hypot(x, u) - l1
+        cos_q3 = (r * r + z * z - l2 * l2 - l3 * l3) / (2 * l2 * l3)
+        ok[k] = abs(cos_q3) < 1.0 and r > 0 and u > 0
         if ok[k]:
             q3 = -math.acos(cos_q3)
-            q[k, 0] = math.atan2(x[k], u[k])
-            q[k, 1] = math.atan2(z[k], r[k]) - math.atan2(l3 * math.sin(q3), l2 + l3 * math.cos(q3))
+            q[k, 0] = math.atan2(x, u)
+            q[k, 1] = math.atan2(z, r) - math.atan2(l3 * math.sin(q3), l2 + l3 * math.cos(q3))
             q[k, 2] = q3
         else:
             q[k, 0] = q[k, 1] = q[k, 2] = np.nan
