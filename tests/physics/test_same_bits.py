@@ -17,6 +17,7 @@ from gaitsynth.physics.dynamics import (  # noqa: E402
     LinkMasses,
     distribute,
     grasp_map,
+    joint_torques,
     leg_gravity_torques,
     leg_jacobian,
     link_points,
@@ -25,7 +26,7 @@ from gaitsynth.physics.dynamics import (  # noqa: E402
 )
 from gaitsynth.physics.posing import PlanarPose, PlaneHold, hold, placed  # noqa: E402
 from gaitsynth.physics.statics import MeasuredPose, feet_and_cog, leg_origins  # noqa: E402
-from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
+from gaitsynth.physics.walk import MAX_LEGS, PhysicsWorld, _step_figures, walk  # noqa: E402
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig  # noqa: E402
 from gaitsynth.robot.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
@@ -258,3 +259,35 @@ def test_the_compiled_inverse_kinematics_is_its_numpy_steps():
         seen["not"] += int(np.isnan(got[..., 0]).sum())
         seen["reached"] += int(np.isfinite(got[..., 0]).sum())
     assert min(seen.values()) > 20, seen  # both kinds were tried
+
+
+def test_the_joint_torques_kernel_is_numpys_products():
+    robot, rng = RobotConfig(), np.random.default_rng(13)
+    links = LinkMasses.of(robot, PhysicsConfig())
+    for _ in range(200):
+        q = _angles(rng, (6, 3))
+        rot = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        forces = rng.normal(0.0, 30.0, (6, 3)) * (rng.random((6, 1)) < 0.6)
+        jac, grav = leg_jacobian(robot, q), leg_gravity_torques(robot, q, links, rot)
+        want = -np.einsum("nij,ni->nj", jac, forces @ rot) + grav
+        got = joint_torques(robot, q, forces, links, rot, jac, grav)
+        assert got.tobytes() == want.tobytes()
+
+
+@pytest.mark.parametrize("n", [3, 6, 7, 8, 9, 17, MAX_LEGS])
+def test_a_steps_figures_are_numpys_sums(n):
+    """The walk's per-step figures (contact agreement, ground look-up error, foot slip)
+    in one kernel: NumPy's masked sums, whose order changes at 8 terms and beyond."""
+    rng = np.random.default_rng(n)
+    for _ in range(200):
+        new, last, planned, stance, active = rng.random((5, n)) < 0.7
+        feet, feet0 = rng.normal(0.0, 0.5, (2, n, 3))
+        read_x = rng.normal(0.0, 0.5, n)
+        x0, kx0 = rng.normal(size=2)
+        got = _step_figures(new, last, planned, stance, active, feet, feet0, read_x, x0, kx0)
+        on, both = stance & new, last & new
+        rx = read_x + x0 - kx0
+        want = (int(np.sum((new == planned) & active)), int(active.sum()),
+                float(np.abs(feet[on, 0] - rx[on]).sum()), int(on.sum()),
+                float(np.hypot(*(feet[both, :2] - feet0[both, :2]).T).sum()), int(both.sum()))
+        assert got == want

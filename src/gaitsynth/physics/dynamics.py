@@ -76,11 +76,23 @@ def pseudo_inverse(g: np.ndarray) -> tuple[np.ndarray, bool]:
         return np.linalg.pinv(g), False
     full = len(s) >= 6 and bool(s[5] > RANK_MARGIN * s[0] * max(g.shape) * _EPS)
     full = full or (len(s) >= 6 and int(np.linalg.matrix_rank(g)) == 6)
-    # np.linalg.pinv's own steps from here on (rcond 1e-15)
-    large = s > 1e-15 * s[0]
-    s = np.divide(1, s, where=large, out=s)
-    s[~large] = 0
-    return np.matmul(np.transpose(vt), np.multiply(s[..., np.newaxis], np.transpose(u))), full
+    # np.linalg.pinv's own steps from here on (rcond 1e-15): 1 / s where s is large, 0
+    # elsewhere, times u^T (compiled, laid out as NumPy lays out that product), then
+    # v s^+ u^T in NumPy
+    scaled = np.empty(u.shape)
+    _inverse_scale_jit(s, u, scaled)
+    return np.matmul(np.transpose(vt), np.transpose(scaled)), full
+
+
+@numba.njit(cache=True)
+def _inverse_scale_jit(s, u, out):  # noqa: ANN001, ANN202 - numba types
+    """out (m, k) = u (m, k) times 1 / s (k,) per column, 0 where s <= 1e-15 s[0]:
+    (s^+ u^T)^T, np.linalg.pinv's cut-off and products."""
+    cut = 1e-15 * s[0]
+    for i in range(s.size):
+        inv = 1.0 / s[i] if s[i] > cut else 0.0
+        for j in range(u.shape[0]):
+            out[j, i] = inv * u[j, i]
 
 
 def distribute(feet: np.ndarray, wrench: np.ndarray) -> np.ndarray:
@@ -222,7 +234,19 @@ def joint_torques(robot: RobotConfig, q: np.ndarray, foot_force: np.ndarray, lin
     f_body = foot_force if rot is None else foot_force @ np.asarray(rot)  # R^T F per leg
     jac = leg_jacobian(robot, q) if jac is None else jac
     grav = leg_gravity_torques(robot, q, links, rot) if gravity is None else gravity
-    return -np.einsum("nij,ni->nj", jac, f_body) + grav
+    out = np.empty(np.shape(grav))
+    _torques_jit(jac, f_body, grav, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _torques_jit(jac, f, grav, out):  # noqa: ANN001, ANN202 - numba types
+    """out (n, 3) = -J^T f + grav per leg (jac (n, 3, 3), f (n, 3) body frame, grav
+    (n, 3)), each J^T f's terms in the order of J's rows (``np.einsum``'s, the bits)."""
+    for n in range(out.shape[0]):
+        for j in range(3):
+            out[n, j] = -(jac[n, 0, j] * f[n, 0] + jac[n, 1, j] * f[n, 1]
+                          + jac[n, 2, j] * f[n, 2]) + grav[n, j]  # fmt: skip
 
 
 def computed_torque(

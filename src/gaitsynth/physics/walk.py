@@ -147,6 +147,8 @@ class PhysicsWorld:
         mj = mujoco_module()
         self.mj, self.sim, self.p = mj, sim, physics
         r = sim.robot
+        if r.n_legs > MAX_LEGS:
+            raise ConfigError(f"a physics walk takes at most {MAX_LEGS} legs, got {r.n_legs}")
         self.xml = build_mjcf(r, sim.terrain, sim.config.posture, physics, actuators)
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
@@ -311,6 +313,55 @@ def _read_contacts(geom, cdist, ground, foot_leg, torso, dist):  # noqa: ANN001,
         if leg >= 0 and cdist[c] < dist[leg]:
             dist[leg] = cdist[c]
     return body_down
+
+
+MAX_LEGS = 128  #: the most legs a physics walk takes (``_sum``'s reach)
+
+
+@numba.njit(cache=True)
+def _sum(a, n):  # noqa: ANN001, ANN202 - numba types
+    """``np.sum`` of a[:n] (float64, contiguous, n <= ``MAX_LEGS``) in NumPy's order: one
+    at a time below 8, else eight partial sums (its pairwise summation's last level)."""
+    if n < 8:
+        out = -0.0
+        for i in range(n):
+            out += a[i]
+        return out
+    r = a[:8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[i + j]
+        i += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        out += a[i]
+        i += 1
+    return out
+
+
+@numba.njit(cache=True)
+def _step_figures(new, last, plan, stance, active, feet, feet0, read_x, x0, kx0):  # noqa: ANN001, ANN202
+    """One control step's figures of n legs: the ``active`` legs whose contact ``new``
+    is the ``plan``'s, the active legs; the summed |foot x - (``read_x`` + x0 - kx0)| of
+    the ``stance`` feet in contact (the ground look-up's error) and their count; the
+    summed horizontal slip of the feet in contact at both ends (``last``, ``new``; at
+    ``feet0``, ``feet`` (n, 3)) and their count."""
+    n = new.size
+    agree = total = n_on = n_both = 0
+    on = np.empty(n)
+    both = np.empty(n)
+    for i in range(n):
+        if active[i]:
+            total += 1
+            agree += new[i] == plan[i]
+        if stance[i] and new[i]:
+            on[n_on] = abs(feet[i, 0] - (read_x[i] + x0 - kx0))
+            n_on += 1
+        if last[i] and new[i]:
+            both[n_both] = math.hypot(feet[i, 0] - feet0[i, 0], feet[i, 1] - feet0[i, 1])
+            n_both += 1
+    return agree, total, _sum(on, n_on), n_on, _sum(both, n_both), n_both
 
 
 def longest_stand(advance: np.ndarray) -> int:
@@ -522,17 +573,18 @@ def walk(
         max_tilt = max(max_tilt, tilt)
         if first_fall is None and (tilt > FALL_TILT_DEG or body_down):
             first_fall = k
-        agree += int(np.sum((new_contact == plan.contact[0]) & active))
-        active_total += int(active.sum())
-        on = stance & new_contact  # where the plan reads these feet's ground, MuJoCo's x
-        if on.any():
-            read_x = sim.world_x(plan.tip[:, :, 0], plan.body_x)[0] + x0 - kin_x0
-            lookup += float(np.abs(new_feet_w[on, 0] - read_x[on]).sum())
-            lookup_n += int(on.sum())
-        both = contact & new_contact
-        if both.any():
-            slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
-            slip_n += int(both.sum())
+        # where the plan reads its stance feet's ground, in MuJoCo's x
+        read_x = sim.world_x(plan.tip[:, :, 0], plan.body_x)[0]
+        figures = _step_figures(new_contact, contact, plan.contact[0], stance, active,
+                                new_feet_w, feet_w, read_x, x0, kin_x0)  # fmt: skip
+        agree += figures[0]
+        active_total += figures[1]
+        if figures[3]:
+            lookup += figures[2]
+            lookup_n += figures[3]
+        if figures[5]:
+            slip += figures[4]
+            slip_n += figures[5]
         if rec is not None:
             loaded = stance & new_contact
             feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
