@@ -18,6 +18,7 @@ basis B_i of each foot is the 3 x 3 identity and a foot force is a 3-vector.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -186,15 +187,25 @@ class LinkMasses:
         )
 
 
-def link_points(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
-                tip: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def link_points(robot: RobotConfig, q: np.ndarray, links: LinkMasses, tip: bool = False,
+                side: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Positions (K, ..., n, 3) and Jacobians (K, ..., n, 3, 3) of ``links``' K points
     (``_points``), legs' joint angles q (..., n, 3); with ``tip`` the tip's as a last,
     (K + 1)-th row (its position is ``forward_kinematics``'s, its Jacobian
-    ``leg_jacobian``'s, to the bit)."""
-    arms = links.points + ((robot.coxa, robot.femur, robot.tibia),) if tip else links.points
-    return _points(robot, np.asarray(q, dtype=float), robot.sides().astype(float),
-                   np.array(arms, dtype=float))  # fmt: skip
+    ``leg_jacobian``'s, to the bit); ``side``: the robot's (n,) +1/-1 as floats where
+    the caller has them."""
+    arms = _arms(links.points, (robot.coxa, robot.femur, robot.tibia) if tip else None)
+    side = robot.sides().astype(float) if side is None else side
+    return _points(robot, np.asarray(q, dtype=float), side, arms)
+
+
+@functools.lru_cache(maxsize=64)
+def _arms(points: tuple[tuple[float, float, float], ...],
+          tip: tuple[float, float, float] | None) -> np.ndarray:  # fmt: skip
+    """(K, 3) or, with the ``tip``'s, (K + 1, 3) arms of ``_points``, read only."""
+    arms = np.array(points + (tip,) if tip is not None else points, dtype=float)
+    arms.flags.writeable = False  # shared by every call
+    return arms
 
 
 def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,

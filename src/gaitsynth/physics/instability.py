@@ -43,7 +43,13 @@ def warning_counts(mj: Any, data: Any) -> dict[str, int]:
 def unstable(mj: Any, data: Any) -> bool:
     """Whether MuJoCo has reported an instability (``UNSTABLE``) on ``data``."""
     number = data.warning.number  # (mjNWARNING,) counters
-    return any(number[getattr(mj.mjtWarning, w)] for w in UNSTABLE)
+    return any(number[w] for w in _unstable_index(mj))
+
+
+@functools.cache
+def _unstable_index(mj: Any) -> list[int]:
+    """The indices of ``UNSTABLE``'s warnings in MuJoCo's counters."""
+    return [int(getattr(mj.mjtWarning, w)) for w in UNSTABLE]
 
 
 class _Router:

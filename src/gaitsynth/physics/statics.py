@@ -30,13 +30,15 @@ from gaitsynth.robot.config import RobotConfig
 
 class PhysicsWorld(Protocol):
     """What the statics read of a MuJoCo world (``physics.walk.PhysicsWorld``): its data,
-    the legs' joint addresses (n, 3) in qpos, the torso's body id and the leg frames'
-    origins (n, 3) in the body frame (``leg_origins``)."""
+    the legs' joint addresses (n, 3) in qpos, the torso's body id, the leg frames'
+    origins (n, 3) in the body frame (``leg_origins``) and the legs' sides (n,), +1.0
+    left, -1.0 right."""
 
     data: Any
     qadr: np.ndarray
     torso: int
     leg_origin: np.ndarray
+    side: np.ndarray
 
 
 def joint_state(world: PhysicsWorld) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -119,7 +121,7 @@ class MeasuredPose:
     def of(cls, robot: RobotConfig, world: PhysicsWorld, links: LinkMasses,
            p: PhysicsConfig) -> MeasuredPose:  # fmt: skip
         q, rot, pos = joint_state(world)
-        points = link_points(robot, q, links, tip=True)
+        points = link_points(robot, q, links, tip=True, side=world.side)
         feet, _, mass = feet_and_cog(robot, q, rot, pos, links, p, points, world.leg_origin)
         return cls(q, rot, feet, mass, points[1][len(links.masses)],
                    leg_gravity_torques(robot, q, links, rot, points))  # fmt: skip
@@ -131,7 +133,7 @@ class MeasuredPose:
         """Foot forces (n, 3), N, world axes: the ``loaded`` feet carrying the robot's
         weight without internal forces; None where fewer than three feet, or feet in a
         line, carry it (no static balance)."""
-        if loaded.sum() < 3:
+        if np.count_nonzero(loaded) < 3:
             return None
         forces = np.zeros((len(loaded), 3))
         try:

@@ -182,6 +182,7 @@ class PhysicsWorld:
         self.touch = np.zeros(r.n_legs, dtype=bool)
         self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
+        self.side = self._side  #: (n,) +1.0 left legs, -1.0 right (what the statics read)
         #: (substeps, 1): the servo ramp's share of a control step after each physics step
         self._ramp = (np.arange(1, self.substeps + 1) / self.substeps)[:, None]
         #: called after every physics step of ``advance`` (measurements at 2 ms)
@@ -205,7 +206,7 @@ class PhysicsWorld:
         if np.any(self.frame_shift):  # inverse kinematics is in the robot's own frames
             tip = np.array(tip, dtype=float, copy=True)
             tip[:, 0] += self.frame_shift
-        q = inverse_kinematics(self.sim.robot, tip[None], self._side, check=False)[0]
+        q = inverse_kinematics(self.sim.robot, tip, self._side, check=False)
         return np.where(np.isfinite(q), q, self.target)
 
     def place(self, tip: np.ndarray, body_x: float) -> None:
