@@ -291,3 +291,20 @@ def test_a_steps_figures_are_numpys_sums(n):
                 float(np.abs(feet[on, 0] - rx[on]).sum()), int(on.sum()),
                 float(np.hypot(*(feet[both, :2] - feet0[both, :2]).T).sum()), int(both.sum()))
         assert got == want
+
+
+def test_the_measured_margin_kernel_is_the_support_geometrys():
+    from gaitsynth.physics.feet import measured_margin
+    from gaitsynth.robot.stability import support_geometry
+
+    rng = np.random.default_rng(14)
+    signs = set()
+    for n in (4, 6, 8):
+        for _ in range(200):
+            feet = rng.normal(0.0, 0.4, (n, 3))[:, :2]  # a strided view, as the walk's
+            com, loaded = rng.normal(0.0, 0.2, 2), rng.random(n) < 0.6
+            want = support_geometry((feet - com)[None], loaded[None]).stability_margin[0]
+            got = measured_margin(feet, com, loaded)
+            assert got == want  # -inf with fewer than three loaded feet
+            signs.add(np.sign(got))
+    assert signs >= {-1.0, 1.0}  # inside and outside were both tried

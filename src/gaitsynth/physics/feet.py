@@ -9,9 +9,10 @@ the physical tips: the body frame, offset to each leg's working-space centre).""
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from gaitsynth.robot.stability import support_geometry
+from gaitsynth.robot.stability import others, pairs, support_geometry_jit
 
 SUPPORT, RECOVER = -2, 2  #: the simulator's modes (robot.simulator)
 
@@ -70,8 +71,20 @@ def measured_margin(feet_xy: np.ndarray, com_xy: np.ndarray, loaded: np.ndarray)
     ``com_xy`` (2,) (the links' masses in, world x, y) against the polygon of the
     ``loaded`` (n,) feet at world ``feet_xy`` (n, 2); negative outside it or with fewer
     than three loaded feet (``robot.stability.support_geometry``)."""
-    g = support_geometry((feet_xy - com_xy)[None], np.asarray(loaded, dtype=bool)[None])
-    return float(g.stability_margin[0])
+    sup = np.ascontiguousarray(loaded, dtype=bool)
+    return float(_margin_jit(feet_xy, com_xy, sup, *pairs(sup.size), others(sup.size)))
+
+
+@numba.njit(cache=True)
+def _margin_jit(feet_xy, com_xy, loaded, pi, pj, other):  # noqa: ANN001, ANN202 - numba types
+    """``measured_margin``: the feet about the CoM (feet_xy - com_xy) as one robot's row
+    of ``support_geometry_jit``."""
+    n = loaded.size
+    px, py = np.empty((1, n)), np.empty((1, n))
+    for i in range(n):
+        px[0, i] = feet_xy[i, 0] - com_xy[0]
+        py[0, i] = feet_xy[i, 1] - com_xy[1]
+    return support_geometry_jit(px, py, loaded.reshape(1, n), pi, pj, other)[0][0]
 
 
 def catch(desired: np.ndarray, mode: np.ndarray, failing: bool) -> np.ndarray:

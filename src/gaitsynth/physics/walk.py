@@ -183,8 +183,8 @@ class PhysicsWorld:
         self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
         self.side = self._side  #: (n,) +1.0 left legs, -1.0 right (what the statics read)
-        #: (substeps, 1): the servo ramp's share of a control step after each physics step
-        self._ramp = (np.arange(1, self.substeps + 1) / self.substeps)[:, None]
+        #: (substeps,): the servo ramp's share of a control step after each physics step
+        self._ramp = np.arange(1, self.substeps + 1) / self.substeps
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
@@ -249,11 +249,11 @@ class PhysicsWorld:
             self.mj.mj_step(self.model, self.data, nstep=n)
             return
         start = self._command if ramp else end  # not ramped: the command is end throughout
-        lead = (self.p.kv / self.p.kp) * (end - start) / (n * self.p.timestep)
         # every physics step's command at once: row j - 1 is start + (end - start) * (j / n)
         # + lead, the same operations on the same numbers as one at a time
-        share = self._ramp if n == self.substeps else (np.arange(1, n + 1) / n)[:, None]
-        commands = start + (end - start) * share + lead
+        share = self._ramp if n == self.substeps else np.arange(1, n + 1) / n
+        commands = np.empty((n, end.size))
+        _ramp_jit(start, end, share, self.p.kv / self.p.kp, n * self.p.timestep, commands)
         model, data, step, each = self.model, self.data, self.mj.mj_step, self.each_physics_step
         ctrl = data.ctrl  # a view of the MjData's own buffer
         if each is None:
@@ -295,6 +295,18 @@ class PhysicsWorld:
         feet_w = d.site_xpos[self.tip_site]  # an index array's copy
         feet_b = (feet_w - x) @ rot  # body frame: R^T (p - x)
         return float(x[0]), tilt, feet_w, feet_b - self.leg_origin
+
+
+@numba.njit(cache=True)
+def _ramp_jit(start, end, share, kv_kp, seconds, out):  # noqa: ANN001, ANN202 - numba types
+    """The servo ramp's commands (``PhysicsWorld.advance``) into out (n, m): row j is
+    start + (end - start) share[j] + lead, the lead kv_kp (end - start) / seconds (the
+    damping's velocity feedforward over the control step's ``seconds``)."""
+    for i in range(end.size):
+        d = end[i] - start[i]
+        lead = kv_kp * d / seconds
+        for j in range(share.size):
+            out[j, i] = start[i] + d * share[j] + lead
 
 
 @numba.njit(cache=True)
