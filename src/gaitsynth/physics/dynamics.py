@@ -71,58 +71,39 @@ _EPS = float(np.finfo(float).eps)
 
 def pseudo_inverse(g: np.ndarray) -> tuple[np.ndarray, bool]:
     """``np.linalg.pinv(g)`` (the same operations, the same bits) and whether g (6, m)
-    has rank 6 (``np.linalg.matrix_rank(g) == 6``), from one SVD where it decides
-    (``_pinv_jit``)."""
-    g = np.ascontiguousarray(g, dtype=float)
-    if not min(g.shape):  # no foot
+    has rank 6 (``np.linalg.matrix_rank(g) == 6``), from one SVD where it decides."""
+    u, s, vt = np.linalg.svd(g, full_matrices=False)  # s descending: s[0] is its max
+    if not s.size:  # no foot
         return np.linalg.pinv(g), False
-    pinv, full, undecided = _pinv_jit(g)
-    return pinv, full or (undecided and int(np.linalg.matrix_rank(g)) == 6)
+    full = len(s) >= 6 and bool(s[5] > RANK_MARGIN * s[0] * max(g.shape) * _EPS)
+    full = full or (len(s) >= 6 and int(np.linalg.matrix_rank(g)) == 6)
+    # np.linalg.pinv's own steps from here on (rcond 1e-15): 1 / s where s is large, 0
+    # elsewhere, times u^T (compiled, laid out as NumPy lays out that product), then
+    # v s^+ u^T in NumPy
+    scaled = np.empty(u.shape)
+    _inverse_scale_jit(s, u, scaled)
+    return np.matmul(np.transpose(vt), np.transpose(scaled)), full
 
 
 @numba.njit(cache=True)
-def _pinv_jit(g):  # noqa: ANN001, ANN202 - numba types
-    """The pseudo-inverse of g (6, m), m > 0, as ``np.linalg.pinv`` computes it (rcond
-    1e-15: v s^+ u^T of the thin SVD, 1 / s where s > 1e-15 s[0], else 0), whether the
-    singular values show rank 6 beyond doubt (``RANK_MARGIN``), and whether they leave
-    it to ``matrix_rank`` (six of them, the smallest too near its tolerance).
-
-    Compiled LAPACK (gesdd) and BLAS (gemm) through SciPy's OpenBLAS, NumPy's through
-    its own: the same routines, and the same bits where the two builds' kernels agree
-    (tests/physics/test_same_bits.py compares them with ``np.linalg.pinv``)."""
-    u, s, vt = np.linalg.svd(g, full_matrices=False)  # s descending: s[0] is its max
-    six = s.size >= 6
-    full = six and s[5] > RANK_MARGIN * s[0] * max(g.shape[0], g.shape[1]) * _EPS
+def _inverse_scale_jit(s, u, out):  # noqa: ANN001, ANN202 - numba types
+    """out (m, k) = u (m, k) times 1 / s (k,) per column, 0 where s <= 1e-15 s[0]:
+    (s^+ u^T)^T, np.linalg.pinv's cut-off and products."""
     cut = 1e-15 * s[0]
-    scaled = np.empty(u.shape)  # (s^+ u^T)^T, laid out as NumPy lays out s^+ u^T
     for i in range(s.size):
         inv = 1.0 / s[i] if s[i] > cut else 0.0
         for j in range(u.shape[0]):
-            scaled[j, i] = inv * u[j, i]
-    return np.transpose(vt) @ np.transpose(scaled), full, six and not full
+            out[j, i] = inv * u[j, i]
 
 
 def distribute(feet: np.ndarray, wrench: np.ndarray) -> np.ndarray:
     """Foot forces (k, 3), N, giving ``wrench`` (6,) [force N; moment N m about the CoG]
     with no internal forces: F = G^+ w. ValueError with fewer than three feet in a line
     (G of rank < 6 cannot balance a general wrench)."""
-    feet = np.ascontiguousarray(feet, dtype=float)
-    full = False
-    if len(feet):
-        forces, full, undecided = _distribute_jit(feet, np.ascontiguousarray(wrench, dtype=float))
-        full = full or (undecided and int(np.linalg.matrix_rank(grasp_map(feet))) == 6)
+    pinv, full = pseudo_inverse(grasp_map(feet))
     if not full:
         raise ValueError(f"{len(feet)} feet cannot balance a general wrench (rank of G < 6)")
-    return forces
-
-
-@numba.njit(cache=True)
-def _distribute_jit(feet, wrench):  # noqa: ANN001, ANN202 - numba types
-    """G^+ w reshaped (k, 3) for feet (k, 3), k > 0, and ``_pinv_jit``'s rank flags."""
-    g = np.zeros((6, 3 * feet.shape[0]))
-    _grasp_jit(feet, g)
-    pinv, full, undecided = _pinv_jit(g)
-    return (pinv @ wrench).reshape(-1, 3), full, undecided
+    return (pinv @ np.asarray(wrench, dtype=float)).reshape(-1, 3)
 
 
 def _points(robot: RobotConfig, q: np.ndarray, side: np.ndarray,
