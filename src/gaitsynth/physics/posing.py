@@ -118,6 +118,10 @@ def _hold_targets_jit(tip, step, y, yaw, gain, max_y, max_yaw, reach, offset, la
         by = offset[i, 1] + last[i, 1] - my
         hx = (c1 * bx + s1 * by) - offset[i, 0]
         hy = (-s1 * bx + c1 * by) - offset[i, 1]
+        # at most ``reach`` from where the physical foot is: a body that cannot follow
+        # (feet off the ground, blocked) does not wind the commands out of the legs'
+        # reach. Not from the plan's place as ``placed`` turns it with the measured yaw:
+        # a stance command held there turns with the body and lets it spin
         base_x, base_y = (out[i, 0], out[i, 1]) if placed_base else (feet[i, 0], feet[i, 1])
         ox, oy = hx - base_x, hy - base_y
         norm = math.hypot(ox, oy)
