@@ -18,6 +18,7 @@ basis B_i of each foot is the 3 x 3 identity and a foot force is a 3-vector.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -76,11 +77,23 @@ def pseudo_inverse(g: np.ndarray) -> tuple[np.ndarray, bool]:
         return np.linalg.pinv(g), False
     full = len(s) >= 6 and bool(s[5] > RANK_MARGIN * s[0] * max(g.shape) * _EPS)
     full = full or (len(s) >= 6 and int(np.linalg.matrix_rank(g)) == 6)
-    # np.linalg.pinv's own steps from here on (rcond 1e-15)
-    large = s > 1e-15 * s[0]
-    s = np.divide(1, s, where=large, out=s)
-    s[~large] = 0
-    return np.matmul(np.transpose(vt), np.multiply(s[..., np.newaxis], np.transpose(u))), full
+    # np.linalg.pinv's own steps from here on (rcond 1e-15): 1 / s where s is large, 0
+    # elsewhere, times u^T (compiled, laid out as NumPy lays out that product), then
+    # v s^+ u^T in NumPy
+    scaled = np.empty(u.shape)
+    _inverse_scale_jit(s, u, scaled)
+    return np.matmul(np.transpose(vt), np.transpose(scaled)), full
+
+
+@numba.njit(cache=True)
+def _inverse_scale_jit(s, u, out):  # noqa: ANN001, ANN202 - numba types
+    """out (m, k) = u (m, k) times 1 / s (k,) per column, 0 where s <= 1e-15 s[0]:
+    (s^+ u^T)^T, np.linalg.pinv's cut-off and products."""
+    cut = 1e-15 * s[0]
+    for i in range(s.size):
+        inv = 1.0 / s[i] if s[i] > cut else 0.0
+        for j in range(u.shape[0]):
+            out[j, i] = inv * u[j, i]
 
 
 def distribute(feet: np.ndarray, wrench: np.ndarray) -> np.ndarray:
@@ -174,15 +187,25 @@ class LinkMasses:
         )
 
 
-def link_points(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
-                tip: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+def link_points(robot: RobotConfig, q: np.ndarray, links: LinkMasses, tip: bool = False,
+                side: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Positions (K, ..., n, 3) and Jacobians (K, ..., n, 3, 3) of ``links``' K points
     (``_points``), legs' joint angles q (..., n, 3); with ``tip`` the tip's as a last,
     (K + 1)-th row (its position is ``forward_kinematics``'s, its Jacobian
-    ``leg_jacobian``'s, to the bit)."""
-    arms = links.points + ((robot.coxa, robot.femur, robot.tibia),) if tip else links.points
-    return _points(robot, np.asarray(q, dtype=float), robot.sides().astype(float),
-                   np.array(arms, dtype=float))  # fmt: skip
+    ``leg_jacobian``'s, to the bit); ``side``: the robot's (n,) +1/-1 as floats where
+    the caller has them."""
+    arms = _arms(links.points, (robot.coxa, robot.femur, robot.tibia) if tip else None)
+    side = robot.sides().astype(float) if side is None else side
+    return _points(robot, np.asarray(q, dtype=float), side, arms)
+
+
+@functools.lru_cache(maxsize=64)
+def _arms(points: tuple[tuple[float, float, float], ...],
+          tip: tuple[float, float, float] | None) -> np.ndarray:  # fmt: skip
+    """(K, 3) or, with the ``tip``'s, (K + 1, 3) arms of ``_points``, read only."""
+    arms = np.array(points + (tip,) if tip is not None else points, dtype=float)
+    arms.flags.writeable = False  # shared by every call
+    return arms
 
 
 def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
@@ -193,14 +216,24 @@ def leg_gravity_torques(robot: RobotConfig, q: np.ndarray, links: LinkMasses,
     the body's rotation (body -> world), level if None; ``points``: ``link_points``
     where the caller has them (their first K rows are read)."""
     up = np.array([0.0, 0.0, 1.0]) if rot is None else np.asarray(rot).T @ [0.0, 0.0, 1.0]
-    tau = np.zeros((robot.n_legs, 3))
     k = len(links.masses)
-    jc = (link_points(robot, q, links) if points is None else points)[1][:k]
-    weights = np.array([m * G for m in links.masses])[:, None] * up  # (K, 3), N
-    # one link's torques at a time, summed in the links' order
-    for t in np.einsum("knij,ki->knj", jc, weights):
-        tau += t
+    jc = (link_points(robot, q, links) if points is None else points)[1]
+    tau = np.zeros((robot.n_legs, 3))
+    _gravity_jit(jc, k, np.array([m * G for m in links.masses]), up, tau)
     return tau
+
+
+@numba.njit(cache=True)
+def _gravity_jit(jc, k, mg, up, tau):  # noqa: ANN001, ANN202 - numba types
+    """Add to tau (n, 3), zeros, the first ``k`` links' torques J_c^T (m_c g up) (link
+    Jacobians jc (K, n, 3, 3), weights mg (k,) N, the body-frame ``up`` (3,)), one link
+    at a time in the links' order; each torque's terms in the order of the link's rows
+    (``np.einsum``'s, the same bits)."""
+    for c in range(k):
+        w0, w1, w2 = mg[c] * up[0], mg[c] * up[1], mg[c] * up[2]
+        for n in range(tau.shape[0]):
+            for j in range(3):
+                tau[n, j] += jc[c, n, 0, j] * w0 + jc[c, n, 1, j] * w1 + jc[c, n, 2, j] * w2
 
 
 def joint_torques(robot: RobotConfig, q: np.ndarray, foot_force: np.ndarray, links: LinkMasses,
@@ -212,7 +245,19 @@ def joint_torques(robot: RobotConfig, q: np.ndarray, foot_force: np.ndarray, lin
     f_body = foot_force if rot is None else foot_force @ np.asarray(rot)  # R^T F per leg
     jac = leg_jacobian(robot, q) if jac is None else jac
     grav = leg_gravity_torques(robot, q, links, rot) if gravity is None else gravity
-    return -np.einsum("nij,ni->nj", jac, f_body) + grav
+    out = np.empty(np.shape(grav))
+    _torques_jit(jac, f_body, grav, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _torques_jit(jac, f, grav, out):  # noqa: ANN001, ANN202 - numba types
+    """out (n, 3) = -J^T f + grav per leg (jac (n, 3, 3), f (n, 3) body frame, grav
+    (n, 3)), each J^T f's terms in the order of J's rows (``np.einsum``'s, the bits)."""
+    for n in range(out.shape[0]):
+        for j in range(3):
+            out[n, j] = -(jac[n, 0, j] * f[n, 0] + jac[n, 1, j] * f[n, 1]
+                          + jac[n, 2, j] * f[n, 2]) + grav[n, j]  # fmt: skip
 
 
 def computed_torque(

@@ -147,6 +147,8 @@ class PhysicsWorld:
         mj = mujoco_module()
         self.mj, self.sim, self.p = mj, sim, physics
         r = sim.robot
+        if r.n_legs > MAX_LEGS:
+            raise ConfigError(f"a physics walk takes at most {MAX_LEGS} legs, got {r.n_legs}")
         self.xml = build_mjcf(r, sim.terrain, sim.config.posture, physics, actuators)
         self.model = mj.MjModel.from_xml_string(self.xml)
         self.data = mj.MjData(self.model)
@@ -180,6 +182,9 @@ class PhysicsWorld:
         self.touch = np.zeros(r.n_legs, dtype=bool)
         self._command = np.zeros(3 * r.n_legs)  #: the servos' last command (rad)
         self._links = LinkMasses.of(r, physics)
+        self.side = self._side  #: (n,) +1.0 left legs, -1.0 right (what the statics read)
+        #: (substeps,): the servo ramp's share of a control step after each physics step
+        self._ramp = np.arange(1, self.substeps + 1) / self.substeps
         #: called after every physics step of ``advance`` (measurements at 2 ms)
         self.each_physics_step: Callable[[PhysicsWorld], None] | None = None
 
@@ -201,7 +206,7 @@ class PhysicsWorld:
         if np.any(self.frame_shift):  # inverse kinematics is in the robot's own frames
             tip = np.array(tip, dtype=float, copy=True)
             tip[:, 0] += self.frame_shift
-        q = inverse_kinematics(self.sim.robot, tip[None], self._side, check=False)[0]
+        q = inverse_kinematics(self.sim.robot, tip, self._side, check=False)
         return np.where(np.isfinite(q), q, self.target)
 
     def place(self, tip: np.ndarray, body_x: float) -> None:
@@ -244,16 +249,21 @@ class PhysicsWorld:
             self.mj.mj_step(self.model, self.data, nstep=n)
             return
         start = self._command if ramp else end  # not ramped: the command is end throughout
-        lead = (self.p.kv / self.p.kp) * (end - start) / (n * self.p.timestep)
         # every physics step's command at once: row j - 1 is start + (end - start) * (j / n)
         # + lead, the same operations on the same numbers as one at a time
-        commands = start + (end - start) * (np.arange(1, n + 1) / n)[:, None] + lead
+        share = self._ramp if n == self.substeps else np.arange(1, n + 1) / n
+        commands = np.empty((n, end.size))
+        _ramp_jit(start, end, share, self.p.kv / self.p.kp, n * self.p.timestep, commands)
         model, data, step, each = self.model, self.data, self.mj.mj_step, self.each_physics_step
         ctrl = data.ctrl  # a view of the MjData's own buffer
-        for command in commands:
-            ctrl[:] = command
-            step(model, data)
-            if each is not None:
+        if each is None:
+            for command in commands:
+                ctrl[:] = command
+                step(model, data)
+        else:
+            for command in commands:
+                ctrl[:] = command
+                step(model, data)
                 each(self)
         self._command = end.copy()
 
@@ -288,6 +298,18 @@ class PhysicsWorld:
 
 
 @numba.njit(cache=True)
+def _ramp_jit(start, end, share, kv_kp, seconds, out):  # noqa: ANN001, ANN202 - numba types
+    """The servo ramp's commands (``PhysicsWorld.advance``) into out (n, m): row j is
+    start + (end - start) share[j] + lead, the lead kv_kp (end - start) / seconds (the
+    damping's velocity feedforward over the control step's ``seconds``)."""
+    for i in range(end.size):
+        d = end[i] - start[i]
+        lead = kv_kp * d / seconds
+        for j in range(share.size):
+            out[j, i] = start[i] + d * share[j] + lead
+
+
+@numba.njit(cache=True)
 def _read_contacts(geom, cdist, ground, foot_leg, torso, dist):  # noqa: ANN001, ANN202 - numba
     """MuJoCo's contacts (pairs of geoms (c, 2), distances (c,)) against the ground:
     each foot's ``dist`` (n,) lowered to a contact's distance where that is less, in
@@ -304,6 +326,55 @@ def _read_contacts(geom, cdist, ground, foot_leg, torso, dist):  # noqa: ANN001,
         if leg >= 0 and cdist[c] < dist[leg]:
             dist[leg] = cdist[c]
     return body_down
+
+
+MAX_LEGS = 128  #: the most legs a physics walk takes (``_sum``'s reach)
+
+
+@numba.njit(cache=True)
+def _sum(a, n):  # noqa: ANN001, ANN202 - numba types
+    """``np.sum`` of a[:n] (float64, contiguous, n <= ``MAX_LEGS``) in NumPy's order: one
+    at a time below 8, else eight partial sums (its pairwise summation's last level)."""
+    if n < 8:
+        out = -0.0
+        for i in range(n):
+            out += a[i]
+        return out
+    r = a[:8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[i + j]
+        i += 8
+    out = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        out += a[i]
+        i += 1
+    return out
+
+
+@numba.njit(cache=True)
+def _step_figures(new, last, plan, stance, active, feet, feet0, read_x, x0, kx0):  # noqa: ANN001, ANN202
+    """One control step's figures of n legs: the ``active`` legs whose contact ``new``
+    is the ``plan``'s, the active legs; the summed |foot x - (``read_x`` + x0 - kx0)| of
+    the ``stance`` feet in contact (the ground look-up's error) and their count; the
+    summed horizontal slip of the feet in contact at both ends (``last``, ``new``; at
+    ``feet0``, ``feet`` (n, 3)) and their count."""
+    n = new.size
+    agree = total = n_on = n_both = 0
+    on = np.empty(n)
+    both = np.empty(n)
+    for i in range(n):
+        if active[i]:
+            total += 1
+            agree += new[i] == plan[i]
+        if stance[i] and new[i]:
+            on[n_on] = abs(feet[i, 0] - (read_x[i] + x0 - kx0))
+            n_on += 1
+        if last[i] and new[i]:
+            both[n_both] = math.hypot(feet[i, 0] - feet0[i, 0], feet[i, 1] - feet0[i, 1])
+            n_both += 1
+    return agree, total, _sum(on, n_on), n_on, _sum(both, n_both), n_both
 
 
 def longest_stand(advance: np.ndarray) -> int:
@@ -465,15 +536,18 @@ def walk(
             seen = replace(seen, body_y=np.array([pose.y - y0]), body_yaw=np.array([pose.yaw]))
         if p.follow_band > 0:  # the plan's stance and landing tips where the feet are
             seen = followed(seen, world.in_plan(tips), p.follow_band)
+        seen_stance, seen_active = _stance(seen), ~seen.disabled[0]
         if p.release_steps > 0:  # a stance leg long without ground descends again
-            lost = count_unsupported(lost, _stance(seen) & ~seen.contact[0] & ~seen.disabled[0])
-            if (lost >= p.release_steps).any():
-                seen = sim.release(seen, (lost >= p.release_steps)[None])
-                lost[lost >= p.release_steps] = 0
+            lost = count_unsupported(lost, seen_stance & ~seen.contact[0] & seen_active)
+            release = lost >= p.release_steps
+            if release.any():
+                seen = sim.release(seen, release[None])
+                lost[release] = 0
+                seen_stance, seen_active = _stance(seen), ~seen.disabled[0]
         action = controller.act(seen)
         modes = action.modes
         if p.catch:  # the support reflex on the measured centre of mass (links in)
-            loaded = _stance(seen) & world.touch & ~seen.disabled[0]
+            loaded = seen_stance & world.touch & seen_active
             com = world.data.subtree_com[world.torso][:2]
             failing = (measured_margin(feet_w[:, :2], com, loaded) < p.catch_margin
                        and tilt > p.catch_tilt_deg)  # fmt: skip
@@ -489,8 +563,8 @@ def walk(
                 held.move_frames(moved)
         advances[k] = plan.body_x[0] - seen.body_x[0]
         commanded += float(advances[k])
-        stance = _stance(plan)
-        unsupported += int((stance & ~plan.contact[0] & ~plan.disabled[0]).any())
+        stance, active = _stance(plan), ~plan.disabled[0]
+        unsupported += int((stance & ~plan.contact[0] & active).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(stance & world.touch)
         tip = stance_targets(sim, plan)
@@ -498,7 +572,7 @@ def walk(
             step_x = plan.tip[0, :, 0] - seen.tip[0, :, 0]
             if moved is not None:  # the tips' step in one frame: the move is no step
                 step_x = step_x + moved
-            tip = held.targets(tip, step_x, PlanarPose.of(world), stance & ~plan.disabled[0],
+            tip = held.targets(tip, step_x, PlanarPose.of(world), stance & active,
                                plan.disabled[0], tips)  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
@@ -512,18 +586,18 @@ def walk(
         max_tilt = max(max_tilt, tilt)
         if first_fall is None and (tilt > FALL_TILT_DEG or body_down):
             first_fall = k
-        active = ~plan.disabled[0]
-        agree += int(np.sum((new_contact == plan.contact[0]) & active))
-        active_total += int(active.sum())
-        on = stance & new_contact  # where the plan reads these feet's ground, MuJoCo's x
-        if on.any():
-            read_x = sim.world_x(plan.tip[:, :, 0], plan.body_x)[0] + x0 - kin_x0
-            lookup += float(np.abs(new_feet_w[on, 0] - read_x[on]).sum())
-            lookup_n += int(on.sum())
-        both = contact & new_contact
-        if both.any():
-            slip += float(np.hypot(*(new_feet_w[both, :2] - feet_w[both, :2]).T).sum())
-            slip_n += int(both.sum())
+        # where the plan reads its stance feet's ground, in MuJoCo's x
+        read_x = sim.world_x(plan.tip[:, :, 0], plan.body_x)[0]
+        figures = _step_figures(new_contact, contact, plan.contact[0], stance, active,
+                                new_feet_w, feet_w, read_x, x0, kin_x0)  # fmt: skip
+        agree += figures[0]
+        active_total += figures[1]
+        if figures[3]:
+            lookup += figures[2]
+            lookup_n += figures[3]
+        if figures[5]:
+            slip += figures[4]
+            slip_n += figures[5]
         if rec is not None:
             loaded = stance & new_contact
             feet_xy = (tips[:, :2] + world.leg_origin[:, :2])[None]
