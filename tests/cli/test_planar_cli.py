@@ -24,7 +24,6 @@ def _refused(capsys, args: list[str], names: str) -> None:  # noqa: ANN001
         (["--path", "circle:abc"], "--path"),
         (["--path", "spiral:1"], "spiral"),
         (["--path", "line:1", "--command", "0.1,0,0"], "exclude"),
-        (["--path", "line:1", "--terrain", "rough"], "flat"),
         (["--path", "line:1", "--disable-leg", "R1"], "every leg"),
     ],
 )
@@ -54,3 +53,16 @@ def test_path_figures_in_json(tmp_path, capsys):
     assert summary["path_done"] > 0.9, summary
     assert summary["path_error_max_m"] < 0.1, summary
     assert (out / "path.png").exists()
+
+
+def test_a_path_walks_a_course_that_covers_the_plane(tmp_path, capsys):
+    """``--path`` off flat ground: a circle on ``rough-plane`` runs (the feet meet the
+    heightfield at their world x and y), its path figures in ``--json``."""
+    out = tmp_path / "o"
+    args = ["run", "--path", "circle:1.0", "--terrain", "rough-plane", "--terrain-seed", "2",
+            "--steps", "300", "--no-plots", "--json", "--out", str(out)]  # fmt: skip
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert summary["terrain"] == "rough-plane", summary
+    assert 0 < summary["path_done"] < 1 and summary["path_error_mean_m"] < 0.05, summary
+    assert (out / "trace.npz").exists()

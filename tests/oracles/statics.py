@@ -36,9 +36,9 @@ def point(robot: RobotConfig, q: np.ndarray, a1: float, a2: float,
 def contacts(world: Any, touching: np.ndarray) -> tuple[np.ndarray, bool, np.ndarray]:
     """``PhysicsWorld.contacts(touching)`` and the ``touch`` it leaves, as a loop over
     MuJoCo's contact structs in Python."""
-    d, r = world.data, world.sim.robot
+    d = world.data
     feet = d.site_xpos[world.tip_site]
-    dist = feet[:, 2] - world.sim.terrain.height(feet[:, 0], r.sides() > 0)
+    dist = feet[:, 2] - world.sim.terrain.ground.height(feet[:, 0], feet[:, 1])
     body_down = False
     for c in d.contact[: d.ncon] if d.ncon else ():
         g1, g2 = int(c.geom1), int(c.geom2)

@@ -34,7 +34,6 @@ def test_the_physical_body_follows_a_circle(tmp_path, capsys):
         (["--command", "0.1,0"], "--command"),
         (["--path", "spiral:1"], "spiral"),
         (["--path", "line:1", "--command", "0.1,0,0"], "exclude"),
-        (["--path", "line:1", "--terrain", "rough"], "flat"),
         (["--path", "line:1", "--disable-leg", "R1"], "every leg"),
     ],
 )

@@ -28,7 +28,7 @@ from gaitsynth.physics.walk import PhysicsWorld, walk  # noqa: E402
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig  # noqa: E402
 from gaitsynth.robot.kinematics import forward_kinematics  # noqa: E402
 from gaitsynth.robot.simulator import Simulator  # noqa: E402
-from gaitsynth.robot.terrain import generate_rough_terrain, ground_height  # noqa: E402
+from gaitsynth.robot.terrain import generate_rough_terrain  # noqa: E402
 from oracles.statics import contacts, point  # noqa: E402
 
 
@@ -134,17 +134,24 @@ def test_the_contacts_kernel_reads_what_a_loop_over_mujocos_contacts_reads():
     assert seen["steps"] == 150 and seen["contacts"] > 300
 
 
-def test_the_ground_on_kept_profiles_is_the_terrains():
+def test_the_heightfield_of_a_course_of_tracks_is_its_profiles():
+    """``Terrain.ground`` (what the physics walk's feet meet at their measured x and y)
+    of a course of tracks: at y >= 0 the left profile's heights, below the right's, to
+    the bit (at random x and on every breakpoint)."""
     rng = np.random.default_rng(0)
     for seed in range(3):
         terrain = generate_rough_terrain(seed)
         x = rng.uniform(-1.0, terrain.length + 1.0, (40, 6))
+        x[0, :4] = terrain.profile("left")[0][:4]
         left = rng.random((40, 6)) < 0.5
+        y = np.where(left, rng.uniform(0.0, 1.0, x.shape), -rng.uniform(1e-9, 1.0, x.shape))
+        y[1, :] = 0.0  # the centre line is the left track's
+        left[1, :] = True
         want = np.empty(x.shape)
         for flag, side in ((True, "left"), (False, "right")):
             xs, hs = terrain.profile(side)
             want[left == flag] = hs[np.searchsorted(xs, x[left == flag], side="right")]
-        assert np.array_equal(ground_height(terrain.profiles(), x, left), want)
+        assert np.array_equal(terrain.ground.height(x, y), want)
         assert np.array_equal(terrain.height(x, left), want)
 
 

@@ -121,25 +121,32 @@ def test_missing_file():
 
 
 def test_courses_look_each_robot_up_on_its_own_course_bit_for_bit():
-    """``Courses``: robot b's heights and highest ground are course b's own ``Terrain``
-    look-ups, at random x and exactly on every breakpoint (searchsorted's 'right' side),
-    on both tracks; a batch of another size is an error."""
+    """``Courses``: robot b's heights and highest ground are course b's own heightfield's,
+    at random (x, y) and exactly on cell edges, on tracks, in the plane and on a grid;
+    its padded tables (the kernel's) give the same cells; a batch of another size is an
+    error."""
     from gaitsynth.robot.courses import Courses
-    from gaitsynth.robot.terrain import flat_terrain
+    from gaitsynth.robot.terrain import flat_terrain, rough_plane
 
-    terrains = (generate_rough_terrain(0), flat_terrain(), generate_rough_terrain(5))
+    terrains = (generate_rough_terrain(0), flat_terrain(), rough_plane(5),
+                rough_plane(2).to_grid(0.1, 1.0))  # fmt: skip
     courses = Courses(terrains)
     rng = np.random.default_rng(0)
-    x = rng.uniform(-1.0, 19.0, (3, 6))
-    x[0, :4] = terrains[0].profile("left")[0][:4]  # on breakpoints
-    x[2, 3:] = terrains[2].profile("right")[0][:3]
-    left = np.broadcast_to(np.array([True, False, True, False, True, False]), x.shape)
-    a, b = x - rng.uniform(0, 0.5, x.shape), x + rng.uniform(0, 0.5, x.shape)
-    h, hmax = courses.height(x, left), courses.max_height(a, b, left)
+    x, y = rng.uniform(-1.0, 19.0, (4, 6)), rng.uniform(-1.2, 1.2, (4, 6))
+    for k in (0, 2, 3):  # on edges
+        x[k, :3] = terrains[k].ground.xs[:3]
+        y[k, 3:] = terrains[k].ground.ys[:3]
+    x1, y1 = x + rng.uniform(-0.5, 0.5, x.shape), y + rng.uniform(-0.3, 0.3, x.shape)
+    h, hmax = courses.height(x, y), courses.max_height(x, y, x1, y1)
+    xs, ys, hs = courses.tables
     for k, t in enumerate(terrains):
-        assert np.array_equal(h[k], t.height(x[k], left[k]))
-        assert np.array_equal(hmax[k], t.max_height(a[k], b[k], left[k]))
-    with pytest.raises(ValueError, match="3 courses, but a batch of 2"):
-        courses.height(x[:2], left[:2])
+        assert np.array_equal(h[k], t.ground.height(x[k], y[k]))
+        assert np.array_equal(hmax[k], t.ground.max_height(x[k], y[k], x1[k], y1[k]))
+        cell = hs[k, np.searchsorted(ys[k], y[k], "right"), np.searchsorted(xs[k], x[k], "right")]
+        assert np.array_equal(cell, h[k])
+        dense = t.ground.height(np.linspace(x[k], x1[k], 400), np.linspace(y[k], y1[k], 400))
+        assert np.all(hmax[k] >= dense.max(axis=0))  # the box holds the straight path
+    with pytest.raises(ValueError, match="4 courses, but a batch of 2"):
+        courses.height(x[:2], y[:2])
     with pytest.raises(ValueError, match="at least one"):
         Courses(())

@@ -15,7 +15,7 @@ from gaitsynth.benchmark.metrics import WalkRecord
 from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import cog_in_support
-from gaitsynth.robot.terrain import Terrain, ground_height
+from gaitsynth.robot.terrain import Terrain
 from gaitsynth.runner import run
 
 if TYPE_CHECKING:
@@ -92,14 +92,14 @@ def _not_crossed(log: causes.StepLog, is_stuck: bool, fell: bool, fall_step: int
 
 def clearance(world, terrain: Terrain) -> float:  # type: ignore[no-untyped-def]
     """The least height (m) of the torso box's four bottom corners over the ground under
-    each (the left track under a corner at y > 0, the right one under the others)."""
+    each (``Terrain.ground`` at the corner's world x and y)."""
     d = world.data
     half = world.model.geom_size[world.torso_geom]
     rot = d.xmat[world.torso].reshape(3, 3)
     corners = np.array([[sx * half[0], sy * half[1], -half[2]]
                         for sx in (-1, 1) for sy in (-1, 1)])  # fmt: skip
     w = d.xpos[world.torso] + corners @ rot.T
-    g = ground_height(terrain.profiles(), w[:, 0], w[:, 1] > 0)
+    g = terrain.ground.height(w[:, 0], w[:, 1])
     return float(np.min(w[:, 2] - g))
 
 

@@ -114,13 +114,13 @@ def physics_cmd(
     options = (controller, terrain, terrain_seed, disable_leg, manipulator, posture, robot, model,
                member, learn, search_holes, stroke, legs)  # fmt: skip
     ctrl, sim = setup_walk(*options)
-    ctrl, planar_path = planar_setup(ctrl, sim, path, command, terrain)
+    ctrl, planar_path = planar_setup(ctrl, sim, path, command)
     extra = {"terrain_spec": terrain, "terrain_seed": terrain_seed, "engine": "mujoco"}
     planar = path is not None or command is not None
     if planar:
         extra.update({"path": path} if path is not None else {"command": command})
     reference, _ = setup_walk(*options)  # the same controller, for the kinematic run alone
-    reference, _ = planar_setup(reference, sim, path, command, terrain)
+    reference, _ = planar_setup(reference, sim, path, command)
     res = walk(sim, ctrl, steps, config, seed=seed, progress=progress(), extra_config=extra,
                reference=reference, planar=planar)  # fmt: skip
     trace = res.trace

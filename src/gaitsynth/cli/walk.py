@@ -218,7 +218,7 @@ PathOpt = Annotated[
     str | None,
     typer.Option(
         metavar="circle:R|line:L|turn:DEG|waypoints:FILE",
-        help="follow a path from the start pose (flat ground, kinematic): a circle of "
+        help="follow a path from the start pose (on any course): a circle of "
         "radius R m (counter-clockwise), a line of L m, a turn in place by DEG degrees, or "
         "the polyline through a file's 'x y' lines (m)",
     ),
@@ -244,10 +244,12 @@ def parse_command(text: str) -> tuple[float, float, float]:
     return vals  # type: ignore[return-value]
 
 
-def planar_setup(ctrl: Any, sim: Simulator, path: str | None, command: str | None,
-                 terrain: str) -> tuple[Any, Any]:  # fmt: skip
+def planar_setup(
+    ctrl: Any, sim: Simulator, path: str | None, command: str | None
+) -> tuple[Any, Any]:
     """The controller that walks a ``--path`` or a ``--command`` (else ``ctrl``) and the
-    path (or None); ConfigError on bad input, before anything is written."""
+    path (or None), on any course (feet meet the ground at their world x and y); ConfigError
+    on bad input, before anything is written."""
     from gaitsynth.robot.paths import PathFollower, parse_path
     from gaitsynth.robot.travel import check_command
 
@@ -255,9 +257,6 @@ def planar_setup(ctrl: Any, sim: Simulator, path: str | None, command: str | Non
         return ctrl, None
     if path is not None and command is not None:
         raise ConfigError("--path and --command exclude each other: a path makes the commands")
-    if terrain != "flat":
-        raise ConfigError("--path and --command walk flat ground (the courses are straight "
-                          "tracks)")  # fmt: skip
     if sim.events:
         raise ConfigError("--path and --command walk with every leg (no --disable-leg, "
                           "--manipulator)")  # fmt: skip
@@ -307,7 +306,7 @@ def run_cmd(
     ctrl, sim = setup_walk(controller, terrain, terrain_seed, disable_leg, manipulator, posture,
                            robot, model, member, learn, search_holes, stroke, legs, return_leg,
                            leg_switch)  # fmt: skip
-    ctrl, planar_path = planar_setup(ctrl, sim, path, command, terrain)
+    ctrl, planar_path = planar_setup(ctrl, sim, path, command)
     extra: dict[str, Any] = {"terrain_spec": terrain, "terrain_seed": terrain_seed}
     if path is not None or command is not None:
         extra.update({"path": path} if path is not None else {"command": command})

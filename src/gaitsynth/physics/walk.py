@@ -57,7 +57,6 @@ from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
 from gaitsynth.robot.simulator import DESCEND, HexapodState, Simulator
 from gaitsynth.robot.stability import support_geometry
-from gaitsynth.robot.terrain import ground_height
 from gaitsynth.runner import run, run_config
 from gaitsynth.trace import Recorder, Trace
 
@@ -160,9 +159,8 @@ class PhysicsWorld:
         #: each geom's leg where it is a foot, else -1
         self._foot_leg = np.full(self.model.ngeom, -1)
         self._foot_leg[self.foot] = np.arange(r.n_legs)
-        self._left = r.sides() > 0
         self._side = r.sides().astype(float)
-        self._profiles = sim.terrain.profiles()
+        self._ground = sim.terrain.ground
         self.torso_geom = self.model.geom("torso").id
         self.tip_site = np.array([self.model.site(f"{n}_tip").id for n in r.leg_names])
         self.ground = self.model.geom_bodyid == 0
@@ -265,7 +263,7 @@ class PhysicsWorld:
         # the sole's height over the ground under the foot centre (what a foot switch
         # senses), or MuJoCo's contact distance where it reports one
         feet = d.site_xpos[self.tip_site]
-        dist = feet[:, 2] - ground_height(self._profiles, feet[:, 0], self._left)
+        dist = feet[:, 2] - self._ground.height(feet[:, 0], feet[:, 1])
         con = d.contact
         body_down = bool(_read_contacts(con.geom, con.dist, self.ground, self._foot_leg,
                                         self.torso_geom, dist)) if d.ncon else False  # fmt: skip
@@ -328,7 +326,9 @@ def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
     r = sim.robot
     tip = plan.tip[0].copy()
     stance = _stance(plan)
-    g = sim.ground_z(tip[None, :, 0], plan.body_x)[0]
+    g = sim.ground_z(plan.tip[:1], plan.body_x[:1],
+                     None if plan.body_y is None else plan.body_y[:1],
+                     None if plan.body_yaw is None else plan.body_yaw[:1])[0]
     press = stance & (g >= r.z_bottom) & (g <= r.z_top)
     tip[press, 2] = g[press]
     return tip

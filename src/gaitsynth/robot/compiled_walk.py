@@ -105,10 +105,10 @@ def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan)
     step_jit(
         tip, mode, contact, body_x, disabled, blocked, wish, request, ph0, tx0, active,
         aep_row, pep_row, reserve, plan[0], plan[1], plan[2], plan[3], plan[4], plan[5],
-        sim_t[0], sim_t[1], sim_t[2], sim_t[3], sim_t[4],
-        sim_t[5], sim_t[6], sim_t[7], sim_t[8], sim_t[9], sim_t[10], sim_t[11], sim_t[12],
-        sim_t[13], sim_t[14], sim_t[15], sim_t[16], sim_t[17], sim_t[18], sim_t[19],
-        sim_t[20], sim_t[21], sim_t[22], sim_t[23], floats, rows, modes, flags, targets,
+        sim_t[0], sim_t[1], sim_t[2], sim_t[3], sim_t[4], sim_t[5], sim_t[6], sim_t[7],
+        sim_t[8], sim_t[9], sim_t[10], sim_t[11], sim_t[12], sim_t[13], sim_t[14], sim_t[15],
+        sim_t[16], sim_t[17], sim_t[18], sim_t[19], sim_t[20], sim_t[21],
+        floats, rows, modes, flags, targets,
     )  # fmt: skip
     searching = np.False_  # a bool, not the literal False: one type of the state tuple
     if active:  # some phase under way (``Simulator.step``'s test)
@@ -166,7 +166,7 @@ def put_tips(a, k, x):  # noqa: ANN001, ANN201
 @numba.njit(cache=True)
 def full_stroke(nb, sim_t):  # noqa: ANN001, ANN201
     """``sim_step``'s ``window`` of robots on the full stroke: the robot's AEP and PEP."""
-    return np.full(nb, sim_t[11]), np.full(nb, sim_t[10])
+    return np.full(nb, sim_t[9]), np.full(nb, sim_t[8])
 
 
 @numba.njit(cache=True)

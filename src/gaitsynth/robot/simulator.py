@@ -25,8 +25,9 @@ in the world (temporarily out of the gait, thesis section 4.4) and keeps rising.
 The step after its events is one compiled kernel (``step_jit``, numba, compiled on first
 use and cached beside this file) that goes robot by robot. Its minima, maxima and clips
 keep NumPy's tie rules (``stability.np_min``, ``np_max``, ``np_clip``: the sign of a
-zero), its sums add the legs one after the other from +0, and the ground's height is its
-profile's step at the number of breakpoints <= x (``searchsorted`` 'right').
+zero), its sums add the legs one after the other from +0, and the ground's height under
+a foot is its heightfield's cell at the numbers of x and y edges <= the foot's world x and
+y (``searchsorted`` 'right', ``Terrain.ground``).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ import numpy as np
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
-from gaitsynth.robot.courses import Courses
+from gaitsynth.robot.courses import heightfield_tables
 from gaitsynth.robot.events import LegEvent, check_events
 from gaitsynth.robot.stability import (
     exceeds_row,
@@ -51,7 +52,7 @@ from gaitsynth.robot.stability import (
     others,
     pairs,
 )
-from gaitsynth.robot.terrain import Terrain, flat_terrain, ground_height
+from gaitsynth.robot.terrain import Terrain, flat_terrain
 from gaitsynth.robot.travel import (
     check_reserve,
     check_stroke,
@@ -115,13 +116,9 @@ class Simulator:
         r = self.robot
         self.events = tuple(self.events)
         self.courses = tuple(self.courses)
-        self._ground: Terrain | Courses = Courses(self.courses) if self.courses else self.terrain
-        #: the one course's profiles, kept for ``ground_z`` (None: a batch of courses)
-        self._profiles = None if self.courses else self.terrain.profiles()
         for ev in self.events:
             r.leg_index(ev.leg)  # ConfigError on an unknown name
         check_events(self.events)
-        self._left = r.sides() > 0  # (n,)
         self._base_offset = r.foot_xy_offset()  # (n, 2) the robot's leg-frame origins
         self._offset = self._base_offset.copy()  # (n, 2) body-frame xy of leg-frame origins
         #: (n,) m each leg's working space moved forward (``respread``), and a move asked
@@ -143,12 +140,28 @@ class Simulator:
         """World x (B, n) of leg-frame tip x (B, n)."""
         return body_x[:, None] + self._offset[None, :, 0] + tip_x
 
-    def ground_z(self, tip_x: np.ndarray, body_x: np.ndarray) -> np.ndarray:
-        """Ground height under each tip in leg-frame z (B, n), m."""
-        wx = self.world_x(tip_x, body_x)
-        if self._profiles is not None:
-            return ground_height(self._profiles, wx, self._left) - self._origin_z
-        return self._ground.height(wx, np.broadcast_to(self._left, wx.shape)) - self._origin_z
+    def ground_z(
+        self,
+        tip: np.ndarray,
+        body_x: np.ndarray,
+        body_y: np.ndarray | None = None,
+        body_yaw: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Ground height under each tip in leg-frame z (B, n), m: the heightfield at the
+        world (x, y) of leg-frame tips ``tip`` (B, n, 2 or 3; or their x (B, n), y 0), the
+        body at ``body_x``, ``body_y`` (m) heading ``body_yaw`` (rad) (B,) each (None:
+        0), as ``step_jit`` looks a foot up."""
+        tip = np.asarray(tip, dtype=float)
+        tip_x, tip_y = (tip, np.zeros_like(tip)) if tip.ndim == 2 else (tip[..., 0], tip[..., 1])
+        b = tip.shape[0]
+        out = np.empty(tip.shape[:2])
+        zeros = np.zeros(b)
+        off_x, off_y, origin_z, _, xs, ys, hs, per_robot = self.tables()[:8]
+        ground_jit(np.ascontiguousarray(tip_x), np.ascontiguousarray(tip_y),
+                   _row(body_x, b), zeros if body_y is None else _row(body_y, b),
+                   zeros if body_yaw is None else _row(body_yaw, b), off_x, off_y, origin_z,
+                   xs, ys, hs, per_robot, out)  # fmt: skip
+        return out
 
     def terrain_of(self, b: int) -> Terrain:
         """The terrain robot ``b`` walks on."""
@@ -186,7 +199,9 @@ class Simulator:
         self._pending_shift = None
         self._respreads = []
         bx = np.broadcast_to(np.asarray(body_x, dtype=float), (b,)).copy()
-        g = self.ground_z(tip_x, bx)
+        by = None if body_y is None else _row(body_y, b)
+        yaw = None if body_yaw is None else _row(body_yaw, b)
+        g = self.ground_z(tip_x, bx, by, yaw)
         reach = (g >= r.z_bottom - _EPS) & (g <= r.z_top)
         z = np.where(reach, np.clip(g, r.z_bottom, r.z_top), r.z_bottom)
         tip = np.stack([tip_x, np.zeros_like(tip_x), z], axis=-1)
@@ -204,8 +219,8 @@ class Simulator:
             cm=np.zeros(b),
             sm=np.zeros(b),
             step=0,
-            body_y=None if body_y is None else _row(body_y, b),
-            body_yaw=None if body_yaw is None else _row(body_yaw, b),
+            body_y=by,
+            body_yaw=yaw,
         )
         return self._apply_events(state)
 
@@ -406,25 +421,18 @@ class Simulator:
     # ----- the kernel's inputs --------------------------------------------------------------
     def tables(self) -> tuple:
         """The simulator's constants as ``step_jit`` reads them (its arguments from
-        ``off_x`` to ``others``), worked out once: the legs' offsets, sides and out-of-gait
-        poses, the ground's profiles (one per robot with courses, else one for all, read
-        only), the robot's and the configuration's numbers and the support polygon's
-        pairs. The compiled loops (``robot.compiled_walk``) pass them on."""
+        ``off_x`` to ``y_half``), worked out once: the legs' offsets and out-of-gait poses,
+        the ground's heightfield tables (``courses.heightfield_tables``: one per robot
+        with courses, else one for all; read only), the robot's and the configuration's
+        numbers and the support polygon's pairs. The compiled loops
+        (``robot.compiled_walk``) pass them on."""
         if self._kernel_tables is not None:
             return self._kernel_tables
-        ground = self._ground
-        # the profiles' breakpoints and heights, as the terrains keep them: Terrain and
-        # Courses have no public view of them yet (robot.terrain, robot.courses)
-        if isinstance(ground, Courses):
-            prof = [ground.tables[side] for side in ("left", "right")]
-            per_robot = True
-        else:
-            prof = [tuple(a[None] for a in ground.profile(side)) for side in ("left", "right")]
-            per_robot = False
         c = np.ascontiguousarray
-        legs = (c(self._offset[:, 0]), c(self._offset[:, 1]), c(self._left),
-                float(self._origin_z), c(self._off_targets()))  # fmt: skip
-        ground_t = (*(read_only(c(a)) for a in (*prof[0], *prof[1])), per_robot)
+        legs = (c(self._offset[:, 0]), c(self._offset[:, 1]), float(self._origin_z),
+                c(self._off_targets()))  # fmt: skip
+        grounds = tuple(t.ground for t in (self.courses or (self.terrain,)))
+        ground_t = (*(read_only(c(a)) for a in heightfield_tables(grounds)), bool(self.courses))
         r, cfg, n = self.robot, self.config, self.robot.n_legs
         numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
                    cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
@@ -482,7 +490,7 @@ def writable(a: np.ndarray) -> np.ndarray:
 # ----- the kernel ----------------------------------------------------------------------------
 @numba.njit(cache=True)
 def _count(xs, row, x):  # noqa: ANN001, ANN202
-    """The number of breakpoints xs[row] (sorted, +inf padded) <= x."""
+    """The number of edges xs[row] (sorted, +inf padded) <= x (``searchsorted`` 'right')."""
     lo, hi = 0, xs.shape[1]
     while lo < hi:
         mid = (lo + hi) // 2
@@ -491,6 +499,55 @@ def _count(xs, row, x):  # noqa: ANN001, ANN202
         else:
             hi = mid
     return lo
+
+
+@numba.njit(cache=True)
+def _ground(gx, gy, gh, row, x, y):  # noqa: ANN001, ANN202
+    """Ground height (m) at world (x, y) on heightfield ``row`` of the tables (x edges
+    ``gx``, y edges ``gy``, heights ``gh``: ``courses.heightfield_tables``), as
+    ``Heightfield.height`` gives it."""
+    return gh[row, _count(gy, row, y), _count(gx, row, x)]
+
+
+@numba.njit(cache=True)
+def _highest(gx, gy, gh, row, x0, y0, x1, y1):  # noqa: ANN001, ANN202, PLR0913
+    """Highest ground (m) over every cell of the box spanned by world (x0, y0) and
+    (x1, y1) on heightfield ``row`` (``Heightfield.max_height``): a swinging foot's
+    path over the step lies in it."""
+    ia, ib = _count(gx, row, np_min(x0, x1)), _count(gx, row, np_max(x0, x1))
+    ja, jb = _count(gy, row, np_min(y0, y1)), _count(gy, row, np_max(y0, y1))
+    best = gh[row, ja, ia]
+    for j in range(ja, jb + 1):
+        for k in range(ia, ib + 1):
+            best = np_max(best, gh[row, j, k])
+    return best
+
+
+@numba.njit(cache=True)
+def _world(level, bx, by, co, so, ox, oy, x, y):  # noqa: ANN001, ANN202, PLR0913
+    """World (x, y) of a foot at leg-frame (x, y) of the leg whose frame sits at
+    body-frame (ox, oy), the body at (bx, by) heading (co, so) = (cos, sin) of its yaw;
+    ``level`` (yaw 0): the straight walk's sums, body + offset + tip."""
+    if level:
+        return bx + ox + x, by + oy + y
+    wx = ((bx + co * ox - so * oy) + co * x) - so * y
+    return wx, ((by + so * ox + co * oy) + so * x) + co * y
+
+
+@numba.njit(cache=True)
+def ground_jit(tip_x, tip_y, body_x, body_y, yaw, off_x, off_y, origin_z, gx, gy, gh,  # noqa: ANN001, ANN201, PLR0913
+               per_robot, out):  # fmt: skip
+    """``Simulator.ground_z`` into ``out`` (B, n): the ground (leg-frame z, m) under the
+    leg-frame tips (B, n) each, the body at (x, y) heading ``yaw`` (B,) each, looked up
+    as ``step_jit`` does (level where the yaw is 0)."""
+    for b in range(tip_x.shape[0]):
+        row = b if per_robot else 0
+        level = yaw[b] == 0.0
+        co, so = (1.0, 0.0) if level else (math.cos(yaw[b]), math.sin(yaw[b]))
+        for i in range(tip_x.shape[1]):
+            wx, wy = _world(level, body_x[b], body_y[b], co, so, off_x[i], off_y[i],
+                            tip_x[b, i], tip_y[b, i])  # fmt: skip
+            out[b, i] = _ground(gx, gy, gh, row, wx, wy) - origin_z
 
 
 @numba.njit(cache=True)
@@ -553,8 +610,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     request, search0, search_x0, active,  # noqa: ANN001 - search requests, phases, targets
     aep, pep, reserve,  # noqa: ANN001 - (B,) each
     body_y, yaw, twist, sdir, sratio, cap,  # noqa: ANN001 - the pose and the command's plan
-    off_x, off_y, left, origin_z, off_target,  # noqa: ANN001 - the robot's legs
-    xs_l, hs_l, xs_r, hs_r, per_robot,  # noqa: ANN001 - the ground's profiles
+    off_x, off_y, origin_z, off_target,  # noqa: ANN001 - the robot's legs
+    gx, gy, gh, per_robot,  # noqa: ANN001 - the ground's heightfield tables
     robot_pep, robot_aep, z_top, z_bottom, rho, rho_z, dt, threshold, elevator,  # noqa: ANN001
     quarter, pi, pj, others, y_half,  # noqa: ANN001
     floats, rows, modes, flags, targets,  # noqa: ANN001 - the outputs, filled
@@ -706,23 +763,18 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             x, y = tip[b, i, 0], tip[b, i, 1]
             air = swing[i] or (searching[i] and ph0[i] != 2)
             if air and (vx[i] > 0 or v1 > 0):
+                wx, wy = _world(level, body_x[b], body_y[b], co, so, off_x[i], off_y[i], x, y)
+                # the foot's world speed: its own swing plus the body's motion
+                ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+                tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
+                bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
                 if level:  # (the lines below' values, in the straight walk's sums)
-                    wx = body_x[b] + off_x[i] + x
-                    ahead = wx + (vx[i] + v1) * dt
+                    ahead, ahead_y = wx + (vx[i] + v1) * dt, wy + (tvy + bvy) * dt
                 else:
-                    ux, uy = sdir[b, i, 0], sdir[b, i, 1]
-                    wx = ((body_x[b] + co * off_x[i] - so * off_y[i]) + co * x) - so * y
-                    # the foot's world x speed: its own swing plus the body's motion
-                    tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
-                    bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
                     ahead = wx + (co * (tvx + bvx) - so * (tvy + bvy)) * dt
+                    ahead_y = wy + (so * (tvx + bvx) + co * (tvy + bvy)) * dt
                 z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
-                lo, hi = np_min(wx, ahead), np_max(wx, ahead)
-                xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
-                ia, ib = _count(xs, row, lo), _count(xs, row, hi)
-                best = hs[row, ia]
-                for k in range(ia + 1, ib + 1):
-                    best = np_max(best, hs[row, k])
+                best = _highest(gx, gy, gh, row, wx, wy, ahead, ahead_y)
                 blocked[b, i] = best > z_check + _EPS
                 any_blocked |= blocked[b, i]
         if any_blocked:
@@ -776,12 +828,9 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 x_new = x + v_eff * dt
             x_new = np_clip(x_new, robot_pep, robot_aep)
             y_new = np_clip(y_new, -y_half, y_half)
-            xs, hs = (xs_l, hs_l) if left[i] else (xs_r, hs_r)
-            if level:
-                wx_new = new_bx + off_x[i] + x_new
-            else:
-                wx_new = ((new_bx + cn * off_x[i] - sn * off_y[i]) + cn * x_new) - sn * y_new
-            g_new = hs[row, _count(xs, row, wx_new)] - origin_z
+            wx_new, wy_new = _world(level, new_bx, new_by, cn, sn, off_x[i], off_y[i], x_new,
+                                    y_new)  # fmt: skip
+            g_new = _ground(gx, gy, gh, row, wx_new, wy_new) - origin_z
             touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
             zn = g_new if touch else z_new[i]
             c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i])

@@ -245,13 +245,14 @@ class Terrain(BaseModel):
                               "profile (use Terrain.ground)")  # fmt: skip
         return _profile(self.segments, side)
 
-    def profiles(self) -> Profiles:
-        """The left and the right ``profile``, for ``ground_height``."""
-        return self.profile("left"), self.profile("right")
-
     def height(self, x: np.ndarray, left: np.ndarray) -> np.ndarray:
-        """Ground height (m) at world x under a left (True) or right (False) foot."""
-        return ground_height(self.profiles(), x, left)
+        """Ground height (m) at world x under a left (True) or right (False) foot, on its
+        track (``on_tracks`` courses; in the plane: ``ground.height``)."""
+        x = np.asarray(x, dtype=float)
+        left = np.broadcast_to(np.asarray(left, dtype=bool), x.shape)
+        (xl, hl), (xr, hr) = self.profile("left"), self.profile("right")
+        return np.where(left, hl[np.searchsorted(xl, x, side="right")],
+                        hr[np.searchsorted(xr, x, side="right")])  # fmt: skip
 
     def max_height(self, a: np.ndarray, b: np.ndarray, left: np.ndarray) -> np.ndarray:
         """Highest ground (m) over world x in [min(a,b), max(a,b)] on a foot's track."""
@@ -495,23 +496,6 @@ def _profile(segments: tuple[Segment, ...], side: str) -> tuple[np.ndarray, np.n
     xs.setflags(write=False)
     hs.setflags(write=False)
     return xs, hs
-
-
-#: a course's left and right (breakpoints, heights), as ``Terrain.profile`` gives them
-Profiles = tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
-
-
-def ground_height(profiles: Profiles, x: np.ndarray, left: np.ndarray) -> np.ndarray:
-    """Ground height (m) at world x under a left (True) or right (False) foot, on a
-    course's ``Terrain.profiles`` (which a caller that looks up often may keep: the
-    profiles' cache is keyed by the course's segments, hashed at every look-up)."""
-    x = np.asarray(x, dtype=float)
-    left = np.asarray(left, dtype=bool)
-    if left.shape != x.shape:
-        left = np.broadcast_to(left, x.shape)
-    (xl, hl), (xr, hr) = profiles
-    return np.where(left, hl[np.searchsorted(xl, x, side="right")],
-                    hr[np.searchsorted(xr, x, side="right")])  # fmt: skip
 
 
 def track_span(

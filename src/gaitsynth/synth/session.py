@@ -225,7 +225,7 @@ def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
             tip_x[b, i] = tip[b, i, 0]
             px[b, i], py[b, i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
     return priority_lift_jit(wish, share, mode, contact, tip_x, px, py, aep_b, need,
-                             sim_t[20], sim_t[21], sim_t[22])  # fmt: skip
+                             sim_t[18], sim_t[19], sim_t[20])  # fmt: skip
 
 
 # fmt: off
@@ -274,7 +274,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     mu, mu_pos = np.zeros((nb, n, lab_c.size)), np.zeros((nb, n, lab_c.size))
     for step in range(n_steps):
         tip, mode, _, _, disabled, _, vel, _, _, _, _, _, _ = state
-        r, failure = _rewards(kinds, state, end, reward_t, sim_t[10])
+        r, failure = _rewards(kinds, state, end, reward_t, sim_t[8])
         tip_x = np.ascontiguousarray(tip[:, :, 0])
         if short:  # travel.from_stroke: [PEP', AEP'] stretched onto [PEP, AEP], clipped
             for i in range(nb):
