@@ -40,7 +40,7 @@ import numpy as np
 
 from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig, SimulatorConfig
-from gaitsynth.robot.courses import heightfield_tables
+from gaitsynth.robot.courses import Courses
 from gaitsynth.robot.events import LegEvent, check_events
 from gaitsynth.robot.stability import (
     exceeds_row,
@@ -422,7 +422,7 @@ class Simulator:
     def tables(self) -> tuple:
         """The simulator's constants as ``step_jit`` reads them (its arguments from
         ``off_x`` to ``y_half``), worked out once: the legs' offsets and out-of-gait poses,
-        the ground's heightfield tables (``courses.heightfield_tables``: one per robot
+        the ground's heightfield tables (``Courses.tables``: one per robot
         with courses, else one for all; read only), the robot's and the configuration's
         numbers and the support polygon's pairs. The compiled loops
         (``robot.compiled_walk``) pass them on."""
@@ -431,8 +431,8 @@ class Simulator:
         c = np.ascontiguousarray
         legs = (c(self._offset[:, 0]), c(self._offset[:, 1]), float(self._origin_z),
                 c(self._off_targets()))  # fmt: skip
-        grounds = tuple(t.ground for t in (self.courses or (self.terrain,)))
-        ground_t = (*(read_only(c(a)) for a in heightfield_tables(grounds)), bool(self.courses))
+        ground = Courses(self.courses or (self.terrain,)).tables
+        ground_t = (*(read_only(c(a)) for a in ground), bool(self.courses))
         r, cfg, n = self.robot, self.config, self.robot.n_legs
         numbers = (r.pep, r.aep, r.z_top, r.z_bottom, r.swing_speed, r.vertical_speed, cfg.dt,
                    cfg.stability_threshold + 1e-9, cfg.elevator_reflex, r.stroke / 4)  # fmt: skip
@@ -624,7 +624,9 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     PEP'), ``reserve`` the travel reserve (B,) (zeros: none); the body's y and yaw (B,)
     and the command's plan (``travel.command_plan``): the unit twist (B, 3), each leg's
     swing direction (B, n, 2) and stroke ratio (B, n) (its AEP and PEP scaled by it along
-    that direction), the speed cap (B,). Written into the caller's arrays (numba boxes
+    that direction), the speed cap (B,); ``gx``, ``gy``, ``gh`` the ground's heightfield
+    tables (``Courses.tables``; row b with ``per_robot``, else row 0), each foot looked up
+    at its world (x, y). Written into the caller's arrays (numba boxes
     each returned array at about a microsecond): ``floats`` (2, B, n, 3) the new tip and
     tip velocity, ``rows`` (6, B) body x, speed, Cm (>= 0), Sm, body y and yaw,
     ``modes`` (2, B, n) int8 the mode and search phase, ``flags`` (2, B, n) bool contact
@@ -764,13 +766,13 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             air = swing[i] or (searching[i] and ph0[i] != 2)
             if air and (vx[i] > 0 or v1 > 0):
                 wx, wy = _world(level, body_x[b], body_y[b], co, so, off_x[i], off_y[i], x, y)
-                # the foot's world speed: its own swing plus the body's motion
-                ux, uy = sdir[b, i, 0], sdir[b, i, 1]
-                tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
-                bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
                 if level:  # (the lines below' values, in the straight walk's sums)
-                    ahead, ahead_y = wx + (vx[i] + v1) * dt, wy + (tvy + bvy) * dt
+                    ahead, ahead_y = wx + (vx[i] + v1) * dt, wy + vlam[i] * dt
                 else:
+                    # the foot's world speed: its own swing plus the body's motion
+                    ux, uy = sdir[b, i, 0], sdir[b, i, 1]
+                    tvx, tvy = vx[i] * ux - vlam[i] * uy, vx[i] * uy + vlam[i] * ux
+                    bvx, bvy = v1 * (ex - ew * py[i]), v1 * (ey + ew * px[i])
                     ahead = wx + (co * (tvx + bvx) - so * (tvy + bvy)) * dt
                     ahead_y = wy + (so * (tvx + bvx) + co * (tvy + bvy)) * dt
                 z_check = (z_new[i] if mode[i] == RECOVER else tip[b, i, 2]) + origin_z
