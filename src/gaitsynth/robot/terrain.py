@@ -689,14 +689,7 @@ def generate_rough_terrain(seed: int, config: TerrainConfig | None = None) -> Te
             )
         )
     placed.sort(key=lambda s: s.x)
-    return Terrain(
-        name=f"rough-{seed}",
-        seed=seed,
-        length=end + cfg.smooth_length,
-        rough_start=start,
-        rough_end=end,
-        segments=tuple(placed),
-    )
+    return _course(f"rough-{seed}", seed, cfg, placed)
 
 
 #: the plane layout's density that ``rough_plane`` uses, segments per square metre
@@ -741,11 +734,11 @@ def _rough_plane(
                               height=round(height, 4), y=round(y, 4),
                               width=round(width, 4)))  # fmt: skip
     placed.sort(key=lambda s: (s.x, s.y))
-    return Terrain(
-        name=f"rough-plane-{seed}",
-        seed=seed,
-        length=end + cfg.smooth_length,
-        rough_start=start,
-        rough_end=end,
-        segments=tuple(placed),
-    )
+    return _course(f"rough-plane-{seed}", seed, cfg, placed)
+
+
+def _course(name: str, seed: int, cfg: TerrainConfig, placed: list[Segment]) -> Terrain:
+    """A generated course: ``cfg``'s flat start, rough section and smooth end."""
+    start, end = cfg.start_flat, cfg.start_flat + cfg.rough_length
+    return Terrain(name=name, seed=seed, length=end + cfg.smooth_length, rough_start=start,
+                   rough_end=end, segments=tuple(placed))  # fmt: skip
