@@ -186,3 +186,53 @@ def test_no_four_legged_wave_is_strictly_stable_at_duty_three_quarters(lost):
         for rest in itertools.permutations(legs[1:])
     )
     assert best == pytest.approx(0.0, abs=1e-9)
+
+
+def _five_left(tip_x: list[float], desired: list[int]) -> np.ndarray:
+    """``lifting.guarded_lifts`` on one robot of R2..L3 (R1 lost, the right side re-spread),
+    every leg standing."""
+    from gaitsynth.synth.lifting import guarded_lifts
+
+    _, shift = rules_without(SIX, R1, (4, 3, 2, 1))
+    off = SIX.foot_xy_offset()
+    off[:, 0] += shift
+    x = np.array([tip_x])
+    feet = off[None] + np.stack([x, np.zeros_like(x)], axis=-1)
+    mode = np.full((1, 6), -2)
+    disabled = np.zeros((1, 6), bool)
+    disabled[0, 0] = True
+    mode[0, 0] = 0
+    return guarded_lifts(np.array([desired]), mode, ~disabled, disabled, x, feet, SIX.aep)[0]
+
+
+def test_the_guard_holds_a_lift_that_would_trap_the_rearmost_leg():
+    """R3 near its PEP, the left legs forward: R2 swung to its AEP would leave R3 unable
+    to lift (R2, L1..L3 would not hold the CoG), so R2 waits and, no leg left
+    asking, the legs are asked rearmost first, R3 among them; R3 itself may go; a lift
+    that leaves the rearmost leg free is
+    not held."""
+    trap = [0.0, 0.05, -0.19, 0.15, 0.15, 0.15]
+    held = _five_left(trap, [0, -1, -2, -2, -2, -2])
+    assert held[1] == -2 and held[2] == -1  # (and any other leg the rest can spare)
+    assert list(_five_left(trap, [0, -2, -1, -2, -2, -2])) == [0, -2, -1, -2, -2, -2]
+    free = [0.0, 0.05, 0.1, 0.1, 0.1, -0.19]  # L3 rearmost: R2 forward leaves it free
+    assert list(_five_left(free, [0, -1, -2, -2, -2, -2])) == [0, -1, -2, -2, -2, -2]
+
+
+def test_legs_that_all_stand_lift_rearmost_first():
+    """No leg swings and none asks to lift: the rearmost leg that may lift is asked."""
+    out = _five_left([0.0, 0.05, 0.1, 0.1, 0.1, -0.19], [0, -2, -2, -2, -2, -2])
+    assert out[SIX.leg_index("L3")] == -1 and out[0] == 0
+
+
+def test_the_guard_is_on_after_a_switch_only_and_written_only_when_off():
+    assert SynthesizerConfig().switch_guard
+    assert "switch_guard" not in SynthesizerConfig().model_dump()
+    off = SynthesizerConfig(switch_guard=False)
+    assert SynthesizerConfig.model_validate_json(off.model_dump_json()) == off
+    syn = _synth("lost")
+    run(Simulator(events=(LegEvent(leg="R1", step=60),)), syn, 100, batch=3, record=False)
+    assert syn.guarding
+    syn = _synth("off")
+    run(Simulator(events=(LegEvent(leg="R1", step=60),)), syn, 100, batch=3, record=False)
+    assert not syn.guarding

@@ -128,3 +128,73 @@ def priority_lift_jit(wish, share, mode, contact, tip_x, px, py, aep, need, pi, 
             if pool[i]:
                 out[b, i] = CANDIDATE if lift[i] else SUPPORT
     return out
+
+
+def guarded_lifts(
+    desired: np.ndarray,
+    mode: np.ndarray,
+    contact: np.ndarray,
+    disabled: np.ndarray,
+    tip_x: np.ndarray,
+    feet_xy: np.ndarray,
+    aep: float | np.ndarray,
+) -> np.ndarray:
+    """Desired modes (B, n) after a switch to the rule base of the legs left
+    (docs/decisions/switch-lift-guard.md): a stance leg asked to lift (-1) that is not
+    the rearmost stance leg keeps supporting (-2) if, with it and every swinging leg
+    landed at the AEP and the other stance legs where they are, the rearmost other
+    stance leg could not lift (the legs left without it would not hold the CoG: it
+    would reach its PEP, the body would stop, and no leg could swing it free); then a
+    robot whose legs all stand and none asks to lift lifts its stance legs rearmost
+    first, each while the others hold the CoG (``priority_lift`` in the order -x).
+    ``feet_xy`` (B, n, 2): body-frame foot positions, m; ``tip_x`` (B, n): leg-frame
+    tip x, m; ``aep``: where swings end, m (scalar or (B,) / (B, 1))."""
+    b, n = desired.shape
+    a = np.asarray(aep, dtype=float).reshape(-1)
+    aep_b = np.full(b, float(a[0])) if a.size == 1 else np.ascontiguousarray(a)
+    c = np.ascontiguousarray
+    out = guard_jit(c(desired, dtype=np.int8), c(mode, dtype=np.int8), c(contact, dtype=bool),
+                    c(disabled, dtype=bool), c(tip_x, dtype=float),
+                    c(feet_xy[..., 0] - tip_x, dtype=float), c(feet_xy[..., 1], dtype=float),
+                    aep_b, np.full(b, GUARD), *stability.pairs(n), stability.others(n))  # fmt: skip
+    on = ~np.asarray(disabled, dtype=bool)
+    stance = ((mode == SUPPORT) | (mode == CANDIDATE)) & contact & on
+    stalled = np.all(~on | stance, axis=1) & np.all(~on | (out == SUPPORT), axis=1)
+    if not stalled.any():
+        return out
+    wish = np.where(stance, CANDIDATE, out).astype(np.int8)
+    first = priority_lift(wish, -np.asarray(tip_x, dtype=float), mode, contact, tip_x, feet_xy,
+                          aep_b)  # fmt: skip
+    return np.where(stalled[:, None], first, out).astype(np.int8)
+
+
+@numba.njit(cache=True)
+def guard_jit(desired, mode, contact, off, tip_x, ox, py, aep, need, pi, pj, others):  # noqa: ANN001, ANN201, PLR0913
+    """``guarded_lifts``' lookahead, robot by robot: ``ox`` (B, n) the feet's body-frame
+    x less their tip x (the leg frames' x), ``py`` (B, n) their body-frame y, ``aep`` and
+    ``need`` (B,), m; ``pi``, ``pj``, ``others``: the stability kernel's tables."""
+    nb, n = desired.shape
+    out = desired.copy()
+    stance = np.empty(n, dtype=np.bool_)
+    sup = np.empty(n, dtype=np.bool_)
+    px = np.empty(n)
+    for b in range(nb):
+        for i in range(n):
+            m = mode[b, i]
+            stance[i] = (m == SUPPORT or m == CANDIDATE) and contact[b, i] and not off[b, i]
+        for i in range(n):
+            if not (stance[i] and desired[b, i] == CANDIDATE):
+                continue
+            j, xj = -1, np.inf
+            for k in range(n):
+                if stance[k] and k != i and tip_x[b, k] < xj:
+                    j, xj = k, tip_x[b, k]
+            if j < 0 or tip_x[b, i] <= xj:
+                continue  # the rearmost may always go
+            for k in range(n):
+                landed = k == i or not stance[k]
+                px[k] = ox[b, k] + (aep[b] if landed else tip_x[b, k])
+                sup[k] = not off[b, k] and k != j
+            if not exceeds_row(px, py[b], sup, need[b], pi, pj, others):
+                out[b, i] = SUPPORT
+    return out

@@ -10,7 +10,8 @@ memberships and the GEM's inputs, ``learning_step.step``, the lift) and
 Not covered (:func:`covered`): subclasses of the synthesizer, of GARIC or of the
 simulator, rewards other than the built-in ones, a step with an event (a leg lost):
 the loop stops before it and the step by step code takes it, and the steps while the
-working spaces move after a switch of rule bases (``GaitSynthesizer.respreading``).
+working spaces move after a switch of rule bases (``GaitSynthesizer.respreading``), and
+those whose lifts are guarded after one (``GaitSynthesizer.guarding``).
 The critic's sigmoid is NumPy's tanh, called back from the loop (``garic.aen.tanh``).
 """
 
@@ -134,7 +135,8 @@ def evaluating_steps(
     if follow is not None:
         follow(state)
     steps = walk_state.room(sim, state, steps)
-    if steps < 1 or getattr(ctrl, "respreading", False) or not covered(ctrl, sim, state):
+    by_step = getattr(ctrl, "respreading", False) or getattr(ctrl, "guarding", False)
+    if steps < 1 or by_step or not covered(ctrl, sim, state):
         return state, 0
     rewards = reward_kinds(ctrl)
     if rewards is None:

@@ -23,6 +23,7 @@ from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.events import LegEvent, legs_out
 from gaitsynth.robot.simulator import HexapodState, Simulator
+from gaitsynth.robot.stability import margin_exceeds
 from gaitsynth.robot.travel import (
     command_plan,
     from_stroke,
@@ -33,7 +34,7 @@ from gaitsynth.robot.travel import (
 from gaitsynth.synth import session
 from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
 from gaitsynth.synth.legs_lost import rules_without
-from gaitsynth.synth.lifting import priority_lift
+from gaitsynth.synth.lifting import GUARD, guarded_lifts, priority_lift
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -56,6 +57,9 @@ _SWITCH_KINDS: dict[str, tuple[str, ...]] = {
     "out": ("disable", "manipulator"),
     "off": (),
 }
+#: the default ``SynthesizerConfig.switch_guard``: after a switch the lifts are guarded
+#: (``lifting.guarded_lifts``; docs/decisions/switch-lift-guard.md)
+SWITCH_GUARD = True
 
 
 class SynthesizerConfig(BaseModel):
@@ -96,6 +100,12 @@ class SynthesizerConfig(BaseModel):
         "for good), out (lost or held as a manipulator; back when it returns) or off (the "
         "robot's own rule base throughout, the lost legs matching every label)",
     )
+    switch_guard: bool = Field(
+        SWITCH_GUARD,
+        description="after a switch to the rule base of the legs left: a lift that would "
+        "leave the rearmost stance leg unable to lift waits, and legs that all stand lift "
+        "rearmost first (gaitsynth.synth.lifting.guarded_lifts)",
+    )
 
     @model_validator(mode="after")
     def _check(self) -> SynthesizerConfig:
@@ -110,6 +120,8 @@ class SynthesizerConfig(BaseModel):
         out = handler(self)
         if isinstance(out, dict) and self.leg_switch == LEG_SWITCH:
             out.pop("leg_switch", None)
+        if isinstance(out, dict) and self.switch_guard == SWITCH_GUARD:
+            out.pop("switch_guard", None)
         return out
 
 
@@ -402,13 +414,25 @@ class GaitSynthesizer:
         steps to ``act``)."""
         return self._target_shift is not None
 
+    @property
+    def guarding(self) -> bool:
+        """Whether this step's lifts are guarded (``lifting.guarded_lifts``): some legs are
+        out of the gait under a switched rule base and ``switch_guard`` is on (compiled
+        loops leave such steps to ``act``)."""
+        return bool(self.legs_out) and self.gait_rules is not self.rule_base and (
+            self.config.switch_guard)  # fmt: skip
+
     def move_working_spaces(self, state: HexapodState) -> None:
         """Ask the simulator to move the working spaces towards the target of the last
         switch (``Simulator.respread``), as far as every robot's legs let them this step:
         a leg's frame moves forward no further than its stance feet are ahead of its PEP
         (a foot never falls behind its working space; one at its PEP waits for its
-        swing), back no further than its tips are behind its AEP. Robots of a batch share
-        the simulator's working spaces, so the slowest leg of the batch sets the pace."""
+        swing), back no further than its tips are behind its AEP; with ``switch_guard``
+        a stance leg that could not lift now (the others alone would not hold the CoG)
+        does not move forward at all (brought to its PEP it would stop the body with no
+        leg able to free it: docs/decisions/switch-lift-guard.md). Robots of a batch
+        share the simulator's working spaces, so the slowest leg of the batch sets the
+        pace."""
         sim, target = self._sim, self._target_shift
         if target is None or sim is None or sim.respread_pending:
             return
@@ -416,7 +440,10 @@ class GaitSynthesizer:
         r = self.robot
         x, on = state.tip[..., 0], ~state.disabled
         stance = on & ((state.mode == -2) | (state.mode == -1))
-        fwd = np.where(stance, x - r.pep, np.inf).min(axis=0)
+        ahead = x - r.pep
+        if self.config.switch_guard:
+            ahead = np.where(stance & ~self.could_lift(state), 0.0, ahead)
+        fwd = np.where(stance, ahead, np.inf).min(axis=0)
         back = np.where(on, r.aep - x, np.inf).min(axis=0)
         delta = target - cur
         move = np.where(delta > 0, np.minimum(delta, np.maximum(fwd, 0.0)),
@@ -426,6 +453,18 @@ class GaitSynthesizer:
             self._target_shift = None
         if not np.array_equal(new, cur):
             sim.respread(new)
+
+    def could_lift(self, state: HexapodState) -> np.ndarray:
+        """(B, n): whether each leg's lift would leave the other stance legs in contact
+        holding the CoG (static stability, the simulator's guard) where the feet are."""
+        feet = self.foot_offset[None] + state.tip[..., :2]
+        sup = ~state.disabled & state.contact & ((state.mode == -2) | (state.mode == -1))
+        out = np.zeros(sup.shape, dtype=bool)
+        for j in range(sup.shape[1]):
+            rest = sup.copy()
+            rest[:, j] = False
+            out[:, j] = margin_exceeds(feet, rest, GUARD)
+        return out
 
     def shortened(self) -> bool:
         """Whether some robot steps on a gait stroke shorter than Sd."""
@@ -490,6 +529,11 @@ class GaitSynthesizer:
         # and arrays, so the same modes), else worked out here
         reuse = applied.get("shares") is step.modified
         modes = applied["modes"] if reuse else self.modes(state, step.modified, aep)
+        if self.guarding:
+            feet = self.foot_offset[None] + state.tip[..., :2]
+            aep_b = aep if np.ndim(aep) == 0 else np.asarray(aep).reshape(-1)
+            modes = guarded_lifts(modes, state.mode, state.contact, state.disabled,
+                                  state.tip[..., 0], feet, aep_b).astype(modes.dtype)  # fmt: skip
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         search = every_leg(modes.shape) if cfg.search_holes else None
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
