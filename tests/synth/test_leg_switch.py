@@ -142,9 +142,10 @@ def test_the_switch_walks_the_same_bits_compiled_and_step_by_step():
 def test_a_compiled_run_moves_the_working_spaces_all_the_way():
     """Learning off (the compiled loop): the steps after a partial move are taken one by
     one until the working spaces are where the rule base was built for (a compiled loop
-    would skip the moves: on seed 2 R3 stopped at 0.14 of 0.161 m)."""
-    syn = GaitSynthesizer(SIX, SynthesizerConfig(leg_switch="lost"), [2], learn=False,
-                          explore=False)  # fmt: skip
+    would skip the moves: on seed 2 R3 stopped at 0.14 of 0.161 m). Without the guard,
+    which keeps this robot's R3 where it is: it stands, and R3 could never lift."""
+    cfg = SynthesizerConfig(leg_switch="lost", switch_guard=False)
+    syn = GaitSynthesizer(SIX, cfg, [2], learn=False, explore=False)
     sim = Simulator(events=(LegEvent(leg="R1", step=60),))
     run(sim, syn, 1200, batch=1, record=False)
     _, shift = rules_without(SIX, R1, syn.config.tripod_strokes)
