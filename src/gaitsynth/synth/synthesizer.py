@@ -57,8 +57,9 @@ _SWITCH_KINDS: dict[str, tuple[str, ...]] = {
     "out": ("disable", "manipulator"),
     "off": (),
 }
-#: the default ``SynthesizerConfig.switch_guard``: after a switch the lifts are guarded
-#: (``lifting.guarded_lifts``; docs/decisions/switch-lift-guard.md)
+#: the default ``SynthesizerConfig.switch_guard``: after a switch the working-space moves
+#: and the lifts are guarded (``move_working_spaces``, ``lifting.guarded_lifts``;
+#: docs/decisions/switch-lift-guard.md)
 SWITCH_GUARD = True
 
 
@@ -102,9 +103,10 @@ class SynthesizerConfig(BaseModel):
     )
     switch_guard: bool = Field(
         SWITCH_GUARD,
-        description="after a switch to the rule base of the legs left: a lift that would "
-        "leave the rearmost stance leg unable to lift waits, and legs that all stand lift "
-        "rearmost first (gaitsynth.synth.lifting.guarded_lifts)",
+        description="after a switch to the rule base of the legs left: a stance leg that "
+        "could not lift keeps its working space where it is, a lift that would leave the "
+        "rearmost stance leg unable to lift waits, and legs that all stand lift rearmost "
+        "first (gaitsynth.synth.lifting.guarded_lifts)",
     )
 
     @model_validator(mode="after")
