@@ -49,6 +49,20 @@ def atomic_write_text(path: Path, text: str) -> Path:
     return atomic_write_bytes(path, text.encode())
 
 
+def read_text(
+    path: str | Path, what: str, error: type[Exception] = FileFormatError
+) -> str:
+    """A text file's contents; ``error`` (one line naming ``what`` and the file) when it
+    is missing, a folder, unreadable or not text."""
+    p = Path(path)
+    try:
+        return p.read_text()
+    except FileNotFoundError:
+        raise error(f"{what} {p}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{what} {p}: cannot be read as text ({exc})") from None
+
+
 def save_npz(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
     """A compressed .npz, written atomically."""
     buf = io.BytesIO()

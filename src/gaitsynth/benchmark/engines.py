@@ -11,7 +11,7 @@ from typing import Any
 from gaitsynth.benchmark import suite
 from gaitsynth.benchmark.metrics import aggregate
 from gaitsynth.errors import ConfigError
-from gaitsynth.fileio import atomic_write_text
+from gaitsynth.fileio import atomic_write_text, read_text
 
 ENGINES = ("kinematic", "mujoco")
 #: the keys a benchmark ``results.json`` must carry to be set beside another
@@ -21,11 +21,10 @@ NEEDED = ("suite", "engine", "courses", "eval_seeds", "controllers", "scenarios"
 def load_results(path: Path, engine: str) -> dict[str, Any]:
     """Read a benchmark ``results.json`` that must be of ``engine``; ConfigError names
     the problem when it is not one."""
+    text = read_text(path, "benchmark results", ConfigError)
     try:
-        res = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        res = json.loads(text)
+    except json.JSONDecodeError as e:
         raise ConfigError(f"{path}: not a benchmark results.json ({e})") from None
     if not isinstance(res, dict) or any(k not in res for k in NEEDED):
         raise ConfigError(f"{path}: not a benchmark results.json (needs {', '.join(NEEDED)})")

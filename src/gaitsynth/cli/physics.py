@@ -38,7 +38,7 @@ from gaitsynth.cli.walk import (
     setup_walk,
 )
 from gaitsynth.errors import ConfigError, FileFormatError
-from gaitsynth.fileio import atomic_write_text
+from gaitsynth.fileio import atomic_write_text, read_text
 
 PhysicsOpt = Annotated[
     Path | None,
@@ -54,11 +54,10 @@ def load_physics_config(path: Path | None):  # noqa: ANN201 - PhysicsConfig, laz
 
     if path is None:
         return PhysicsConfig()
+    text = read_text(path, "physics configuration")
     try:
-        data = json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise FileFormatError(f"physics configuration {path}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError, IsADirectoryError) as exc:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
         raise FileFormatError(f"physics configuration {path}: not valid JSON ({exc})") from None
     try:
         return PhysicsConfig.model_validate(data)

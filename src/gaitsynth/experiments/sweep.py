@@ -38,7 +38,7 @@ from pydantic import ValidationError
 
 from gaitsynth.errors import MAX_ROBOTS, MAX_STEPS, ConfigError, FileFormatError
 from gaitsynth.experiments.parallel import run_tasks
-from gaitsynth.fileio import atomic_write_text
+from gaitsynth.fileio import atomic_write_text, read_text
 from gaitsynth.garic.agent import GaricConfig
 from gaitsynth.robot.config import format_validation_error
 from gaitsynth.synth.synthesizer import SynthesizerConfig
@@ -103,11 +103,10 @@ def _check(params: dict[str, Any], where: str) -> dict[str, Any]:
 def load_grid(path: str | Path) -> list[dict[str, Any]]:
     """Parameter points of a grid file, each complete with defaults and a name."""
     p = Path(path)
+    text = read_text(p, "grid file")
     try:
-        data = tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise FileFormatError(f"grid file {p}: no such file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         raise FileFormatError(f"grid file {p}: not valid TOML ({exc})") from None
     base = {k: v for k, v in data.items() if k not in ("point", "product")}
     points: list[dict[str, Any]] = []

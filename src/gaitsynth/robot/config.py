@@ -20,6 +20,7 @@ import numpy as np
 from pydantic import BaseModel, Field, ValidationError, field_validator, model_validator
 
 from gaitsynth.errors import STRICT, ConfigError, FileFormatError
+from gaitsynth.fileio import read_text
 
 #: Leg names in the order used by every per-leg array of the package.
 LEG_NAMES: tuple[str, ...] = ("R1", "R2", "R3", "L1", "L2", "L3")
@@ -315,11 +316,10 @@ def format_validation_error(err: ValidationError) -> str:
 def load_robot_config(path: str | Path) -> RobotConfig:
     """Read a RobotConfig from a JSON file; ConfigError/FileFormatError on bad input."""
     p = Path(path)
+    text = read_text(p, "robot configuration")
     try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise FileFormatError(f"robot configuration {p}: no such file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
         raise FileFormatError(f"robot configuration {p}: not valid JSON ({exc})") from None
     try:
         return RobotConfig.model_validate(data)

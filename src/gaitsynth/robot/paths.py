@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from gaitsynth.errors import ConfigError
+from gaitsynth.fileio import read_text
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -90,12 +91,7 @@ def _number(spec: str, text: str, what: str) -> float:
 
 def read_waypoints(path: Path) -> np.ndarray:
     """The points (P, 2) of a waypoints file; ConfigError (one line) if it is not one."""
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(f"waypoints file {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"waypoints file {path}: not readable as text ({exc})") from None
+    text = read_text(path, "waypoints file", ConfigError)
     rows = []
     for k, line in enumerate(text.splitlines(), 1):
         body = line.split("#", 1)[0].replace(",", " ").split()

@@ -71,7 +71,7 @@ from pydantic import (
 )
 
 from gaitsynth.errors import STRICT, ConfigError, FileFormatError
-from gaitsynth.fileio import atomic_write_text, read_npz, save_npz
+from gaitsynth.fileio import atomic_write_text, read_npz, read_text, save_npz
 from gaitsynth.robot.config import format_validation_error
 
 FORMAT = "gaitsynth-terrain/1"
@@ -427,13 +427,7 @@ class Terrain(BaseModel):
         p = Path(path)
         if p.suffix == ".npz":
             return cls.from_grid_arrays(read_npz(p, "heightfield file"), str(p))
-        try:
-            text = p.read_text()
-        except FileNotFoundError:
-            raise FileFormatError(f"terrain file {p}: no such file") from None
-        except (UnicodeDecodeError, IsADirectoryError) as exc:
-            raise FileFormatError(f"terrain file {p}: cannot be read ({exc})") from None
-        return cls.from_toml(text, str(p))
+        return cls.from_toml(read_text(p, "terrain file"), str(p))
 
 
 def _drop_none(d: dict, keys: tuple[str, ...]) -> dict:
