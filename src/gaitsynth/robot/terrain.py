@@ -51,7 +51,6 @@ writes one.
 from __future__ import annotations
 
 import tomllib
-from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 from pathlib import Path
@@ -277,24 +276,21 @@ class Terrain(BaseModel):
 
     def height(self, x: np.ndarray, left: np.ndarray) -> np.ndarray:
         """Ground height (m) at world x under a left (True) or right (False) foot, on its
-        track (``on_tracks`` courses; in the plane: ``ground.height``)."""
-        x = np.asarray(x, dtype=float)
-        left = np.broadcast_to(np.asarray(left, dtype=bool), x.shape)
-        (xl, hl), (xr, hr) = self.profile("left"), self.profile("right")
-        return np.where(left, hl[np.searchsorted(xl, x, side="right")],
-                        hr[np.searchsorted(xr, x, side="right")])  # fmt: skip
+        track (``on_tracks`` courses; in the plane: ``ground.height``): the heightfield's
+        row y >= 0 or y < 0."""
+        return self.ground.height(x, self._track_y(left))
 
     def max_height(self, a: np.ndarray, b: np.ndarray, left: np.ndarray) -> np.ndarray:
         """Highest ground (m) over world x in [min(a,b), max(a,b)] on a foot's track."""
-        lo, hi, left = track_span(a, b, left)
-        out = np.empty(lo.shape)
-        for flag, side in ((True, "left"), (False, "right")):
-            xs, hs = self.profile(side)
-            m = left == flag
-            ia = np.searchsorted(xs, lo[m], side="right")
-            ib = np.searchsorted(xs, hi[m], side="right")
-            out[m] = highest(hs.__getitem__, ia, ib)
-        return out
+        y = self._track_y(left)
+        return self.ground.max_height(a, y, b, y)
+
+    def _track_y(self, left: np.ndarray) -> np.ndarray:
+        """A world y on each foot's track (0 left, -1 m right); ConfigError in the plane."""
+        if not self.on_tracks:
+            raise ConfigError(f"course {self.name!r} covers the plane: its ground has no "
+                              "tracks (use Terrain.ground)")  # fmt: skip
+        return np.where(np.asarray(left, dtype=bool), 0.0, -1.0)
 
     @property
     def has_pits(self) -> bool:
@@ -526,27 +522,6 @@ def _profile(segments: tuple[Segment, ...], side: str) -> tuple[np.ndarray, np.n
     xs.setflags(write=False)
     hs.setflags(write=False)
     return xs, hs
-
-
-def track_span(
-    a: np.ndarray, b: np.ndarray, left: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """[min(a, b), max(a, b)] (float arrays) and ``left`` broadcast to their shape."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    return lo, hi, np.broadcast_to(np.asarray(left, dtype=bool), lo.shape)
-
-
-def highest(
-    height_at: Callable[[np.ndarray], np.ndarray], ia: np.ndarray, ib: np.ndarray
-) -> np.ndarray:
-    """The highest of ``height_at(i)`` over the profile intervals i = ia..ib (each entry
-    its own range)."""
-    best = height_at(ia)
-    for k in range(1, int((ib - ia).max()) + 1 if ia.size else 1):
-        best = np.maximum(best, height_at(np.minimum(ia + k, ib)))
-    return best
 
 
 def _toml_str(s: str) -> str:
