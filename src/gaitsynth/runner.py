@@ -91,7 +91,8 @@ def run(
         if k == 0:
             action = controller.act(state)
             state = sim.step(state, action.modes, action.search, action.travel_reserve,
-                             action.stroke, action.command)  # fmt: skip
+                             action.stroke, action.command, action.push,
+                             action.relocate)  # fmt: skip
             if rec is not None:
                 rec.record(state, action.task_share, action.extras)
             k = 1

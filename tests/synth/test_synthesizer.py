@@ -621,7 +621,8 @@ def test_action_made_is_the_dataclass_and_needs_every_field():
 
     m = np.zeros((1, 6), np.int8)
     fields = dict(modes=m, task_share=None, extras={"r": np.ones(1)}, search=None,
-                  travel_reserve=None, stroke=None, command=None)  # fmt: skip
+                  travel_reserve=None, stroke=None, command=None, push=None,
+                  relocate=None)  # fmt: skip
     assert Action.made(**fields) == Action(**fields)
     with pytest.raises(TypeError, match="every field"):
         Action.made(modes=m)

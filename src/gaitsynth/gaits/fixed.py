@@ -156,11 +156,13 @@ def walk(n_steps, state, masks, group, phase, request_all, sim_t, rec_t, row0, r
     nb, n = state[1].shape
     request = np.full((nb, n), request_all, dtype=np.bool_)
     no_reserve, window = np.zeros(nb), full_stroke(nb, sim_t)
+    no_push, no_relocation = no_reserve, np.full((nb, n), np.nan)  # a fixed gait never stalls
     plan = straight_plan(nb, n)
     for step in range(n_steps):
         desired = np.empty((nb, n), dtype=np.int8)
         act(masks, group, phase, state[1], state[2], state[4], desired)
-        state = sim_step(state, desired, request, request_all, no_reserve, window, sim_t, plan)
+        state = sim_step(state, desired, request, request_all, no_reserve, window, sim_t, plan,
+                         no_push, no_relocation, False)  # fmt: skip
         if recording:
             record_state(rec_t, row0 + step, state)
     return state

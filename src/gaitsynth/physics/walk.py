@@ -545,7 +545,7 @@ def walk(
                 lost[release] = 0
                 seen_stance, seen_active = _stance(seen), ~seen.disabled[0]
         action = controller.act(seen)
-        modes = action.modes
+        modes, push = action.modes, action.push
         if p.catch:  # the support reflex on the measured centre of mass (links in)
             loaded = seen_stance & world.touch & seen_active
             com = world.data.subtree_com[world.torso][:2]
@@ -553,8 +553,10 @@ def walk(
                        and tilt > p.catch_tilt_deg)  # fmt: skip
             caught += int(failing)
             modes = catch(np.asarray(modes)[0], seen.mode[0], failing)[None]
+            push = None if failing else push  # a falling body is not shifted on
+        back = None if push is None else action.relocate
         plan = sim.step(seen, modes, action.search, action.travel_reserve, action.stroke,
-                        action.command)  # fmt: skip
+                        action.command, push, back)  # fmt: skip
         moved = None
         if sim.respread_log and not np.array_equal(sim.workspace_shift, world.frame_shift):
             moved = sim.workspace_shift - world.frame_shift  # the plan moved its leg frames

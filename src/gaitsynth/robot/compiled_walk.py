@@ -81,7 +81,8 @@ def no_rows(b: int, n: int, signals: int) -> tuple[np.ndarray, ...]:
 
 
 @numba.njit(cache=True, inline="always")
-def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan):  # noqa: ANN001, ANN201, PLR0913
+def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan, push,  # noqa: ANN001, ANN201, PLR0913
+             relocate, relocating):  # fmt: skip
     """The state after one ``Simulator.step`` (no event in it) under the desired modes
     (B, n) int8, every leg's search requests ``request`` (B, n) bool (all True where
     ``request_all``, else none), the travel reserve (B,) (zeros: none) and ``window``:
@@ -90,10 +91,12 @@ def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan)
     state as ``Simulator.step`` carries it: phases and targets read only while a search
     is under way (zeros else), targets written only where a request or search is.
     ``plan``: the body's y and yaw and the command's plan as ``step_jit`` takes them
-    (``straight_plan``: the loops walk straight ahead, their poses' y and yaw 0)."""
+    (``straight_plan``: the loops walk straight ahead, their poses' y and yaw 0);
+    ``push`` (B,) m/s the stance shift's speed (zeros: none) and ``relocate`` (B, n) the
+    feet's steps back (NaN: none), read where ``relocating`` (``Simulator.step``)."""
     tip, mode, contact, body_x, disabled, blocked, vel, speed, cm, sm, ph, tx, srch = state
     nb, n = mode.shape
-    active = request_all or srch
+    active = request_all or srch or relocating
     floats, rows = np.empty((2, nb, n, 3)), np.empty((6, nb))
     modes, flags = np.empty((2, nb, n), dtype=np.int8), np.empty((2, nb, n), dtype=np.bool_)
     zeros_f = np.zeros((nb, n))
@@ -103,8 +106,8 @@ def sim_step(state, desired, request, request_all, reserve, window, sim_t, plan)
     wish = desired.astype(np.int64)
     aep_row, pep_row = window
     step_jit(
-        tip, mode, contact, body_x, disabled, blocked, wish, request, ph0, tx0, active,
-        aep_row, pep_row, reserve, plan[0], plan[1], plan[2], plan[3], plan[4], plan[5],
+        tip, mode, contact, body_x, disabled, blocked, wish, request, ph0, tx0, active, relocate,
+        aep_row, pep_row, reserve, push, plan[0], plan[1], plan[2], plan[3], plan[4], plan[5],
         sim_t[0], sim_t[1], sim_t[2], sim_t[3], sim_t[4], sim_t[5], sim_t[6], sim_t[7],
         sim_t[8], sim_t[9], sim_t[10], sim_t[11], sim_t[12], sim_t[13], sim_t[14], sim_t[15],
         sim_t[16], sim_t[17], sim_t[18], sim_t[19], sim_t[20], sim_t[21],

@@ -25,7 +25,10 @@ class Action:
     travel reserve (B,) m, the critical margin the body keeps while it travels, and the
     gait stroke (B,) m, the part of the working range the legs step in
     (``Simulator.step``), and optionally the body velocity command (B, 3) (vx, vy m/s,
-    yaw rate rad/s) the step follows (None: straight ahead, the thesis's walk)."""
+    yaw rate rad/s) the step follows (None: straight ahead, the thesis's walk), and
+    optionally the robots (B,) bool whose stalled gait shifts the body on its stance
+    legs this step (``Simulator.step``'s ``push``; None: none) and the leg-frame x (B, n)
+    its stance feet step back to (``relocate``; NaN or None: none)."""
 
     modes: np.ndarray
     task_share: np.ndarray | None = None
@@ -34,6 +37,8 @@ class Action:
     travel_reserve: np.ndarray | None = None
     stroke: np.ndarray | None = None
     command: np.ndarray | None = None
+    push: np.ndarray | None = None
+    relocate: np.ndarray | None = None
 
     @classmethod
     def made(cls, **values: object) -> Action:

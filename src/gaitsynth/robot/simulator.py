@@ -323,6 +323,8 @@ class Simulator:
         reserve: np.ndarray | None = None,
         stroke: np.ndarray | None = None,
         command: np.ndarray | None = None,
+        push: np.ndarray | None = None,
+        relocate: np.ndarray | None = None,
     ) -> HexapodState:
         """Advance all robots one time step under the controller's desired modes (B, n).
 
@@ -350,7 +352,14 @@ class Simulator:
         law's speed, at most the command's, each leg stepping along the direction its
         foot travels (``travel.command_plan``; ConfigError beyond reach); None: along +x,
         the thesis's walk. The body's pose stays in the state (``body_y``, ``body_yaw``),
-        support feet held in the world."""
+        support feet held in the world. ``push`` (B,) bool, optional: the robots whose
+        gait stalled (no leg swings, none can lift: ``synth.lifting.stalled``) and whose
+        body moves on its stance legs this step, at the speed one swing at rho gives it,
+        within Cm (a stance shift; docs/decisions/stance-shift.md; None: the thesis's law,
+        the body moves only with swings). ``relocate`` (B, n) float, optional: leg-frame
+        x (m) a stance foot steps back to (NaN: none): it rises, moves back and lowers as
+        a ground search does (a stalled gait's way out when no shift helps; only behind
+        the foot and not behind the PEP)."""
         b = state.body_x.shape[0]
         c = np.ascontiguousarray
         r = self.robot
@@ -380,7 +389,11 @@ class Simulator:
                 search = np.broadcast_to(search, (b, n))
         floats, rows = np.empty((2, b, n, 3)), np.empty((6, b))
         modes, flags = np.empty((2, b, n), np.int8), np.empty((2, b, n), np.bool_)
-        active = search is not None or state.search is not None
+        if relocate is not None:
+            relocate = np.asarray(relocate, dtype=float)
+            if relocate.shape != (b, n):
+                raise ConfigError(f"relocate must have shape ({b}, {n}), got {relocate.shape}")
+        active = search is not None or state.search is not None or relocate is not None
         targets = np.empty((b, n)) if active else zeros_f  # zeros_f: neither read nor written
         step_jit(
             c(state.tip, dtype=float), c(state.mode, dtype=np.int8), c(state.contact),
@@ -389,7 +402,9 @@ class Simulator:
             no_request if search is None else writable(c(search)),
             zeros_i8 if state.search is None else c(state.search, dtype=np.int8),
             zeros_f if state.search_x is None else c(state.search_x, dtype=float), active,
+            self._no_relocation(b, n) if relocate is None else writable(c(relocate)),
             aep_row, pep_row, zero_row if reserve is None else writable(c(reserve)),
+            zero_row if push is None else self._push_row(push, b),
             writable(body_y), writable(body_yaw), *plan,
             *self.tables(), floats, rows, modes, flags, targets,
         )  # fmt: skip
@@ -439,6 +454,22 @@ class Simulator:
         self._kernel_tables = (*legs, *ground_t, *numbers, *pairs(n), others(n),
                                float(lateral_half(r)))  # fmt: skip
         return self._kernel_tables
+
+    def _no_relocation(self, b: int, n: int) -> np.ndarray:
+        """(b, n) NaN: no foot steps back (``step``'s ``relocate``), made once, read only."""
+        key = (b, n, "relocate")
+        hit = self._kernel_constants.get(key)
+        if hit is None:
+            hit = np.full((b, n), np.nan)
+            self._kernel_constants[key] = hit
+        return hit
+
+    def _push_row(self, push: np.ndarray, b: int) -> np.ndarray:
+        """The stance shift's speed (B,) m/s of ``push`` (B,) bool: rho where it is set."""
+        p = np.asarray(push, dtype=bool)
+        if p.shape != (b,):
+            raise ConfigError(f"push must have shape ({b},), got {p.shape}")
+        return np.where(p, float(self.robot.swing_speed), 0.0)
 
     def _straight(self, b: int) -> tuple[np.ndarray, ...]:
         """The thesis's straight walk as ``step_jit`` takes a command's plan, for B = b
@@ -566,17 +597,21 @@ def _kinematic(kr, ks, limited):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def _speed(vx, moving, rate, support, cm, reserve, dt, cap):  # noqa: ANN001, ANN202
+def _speed(vx, moving, rate, support, cm, reserve, dt, cap, push):  # noqa: ANN001, ANN202, PLR0913
     """The body's speed: eq. 3.39's sum over the moving legs' swing speeds over the sum
     of the support feet's rates (their speed per unit body speed: 1 each straight ahead,
     so the number of support legs), at most ``cap`` (to 1e-9 of it: a tripod's law
     speed rho / 1 is rho to the last bits), limited by cm less the travel
     reserve (0: cm itself, to the bit); and the scale (<= 1) the cap puts on the swings
-    (1 below it: the swings slow with the body, their travel kept the stance's)."""
+    (1 below it: the swings slow with the body, their travel kept the stance's). ``push``
+    (m/s, 0: none): a stalled gait's stance shift, the swing speed the sum takes while
+    no moving leg advances (``Simulator.step``'s ``push``)."""
     total, rates = 0.0, 0.0
     for i in range(vx.size):
         total += vx[i] if moving[i] else 0.0
         rates += rate[i] if support[i] else 0.0
+    if push > 0.0 and total == 0.0:
+        total = push
     v = total / rates if rates > 0 else 0.0
     scale = 1.0
     if v > cap * (1.0 + 1e-9):  # (a cap met to the last bits does not bind)
@@ -607,8 +642,8 @@ def _edge_margin(x, y, wx, wy, lo, hi, half):  # noqa: ANN001, ANN202
 @numba.njit(cache=True)
 def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     tip, mode0, contact0, body_x, disabled, blocked0, desired,  # noqa: ANN001
-    request, search0, search_x0, active,  # noqa: ANN001 - search requests, phases, targets
-    aep, pep, reserve,  # noqa: ANN001 - (B,) each
+    request, search0, search_x0, active, relocate,  # noqa: ANN001 - searches; relocations
+    aep, pep, reserve, push,  # noqa: ANN001 - (B,) each
     body_y, yaw, twist, sdir, sratio, cap,  # noqa: ANN001 - the pose and the command's plan
     off_x, off_y, origin_z, off_target,  # noqa: ANN001 - the robot's legs
     gx, gy, gh, per_robot,  # noqa: ANN001 - the ground's heightfield tables
@@ -621,7 +656,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     the search requests, the state's phases ``search0`` and targets ``search_x0`` (B, n)
     each are read only if ``active`` (some request or search under way); ``aep``, ``pep``
     where swings end and the travel stops (B,) (the robot's, or a gait stroke's AEP' and
-    PEP'), ``reserve`` the travel reserve (B,) (zeros: none); the body's y and yaw (B,)
+    PEP'), ``reserve`` the travel reserve (B,) (zeros: none), ``push`` the stance
+    shift's speed (B,) m/s (zeros: none; ``_speed``); the body's y and yaw (B,)
     and the command's plan (``travel.command_plan``): the unit twist (B, 3), each leg's
     swing direction (B, n, 2) and stroke ratio (B, n) (its AEP and PEP scaled by it along
     that direction), the speed cap (B,); ``gx``, ``gy``, ``gh`` the ground's heightfield
@@ -677,6 +713,10 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             hang = mode0[b, i] == DESCEND and not contact0[b, i] and z <= z_bottom + _EPS
             if request[b, i] and hang and x > robot_pep + _EPS and ph == 0:
                 ph, to = 1, np_max(robot_pep, x - quarter)
+            held = (mode0[b, i] == SUPPORT or mode0[b, i] == CANDIDATE) and contact0[b, i]
+            back = relocate[b, i]
+            if ph == 0 and held and not disabled[b, i] and back == back and back < x - _EPS:
+                ph, to = 1, np_max(robot_pep, back)  # a stalled gait's step back
             ph0[i], targets[b, i] = ph, to
         # ----- the mode switches
         any_cand = False
@@ -759,7 +799,8 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         km, km_s = _kinematic(kr, ks, support)
         cm_support = np_min(front, km)
         lim_support = np_min(front, np_min(km, km_s))  # km_s is km on the full stroke
-        v1, scale = _speed(vx, swing, rate, support, lim_support, reserve[b], dt, cap[b])
+        v1, scale = _speed(vx, swing, rate, support, lim_support, reserve[b], dt, cap[b],
+                           push[b])  # fmt: skip
         any_blocked = False
         for i in range(n):
             x, y = tip[b, i, 0], tip[b, i, 1]
@@ -785,7 +826,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
                 moving[i] = swing[i] and not blocked[b, i]
             cm = np_min(cm_support, kb)
             lim = np_min(lim_support, np_min(kb, kb_s))
-            v_b, scale = _speed(vx, moving, rate, support, lim, reserve[b], dt, cap[b])
+            v_b, scale = _speed(vx, moving, rate, support, lim, reserve[b], dt, cap[b], push[b])
         else:
             cm, v_b = cm_support, v1
         # ----- the body's motion: it moves v_b dt along the unit twist's direction at
@@ -835,7 +876,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             g_new = _ground(gx, gy, gh, row, wx_new, wy_new) - origin_z
             touch = lowering[i] and z_new[i] <= g_new + _EPS and g_new >= z_bottom - _EPS
             zn = g_new if touch else z_new[i]
-            c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i])
+            c = support[i] or touch or (mode[i] == DESCEND and contact0[b, i] and ph == 0)
             off = mode[i] == OFF
             if off:  # a leg out of the gait moves to its pose (z first, then x)
                 tx, tz = off_target[i, 0], off_target[i, 2]

@@ -289,6 +289,25 @@ def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
 
 
 @numba.njit(cache=True)
+def edge_margin_row(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
+    """One robot (px, py, sup: (n,) each): the smallest signed distance (m) from the CoG
+    to the lines of the support hull's edges (Sm inside, negative outside; -inf with
+    fewer than three feet)."""
+    n_feet = 0
+    for f in range(sup.size):
+        n_feet += sup[f]
+    if n_feet < 3:
+        return -np.inf
+    s_min, any_edge = np.inf, False
+    for p in range(pi.size):
+        _, _, _, _, edge, _, s = _edge(px, py, sup, pi[p], pj[p], others[p])
+        if edge:
+            any_edge = True
+            s_min = min(s_min, s)
+    return s_min if any_edge else -np.inf
+
+
+@numba.njit(cache=True)
 def margin_exceeds_jit(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
     """(B,) bool: Sm > need[b] (need > 0), as ``margin_exceeds``."""
     out = np.zeros(sup.shape[0], dtype=np.bool_)

@@ -148,7 +148,8 @@ def rollout_reward(synth: GaitSynthesizer, sim: Simulator, steps: int, warmup: i
             if t >= warmup:
                 total += action.extras["reward"]
             state = sim.step(
-                state, action.modes, action.search, action.travel_reserve, action.stroke
+                state, action.modes, action.search, action.travel_reserve, action.stroke,
+                push=action.push, relocate=action.relocate,
             )
             t += 1
     finally:

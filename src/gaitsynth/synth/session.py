@@ -40,7 +40,14 @@ from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import np_clip, sm_margin_jit
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
 from gaitsynth.synth.inputs import memberships_and_inputs
-from gaitsynth.synth.lifting import GUARD, priority_lift_jit
+from gaitsynth.synth.lifting import (
+    GUARD,
+    hold_after_steps,
+    priority_lift_jit,
+    release_held,
+    stalled_jit,
+    steps_back_jit,
+)
 from gaitsynth.synth.rules import label_arrays, memberships_both
 from gaitsynth.task.modes import counted, modes_from_share
 from gaitsynth.task.rewards import KINDS, mixed_rewards
@@ -95,13 +102,15 @@ def lift_terms(ctrl: Any, aep: float | np.ndarray) -> tuple:
     """``_modes``'s ``lift_t``: whether the priority lift decides, the legs' body-frame
     offsets x and y (n,) each, where swings end (B,) (``aep``: the AEP or each robot's
     AEP') and the lift margin plus the simulator's guard (B,), as
-    ``lifting.priority_lift`` passes them."""
+    ``lifting.priority_lift`` passes them, and the stance shift's speed (m/s: rho under
+    ``stance_shift``, else 0)."""
     b, own = len(ctrl.seeds), walk_state.own
     off = np.ascontiguousarray(ctrl.foot_offset, dtype=float)
     aep_b = np.full(b, float(aep)) if np.ndim(aep) == 0 else own(aep, float)
     need = np.full(b, float(ctrl.config.lift_margin) + GUARD)
-    return (ctrl.config.lift == "priority", own(off[:, 0], float), own(off[:, 1], float),
-            aep_b, need)  # fmt: skip
+    priority = ctrl.config.lift == "priority"
+    push = float(ctrl.robot.swing_speed) if priority and ctrl.config.stance_shift else 0.0
+    return (priority, own(off[:, 0], float), own(off[:, 1], float), aep_b, need, push)
 
 
 def compiled_steps(
@@ -141,6 +150,10 @@ def evaluating_steps(
     rewards = reward_kinds(ctrl)
     if rewards is None:
         return state, 0
+    held = getattr(ctrl, "held", None)
+    b0, n0 = state.mode.shape
+    held = walk_state.own(held, np.bool_) if held is not None and held.shape == (b0, n0) else (
+        np.zeros((b0, n0), np.bool_))
     g, robot, cfg, own = ctrl.garic, ctrl.robot, ctrl.config, walk_state.own
     asn = g.asn
     b, n = state.mode.shape
@@ -169,8 +182,9 @@ def evaluating_steps(
         np.zeros(b) if reserve is None else own(reserve, float),
         sim.tables(), rows, row0, recording, warmup, total,
         np.zeros(0) if state.swing_end is None else own(state.swing_end, float),
-        lift_terms(ctrl, aep_w[:, 0] if short else robot.aep),
+        lift_terms(ctrl, aep_w[:, 0] if short else robot.aep), held,
     )  # fmt: skip
+    ctrl.held = held
     g.set_nets(nets)
     r, r_hat, v, sigma, w, mu, mu_pos = last
     if critic:  # Garic.step's memory
@@ -211,13 +225,14 @@ def _record(rec_t, k, state, modified, signals):  # noqa: ANN001, ANN202
 
 
 @numba.njit(cache=True)
-def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
+def _modes(state, share, t21, t_21, lift_t, sim_t, held):  # noqa: ANN001, ANN202, PLR0913
     """``GaitSynthesizer.modes``: the modes task shares ``share`` (B, n) ask for, then the
     priority lift's order where ``lift_t`` says so (whether, the legs' body-frame x and
-    y offsets (n,) each, the AEP' and the margin plus the guard (B,) each)."""
+    y offsets (n,) each, the AEP' and the margin plus the guard (B,) each), ``held``
+    (B, n) the feet that keep supporting (``GaitSynthesizer.held``)."""
     tip, mode, contact = state[0], state[1], state[2]
     wish = modes_from_share(mode, share, t21, t_21)
-    priority, off_x, off_y, aep_b, need = lift_t
+    priority, off_x, off_y, aep_b, need, _ = lift_t
     if not priority:
         return wish
     nb, n = mode.shape
@@ -227,7 +242,13 @@ def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
             tip_x[b, i] = tip[b, i, 0]
             px[b, i], py[b, i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
     return priority_lift_jit(wish, share, mode, contact, tip_x, px, py, aep_b, need,
-                             sim_t[18], sim_t[19], sim_t[20])  # fmt: skip
+                             sim_t[18], sim_t[19], sim_t[20], held)  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def tip_x_raw(tip):  # noqa: ANN001, ANN201
+    """The tips' leg-frame x (B, n) of tips (B, n, 3), a C-ordered copy."""
+    return np.ascontiguousarray(tip[:, :, 0])
 
 
 # fmt: off
@@ -235,7 +256,7 @@ def _modes(state, share, t21, t_21, lift_t, sim_t):  # noqa: ANN001, ANN202
 def walk(  # noqa: ANN201, PLR0913, PLR0915
     n_steps, state, mem, has_mem, nets, tables, gens, alpha, settings, extra, flags, reward_t,
     labels, t21, t_21, stroke_t, search_t, reserve, sim_t, rec_t, row0,
-    recording, warmup, total, end0, lift_t,
+    recording, warmup, total, end0, lift_t, held,
 ):  # noqa: ANN001
     # fmt: on
     """``n_steps`` >= 1 steps of ``GaitSynthesizer.act`` and ``Simulator.step`` (no events
@@ -256,7 +277,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     into row ``row0`` + k of the recorder's arrays ``rec_t`` (``Recorder.rows``); the
     rewards of steps ``warmup`` on added to ``total`` (B,) in place; ``end0`` the AEP'
     where the state's swings ended (its ``swing_end``, or (0,)); ``lift_t`` as
-    ``_modes`` takes it.
+    ``_modes`` takes it; ``held`` (B, n) the synthesizer's held feet, updated in place.
 
     Returns the state, the memory, the networks, and the last step's reward, r_hat,
     value, sigma, rule strengths and memberships (gated and not)."""
@@ -274,8 +295,12 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     r, r_hat, v, sigma = np.zeros(nb), np.full(nb, np.nan), np.full(nb, np.nan), np.zeros(nb)
     w = np.zeros((tables[0].shape[0], nb))
     mu, mu_pos = np.zeros((nb, n, lab_c.size)), np.zeros((nb, n, lab_c.size))
+    push, stall, still = np.zeros(nb), np.zeros(nb, dtype=np.bool_), np.zeros(nb, dtype=np.bool_)
+    relocate, fx, fy = np.full((nb, n), np.nan), np.empty((nb, n)), np.empty((nb, n))
     for step in range(n_steps):
         tip, mode, _, _, disabled, _, vel, _, _, _, _, _, _ = state
+        if lift_t[5] > 0.0:
+            release_held(held, mode, disabled)
         r, failure = _rewards(kinds, state, end, reward_t, sim_t[8])
         tip_x = np.ascontiguousarray(tip[:, :, 0])
         if short:  # travel.from_stroke: [PEP', AEP'] stretched onto [PEP, AEP], clipped
@@ -293,11 +318,11 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
                 alpha, settings, extra, learn, explore,
             )  # fmt: skip
             if not learn:  # GaitSynthesizer.act: counts only while learning
-                applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
+                applied = _modes(state, modified, t21, t_21, lift_t, sim_t, held)
                 mask = np.ones(mode.shape, dtype=np.bool_)
             elif lift_t[0]:  # the priority lift: its modes of F' and of F, compared
-                applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
-                wished = _modes(state, rec, t21, t_21, lift_t, sim_t)
+                applied = _modes(state, modified, t21, t_21, lift_t, sim_t, held)
+                wished = _modes(state, rec, t21, t_21, lift_t, sim_t, held)
                 mask = np.empty(mode.shape, dtype=np.bool_)
                 for b in range(nb):
                     for i in range(n):
@@ -311,11 +336,34 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
             s = Settings(*settings)  # learn: False here, a bool as garic_step's (one signature)
             w, modified, _ = forward_pass(mu, mu_pos, nets[3], tables, s.k, s.gate_floor,
                                           s.fallback, learn)  # fmt: skip
-            applied = _modes(state, modified, t21, t_21, lift_t, sim_t)
+            applied = _modes(state, modified, t21, t_21, lift_t, sim_t, held)
         if step >= warmup:
             for i in range(nb):
                 total[i] += r[i]
-        state = sim_step(state, applied, request, request_all, reserve, window, sim_t, plan)
+        stepping = False
+        if lift_t[5] > 0.0:  # GaitSynthesizer.act's stance shift of a stalled gait
+            stalled_jit(applied, mode, disabled, stall)
+            for i in range(nb):
+                push[i] = lift_t[5] if stall[i] else 0.0
+                still[i] = stall[i] and not state[7][i] > 0.0  # the last shift went nowhere
+                stepping |= still[i]
+            if stepping:  # lifting.steps_back: the feet as the synthesizer adds them
+                for i in range(nb):
+                    for j in range(n):
+                        fx[i, j] = lift_t[1][j] + tip[i, j, 0]
+                        fy[i, j] = lift_t[2][j] + tip[i, j, 1]
+                steps_back_jit(still, mode, state[2], disabled, tip_x_raw(tip), fx, fy,
+                               sim_t[8], sim_t[9] - sim_t[8], lift_t[4][0], sim_t[18], sim_t[19],
+                               sim_t[20], held, relocate)  # fmt: skip
+                hold_after_steps(held, still, relocate)
+                stepping = False
+                for i in range(nb):
+                    for j in range(n):
+                        stepping |= relocate[i, j] == relocate[i, j]
+        state = sim_step(state, applied, request, request_all, reserve, window, sim_t, plan,
+                         push, relocate, stepping)  # fmt: skip
+        if stepping:  # (the kernel reads them while any search is under way)
+            relocate[:] = np.nan
         end = aep_row if short else np.zeros(0)
         if recording:
             _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))

@@ -34,7 +34,15 @@ from gaitsynth.robot.travel import (
 from gaitsynth.synth import session
 from gaitsynth.synth.inputs import N_EVAL_PER_LEG, observed
 from gaitsynth.synth.legs_lost import rules_without
-from gaitsynth.synth.lifting import GUARD, guarded_lifts, priority_lift
+from gaitsynth.synth.lifting import (
+    GUARD,
+    guarded_lifts,
+    hold_after_steps,
+    priority_lift,
+    release_held,
+    stalled,
+    steps_back,
+)
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
     GaitRuleBase,
@@ -61,6 +69,9 @@ _SWITCH_KINDS: dict[str, tuple[str, ...]] = {
 #: and the lifts are guarded (``move_working_spaces``, ``lifting.guarded_lifts``;
 #: docs/decisions/switch-lift-guard.md)
 SWITCH_GUARD = True
+#: the default ``SynthesizerConfig.stance_shift``: a stalled gait's body moves on its
+#: stance legs (docs/decisions/stance-shift.md)
+STANCE_SHIFT = True
 
 
 class SynthesizerConfig(BaseModel):
@@ -109,6 +120,13 @@ class SynthesizerConfig(BaseModel):
         "first (gaitsynth.synth.lifting.guarded_lifts)",
     )
 
+    stance_shift: bool = Field(
+        STANCE_SHIFT,
+        description="priority lift: when no leg swings and none can lift (the gait has "
+        "stalled), the body moves forward on its stance legs, within Cm, until a leg can "
+        "(gaitsynth.synth.lifting.stalled; docs/decisions/stance-shift.md)",
+    )
+
     @model_validator(mode="after")
     def _check(self) -> SynthesizerConfig:
         make_reward(self.reward, self.cm_bound)  # raises on an unknown name
@@ -124,6 +142,8 @@ class SynthesizerConfig(BaseModel):
             out.pop("leg_switch", None)
         if isinstance(out, dict) and self.switch_guard == SWITCH_GUARD:
             out.pop("switch_guard", None)
+        if isinstance(out, dict) and self.stance_shift == STANCE_SHIFT:
+            out.pop("stance_shift", None)
         return out
 
 
@@ -152,6 +172,7 @@ class GaitSynthesizer:
         self.start = start
         self.config = config
         self.seeds = list(seeds)
+        self.held = np.zeros((len(self.seeds), robot.n_legs), np.bool_)
         self.rule_base = rule_base or build_rule_base(robot, tripod_strokes=config.tripod_strokes)
         #: the rule base in use: ``rule_base``, or the one of the legs left in the gait
         #: (``follow_legs``, ``SynthesizerConfig.leg_switch``)
@@ -369,6 +390,9 @@ class GaitSynthesizer:
         self.garic.begin()
         self._sim, self._events = sim, tuple(sim.events)
         self._target_shift = None
+        #: (B, n) bool: feet of a stalled gait that stepped back and keep supporting
+        #: until the leg they made room for swings (``lifting.hold_after_steps``)
+        self.held = np.zeros((len(self.seeds), self.robot.n_legs), np.bool_)
         if np.any(self._moved):
             self._moved = np.zeros(self.robot.n_legs)
             self.foot_offset = self.robot.foot_xy_offset()
@@ -491,12 +515,17 @@ class GaitSynthesizer:
         feet = self.foot_offset[None] + state.tip[..., :2]
         if aep is None:
             aep = stroke_window(self.robot, self.stroke)[1] if self.shortened() else self.robot.aep
+        held = self.held if self.held.shape == wish.shape and self.held.any() else None
         return priority_lift(wish, share, state.mode, state.contact, state.tip[..., 0], feet,
-                             aep, cfg.lift_margin)  # fmt: skip
+                             aep, cfg.lift_margin, held)  # fmt: skip
 
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         self.follow_legs(state)
+        if self.held.shape != state.mode.shape:
+            self.held = np.zeros(state.mode.shape, np.bool_)
+        elif self.held.any():
+            release_held(self.held, state.mode, state.disabled)
         r, failure = self.rewards(state)
         short = self.shortened()  # once a step: the stroke's window for every use below
         aep = stroke_window(robot, self.stroke)[1] if short else robot.aep
@@ -537,12 +566,24 @@ class GaitSynthesizer:
             modes = guarded_lifts(modes, state.mode, state.contact, state.disabled,
                                   state.tip[..., 0], feet, aep_b).astype(modes.dtype)  # fmt: skip
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
+        push, relocate = None, None
+        if cfg.lift == "priority" and cfg.stance_shift:
+            stall = stalled(modes, state.mode, state.disabled)
+            if _any(stall):  # shift on; where the last step's shift went nowhere, step back
+                push = stall
+                feet = self.foot_offset[None] + state.tip[..., :2]
+                still = stall & ~(state.speed > 0)
+                relocate = steps_back(still, state.mode, state.contact, state.disabled,
+                                      state.tip[..., 0], feet, robot.pep, robot.aep - robot.pep,
+                                      cfg.lift_margin, self.held)  # fmt: skip
+                hold_after_steps(self.held, still,
+                                 np.full(modes.shape, np.nan) if relocate is None else relocate)
         search = every_leg(modes.shape) if cfg.search_holes else None
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
         return Action.made(modes=modes, task_share=step.modified, extras=dict(self.last),
                            search=search, travel_reserve=reserve,
                            stroke=self.stroke if short else None,
-                           command=self.command)  # fmt: skip
+                           command=self.command, push=push, relocate=relocate)  # fmt: skip
 
 
 def along_strokes(state: HexapodState, robot: RobotConfig, command: np.ndarray) -> HexapodState:
