@@ -33,6 +33,7 @@ THESIS_MECHANISMS = {
         "lift_margin": 0.0,
         "leg_switch": "off",  # the six-legged rules after a loss (5.4; 6.2 proposes more)
         "switch_guard": True,  # part of the switch above (ours, off): acts only with it
+        "stance_shift": True,  # part of the priority lift (ours): acts only with it
     },
     "simulator": {"elevator_reflex": False, "stability_threshold": 0.0},
 }
