@@ -272,23 +272,6 @@ def support_geometry_jit(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
 
 
 @numba.njit(cache=True)
-def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
-    """One robot (px, py, sup: (n,) each): Sm > need (> 0), as ``margin_exceeds``."""
-    n_feet = 0
-    for f in range(sup.size):
-        n_feet += sup[f]
-    if n_feet < 3:
-        return False
-    s_min, any_edge = np.inf, False
-    for p in range(pi.size):
-        _, _, _, _, edge, _, s = _edge(px, py, sup, pi[p], pj[p], others[p])
-        if edge:
-            any_edge = True
-            s_min = min(s_min, s)
-    return any_edge and s_min > 0 and s_min > need
-
-
-@numba.njit(cache=True)
 def edge_margin_row(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
     """One robot (px, py, sup: (n,) each): the smallest signed distance (m) from the CoG
     to the lines of the support hull's edges (Sm inside, negative outside; -inf with
@@ -305,6 +288,13 @@ def edge_margin_row(px, py, sup, pi, pj, others):  # noqa: ANN001, ANN201
             any_edge = True
             s_min = min(s_min, s)
     return s_min if any_edge else -np.inf
+
+
+@numba.njit(cache=True)
+def exceeds_row(px, py, sup, need, pi, pj, others):  # noqa: ANN001, ANN201
+    """One robot (px, py, sup: (n,) each): Sm > need (> 0), as ``margin_exceeds``."""
+    s_min = edge_margin_row(px, py, sup, pi, pj, others)
+    return s_min > 0 and s_min > need
 
 
 @numba.njit(cache=True)
