@@ -269,6 +269,42 @@ def steps_back_jit(stall, mode, contact, off, tip_x, px, py, pep, stroke, need, 
 
 
 @numba.njit(cache=True)
+def stall_response(desired, mode, contact, off, tip, off_x, off_y, speed, held, pep, stroke,  # noqa: ANN001, ANN201, PLR0913
+                   need, rho, pi, pj, others, push, relocate):  # fmt: skip
+    """The stance shift of the robots whose gait stalled (``stalled``), one kernel for the
+    synthesizer's step and its compiled loop: ``push`` (B,) set to ``rho`` m/s there (0
+    elsewhere); where the last step's body ``speed`` (B,) was 0, the steps back
+    (``steps_back``) into ``relocate`` (B, n) (NaN elsewhere, always reset) and ``held``
+    (B, n) updated (``hold_after_steps``). ``tip`` (B, n, 3) leg-frame tips; ``off_x``,
+    ``off_y`` (n,) the legs' body-frame offsets, m; ``need`` the lift margin plus the
+    guard. Returns whether some foot steps back."""
+    nb, n = desired.shape
+    stall, still = np.empty(nb, dtype=np.bool_), np.empty(nb, dtype=np.bool_)
+    stalled_jit(desired, mode, off, stall)
+    relocate[:] = np.nan
+    any_still = False
+    for b in range(nb):
+        push[b] = rho if stall[b] else 0.0
+        still[b] = stall[b] and not speed[b] > 0.0  # the last shift went nowhere
+        any_still |= still[b]
+    if not any_still:
+        return False
+    tip_x, px, py = np.empty((nb, n)), np.empty((nb, n)), np.empty((nb, n))
+    for b in range(nb):
+        for i in range(n):  # the synthesizer's feet: offset + tip, as NumPy adds them
+            tip_x[b, i] = tip[b, i, 0]
+            px[b, i], py[b, i] = off_x[i] + tip[b, i, 0], off_y[i] + tip[b, i, 1]
+    steps_back_jit(still, mode, contact, off, tip_x, px, py, pep, stroke, need, pi, pj, others,
+                   held, relocate)  # fmt: skip
+    hold_after_steps(held, still, relocate)
+    stepping = False
+    for b in range(nb):
+        for i in range(n):
+            stepping |= relocate[b, i] == relocate[b, i]
+    return stepping
+
+
+@numba.njit(cache=True)
 def hold_after_steps(held, still, relocate):  # noqa: ANN001, ANN201
     """Update ``held`` (B, n) bool in place: a foot that steps back (``relocate`` finite)
     keeps supporting until another leg swings (the rearmost one it made room for); a

@@ -40,14 +40,7 @@ from gaitsynth.robot.simulator import HexapodState, Simulator
 from gaitsynth.robot.stability import np_clip, sm_margin_jit
 from gaitsynth.robot.travel import check_reserve, check_stroke, stroke_window
 from gaitsynth.synth.inputs import memberships_and_inputs
-from gaitsynth.synth.lifting import (
-    GUARD,
-    hold_after_steps,
-    priority_lift_jit,
-    release_held,
-    stalled_jit,
-    steps_back_jit,
-)
+from gaitsynth.synth.lifting import GUARD, priority_lift_jit, release_held, stall_response
 from gaitsynth.synth.rules import label_arrays, memberships_both
 from gaitsynth.task.modes import counted, modes_from_share
 from gaitsynth.task.rewards import KINDS, mixed_rewards
@@ -245,12 +238,6 @@ def _modes(state, share, t21, t_21, lift_t, sim_t, held):  # noqa: ANN001, ANN20
                              sim_t[18], sim_t[19], sim_t[20], held)  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
-def tip_x_raw(tip):  # noqa: ANN001, ANN201
-    """The tips' leg-frame x (B, n) of tips (B, n, 3), a C-ordered copy."""
-    return np.ascontiguousarray(tip[:, :, 0])
-
-
 # fmt: off
 @numba.njit(cache=True)
 def walk(  # noqa: ANN201, PLR0913, PLR0915
@@ -295,8 +282,7 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
     r, r_hat, v, sigma = np.zeros(nb), np.full(nb, np.nan), np.full(nb, np.nan), np.zeros(nb)
     w = np.zeros((tables[0].shape[0], nb))
     mu, mu_pos = np.zeros((nb, n, lab_c.size)), np.zeros((nb, n, lab_c.size))
-    push, stall, still = np.zeros(nb), np.zeros(nb, dtype=np.bool_), np.zeros(nb, dtype=np.bool_)
-    relocate, fx, fy = np.full((nb, n), np.nan), np.empty((nb, n)), np.empty((nb, n))
+    push, relocate = np.zeros(nb), np.full((nb, n), np.nan)
     for step in range(n_steps):
         tip, mode, _, _, disabled, _, vel, _, _, _, _, _, _ = state
         if lift_t[5] > 0.0:
@@ -342,28 +328,12 @@ def walk(  # noqa: ANN201, PLR0913, PLR0915
                 total[i] += r[i]
         stepping = False
         if lift_t[5] > 0.0:  # GaitSynthesizer.act's stance shift of a stalled gait
-            stalled_jit(applied, mode, disabled, stall)
-            for i in range(nb):
-                push[i] = lift_t[5] if stall[i] else 0.0
-                still[i] = stall[i] and not state[7][i] > 0.0  # the last shift went nowhere
-                stepping |= still[i]
-            if stepping:  # lifting.steps_back: the feet as the synthesizer adds them
-                for i in range(nb):
-                    for j in range(n):
-                        fx[i, j] = lift_t[1][j] + tip[i, j, 0]
-                        fy[i, j] = lift_t[2][j] + tip[i, j, 1]
-                steps_back_jit(still, mode, state[2], disabled, tip_x_raw(tip), fx, fy,
-                               sim_t[8], sim_t[9] - sim_t[8], lift_t[4][0], sim_t[18], sim_t[19],
-                               sim_t[20], held, relocate)  # fmt: skip
-                hold_after_steps(held, still, relocate)
-                stepping = False
-                for i in range(nb):
-                    for j in range(n):
-                        stepping |= relocate[i, j] == relocate[i, j]
+            stepping = stall_response(applied, mode, state[2], disabled, tip, lift_t[1],
+                                      lift_t[2], state[7], held, sim_t[8], sim_t[9] - sim_t[8],
+                                      lift_t[4][0], lift_t[5], sim_t[18], sim_t[19], sim_t[20],
+                                      push, relocate)  # fmt: skip
         state = sim_step(state, applied, request, request_all, reserve, window, sim_t, plan,
                          push, relocate, stepping)  # fmt: skip
-        if stepping:  # (the kernel reads them while any search is under way)
-            relocate[:] = np.nan
         end = aep_row if short else np.zeros(0)
         if recording:
             _record(rec_t, row0 + step, state, modified, (r, r_hat, v, sigma))

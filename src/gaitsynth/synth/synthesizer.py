@@ -23,7 +23,7 @@ from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.controller import Action, every_leg
 from gaitsynth.robot.events import LegEvent, legs_out
 from gaitsynth.robot.simulator import HexapodState, Simulator
-from gaitsynth.robot.stability import margin_exceeds
+from gaitsynth.robot.stability import margin_exceeds, others, pairs
 from gaitsynth.robot.travel import (
     command_plan,
     from_stroke,
@@ -37,11 +37,9 @@ from gaitsynth.synth.legs_lost import rules_without
 from gaitsynth.synth.lifting import (
     GUARD,
     guarded_lifts,
-    hold_after_steps,
     priority_lift,
     release_held,
-    stalled,
-    steps_back,
+    stall_response,
 )
 from gaitsynth.synth.rules import (
     TRIPOD_STROKES,
@@ -519,6 +517,26 @@ class GaitSynthesizer:
         return priority_lift(wish, share, state.mode, state.contact, state.tip[..., 0], feet,
                              aep, cfg.lift_margin, held)  # fmt: skip
 
+    def stall_response(
+        self, state: HexapodState, modes: np.ndarray
+    ) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """``Action.push`` and ``Action.relocate`` for the desired ``modes`` (B, n) from
+        ``state`` (``lifting.stall_response``, the compiled loop's kernel; ``held``
+        updated): None where no robot's gait stalled or no foot steps back."""
+        b, n = modes.shape
+        c, robot = np.ascontiguousarray, self.robot
+        push, back = np.empty(b), np.empty((b, n))
+        off = c(self.foot_offset, dtype=float)
+        stepping = stall_response(
+            c(modes, dtype=np.int8), c(state.mode, dtype=np.int8), c(state.contact, dtype=bool),
+            c(state.disabled, dtype=bool), c(state.tip, dtype=float), c(off[:, 0]), c(off[:, 1]),
+            c(state.speed, dtype=float), self.held, float(robot.pep),
+            float(robot.aep - robot.pep), float(self.config.lift_margin) + GUARD,
+            float(robot.swing_speed), *pairs(n), others(n), push, back,
+        )  # fmt: skip
+        stall = push > 0.0
+        return (stall if _any(stall) else None), (back if stepping else None)
+
     def act(self, state: HexapodState) -> Action:
         cfg, robot = self.config, self.robot
         self.follow_legs(state)
@@ -568,16 +586,7 @@ class GaitSynthesizer:
         self.last = {"reward": r, "r_hat": step.r_hat, "value": step.value, "sigma": step.sigma}
         push, relocate = None, None
         if cfg.lift == "priority" and cfg.stance_shift:
-            stall = stalled(modes, state.mode, state.disabled)
-            if _any(stall):  # shift on; where the last step's shift went nowhere, step back
-                push = stall
-                feet = self.foot_offset[None] + state.tip[..., :2]
-                still = stall & ~(state.speed > 0)
-                relocate = steps_back(still, state.mode, state.contact, state.disabled,
-                                      state.tip[..., 0], feet, robot.pep, robot.aep - robot.pep,
-                                      cfg.lift_margin, self.held)  # fmt: skip
-                hold_after_steps(self.held, still,
-                                 np.full(modes.shape, np.nan) if relocate is None else relocate)
+            push, relocate = self.stall_response(state, modes)
         search = every_leg(modes.shape) if cfg.search_holes else None
         reserve = self.travel_reserve if _any(self.travel_reserve) else None
         return Action.made(modes=modes, task_share=step.modified, extras=dict(self.last),
