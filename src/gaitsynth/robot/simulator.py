@@ -897,6 +897,10 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             phase_out[b, i] = ph
             tip_out[b, i, 0], tip_out[b, i, 1], tip_out[b, i, 2] = x_new, y_new, zn
             vel[b, i, 0], vel[b, i, 1], vel[b, i, 2] = v_eff, vy_eff, (zn - z) / dt
-            mode_out[b, i], contact[b, i] = mode[i], c
+            # a search that found ground stands on it: the foot is a support foot, so a
+            # later lift goes through the candidate's stability check rather than
+            # straight back into the air (docs/decisions/ground-search.md)
+            mode_out[b, i] = SUPPORT if touch and ph0[i] == 3 else mode[i]
+            contact[b, i] = c
         bx_out[b], speed[b], cm_out[b], sm_out[b] = new_bx, v_b, np_max(cm, 0.0), sm
         by_out[b], yaw_out[b] = new_by, new_yaw
