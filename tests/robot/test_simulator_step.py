@@ -73,6 +73,31 @@ def test_search_requests_broadcast_as_numpy_does():
     assert got["row"] == got["full"]
 
 
+def test_a_search_that_finds_ground_stands_on_it():
+    """A searching foot that touches down while it lowers (phase 3) leaves the step in
+    support (mode -2), so a lift asked of it next goes through the candidate's stability
+    check, not straight back into the air (docs/decisions/ground-search.md)."""
+    sim = Simulator(courses=ROUGH, config=LOWERED)
+    state = sim.reset(np.zeros((3, ROBOT.n_legs)))
+    tripod = FixedGaitController("tripod")
+    tripod.reset(sim, state)
+    found, lowering = 0, 0
+    for _ in range(2500):
+        before = state.search
+        state = sim.step(state, tripod.act(state).modes, np.ones((3, ROBOT.n_legs), bool))
+        if before is None:
+            continue
+        low = before == 3
+        lowering += int(low.sum())
+        landed = low & state.contact & (state.search == 0 if state.search is not None else True)
+        found += int(landed.sum())
+        assert (state.mode[landed] == simulator.SUPPORT).all()
+        # a foot still lowering is in mode 1, neither supporting nor swinging
+        still = low & ~state.contact
+        assert (state.mode[still] == simulator.DESCEND).all()
+    assert found > 0 and lowering > found, (found, lowering)
+
+
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") != "0", reason="not compiled")
 def test_one_specialization_serves_every_caller():
     """``step_jit`` is compiled once for the step by step code (with and without search
