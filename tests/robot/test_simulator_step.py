@@ -98,6 +98,41 @@ def test_a_search_that_finds_ground_stands_on_it():
     assert found > 0 and lowering > found, (found, lowering)
 
 
+def test_a_lowering_foot_that_reads_ground_ends_its_search():
+    """A search lowering its foot (phase 3) that reads contact at the step's start, as
+    MuJoCo's feet give it to the plan before the plan's own ground is reached, has
+    found ground: the search ends and the foot stands (mode -2) where it is; without
+    that reading it lowers on. (Before, the search never ended: its touchdown was the
+    plan's alone, and a foot that already touched never lowered.)"""
+    from dataclasses import replace
+
+    sim = Simulator(courses=ROUGH, config=LOWERED)
+    state = sim.reset(np.zeros((3, ROBOT.n_legs)))
+    tripod = FixedGaitController("tripod")
+    tripod.reset(sim, state)
+    req = np.ones((3, ROBOT.n_legs), bool)
+    checked = 0
+    for _ in range(2500):
+        desired = tripod.act(state).modes
+        if state.search is not None and (state.search == 3).any():
+            low = state.search == 3
+            touching = replace(state, contact=state.contact | low)
+            stay = np.where(low, simulator.SUPPORT, desired)  # asked to stay down
+            stood = sim.step(touching, stay, req)
+            assert (stood.mode[low] == simulator.SUPPORT).all()
+            # asked to lift, it is a support foot that the lift check judges
+            asked = sim.step(touching, np.where(low, simulator.RECOVER, desired), req)
+            assert np.isin(asked.mode[low], (simulator.CANDIDATE, simulator.RECOVER)).all()
+            assert (stood.search[low] == 0).all() if stood.search is not None else True
+            assert np.array_equal(stood.tip[low][:, 2], state.tip[low][:, 2])
+            on = sim.step(state, desired, req)
+            still = low & ~on.contact
+            assert (on.tip[still][:, 2] < state.tip[still][:, 2]).all()
+            checked += int(low.sum())
+        state = sim.step(state, desired, req)
+    assert checked > 0
+
+
 @pytest.mark.skipif(os.environ.get("NUMBA_DISABLE_JIT", "0") != "0", reason="not compiled")
 def test_one_specialization_serves_every_caller():
     """``step_jit`` is compiled once for the step by step code (with and without search

@@ -681,13 +681,13 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
     blocked[:] = False
     # scratch rows, one allocation per dtype: the support polygon's pairs, then the legs
     pair_f, leg_f = np.empty((6, pi.size)), np.empty((10, n))
-    leg_b, leg_i8 = np.empty((7, n), dtype=np.bool_), np.empty((2, n), dtype=np.int8)
+    leg_b, leg_i8 = np.empty((8, n), dtype=np.bool_), np.empty((2, n), dtype=np.int8)
     e_x, e_y, e_dx, e_dy, e_len, e_s = (pair_f[0], pair_f[1], pair_f[2], pair_f[3], pair_f[4],
                                         pair_f[5])  # fmt: skip
     px, py, vx, z_new = leg_f[0], leg_f[1], leg_f[2], leg_f[3]
     sig, lam, vlam, rate, kr, ks = leg_f[4], leg_f[5], leg_f[6], leg_f[7], leg_f[8], leg_f[9]
     sup, support, swing, searching = leg_b[0], leg_b[1], leg_b[2], leg_b[3]
-    lowering, moving, backing = leg_b[4], leg_b[5], leg_b[6]
+    lowering, moving, backing, landed = leg_b[4], leg_b[5], leg_b[6], leg_b[7]
     mode, ph0 = leg_i8[0], leg_i8[1]
     for b in range(nb):
         row = b if per_robot else 0
@@ -708,6 +708,7 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
         # requested foot hanging at the bottom without contact (ahead of the PEP) starts
         ph0[:] = 0
         backing[:] = False  # a foot that starts to step back this step
+        landed[:] = False  # a lowering foot that reads ground: its search found it
         for i in range(n if active else 0):
             ph, to = (0 if disabled[b, i] else search0[b, i]), search_x0[b, i]
             x, z = tip[b, i, 0], tip[b, i, 2]
@@ -719,11 +720,16 @@ def step_jit(  # noqa: ANN201, PLR0913, PLR0912, PLR0915, C901
             if ph == 0 and held and not disabled[b, i] and back == back and back < x - _EPS:
                 ph, to = 1, np_max(robot_pep, back)  # a stalled gait's step back
                 backing[i] = True
+            # a lowering foot that reads ground has found it: it stands there. (Only a
+            # contact read from a world, MuJoCo's feet, comes so; the kernel's own
+            # contact ends a search at its touchdown.)
+            if ph == 3 and contact0[b, i]:
+                ph, landed[i] = 0, True
             ph0[i], targets[b, i] = ph, to
         # ----- the mode switches
         any_cand = False
         for i in range(n):
-            m, d = mode0[b, i], desired[b, i]
+            m, d = (SUPPORT if landed[i] else mode0[b, i]), desired[b, i]
             new = m
             if m == SUPPORT or m == CANDIDATE:
                 new = SUPPORT if d == SUPPORT else CANDIDATE
