@@ -209,6 +209,27 @@ def test_an_unstable_simulation_is_flagged_and_writes_no_file(tmp_path, monkeypa
     assert not fine.unstable and fine.warnings == {} and np.isfinite(fine.physics_distance)
 
 
+def test_a_saved_model_is_reused_only_by_the_code_that_trained_it(tmp_path):
+    """The checkpoints' key holds a digest of the package's sources: the same sources give
+    the same digest, any changed byte or file another, and the PPO and physics-trained
+    keys carry the package's own."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "a.py").write_text("x = 1\n")
+    (pkg / "sub" / "b.py").write_text("y = 2\n")
+    first = controllers.source_digest(pkg)
+    assert controllers.source_digest(pkg) == first and len(first) == 16
+    (pkg / "sub" / "b.py").write_text("y = 3\n")
+    changed = controllers.source_digest(pkg)
+    assert changed != first
+    (pkg / "sub" / "c.py").write_text("")
+    assert controllers.source_digest(pkg) not in (first, changed)
+    own = controllers.source_digest()
+    assert controllers._search_meta("synth-mujoco")["code"] == own
+    pytest.importorskip("stable_baselines3")
+    assert controllers._ppo_meta(1)["code"] == own
+
+
 @pytest.mark.slow
 def test_cma_and_ppo_train_on_the_grounds_walk_and_state_their_budget(tmp_path, monkeypatch):
     """With tiny budgets (one CMA-ES generation, one PPO update): both train, their files

@@ -8,7 +8,8 @@ feet search for ground when they find none. Synthesizers
 ``synth-thesis-plus`` (the thesis learner with the library's mechanisms), and
 ``synth-mujoco``: the search learner's searches with every rollout a MuJoCo walk
 (``gaitsynth.experiments.physics_search``, at ``learners.MUJOCO_SCALE``), on the same
-training grounds, its checkpoint reused while what it was trained with is the same.
+training grounds, its checkpoint reused while what it was trained with (the package's
+sources included) is the same.
 Every other learner trains on the kinematic engine, on training courses only
 (``suite.TRAIN_SEEDS``; the search learner on ``suite.training_grounds``),
 ``MEMBERS`` robots each, member k mod ``MEMBERS`` walking evaluation course k. The
@@ -17,11 +18,14 @@ other learners (``gaitsynth.agents``, docs/decisions/rl-on-the-task.md) train on
 within the search learner's budget per robot, ``MEMBERS`` synthesizers with the learnt
 labels; ``ppo``, one SB3 PPO policy for 10 times that budget, walked by
 ``agents.common.PolicyController`` from member k mod ``MEMBERS``'s start, its model
-saved in the checkpoints folder and reused while its settings are the same.
+saved in the checkpoints folder and reused while its settings and the package's
+sources (``source_digest``) are the same.
 """
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import json
 import os
 from dataclasses import dataclass, replace
@@ -129,6 +133,27 @@ class Trained:
     robot_steps: int  #: per member (ppo: its one policy's)
 
 
+@functools.cache
+def _own_digest() -> str:
+    return source_digest(Path(__file__).resolve().parents[1])  # the gaitsynth folder
+
+
+def source_digest(root: Path | None = None) -> str:
+    """The first 16 hex digits of the SHA-256 of the package's Python sources (``root``:
+    a package folder; default gaitsynth's own), file by file in path order. A saved model
+    keeps it: one trained by other code walked and learnt on that code, so it is not
+    reused."""
+    if root is None:
+        return _own_digest()
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(b"\0")
+        h.update(path.read_bytes())
+        h.update(b"\0")
+    return h.hexdigest()[:16]
+
+
 def _search_meta(name: str) -> dict[str, Any]:
     """What a saved physics-trained checkpoint was trained with (reused only while the
     same)."""
@@ -138,7 +163,7 @@ def _search_meta(name: str) -> dict[str, Any]:
             "engine": "mujoco", "members": MEMBERS, "preset": SYNTHS[name],
             "scale": registry.MUJOCO_SCALE.model_dump(), "posture": suite.POSTURE,
             "physics": PhysicsConfig().model_dump(mode="json"),
-            "grounds": len(suite.training_grounds())}  # fmt: skip
+            "grounds": len(suite.training_grounds()), "code": source_digest()}  # fmt: skip
 
 
 def train_on_physics(name: str, folder: Path, progress: bool = False,
@@ -274,7 +299,7 @@ def _ppo_meta(updates: int) -> dict[str, Any]:
     return {"format": PPO_FORMAT, "suite": suite.SUITE, "settings": settings,
             "envs_per_ground": PPO_PER_GROUND, "grounds": len(grounds), "updates": updates,
             "robot_steps": updates * unit, "seed": PPO_SEED, "posture": suite.POSTURE,
-            "reward": "speed", "max_steps": 1000}  # fmt: skip
+            "reward": "speed", "max_steps": 1000, "code": source_digest()}  # fmt: skip
 
 
 def _ppo_budget(meta: dict[str, Any]) -> str:
