@@ -177,6 +177,15 @@ def test_on_flat_ground_following_and_release_leave_the_walk_to_the_bit():
     assert np.array_equal(a.trace.body_x, b.trace.body_x)
 
 
+def test_pressing_at_the_physical_feet_leaves_a_flat_walk_to_the_bit():
+    # on flat ground the ground under a foot is 0 wherever the foot is
+    at_plan, at_feet = PhysicsConfig(press_at_feet=False), PhysicsConfig(press_at_feet=True)
+    a = walk(Simulator(), FixedGaitController("tripod"), 300, at_plan)
+    b = walk(Simulator(), FixedGaitController("tripod"), 300, at_feet)
+    assert np.array_equal(a.trace.tip, b.trace.tip)
+    assert np.array_equal(a.trace.body_x, b.trace.body_x)
+
+
 def test_the_measured_margin_is_the_support_polygons():
     """The signed margin of the centre of mass against the loaded feet's polygon: inside
     a square of side 0.4 m at its centre 0.2 m; outside (two feet or off the side) < 0."""

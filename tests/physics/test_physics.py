@@ -84,6 +84,33 @@ def test_every_stance_foot_is_pressed_to_the_ground_touching_or_not():
     assert np.allclose(over, tip[0])  # no ground within reach: nothing pressed
 
 
+def test_a_stance_foot_is_pressed_to_the_ground_under_the_physical_foot():
+    """The plan's tip drifts from the physical foot when the body moves otherwise than
+    planned: a foot standing on a 4 cm hill whose planned tip has left the hill is
+    pressed to the hill (its measured tip's ground), not 4 cm down into the body's
+    side; without the measured tips, to the ground under the plan's tip."""
+    from dataclasses import replace
+
+    hill = Segment(kind="bump_low", x=0.0, length=1.0, height=0.04)
+    sim = Simulator(terrain=Terrain(segments=(hill,)))
+    plan = sim.reset(np.zeros((1, 6)))
+    mode = np.full((1, 6), -2, dtype=np.int8)
+    body_x = np.array([0.85 - float(sim.world_x(np.zeros((1, 6)), np.zeros(1))[0, 0])])
+    plan = replace(plan, mode=mode, body_x=body_x)  # leg 0 centred at x = 0.85
+    tip = plan.tip.copy()
+    tip[0, 0, 0] = 0.17  # the plan has leg 0 off the hill (it ends at x = 1.0) ...
+    feet = tip[0].copy()
+    feet[0, 0] = 0.12  # ... where the physical foot still stands on it
+    planned = replace(plan, tip=tip)
+    assert sim.ground_z(tip[:, :, 0], body_x)[0, 0] < sim.ground_z(feet[None, :, 0], body_x)[0, 0]
+    at_plan = stance_targets(sim, planned)
+    at_feet = stance_targets(sim, planned, feet)
+    assert at_feet[0, 2] == pytest.approx(sim.ground_z(feet[None, :, 0], body_x)[0, 0])
+    assert at_plan[0, 2] == pytest.approx(sim.ground_z(tip[:, :, 0], body_x)[0, 0])
+    assert at_feet[0, 2] - at_plan[0, 2] == pytest.approx(0.04)
+    assert np.allclose(at_feet[:, :2], tip[0, :, :2])  # only z: x and y stay the plan's
+
+
 def test_joint_ranges_hold_every_tip_of_the_working_space():
     rng = joint_ranges(RobotConfig(), 0.0)
     assert np.all(rng[:, 0] < rng[:, 1])

@@ -87,6 +87,12 @@ class PhysicsConfig(BaseModel):
         "leg frame (physics.feet.follow_feet), m; 0: the plan's own tips (the default: "
         "at 0.02 m it changed no rough walk's outcome)",
     )  # fmt: skip
+    press_at_feet: bool = Field(
+        True,
+        description="a stance foot's target is the ground under the physical foot (its "
+        "measured tip, at the body's measured x), not under the plan's tip "
+        "(physics.walk.stance_targets); off: the plan's tip",
+    )  # fmt: skip
     release_steps: int = Field(
         10, ge=0, le=1000,
         description="a leg held in a stance mode without contact for this many steps in "

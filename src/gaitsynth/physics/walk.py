@@ -386,20 +386,29 @@ def _stance(plan: HexapodState) -> np.ndarray:
     return ((plan.mode == -2) | (plan.mode == -1))[0]
 
 
-def stance_targets(sim: Simulator, plan: HexapodState) -> np.ndarray:
+def stance_targets(sim: Simulator, plan: HexapodState,
+                   feet: np.ndarray | None = None) -> np.ndarray:  # fmt: skip
     """Tip targets (n, 3) of robot 0: the plan's tips, with each foot in a stance mode
-    pressed to the ground under it (where reachable). A foot that touched down early
-    (the servos' sag, the foot switch's travel) is held in the plan at its touchdown
-    height, and the body would sink by that much every cycle; a stance foot that the
-    body's roll has lifted off the ground would hang there, and the plan wait for it
-    (seen: a robot that stood from its start). The kinematic model's stance feet are on
-    the ground, so are these."""
+    pressed to the ground under it (where reachable): under the physical foot where
+    ``feet`` (n, 3), its measured leg-frame tips, are given, else under the plan's tip.
+    A foot that touched down early (the servos' sag, the foot switch's travel) is held
+    in the plan at its touchdown height, and the body would sink by that much every
+    cycle; a stance foot that the body's roll has lifted off the ground would hang
+    there, and the plan wait for it (seen: a robot that stood from its start). The
+    kinematic model's stance feet are on the ground, so are these. The ground is the
+    physical foot's because a plan's tip drifts from it (the body moves otherwise than
+    planned): pressed to the ground under the plan's tip, a foot standing on a hill the
+    plan has left behind pushes its side of the body up by the hill's height
+    (docs/decisions/stance-feet-pressed.md)."""
     r = sim.robot
     tip = plan.tip[0].copy()
     stance = _stance(plan)
-    g = sim.ground_z(plan.tip[:1], plan.body_x[:1],
-                     None if plan.body_y is None else plan.body_y[:1],
-                     None if plan.body_yaw is None else plan.body_yaw[:1])[0]
+    g = sim.ground_z(
+        plan.tip[:1] if feet is None else feet[None],
+        plan.body_x[:1],
+        None if plan.body_y is None else plan.body_y[:1],
+        None if plan.body_yaw is None else plan.body_yaw[:1],
+    )[0]
     press = stance & (g >= r.z_bottom) & (g <= r.z_top)
     tip[press, 2] = g[press]
     return tip
@@ -569,7 +578,7 @@ def walk(
         unsupported += int((stance & ~plan.contact[0] & active).any())
         # the legs in a stance mode that touch now (read at the last step's end) carry it
         ff = world.feedforward(stance & world.touch)
-        tip = stance_targets(sim, plan)
+        tip = stance_targets(sim, plan, world.in_plan(tips) if p.press_at_feet else None)
         if held is not None:  # the feet placed in the world by the body's pose in the plane
             step_x = plan.tip[0, :, 0] - seen.tip[0, :, 0]
             if moved is not None:  # the tips' step in one frame: the move is no step
