@@ -130,8 +130,10 @@ def _rough_walk(physics: PhysicsConfig, steps: int, observe=None):
 @pytest.mark.slow
 def test_a_released_stance_leg_does_not_stand_without_ground():
     # the release alone (the heading hold, on by default, also takes most of these
-    # unsupported steps away on this course: 37 of them with it and no release)
-    alone = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=0, plane_hold=False), 1500)
+    # unsupported steps away on this course: 37 of them with it and no release; so
+    # does pressing stance feet at the physical feet, the default: see below)
+    plain = {"follow_band": 0.0, "plane_hold": False, "press_at_feet": False}
+    alone = _rough_walk(PhysicsConfig(release_steps=0, **plain), 1500)
     longest = np.zeros(6, dtype=np.int64)
     run_ = np.zeros(6, dtype=np.int64)
 
@@ -142,13 +144,24 @@ def test_a_released_stance_leg_does_not_stand_without_ground():
         np.maximum(longest, run_, out=longest)
 
     n = 10
-    closed = _rough_walk(PhysicsConfig(follow_band=0.0, release_steps=n, plane_hold=False),
-                         1500, observe)  # fmt: skip
+    closed = _rough_walk(PhysicsConfig(release_steps=n, **plain), 1500, observe)
     assert alone.unsupported_stance_steps > 500  # the plan stands on a foot in the air
     assert closed.unsupported_stance_steps < alone.unsupported_stance_steps / 10
     # no leg stays in stance without its ground for more than the release's steps (+1:
     # the release acts on the next step's plan)
     assert longest.max() <= n + 1
+
+
+@pytest.mark.slow
+def test_stance_feet_pressed_where_they_stand_keep_their_ground():
+    # the same walk: pressed under the plan's drifted tips, stance feet are pushed off
+    # the ground they stand on (692 steps with one unsupported); pressed under the
+    # physical feet, with no release, they keep it (51)
+    plain = {"follow_band": 0.0, "plane_hold": False, "release_steps": 0}
+    at_plan = _rough_walk(PhysicsConfig(press_at_feet=False, **plain), 1500)
+    at_feet = _rough_walk(PhysicsConfig(press_at_feet=True, **plain), 1500)
+    assert at_plan.unsupported_stance_steps > 500
+    assert at_feet.unsupported_stance_steps < at_plan.unsupported_stance_steps / 5
 
 
 def test_levelling_holds_the_body_at_its_posture_height():
