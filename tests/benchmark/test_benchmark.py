@@ -329,6 +329,27 @@ def test_causes_of_a_stuck_walk_are_read_from_its_last_steps():
     assert causes.stuck_cause(slip, 20, 0.01, [])[0] == "stuck: plan walks, body does not"
 
 
+def test_a_stalled_gaits_steps_back_are_not_read_as_a_hole():
+    """The kinematic leg-lost walks that stood for good: L1 lands at its AEP, steps back
+    (stance -> descending, rising, back, lowering), swings to the AEP again, over and
+    over on flat ground. Its descents are steps back, not a foot that finds no ground."""
+    from gaitsynth.benchmark import causes
+
+    stance, down = [-2, -2, -2, -2, -2, 0], [True] * 5 + [False]
+    cycle_m, cycle_t = [], []
+    for _ in range(3):
+        cycle_m += [stance] * 4 + [[-2, -2, -2, 1, -2, 0]] * 40 + [[-2, -2, -2, 2, -2, 0]] * 10
+        cycle_t += [down] * 4 + [[True] * 3 + [False, True, False]] * 50
+    log = _log(cycle_m, cycle_t)
+    cause, fig = causes.stuck_cause(log, len(cycle_m) - 1, 0.01, [0])
+    assert cause == "stuck: stalled, feet step back"
+    assert fig["legs"] == ["L1"] and fig["steps_back"] == 3
+    # the same descents from a swing (mode 2 -> 1: a foot over a hole) are a hole
+    hole_m = [[-2, -2, -2, 2, -2, 0]] * 4 + [[-2, -2, -2, 1, -2, 0]] * 150
+    hole = _log(hole_m, [[True] * 3 + [False, True, False]] * len(hole_m))
+    assert causes.stuck_cause(hole, 150, 0.01, [0])[0] == "stuck: a swing finds no ground"
+
+
 def test_causes_of_a_fall_give_its_tilt_support_and_lifts():
     from gaitsynth.benchmark import causes
 

@@ -25,9 +25,13 @@ the first rule that holds over that window:
 * ``stuck: plan walks, body does not``: the plan advanced at least ``STUCK_ADVANCE``
   (the feet slip, or the body is held);
 * ``stuck: a swing finds no ground``: a leg in the gait descended (mode 1) without
-  touching for over half the window, or searched for ground (a hole under it);
+  touching for over half the window, or searched for ground (a hole under it), a
+  stalled gait's steps back not counted;
 * ``stuck: a swing blocked``: a swinging leg was held by an obstacle over half the
   window;
+* ``stuck: stalled, feet step back``: a stalled gait's stance feet stepped back
+  (``lifting.steps_back``: a foot down in a stance mode turns descending) at least
+  twice in the window;
 * ``stuck: a stance foot without ground``: a leg in a stance mode did not touch for over
   half the window;
 * ``stuck: standing, no leg lifts``: every leg in the gait in a stance mode and
@@ -53,6 +57,7 @@ STUCK_CAUSES = (
     "stuck: plan walks, body does not",
     "stuck: a swing finds no ground",
     "stuck: a swing blocked",
+    "stuck: stalled, feet step back",
     "stuck: a stance foot without ground",
     "stuck: standing, no leg lifts",
     "stuck: other",
@@ -127,6 +132,21 @@ def fall_cause(log: StepLog, step: int, fall_tilt_deg: float,
     }
 
 
+def steps_back(log: StepLog) -> np.ndarray:
+    """(T, n) bool: the steps in which a leg steps back as a stalled gait's stance foot
+    does (``Simulator.step``'s ``relocate``): from a stance mode with its foot down it
+    turns descending (mode 1: it rises, moves back and lowers) -- a swing starts in
+    mode 2, a released stance foot had no ground -- until it is down again."""
+    modes = np.array(log.modes)
+    touch = np.array(log.touch, dtype=bool)
+    out = np.zeros(touch.shape, dtype=bool)
+    for t in range(1, len(modes)):
+        was = ((modes[t - 1] == SUPPORT) | (modes[t - 1] == CANDIDATE)) & touch[t - 1]
+        lowering = modes[t] == DESCEND
+        out[t] = lowering & (was | (out[t - 1] & ~touch[t - 1]))
+    return out
+
+
 def stuck_cause(log: StepLog, window: int, min_advance: float,
                 event_steps: list[int]) -> tuple[str, dict[str, Any]]:  # fmt: skip
     """The cause and figures of a walk stuck over its last ``window`` steps."""
@@ -134,6 +154,9 @@ def stuck_cause(log: StepLog, window: int, min_advance: float,
     modes, touch = np.array(log.modes[sl]), np.array(log.touch[sl])
     active = ~np.array(log.disabled[sl])
     blocked, searching = np.array(log.blocked[sl]), np.array(log.searching[sl])
+    every = steps_back(log)
+    first = every & ~np.vstack([np.zeros((1, every.shape[1]), bool), every[:-1]])
+    back, starts = every[sl], first[sl]  # stepping back; a step back's first step
     x = log.body_x
     plan = float(np.sum(log.advance[sl]))
     body = x[-1] - x[len(x) - window - 1] if len(x) > window else x[-1] - x[0]
@@ -143,7 +166,8 @@ def stuck_cause(log: StepLog, window: int, min_advance: float,
     def legs(mask: np.ndarray) -> list[str]:
         return _names(log.legs, (mask & active).sum(axis=0) > half)
 
-    no_ground = legs(((modes == DESCEND) & ~touch) | searching)
+    no_ground = legs((((modes == DESCEND) & ~touch) | searching) & ~back)  # not a step back
+    stepped = _names(log.legs, starts.any(axis=0))
     held = legs(blocked & ((modes == DESCEND) | (modes == RECOVER)))
     unsupported = legs(stance & ~touch)
     standing = int(np.sum(np.all(~active | (stance & touch), axis=1)))
@@ -160,8 +184,10 @@ def stuck_cause(log: StepLog, window: int, min_advance: float,
         return STUCK_CAUSES[1], {**figures, "legs": no_ground}
     if held:
         return STUCK_CAUSES[2], {**figures, "legs": held}
+    if int(starts.sum()) >= 2:
+        return STUCK_CAUSES[3], {**figures, "legs": stepped, "steps_back": int(starts.sum())}
     if unsupported:
-        return STUCK_CAUSES[3], {**figures, "legs": unsupported}
+        return STUCK_CAUSES[4], {**figures, "legs": unsupported}
     if standing > half:
-        return STUCK_CAUSES[4], {**figures, "standing_steps": standing}
-    return STUCK_CAUSES[5], figures
+        return STUCK_CAUSES[5], {**figures, "standing_steps": standing}
+    return STUCK_CAUSES[6], figures
