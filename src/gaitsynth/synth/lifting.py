@@ -363,10 +363,11 @@ def guarded_lifts(
     a = np.asarray(aep, dtype=float).reshape(-1)
     aep_b = np.full(b, float(a[0])) if a.size == 1 else np.ascontiguousarray(a)
     c = np.ascontiguousarray
-    out = guard_jit(c(desired, dtype=np.int8), c(mode, dtype=np.int8), c(contact, dtype=bool),
-                    c(disabled, dtype=bool), c(tip_x, dtype=float),
-                    c(feet_xy[..., 0] - tip_x, dtype=float), c(feet_xy[..., 1], dtype=float),
-                    aep_b, np.full(b, GUARD), *stability.pairs(n), stability.others(n))  # fmt: skip
+    tables = (c(mode, dtype=np.int8), c(contact, dtype=bool), c(disabled, dtype=bool),
+              c(tip_x, dtype=float), c(feet_xy[..., 0] - tip_x, dtype=float),
+              c(feet_xy[..., 1], dtype=float), aep_b, np.full(b, GUARD),
+              *stability.pairs(n), stability.others(n))  # fmt: skip
+    out = guard_jit(c(desired, dtype=np.int8), *tables)
     on = ~np.asarray(disabled, dtype=bool)
     stance = ((mode == SUPPORT) | (mode == CANDIDATE)) & contact & on
     stalled = np.all(~on | stance, axis=1) & np.all(~on | (out == SUPPORT), axis=1)
@@ -375,6 +376,7 @@ def guarded_lifts(
     wish = np.where(stance, CANDIDATE, out).astype(np.int8)
     first = priority_lift(wish, -np.asarray(tip_x, dtype=float), mode, contact, tip_x, feet_xy,
                           aep_b)  # fmt: skip
+    first = guard_jit(c(first, dtype=np.int8), *tables)  # none that would trap the rearmost
     return np.where(stalled[:, None], first, out).astype(np.int8)
 
 
@@ -388,23 +390,28 @@ def guard_jit(desired, mode, contact, off, tip_x, ox, py, aep, need, pi, pj, oth
     stance = np.empty(n, dtype=np.bool_)
     sup = np.empty(n, dtype=np.bool_)
     px = np.empty(n)
+    going = np.empty(n, dtype=np.bool_)
     for b in range(nb):
         for i in range(n):
             m = mode[b, i]
             stance[i] = (m == SUPPORT or m == CANDIDATE) and contact[b, i] and not off[b, i]
+            going[i] = False
         for i in range(n):
             if not (stance[i] and desired[b, i] == CANDIDATE):
                 continue
             j, xj = -1, np.inf
             for k in range(n):
-                if stance[k] and k != i and tip_x[b, k] < xj:
+                if stance[k] and k != i and not going[k] and tip_x[b, k] < xj:
                     j, xj = k, tip_x[b, k]
             if j < 0 or tip_x[b, i] <= xj:
+                going[i] = True
                 continue  # the rearmost may always go
-            for k in range(n):
-                landed = k == i or not stance[k]
+            for k in range(n):  # the legs already let go land at the AEP too
+                landed = k == i or not stance[k] or going[k]
                 px[k] = ox[b, k] + (aep[b] if landed else tip_x[b, k])
                 sup[k] = not off[b, k] and k != j
             if not exceeds_row(px, py[b], sup, need[b], pi, pj, others):
                 out[b, i] = SUPPORT
+            else:
+                going[i] = True
     return out
