@@ -145,12 +145,14 @@ def test_the_physics_walk_follows_the_plans_moved_leg_frames():
     """A synthesizer that re-spreads its working spaces after a loss (``leg_switch``)
     walks on physics: the world's frames follow the plan's every step, its joint
     targets are the robot's own inverse kinematics of the tips in the robot's frames,
-    and the measured tips come back in the plan's frames."""
+    and the measured tips come back in the plan's frames. The plan's stance feet stay
+    where the physical feet stand: the plane hold bounds its targets about the feet in
+    the plan's frames (in the robot's: 0.28 m apart on the mean, 0.36 m at most)."""
     from gaitsynth.synth.synthesizer import GaitSynthesizer, SynthesizerConfig
 
     syn = GaitSynthesizer(RobotConfig(), SynthesizerConfig(leg_switch="lost"), [0])
     sim = Simulator(events=(LegEvent(leg="R1", step=20),))
-    seen = []
+    seen, apart = [], []
 
     def observe(world, plan):
         assert np.array_equal(world.frame_shift, sim.workspace_shift)
@@ -167,9 +169,12 @@ def test_the_physics_walk_follows_the_plans_moved_leg_frames():
             back = world.in_plan(tips)
             assert np.allclose(back[:, 0], tips[:, 0] - world.frame_shift)
             seen.append(True)
+            down = ((plan.mode[0] == -2) | (plan.mode[0] == -1)) & world.touch
+            apart.append(float(np.abs(tip[down, 0] - back[down, 0]).max(initial=0.0)))
 
     run = walk(sim, syn, 400, observe=observe)
     assert run.trace.config["respreads"] and seen and not run.fell
+    assert max(apart) < 0.1 and np.mean(apart) < 0.05, (max(apart), np.mean(apart))
 
 
 @pytest.mark.slow

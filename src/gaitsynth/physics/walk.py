@@ -584,7 +584,7 @@ def walk(
             if moved is not None:  # the tips' step in one frame: the move is no step
                 step_x = step_x + moved
             tip = held.targets(tip, step_x, PlanarPose.of(world), stance & active,
-                               plan.disabled[0], tips)  # fmt: skip
+                               plan.disabled[0], world.in_plan(tips))  # fmt: skip
         if level is not None:
             tip = level.targets(plan, tip, tips)
         world.advance(tip, feedforward=ff)
