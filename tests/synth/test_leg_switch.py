@@ -220,40 +220,34 @@ def test_the_guard_holds_a_lift_that_would_trap_the_rearmost_leg():
     assert list(_five_left(free, [0, -1, -2, -2, -2, -2])) == [0, -1, -2, -2, -2, -2]
 
 
+def _l2_lost(tip_x: list[float], *asked: int) -> list[int]:
+    """``guarded_lifts`` of the hexapod with L2 lost, every other leg standing at leg-frame
+    ``tip_x`` (its own working spaces), the legs ``asked`` asking to lift."""
+    from gaitsynth.synth.lifting import guarded_lifts
+
+    x = np.array([tip_x])
+    feet = SIX.foot_xy_offset()[None] + np.stack([x, np.zeros_like(x)], axis=-1)
+    mode = np.array([[-2, -2, -2, -2, 0, -2]])
+    disabled = mode == 0
+    want = np.where(disabled, 0, -2)
+    want[0, list(asked)] = -1
+    return guarded_lifts(want, mode, ~disabled, disabled, x, feet, SIX.aep)[0].tolist()
+
+
 def test_two_lifts_at_once_are_guarded_together():
     """L2 lost: R1 (the rearmost) and R3 ask to lift. Each alone would leave the rearmost
     other leg free to lift once landed at its AEP; R1 goes, and with R1 landed at its AEP
     too R3's lift would trap the rearmost leg left: R3 waits."""
-    from gaitsynth.synth.lifting import guarded_lifts
-
-    x = np.array([[-0.03, 0.13, 0.05, 0.18, 0.0, 0.02]])
-    off = SIX.foot_xy_offset()
-    feet = off[None] + np.stack([x, np.zeros_like(x)], axis=-1)
-    mode = np.array([[-2, -2, -2, -2, 0, -2]])
-    disabled = mode == 0
-
-    def guard(*legs: int) -> list[int]:
-        want = np.where(disabled, 0, -2)
-        want[0, list(legs)] = -1
-        return guarded_lifts(want, mode, ~disabled, disabled, x, feet, SIX.aep)[0].tolist()
-
-    assert guard(0)[0] == -1 and guard(2)[2] == -1  # each alone may go
-    assert guard(0, 2) == [-1, -2, -2, -2, 0, -2]  # together: the second waits
+    x = [-0.03, 0.13, 0.05, 0.18, 0.0, 0.02]
+    assert _l2_lost(x, 0)[0] == -1 and _l2_lost(x, 2)[2] == -1  # each alone may go
+    assert _l2_lost(x, 0, 2) == [-1, -2, -2, -2, 0, -2]  # together: the second waits
 
 
 def test_legs_that_all_stand_lift_rearmost_first_none_that_would_trap_it():
     """The legs all standing and asked rearmost first, those that would leave the rearmost
     unable to lift wait too: here no leg may go, the gait stalls, and the stance shift
     (not the guard) moves the body on until L3 can lift."""
-    from gaitsynth.synth.lifting import guarded_lifts
-
-    x = np.array([[0.12, 0.2, 0.12, 0.034, 0.0, -0.082]])
-    off = SIX.foot_xy_offset()
-    feet = off[None] + np.stack([x, np.zeros_like(x)], axis=-1)
-    mode = np.array([[-2, -2, -2, -2, 0, -2]])
-    disabled = mode == 0
-    out = guarded_lifts(np.full((1, 6), -2), mode, ~disabled, disabled, x, feet, SIX.aep)[0]
-    assert (out[~disabled[0]] == -2).all()
+    assert _l2_lost([0.12, 0.2, 0.12, 0.034, 0.0, -0.082]) == [-2, -2, -2, -2, 0, -2]
 
 
 def test_legs_that_all_stand_lift_rearmost_first():
