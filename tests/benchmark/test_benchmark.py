@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from gaitsynth.benchmark import controllers, runs, suite
-from gaitsynth.benchmark.metrics import WalkRecord, aggregate, cell, scenario_table
+from gaitsynth.benchmark.metrics import (
+    WalkRecord,
+    aggregate,
+    cell,
+    scenario_table,
+    score_intervals,
+    wilson,
+)
 from gaitsynth.cli import main
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
@@ -65,6 +72,51 @@ def test_the_aggregate_is_the_mean_of_the_scenarios_scores_ties_to_the_faster():
     assert [agg[c]["rank"] for c in "abc"] == [3, 1, 2]
 
 
+def test_a_shares_wilson_interval_stays_in_zero_to_one_and_holds_the_share():
+    assert wilson(0, 10) == (0.0, pytest.approx(0.2775, abs=1e-4))
+    lo, hi = wilson(10, 10)
+    assert lo == pytest.approx(0.7225, abs=1e-4) and hi == pytest.approx(1.0)
+    lo, hi = wilson(20, 70)
+    assert lo < 20 / 70 < hi and (lo, hi) == (pytest.approx(0.1932, abs=1e-4),
+                                              pytest.approx(0.4005, abs=1e-4))  # fmt: skip
+    with pytest.raises(ValueError, match="0 <= k <= n"):
+        wilson(3, 2)
+
+
+def _walks(controller: str, outcomes: str, scenario: str = "rough") -> list[WalkRecord]:
+    """One run a course k: c crossed, f fell, s stuck."""
+    return [rec(scenario, controller, course=k, seed=10_000 + k, crossed=o == "c",
+                fell=o == "f", stuck=o == "s") for k, o in enumerate(outcomes)]  # fmt: skip
+
+
+def test_score_intervals_are_a_paired_bootstrap_over_the_courses():
+    walks = (_walks("a", "cccccccccc") + _walks("b", "ffffffffff")
+             + _walks("twin", "cccccccccc") + _walks("half", "cfcfcfcfcs")
+             + _walks("a", "cccccsssss", "flat") + _walks("b", "ssssssssss", "flat")
+             + _walks("twin", "cccccsssss", "flat")
+             + _walks("half", "cccccsssss", "flat"))  # fmt: skip
+    agg = aggregate(scenario_table(walks))
+    iv = score_intervals(walks, agg)
+    assert (iv["level"], iv["resamples"], iv["seed"]) == (0.95, 2000, 0)
+    got = iv["controllers"]
+    for c in "a", "b", "twin", "half":
+        lo, hi = got[c]["score_ci"]
+        assert lo <= agg[c]["score"] <= hi
+    # a walks the courses as its twin does: the same draws give the same scores, so the
+    # paired difference is 0 in every resample, though each score's own interval is wide
+    first = got["a"]["vs_first"]["controller"]
+    assert first in ("a", "twin") and got["twin"]["vs_first"]["ci"] == [0.0, 0.0]
+    assert got["a"]["score_ci"][1] - got["a"]["score_ci"][0] > 0.2
+    # always crossed against always fell: told apart in every draw; (-1 + 0)/2 - (1 + 0.5)/2
+    assert got["b"]["vs_first"]["difference"] == pytest.approx(-1.25)
+    assert got["b"]["vs_first"]["ci"][1] < 0
+    # the same runs, the same bits; another seed, another draw
+    assert score_intervals(walks, agg) == iv
+    assert score_intervals(walks, agg, seed=1)["controllers"]["half"] != got["half"]
+    with pytest.raises(ValueError, match="did not walk every course"):
+        score_intervals(walks[:-1], agg)
+
+
 def test_training_and_evaluation_courses_come_from_disjoint_seeds():
     evaluation = {suite.eval_seed(k) for k in range(1000)}
     assert not evaluation & set(suite.TRAIN_SEEDS)
@@ -114,6 +166,7 @@ def test_noisy_contacts_flip_a_share_of_the_readings_seeded():
     assert walks[0][0] == 0 and np.array_equal(walks[0][1], plain.body_x)  # off: no change
     assert 0.03 * 400 * 6 < walks[1][0] < 0.07 * 400 * 6
     assert walks[1][0] == walks[2][0] and np.array_equal(walks[1][1], walks[2][1])
+
 
 
 def test_unknown_and_not_yet_run_controllers_are_one_error_line(tmp_path, capsys, monkeypatch):
@@ -387,7 +440,7 @@ def test_the_report_says_where_the_default_synthesizer_misses_and_why():
            "scenarios": table, "aggregate": aggregate(table)}  # fmt: skip
     text = "\n".join(causes_section(res))
     assert "| synth | 1 |" in text and "| tripod | 0 |" in text
-    assert "crossed 50.0% (short by 40.0 points)" in text
-    assert "fell 50.0% (over by 48.0 points)" in text
+    assert "crossed 50.0%, 95% Wilson interval 9.5% to 90.5% (short by 40.0 points)" in text
+    assert "fell 50.0%, 95% Wilson interval 9.5% to 90.5% (over by 48.0 points)" in text
     assert "the best is tripod's" in text
     assert "tilt at the fall median 10.0 deg" in text and "a leg lifted in 1" in text

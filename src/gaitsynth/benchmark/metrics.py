@@ -14,11 +14,15 @@ Definitions (the report states them once):
 * every share is over all runs (a flagged run counts against the controller);
 * the **score** of a controller on a scenario is ``crossed_share - fell_share``; its
   aggregate score is the mean over the scenarios that apply to the engine; ties are
-  broken by the mean time to cross (shorter first), never by tuning.
+  broken by the mean time to cross (shorter first), never by tuning;
+* the **interval** of a score is a paired bootstrap over the evaluation courses
+  (``score_intervals``); of a share, Wilson's (``wilson``). Ten courses a scenario move
+  a cell's score by 0.1 a walk, so differences of a walk or two are within them.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -126,3 +130,72 @@ def aggregate(table: dict[str, dict[str, dict[str, Any]]]) -> dict[str, dict[str
     for rank, c in enumerate(order, 1):
         out[c]["rank"] = rank
     return out
+
+
+#: the bootstrap of ``score_intervals``: resamples and seed (the same runs give the same
+#: intervals, to the bit)
+BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED = 2000, 0
+LEVEL = 0.95  #: the intervals' coverage
+
+
+def wilson(k: int, n: int, level: float = LEVEL) -> tuple[float, float]:
+    """The Wilson score interval of a share k/n (k successes in n runs) at ``level``:
+    unlike k/n +- its normal error it stays within [0, 1] and is not empty at 0/n or
+    n/n (10 runs, 0 crossed: 0 to 0.28)."""
+    if n < 1 or not 0 <= k <= n:
+        raise ValueError(f"need 0 <= k <= n and n >= 1, got k={k}, n={n}")
+    from scipy.stats import norm
+
+    z = float(norm.ppf(0.5 + level / 2))
+    p, z2 = k / n, z * z
+    mid = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return max(0.0, mid - half), min(1.0, mid + half)
+
+
+def score_intervals(
+    records: list[WalkRecord],
+    agg: dict[str, dict[str, Any]],
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+    level: float = LEVEL,
+) -> dict[str, Any]:
+    """How far the draw of courses moves each controller's aggregate score (``aggregate``'s
+    ``agg``; its rank 1 is "the first"): a bootstrap over the evaluation courses, each
+    scenario's courses drawn with replacement, the same draw for every controller (they
+    walked the same courses, so a comparison is paired). Per controller (``controllers``):
+    ``score_ci``, the percentile interval of its score at ``level``; ``vs_first``, its
+    score less the first's and that difference's interval ([0, 0] for the first). A
+    difference whose interval holds 0 is one these courses cannot tell from none.
+    ValueError where a controller did not walk every course of a scenario it ran."""
+    per: dict[str, dict[str, dict[int, float]]] = {}
+    for r in records:  # a run's part in its cell's score: crossed +1, fell -1, else 0
+        per.setdefault(r.controller, {}).setdefault(r.scenario, {})[r.course] = (
+            float(r.crossed) - float(r.fell))  # fmt: skip
+    scenarios = list(dict.fromkeys(r.scenario for r in records))
+    courses = {s: sorted({r.course for r in records if r.scenario == s}) for s in scenarios}
+    rng = np.random.default_rng(seed)
+    draws = {s: rng.integers(0, len(courses[s]), size=(resamples, len(courses[s])))
+             for s in scenarios}  # fmt: skip
+    boot: dict[str, np.ndarray] = {}
+    for c, by in per.items():
+        total = np.zeros(resamples)
+        for s, runs in by.items():
+            if sorted(runs) != courses[s]:
+                raise ValueError(f"{c} did not walk every course of {s}")
+            total += np.array([runs[k] for k in courses[s]])[draws[s]].mean(axis=1)
+        boot[c] = total / len(by)
+    lo_q, hi_q = 100 * (1 - level) / 2, 100 * (1 + level) / 2
+    first = min(agg, key=lambda c: agg[c]["rank"])
+    out: dict[str, Any] = {}
+    for c, b in boot.items():
+        d = b - boot[first]
+        out[c] = {
+            "score_ci": [float(np.percentile(b, lo_q)), float(np.percentile(b, hi_q))],
+            "vs_first": {
+                "controller": first,
+                "difference": agg[c]["score"] - agg[first]["score"],
+                "ci": [float(np.percentile(d, lo_q)), float(np.percentile(d, hi_q))],
+            },
+        }
+    return {"level": level, "resamples": resamples, "seed": seed, "controllers": out}

@@ -12,7 +12,13 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from gaitsynth.benchmark import causes, controllers, suite
-from gaitsynth.benchmark.metrics import WalkRecord, aggregate, scenario_table
+from gaitsynth.benchmark.metrics import (
+    WalkRecord,
+    aggregate,
+    scenario_table,
+    score_intervals,
+    wilson,
+)
 from gaitsynth.benchmark.runs import walk_task
 from gaitsynth.experiments.parallel import run_tasks
 from gaitsynth.fileio import atomic_write_text
@@ -72,6 +78,7 @@ def run_benchmark(
     bar.close()
     records = [got[t] for t in tasks]  # in task order, whichever finished first
     table = scenario_table(records)
+    agg = aggregate(table)
     res: dict[str, Any] = {
         "suite": suite.SUITE,
         "engine": engine,
@@ -89,7 +96,8 @@ def run_benchmark(
         "not_applicable": [s.name for s in suite.SCENARIOS if not suite.applies(s, engine)],
         "not_in_v0": dict(suite.NOT_IN_V0),
         "scenarios": table,
-        "aggregate": aggregate(table),
+        "aggregate": agg,
+        "intervals": score_intervals(records, agg),
         "runs": [r.as_dict() for r in records],
         "command": command,
         "wall_time_s": time.perf_counter() - t0,
@@ -141,16 +149,33 @@ def report(res: dict[str, Any]) -> list[str]:
         "",
         "## Leaderboard",
         "",
-        "| rank | controller | score | crossed | fell | stuck | flagged | mean time to "
-        "cross (s) |",
-        "|---|---|---|---|---|---|---|---|",
+    ]
+    iv = res.get("intervals")
+    if iv is None:  # results written before the intervals were
+        iv = score_intervals([WalkRecord(**r) for r in res["runs"]], agg)
+    first = min(agg, key=lambda c: agg[c]["rank"])
+    md += [
+        f"*Interval*: {iv['level']:.0%} percentile interval of the score from a bootstrap "
+        f"over the evaluation courses ({iv['resamples']:,} resamples, seed {iv['seed']}): "
+        "each scenario's courses drawn with replacement, the same draw for every "
+        f"controller. *Vs {first}*: the score less the first's, paired course by course, "
+        "with its interval; where that holds 0, these courses do not tell the two apart. "
+        f"With {res['courses']} courses a scenario one walk moves a cell's score by "
+        f"{1 / res['courses']:.2f}.",
+        "",
+        f"| rank | controller | score | interval | vs {first} | crossed | fell | stuck | "
+        "flagged | mean time to cross (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in sorted(names, key=lambda c: agg[c]["rank"]):
-        a = agg[c]
+        a, v = agg[c], iv["controllers"][c]
+        lo, hi = v["score_ci"]
+        d = v["vs_first"]
+        vs = "-" if c == first else f"{d['difference']:+.3f} [{d['ci'][0]:+.3f}, {d['ci'][1]:+.3f}]"
         md.append(
-            f"| {a['rank']} | {c} | {a['score']:.3f} | {a['crossed_share']:.1%} | "
-            f"{a['fell_share']:.1%} | {a['stuck_share']:.1%} | {a['flagged']} | "
-            f"{_f(a['time_to_cross_s'])} |"
+            f"| {a['rank']} | {c} | {a['score']:.3f} | {lo:.3f} to {hi:.3f} | {vs} | "
+            f"{a['crossed_share']:.1%} | {a['fell_share']:.1%} | {a['stuck_share']:.1%} | "
+            f"{a['flagged']} | {_f(a['time_to_cross_s'])} |"
         )
     md += ["", f"![leaderboard]({FIGURE})", "", "## Per scenario", ""]
     for s in suite.SCENARIOS:
@@ -245,11 +270,14 @@ def causes_section(res: dict[str, Any]) -> list[str]:
     short = ("met" if crossed >= TARGET_CROSSED
              else f"short by {100 * (TARGET_CROSSED - crossed):.1f} points")  # fmt: skip
     over = "met" if fell <= TARGET_FELL else f"over by {100 * (fell - TARGET_FELL):.1f} points"
+    c_lo, c_hi = wilson(sum(r["crossed"] for r in mine), n)
+    f_lo, f_hi = wilson(sum(r["fell"] for r in mine), n)
     md += [f"### Where the default synthesizer ({DEFAULT}) misses the target", "",
            f"Issue 40's target on the rough scenarios' runs ({', '.join(sorted(rough))}; "
            f"{n} runs): crossed at least {TARGET_CROSSED:.0%}, fell at most "
            f"{TARGET_FELL:.0%}, and the best aggregate score.", "",
-           f"- crossed {crossed:.1%} ({short});", f"- fell {fell:.1%} ({over});",
+           f"- crossed {crossed:.1%}, 95% Wilson interval {c_lo:.1%} to {c_hi:.1%} ({short});",
+           f"- fell {fell:.1%}, 95% Wilson interval {f_lo:.1%} to {f_hi:.1%} ({over});",
            f"- aggregate score {agg[DEFAULT]['score']:.3f}, rank {agg[DEFAULT]['rank']} of "
            f"{len(agg)}" + ("." if best == DEFAULT else
                             f"; the best is {best}'s {agg[best]['score']:.3f}."), ""]  # fmt: skip
