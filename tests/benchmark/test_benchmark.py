@@ -168,6 +168,31 @@ def test_noisy_contacts_flip_a_share_of_the_readings_seeded():
     assert walks[1][0] == walks[2][0] and np.array_equal(walks[1][1], walks[2][1])
 
 
+class _Seeing(FixedGaitController):
+    """The tripod, keeping the contacts it was shown beside the simulator's."""
+
+    def __init__(self) -> None:
+        super().__init__("tripod")
+        self.shown: list[np.ndarray] = []
+
+    def act(self, state):  # noqa: ANN001, ANN201
+        self.shown.append(state.contact[0].copy())
+        return super().act(state)
+
+
+@pytest.mark.parametrize(("debounce", "lo", "hi"), [(1, 0.035, 0.07), (2, 0.0, 0.02)])
+def test_the_controller_reads_noisy_contacts_through_the_debounce(debounce, lo, hi):
+    sim = Simulator(terrain=flat_terrain(), config=controllers.sim_config("tripod"))
+    inner = _Seeing()
+    c = controllers.NoisyContacts(inner, 0.05, [7, 2], debounce=debounce)
+    tr = run(sim, c, 600).traces[0]
+    shown = np.array(inner.shown)[1:]  # step k shows the contacts at step k - 1's end
+    truth = tr.contact[: len(shown)]
+    # readings of a contact that held since the step before: wrong only by the noise (a
+    # change itself passes a step late through the debounce)
+    held = truth[1:] == truth[:-1]
+    assert lo < (shown[1:] != truth[1:])[held].mean() < hi
+
 
 def test_unknown_and_not_yet_run_controllers_are_one_error_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setitem(controllers.NOT_RUN, "later", "not trained yet")

@@ -40,6 +40,7 @@ from gaitsynth.errors import ConfigError
 from gaitsynth.experiments import learners
 from gaitsynth.fileio import atomic_write_text
 from gaitsynth.gaits import FixedGaitController
+from gaitsynth.physics.sensing import DEBOUNCE_STEPS, Debounce, debounced
 from gaitsynth.robot.config import SimulatorConfig
 from gaitsynth.robot.controller import Action, Controller
 from gaitsynth.robot.simulator import HexapodState, Simulator
@@ -385,18 +386,23 @@ def ppo_controller(checkpoint: Path, k: int) -> Controller:
 
 class NoisyContacts:
     """A controller that reads foot contacts with a share ``error`` of the readings
-    (leg by leg, step by step) flipped, from its own seeded stream: the kinematic
-    engine's sensor noise. There the simulator's contact is the world itself (a stance
-    foot bears because the model says it touches), so only the controller's reading can
-    be wrong; on MuJoCo the walk's own ``ContactNoise`` fools the plan and the
-    controller alike, the physics staying true."""
+    (leg by leg, step by step) flipped, from its own seeded stream, passed through the
+    robot's ``debounce`` (``physics.sensing.debounced``): the kinematic engine's sensor
+    noise. There the simulator's contact is the world itself (a stance foot bears
+    because the model says it touches), so only the controller's reading can be wrong;
+    on MuJoCo the walk's own ``ContactNoise`` fools the plan and the controller alike,
+    through the same debounce, the physics staying true."""
 
-    def __init__(self, inner: Controller, error: float, seed: list[int]) -> None:
+    def __init__(self, inner: Controller, error: float, seed: list[int],
+                 debounce: int = DEBOUNCE_STEPS) -> None:  # fmt: skip
         if not 0.0 <= error <= 1.0:
             raise ValueError(f"error must be in [0, 1], got {error}")
-        self.inner, self.error, self.seed = inner, error, seed
+        if debounce < 1:
+            raise ValueError(f"debounce must be >= 1 step, got {debounce}")
+        self.inner, self.error, self.seed, self.debounce = inner, error, seed, debounce
         self.name = inner.name
         self._rng = np.random.default_rng(seed)
+        self._bounce: Debounce | None = None
         self.flipped = 0  #: readings flipped so far
 
     def initial_tip_x(self, sim: Simulator, batch: int, rng: np.random.Generator) -> np.ndarray:
@@ -404,13 +410,17 @@ class NoisyContacts:
 
     def reset(self, sim: Simulator, state: HexapodState) -> None:
         self._rng = np.random.default_rng(self.seed)
+        self._bounce = None
         self.flipped = 0
         self.inner.reset(sim, state)
 
     def act(self, state: HexapodState) -> Action:
         flip = (self._rng.random(state.contact.shape) < self.error) & ~state.disabled
         self.flipped += int(flip.sum())
-        return self.inner.act(replace(state, contact=state.contact ^ flip))
+        if self.error == 0.0:  # a clean switch: read as it is, no debounce
+            return self.inner.act(state)
+        read, self._bounce = debounced(state.contact ^ flip, self._bounce, self.debounce)
+        return self.inner.act(replace(state, contact=read))
 
 
 def make(name: str, checkpoint: Path | None, k: int, scenario: suite.Scenario,

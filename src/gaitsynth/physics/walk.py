@@ -51,7 +51,7 @@ from gaitsynth.physics.feet import (
 from gaitsynth.physics.instability import keeping_warnings, mujoco_module, unstable, warning_counts
 from gaitsynth.physics.mjcf import build_mjcf
 from gaitsynth.physics.posing import PlanarPose, PlaneHold
-from gaitsynth.physics.sensing import ContactNoise
+from gaitsynth.physics.sensing import ContactNoise, Debounce, debounced
 from gaitsynth.physics.statics import MeasuredPose, servo_feedforward
 from gaitsynth.robot.controller import Controller
 from gaitsynth.robot.kinematics import inverse_kinematics
@@ -486,12 +486,12 @@ def walk(
     the walk (not of the settling before it); ``stop(world, plan, fell)``: after every
     control step, True ends the walk there (``steps`` then counts the steps walked);
     ``contact_noise``: the foot switches that the plan and the controller read are wrong
-    so often (default: right). An instability that MuJoCo reports ends the walk too
-    (module docstring). ``planar``: the controller walks the plane (a body velocity
-    command or a path, ``robot.paths.PathFollower``): the plan takes MuJoCo's measured
-    body x, y and yaw each step, so that the command follows the physical body, and
-    the plane hold is off (the plan's leg-frame tips are already those of the measured
-    body's pose; docs/decisions/heading-hold.md)."""
+    so often, passed through its debounce (default: right, no debounce). An instability
+    that MuJoCo reports ends the walk too (module docstring). ``planar``: the controller
+    walks the plane (a body velocity command or a path, ``robot.paths.PathFollower``):
+    the plan takes MuJoCo's measured body x, y and yaw each step, so that the command
+    follows the physical body, and the plane hold is off (the plan's leg-frame tips are
+    already those of the measured body's pose; docs/decisions/heading-hold.md)."""
     if steps < 1:
         raise ConfigError(f"steps must be >= 1, got {steps}")
     p = physics or PhysicsConfig()
@@ -528,6 +528,7 @@ def walk(
     walked = steps
     noise = contact_noise if contact_noise is not None and contact_noise.error > 0 else None
     errors = noise.stream() if noise is not None else None
+    bounce: Debounce | None = None
     lost = np.zeros(sim.robot.n_legs, dtype=np.int64)  # steps in a row in stance, no contact
     level = Levelling(world) if p.level_gain > 0 else None
     caught, tilt = 0, 0.0  # steps in which the support reflex acted; the last tilt, deg
@@ -537,7 +538,10 @@ def walk(
     for k in it:
         # the plan goes on from the physical state: MuJoCo's contacts and body x (on
         # rough ground the ground under the feet is where the body is, not the plan)
-        read = contact if noise is None else noise.read(contact, errors)  # type: ignore[arg-type]
+        read = contact
+        if noise is not None:  # the switches read wrong, the robot debounces them
+            raw = noise.read(contact, errors)  # type: ignore[arg-type]
+            read, bounce = debounced(raw, bounce, noise.debounce)
         seen = replace(plan, contact=read[None] & ~plan.disabled,
                        body_x=np.array([kin_x0 + x - x0]))  # fmt: skip
         if planar:  # the plan walks from the measured pose in the plane
