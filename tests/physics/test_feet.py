@@ -239,3 +239,18 @@ def test_the_support_reflex_acts_on_a_body_tipping_off_its_feet():
     weak = PhysicsConfig(catch=True, max_torque=3.0, end_on_fall=False)
     run = walk(Simulator(), FixedGaitController("tripod"), 60, weak, record=False)
     assert run.caught_steps > 0
+
+
+def test_a_lift_margin_on_physics_holds_back_only_lifts_that_would_break_it():
+    # on flat ground no fixed gait lifts with less than 2 cm left: their walks keep every
+    # bit; the tripod's lifting group leaves its other tripod less than 10 cm, so a 10 cm
+    # margin holds every lift back and the robot stands
+    for gait in ("tripod", "tetrapod", "wave"):
+        a = walk(Simulator(), FixedGaitController(gait), 200, PhysicsConfig())
+        b = walk(Simulator(), FixedGaitController(gait), 200, PhysicsConfig(lift_margin=0.02))
+        assert np.array_equal(a.trace.tip, b.trace.tip), gait
+        assert b.trace.config["simulator"]["stability_threshold"] == 0.02
+        assert a.trace.config["simulator"]["stability_threshold"] == 0.0
+    held = walk(Simulator(), FixedGaitController("tripod"), 200, PhysicsConfig(lift_margin=0.1))
+    assert held.physics_distance < 0.01 < a.physics_distance
+    assert not (held.trace.modes == 2).any()  # no leg ever swung

@@ -109,6 +109,14 @@ class PhysicsConfig(BaseModel):
     level_limit: float = Field(
         0.02, ge=0, le=0.2, description="body levelling: the largest target move, m"
     )
+    lift_margin: float = Field(
+        0.0, ge=0, le=0.2,
+        description="the plan's lift check on physics: a swing candidate lifts only if "
+        "the stance legs left keep the stability margin Sm above this (the walk's plan "
+        "takes SimulatorConfig.stability_threshold raised to it), m; the legs' masses "
+        "put the measured centre of mass 1-2 cm off the body's (docs/decisions/"
+        "physics-lift-margin.md); 0: the plan's own threshold",
+    )  # fmt: skip
     catch: bool = Field(
         True,
         description="support reflex: while the measured centre of mass (the links' masses "

@@ -501,6 +501,9 @@ def walk(
         alone = run(sim, reference, steps, seed=seed).traces[0]
         promised = float(alone.body_x[-1])
         kin_stand = longest_stand(np.diff(alone.body_x, prepend=alone.body_x_initial))
+    if p.lift_margin > sim.config.stability_threshold:  # the plan lifts with a margin
+        sim = replace(sim, config=sim.config.model_copy(
+            update={"stability_threshold": p.lift_margin}))  # fmt: skip
     world = PhysicsWorld(sim, p)
     rng = np.random.default_rng(seed)
     plan = sim.reset(controller.initial_tip_x(sim, 1, rng))
