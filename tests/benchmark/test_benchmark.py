@@ -266,6 +266,42 @@ def test_benchmark_cli_on_mujoco(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]  # no MUJOCO_LOG.TXT
 
 
+def test_a_benchmark_of_some_scenarios_under_other_physics_says_so(tmp_path):
+    pytest.importorskip("mujoco")
+    # the fixed tripod on one flat course: a 10 cm lift margin holds every lift back
+    out = tmp_path / "out"
+    args = ["benchmark", "--engine", "mujoco", "--controllers", "tripod", "--courses", "1",
+            "--scenarios", "flat", "--out", str(out)]  # fmt: skip
+    assert main([*args, "--physics", "lift_margin=0.1"]) == 0
+    res = json.loads((out / "benchmark" / "results.json").read_text())
+    assert list(res["scenarios"]) == ["flat"] and res["physics"] == {"lift_margin": 0.1}
+    assert res["command"].endswith("--scenarios flat --physics lift_margin=0.1 --out OUT")
+    assert "defaults but lift_margin = 0.1." in (out / "benchmark" / "report.md").read_text()
+    held = res["scenarios"]["flat"]["tripod"]
+    assert held["crossed"] == 0 and held["distance_m"] < 0.01
+    assert main(args) == 0  # the same walk at the default physics crosses
+    plain = json.loads((out / "benchmark" / "results.json").read_text())
+    assert plain["physics"] == {} and plain["scenarios"]["flat"]["tripod"]["crossed"] == 1
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--physics", "lift_margin=0.5"], "bad physics setting lift_margin"),
+    (["--physics", "nope=1"], "bad physics setting nope"),
+    (["--physics", "lift_margin"], "KEY=VALUE"),
+    (["--scenarios", "nope"], "unknown scenario 'nope'"),
+    (["--engine", "kinematic", "--scenarios", "slippery"], "not run on the kinematic"),
+    (["--engine", "kinematic", "--physics", "catch=false"], "for --engine mujoco"),
+])  # fmt: skip
+def test_bad_scenarios_and_physics_settings_are_one_error_line(tmp_path, capsys, extra, message):
+    args = ["benchmark", "--controllers", "tripod", "--courses", "1", "--out", str(tmp_path)]
+    if "--engine" not in extra:
+        args += ["--engine", "mujoco"]
+    assert main(args + extra) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+    assert not (tmp_path / "benchmark").exists()
+
+
 def test_an_unstable_simulation_is_flagged_and_writes_no_file(tmp_path, monkeypatch, capfd):
     mujoco = pytest.importorskip("mujoco")
     from gaitsynth.physics import PhysicsConfig

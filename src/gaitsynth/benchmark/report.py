@@ -39,11 +39,15 @@ def run_benchmark(
     workers: int = 1,
     progress: bool = False,
     command: str = "",
+    scenarios: list[str] | None = None,
+    physics: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run suite ``suite.SUITE`` on ``engine`` for controllers ``names`` over evaluation
-    courses 0..courses-1 of every scenario that applies; write the results into
-    ``out/benchmark`` and return them. The figures do not depend on ``workers`` (walks
-    in processes; a physics-trained learner's rollouts on as many threads)."""
+    courses 0..courses-1 of every scenario that applies (or of ``scenarios`` alone);
+    write the results into ``out/benchmark`` and return them. ``physics``: fields of the
+    MuJoCo walks' ``PhysicsConfig`` other than its defaults (``physics.config``; the
+    learners train as ever). The figures do not depend on ``workers`` (walks in
+    processes; a physics-trained learner's rollouts on as many threads)."""
     if engine not in suite.ENGINES:
         raise ValueError(f"unknown engine {engine!r} (expected {', '.join(suite.ENGINES)})")
     if engine == "mujoco":
@@ -51,6 +55,10 @@ def run_benchmark(
 
         mujoco_module()
     controllers.check(names)
+    chosen = suite.check_scenarios(scenarios, engine)
+    physics = dict(physics or {})
+    if physics:
+        suite.check_physics(physics, engine)
     t0 = time.perf_counter()
     folder = out / "benchmark"
     folder.mkdir(parents=True, exist_ok=True)
@@ -59,10 +67,10 @@ def run_benchmark(
         for n in names
         if n in controllers.SYNTHS or n in controllers.AGENTS
     }
-    scenarios = [s for s in suite.SCENARIOS if suite.applies(s, engine)]
     tasks = [
-        (engine, n, trained[n].checkpoint if n in trained else None, s.name, k)
-        for s in scenarios
+        (engine, n, trained[n].checkpoint if n in trained else None, s.name, k,
+         tuple(physics.items()))  # (a task is a key: the fields as pairs)
+        for s in chosen
         for n in names
         for k in range(courses)
     ]
@@ -90,6 +98,7 @@ def run_benchmark(
         "course_length_m": suite.LENGTH,
         "falls_modelled": engine == "mujoco",
         "controllers": names,
+        "physics": physics,
         "training": {n: {"budget": t.budget, "robot_steps_per_robot": t.robot_steps}
                      for n, t in trained.items()},  # fmt: skip
         "not_run": dict(controllers.NOT_RUN),
@@ -129,7 +138,9 @@ def report(res: dict[str, Any]) -> list[str]:
         f"of {res['dt_s']} s ({res['time_limit_steps'] * res['dt_s']:g} s). Today's courses "
         "are two tracks along x, one under the left feet and one under the right, not the "
         "plane: covering the plane waits for the heightfield issue (39). "
-        "docs/decisions/rescue-suite.md describes the suite.",
+        "docs/decisions/rescue-suite.md describes the suite."
+        + ("" if not res.get("physics") else " Physics: `PhysicsConfig` defaults but "
+           + ", ".join(f"{k} = {v}" for k, v in res["physics"].items()) + "."),
         "",
         "*Crossed*: reached the goal line within the time limit, without a fall or a "
         "flagged instability. *Fell*: tilt past 30 deg or the body on the ground (the walk "

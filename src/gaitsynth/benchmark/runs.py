@@ -169,11 +169,13 @@ class Probe:
 
 def mujoco_run(ctrl: Controller, sim: Simulator, s: suite.Scenario, seed: int, steps: int,
                observe: Callable[[Any, HexapodState], None] | None = None,
+               physics: dict[str, Any] | None = None,
                ) -> tuple[PhysicsRun, Probe]:  # fmt: skip
     """``ctrl`` on ``sim`` (a course of scenario ``s``) on MuJoCo for at most ``steps``
-    (default physics, contact noise and the slippery stretch as ``s`` says, the walk's
-    start and noise from ``seed``), ending at the goal, at a fall or at a flagged
-    instability; ``observe(world, plan)`` after each control step, after the probe."""
+    (default physics but the ``physics`` fields given, contact noise and the slippery
+    stretch as ``s`` says, the walk's start and noise from ``seed``), ending at the goal,
+    at a fall or at a flagged instability; ``observe(world, plan)`` after each control
+    step, after the probe."""
     from gaitsynth.physics.config import PhysicsConfig
     from gaitsynth.physics.sensing import ContactNoise
     from gaitsynth.physics.walk import walk
@@ -187,21 +189,23 @@ def mujoco_run(ctrl: Controller, sim: Simulator, s: suite.Scenario, seed: int, s
             probe.control_step(world, plan)
             observe(world, plan)
 
-    r = walk(sim, ctrl, steps, PhysicsConfig(), seed=seed, record=False, observe=see,
+    r = walk(sim, ctrl, steps, PhysicsConfig(**(physics or {})), seed=seed, record=False,
+             observe=see,
              each_physics_step=probe.physics_step, stop=probe.stop,
              contact_noise=noise)  # fmt: skip
     return r, probe
 
 
-def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> WalkRecord:
+def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int,
+                physics: dict[str, Any] | None = None) -> WalkRecord:  # fmt: skip
     """Controller ``name`` over evaluation course k of ``scenario`` on MuJoCo
-    (``gaitsynth.physics.walk``, default physics), ending at the goal, at a fall, at a
-    flagged instability or at the time limit."""
+    (``gaitsynth.physics.walk``, default physics but the ``physics`` fields given),
+    ending at the goal, at a fall, at a flagged instability or at the time limit."""
     s = suite.BY_NAME[scenario]
     sim = simulator(name, s, k)
     seed = suite.eval_seed(k)
     ctrl = controllers.make(name, checkpoint, k, s, "mujoco")
-    r, probe = mujoco_run(ctrl, sim, s, seed, suite.TIME_LIMIT_STEPS)
+    r, probe = mujoco_run(ctrl, sim, s, seed, suite.TIME_LIMIT_STEPS, physics=physics)
     flagged = r.unstable
     fell = r.fell and not flagged
     # the walk ends at the first fall or crossing: a fall in the crossing step wins
@@ -228,10 +232,13 @@ def mujoco_walk(name: str, checkpoint: Path | None, scenario: str, k: int) -> Wa
 
 
 def walk_task(engine: str, name: str, checkpoint: Path | None, scenario: str, k: int,
-              ) -> WalkRecord:  # fmt: skip
-    """One task of a benchmark run (module-level: it is pickled to a worker)."""
+              physics: tuple[tuple[str, Any], ...] = ()) -> WalkRecord:  # fmt: skip
+    """One task of a benchmark run (module-level: it is pickled to a worker); ``physics``:
+    (field, value) pairs of the MuJoCo walks' ``PhysicsConfig`` other than its defaults."""
     if engine == "kinematic":
+        if physics:
+            raise ValueError("physics settings are for the mujoco engine")
         return kinematic_walk(name, checkpoint, scenario, k)
     if engine == "mujoco":
-        return mujoco_walk(name, checkpoint, scenario, k)
+        return mujoco_walk(name, checkpoint, scenario, k, dict(physics))
     raise ValueError(f"unknown engine {engine!r}")

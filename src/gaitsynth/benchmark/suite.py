@@ -33,10 +33,11 @@ What v0 holds and what it does not (docs/decisions/rescue-suite.md):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
+from gaitsynth.errors import ConfigError
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.events import LegEvent
 from gaitsynth.robot.terrain import Terrain, TerrainConfig, flat_terrain, generate_rough_terrain
@@ -174,3 +175,38 @@ def training_grounds(robot: RobotConfig | None = None) -> list[Ground]:
 def applies(s: Scenario, engine: str) -> bool:
     """Whether scenario ``s`` is run on ``engine`` (else: not applicable)."""
     return engine in s.engines
+
+
+def check_scenarios(names: list[str] | None, engine: str) -> list[Scenario]:
+    """The scenarios a run walks, in the suite's order: every one that applies to
+    ``engine`` (``names`` None), or those named; ConfigError names an unknown one or one
+    that the engine does not run."""
+    if names is None:
+        return [s for s in SCENARIOS if applies(s, engine)]
+    unknown = [n for n in names if n not in BY_NAME]
+    if unknown:
+        raise ConfigError(f"unknown scenario {unknown[0]!r} (expected one of "
+                          f"{', '.join(BY_NAME)})")  # fmt: skip
+    idle = [n for n in names if not applies(BY_NAME[n], engine)]
+    if idle:
+        raise ConfigError(f"scenario {idle[0]} is not run on the {engine} engine")
+    if not names:
+        raise ConfigError("no scenario given")
+    return [s for s in SCENARIOS if s.name in names]
+
+
+def check_physics(fields: dict[str, Any], engine: str) -> None:
+    """ConfigError (one line) unless ``fields`` are valid ``PhysicsConfig`` fields for a
+    run on MuJoCo."""
+    if engine != "mujoco":
+        raise ConfigError("physics settings are for --engine mujoco")
+    from pydantic import ValidationError
+
+    from gaitsynth.physics.config import PhysicsConfig
+
+    try:
+        PhysicsConfig(**fields)
+    except ValidationError as e:
+        err = e.errors()[0]
+        where = ".".join(str(x) for x in err["loc"]) or "physics"
+        raise ConfigError(f"bad physics setting {where}: {err['msg']}") from None

@@ -43,6 +43,23 @@ def benchmark_cmd(
     out: Annotated[
         Path, out_option("benchmark/results.json, report.md and leaderboard.png")
     ] = Path("benchmark-out"),
+    scenarios: Annotated[
+        str | None,
+        typer.Option(
+            metavar="A,B,...",
+            help="only these scenarios (default: every one the engine runs): flat, "
+            "rough-sparse, rough-medium, rough-dense, leg-lost, two-legs-lost, "
+            "manipulator, slippery (mujoco), noisy-contacts",
+        ),
+    ] = None,
+    physics: Annotated[
+        str | None,
+        typer.Option(
+            metavar="KEY=VALUE,...",
+            help="mujoco: PhysicsConfig fields other than their defaults for every walk, "
+            "e.g. lift_margin=0.02,catch=false (the learners train as ever)",
+        ),
+    ] = None,
     workers: WorkersOpt = WORKERS,
     as_json: AsJsonOpt = False,
 ) -> None:
@@ -57,11 +74,21 @@ def benchmark_cmd(
     if engine not in suite.ENGINES:
         raise ConfigError(f"unknown --engine {engine!r} (expected {', '.join(suite.ENGINES)})")
     chosen = controllers.check([n.strip() for n in names.split(",") if n.strip()])
+    picked = None if scenarios is None else [n.strip() for n in scenarios.split(",")
+                                             if n.strip()]  # fmt: skip
+    fields = physics_fields(physics)
+    suite.check_scenarios(picked, engine)
+    if fields:
+        suite.check_physics(fields, engine)
     command = (
         f"gaitsynth benchmark --suite {suite_name} --engine {engine} --controllers "
-        f"{','.join(chosen)} --courses {courses} --out OUT"
+        f"{','.join(chosen)} --courses {courses}"
+        + ("" if picked is None else f" --scenarios {','.join(picked)}")
+        + ("" if not fields else f" --physics {physics}")
+        + " --out OUT"
     )
-    res = run_benchmark(out, engine, chosen, courses, workers, progress(), command)
+    res = run_benchmark(out, engine, chosen, courses, workers, progress(), command,
+                        scenarios=picked, physics=fields)  # fmt: skip
     if as_json:
         keep = ("suite", "engine", "courses", "scenarios", "aggregate", "not_run",
                 "not_applicable", "not_in_v0")  # fmt: skip
@@ -69,6 +96,23 @@ def benchmark_cmd(
     else:
         print(f"benchmark {res['suite']} on {engine} finished in {res['wall_time_s']:.0f} s; "
               f"report: {out / 'benchmark' / 'report.md'}")  # fmt: skip
+
+
+def physics_fields(text: str | None) -> dict[str, object]:
+    """``--physics`` KEY=VALUE,... as fields: each value read as JSON where it is (0.02,
+    true, 10), else as a string; ConfigError on an item without ``=``."""
+    out: dict[str, object] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"--physics takes KEY=VALUE items, got {item.strip()!r}")
+        try:
+            out[key.strip()] = json.loads(value.strip())
+        except json.JSONDecodeError:
+            out[key.strip()] = value.strip()
+    return out
 
 
 @app.command("benchmark-engines")
