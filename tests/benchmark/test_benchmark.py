@@ -18,6 +18,7 @@ from gaitsynth.benchmark.metrics import (
     wilson,
 )
 from gaitsynth.cli import main
+from gaitsynth.errors import ConfigError
 from gaitsynth.gaits import FixedGaitController
 from gaitsynth.robot.config import RobotConfig
 from gaitsynth.robot.simulator import Simulator
@@ -505,3 +506,44 @@ def test_the_report_says_where_the_default_synthesizer_misses_and_why():
     assert "fell 50.0%, 95% Wilson interval 9.5% to 90.5% (over by 48.0 points)" in text
     assert "the best is tripod's" in text
     assert "tilt at the fall median 10.0 deg" in text and "a leg lifted in 1" in text
+
+
+def _results(runs: list[WalkRecord], courses: int = 2) -> dict:
+    table = scenario_table(runs)
+    return {"suite": suite.SUITE, "engine": "mujoco", "courses": courses,
+            "eval_seeds": [suite.eval_seed(k) for k in range(courses)],
+            "controllers": list(dict.fromkeys(r.controller for r in runs)),
+            "scenarios": table, "runs": [r.as_dict() for r in runs],
+            "command": "gaitsynth benchmark ..."}  # fmt: skip
+
+
+def test_two_runs_are_set_walk_by_walk_with_a_paired_interval():
+    from gaitsynth.benchmark.paired import compare
+
+    before = _results(_walks("a", "csfs") + _walks("b", "ccff"), courses=4)
+    after = _results(_walks("a", "ccfs") + _walks("b", "ccff"), courses=4)
+    got = compare(before, after)["controllers"]
+    assert got["a"]["moves"] == {"stuck -> crossed": 1} and got["a"]["moved"] == 1
+    assert got["a"]["difference"] == pytest.approx(0.25)  # (2 - 1) / 4 - (1 - 1) / 4
+    lo, hi = got["a"]["ci"]
+    assert lo <= 0.25 <= hi and hi > 0
+    # b walked every course alike: no move, and no difference in any draw
+    assert got["b"]["moved"] == 0 and got["b"]["ci"] == [0.0, 0.0]
+    with pytest.raises(ConfigError, match="differ in courses"):
+        compare(before, _results(_walks("a", "cc"), courses=2))
+
+
+def test_benchmark_paired_writes_its_page_and_refuses_other_files(tmp_path, capsys):
+    before = _results(_walks("a", "cs") + _walks("a", "cc", "flat"))
+    after = _results(_walks("a", "cf") + _walks("a", "cc", "flat"))
+    for name, res in (("before", before), ("after", after)):
+        (tmp_path / f"{name}.json").write_text(json.dumps(res))
+    args = ["benchmark-paired", str(tmp_path / "before.json"), str(tmp_path / "after.json")]
+    assert main([*args, "--out", str(tmp_path / "out")]) == 0
+    page = (tmp_path / "out" / "benchmark-paired" / "report.md").read_text().splitlines()
+    assert page[2].startswith("Regenerate: `gaitsynth benchmark-paired ")
+    assert any(line.startswith("| a | 4 | 1 | 0.750 | 0.500 | -0.250 |") for line in page)
+    (tmp_path / "junk.json").write_text("[1, 2]")
+    assert main(["benchmark-paired", str(tmp_path / "junk.json"), args[2]]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a benchmark results.json" in err[-1]

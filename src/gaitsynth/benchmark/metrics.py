@@ -153,21 +153,14 @@ def wilson(k: int, n: int, level: float = LEVEL) -> tuple[float, float]:
     return max(0.0, mid - half), min(1.0, mid + half)
 
 
-def score_intervals(
-    records: list[WalkRecord],
-    agg: dict[str, dict[str, Any]],
-    resamples: int = BOOTSTRAP_RESAMPLES,
-    seed: int = BOOTSTRAP_SEED,
-    level: float = LEVEL,
-) -> dict[str, Any]:
-    """How far the draw of courses moves each controller's aggregate score (``aggregate``'s
-    ``agg``; its rank 1 is "the first"): a bootstrap over the evaluation courses, each
-    scenario's courses drawn with replacement, the same draw for every controller (they
-    walked the same courses, so a comparison is paired). Per controller (``controllers``):
-    ``score_ci``, the percentile interval of its score at ``level``; ``vs_first``, its
-    score less the first's and that difference's interval ([0, 0] for the first). A
-    difference whose interval holds 0 is one these courses cannot tell from none.
-    ValueError where a controller did not walk every course of a scenario it ran."""
+def bootstrap_scores(
+    records: list[WalkRecord], resamples: int = BOOTSTRAP_RESAMPLES, seed: int = BOOTSTRAP_SEED
+) -> dict[str, np.ndarray]:
+    """Each controller's aggregate score (the mean over its scenarios of crossed less
+    fell share) in ``resamples`` draws of the evaluation courses, each scenario's
+    courses drawn with replacement, the same draw for every controller: (resamples,)
+    per controller. ValueError where a controller did not walk every course of a
+    scenario it ran."""
     per: dict[str, dict[str, dict[int, float]]] = {}
     for r in records:  # a run's part in its cell's score: crossed +1, fell -1, else 0
         per.setdefault(r.controller, {}).setdefault(r.scenario, {})[r.course] = (
@@ -185,6 +178,25 @@ def score_intervals(
                 raise ValueError(f"{c} did not walk every course of {s}")
             total += np.array([runs[k] for k in courses[s]])[draws[s]].mean(axis=1)
         boot[c] = total / len(by)
+    return boot
+
+
+def score_intervals(
+    records: list[WalkRecord],
+    agg: dict[str, dict[str, Any]],
+    resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+    level: float = LEVEL,
+) -> dict[str, Any]:
+    """How far the draw of courses moves each controller's aggregate score (``aggregate``'s
+    ``agg``; its rank 1 is "the first"): a bootstrap over the evaluation courses, each
+    scenario's courses drawn with replacement, the same draw for every controller (they
+    walked the same courses, so a comparison is paired). Per controller (``controllers``):
+    ``score_ci``, the percentile interval of its score at ``level``; ``vs_first``, its
+    score less the first's and that difference's interval ([0, 0] for the first). A
+    difference whose interval holds 0 is one these courses cannot tell from none.
+    ValueError where a controller did not walk every course of a scenario it ran."""
+    boot = bootstrap_scores(records, resamples, seed)
     lo_q, hi_q = 100 * (1 - level) / 2, 100 * (1 + level) / 2
     first = min(agg, key=lambda c: agg[c]["rank"])
     out: dict[str, Any] = {}

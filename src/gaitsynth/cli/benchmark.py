@@ -135,3 +135,25 @@ def benchmark_engines_cmd(
     command = f"gaitsynth benchmark-engines {kinematic} {mujoco} --out OUT"
     path = write_side_by_side(kinematic, mujoco, out, command)
     print(f"report: {path}")
+
+
+@app.command("benchmark-paired")
+def benchmark_paired_cmd(
+    before: Annotated[
+        Path, typer.Argument(metavar="BEFORE", help="a benchmark's results.json, before")
+    ],
+    after: Annotated[
+        Path, typer.Argument(metavar="AFTER", help="the same benchmark's results.json, after")
+    ],
+    out: Annotated[
+        Path, out_option("benchmark-paired/results.json and report.md")
+    ] = Path("benchmark-out"),
+) -> None:
+    """Set two runs of one benchmark (one engine, the same held-out courses) walk by
+    walk: per controller, how the walks' outcomes moved and the score's difference with
+    a paired interval; write OUT/benchmark-paired/results.json and report.md."""
+    from gaitsynth.benchmark.paired import write_paired
+
+    command = f"gaitsynth benchmark-paired {before} {after} --out OUT"
+    path = write_paired(before, after, out, command)
+    print(f"report: {path}")
