@@ -18,9 +18,9 @@ ENGINES = ("kinematic", "mujoco")
 NEEDED = ("suite", "engine", "courses", "eval_seeds", "controllers", "scenarios", "command")
 
 
-def load_results(path: Path, engine: str) -> dict[str, Any]:
-    """Read a benchmark ``results.json`` that must be of ``engine``; ConfigError names
-    the problem when it is not one."""
+def load_results(path: Path, engine: str | None = None) -> dict[str, Any]:
+    """Read a benchmark ``results.json`` that must be of ``engine`` (None: either);
+    ConfigError names the problem when it is not one."""
     text = read_text(path, "benchmark results", ConfigError)
     try:
         res = json.loads(text)
@@ -28,7 +28,7 @@ def load_results(path: Path, engine: str) -> dict[str, Any]:
         raise ConfigError(f"{path}: not a benchmark results.json ({e})") from None
     if not isinstance(res, dict) or any(k not in res for k in NEEDED):
         raise ConfigError(f"{path}: not a benchmark results.json (needs {', '.join(NEEDED)})")
-    if res["engine"] != engine:
+    if engine is not None and res["engine"] != engine:
         raise ConfigError(f"{path}: engine {res['engine']!r}, expected {engine!r}")
     return res
 

@@ -181,6 +181,12 @@ def bootstrap_scores(
     return boot
 
 
+def percentile_interval(samples: np.ndarray, level: float = LEVEL) -> list[float]:
+    """The central percentile interval [lo, hi] of ``samples`` at ``level``."""
+    q = 100 * (1 - level) / 2
+    return [float(np.percentile(samples, q)), float(np.percentile(samples, 100 - q))]
+
+
 def score_intervals(
     records: list[WalkRecord],
     agg: dict[str, dict[str, Any]],
@@ -197,17 +203,15 @@ def score_intervals(
     difference whose interval holds 0 is one these courses cannot tell from none.
     ValueError where a controller did not walk every course of a scenario it ran."""
     boot = bootstrap_scores(records, resamples, seed)
-    lo_q, hi_q = 100 * (1 - level) / 2, 100 * (1 + level) / 2
     first = min(agg, key=lambda c: agg[c]["rank"])
     out: dict[str, Any] = {}
     for c, b in boot.items():
-        d = b - boot[first]
         out[c] = {
-            "score_ci": [float(np.percentile(b, lo_q)), float(np.percentile(b, hi_q))],
+            "score_ci": percentile_interval(b, level),
             "vs_first": {
                 "controller": first,
                 "difference": agg[c]["score"] - agg[first]["score"],
-                "ci": [float(np.percentile(d, lo_q)), float(np.percentile(d, hi_q))],
+                "ci": percentile_interval(b - boot[first], level),
             },
         }
     return {"level": level, "resamples": resamples, "seed": seed, "controllers": out}

@@ -10,12 +10,17 @@ import json
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from gaitsynth.benchmark.engines import ENGINES, load_results
-from gaitsynth.benchmark.metrics import LEVEL, WalkRecord, bootstrap_scores
+from gaitsynth.benchmark.engines import load_results
+from gaitsynth.benchmark.metrics import (
+    LEVEL,
+    WalkRecord,
+    aggregate,
+    bootstrap_scores,
+    percentile_interval,
+    scenario_table,
+)
 from gaitsynth.errors import ConfigError
-from gaitsynth.fileio import atomic_write_text, read_text
+from gaitsynth.fileio import atomic_write_text
 
 OUTCOMES = ("crossed", "fell", "stuck", "flagged", "walking")  #: "walking": at the time limit
 
@@ -26,16 +31,6 @@ def outcome(run: dict[str, Any]) -> str:
         if run[k]:
             return k
     return "walking"
-
-
-def load_run(path: Path) -> dict[str, Any]:
-    """A benchmark ``results.json`` of either engine (``engines.load_results``' checks)."""
-    try:
-        res = json.loads(read_text(path, "benchmark results", ConfigError))
-    except json.JSONDecodeError as e:
-        raise ConfigError(f"{path}: not a benchmark results.json ({e})") from None
-    engine = res.get("engine") if isinstance(res, dict) else None
-    return load_results(path, engine if engine in ENGINES else ENGINES[0])
 
 
 def compare(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
@@ -59,7 +54,7 @@ def compare(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
     records = [WalkRecord(**{**r, "controller": f"{tag}:{r['controller']}"})
                for tag in ("before", "after") for r in runs[tag].values()]  # fmt: skip
     boot = bootstrap_scores(records)
-    lo_q, hi_q = 100 * (1 - LEVEL) / 2, 100 * (1 + LEVEL) / 2
+    agg = aggregate(scenario_table(records))  # the scores over the shared scenarios
     out: dict[str, Any] = {}
     for c in names:
         moves: dict[str, int] = {}
@@ -69,9 +64,7 @@ def compare(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
                 continue
             move = f"{outcome(b)} -> {outcome(a)}"
             moves[move] = moves.get(move, 0) + 1
-        score = {tag: float(np.mean([_cell(runs[tag], c, s) for s in shared]))
-                 for tag in ("before", "after")}  # fmt: skip
-        d = boot[f"after:{c}"] - boot[f"before:{c}"]
+        score = {tag: agg[f"{tag}:{c}"]["score"] for tag in ("before", "after")}
         out[c] = {
             "walks": sum(1 for k in runs["before"] if k[0] == c),
             "moved": sum(moves.values()),
@@ -79,16 +72,11 @@ def compare(before: dict[str, Any], after: dict[str, Any]) -> dict[str, Any]:
             "score_before": score["before"],
             "score_after": score["after"],
             "difference": score["after"] - score["before"],
-            "ci": [float(np.percentile(d, lo_q)), float(np.percentile(d, hi_q))],
+            "ci": percentile_interval(boot[f"after:{c}"] - boot[f"before:{c}"]),
         }
     return {"suite": before["suite"], "engine": before["engine"], "courses": before["courses"],
             "scenarios": shared, "controllers": out, "level": LEVEL,
             "commands": {"before": before["command"], "after": after["command"]}}  # fmt: skip
-
-
-def _cell(runs: dict[tuple, dict[str, Any]], c: str, s: str) -> float:
-    mine = [r for k, r in runs.items() if k[0] == c and k[1] == s]
-    return (sum(r["crossed"] for r in mine) - sum(r["fell"] for r in mine)) / len(mine)
 
 
 def report(cmp: dict[str, Any], command: str) -> list[str]:
@@ -123,7 +111,7 @@ def report(cmp: dict[str, Any], command: str) -> list[str]:
 def write_paired(before: Path, after: Path, out: Path, command: str) -> Path:
     """Write ``out/benchmark-paired/results.json`` and ``report.md`` (atomically) from two
     benchmark results files; return the report's path."""
-    cmp = compare(load_run(before), load_run(after))
+    cmp = compare(load_results(before), load_results(after))
     folder = out / "benchmark-paired"
     folder.mkdir(parents=True, exist_ok=True)
     atomic_write_text(folder / "results.json", json.dumps(cmp, indent=2) + "\n")
